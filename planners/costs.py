@@ -1,0 +1,159 @@
+"""Decision-making costs of the host and obstacle vehicles, Section III.B-C, eq. (1)-(20).
+
+Every function is vectorized: arguments broadcast, so a whole grid of candidate
+accelerations (and prediction instants) is evaluated in one call.
+
+Departures from the paper, each forced by a degenerate case the paper does not
+discuss:
+
+* Gaps ``Delta s`` are clipped at 0 before squaring. As written, eq. (2), (5)
+  and (13) fall again once two footprints overlap (``Delta s < 0``), which would
+  reward driving *into* another car.
+* Eq. (6) assumes the host is in front of the obstacle vehicle. For an obstacle
+  vehicle ahead of the host (Case 3's V4) we use the same formula with the roles
+  of front and rear swapped, so ``Delta v = v_front - v_rear`` and
+  ``Delta s = X_front - X_rear - l_v``; with the host in front it is eq. (6) exactly.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from styles import Weights
+
+from .params import CostParams
+
+FloatArray = NDArray[np.float64]
+
+__all__ = [
+    "predict_longitudinal",
+    "closing_indicator",
+    "proximity_cost",
+    "host_longitudinal_safety",
+    "lateral_safety",
+    "host_safety",
+    "host_comfort",
+    "efficiency_cost",
+    "target_speed",
+    "host_cost",
+    "obstacle_safety",
+    "obstacle_comfort",
+    "obstacle_cost",
+]
+
+
+def predict_longitudinal(
+    x0: ArrayLike, v0: ArrayLike, accel: ArrayLike, t: ArrayLike, v_max: ArrayLike
+) -> tuple[FloatArray, FloatArray]:
+    """Position and speed after ``t`` seconds of constant ``accel``, speed kept in [0, v_max], eq. (23).
+
+    The speed saturates exactly (no overshoot), and the position integrates the
+    saturated speed, so a braking car stops and stays stopped.
+
+    x0 [m], v0 [m/s], accel [m/s^2], t [s], v_max [m/s]; all broadcast.
+    Returns (X, v_x) with the broadcast shape.
+    """
+    x0, v0, a, t, vmax = (np.asarray(q, dtype=float) for q in (x0, v0, accel, t, v_max))
+    bound = np.where(a >= 0.0, vmax, 0.0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t_sat = np.where(a != 0.0, (bound - v0) / a, np.inf)
+    t_sat = np.clip(t_sat, 0.0, None)
+    t_move = np.minimum(t, t_sat)
+    v = np.clip(v0 + a * t_move, 0.0, vmax)
+    x = x0 + v0 * t_move + 0.5 * a * t_move**2 + v * np.maximum(t - t_move, 0.0)
+    return x, v
+
+
+def closing_indicator(delta_v: ArrayLike) -> FloatArray:
+    """lambda of eq. (4), (7), (15): 1 where Delta v < 0 (the gap is closing), else 0."""
+    return (np.asarray(delta_v, dtype=float) < 0.0).astype(float)
+
+
+def proximity_cost(
+    delta_v: ArrayLike, delta_s: ArrayLike, kappa_v: float, kappa_s: float, upsilon: float
+) -> FloatArray:
+    """The common form of eq. (2), (5) and (13).
+
+    kappa_v * lambda / (Delta v^2 + upsilon) + kappa_s / (Delta s^2 + upsilon),
+    with Delta s clipped at 0 (see the module docstring).
+
+    delta_v : speed of the front vehicle minus that of the rear one [m/s]
+    delta_s : gap, front X minus rear X minus l_v [m]
+    """
+    dv = np.asarray(delta_v, dtype=float)
+    ds = np.maximum(np.asarray(delta_s, dtype=float), 0.0)
+    return kappa_v * closing_indicator(dv) / (dv**2 + upsilon) + kappa_s / (ds**2 + upsilon)
+
+
+def host_longitudinal_safety(
+    x_host: ArrayLike, v_host: ArrayLike, x_ahead: ArrayLike, v_ahead: ArrayLike, params: CostParams
+) -> FloatArray:
+    """Longitudinal safety cost of the host, eq. (2)-(4), against the vehicle ahead in lane delta."""
+    delta_v = np.asarray(v_ahead, dtype=float) - np.asarray(v_host, dtype=float)
+    delta_s = np.asarray(x_ahead, dtype=float) - np.asarray(x_host, dtype=float) - params.l_v
+    return proximity_cost(delta_v, delta_s, params.kappa_v_log, params.kappa_s_log, params.upsilon)
+
+
+def lateral_safety(
+    x_host: ArrayLike, v_host: ArrayLike, x_obstacle: ArrayLike, v_obstacle: ArrayLike, params: CostParams
+) -> FloatArray:
+    """Lateral safety cost, eq. (5)-(7), shared by host and obstacle vehicle, eq. (16).
+
+    With the host in front this is eq. (6) as written:
+    Delta v = v^hv - v^ov, Delta s = X^hv - X^ov - l_v. With the obstacle
+    vehicle in front, front and rear swap (module docstring).
+    """
+    xh, vh, xo, vo = (np.asarray(q, dtype=float) for q in (x_host, v_host, x_obstacle, v_obstacle))
+    host_in_front = xh >= xo
+    delta_v = np.where(host_in_front, vh - vo, vo - vh)
+    delta_s = np.abs(xh - xo) - params.l_v
+    return proximity_cost(delta_v, delta_s, params.kappa_v_lat, params.kappa_s_lat, params.upsilon)
+
+
+def host_safety(alpha: ArrayLike, longitudinal: ArrayLike, lateral: ArrayLike) -> FloatArray:
+    """Driving-safety cost of the host, eq. (1): ||alpha|-1| * longitudinal + |alpha| * lateral."""
+    m = np.abs(np.asarray(alpha, dtype=float))
+    return np.abs(m - 1.0) * np.asarray(longitudinal, dtype=float) + m * np.asarray(lateral, dtype=float)
+
+
+def host_comfort(alpha: ArrayLike, a_x: ArrayLike, a_y: ArrayLike, params: CostParams) -> FloatArray:
+    """Ride-comfort cost of the host, eq. (8): kappa_ax a_x^2 + |alpha| kappa_ay a_y^2."""
+    m = np.abs(np.asarray(alpha, dtype=float))
+    return params.kappa_ax * np.asarray(a_x, dtype=float) ** 2 + m * params.kappa_ay * np.asarray(a_y, dtype=float) ** 2
+
+
+def target_speed(v_limit: ArrayLike, v_ahead: ArrayLike) -> FloatArray:
+    """Desired speed, eq. (10) and (19): min(v^max, v^ahead). Pass ``inf`` for "no vehicle ahead"."""
+    return np.minimum(np.asarray(v_limit, dtype=float), np.asarray(v_ahead, dtype=float))
+
+
+def efficiency_cost(v: ArrayLike, v_target: ArrayLike) -> FloatArray:
+    """Travel-efficiency cost, eq. (9) and (18): (v_x - v_bar)^2."""
+    return (np.asarray(v, dtype=float) - np.asarray(v_target, dtype=float)) ** 2
+
+
+def host_cost(safety: ArrayLike, comfort: ArrayLike, efficiency: ArrayLike, weights: Weights) -> FloatArray:
+    """Total host cost, eq. (11)."""
+    return (
+        weights.safety * np.asarray(safety, dtype=float)
+        + weights.comfort * np.asarray(comfort, dtype=float)
+        + weights.efficiency * np.asarray(efficiency, dtype=float)
+    )
+
+
+def obstacle_safety(alpha: ArrayLike, longitudinal: ArrayLike, lateral: ArrayLike) -> FloatArray:
+    """Driving-safety cost of the obstacle vehicle, eq. (12); eq. (13)-(15) give ``longitudinal``
+    (use :func:`host_longitudinal_safety` with the obstacle vehicle as the rear car) and eq. (16)
+    gives ``lateral``."""
+    return host_safety(alpha, longitudinal, lateral)
+
+
+def obstacle_comfort(a_x: ArrayLike, params: CostParams) -> FloatArray:
+    """Ride-comfort cost of the obstacle vehicle, eq. (17): kappa_ax^ov a_x^2."""
+    return params.kappa_ax_ov * np.asarray(a_x, dtype=float) ** 2
+
+
+def obstacle_cost(safety: ArrayLike, comfort: ArrayLike, efficiency: ArrayLike, weights: Weights) -> FloatArray:
+    """Total obstacle-vehicle cost, eq. (20), with the style's Table II weights."""
+    return host_cost(safety, comfort, efficiency, weights)

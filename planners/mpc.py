@@ -1,0 +1,548 @@
+"""Convexified MPC path planner over the potential field, Section IV.B-C, eq. (32)-(42).
+
+Model (eq. 32-35): state x = [v_x, phi, X, Y], control u = a_y, the host's a_x
+fixed by the decision game; forward-Euler discretization with sampling time
+``dt``. Heading rate a_y / v_x uses ``max(v_x, v_min)`` so it stays defined at
+standstill (a departure the paper does not need at its highway speeds).
+
+Horizons (eq. 37-39): N_p prediction steps, N_c < N_p free controls, the last
+one held to the end of the prediction horizon.
+
+Cost (eq. 40): q_field * sum_i P^c(X_i, Y_i)^2 + q_lateral * sum_i (Y_i - Y_ref)^2
++ r_control * sum_j u_j^2, with y = P^c the integrated field of eq. (31).
+
+Convexification (our departure from the paper's evolutionary solver, see
+DESIGN.md): sequential convex programming. Around the current control guess
+the trajectory is linearized (exact in phi, first order in sin/cos phi) and the
+field output is linearized (value + analytic gradient), giving a convex
+least-squares QP in the control increment. A trust region on the increment,
+accepted only when the exact (numpy twin) cost decreases, makes it a descent
+method; iterations stop when the increment is below ``tolerance`` or after
+``max_iterations``.
+
+The QP is built **once** as a DPP cvxpy problem with vector/matrix Parameters.
+Two ways of solving it, same model:
+
+* ``backend="cvxpy"``: ``problem.solve(solver=cp.CLARABEL)``;
+* ``backend="fast"`` (default): the canonicalized data that cvxpy produced for
+  Clarabel is re-instantiated from the Parameters with cvxpy's own parameter
+  program, and a persistent Clarabel solver receives only data updates.
+
+Solver outcomes are values (:class:`PlanResult.source`): ``optimal``,
+``inaccurate`` (Clarabel's reduced-accuracy success, accepted only after a numpy
+check that the plan is finite and within bounds), ``shifted`` (the previous
+plan shifted one step, when no solve succeeded), or ``brake`` (hold the lane and
+brake at ``brake_decel``, when nothing else is valid).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import clarabel
+import cvxpy as cp
+import numpy as np
+import scipy.sparse as sp
+from numpy.typing import ArrayLike, NDArray
+
+from .potential_field import RoadField, VehicleFieldSource, combined_potential, combined_potential_gradient
+
+FloatArray = NDArray[np.float64]
+
+__all__ = ["MPCConfig", "PlanningProblem", "PlanResult", "rollout", "true_cost", "MPCPlanner", "SOURCES"]
+
+SOURCES = ("optimal", "inaccurate", "shifted", "brake")
+
+
+@dataclass(frozen=True)
+class MPCConfig:
+    """MPC parameters.
+
+    dt : sampling time Delta T of eq. (35) [s]
+    n_p, n_c : prediction and control horizons, eq. (37)-(39), n_p > n_c >= 1
+    q_field, q_lateral, r_control : Q1, Q2, R of eq. (40) (scalar times identity)
+    a_y_max : |u| bound of eq. (41) [m/s^2]
+    trust_radius : initial trust-region half-width on the control increment [m/s^2]
+    max_iterations : SCP iteration cap
+    tolerance : stop when the accepted increment's max-norm is below this [m/s^2]
+    v_min : speed floor in the heading rate a_y / v_x [m/s]
+    brake_decel : deceleration of the ``brake`` fallback [m/s^2] (> 0)
+    """
+
+    dt: float = 0.1
+    n_p: int = 30
+    n_c: int = 10
+    q_field: float = 4.0
+    q_lateral: float = 0.4
+    r_control: float = 0.6
+    a_y_max: float = 2.0
+    trust_radius: float = 1.0
+    max_iterations: int = 8
+    tolerance: float = 2e-3
+    v_min: float = 1.0
+    brake_decel: float = 3.0
+
+    def __post_init__(self) -> None:
+        for name in ("n_p", "n_c", "max_iterations"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+                raise ValueError(f"MPCConfig.{name} must be an integer >= 1, got {v!r}")
+        if self.n_c >= self.n_p:
+            raise ValueError(f"MPCConfig.n_c must be < n_p (eq. 39), got n_c={self.n_c}, n_p={self.n_p}")
+        for name in ("dt", "a_y_max", "trust_radius", "tolerance", "v_min", "brake_decel", "r_control"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
+                raise ValueError(f"MPCConfig.{name} must be a finite number > 0, got {v!r}")
+        for name in ("q_field", "q_lateral"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:
+                raise ValueError(f"MPCConfig.{name} must be a finite number >= 0, got {v!r}")
+
+
+@dataclass(frozen=True)
+class PlanningProblem:
+    """One planning instance.
+
+    state : [v_x, phi, X, Y] now [m/s, rad, m, m]
+    a_x : host longitudinal acceleration from the decision [m/s^2]
+    target_y : centre line of the target lane delta + alpha [m]
+    road : road geometry and field
+    obstacles : obstacle-vehicle field sources with arrays of shape (m, n_p):
+        their predicted positions at steps 1..n_p (None: no vehicles)
+    v_max : speed cap of the host [m/s]
+    """
+
+    state: FloatArray
+    a_x: float
+    target_y: float
+    road: RoadField
+    obstacles: VehicleFieldSource | None = None
+    v_max: float = 40.0
+
+    def __post_init__(self) -> None:
+        s = np.asarray(self.state, dtype=float)
+        if s.shape != (4,):
+            raise ValueError(f"PlanningProblem.state must have shape (4,) = [v_x, phi, X, Y], got {s.shape}")
+        if not np.all(np.isfinite(s)):
+            raise ValueError(f"PlanningProblem.state must be finite, got {s.tolist()}")
+        if s[0] < 0:
+            raise ValueError(f"PlanningProblem.state[0] (v_x) must be >= 0, got {s[0]}")
+        for name in ("a_x", "target_y", "v_max"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float, np.floating)) or not math.isfinite(v):
+                raise ValueError(f"PlanningProblem.{name} must be a finite number, got {v!r}")
+        if not 0.0 <= self.target_y <= self.road.width:
+            raise ValueError(f"PlanningProblem.target_y must lie on the road [0, {self.road.width}], got {self.target_y}")
+        object.__setattr__(self, "state", s)
+
+
+@dataclass(frozen=True)
+class PlanResult:
+    """A plan: never None, never NaN.
+
+    controls : u = a_y over the control horizon, shape (n_c,) [m/s^2]
+    states : predicted states, shape (n_p + 1, 4), row 0 the current state
+    a_x : longitudinal acceleration the plan assumes (the brake fallback overrides it) [m/s^2]
+    source : one of SOURCES
+    status : last solver status (``"not_run"`` for fallbacks that ran no solve)
+    iterations : SCP iterations (QP solves) used
+    cost : exact eq. (40) cost of ``controls`` (numpy twin)
+    solver_time_s : time inside Clarabel, summed over iterations [s]
+    wall_time_s : time of the whole plan [s]
+    """
+
+    controls: FloatArray
+    states: FloatArray
+    a_x: float
+    source: str
+    status: str
+    iterations: int
+    cost: float
+    solver_time_s: float = 0.0
+    wall_time_s: float = 0.0
+
+    @property
+    def a_y(self) -> float:
+        """The control applied now, u(k|k)."""
+        return float(self.controls[0])
+
+    @property
+    def rms_lateral_accel(self) -> float:
+        """RMS of the planned a_y, fed back to the decision game (Fig. 7)."""
+        return float(np.sqrt(np.mean(self.controls**2)))
+
+
+def _hold_matrix(n_p: int, n_c: int) -> FloatArray:
+    """E of eq. (37): full control sequence (n_p) from the free one (n_c)."""
+    e = np.zeros((n_p, n_c))
+    e[np.arange(n_p), np.minimum(np.arange(n_p), n_c - 1)] = 1.0
+    return e
+
+
+def rollout(state: ArrayLike, a_x: float, controls: ArrayLike, config: MPCConfig, v_max: float = 40.0) -> FloatArray:
+    """Exact discretized model, eq. (35), over n_p steps with u held after n_c (eq. 37).
+
+    Forward Euler of eq. (32): v_{k+1} = v_k + dT a_x (kept in [0, v_max]),
+    phi_{k+1} = phi_k + dT a_y,k / max(v_k, v_min), X_{k+1} = X_k + dT v_k cos phi_k,
+    Y_{k+1} = Y_k + dT v_k sin phi_k. Written with cumulative sums (same numbers
+    as the step-by-step recursion, since a_x is constant over the horizon).
+    """
+    s = np.asarray(state, dtype=float)
+    u = np.asarray(controls, dtype=float)
+    n_p, dt = config.n_p, config.dt
+    full = u[np.minimum(np.arange(n_p), config.n_c - 1)]
+    steps = np.arange(n_p + 1)
+    v = np.clip(s[0] + dt * a_x * steps, 0.0, max(v_max, s[0]))
+    out = np.empty((n_p + 1, 4))
+    out[:, 0] = v
+    out[0, 1:] = s[1:]
+    out[1:, 1] = s[1] + np.cumsum(dt * full / np.maximum(v[:-1], config.v_min))
+    phi = out[:-1, 1]
+    out[1:, 2] = s[2] + np.cumsum(dt * v[:-1] * np.cos(phi))
+    out[1:, 3] = s[3] + np.cumsum(dt * v[:-1] * np.sin(phi))
+    return out
+
+
+def _stage_terms(problem: PlanningProblem, states: FloatArray, controls: FloatArray, config: MPCConfig) -> float:
+    pos_x, pos_y = states[1:, 2], states[1:, 3]
+    field_values = combined_potential(pos_x, pos_y, problem.obstacles, problem.road)
+    return float(
+        config.q_field * np.sum(field_values**2)
+        + config.q_lateral * np.sum((pos_y - problem.target_y) ** 2)
+        + config.r_control * np.sum(controls**2)
+    )
+
+
+def true_cost(problem: PlanningProblem, controls: ArrayLike, config: MPCConfig) -> float:
+    """Numpy twin of eq. (40) with the exact dynamics and field (what the QP approximates)."""
+    u = np.asarray(controls, dtype=float)
+    states = rollout(problem.state, problem.a_x, u, config, problem.v_max)
+    return _stage_terms(problem, states, u, config)
+
+
+@dataclass
+class _Linearization:
+    states: FloatArray
+    field: FloatArray
+    jac_field: FloatArray
+    jac_y: FloatArray
+
+
+class MPCPlanner:
+    """The MPC of eq. (41), convexified and solved by SCP with Clarabel.
+
+    One planner holds one cvxpy problem (built in ``__init__``) and re-solves
+    it; it is not thread-safe. ``plan`` never raises for numerical trouble.
+    """
+
+    def __init__(self, config: MPCConfig | None = None, backend: str = "fast") -> None:
+        if backend not in ("fast", "cvxpy"):
+            raise ValueError(f"backend must be 'fast' or 'cvxpy', got {backend!r}")
+        self.config = config or MPCConfig()
+        self.backend = backend
+        c = self.config
+        self._hold = _hold_matrix(c.n_p, c.n_c)
+        j = np.arange(c.n_p + 1)
+        self._strict_lower = (j[:, None] > j[None, :]).astype(float)  # [i, j] = 1 for j < i
+        # cvxpy model: min ||R d - c||^2  s.t.  lo <= d <= hi   (d = control increment)
+        self._delta = cp.Variable(c.n_c, name="delta")
+        self._chol = cp.Parameter((c.n_c, c.n_c), name="cholesky_factor")
+        self._rhs = cp.Parameter(c.n_c, name="rhs")
+        self._lo = cp.Parameter(c.n_c, name="lower")
+        self._hi = cp.Parameter(c.n_c, name="upper")
+        objective = cp.Minimize(cp.sum_squares(self._chol @ self._delta - self._rhs))
+        self.problem = cp.Problem(objective, [self._delta >= self._lo, self._delta <= self._hi])
+        assert self.problem.is_dpp()
+        self._chol.value = np.eye(c.n_c)
+        self._rhs.value = np.zeros(c.n_c)
+        self._lo.value = -np.ones(c.n_c)
+        self._hi.value = np.ones(c.n_c)
+        self._fast: dict | None = None
+        if backend == "fast":
+            self._init_fast()
+
+    # -- QP backends -------------------------------------------------------
+
+    def _init_fast(self) -> None:
+        """Canonicalize once and keep cvxpy's affine map from Parameters to Clarabel's data.
+
+        cvxpy stores, for a DPP problem, sparse tensors mapping the stacked
+        parameter vector to the non-zeros of the solver's matrices. Applying
+        them ourselves skips scipy's per-call matrix rebuilding; the result is
+        checked once against ``apply_parameters`` and, should a cvxpy version
+        lay its internals out differently, we keep using ``apply_parameters``.
+        """
+        data, _, _ = self.problem.get_problem_data(cp.CLARABEL)
+        prog = data["param_prob"]
+        dims = data["dims"]
+        cones = []
+        if dims.zero:
+            cones.append(clarabel.ZeroConeT(dims.zero))
+        if dims.nonneg:
+            cones.append(clarabel.NonnegativeConeT(dims.nonneg))
+        if dims.soc:
+            cones.extend(clarabel.SecondOrderConeT(int(k)) for k in dims.soc)
+        if dims.exp or dims.psd or dims.p3d:
+            raise RuntimeError("unexpected cone types in the MPC's canonical form")
+        settings = clarabel.DefaultSettings()
+        settings.verbose = False
+        settings.presolve_enable = False
+        settings.input_sparse_dropzeros = False
+        settings.chordal_decomposition_enable = False
+        params = (self._chol, self._rhs, self._lo, self._hi)
+        self._fast = {
+            "prog": prog,
+            "cones": cones,
+            "settings": settings,
+            "offset": prog.var_id_to_col[self._delta.id],
+            "solver": None,
+            "cols": [(prog.param_id_to_col[p.id], p.size) for p in params],
+            "param_vec": np.zeros(prog.total_param_size + 1),
+            "direct": False,
+        }
+        self._fast["param_vec"][-1] = 1.0
+        try:
+            self._fast.update(self._direct_maps(prog))
+            rng = np.random.default_rng(7)
+            probe = [rng.normal(size=p.shape) for p in params]
+            for p, v in zip(params, probe):
+                p.value = v
+            reference = self._canonical_data_generic()
+            self._load_param_vec(probe)
+            self._fast["direct"] = True
+            mine = self._canonical_data_direct()
+            ok = all(np.allclose(_dense(a), _dense(b)) for a, b in zip(reference, mine))
+            self._fast["direct"] = ok
+        except (AttributeError, KeyError, TypeError, ValueError, IndexError):
+            self._fast["direct"] = False
+
+    def _direct_maps(self, prog) -> dict:
+        prog.reduced_A.cache(keep_zeros=True)
+        prog.reduced_P.cache(keep_zeros=True)
+        a_idx, a_ptr, a_shape = prog.reduced_A.problem_data_index
+        n = a_shape[1] - 1  # last column is the offset b
+        split = a_ptr[n]
+        p_idx, p_ptr, p_shape = prog.reduced_P.problem_data_index
+        p_rows = np.asarray(p_idx)
+        p_cols = np.repeat(np.arange(p_shape[1]), np.diff(p_ptr))
+        upper = p_rows <= p_cols
+        p_upper = sp.csc_array((np.ones(int(upper.sum())), (p_rows[upper], p_cols[upper])), shape=(n, n))
+        p_upper.sort_indices()
+        # order of the kept entries inside the upper-triangular CSC
+        order = np.lexsort((p_rows[upper], p_cols[upper]))
+        return {
+            "A_map": sp.csr_array(prog.reduced_A.reduced_mat),
+            "A_split": split,
+            "A_pattern": (np.asarray(a_idx[:split]), np.asarray(a_ptr[: n + 1]), (a_shape[0], n)),
+            "b_rows": np.asarray(a_idx[split:]),
+            "b_len": a_shape[0],
+            "P_map": sp.csr_array(prog.reduced_P.reduced_mat),
+            "P_upper": upper,
+            "P_order": order,
+            "P_pattern": (p_upper.indices.copy(), p_upper.indptr.copy(), (n, n)),
+            "q_map": sp.csr_array(prog.q),
+            "n_vars": n,
+        }
+
+    def _load_param_vec(self, values) -> None:
+        vec = self._fast["param_vec"]
+        for (col, size), v in zip(self._fast["cols"], values):
+            vec[col : col + size] = np.asarray(v, dtype=float).ravel(order="F")
+
+    def _canonical_data_generic(self):
+        P, q, _, A, b = self._fast["prog"].apply_parameters(quad_obj=True, keep_zeros=True)
+        P = sp.triu(sp.csc_array(P)).tocsc()
+        P.sort_indices()
+        A = -sp.csc_array(A)  # cvxpy's ConicSolver.apply hands Clarabel -A (A x + s = b)
+        A.sort_indices()
+        return P, np.asarray(q, dtype=float), A, np.asarray(b, dtype=float)
+
+    def _canonical_values(self) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+        """Non-zeros of P (upper triangle) and A in CSC order, and q, b, from the parameter vector."""
+        f = self._fast
+        vec = f["param_vec"]
+        a_vals = f["A_map"] @ vec
+        b = np.zeros(f["b_len"])
+        np.add.at(b, f["b_rows"], a_vals[f["A_split"] :])
+        p_vals = (f["P_map"] @ vec)[f["P_upper"]][f["P_order"]]
+        q = (f["q_map"] @ vec)[: f["n_vars"]]
+        return p_vals, q, -a_vals[: f["A_split"]], b
+
+    def _canonical_data_direct(self):
+        f = self._fast
+        p_vals, q, a_vals, b = self._canonical_values()
+        P = sp.csc_array((p_vals, *f["P_pattern"][:2]), shape=f["P_pattern"][2])
+        A = sp.csc_array((a_vals, *f["A_pattern"][:2]), shape=f["A_pattern"][2])
+        return P, q, A, b
+
+    def _solve_qp(self) -> tuple[FloatArray | None, str, float]:
+        """Solve the QP with the current Parameter values: (increment or None, status, solver seconds)."""
+        if self.backend == "cvxpy":
+            self.problem.solve(solver=cp.CLARABEL, warm_start=True)
+            stats = self.problem.solver_stats
+            status = str(self.problem.status)
+            t = float(stats.solve_time or 0.0) if stats is not None else 0.0
+            val = self._delta.value
+            return (None if val is None else np.array(val, dtype=float)), status, t
+        f = self._fast
+        assert f is not None
+        if f["solver"] is not None and f["direct"]:
+            p_vals, q, a_vals, b = self._canonical_values()
+            f["solver"].update(P=p_vals, q=q, A=a_vals, b=b)
+        else:
+            P, q, A, b = self._canonical_data_direct() if f["direct"] else self._canonical_data_generic()
+            if f["solver"] is None:
+                f["solver"] = clarabel.DefaultSolver(P, q, A, b, f["cones"], f["settings"])
+            else:
+                f["solver"].update(P=P.data, q=q, A=A.data, b=b)
+        sol = f["solver"].solve()
+        status = _CLARABEL_STATUS.get(str(sol.status), str(sol.status))
+        x = np.asarray(sol.x, dtype=float)
+        return x[f["offset"] : f["offset"] + self.config.n_c], status, float(sol.solve_time)
+
+    # -- SCP -----------------------------------------------------------------
+
+    def _linearize(self, problem: PlanningProblem, controls: FloatArray) -> _Linearization:
+        c = self.config
+        states = rollout(problem.state, problem.a_x, controls, c, problem.v_max)
+        v, phi = states[:, 0], states[:, 1]
+        dt = c.dt
+        # phi_j = phi_0 + sum_{l<j} dt u_l / v_l  ->  d phi / d u_full  (n_p+1, n_p)
+        dphi = self._strict_lower[:, :-1] * (dt / np.maximum(v[:-1], c.v_min))[None, :]
+        # Y_i = Y_0 + sum_{j<i} dt v_j sin phi_j  ->  dY_i/dphi_j = dt v_j cos phi_j (i = 1..n_p)
+        wy = self._strict_lower[1:, :] * (dt * v * np.cos(phi))[None, :]
+        wx = self._strict_lower[1:, :] * (-dt * v * np.sin(phi))[None, :]
+        jac_y = wy @ dphi @ self._hold
+        jac_x = wx @ dphi @ self._hold
+        px, py = states[1:, 2], states[1:, 3]
+        values = combined_potential(px, py, problem.obstacles, problem.road)
+        gx, gy = combined_potential_gradient(px, py, problem.obstacles, problem.road)
+        jac_field = gx[:, None] * jac_x + gy[:, None] * jac_y
+        return _Linearization(states, values, jac_field, jac_y)
+
+    def _set_qp(self, problem: PlanningProblem, lin: _Linearization, controls: FloatArray, radius: float) -> None:
+        c = self.config
+        rows = np.vstack([math.sqrt(c.q_field) * lin.jac_field, math.sqrt(c.q_lateral) * lin.jac_y, math.sqrt(c.r_control) * np.eye(c.n_c)])
+        target = -np.concatenate(
+            [math.sqrt(c.q_field) * lin.field, math.sqrt(c.q_lateral) * (lin.states[1:, 3] - problem.target_y), math.sqrt(c.r_control) * controls]
+        )
+        hessian = rows.T @ rows
+        grad = rows.T @ target
+        chol = np.linalg.cholesky(hessian)  # H = L L^T, PD since r_control > 0
+        values = (
+            chol.T,
+            np.linalg.solve(chol, grad),
+            np.maximum(-c.a_y_max - controls, -radius),
+            np.minimum(c.a_y_max - controls, radius),
+        )
+        if self._fast is not None and self._fast["direct"]:
+            self._load_param_vec(values)  # the Parameters' own slots in cvxpy's parameter vector
+        else:
+            for param, value in zip((self._chol, self._rhs, self._lo, self._hi), values):
+                param.value = value
+
+    def _valid(self, controls: FloatArray | None) -> bool:
+        return controls is not None and bool(np.all(np.isfinite(controls))) and bool(np.all(np.abs(controls) <= self.config.a_y_max + 1e-6))
+
+    def shifted(self, previous: PlanResult) -> FloatArray:
+        """Previous control sequence shifted one step, last value repeated."""
+        u = np.asarray(previous.controls, dtype=float)
+        return np.append(u[1:], u[-1])
+
+    def _brake_plan(self, problem: PlanningProblem, start: float, status: str, iterations: int, solver_time: float) -> PlanResult:
+        c = self.config
+        v, phi, _, y = problem.state
+        lane_y = float(problem.road.lane_center(problem.road.lane_of(y)))
+        # A lane-keeping PD on lateral offset and lateral speed, then clipped: holds the lane.
+        u0 = -0.8 * (y - lane_y) - 1.6 * v * math.sin(phi)
+        controls = np.full(c.n_c, float(np.clip(u0, -c.a_y_max, c.a_y_max)))
+        controls[1:] *= 0.5
+        a_x = -c.brake_decel
+        states = rollout(problem.state, a_x, controls, c, problem.v_max)
+        cost = _stage_terms(problem, states, controls, c)
+        return PlanResult(controls, states, a_x, "brake", status, iterations, cost, solver_time, time.perf_counter() - start)
+
+    def plan(self, problem: PlanningProblem, warm_start: PlanResult | ArrayLike | None = None) -> PlanResult:
+        """Plan the path for ``problem``; ``warm_start`` is the previous plan (shifted here) or a control guess."""
+        start = time.perf_counter()
+        c = self.config
+        previous: PlanResult | None = warm_start if isinstance(warm_start, PlanResult) else None
+        if previous is not None and previous.source in ("optimal", "inaccurate", "shifted"):
+            guess = self.shifted(previous)
+        elif warm_start is not None and not isinstance(warm_start, PlanResult):
+            guess = np.asarray(warm_start, dtype=float).reshape(c.n_c)
+        else:
+            guess = np.zeros(c.n_c)
+        guess = np.clip(np.nan_to_num(guess, nan=0.0), -c.a_y_max, c.a_y_max)
+        controls = guess
+        best_cost = true_cost(problem, controls, c)
+        radius = c.trust_radius
+        iterations = 0
+        solver_time = 0.0
+        status = "not_run"
+        accepted_any = False
+        inaccurate = False
+        failed = False
+        while iterations < c.max_iterations:
+            lin = self._linearize(problem, controls)
+            self._set_qp(problem, lin, controls, radius)
+            iterations += 1
+            try:
+                delta, status, t_solve = self._solve_qp()
+            except Exception as exc:  # the solver itself failed: a value, not a crash
+                delta, status, t_solve = None, f"solver_error: {type(exc).__name__}", 0.0
+            solver_time += t_solve
+            if status not in ("optimal", "optimal_inaccurate") or delta is None or not np.all(np.isfinite(delta)):
+                failed = True
+                break
+            candidate = np.clip(controls + delta, -c.a_y_max, c.a_y_max)
+            cand_cost = true_cost(problem, candidate, c)
+            step = float(np.max(np.abs(candidate - controls)))
+            if np.isfinite(cand_cost) and cand_cost <= best_cost + 1e-9 * (1.0 + abs(best_cost)):
+                improvement = best_cost - cand_cost
+                controls, best_cost = candidate, cand_cost
+                accepted_any = True
+                inaccurate = inaccurate or status == "optimal_inaccurate"
+                radius = min(2.0 * radius, 2.0 * c.a_y_max) if step > 0.5 * radius else radius
+                if step < c.tolerance or improvement <= 1e-6 * (1.0 + abs(best_cost)):
+                    break
+            else:
+                radius *= 0.4
+                if radius < c.tolerance:
+                    break
+        if failed and not accepted_any:
+            if previous is not None and previous.source != "brake" and self._valid(self.shifted(previous)):
+                u = self.shifted(previous)
+                states = rollout(problem.state, problem.a_x, u, c, problem.v_max)
+                cost = _stage_terms(problem, states, u, c)
+                if np.isfinite(cost):
+                    return PlanResult(u, states, problem.a_x, "shifted", status, iterations, cost, solver_time, time.perf_counter() - start)
+            return self._brake_plan(problem, start, status, iterations, solver_time)
+        states = rollout(problem.state, problem.a_x, controls, c, problem.v_max)
+        if not (self._valid(controls) and np.all(np.isfinite(states)) and np.isfinite(best_cost)):
+            return self._brake_plan(problem, start, status, iterations, solver_time)
+        source = "inaccurate" if inaccurate else "optimal"
+        if failed:
+            status = f"{status} (after {iterations - 1} accepted iterations)"
+        return PlanResult(controls, states, problem.a_x, source, status, iterations, best_cost, solver_time, time.perf_counter() - start)
+
+
+def _dense(x) -> FloatArray:
+    return x.toarray() if sp.issparse(x) else np.asarray(x)
+
+
+_CLARABEL_STATUS = {
+    "Solved": "optimal",
+    "AlmostSolved": "optimal_inaccurate",
+    "PrimalInfeasible": "infeasible",
+    "DualInfeasible": "unbounded",
+    "AlmostPrimalInfeasible": "infeasible_inaccurate",
+    "AlmostDualInfeasible": "unbounded_inaccurate",
+    "MaxIterations": "user_limit",
+    "MaxTime": "user_limit",
+    "NumericalError": "solver_error",
+    "InsufficientProgress": "solver_error",
+    "Unsolved": "solver_error",
+}

@@ -1,0 +1,200 @@
+"""Potential field of vehicles and road, Section IV.A, eq. (26)-(31).
+
+Coordinates: X longitudinal [m]; Y lateral [m], measured from the road's right
+edge and increasing to the left, so lane delta (1 = leftmost) of an
+``n``-lane road of lane width ``w`` has its centre line at ``(n - delta + 0.5) w``.
+
+Every function evaluates on arrays of points (any broadcastable shape) and the
+``*_gradient`` functions return the analytic partial derivatives that the
+convexified MPC linearizes with.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from styles import FieldShape
+
+FloatArray = NDArray[np.float64]
+
+__all__ = [
+    "RoadField",
+    "VehicleFieldSource",
+    "vehicle_potential",
+    "vehicle_potential_gradient",
+    "road_potential",
+    "road_potential_gradient",
+    "combined_potential",
+    "combined_potential_gradient",
+]
+
+# Below this normalized distance s, xi of eq. (28) is taken as its limit 0
+# (the singular point X = X^ov, Y = Y^ov); |xi| <= sqrt(s), so the field is continuous there.
+_S_EPS = 1e-12
+
+
+def vehicle_potential(x: ArrayLike, y: ArrayLike, x_ov: ArrayLike, y_ov: ArrayLike, v_ov: ArrayLike, shape: FieldShape) -> FloatArray:
+    """Obstacle-vehicle potential, eq. (26)-(29): P^ov = a e^eta.
+
+    eta = -s^b + c v_x^ov xi,  s = dX^2/(2 rho_X^2) + dY^2/(2 rho_Y^2),
+    xi = k dX^2/(2 rho_X^2) / sqrt(s),  k = sign(dX) (eq. 29, +1 at dX = 0).
+    At the vehicle's own centre (s = 0) xi is its limit 0, so P^ov = a there.
+    """
+    dx = np.asarray(x, dtype=float) - np.asarray(x_ov, dtype=float)
+    dy = np.asarray(y, dtype=float) - np.asarray(y_ov, dtype=float)
+    sx = dx**2 / (2.0 * shape.rho_x**2)
+    s = sx + dy**2 / (2.0 * shape.rho_y**2)
+    k = np.where(dx < 0.0, -1.0, 1.0)
+    root = np.sqrt(np.maximum(s, _S_EPS))
+    xi = np.where(s > _S_EPS, k * sx / root, 0.0)
+    eta = -(s**shape.shape_b) + shape.speed_gain * np.asarray(v_ov, dtype=float) * xi
+    return shape.amplitude * np.exp(eta)
+
+
+def vehicle_potential_gradient(
+    x: ArrayLike, y: ArrayLike, x_ov: ArrayLike, y_ov: ArrayLike, v_ov: ArrayLike, shape: FieldShape
+) -> tuple[FloatArray, FloatArray]:
+    """(dP/dX, dP/dY) of eq. (26)-(29); taken as 0 at the singular point."""
+    dx = np.asarray(x, dtype=float) - np.asarray(x_ov, dtype=float)
+    dy = np.asarray(y, dtype=float) - np.asarray(y_ov, dtype=float)
+    v = np.asarray(v_ov, dtype=float)
+    ax = 1.0 / (2.0 * shape.rho_x**2)
+    ay = 1.0 / (2.0 * shape.rho_y**2)
+    sx = ax * dx**2
+    s = sx + ay * dy**2
+    ok = s > _S_EPS
+    s_safe = np.where(ok, s, 1.0)
+    k = np.where(dx < 0.0, -1.0, 1.0)
+    root = np.sqrt(s_safe)
+    p = vehicle_potential(x, y, x_ov, y_ov, v_ov, shape)
+    ds_dx, ds_dy = 2.0 * ax * dx, 2.0 * ay * dy
+    b = shape.shape_b
+    d_sb = b * s_safe ** (b - 1.0)
+    # xi = k sx s^{-1/2}; dxi = k (dsx s^{-1/2} - 0.5 sx s^{-3/2} ds)
+    dxi_dx = k * (2.0 * ax * dx / root - 0.5 * sx * ds_dx / (s_safe * root))
+    dxi_dy = k * (-0.5 * sx * ds_dy / (s_safe * root))
+    c = shape.speed_gain * v
+    g_x = np.where(ok, p * (-d_sb * ds_dx + c * dxi_dx), 0.0)
+    g_y = np.where(ok, p * (-d_sb * ds_dy + c * dxi_dy), 0.0)
+    return g_x, g_y
+
+
+@dataclass(frozen=True)
+class RoadField:
+    """Road potential of eq. (30) for an ``n_lanes`` road.
+
+    lane_width : W_lane [m]
+    vehicle_width : W of eq. (30) [m]
+    mark_amplitude : a^r for the dashed lane marks between lanes [-]
+    edge_amplitude : a^r for the two road edges (stronger than the marks) [-]
+    safety_threshold : d^r of eq. (30) [m]
+    """
+
+    n_lanes: int
+    lane_width: float = 3.5
+    vehicle_width: float = 1.8
+    mark_amplitude: float = 0.05
+    edge_amplitude: float = 2.0
+    safety_threshold: float = 0.0
+
+    def __post_init__(self) -> None:
+        if isinstance(self.n_lanes, bool) or not isinstance(self.n_lanes, int) or self.n_lanes < 1:
+            raise ValueError(f"RoadField.n_lanes must be an integer >= 1, got {self.n_lanes!r}")
+        for name in ("lane_width", "vehicle_width", "mark_amplitude", "edge_amplitude"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                raise ValueError(f"RoadField.{name} must be a finite number > 0, got {v!r}")
+        if not (isinstance(self.safety_threshold, (int, float)) and math.isfinite(self.safety_threshold)):
+            raise ValueError(f"RoadField.safety_threshold must be finite, got {self.safety_threshold!r}")
+        if self.edge_amplitude <= self.mark_amplitude:
+            raise ValueError("RoadField.edge_amplitude must exceed mark_amplitude (edges are stronger than dashed marks)")
+
+    @property
+    def width(self) -> float:
+        return self.n_lanes * self.lane_width
+
+    def lane_center(self, lane: ArrayLike) -> FloatArray:
+        """Centre line Y of lane ``lane`` (1 = leftmost) [m]."""
+        return (self.n_lanes - np.asarray(lane, dtype=float) + 0.5) * self.lane_width
+
+    def lane_of(self, y: ArrayLike) -> NDArray[np.int64]:
+        """Lane (1 = leftmost) containing lateral position ``y``, clipped to the road."""
+        idx = self.n_lanes - np.floor(np.asarray(y, dtype=float) / self.lane_width).astype(int)
+        return np.clip(idx, 1, self.n_lanes)
+
+
+def _road_terms(y: FloatArray, road: RoadField) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Per line (marks, then the two edges): amplitude, distance d and dd/dY."""
+    marks = road.lane_width * np.arange(1, road.n_lanes)
+    dist_marks = np.abs(y[..., None] - marks)
+    dd_marks = np.sign(y[..., None] - marks)
+    # Edges use a signed distance (negative off the road) so the field keeps
+    # rising outside instead of decaying again: a departure from eq. (30).
+    d_right = y[..., None]
+    d_left = road.width - y[..., None]
+    dist = np.concatenate([dist_marks, d_right, d_left], axis=-1)
+    dd = np.concatenate([dd_marks, np.ones_like(d_right), -np.ones_like(d_left)], axis=-1)
+    amp = np.concatenate([np.full(marks.size, road.mark_amplitude), [road.edge_amplitude, road.edge_amplitude]])
+    return amp, dist, dd
+
+
+def road_potential(y: ArrayLike, road: RoadField) -> FloatArray:
+    """Road potential, eq. (30), summed over lane marks and edges: a^r e^{-d + d^r + 0.5 W}."""
+    y = np.asarray(y, dtype=float)
+    amp, dist, _ = _road_terms(y, road)
+    return np.sum(amp * np.exp(-dist + road.safety_threshold + 0.5 * road.vehicle_width), axis=-1)
+
+
+def road_potential_gradient(y: ArrayLike, road: RoadField) -> FloatArray:
+    """dP^r/dY of :func:`road_potential` (the road field does not depend on X)."""
+    y = np.asarray(y, dtype=float)
+    amp, dist, dd = _road_terms(y, road)
+    return np.sum(-dd * amp * np.exp(-dist + road.safety_threshold + 0.5 * road.vehicle_width), axis=-1)
+
+
+@dataclass(frozen=True)
+class VehicleFieldSource:
+    """Arrays describing m obstacle vehicles at one or several instants.
+
+    x, y, v : shape (m,) or (m, T) [m, m, m/s]; shapes : one FieldShape per vehicle.
+    """
+
+    x: FloatArray
+    y: FloatArray
+    v: FloatArray
+    shapes: tuple[FieldShape, ...]
+
+
+def combined_potential(x: ArrayLike, y: ArrayLike, vehicles: VehicleFieldSource | None, road: RoadField) -> FloatArray:
+    """Integrated field, eq. (31): sum of all obstacle-vehicle fields and all road lines.
+
+    ``x``, ``y`` have shape (T,) when the vehicle arrays are (m, T) (each instant
+    against the vehicles at that instant), or any shape with (m,) vehicles.
+    """
+    x = np.asarray(x, dtype=float)
+    y = np.asarray(y, dtype=float)
+    total = road_potential(y, road) + np.zeros_like(x)
+    if vehicles is not None:
+        for i, shape in enumerate(vehicles.shapes):
+            total = total + vehicle_potential(x, y, vehicles.x[i], vehicles.y[i], vehicles.v[i], shape)
+    return total
+
+
+def combined_potential_gradient(
+    x: ArrayLike, y: ArrayLike, vehicles: VehicleFieldSource | None, road: RoadField
+) -> tuple[FloatArray, FloatArray]:
+    """(dP^c/dX, dP^c/dY) of eq. (31)."""
+    x = np.asarray(x, dtype=float)
+    y = np.asarray(y, dtype=float)
+    g_x = np.zeros(np.broadcast_shapes(x.shape, y.shape))
+    g_y = road_potential_gradient(y, road) + g_x
+    if vehicles is not None:
+        for i, shape in enumerate(vehicles.shapes):
+            gx, gy = vehicle_potential_gradient(x, y, vehicles.x[i], vehicles.y[i], vehicles.v[i], shape)
+            g_x = g_x + gx
+            g_y = g_y + gy
+    return g_x, g_y
