@@ -36,6 +36,7 @@ __all__ = [
     "host_comfort",
     "efficiency_cost",
     "target_speed",
+    "lane_speed_deficit",
     "host_cost",
     "obstacle_safety",
     "obstacle_comfort",
@@ -49,12 +50,14 @@ def predict_longitudinal(
     """Position and speed after ``t`` seconds of constant ``accel``, speed kept in [0, v_max], eq. (23).
 
     The speed saturates exactly (no overshoot), and the position integrates the
-    saturated speed, so a braking car stops and stays stopped.
+    saturated speed, so a braking car stops and stays stopped. A car already
+    faster than ``v_max`` is not snapped down: accelerating it holds its speed.
 
     x0 [m], v0 [m/s], accel [m/s^2], t [s], v_max [m/s]; all broadcast.
     Returns (X, v_x) with the broadcast shape.
     """
     x0, v0, a, t, vmax = (np.asarray(q, dtype=float) for q in (x0, v0, accel, t, v_max))
+    vmax = np.maximum(vmax, v0)
     bound = np.where(a >= 0.0, vmax, 0.0)
     with np.errstate(divide="ignore", invalid="ignore"):
         t_sat = np.where(a != 0.0, (bound - v0) / a, np.inf)
@@ -131,6 +134,22 @@ def target_speed(v_limit: ArrayLike, v_ahead: ArrayLike) -> FloatArray:
 def efficiency_cost(v: ArrayLike, v_target: ArrayLike) -> FloatArray:
     """Travel-efficiency cost, eq. (9) and (18): (v_x - v_bar)^2."""
     return (np.asarray(v, dtype=float) - np.asarray(v_target, dtype=float)) ** 2
+
+
+def lane_speed_deficit(v_limit: ArrayLike, v_target: ArrayLike) -> FloatArray:
+    """Lane-speed deficit (v^max - v_bar)^2, our addition to the host's eq. (9).
+
+    Eq. (9) measures the host's speed against the speed its lane allows,
+    v_bar of eq. (10). Once the host has slowed to a slow leader's speed that
+    cost is zero, so, taken literally, overtaking never pays: in our runs of
+    Cases 1-3 with eq. (9) alone the host never changed lanes. Adding how far
+    the lane's own bound v_bar lies below the speed limit makes a slow lane
+    cost what the paper's narrative says it costs ("the vehicle ahead moves
+    slower, HV must decide"). The term does not depend on the host's own
+    acceleration, only on the lane chosen; ``GameConfig.lane_speed_weight = 0``
+    removes it.
+    """
+    return (np.asarray(v_limit, dtype=float) - np.asarray(v_target, dtype=float)) ** 2
 
 
 def host_cost(safety: ArrayLike, comfort: ArrayLike, efficiency: ArrayLike, weights: Weights) -> FloatArray:

@@ -73,10 +73,10 @@ class MPCConfig:
 
     dt: float = 0.1
     n_p: int = 30
-    n_c: int = 10
-    q_field: float = 4.0
-    q_lateral: float = 0.4
-    r_control: float = 0.6
+    n_c: int = 20
+    q_field: float = 1.0
+    q_lateral: float = 1.0
+    r_control: float = 2.5
     a_y_max: float = 2.0
     trust_radius: float = 1.0
     max_iterations: int = 8

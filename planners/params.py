@@ -41,9 +41,9 @@ class CostParams:
     """
 
     kappa_v_log: float = 2.0
-    kappa_s_log: float = 1500.0
+    kappa_s_log: float = 4000.0
     kappa_v_lat: float = 2.0
-    kappa_s_lat: float = 1500.0
+    kappa_s_lat: float = 4000.0
     kappa_ax: float = 2.0
     kappa_ay: float = 2.0
     kappa_ax_ov: float = 2.0
@@ -74,6 +74,13 @@ class GameConfig:
         lane's eq. (10) speed exceeds the current lane's by this much [m/s]
     nominal_lateral_accel : |a_y| of eq. (8) before the MPC has fed back a plan [m/s^2]
     tie_tolerance : follower costs within this (absolute + relative) of the minimum are ties
+    keep_longitudinal_safety : during a lane change (|alpha| = 1) also count eq. (2) against the
+        vehicle ahead in the current lane and in the target lane (see ``planners.stackelberg``);
+        False gives eq. (1) exactly
+    lane_exit_time : time a lane change takes to cross into the target lane; with
+        ``keep_longitudinal_safety`` the current lane's leader counts before it, the target lane's after [s]
+    lane_speed_weight : weight of the host's lane-speed deficit (v^max - v_bar)^2 added to
+        eq. (9); 0 gives eq. (9) exactly (see ``planners.costs.lane_speed_deficit``)
     host_weights : varpi^hv of eq. (11)
     cost : coefficients of eq. (1)-(20)
     """
@@ -87,10 +94,13 @@ class GameConfig:
     follower_accel_max: float = 3.0
     follower_accel_step: float = 0.5
     interaction_range: float = 60.0
-    ahead_range: float = 80.0
+    ahead_range: float = 50.0
     desire_margin: float = 1.0
     nominal_lateral_accel: float = 0.8
     tie_tolerance: float = 1e-9
+    lane_speed_weight: float = 0.5
+    keep_longitudinal_safety: bool = True
+    lane_exit_time: float = 1.5
     host_weights: Weights = DEFAULT_HOST_WEIGHTS
     cost: CostParams = field(default_factory=CostParams)
 
@@ -111,6 +121,8 @@ class GameConfig:
         for name in ("interaction_range", "ahead_range", "nominal_lateral_accel", "tie_tolerance"):
             _finite("GameConfig", name, getattr(self, name), 0.0, strict=True)
         _finite("GameConfig", "desire_margin", self.desire_margin, 0.0)
+        _finite("GameConfig", "lane_speed_weight", self.lane_speed_weight, 0.0)
+        _finite("GameConfig", "lane_exit_time", self.lane_exit_time, 0.0)
         if not isinstance(self.host_weights, Weights):
             raise ValueError("GameConfig.host_weights must be a styles.Weights")
         if not isinstance(self.cost, CostParams):

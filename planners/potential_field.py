@@ -98,8 +98,8 @@ class RoadField:
     lane_width: float = 3.5
     vehicle_width: float = 1.8
     mark_amplitude: float = 0.05
-    edge_amplitude: float = 2.0
-    safety_threshold: float = 0.0
+    edge_amplitude: float = 1.0
+    safety_threshold: float = -1.0
 
     def __post_init__(self) -> None:
         if isinstance(self.n_lanes, bool) or not isinstance(self.n_lanes, int) or self.n_lanes < 1:

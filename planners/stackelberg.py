@@ -10,12 +10,26 @@ Both are *pessimistic* Stackelberg solutions: when the follower is indifferent
 between several responses (its best-response set gamma^2 has ties), the leader
 assumes the one that is worst for itself, as the max in eq. (21) says.
 
-Turn signal. Section III.A describes the interaction as: the host signals, the
-obstacle vehicle reacts, the host continues or stays. We model the signal
-explicitly: the host signals a side when that lane is faster (eq. (10) target
-speed above the current lane's by ``desire_margin``) even while the game still
-says "stay", and it signals the side it changes to once the game says go. The
-followers respond to the signal (see ``stackelberg_env.policies``).
+Longitudinal safety during a lane change. Eq. (1) drops the longitudinal term
+the instant |alpha| = 1, yet the host stays behind its leader for the first
+part of the manoeuvre and ends behind the target lane's leader. Taken
+literally, a host that has decided to change lanes ignores the car in front
+of it (in our runs it drove into Case 3's V1 while waiting for a gap). With
+``GameConfig.keep_longitudinal_safety`` (default) the |alpha| = 1 safety is
+eq. (5) plus eq. (2) against the vehicle ahead in the current lane at the
+prediction instants before ``lane_exit_time`` and against the target lane's
+vehicle ahead after it.
+
+Lane-change intention. Section III.A describes the interaction as: the host
+signals, the obstacle vehicle reacts, the host continues or stays. We model the
+announcement explicitly: the host's ``intention`` holds every adjacent lane
+that is faster (eq. (10) target speed above the current lane's by
+``desire_margin``) while the game still says "stay", and only the chosen side
+once the game says go. The followers of the intended lanes respond (eq. 22;
+see ``stackelberg_env.policies``), which is how both of Case 3's V2 and V4
+(lov and rov of eq. 24-25) react to a host in the middle lane.
+``turn_signal`` is the preferred side (the chosen one, else the cheapest
+intended one).
 """
 
 from __future__ import annotations
@@ -215,7 +229,8 @@ class StackelbergDecision:
 
     alpha : lane change chosen, -1 left, 0 keep, +1 right
     accel : host longitudinal acceleration a_x [m/s^2]
-    turn_signal : side the host signals (the decision followers see)
+    turn_signal : preferred side (-1, 0, +1)
+    intention : sides the host announces it wants to move to (what followers react to)
     leader_cost : the host's worst-case cost of (alpha, accel)
     option_costs : best worst-case cost of each available alpha
     responses : predicted follower response [m/s^2] per side at that side's best host row
@@ -225,6 +240,7 @@ class StackelbergDecision:
     alpha: int
     accel: float
     turn_signal: int
+    intention: tuple[int, ...]
     leader_cost: float
     option_costs: Mapping[int, float]
     responses: Mapping[int, float]
@@ -262,7 +278,7 @@ def stay_costs(situation: Situation, config: GameConfig) -> FloatArray:
         v_bar = costs.target_speed(situation.v_max, ahead[1])
     safety = costs.host_safety(0, longitudinal, 0.0)
     comfort = costs.host_comfort(0, grid[:, None], 0.0, p)
-    efficiency = costs.efficiency_cost(vh, v_bar)
+    efficiency = costs.efficiency_cost(vh, v_bar) + config.lane_speed_weight * costs.lane_speed_deficit(situation.v_max, v_bar)
     return costs.host_cost(safety, comfort, efficiency, config.host_weights).mean(axis=-1)
 
 
@@ -275,6 +291,7 @@ def follower_cost_grid(
     v_limit: float,
     config: GameConfig,
     engaged: bool,
+    v_cap: float | None = None,
 ) -> tuple[FloatArray, FloatArray]:
     """Follower cost eq. (12)-(20) on a grid, before averaging over the horizon.
 
@@ -285,6 +302,7 @@ def follower_cost_grid(
         (the host counts as that vehicle while it is in front in the same lane, which callers arrange
         by passing the host as ``follower.ahead``).
     v_limit : v^max of eq. (19) [m/s]
+    v_cap : physical speed bound of the predictions, eq. (23) (default ``v_limit``) [m/s]
 
     Returns (total cost, lateral safety term) with shape (..., n_f, n_t); the lateral term is
     the host's eq. (5) as well (eq. (16)), so the caller need not recompute it.
@@ -292,8 +310,9 @@ def follower_cost_grid(
     p = config.cost
     hx = np.asarray(host_x, dtype=float)[..., None, :]
     hv = np.asarray(host_v, dtype=float)[..., None, :]
-    fx, fv = costs.predict_longitudinal(follower.car.x, follower.car.v, follower_accels[:, None], t[None, :], v_limit)
-    own = _const_speed(follower.ahead, t, v_limit)
+    cap = v_limit if v_cap is None else v_cap
+    fx, fv = costs.predict_longitudinal(follower.car.x, follower.car.v, follower_accels[:, None], t[None, :], cap)
+    own = _const_speed(follower.ahead, t, cap)
     own_v = np.full_like(t, np.inf) if own is None else own[1]
     comfort = costs.obstacle_comfort(follower_accels[:, None], p)
     if engaged:
@@ -333,14 +352,23 @@ def side_cost_tables(situation: Situation, alpha: int, config: GameConfig) -> Co
     comfort = costs.host_comfort(alpha, host_grid[:, None, None], a_y, p)
     ahead = _const_speed(_within(side.ahead, situation.host, config.ahead_range), t, situation.v_max)
     v_ahead_lane = np.full_like(t, np.inf) if ahead is None else ahead[1]
+    longitudinal = np.zeros_like(xh)
+    if config.keep_longitudinal_safety:
+        current = _const_speed(_within(situation.ahead, situation.host, config.ahead_range), t, situation.v_max)
+        before_exit = t < config.lane_exit_time
+        for leader_traj, mask in ((current, before_exit), (ahead, ~before_exit)):
+            if leader_traj is not None:
+                term = costs.host_longitudinal_safety(xh, vh, leader_traj[0], leader_traj[1], p)
+                longitudinal = longitudinal + np.where(mask, term, 0.0)
+    longitudinal = longitudinal[:, None, :]
 
     follower = side.follower
     if follower is None or abs(follower.car.x - situation.host.x) > config.interaction_range:
         follower_grid = np.zeros(1)
         lateral = np.zeros((host_grid.size, 1, t.size))
         v_bar = costs.target_speed(situation.v_max, v_ahead_lane)[None, None, :]
-        efficiency = costs.efficiency_cost(vh[:, None, :], v_bar)
-        leader = costs.host_cost(costs.host_safety(alpha, 0.0, lateral), comfort, efficiency, config.host_weights)
+        efficiency = costs.efficiency_cost(vh[:, None, :], v_bar) + config.lane_speed_weight * costs.lane_speed_deficit(situation.v_max, v_bar)
+        leader = costs.host_cost(costs.host_safety(alpha, 0.0, lateral) + longitudinal, comfort, efficiency, config.host_weights)
         leader = leader.mean(axis=-1)
         follower_costs = np.zeros_like(leader)
     else:
@@ -351,8 +379,8 @@ def side_cost_tables(situation: Situation, alpha: int, config: GameConfig) -> Co
         follower_ahead = (fx[None] - xh[:, None, :]) >= p.l_v
         v_ahead = np.minimum(v_ahead_lane[None, None, :], np.where(follower_ahead, fv[None], np.inf))
         v_bar = costs.target_speed(situation.v_max, v_ahead)
-        efficiency = costs.efficiency_cost(vh[:, None, :], v_bar)
-        safety = costs.host_safety(alpha, 0.0, lateral)
+        efficiency = costs.efficiency_cost(vh[:, None, :], v_bar) + config.lane_speed_weight * costs.lane_speed_deficit(situation.v_max, v_bar)
+        safety = costs.host_safety(alpha, 0.0, lateral) + longitudinal
         leader = costs.host_cost(safety, comfort, efficiency, config.host_weights).mean(axis=-1)
         follower_costs = f_total.mean(axis=-1)
     worst, cols = _pessimistic_rows(leader, follower_costs, config.tie_tolerance)
@@ -408,15 +436,18 @@ def decide(situation: Situation, config: GameConfig | None = None) -> Stackelber
     accel = float(grid[best_row[alpha_star]])
 
     signal = alpha_star
+    intention: tuple[int, ...] = (alpha_star,) if alpha_star != 0 else ()
     if alpha_star == 0:
         current = _lane_target_speed(situation, 0, config)
         wanted = [a for a in (-1, 1) if a in option_costs and _lane_target_speed(situation, a, config) > current + config.desire_margin]
         if wanted:
             signal = min(wanted, key=lambda a: (option_costs[a], a))
+            intention = tuple(wanted)
     return StackelbergDecision(
         alpha=alpha_star,
         accel=accel,
         turn_signal=signal,
+        intention=intention,
         leader_cost=option_costs[alpha_star],
         option_costs=option_costs,
         responses=responses,

@@ -1,0 +1,373 @@
+"""The PettingZoo AEC environment: a Stackelberg highway, Sections V.C and VI.
+
+Agents and turn order
+---------------------
+Agents are ``host_0`` (the leader, the paper's HV) and ``vehicle_1`` ...
+``vehicle_m`` (the obstacle vehicles V1..Vm, in scenario order). Every cycle
+(one sampling period ``dt``):
+
+1. ``host_0`` acts first and *commits* its decision: lane-change intention
+   (which adjacent lanes it wants), a_x, a_y.
+2. Each follower acts in turn. Its observation already contains the decision
+   the host committed in this cycle (intention, a_x, a_y, and whether it is the
+   obstacle vehicle of an announced lane).
+3. After the last live follower has acted, all vehicles advance one step of the
+   kinematic model (eq. 35; followers keep their lane), then rewards,
+   terminations and truncations are computed for everyone at once.
+
+Rewards: the negative of each agent's own cost, eq. (11) for the host and
+eq. (20) for a follower, on the state after the step. A reward becomes
+visible through ``last()`` when that agent is next selected, i.e. in the next
+cycle (PettingZoo's accumulated-reward convention).
+
+Actions
+-------
+=========  ============================  ==========================================
+agent      space                         meaning
+=========  ============================  ==========================================
+host_0     Box(4,): [a_x, a_y, left,     a_x in [host_accel_min, host_accel_max] m/s^2,
+           right]                        a_y in [-a_y_max, a_y_max] m/s^2; left, right in
+                                         [0, 1]: > 0.5 announces the wish to move to that lane
+vehicle_i  Box(1,): [a_x]                a_x in [follower_accel_min, follower_accel_max] m/s^2
+vehicle_i  Discrete(n) (option)          index into the follower grid Phi^2
+=========  ============================  ==========================================
+
+An invalid action (wrong shape, NaN/inf, outside the space) raises
+``ValueError`` naming the agent. With ``clip_actions=True`` out-of-bounds
+(finite) actions are clipped instead and ``info["action_clipped"]`` is True.
+An announcement toward a lane that does not exist is ignored.
+
+Observations: see :mod:`stackelberg_env.observation` (38 floats, same layout
+for every agent).
+
+Termination and truncation: a collision (footprint overlap) terminates the
+vehicles involved; the host leaving the road, or the host colliding, ends the
+game and terminates everyone. Reaching ``max_steps`` (default: the scenario's
+duration) truncates everyone.
+
+Infos: ``t`` [s], ``lane``, ``intention`` (host's committed sides), ``a_x`` applied,
+``collision``, ``off_road`` (host), ``engaged`` (followers), ``action_clipped``.
+The Stackelberg wrapper adds the host's decision and plan. No wall-clock
+times (see ``StackelbergPlanner.stats``).
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+from gymnasium import spaces
+from pettingzoo import AECEnv
+from pettingzoo.utils import AgentSelector, wrappers
+
+from planners.mpc import MPCConfig
+from planners.params import GameConfig
+from styles import DrivingStyle
+
+from .observation import build_observation, observation_space
+from .policies import HostCommand
+from .rewards import follower_step_cost, host_step_cost
+from .scenarios import Scenario, get_scenario, random_scenario
+from .world import World, advance, collisions, off_road, world_from_scenario
+
+__all__ = ["raw_env", "env", "HOST"]
+
+HOST = "host_0"
+
+
+class raw_env(AECEnv):
+    """Stackelberg highway AEC environment (see the module docstring for the full contract).
+
+    Parameters
+    ----------
+    scenario : "case1" | "case2" | "case3" | "random" | path to a TOML file | Scenario
+        "random" draws a new :func:`random_scenario` from the reset seed
+        (``random_lanes`` lanes, ``random_vehicles`` vehicles).
+    styles : mapping of paper vehicle names to styles, e.g. ``{"V2": "aggressive"}``
+    render_mode : None, "rgb_array" or "human"
+    follower_actions : "continuous" (default) or "discrete"
+    clip_actions : clip out-of-bounds actions instead of raising
+    max_steps : truncation step limit (default: scenario duration / dt)
+    game_config, mpc_config : planner parameters (bounds of the action spaces come from them)
+    """
+
+    metadata = {"name": "stackelberg_highway_v0", "render_modes": ["human", "rgb_array"], "render_fps": 10, "is_parallelizable": False}
+
+    def __init__(
+        self,
+        scenario: "str | Path | Scenario" = "case1",
+        styles: Mapping[str, "str | DrivingStyle"] | None = None,
+        render_mode: str | None = None,
+        follower_actions: str = "continuous",
+        clip_actions: bool = False,
+        max_steps: int | None = None,
+        game_config: GameConfig | None = None,
+        mpc_config: MPCConfig | None = None,
+        random_lanes: int = 3,
+        random_vehicles: int = 6,
+    ) -> None:
+        super().__init__()
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode must be None or one of {self.metadata['render_modes']}, got {render_mode!r}")
+        if follower_actions not in ("continuous", "discrete"):
+            raise ValueError(f"follower_actions must be 'continuous' or 'discrete', got {follower_actions!r}")
+        if max_steps is not None and (isinstance(max_steps, bool) or not isinstance(max_steps, int) or max_steps < 1):
+            raise ValueError(f"max_steps must be a positive integer or None, got {max_steps!r}")
+        self.game = game_config or GameConfig()
+        self.mpc_config = mpc_config or MPCConfig()
+        self.render_mode = render_mode
+        self.follower_actions = follower_actions
+        self.clip_actions = bool(clip_actions)
+        self._random = isinstance(scenario, str) and scenario == "random"
+        self._random_shape = (random_lanes, random_vehicles)
+        self._styles = dict(styles) if styles else None
+        if self._random:
+            self.scenario = random_scenario(0, random_lanes, random_vehicles)
+        else:
+            self.scenario = get_scenario(scenario, styles)
+        self._max_steps_arg = max_steps
+        n = len(self.scenario.vehicles)
+        self.possible_agents = [HOST] + [f"vehicle_{i}" for i in range(1, n)]
+        self._obs_space = observation_space()
+        self._host_space = spaces.Box(
+            low=np.array([self.game.host_accel_min, -self.mpc_config.a_y_max, 0.0, 0.0], dtype=np.float32),
+            high=np.array([self.game.host_accel_max, self.mpc_config.a_y_max, 1.0, 1.0], dtype=np.float32),
+            dtype=np.float32,
+        )
+        self._follower_grid = self.game.follower_grid()
+        if follower_actions == "discrete":
+            self._follower_space: spaces.Space = spaces.Discrete(self._follower_grid.size)
+        else:
+            self._follower_space = spaces.Box(
+                low=np.array([self.game.follower_accel_min], dtype=np.float32),
+                high=np.array([self.game.follower_accel_max], dtype=np.float32),
+                dtype=np.float32,
+            )
+        self._spaces = {a: (self._host_space if a == HOST else self._follower_space) for a in self.possible_agents}
+        self._obs_spaces = {a: self._obs_space for a in self.possible_agents}
+        self.world: World | None = None
+        self._renderer = None
+
+    # -- spaces ----------------------------------------------------------------
+
+    def observation_space(self, agent: str) -> spaces.Space:
+        return self._obs_spaces[agent]
+
+    def action_space(self, agent: str) -> spaces.Space:
+        return self._spaces[agent]
+
+    @property
+    def max_steps(self) -> int:
+        return self._max_steps_arg if self._max_steps_arg is not None else self.scenario.n_steps
+
+    # -- helpers -----------------------------------------------------------------
+
+    def index_of(self, agent: str) -> int:
+        """Row of ``agent`` in the current :attr:`world` arrays."""
+        if agent not in self._index:
+            raise ValueError(f"agent {agent!r} is not in the environment (alive: {list(self._index)})")
+        return self._index[agent]
+
+    def agent_of(self, index: int) -> str:
+        for a, i in self._index.items():
+            if i == index:
+                return a
+        raise ValueError(f"no live agent at world index {index}")
+
+    @property
+    def committed(self) -> HostCommand:
+        """The host's decision committed in the current cycle (or the last one)."""
+        return self._command
+
+    def encode_follower_action(self, a_x: float) -> Any:
+        """The action in a follower's space that applies acceleration ``a_x``."""
+        if self.follower_actions == "discrete":
+            return int(np.argmin(np.abs(self._follower_grid - a_x)))
+        lo, hi = self.game.follower_accel_min, self.game.follower_accel_max
+        return np.array([min(max(a_x, lo), hi)], dtype=np.float32)
+
+    def encode_host_action(self, command: HostCommand) -> np.ndarray:
+        lo, hi = self._host_space.low, self._host_space.high
+        a = np.array([command.a_x, command.a_y, float(command.left), float(command.right)], dtype=np.float32)
+        return np.clip(a, lo, hi)
+
+    def _check_action(self, agent: str, action: Any) -> tuple[Any, bool]:
+        space = self._spaces[agent]
+        if isinstance(space, spaces.Discrete):
+            if isinstance(action, (bool, np.bool_)) or not isinstance(action, (int, np.integer)) and not (
+                isinstance(action, np.ndarray) and action.shape in ((), (1,)) and np.issubdtype(action.dtype, np.integer)
+            ):
+                raise ValueError(f"action of {agent} must be an integer in [0, {space.n - 1}], got {action!r}")
+            a = int(np.asarray(action).reshape(()))
+            if not 0 <= a < space.n:
+                raise ValueError(f"action of {agent} must be an integer in [0, {space.n - 1}], got {a}")
+            return a, False
+        try:
+            arr = np.asarray(action, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise ValueError(f"action of {agent} must be an array of shape {space.shape}, got {action!r}") from None
+        if arr.shape != space.shape:
+            raise ValueError(f"action of {agent} must have shape {space.shape}, got {arr.shape}")
+        if not np.all(np.isfinite(arr)):
+            raise ValueError(f"action of {agent} must be finite, got {arr.tolist()}")
+        lo, hi = space.low.astype(np.float64), space.high.astype(np.float64)
+        tol = 1e-6
+        if np.any(arr < lo - tol) or np.any(arr > hi + tol):
+            if not self.clip_actions:
+                raise ValueError(f"action of {agent} must lie in [{lo.tolist()}, {hi.tolist()}], got {arr.tolist()} (pass clip_actions=True to clip)")
+            return np.clip(arr, lo, hi), True
+        return np.clip(arr, lo, hi), False
+
+    # -- AEC API -----------------------------------------------------------------
+
+    def reset(self, seed: int | None = None, options: dict | None = None) -> None:
+        if seed is not None:
+            self._seed = int(seed)
+        elif not hasattr(self, "_seed"):
+            self._seed = 0
+        if self._random:
+            base = random_scenario(self._seed, *self._random_shape)
+            self.scenario = get_scenario(base, self._styles) if self._styles else base
+        self.world = world_from_scenario(self.scenario)
+        self.agents = self.possible_agents[:]
+        self._index = {a: i for i, a in enumerate(self.agents)}
+        self.rewards = {a: 0.0 for a in self.agents}
+        self._cumulative_rewards = {a: 0.0 for a in self.agents}
+        self.terminations = {a: False for a in self.agents}
+        self.truncations = {a: False for a in self.agents}
+        self._command = HostCommand()
+        self._pending: dict[str, float] = {}
+        self._clipped: dict[str, bool] = {}
+        self.steps = 0
+        self.infos = {a: self._base_info(a) for a in self.agents}
+        self._agent_selector = AgentSelector(self.agents)
+        self.agent_selection = self._agent_selector.next()
+
+    def _base_info(self, agent: str, collision: bool = False, off: bool = False) -> dict:
+        i = self._index[agent]
+        w = self.world
+        info = {
+            "t": round(float(w.t), 9),
+            "lane": int(w.lanes()[i]),
+            "intention": list(self._command.intention),
+            "collision": bool(collision),
+            "action_clipped": bool(self._clipped.get(agent, False)),
+        }
+        if agent == HOST:
+            info["a_x"] = float(self._command.a_x)
+            info["a_y"] = float(self._command.a_y)
+            info["off_road"] = bool(off)
+        else:
+            info["a_x"] = float(self._pending.get(agent, 0.0))
+        return info
+
+    def observe(self, agent: str) -> np.ndarray:
+        if self.world is None:
+            raise RuntimeError("call reset() before observe()")
+        c = self._command
+        return build_observation(self.world, self.index_of(agent), c.intention, c.a_x, c.a_y, self.game)
+
+    def step(self, action: Any) -> None:
+        if self.world is None:
+            raise RuntimeError("call reset() before step()")
+        agent = self.agent_selection
+        if self.terminations[agent] or self.truncations[agent]:
+            if action is not None:
+                raise ValueError(f"{agent} is done (terminated or truncated): step it with None, got {action!r}")
+            self._was_dead_step(action)
+            return
+        value, clipped = self._check_action(agent, action)
+        self._clipped[agent] = clipped
+        self._cumulative_rewards[agent] = 0.0
+        if agent == HOST:
+            lane = int(self.world.lanes()[0])
+            left = bool(value[2] > 0.5) and lane > 1
+            right = bool(value[3] > 0.5) and lane < self.world.road.n_lanes
+            self._command = HostCommand(float(value[0]), float(value[1]), left, right)
+        else:
+            accel = float(self._follower_grid[value]) if isinstance(value, int) else float(value[0])
+            self._pending[agent] = accel
+        if self._agent_selector.is_last():
+            self._advance()
+        else:
+            self._clear_rewards()
+        self.agent_selection = self._agent_selector.next()
+        self._deads_step_first()
+        self._accumulate_rewards()
+
+    def _advance(self) -> None:
+        w = self.world
+        a_x = np.zeros(w.n)
+        for agent, i in self._index.items():
+            a_x[i] = self._command.a_x if agent == HOST else self._pending.get(agent, 0.0)
+        self.world = w = advance(w, a_x, self._command.a_y, self.scenario.dt)
+        self.steps += 1
+        crashed = {i for pair in collisions(w) for i in pair}
+        host_off = off_road(w, 0)
+        game_over = host_off or 0 in crashed
+        signal = self._command.signal
+        for agent, i in self._index.items():
+            if agent == HOST:
+                cost = host_step_cost(w, signal, self._command.a_x, self._command.a_y, self.game)
+            else:
+                cost = follower_step_cost(w, i, self._command.intention, a_x[i], self.game)
+            self.rewards[agent] = -cost if math.isfinite(cost) else -1e6
+            self.terminations[agent] = bool(game_over or i in crashed)
+            self.truncations[agent] = self.steps >= self.max_steps
+            self.infos[agent] = self._base_info(agent, collision=i in crashed, off=host_off and agent == HOST)
+        live = [a for a in self.agents if not (self.terminations[a] or self.truncations[a])]
+        self._agent_selector.reinit(live if live else self.agents)
+        self._pending = {}
+
+    def _was_dead_step(self, action: Any) -> None:
+        agent = self.agent_selection
+        super()._was_dead_step(action)
+        # keep the world consistent with the live agents: a removed vehicle leaves the road
+        if agent in self._index and self.world is not None and agent != HOST and self.agents:
+            self._remove_vehicle(agent)
+
+    def _remove_vehicle(self, agent: str) -> None:
+        from dataclasses import replace
+
+        i = self._index.pop(agent)
+        keep = np.array([j for j in range(self.world.n) if j != i])
+        w = self.world
+        self.world = replace(
+            w,
+            x=w.x[keep], y=w.y[keep], v=w.v[keep], phi=w.phi[keep], length=w.length[keep], width=w.width[keep],
+            names=tuple(w.names[j] for j in keep), styles=tuple(w.styles[j] for j in keep),
+            reactive=tuple(w.reactive[j] for j in keep), cruise_speed=w.cruise_speed[keep],
+        )
+        self._index = {a: (j if j < i else j - 1) for a, j in self._index.items()}
+
+    # -- rendering -------------------------------------------------------------
+
+    def render(self, plan_states: np.ndarray | None = None) -> np.ndarray | None:
+        if self.render_mode is None:
+            import gymnasium
+
+            gymnasium.logger.warn("render() called without a render_mode; pass render_mode='rgb_array' or 'human'")
+            return None
+        from .render import render_frame
+
+        frame = render_frame(self.world, plan_states=plan_states, intention=self._command.intention)
+        if self.render_mode == "rgb_array":
+            return frame
+        if self._renderer is None:
+            from .render import HumanWindow
+
+            self._renderer = HumanWindow(self.metadata["render_fps"])
+        self._renderer.show(frame)
+        return None
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+
+def env(**kwargs: Any) -> AECEnv:
+    """The environment with PettingZoo's order-enforcing wrapper (see :class:`raw_env` for kwargs)."""
+    return wrappers.OrderEnforcingWrapper(raw_env(**kwargs))

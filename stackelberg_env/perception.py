@@ -1,0 +1,138 @@
+"""Who is around whom: neighbours per lane and the host's game situation (Section III.D).
+
+The host's follower on a side is the vehicle of that lane nearest to it
+longitudinally (|dX|) among those behind or alongside it (less than ``l_v`` in
+front) within ``interaction_range``: it is the one that would end up behind
+the host and whose reaction decides whether the lane change is safe (Case 1's
+V2 behind, Case 3's V4 alongside). A vehicle clearly ahead does not have to
+yield; it is the host's "vehicle ahead" in that lane (the nearest at least
+``l_v`` in front).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from planners.params import GameConfig
+from planners.stackelberg import Car, Follower, Side, Situation
+from styles import Weights
+
+from .world import World
+
+__all__ = ["nearest_ahead", "nearest_behind", "side_follower", "HostContext", "host_context", "follower_engaged"]
+
+
+def nearest_ahead(world: World, lane: int, x: float, exclude: tuple[int, ...] = (), min_dx: float = 0.0) -> int | None:
+    lanes = world.lanes()
+    best, best_dx = None, np.inf
+    for j in range(world.n):
+        if j in exclude or lanes[j] != lane:
+            continue
+        dx = world.x[j] - x
+        if dx > min_dx and dx < best_dx:
+            best, best_dx = j, dx
+    return best
+
+
+def nearest_behind(world: World, lane: int, x: float, exclude: tuple[int, ...] = ()) -> int | None:
+    lanes = world.lanes()
+    best, best_dx = None, np.inf
+    for j in range(world.n):
+        if j in exclude or lanes[j] != lane:
+            continue
+        dx = x - world.x[j]
+        if dx >= 0.0 and dx < best_dx:
+            best, best_dx = j, dx
+    return best
+
+
+def side_follower(world: World, host: int, lane: int, config: GameConfig) -> int | None:
+    """The follower of the host's game for lane ``lane``: nearest by |dX| among vehicles behind or
+    alongside the host (dX < l_v) within the interaction range."""
+    lanes = world.lanes()
+    best, best_d = None, np.inf
+    for j in range(world.n):
+        if j == host or lanes[j] != lane:
+            continue
+        if world.x[j] - world.x[host] >= config.cost.l_v:
+            continue
+        d = abs(world.x[j] - world.x[host])
+        if d <= config.interaction_range and d < best_d:
+            best, best_d = j, d
+    return best
+
+
+def _car(world: World, j: int | None) -> Car | None:
+    return None if j is None else Car(float(world.x[j]), float(world.v[j]))
+
+
+@dataclass(frozen=True)
+class HostContext:
+    """The host's Situation plus which vehicle index plays the follower on each side."""
+
+    situation: Situation
+    followers: dict[int, int]  # alpha -> vehicle index
+
+
+def host_context(
+    world: World,
+    config: GameConfig,
+    weights_of: "callable",
+    lateral_accel: dict[int, float] | None = None,
+    host: int = 0,
+) -> HostContext:
+    """Build the :class:`~planners.stackelberg.Situation` of the host from the world.
+
+    weights_of : vehicle index -> Weights (the response model's view of that driver)
+    lateral_accel : alpha -> |a_y| fed back by the MPC (Fig. 7)
+    """
+    lanes = world.lanes()
+    lane = int(lanes[host])
+    n_lanes = world.road.n_lanes
+    hx = float(world.x[host])
+    ahead = nearest_ahead(world, lane, hx, exclude=(host,))
+    sides: dict[int, Side | None] = {-1: None, 1: None}
+    followers: dict[int, int] = {}
+    for alpha in (-1, 1):
+        target = lane + alpha
+        if not 1 <= target <= n_lanes:
+            continue
+        f = side_follower(world, host, target, config)
+        follower = None
+        if f is not None:
+            followers[alpha] = f
+            f_ahead = nearest_ahead(world, target, float(world.x[f]), exclude=(host, f))
+            follower = Follower(_car(world, f), weights_of(f), ahead=_car(world, f_ahead), name=world.names[f])
+        s_ahead = nearest_ahead(world, target, hx, exclude=(host,) + ((f,) if f is not None else ()), min_dx=config.cost.l_v)
+        a_y = None if lateral_accel is None else lateral_accel.get(alpha)
+        sides[alpha] = Side(follower=follower, ahead=_car(world, s_ahead), lateral_accel=a_y)
+    situation = Situation(
+        host=_car(world, host),
+        lane=lane,
+        n_lanes=n_lanes,
+        v_max=float(world.speed_limit),
+        ahead=_car(world, ahead),
+        left=sides[-1],
+        right=sides[1],
+    )
+    return HostContext(situation, followers)
+
+
+def follower_engaged(world: World, index: int, intention: "tuple[int, ...]", config: GameConfig, host: int = 0) -> bool:
+    """True when the host announces a change into ``index``'s lane and ``index`` is that side's follower."""
+    if index == host:
+        return False
+    for side in intention:
+        target = int(world.lanes()[host]) + int(side)
+        if side != 0 and 1 <= target <= world.road.n_lanes and side_follower(world, host, target, config) == index:
+            return True
+    return False
+
+
+def style_weights(world: World) -> "callable":
+    def weights_of(j: int) -> Weights:
+        return world.styles[j].weights
+
+    return weights_of

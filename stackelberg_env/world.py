@@ -1,0 +1,126 @@
+"""Road, vehicle states and kinematics of the environment (the simulation side of eq. (32)-(35)).
+
+Frame: X forward along the road, Y lateral from the right road edge, positive to
+the left; heading phi counter-clockwise from +X. Lane delta (1 = leftmost) of an
+n-lane road has its centre at Y = (n - delta + 0.5) * lane_width.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+from numpy.typing import NDArray
+
+from planners.potential_field import RoadField
+from styles import DrivingStyle
+
+from .scenarios import Scenario
+
+FloatArray = NDArray[np.float64]
+
+__all__ = ["World", "world_from_scenario", "advance", "collisions", "off_road"]
+
+
+@dataclass(frozen=True)
+class World:
+    """Snapshot of every vehicle; index 0 is the host. Arrays are never mutated in place."""
+
+    t: float
+    x: FloatArray
+    y: FloatArray
+    v: FloatArray
+    phi: FloatArray
+    length: FloatArray
+    width: FloatArray
+    names: tuple[str, ...]
+    styles: tuple[DrivingStyle, ...]
+    reactive: tuple[bool, ...]
+    cruise_speed: FloatArray
+    road: RoadField
+    speed_limit: float
+
+    @property
+    def n(self) -> int:
+        return self.x.size
+
+    def lanes(self) -> NDArray[np.int64]:
+        """Lane of each vehicle's centre (1 = leftmost)."""
+        return self.road.lane_of(self.y)
+
+
+def world_from_scenario(scenario: Scenario) -> World:
+    road = RoadField(scenario.n_lanes, lane_width=scenario.lane_width, vehicle_width=scenario.host.width)
+    vs = scenario.vehicles
+    return World(
+        t=0.0,
+        x=np.array([v.x for v in vs], dtype=float),
+        y=np.array([float(road.lane_center(v.lane)) for v in vs]),
+        v=np.array([v.speed for v in vs], dtype=float),
+        phi=np.zeros(len(vs)),
+        length=np.array([v.length for v in vs], dtype=float),
+        width=np.array([v.width for v in vs], dtype=float),
+        names=tuple(v.name for v in vs),
+        styles=tuple(v.driving_style for v in vs),
+        reactive=tuple(v.reactive for v in vs),
+        cruise_speed=np.array([v.cruise_speed for v in vs], dtype=float),
+        road=road,
+        speed_limit=scenario.speed_limit,
+    )
+
+
+def advance(world: World, a_x: FloatArray, host_a_y: float, dt: float, v_min: float = 1.0) -> World:
+    """One forward-Euler step of eq. (35) for everyone.
+
+    The host follows eq. (32) with (a_x[0], host_a_y); obstacle vehicles keep
+    their lane (assumption c of Section II) and heading 0. Speeds stay in
+    [0, speed_limit] (eq. 23).
+    """
+    v = world.v
+    phi = world.phi.copy()
+    heading_rate = np.zeros_like(v)
+    heading_rate[0] = host_a_y / max(v[0], v_min)
+    x = world.x + dt * v * np.cos(phi)
+    y = world.y + dt * v * np.sin(phi)
+    phi = phi + dt * heading_rate
+    v_next = np.clip(v + dt * np.asarray(a_x, dtype=float), 0.0, world.speed_limit)
+    return replace(world, t=world.t + dt, x=x, y=y, v=v_next, phi=phi)
+
+
+def _corners(world: World, i: int) -> FloatArray:
+    c, s = np.cos(world.phi[i]), np.sin(world.phi[i])
+    hl, hw = 0.5 * world.length[i], 0.5 * world.width[i]
+    local = np.array([[hl, hw], [hl, -hw], [-hl, -hw], [-hl, hw]])
+    rot = np.array([[c, -s], [s, c]])
+    return local @ rot.T + np.array([world.x[i], world.y[i]])
+
+
+def _overlap(a: FloatArray, b: FloatArray) -> bool:
+    """Separating-axis test of two convex quadrilaterals."""
+    for poly in (a, b):
+        for k in range(4):
+            edge = poly[(k + 1) % 4] - poly[k]
+            axis = np.array([-edge[1], edge[0]])
+            pa, pb = a @ axis, b @ axis
+            if pa.max() < pb.min() or pb.max() < pa.min():
+                return False
+    return True
+
+
+def collisions(world: World) -> list[tuple[int, int]]:
+    """Pairs of vehicles whose rectangular footprints overlap."""
+    pairs = []
+    for i in range(world.n):
+        for j in range(i + 1, world.n):
+            reach = 0.5 * (world.length[i] + world.length[j])
+            if abs(world.x[i] - world.x[j]) > reach or abs(world.y[i] - world.y[j]) > reach:
+                continue
+            if _overlap(_corners(world, i), _corners(world, j)):
+                pairs.append((i, j))
+    return pairs
+
+
+def off_road(world: World, i: int) -> bool:
+    """True when any corner of vehicle i lies outside [0, road width] laterally."""
+    ys = _corners(world, i)[:, 1]
+    return bool(ys.min() < 0.0 or ys.max() > world.road.width)

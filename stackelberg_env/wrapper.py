@@ -1,0 +1,148 @@
+"""A PettingZoo wrapper that plays the host (leader) with the built-in Stackelberg planner.
+
+Seen through :class:`StackelbergWrapper` the environment has only the
+followers as agents: each time the host's turn comes, the wrapper runs the
+integrated decision + MPC loop (Fig. 7) and commits its command, so the next
+follower to act already observes it. The host's decision, predicted follower
+responses and plan status are added to the followers' ``infos`` under
+``"host"``; wall-clock timings stay on ``wrapper.planner.stats``.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from pettingzoo.utils.wrappers import BaseWrapper
+
+from .env import HOST, raw_env
+from .policies import HostStep, StackelbergPlanner
+
+__all__ = ["StackelbergWrapper", "host_info"]
+
+
+def host_info(step: HostStep, names: tuple[str, ...]) -> dict:
+    """Plain-data summary of a host step (deterministic: no timings)."""
+    d = step.decision
+    responses = {}
+    for side, accel in d.responses.items():
+        j = step.follower_of_side.get(side)
+        if j is not None:
+            responses[names[j]] = float(accel)
+    return {
+        "alpha": int(d.alpha),
+        "a_x": float(d.accel),
+        "intention": list(d.intention),
+        "turn_signal": int(d.turn_signal),
+        "leader_cost": float(d.leader_cost),
+        "option_costs": {int(k): float(v) for k, v in d.option_costs.items()},
+        "predicted_responses": responses,
+        "plan_source": step.plan.source,
+        "plan_status": step.plan.status,
+        "scp_iterations": int(step.plan.iterations),
+        "fig7_iterations": int(step.fig7_iterations),
+    }
+
+
+class StackelbergWrapper(BaseWrapper):
+    """Host played automatically; ``agents`` are the followers only."""
+
+    def __init__(self, env: Any, planner: StackelbergPlanner | None = None) -> None:
+        super().__init__(env)
+        raw = env.unwrapped
+        if not isinstance(raw, raw_env):
+            raise ValueError(f"StackelbergWrapper needs a stackelberg_env environment, got {type(raw).__name__}")
+        self._raw = raw
+        self.planner = planner or StackelbergPlanner(game=raw.game, mpc=raw.mpc_config)
+        self.last_host_step: HostStep | None = None
+        self._host_info: dict = {}
+        self._step_rewards: dict[str, float] = {}
+
+    # agents without the host ------------------------------------------------
+
+    @property
+    def possible_agents(self) -> list[str]:
+        return [a for a in self.env.possible_agents if a != HOST]
+
+    @property
+    def agents(self) -> list[str]:
+        return [a for a in self.env.agents if a != HOST]
+
+    @property
+    def num_agents(self) -> int:
+        return len(self.agents)
+
+    @property
+    def max_num_agents(self) -> int:
+        return len(self.possible_agents)
+
+    def _filtered(self, d: dict) -> dict:
+        return {a: v for a, v in d.items() if a != HOST}
+
+    @property
+    def rewards(self) -> dict:
+        """Rewards produced during the last wrapper step (summed over the internal host step)."""
+        return {a: self._step_rewards.get(a, 0.0) for a in self.agents}
+
+    @property
+    def terminations(self) -> dict:
+        return self._filtered(self.env.terminations)
+
+    @property
+    def truncations(self) -> dict:
+        return self._filtered(self.env.truncations)
+
+    @property
+    def infos(self) -> dict:
+        return {a: {**v, "host": self._host_info} for a, v in self._filtered(self.env.infos).items()}
+
+    @property
+    def _cumulative_rewards(self) -> dict:
+        return self._filtered(self.env._cumulative_rewards)
+
+    @property
+    def host_reward(self) -> float:
+        return float(self.env.rewards.get(HOST, 0.0))
+
+    # play the host ------------------------------------------------------------
+
+    def _add_rewards(self) -> None:
+        for a, r in self.env.rewards.items():
+            if a != HOST:
+                self._step_rewards[a] = self._step_rewards.get(a, 0.0) + float(r)
+
+    def _play_host(self) -> None:
+        while self.env.agents and self.env.agent_selection == HOST:
+            if self.env.terminations[HOST] or self.env.truncations[HOST]:
+                self.env.step(None)
+                continue
+            step = self.planner.act(self._raw.world)
+            self.last_host_step = step
+            self._host_info = host_info(step, self._raw.world.names)
+            self.env.step(self._raw.encode_host_action(step.command))
+            self._add_rewards()
+
+    def reset(self, seed: int | None = None, options: dict | None = None) -> None:
+        self.env.reset(seed=seed, options=options)
+        self.planner.reset()
+        self.last_host_step = None
+        self._host_info = {}
+        self._step_rewards: dict[str, float] = {}
+        self._play_host()
+        self._step_rewards = {}
+
+    def step(self, action: Any) -> None:
+        self._step_rewards = {}
+        self.env.step(action)
+        self._add_rewards()
+        self._play_host()
+
+    def last(self, observe: bool = True):
+        agent = self.env.agent_selection
+        obs, rew, term, trunc, info = self.env.last(observe)
+        return obs, rew, term, trunc, {**info, "host": self._host_info}
+
+    def observe(self, agent: str):
+        return self.env.observe(agent)
+
+    def __str__(self) -> str:
+        return f"StackelbergWrapper<{self.env}>"
