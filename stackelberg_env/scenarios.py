@@ -198,7 +198,7 @@ def case2(v1: str | DrivingStyle = "normal") -> Scenario:
             VehicleSpec("V2", 1, -2.0, 12.0, style="normal"),
             VehicleSpec("V3", 1, 103.0, 15.0, reactive=False),
         ),
-        duration_s=25.0,
+        duration_s=30.0,
     )
 
 

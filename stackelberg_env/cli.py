@@ -1,0 +1,165 @@
+"""``stackelberg-sim``: reproduce the paper, run one episode, show the game, benchmark the planner.
+
+    stackelberg-sim reproduce --out DIR      Cases 1-3 under every style setting of Section VI
+    stackelberg-sim run case1 --style V2=aggressive [--json FILE]
+    stackelberg-sim demo                     Table I equilibrium and a Case-1 decision per style
+    stackelberg-sim bench [--json FILE]      MPC planner benchmark (see examples/benchmark_planner.py)
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["main", "REPRODUCTION_RUNS"]
+
+# (case, scenario name, styles) of Section VI
+REPRODUCTION_RUNS: tuple[tuple[str, dict[str, str]], ...] = (
+    ("case1", {"V2": "aggressive"}),
+    ("case1", {"V2": "normal"}),
+    ("case1", {"V2": "cautious"}),
+    ("case2", {"V1": "aggressive"}),
+    ("case2", {"V1": "normal"}),
+    ("case2", {"V1": "cautious"}),
+    ("case3", {"V2": "aggressive", "V4": "aggressive"}),
+    ("case3", {"V2": "aggressive", "V4": "normal"}),
+    ("case3", {"V2": "normal", "V4": "normal"}),
+)
+OBSTACLE_OF_CASE = {"case1": "V2", "case2": "V1", "case3": "V4"}
+
+
+def _parse_styles(items: list[str] | None) -> dict[str, str]:
+    out = {}
+    for item in items or []:
+        if "=" not in item:
+            raise SystemExit(f"--style expects NAME=STYLE (e.g. V2=aggressive), got {item!r}")
+        k, v = item.split("=", 1)
+        out[k.strip()] = v.strip()
+    return out
+
+
+def format_table(runs: list[dict]) -> str:
+    head = f"{'case':6} {'styles':28} {'lane changes (t_start-t_end s, X_end m, from->to)':52} {'final':5} {'gap m':>6} {'TTC s':>6} {'coll':>4} {'ms':>5}"
+    lines = [head, "-" * len(head)]
+    for r in runs:
+        styles = ", ".join(f"{k}={v}" for k, v in r["styles"].items())
+        ch = "; ".join(f"{c['t_start']:.1f}-{c['t_end']:.1f}, {c['x_end']:.0f}, {c['from_lane']}->{c['to_lane']}" for c in r["lane_changes"]) or "none"
+        lines.append(
+            f"{r['case']:6} {styles:28} {ch:52} {r['final_lane']:5d} {r['min_gap_m']:6.1f} {r['min_ttc_s']:6.1f} {'yes' if r['collision'] else 'no':>4} {r['planner_ms_median']:5.1f}"
+        )
+    return "\n".join(lines)
+
+
+def cmd_reproduce(args: argparse.Namespace) -> int:
+    from tqdm import tqdm
+
+    from .episode import run_episode
+    from .figures import plot_fields, plot_paths, plot_time_series
+    from .metrics import summarize
+
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    start = time.perf_counter()
+    runs, by_case = [], {}
+    for case, styles in tqdm(REPRODUCTION_RUNS, desc="reproducing Section VI", unit="run", disable=args.quiet):
+        tr = run_episode(case, styles)
+        runs.append(summarize(tr, case, styles))
+        by_case.setdefault(case, []).append((styles, tr))
+    elapsed = time.perf_counter() - start
+    figures = []
+    for case, items in by_case.items():
+        figures.append(plot_paths(case, items, out / f"{case}_paths.png"))
+        figures.append(plot_time_series(case, items, OBSTACLE_OF_CASE[case], out / f"{case}_time_series.png"))
+    figures.extend(plot_fields(out))
+    summary = {"runs": runs, "elapsed_s": round(elapsed, 2), "figures": [p.name for p in figures]}
+    (out / "summary.json").write_text(json.dumps(summary, indent=2))
+    print(format_table(runs))
+    print(f"\n{len(runs)} episodes in {elapsed:.1f} s; wrote {out / 'summary.json'} and {len(figures)} figures to {out}/")
+    return 0
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    from .episode import run_episode
+    from .metrics import summarize
+
+    styles = _parse_styles(args.style)
+    tr = run_episode(args.scenario, styles)
+    every = max(1, int(round(args.print_every / tr.scenario.dt)))
+    print(f"{'t [s]':>6} {'X [m]':>7} {'Y [m]':>6} {'v [m/s]':>7} {'a_x':>5} {'a_y':>5} {'alpha':>5} {'intent':>7} lane plan")
+    for k in range(0, len(tr.t), every):
+        intent = ",".join({-1: "L", 1: "R"}[s] for s in tr.intention[k]) or "-"
+        print(
+            f"{tr.t[k]:6.1f} {tr.x[k, 0]:7.1f} {tr.y[k, 0]:6.2f} {tr.v[k, 0]:7.2f} {tr.a_x[k, 0]:5.1f} {tr.host_a_y[k]:5.2f} {int(tr.alpha[k]):5d} {intent:>7} {int(tr.host_lane[k]):4d} {tr.plan_source[k]}"
+        )
+    name = args.scenario if isinstance(args.scenario, str) else "custom"
+    run = summarize(tr, Path(name).stem, styles)
+    print()
+    print(format_table([run]))
+    if args.json:
+        Path(args.json).write_text(json.dumps(run, indent=2))
+        print(f"wrote {args.json}")
+    return 0
+
+
+def cmd_demo(args: argparse.Namespace) -> int:
+    from planners.stackelberg import Car, Follower, Side, Situation, decide, solve_matrix_game
+    from styles import get_style
+
+    host = [[1, 3], [2, 4]]
+    obstacle = [[6, 4], [3, 5]]
+    r = solve_matrix_game(host, obstacle)
+    rows, cols = ("Change Lane", "Stay"), ("Accelerate", "Decelerate")
+    print("Table I (host, obstacle) costs:")
+    for i, row in enumerate(rows):
+        print(f"  {row:12} " + "  ".join(f"({host[i][j]}, {obstacle[i][j]})" for j in range(2)))
+    print(f"Stackelberg equilibrium: host {rows[r.leader_action]}, obstacle {cols[r.follower_action]}, costs ({r.leader_cost:g}, {r.follower_cost:g})\n")
+    print("Case-1-like situation: host 20 m/s in lane 2, V1 40 m ahead at 15 m/s, V2 12 m behind in lane 1 at 12 m/s")
+    print(f"  {'V2 style':10} {'alpha*':>6} {'a_x*':>6} {'V2 response':>11}  option costs (alpha: cost)")
+    for style in ("aggressive", "normal", "cautious"):
+        s = Situation(Car(12.0, 20.0), 2, 2, 20.0, ahead=Car(52.0, 15.0), left=Side(Follower(Car(0.0, 12.0), get_style(style).weights)))
+        d = decide(s)
+        costs = ", ".join(f"{a:+d}: {c:.2f}" for a, c in sorted(d.option_costs.items()))
+        print(f"  {style:10} {d.alpha:6d} {d.accel:6.1f} {d.responses.get(-1, float('nan')):11.1f}  {costs}")
+    return 0
+
+
+def cmd_bench(args: argparse.Namespace) -> int:
+    from planners.benchmark import main as bench_main
+
+    return bench_main(["--json", args.json] if args.json else [] + (["--quick"] if args.quick else []))
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="stackelberg-sim", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = parser.add_subparsers(dest="command", required=True)
+    p = sub.add_parser("reproduce", help="run Cases 1-3 with every style setting of Section VI")
+    p.add_argument("--out", default="out", help="output folder (summary.json, PNG figures)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_reproduce)
+    p = sub.add_parser("run", help="run one closed-loop episode and print the host's decisions")
+    p.add_argument("scenario", help="case1 | case2 | case3 | path to a .toml scenario")
+    p.add_argument("--style", action="append", metavar="NAME=STYLE", help="style of a vehicle, e.g. V2=aggressive (repeatable)")
+    p.add_argument("--json", metavar="FILE", help="write the run in summary.json's run format")
+    p.add_argument("--print-every", type=float, default=0.5, metavar="SECONDS")
+    p.set_defaults(func=cmd_run)
+    p = sub.add_parser("demo", help="Table I equilibrium and a Case-1 decision per style")
+    p.set_defaults(func=cmd_demo)
+    p = sub.add_parser("bench", help="benchmark the MPC planner against DE and SLSQP")
+    p.add_argument("--json", metavar="FILE")
+    p.add_argument("--quick", action="store_true")
+    p.set_defaults(func=cmd_bench)
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args))
+    except ValueError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,101 @@
+"""Outcome measures of an episode, as the reproduction table and summary.json report them.
+
+Lane change: detected when the host's centre crosses into another lane; it
+*starts* at the last instant before the crossing when the host was within
+``settle_tol`` (0.2 m) of the origin lane's centre line, and *ends* when it
+first comes within ``settle_tol`` of the target centre line after the
+crossing (``settled`` False if it never does within the episode).
+Gaps are bumper to bumper along X between the host and vehicles whose
+footprints overlap it laterally (the only ones it can hit); TTC is that gap
+over the closing speed, 999 s when never closing.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .episode import Trajectory
+
+__all__ = ["LaneChange", "lane_changes", "min_gap_and_ttc", "summarize"]
+
+TTC_NEVER = 999.0
+
+
+@dataclass(frozen=True)
+class LaneChange:
+    t_start: float
+    t_end: float
+    x_end: float
+    from_lane: int
+    to_lane: int
+    settled: bool
+
+
+def lane_changes(tr: Trajectory, settle_tol: float = 0.2) -> list[LaneChange]:
+    lanes = tr.host_lane
+    y, x, t = tr.y[:, 0], tr.x[:, 0], tr.t
+    out = []
+    for i in np.flatnonzero(np.diff(lanes)) + 1:
+        src, dst = int(lanes[i - 1]), int(lanes[i])
+        near_src = np.flatnonzero(np.abs(y[:i] - tr.lane_center(src)) <= settle_tol)
+        start = int(near_src[-1]) if near_src.size else 0
+        near_dst = np.flatnonzero(np.abs(y[i:] - tr.lane_center(dst)) <= settle_tol)
+        settled = bool(near_dst.size)
+        end = int(i + near_dst[0]) if settled else len(t) - 1
+        out.append(LaneChange(float(t[start]), float(t[end]), float(x[end]), src, dst, settled))
+    return out
+
+
+def min_gap_and_ttc(tr: Trajectory) -> tuple[float, float]:
+    veh = tr.scenario.vehicles
+    lengths = np.array([v.length for v in veh])
+    widths = np.array([v.width for v in veh])
+    best_gap, best_ttc = np.inf, np.inf
+    for j in range(1, len(veh)):
+        dy = np.abs(tr.y[:, j] - tr.y[:, 0])
+        overlap = dy < 0.5 * (widths[0] + widths[j])
+        ok = overlap & np.isfinite(tr.x[:, j])
+        if not ok.any():
+            continue
+        dx = tr.x[ok, j] - tr.x[ok, 0]
+        gap = np.abs(dx) - 0.5 * (lengths[0] + lengths[j])
+        best_gap = min(best_gap, float(gap.min()))
+        closing = np.where(dx > 0, tr.v[ok, 0] - tr.v[ok, j], tr.v[ok, j] - tr.v[ok, 0])
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ttc = np.where(closing > 1e-6, np.maximum(gap, 0.0) / closing, np.inf)
+        best_ttc = min(best_ttc, float(ttc.min()))
+    gap = float(best_gap) if np.isfinite(best_gap) else float("nan")
+    return gap, float(best_ttc) if np.isfinite(best_ttc) else TTC_NEVER
+
+
+def summarize(tr: Trajectory, case: str, styles: dict[str, str]) -> dict:
+    """One run of summary.json (schema of the reproduction issue, plus extra keys)."""
+    changes = lane_changes(tr)
+    gap, ttc = min_gap_and_ttc(tr)
+    accel = {}
+    for j, name in enumerate(tr.names[1:], start=1):
+        col = tr.a_x[:, j]
+        col = col[np.isfinite(col)]
+        accel[name] = [float(col.min()), float(col.max())] if col.size else [0.0, 0.0]
+    host_ax = tr.a_x[:, 0]
+    return {
+        "case": case,
+        "styles": dict(styles),
+        "lane_changes": [
+            {"t_start": round(c.t_start, 3), "t_end": round(c.t_end, 3), "x_end": round(c.x_end, 2), "from_lane": c.from_lane, "to_lane": c.to_lane, "settled": c.settled}
+            for c in changes
+        ],
+        "final_lane": int(tr.host_lane[-1]),
+        "collision": bool(tr.collision),
+        "off_road": bool(tr.off_road),
+        "min_gap_m": round(gap, 3),
+        "min_ttc_s": round(ttc, 3),
+        "duration_s": round(float(tr.t[-1] + tr.scenario.dt), 3),
+        "planner_ms_median": round(tr.stats.median_ms(), 3),
+        "host_accel_range": [float(np.nanmin(host_ax)), float(np.nanmax(host_ax))],
+        "host_lateral_accel_max": float(np.nanmax(np.abs(tr.host_a_y))),
+        "follower_accel_range": accel,
+        "plan_sources": {s: int(sum(1 for p in tr.plan_source if p == s)) for s in sorted(set(tr.plan_source))},
+    }
