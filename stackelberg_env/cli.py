@@ -131,7 +131,8 @@ def cmd_demo(args: argparse.Namespace) -> int:
 def cmd_bench(args: argparse.Namespace) -> int:
     from planners.benchmark import main as bench_main
 
-    return bench_main(["--json", args.json] if args.json else [] + (["--quick"] if args.quick else []))
+    argv = (["--json", args.json] if args.json else []) + (["--quick"] if args.quick else [])
+    return bench_main(argv)
 
 
 def main(argv: list[str] | None = None) -> int:
