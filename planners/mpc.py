@@ -47,7 +47,7 @@ import numpy as np
 import scipy.sparse as sp
 from numpy.typing import ArrayLike, NDArray
 
-from .potential_field import RoadField, VehicleFieldSource, combined_potential, combined_potential_gradient
+from .potential_field import RoadField, VehicleFieldSource, combined_potential, combined_potential_and_gradient
 
 FloatArray = NDArray[np.float64]
 
@@ -404,21 +404,26 @@ class MPCPlanner:
 
     # -- SCP -----------------------------------------------------------------
 
-    def _linearize(self, problem: PlanningProblem, controls: FloatArray) -> _Linearization:
+    def _evaluate(self, problem: PlanningProblem, controls: FloatArray) -> tuple[float, tuple]:
+        """Exact cost (same numbers as :func:`true_cost`) plus what the next linearization needs."""
         c = self.config
         states = rollout(problem.state, problem.a_x, controls, c, problem.v_max)
+        px, py = states[1:, 2], states[1:, 3]
+        values, gx, gy = combined_potential_and_gradient(px, py, problem.obstacles, problem.road)
+        cost = float(c.q_field * np.dot(values, values) + c.q_lateral * np.sum((py - problem.target_y) ** 2) + c.r_control * np.dot(controls, controls))
+        return cost, (states, values, gx, gy)
+
+    def _linearize(self, problem: PlanningProblem, controls: FloatArray, cached: tuple | None = None) -> _Linearization:
+        c = self.config
+        states, values, gx, gy = cached if cached is not None else self._evaluate(problem, controls)[1]
         v, phi = states[:, 0], states[:, 1]
         dt = c.dt
         # phi_j = phi_0 + sum_{l<j} dt u_l / v_l  ->  d phi / d u_full  (n_p+1, n_p)
         dphi = self._strict_lower[:, :-1] * (dt / np.maximum(v[:-1], c.v_min))[None, :]
         # Y_i = Y_0 + sum_{j<i} dt v_j sin phi_j  ->  dY_i/dphi_j = dt v_j cos phi_j (i = 1..n_p)
-        wy = self._strict_lower[1:, :] * (dt * v * np.cos(phi))[None, :]
-        wx = self._strict_lower[1:, :] * (-dt * v * np.sin(phi))[None, :]
-        jac_y = wy @ dphi @ self._hold
-        jac_x = wx @ dphi @ self._hold
-        px, py = states[1:, 2], states[1:, 3]
-        values = combined_potential(px, py, problem.obstacles, problem.road)
-        gx, gy = combined_potential_gradient(px, py, problem.obstacles, problem.road)
+        dphi_u = dphi @ self._hold
+        jac_y = (self._strict_lower[1:, :] * (dt * v * np.cos(phi))[None, :]) @ dphi_u
+        jac_x = (self._strict_lower[1:, :] * (-dt * v * np.sin(phi))[None, :]) @ dphi_u
         jac_field = gx[:, None] * jac_x + gy[:, None] * jac_y
         return _Linearization(states, values, jac_field, jac_y)
 
@@ -477,7 +482,7 @@ class MPCPlanner:
             guess = np.zeros(c.n_c)
         guess = np.clip(np.nan_to_num(guess, nan=0.0), -c.a_y_max, c.a_y_max)
         controls = guess
-        best_cost = true_cost(problem, controls, c)
+        best_cost, cache = self._evaluate(problem, controls)
         radius = c.trust_radius
         iterations = 0
         solver_time = 0.0
@@ -486,7 +491,7 @@ class MPCPlanner:
         inaccurate = False
         failed = False
         while iterations < c.max_iterations:
-            lin = self._linearize(problem, controls)
+            lin = self._linearize(problem, controls, cache)
             self._set_qp(problem, lin, controls, radius)
             iterations += 1
             try:
@@ -498,11 +503,11 @@ class MPCPlanner:
                 failed = True
                 break
             candidate = np.clip(controls + delta, -c.a_y_max, c.a_y_max)
-            cand_cost = true_cost(problem, candidate, c)
+            cand_cost, cand_cache = self._evaluate(problem, candidate)
             step = float(np.max(np.abs(candidate - controls)))
             if np.isfinite(cand_cost) and cand_cost <= best_cost + 1e-9 * (1.0 + abs(best_cost)):
                 improvement = best_cost - cand_cost
-                controls, best_cost = candidate, cand_cost
+                controls, best_cost, cache = candidate, cand_cost, cand_cache
                 accepted_any = True
                 inaccurate = inaccurate or status == "optimal_inaccurate"
                 radius = min(2.0 * radius, 2.0 * c.a_y_max) if step > 0.5 * radius else radius

@@ -30,11 +30,37 @@ __all__ = [
     "road_potential_gradient",
     "combined_potential",
     "combined_potential_gradient",
+    "combined_potential_and_gradient",
 ]
 
 # Below this normalized distance s, xi of eq. (28) is taken as its limit 0
 # (the singular point X = X^ov, Y = Y^ov); |xi| <= sqrt(s), so the field is continuous there.
 _S_EPS = 1e-12
+
+
+def _field_and_gradient(dx: FloatArray, dy: FloatArray, v: FloatArray, amp, rho_x, rho_y, b, c, want_gradient: bool):
+    """Eq. (26)-(29) and its gradient for broadcast arrays of offsets and shape parameters."""
+    ax = 1.0 / (2.0 * rho_x**2)
+    ay = 1.0 / (2.0 * rho_y**2)
+    sx = ax * dx**2
+    s = sx + ay * dy**2
+    ok = s > _S_EPS
+    s_safe = np.where(ok, s, 1.0)
+    k = np.where(dx < 0.0, -1.0, 1.0)
+    root = np.sqrt(s_safe)
+    xi = np.where(ok, k * sx / root, 0.0)
+    sb = np.where(ok, s_safe**b, 0.0)
+    cv = c * v
+    p = amp * np.exp(-sb + cv * xi)
+    if not want_gradient:
+        return p, None, None
+    ds_dx, ds_dy = 2.0 * ax * dx, 2.0 * ay * dy
+    d_sb = b * s_safe ** (b - 1.0)
+    dxi_dx = k * (2.0 * ax * dx / root - 0.5 * sx * ds_dx / (s_safe * root))
+    dxi_dy = k * (-0.5 * sx * ds_dy / (s_safe * root))
+    g_x = np.where(ok, p * (-d_sb * ds_dx + cv * dxi_dx), 0.0)
+    g_y = np.where(ok, p * (-d_sb * ds_dy + cv * dxi_dy), 0.0)
+    return p, g_x, g_y
 
 
 def vehicle_potential(x: ArrayLike, y: ArrayLike, x_ov: ArrayLike, y_ov: ArrayLike, v_ov: ArrayLike, shape: FieldShape) -> FloatArray:
@@ -168,6 +194,24 @@ class VehicleFieldSource:
     v: FloatArray
     shapes: tuple[FieldShape, ...]
 
+    def __post_init__(self) -> None:
+        m = len(self.shapes)
+        for name in ("x", "y", "v"):
+            arr = np.asarray(getattr(self, name), dtype=float)
+            if arr.shape[:1] != (m,):
+                raise ValueError(f"VehicleFieldSource.{name} must have {m} rows (one per shape), got shape {arr.shape}")
+            object.__setattr__(self, name, arr)
+        params = np.array([[f.amplitude, f.rho_x, f.rho_y, f.shape_b, f.speed_gain] for f in self.shapes], dtype=float).reshape(m, 5)
+        extra = (1,) * (self.x.ndim - 1)
+        object.__setattr__(self, "_params", tuple(params[:, i].reshape((m,) + extra) for i in range(5)))
+
+    def field(self, x: FloatArray, y: FloatArray, want_gradient: bool = False):
+        """Sum over vehicles of eq. (26) at (x, y), and optionally its gradient, in one vectorized pass."""
+        p, gx, gy = _field_and_gradient(x - self.x, y - self.y, self.v, *self._params, want_gradient=want_gradient)
+        if not want_gradient:
+            return p.sum(axis=0), None, None
+        return p.sum(axis=0), gx.sum(axis=0), gy.sum(axis=0)
+
 
 def combined_potential(x: ArrayLike, y: ArrayLike, vehicles: VehicleFieldSource | None, road: RoadField) -> FloatArray:
     """Integrated field, eq. (31): sum of all obstacle-vehicle fields and all road lines.
@@ -178,23 +222,40 @@ def combined_potential(x: ArrayLike, y: ArrayLike, vehicles: VehicleFieldSource 
     x = np.asarray(x, dtype=float)
     y = np.asarray(y, dtype=float)
     total = road_potential(y, road) + np.zeros_like(x)
-    if vehicles is not None:
-        for i, shape in enumerate(vehicles.shapes):
-            total = total + vehicle_potential(x, y, vehicles.x[i], vehicles.y[i], vehicles.v[i], shape)
+    if vehicles is not None and vehicles.shapes:
+        total = total + _vehicles_field(x, y, vehicles, want_gradient=False)[0]
     return total
+
+
+def _vehicles_field(x: FloatArray, y: FloatArray, vehicles: VehicleFieldSource, want_gradient: bool):
+    if vehicles.x.ndim == 1:  # (m,) vehicles against points of any shape
+        xe, ye = x[None, ...], y[None, ...]
+        pad = (slice(None),) + (None,) * x.ndim
+        p, gx, gy = _field_and_gradient(
+            xe - vehicles.x[pad], ye - vehicles.y[pad], vehicles.v[pad], *(q.reshape(-1)[pad] for q in vehicles._params), want_gradient=want_gradient
+        )
+        return p.sum(axis=0), (None if gx is None else gx.sum(axis=0)), (None if gy is None else gy.sum(axis=0))
+    return vehicles.field(x, y, want_gradient)
+
+
+def combined_potential_and_gradient(x: ArrayLike, y: ArrayLike, vehicles: VehicleFieldSource | None, road: RoadField) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Value and gradient of eq. (31) in one pass (what the MPC's linearization needs)."""
+    x = np.asarray(x, dtype=float)
+    y = np.asarray(y, dtype=float)
+    amp, dist, dd = _road_terms(y, road)
+    e = amp * np.exp(-dist + road.safety_threshold + 0.5 * road.vehicle_width)
+    value = e.sum(axis=-1) + np.zeros_like(x)
+    g_y = np.sum(-dd * e, axis=-1) + np.zeros_like(x)
+    g_x = np.zeros_like(value)
+    if vehicles is not None and vehicles.shapes:
+        p, gx, gy = _vehicles_field(x, y, vehicles, want_gradient=True)
+        value, g_x, g_y = value + p, g_x + gx, g_y + gy
+    return value, g_x, g_y
 
 
 def combined_potential_gradient(
     x: ArrayLike, y: ArrayLike, vehicles: VehicleFieldSource | None, road: RoadField
 ) -> tuple[FloatArray, FloatArray]:
     """(dP^c/dX, dP^c/dY) of eq. (31)."""
-    x = np.asarray(x, dtype=float)
-    y = np.asarray(y, dtype=float)
-    g_x = np.zeros(np.broadcast_shapes(x.shape, y.shape))
-    g_y = road_potential_gradient(y, road) + g_x
-    if vehicles is not None:
-        for i, shape in enumerate(vehicles.shapes):
-            gx, gy = vehicle_potential_gradient(x, y, vehicles.x[i], vehicles.y[i], vehicles.v[i], shape)
-            g_x = g_x + gx
-            g_y = g_y + gy
+    _, g_x, g_y = combined_potential_and_gradient(x, y, vehicles, road)
     return g_x, g_y
