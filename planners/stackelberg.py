@@ -334,12 +334,17 @@ def follower_cost_grid(
     return np.broadcast_to(total, np.broadcast_shapes(total.shape, lateral.shape)), lateral
 
 
-def side_cost_tables(situation: Situation, alpha: int, config: GameConfig) -> CostTable:
+def side_cost_tables(situation: Situation, alpha: int, config: GameConfig, responses: ArrayLike | None = None) -> CostTable:
     """The game of changing to lane delta + alpha: eq. (5)-(11) for the host, (12)-(20) for the follower.
 
     Rows are host accelerations, columns follower accelerations (one column
     when the target lane has no follower). Costs are averaged over the
     decision horizon's prediction instants.
+
+    responses : optional predicted follower acceleration for every host row, shape (n_host,),
+        from a response model other than the style best response (e.g. a learned policy queried
+        on counterfactual observations). The table then has one column per row holding that
+        response: ``follower_accels`` has shape (n_host,), ``leader`` and ``follower`` (n_host, 1).
     """
     side = situation.side(alpha)
     if side is None:
@@ -372,12 +377,22 @@ def side_cost_tables(situation: Situation, alpha: int, config: GameConfig) -> Co
         leader = leader.mean(axis=-1)
         follower_costs = np.zeros_like(leader)
     else:
-        follower_grid = config.follower_grid()
-        f_total, lateral = follower_cost_grid(follower, xh, vh, t, follower_grid, situation.v_max, config, engaged=True)
-        fx, fv = costs.predict_longitudinal(follower.car.x, follower.car.v, follower_grid[:, None], t[None, :], situation.v_max)
+        if responses is None:
+            follower_grid = config.follower_grid()
+            f_total, lateral = follower_cost_grid(follower, xh, vh, t, follower_grid, situation.v_max, config, engaged=True)
+            fx, fv = costs.predict_longitudinal(follower.car.x, follower.car.v, follower_grid[:, None], t[None, :], situation.v_max)
+            fx, fv = fx[None], fv[None]  # (1, n_f, n_t)
+        else:
+            follower_grid = np.asarray(responses, dtype=float).reshape(host_grid.size)
+            if not np.all(np.isfinite(follower_grid)):
+                raise ValueError("responses must be finite accelerations, one per host acceleration")
+            fx, fv = costs.predict_longitudinal(follower.car.x, follower.car.v, follower_grid[:, None], t[None, :], situation.v_max)
+            fx, fv = fx[:, None, :], fv[:, None, :]  # (n_h, 1, n_t): row i meets its own response
+            lateral = costs.lateral_safety(xh[:, None, :], vh[:, None, :], fx, fv, p)
+            f_total = np.zeros_like(lateral)  # the follower's own cost is not the model here
         # A follower clearly ahead of the host bounds the host's eq. (10) speed in that lane.
-        follower_ahead = (fx[None] - xh[:, None, :]) >= p.l_v
-        v_ahead = np.minimum(v_ahead_lane[None, None, :], np.where(follower_ahead, fv[None], np.inf))
+        follower_ahead = (fx - xh[:, None, :]) >= p.l_v
+        v_ahead = np.minimum(v_ahead_lane[None, None, :], np.where(follower_ahead, fv, np.inf))
         v_bar = costs.target_speed(situation.v_max, v_ahead)
         efficiency = costs.efficiency_cost(vh[:, None, :], v_bar) + config.lane_speed_weight * costs.lane_speed_deficit(situation.v_max, v_bar)
         safety = costs.host_safety(alpha, 0.0, lateral) + longitudinal
@@ -404,31 +419,40 @@ def _lane_target_speed(situation: Situation, alpha: int, config: GameConfig) -> 
     return v
 
 
-def decide(situation: Situation, config: GameConfig | None = None) -> StackelbergDecision:
+def decide(
+    situation: Situation, config: GameConfig | None = None, responses: Mapping[int, ArrayLike] | None = None
+) -> StackelbergDecision:
     """The host's decision (alpha*, a_x*), eq. (21)-(25).
 
     Every available alpha is a block of leader rows; within each block the
     follower of that side best-responds over Phi^2, the leader keeps the worst
     case over ties, and the decision is the overall minimum. On exact ties,
     keeping the lane wins over changing, and left over right.
+
+    responses : optional ``{alpha: accelerations per host row}`` replacing the
+        style best response of that side's follower (see :func:`side_cost_tables`).
     """
     config = config or GameConfig()
+    responses = responses or {}
     stay = stay_costs(situation, config)
     grid = config.host_grid()
     best_row = {0: int(np.argmin(stay))}
     option_costs = {0: float(stay[best_row[0]])}
     tables: dict[int, CostTable] = {}
-    responses: dict[int, float] = {}
+    predicted: dict[int, float] = {}
     for alpha in (-1, 1):
         if situation.side(alpha) is None:
             continue
-        table = side_cost_tables(situation, alpha, config)
+        table = side_cost_tables(situation, alpha, config, responses.get(alpha))
         tables[alpha] = table
         row = int(np.argmin(table.worst_case))
         best_row[alpha] = row
         option_costs[alpha] = float(table.worst_case[row])
-        if situation.side(alpha).follower is not None and table.follower_accels.size > 1:
-            responses[alpha] = float(table.follower_accels[table.response_index[row]])
+        external = alpha in responses and table.leader.shape[1] == 1 and table.follower_accels.size == grid.size
+        if external:
+            predicted[alpha] = float(table.follower_accels[row])
+        elif table.follower_accels.size > 1:
+            predicted[alpha] = float(table.follower_accels[table.response_index[row]])
     alpha_star = 0
     for alpha in (-1, 1):
         if alpha in option_costs and option_costs[alpha] < option_costs[alpha_star]:
@@ -450,6 +474,6 @@ def decide(situation: Situation, config: GameConfig | None = None) -> Stackelber
         intention=intention,
         leader_cost=option_costs[alpha_star],
         option_costs=option_costs,
-        responses=responses,
+        responses=predicted,
         tables=tables,
     )

@@ -1,7 +1,7 @@
 """``stackelberg-sim``: reproduce the paper, run one episode, show the game, benchmark the planner.
 
     stackelberg-sim reproduce --out DIR      Cases 1-3 under every style setting of Section VI
-    stackelberg-sim run case1 --style V2=aggressive [--json FILE]
+    stackelberg-sim run case1 --style V2=aggressive [--follower V2=pkg.mod:policy | V2=model.zip] [--json FILE]
     stackelberg-sim demo                     Table I equilibrium and a Case-1 decision per style
     stackelberg-sim bench [--json FILE]      MPC planner benchmark (see examples/benchmark_planner.py)
 """
@@ -87,8 +87,11 @@ def cmd_run(args: argparse.Namespace) -> int:
     from .episode import run_episode
     from .metrics import summarize
 
+    from .plugins import parse_follower_specs
+
     styles = _parse_styles(args.style)
-    tr = run_episode(args.scenario, styles)
+    followers = parse_follower_specs(args.follower)
+    tr = run_episode(args.scenario, styles, follower_policies=followers, anticipate=not args.no_anticipate)
     every = max(1, int(round(args.print_every / tr.scenario.dt)))
     print(f"{'t [s]':>6} {'X [m]':>7} {'Y [m]':>6} {'v [m/s]':>7} {'a_x':>5} {'a_y':>5} {'alpha':>5} {'intent':>7} lane plan")
     for k in range(0, len(tr.t), every):
@@ -98,6 +101,8 @@ def cmd_run(args: argparse.Namespace) -> int:
         )
     name = args.scenario if isinstance(args.scenario, str) else "custom"
     run = summarize(tr, Path(name).stem, styles)
+    if followers:
+        run["followers"] = {k: str(getattr(v, "path", v)) for k, v in (args.follower and dict(f.split("=", 1) for f in args.follower)).items()}
     print()
     print(format_table([run]))
     if args.json:
@@ -146,6 +151,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("scenario", help="case1 | case2 | case3 | path to a .toml scenario")
     p.add_argument("--style", action="append", metavar="NAME=STYLE", help="style of a vehicle, e.g. V2=aggressive (repeatable)")
     p.add_argument("--json", metavar="FILE", help="write the run in summary.json's run format")
+    p.add_argument("--follower", action="append", metavar="NAME=SPEC", help="drive a follower with module:callable or a saved SB3 model.zip (repeatable)")
+    p.add_argument("--no-anticipate", action="store_true", help="the host keeps its style model of plugged-in followers")
     p.add_argument("--print-every", type=float, default=0.5, metavar="SECONDS")
     p.set_defaults(func=cmd_run)
     p = sub.add_parser("demo", help="Table I equilibrium and a Case-1 decision per style")

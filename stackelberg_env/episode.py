@@ -20,7 +20,7 @@ from planners.params import GameConfig
 from styles import DrivingStyle
 
 from .env import HOST, raw_env
-from .policies import PlannerStats, StyleFollowerPolicy
+from .policies import PlannerStats, PolicyResponseModel, StackelbergPlanner, StyleFollowerPolicy
 from .scenarios import Scenario
 from .wrapper import StackelbergWrapper
 
@@ -84,18 +84,19 @@ def run_episode(
     mpc_config: MPCConfig | None = None,
     max_steps: int | None = None,
     follower_actions: str = "continuous",
+    anticipate: bool = True,
 ) -> Trajectory:
     """Run one episode with built-in policies (or plugged-in followers) and return its :class:`Trajectory`.
 
     ``follower_policies`` keys are paper names ("V2") or agent names ("vehicle_2").
+    With ``anticipate`` (default) the host's response model queries the plugged-in
+    policies on counterfactual observations (:class:`PolicyResponseModel`); without
+    it the host keeps assuming each follower's style.
     """
     base = raw_env(
         scenario=scenario, styles=styles, game_config=game_config, mpc_config=mpc_config, max_steps=max_steps, follower_actions=follower_actions
     )
-    env = StackelbergWrapper(base)
-    env.reset(seed=seed)
-    world = base.world
-    names = world.names
+    names = tuple(v.name for v in base.scenario.vehicles)
     agent_names = base.possible_agents
     by_name = dict(zip(names, agent_names))
     plugged: dict[str, Callable] = {}
@@ -104,6 +105,13 @@ def run_episode(
         if agent not in agent_names or agent == HOST:
             raise ValueError(f"follower_policies: no follower {key!r}; followers are {[n for n in names[1:]]} / {agent_names[1:]}")
         plugged[agent] = _as_callable(pol)
+    planner = None
+    if plugged and anticipate:
+        vehicle_of = dict(zip(agent_names, names))
+        model = PolicyResponseModel({vehicle_of[a]: p for a, p in plugged.items()}, discrete=follower_actions == "discrete")
+        planner = StackelbergPlanner(game=base.game, mpc=base.mpc_config, response_model=model)
+    env = StackelbergWrapper(base, planner=planner)
+    env.reset(seed=seed)
     builtin = StyleFollowerPolicy(base.game)
     n = len(names)
     rec: dict[str, list] = {k: [] for k in ("t", "x", "y", "v", "phi", "a_x", "a_y", "alpha", "signal", "lane", "intention", "rew", "src", "resp")}

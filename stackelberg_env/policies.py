@@ -37,7 +37,7 @@ from styles import Weights
 from .perception import follower_engaged, host_context, nearest_ahead
 from .world import World
 
-__all__ = ["HostCommand", "ResponseModel", "StyleResponseModel", "StyleFollowerPolicy", "StackelbergPlanner", "HostStep", "PlannerStats"]
+__all__ = ["HostCommand", "ResponseModel", "StyleResponseModel", "PolicyResponseModel", "StyleFollowerPolicy", "StackelbergPlanner", "HostStep", "PlannerStats"]
 
 
 @dataclass(frozen=True)
@@ -64,9 +64,18 @@ class HostCommand:
 
 
 class ResponseModel(Protocol):
-    """How the host models a follower in its game: the Table II weights it attributes to it."""
+    """How the host (leader) anticipates a follower in its game.
+
+    ``weights_of`` gives the Table II weights it attributes to the follower (used by the
+    style best response of eq. 22); ``predict_responses`` may instead return the follower's
+    acceleration for every candidate host acceleration (None: use the style best response).
+    """
 
     def weights_of(self, world: World, index: int) -> Weights: ...
+
+    def predict_responses(
+        self, world: World, index: int, side: int, host_accels: np.ndarray, a_y: float, game: GameConfig
+    ) -> np.ndarray | None: ...
 
 
 class StyleResponseModel:
@@ -74,6 +83,66 @@ class StyleResponseModel:
 
     def weights_of(self, world: World, index: int) -> Weights:
         return world.styles[index].weights
+
+    def predict_responses(self, world: World, index: int, side: int, host_accels: np.ndarray, a_y: float, game: GameConfig) -> None:
+        return None
+
+
+class PolicyResponseModel:
+    """Anticipate plugged-in followers by asking their own policies (issue: learned followers).
+
+    For every candidate host acceleration of a lane-change option, the model builds the
+    observation the follower *would* see if the host committed that decision (the
+    counterfactual observation, including the announced lane change) and queries the
+    follower's policy. Policies that accept a batch (an (n, obs_dim) array giving n actions)
+    are called once per option; others once per candidate (detected on first use).
+
+    policies : vehicle name ("V2") -> callable ``observation -> action`` or object with ``act``
+    discrete : the policies output indices into Phi^2 instead of accelerations
+    fallback : response model for the other followers (default: their styles)
+    """
+
+    def __init__(self, policies: "dict[str, object]", discrete: bool = False, fallback: "ResponseModel | None" = None) -> None:
+        self.policies = {name: (p.act if hasattr(p, "act") and callable(p.act) else p) for name, p in policies.items()}
+        for name, p in self.policies.items():
+            if not callable(p):
+                raise ValueError(f"policy for {name!r} must be callable or have an act(observation) method")
+        self.discrete = discrete
+        self.fallback = fallback or StyleResponseModel()
+        self._batched: dict[str, bool] = {}
+        self.calls = 0
+
+    def weights_of(self, world: World, index: int) -> Weights:
+        return self.fallback.weights_of(world, index)
+
+    def _decode(self, actions, n: int, game: GameConfig) -> np.ndarray:
+        a = np.asarray(actions)
+        if self.discrete:
+            grid = game.follower_grid()
+            return grid[np.clip(a.reshape(n).astype(int), 0, grid.size - 1)]
+        return np.clip(a.astype(float).reshape(n, -1)[:, 0], game.follower_accel_min, game.follower_accel_max)
+
+    def predict_responses(self, world: World, index: int, side: int, host_accels: np.ndarray, a_y: float, game: GameConfig) -> np.ndarray | None:
+        from .observation import build_observation
+
+        name = world.names[index]
+        policy = self.policies.get(name)
+        if policy is None:
+            return self.fallback.predict_responses(world, index, side, host_accels, a_y, game)
+        obs = np.stack([build_observation(world, index, (side,), float(a), a_y, game) for a in host_accels])
+        n = len(host_accels)
+        if self._batched.get(name, True):
+            try:
+                out = np.asarray(policy(obs))
+                self.calls += 1
+                if out.shape[0] == n and out.size in (n, n * (out.size // n)):
+                    self._batched[name] = True
+                    return self._decode(out, n, game)
+            except Exception:  # a policy that only takes single observations
+                pass
+            self._batched[name] = False
+        self.calls += n
+        return self._decode(np.array([np.asarray(policy(o)).reshape(-1)[0] for o in obs]), n, game)
 
 
 def cruise_limit(world: World, index: int, engaged: bool) -> float:
@@ -199,14 +268,22 @@ class StackelbergPlanner:
         start = time.perf_counter()
         weights_of = lambda j: self.response_model.weights_of(world, j)  # noqa: E731
         ctx = host_context(world, self.game, weights_of, self._lateral)
-        decision = decide(ctx.situation, self.game)
+        predicted = {}
+        grid = self.game.host_grid()
+        for side, j in ctx.followers.items():
+            # counterfactual lateral acceleration of a change toward `side` (Y grows to the left)
+            a_y = -side * self._lateral.get(side, self.game.nominal_lateral_accel)
+            r = self.response_model.predict_responses(world, j, side, grid, a_y, self.game)
+            if r is not None:
+                predicted[side] = r
+        decision = decide(ctx.situation, self.game, predicted)
         plan = self._plan(world, decision, ctx.followers)
         iterations = 1
         while iterations < self.fig7_iterations:
             if decision.alpha != 0:
                 self._lateral[decision.alpha] = max(plan.rms_lateral_accel, 0.1)
             ctx = host_context(world, self.game, weights_of, self._lateral)
-            new = decide(ctx.situation, self.game)
+            new = decide(ctx.situation, self.game, predicted)
             iterations += 1
             if (new.alpha, new.accel) == (decision.alpha, decision.accel):
                 decision = new

@@ -1,0 +1,131 @@
+"""A single-agent Gymnasium view of one follower, for any Gymnasium RL library.
+
+The host is played by the Stackelberg wrapper; the other followers by their
+built-in style policies (or given policies). One ``step`` is one cycle of the
+AEC environment: the chosen follower acts (having seen the host's committed
+decision), then the others, then physics. The reward is the chosen follower's
+AEC reward: the negative of its eq. (20) cost with the weights of
+``reward_style`` (which also becomes the vehicle's style in the scenario, so
+the host models it as that style unless told otherwise).
+"""
+
+from __future__ import annotations
+
+from typing import Any, Mapping
+
+import gymnasium as gym
+import numpy as np
+
+from planners.mpc import MPCConfig
+from planners.params import GameConfig
+
+from .env import HOST, raw_env
+from .policies import StyleFollowerPolicy
+from .wrapper import StackelbergWrapper
+
+__all__ = ["FollowerEnv"]
+
+
+class FollowerEnv(gym.Env):
+    """Gymnasium environment of follower ``follower`` (a paper name such as "V2").
+
+    scenario : as for :class:`raw_env` ("case1", "random", a Scenario, a TOML path)
+    reward_style : style whose Table II weights define the reward (None: the scenario's)
+    other_policies : optional {name: policy} for the other followers
+    normalize_actions : expose the action as [-1, 1] (mapped linearly onto
+        [follower_accel_min, follower_accel_max]); most RL libraries prefer it
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
+
+    def __init__(
+        self,
+        scenario: Any = "case1",
+        follower: str = "V2",
+        reward_style: str | None = None,
+        styles: Mapping[str, str] | None = None,
+        other_policies: Mapping[str, Any] | None = None,
+        max_steps: int | None = None,
+        render_mode: str | None = None,
+        game_config: GameConfig | None = None,
+        mpc_config: MPCConfig | None = None,
+        normalize_actions: bool = False,
+        **env_kwargs: Any,
+    ) -> None:
+        styles = dict(styles or {})
+        if reward_style is not None:
+            styles[follower] = reward_style
+        self._kwargs = dict(scenario=scenario, styles=styles or None, max_steps=max_steps, render_mode=render_mode, game_config=game_config, mpc_config=mpc_config, **env_kwargs)
+        self._raw = raw_env(**self._kwargs)
+        names = [v.name for v in self._raw.scenario.vehicles]
+        if follower not in names[1:]:
+            raise ValueError(f"follower must be one of the scenario's followers {names[1:]}, got {follower!r}")
+        self.follower = follower
+        self.agent = self._raw.possible_agents[names.index(follower)]
+        self.observation_space = self._raw.observation_space(self.agent)
+        self._raw_space = self._raw.action_space(self.agent)
+        self.normalize_actions = bool(normalize_actions)
+        if self.normalize_actions:
+            if not isinstance(self._raw_space, gym.spaces.Box):
+                raise ValueError("normalize_actions needs continuous follower actions")
+            self.action_space = gym.spaces.Box(-1.0, 1.0, shape=self._raw_space.shape, dtype=np.float32)
+        else:
+            self.action_space = self._raw_space
+        self.render_mode = render_mode
+        self._others = dict(other_policies or {})
+        self._builtin = StyleFollowerPolicy(self._raw.game)
+        self._env = StackelbergWrapper(self._raw)
+
+    def _drive_others(self) -> bool:
+        """Step other followers until it is our agent's turn; False when our agent is gone."""
+        env, raw = self._env, self._raw
+        while env.agents:
+            agent = env.agent_selection
+            if agent == self.agent:
+                return True
+            obs, _, term, trunc, _ = env.last()
+            if term or trunc:
+                env.step(None)
+                continue
+            name = raw.scenario.vehicles[raw.possible_agents.index(agent)].name
+            if name in self._others:
+                pol = self._others[name]
+                action = pol.act(obs) if hasattr(pol, "act") else pol(obs)
+            else:
+                action = raw.encode_follower_action(self._builtin.act(raw.world, raw.index_of(agent), raw.committed))
+            env.step(action)
+        return False
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        self._env.reset(seed=seed)
+        self._drive_others()
+        obs, _, _, _, info = self._env.last()
+        self._done = False
+        return obs, dict(info)
+
+    def step(self, action):
+        if self._done:
+            raise RuntimeError("step() after the episode ended: call reset()")
+        env = self._env
+        if self.normalize_actions:
+            a = np.clip(np.asarray(action, dtype=np.float64), -1.0, 1.0)
+            lo, hi = self._raw_space.low.astype(np.float64), self._raw_space.high.astype(np.float64)
+            action = (lo + 0.5 * (a + 1.0) * (hi - lo)).astype(np.float32)
+        env.step(action)
+        reward = 0.0
+        alive = self._drive_others()
+        if alive and env.agent_selection == self.agent:
+            obs, reward, term, trunc, info = env.last()
+        else:
+            obs = np.zeros(self.observation_space.shape, dtype=np.float32)
+            term, trunc, info = True, False, {}
+        if term or trunc:
+            self._done = True
+        return obs, float(reward), bool(term), bool(trunc), dict(info)
+
+    def render(self):
+        return self._raw.render() if self.render_mode == "rgb_array" else None
+
+    def close(self) -> None:
+        self._raw.close()

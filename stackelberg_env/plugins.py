@@ -1,0 +1,92 @@
+"""Loading user follower policies: ``module:callable`` or a saved Stable-Baselines3 model (.zip).
+
+A policy maps an observation (or a batch of them, shape (n, 38)) to an action in the
+follower's action space. Stable-Baselines3 models become such callables through
+``model.predict(obs, deterministic=True)``, which handles batches, so the host's
+response model costs one forward pass per lane-change option.
+"""
+
+from __future__ import annotations
+
+import importlib
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+
+__all__ = ["load_policy", "SB3Policy", "parse_follower_specs"]
+
+
+class SB3Policy:
+    """A saved Stable-Baselines3 model as a follower policy (deterministic actions)."""
+
+    def __init__(self, path: str | Path, accel_bounds: tuple[float, float] | None = None) -> None:
+        try:
+            from stable_baselines3.common.base_class import BaseAlgorithm
+        except ImportError as exc:  # pragma: no cover - depends on the rl extra
+            raise ValueError(f"loading {path} needs the rl extra: pip install torch==2.13.0 && pip install '.[rl]'") from exc
+        import zipfile
+
+        p = Path(path)
+        if not p.exists():
+            raise ValueError(f"follower model file {p} does not exist")
+        with zipfile.ZipFile(p) as zf:
+            data = zf.read("data").decode() if "data" in zf.namelist() else ""
+        algo = None
+        for name in ("PPO", "SAC", "TD3", "A2C", "DDPG", "DQN"):
+            if f"stable_baselines3.{name.lower()}" in data or f'"{name}"' in data:
+                algo = name
+                break
+        import stable_baselines3 as sb3
+
+        cls = getattr(sb3, algo or "PPO")
+        self.model: BaseAlgorithm = cls.load(str(p), device="cpu")
+        self.path = p
+        # a model trained on FollowerEnv(normalize_actions=True) acts in [-1, 1]: map back to m/s^2
+        space = self.model.action_space
+        self._rescale = None
+        if hasattr(space, "low") and np.allclose(space.low, -1.0) and np.allclose(space.high, 1.0):
+            from planners.params import GameConfig
+
+            g = GameConfig()
+            self._rescale = accel_bounds or (g.follower_accel_min, g.follower_accel_max)
+
+    def __call__(self, obs: np.ndarray) -> np.ndarray:
+        action, _ = self.model.predict(np.asarray(obs, dtype=np.float32), deterministic=True)
+        action = np.asarray(action, dtype=np.float64)
+        if self._rescale is not None:
+            lo, hi = self._rescale
+            action = lo + 0.5 * (np.clip(action, -1.0, 1.0) + 1.0) * (hi - lo)
+        return action.astype(np.float32)
+
+
+def load_policy(spec: str) -> Callable[[np.ndarray], Any]:
+    """``package.module:callable`` (a function, a class to instantiate without arguments, or an object)
+    or a path to a Stable-Baselines3 ``.zip``."""
+    if spec.endswith(".zip"):
+        return SB3Policy(spec)
+    if ":" not in spec:
+        raise ValueError(f"follower policy must be 'module:callable' or a .zip model file, got {spec!r}")
+    module_name, attr = spec.split(":", 1)
+    try:
+        module = importlib.import_module(module_name)
+    except ImportError as exc:
+        raise ValueError(f"cannot import follower policy module {module_name!r}: {exc}") from None
+    if not hasattr(module, attr):
+        raise ValueError(f"module {module_name!r} has no attribute {attr!r}")
+    obj = getattr(module, attr)
+    if isinstance(obj, type):
+        obj = obj()
+    if not (callable(obj) or callable(getattr(obj, "act", None))):
+        raise ValueError(f"{spec} is not callable and has no act(observation) method")
+    return obj
+
+
+def parse_follower_specs(items: list[str] | None) -> dict[str, Any]:
+    out = {}
+    for item in items or []:
+        if "=" not in item:
+            raise ValueError(f"--follower expects NAME=module:callable or NAME=model.zip, got {item!r}")
+        name, spec = item.split("=", 1)
+        out[name.strip()] = load_policy(spec.strip())
+    return out
