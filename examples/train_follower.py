@@ -78,21 +78,29 @@ def main() -> None:
     p.add_argument("--out", default="out/follower_aggressive")
     p.add_argument("--random-scenes", type=int, default=4)
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--eval-only", metavar="MODEL_ZIP", help="skip training, evaluate a saved model")
     a = p.parse_args()
+    if a.eval_only:
+        report(SB3Policy(a.eval_only), a.style, a.random_scenes)
+        return
 
     from stable_baselines3 import PPO
     from stable_baselines3.common.env_util import make_vec_env
 
-    env = make_vec_env(lambda: FollowerEnv("case1", "V2", reward_style=a.style, normalize_actions=True), n_envs=1, seed=a.seed)
+    env = make_vec_env(lambda: FollowerEnv("case1", "V2", reward_style=a.style, normalize_actions=True, reward_scale=0.01), n_envs=1, seed=a.seed)
     model = PPO("MlpPolicy", env, n_steps=1024, batch_size=128, learning_rate=3e-4, gamma=0.98, seed=a.seed, verbose=0, device="cpu")
     t0 = time.perf_counter()
-    model.learn(total_timesteps=a.steps, callback=make_progress_callback(a.steps))
+    total = -(-a.steps // 1024) * 1024  # PPO collects whole rollouts of n_steps
+    model.learn(total_timesteps=a.steps, callback=make_progress_callback(total))
     print(f"trained {a.steps} steps in {time.perf_counter() - t0:.0f} s")
     model.save(a.out)
     print(f"saved {a.out}.zip")
 
-    policy = SB3Policy(f"{a.out}.zip")
-    rows = evaluate(policy, a.style, a.random_scenes)
+    report(SB3Policy(f"{a.out}.zip"), a.style, a.random_scenes)
+
+
+def report(policy, style: str, n_random: int) -> None:
+    rows = evaluate(policy, style, n_random)
     head = f"{'scene':12} {'V2':9} {'host chg':>8} {'first s':>7} {'final':>5} {'coll':>5} {'gap m':>6} {'V2 return':>10} {'V2 a|announce':>13}"
     print(head)
     print("-" * len(head))

@@ -158,7 +158,7 @@ def run_episode(
         # a cycle has ended when the world clock moved
         if base.world.t > rec["t"][-1] + 1e-9:
             rew = np.full(n, np.nan)
-            for a, r in base.rewards.items():
+            for a, r in env.cycle_rewards.items():
                 rew[agent_names.index(a)] = r
             rec["rew"].append(rew)
             infos = base.infos

@@ -32,6 +32,8 @@ class FollowerEnv(gym.Env):
     scenario : as for :class:`raw_env` ("case1", "random", a Scenario, a TOML path)
     reward_style : style whose Table II weights define the reward (None: the scenario's)
     other_policies : optional {name: policy} for the other followers
+    reward_scale : factor applied to the reward (costs of eq. (20) reach hundreds per
+        step near a collision; RL libraries learn better on a smaller scale)
     normalize_actions : expose the action as [-1, 1] (mapped linearly onto
         [follower_accel_min, follower_accel_max]); most RL libraries prefer it
     """
@@ -50,8 +52,12 @@ class FollowerEnv(gym.Env):
         game_config: GameConfig | None = None,
         mpc_config: MPCConfig | None = None,
         normalize_actions: bool = False,
+        reward_scale: float = 1.0,
         **env_kwargs: Any,
     ) -> None:
+        if not (isinstance(reward_scale, (int, float)) and np.isfinite(reward_scale) and reward_scale > 0):
+            raise ValueError(f"reward_scale must be a finite number > 0, got {reward_scale!r}")
+        self.reward_scale = float(reward_scale)
         styles = dict(styles or {})
         if reward_style is not None:
             styles[follower] = reward_style
@@ -122,7 +128,7 @@ class FollowerEnv(gym.Env):
             term, trunc, info = True, False, {}
         if term or trunc:
             self._done = True
-        return obs, float(reward), bool(term), bool(trunc), dict(info)
+        return obs, float(reward) * self.reward_scale, bool(term), bool(trunc), dict(info)
 
     def render(self):
         return self._raw.render() if self.render_mode == "rgb_array" else None

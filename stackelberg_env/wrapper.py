@@ -56,6 +56,7 @@ class StackelbergWrapper(BaseWrapper):
         self.last_host_step: HostStep | None = None
         self._host_info: dict = {}
         self._step_rewards: dict[str, float] = {}
+        self.cycle_rewards: dict[str, float] = {}
 
     # agents without the host ------------------------------------------------
 
@@ -101,7 +102,8 @@ class StackelbergWrapper(BaseWrapper):
 
     @property
     def host_reward(self) -> float:
-        return float(self.env.rewards.get(HOST, 0.0))
+        """The host's reward of the last completed cycle."""
+        return float(self.cycle_rewards.get(HOST, 0.0))
 
     # play the host ------------------------------------------------------------
 
@@ -127,12 +129,17 @@ class StackelbergWrapper(BaseWrapper):
         self.last_host_step = None
         self._host_info = {}
         self._step_rewards: dict[str, float] = {}
+        self.cycle_rewards: dict[str, float] = {}
         self._play_host()
         self._step_rewards = {}
 
     def step(self, action: Any) -> None:
         self._step_rewards = {}
+        t_before = self._raw.world.t
         self.env.step(action)
+        if self._raw.world is not None and self._raw.world.t > t_before:
+            # physics advanced: every agent's reward of this cycle, the host's included
+            self.cycle_rewards = {a: float(r) for a, r in self.env.rewards.items()}
         self._add_rewards()
         self._play_host()
 
