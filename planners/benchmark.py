@@ -97,7 +97,7 @@ def _closed_loop(cfg: MPCConfig, steps: int = 60) -> list[float]:
     for k in range(steps):
         t = k * cfg.dt
         obst = _vehicles(cfg, [(x0 + v * t, y, v, st) for x0, y, v, st in others])
-        prob = PlanningProblem(s, 0.0, float(road.lane_center(1)), road, obst)
+        prob = PlanningProblem(s, 0.0, float(road.lane_center(1)), road, obst, u_prev=0.0 if prev is None else prev.a_y)
         t0 = time.perf_counter()
         prev = planner.plan(prob, warm_start=prev)
         times.append(time.perf_counter() - t0)

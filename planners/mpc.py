@@ -9,7 +9,10 @@ Horizons (eq. 37-39): N_p prediction steps, N_c < N_p free controls, the last
 one held to the end of the prediction horizon.
 
 Cost (eq. 40): q_field * sum_i P^c(X_i, Y_i)^2 + q_lateral * sum_i (Y_i - Y_ref)^2
-+ r_control * sum_j u_j^2, with y = P^c the integrated field of eq. (31).
++ r_control * sum_j u_j^2 + r_rate * sum_j (u_j - u_{j-1})^2, with y = P^c the
+integrated field of eq. (31) and u_{-1} the a_y applied in the previous step.
+Eq. (40) writes u^T R u but calls R the "control input variation weighting
+matrix"; we weight both the input and its variation.
 
 Convexification (our departure from the paper's evolutionary solver, see
 DESIGN.md): sequential convex programming. Around the current control guess
@@ -63,6 +66,7 @@ class MPCConfig:
     dt : sampling time Delta T of eq. (35) [s]
     n_p, n_c : prediction and control horizons, eq. (37)-(39), n_p > n_c >= 1
     q_field, q_lateral, r_control : Q1, Q2, R of eq. (40) (scalar times identity)
+    r_rate : weight of the control variation (u_j - u_{j-1})^2, see the module docstring
     a_y_max : |u| bound of eq. (41) [m/s^2]
     trust_radius : initial trust-region half-width on the control increment [m/s^2]
     max_iterations : SCP iteration cap
@@ -75,8 +79,9 @@ class MPCConfig:
     n_p: int = 30
     n_c: int = 20
     q_field: float = 1.0
-    q_lateral: float = 1.0
-    r_control: float = 2.5
+    q_lateral: float = 2.0
+    r_control: float = 1.5
+    r_rate: float = 30.0
     a_y_max: float = 2.0
     trust_radius: float = 1.0
     max_iterations: int = 8
@@ -95,7 +100,7 @@ class MPCConfig:
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
                 raise ValueError(f"MPCConfig.{name} must be a finite number > 0, got {v!r}")
-        for name in ("q_field", "q_lateral"):
+        for name in ("q_field", "q_lateral", "r_rate"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:
                 raise ValueError(f"MPCConfig.{name} must be a finite number >= 0, got {v!r}")
@@ -112,6 +117,7 @@ class PlanningProblem:
     obstacles : obstacle-vehicle field sources with arrays of shape (m, n_p):
         their predicted positions at steps 1..n_p (None: no vehicles)
     v_max : speed cap of the host [m/s]
+    u_prev : lateral acceleration applied in the previous step, u_{-1} of the variation term [m/s^2]
     """
 
     state: FloatArray
@@ -120,6 +126,7 @@ class PlanningProblem:
     road: RoadField
     obstacles: VehicleFieldSource | None = None
     v_max: float = 40.0
+    u_prev: float = 0.0
 
     def __post_init__(self) -> None:
         s = np.asarray(self.state, dtype=float)
@@ -129,7 +136,7 @@ class PlanningProblem:
             raise ValueError(f"PlanningProblem.state must be finite, got {s.tolist()}")
         if s[0] < 0:
             raise ValueError(f"PlanningProblem.state[0] (v_x) must be >= 0, got {s[0]}")
-        for name in ("a_x", "target_y", "v_max"):
+        for name in ("a_x", "target_y", "v_max", "u_prev"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, float, np.floating)) or not math.isfinite(v):
                 raise ValueError(f"PlanningProblem.{name} must be a finite number, got {v!r}")
@@ -205,6 +212,14 @@ def rollout(state: ArrayLike, a_x: float, controls: ArrayLike, config: MPCConfig
     return out
 
 
+def _variation(controls: FloatArray, u_prev: float) -> FloatArray:
+    """u_j - u_{j-1} with u_{-1} = u_prev."""
+    out = np.empty_like(controls)
+    out[0] = controls[0] - u_prev
+    out[1:] = controls[1:] - controls[:-1]
+    return out
+
+
 def _stage_terms(problem: PlanningProblem, states: FloatArray, controls: FloatArray, config: MPCConfig) -> float:
     pos_x, pos_y = states[1:, 2], states[1:, 3]
     field_values = combined_potential(pos_x, pos_y, problem.obstacles, problem.road)
@@ -212,6 +227,7 @@ def _stage_terms(problem: PlanningProblem, states: FloatArray, controls: FloatAr
         config.q_field * np.sum(field_values**2)
         + config.q_lateral * np.sum((pos_y - problem.target_y) ** 2)
         + config.r_control * np.sum(controls**2)
+        + config.r_rate * float(np.sum(_variation(controls, problem.u_prev) ** 2))
     )
 
 
@@ -246,6 +262,8 @@ class MPCPlanner:
         self._hold = _hold_matrix(c.n_p, c.n_c)
         j = np.arange(c.n_p + 1)
         self._strict_lower = (j[:, None] > j[None, :]).astype(float)  # [i, j] = 1 for j < i
+        self._diff = np.eye(c.n_c) - np.eye(c.n_c, k=-1)  # (u_j - u_{j-1}) as a matrix on u
+        self._h_const = c.r_control * np.eye(c.n_c) + c.r_rate * (self._diff.T @ self._diff)
         # cvxpy model: min ||R d - c||^2  s.t.  lo <= d <= hi   (d = control increment)
         self._delta = cp.Variable(c.n_c, name="delta")
         self._chol = cp.Parameter((c.n_c, c.n_c), name="cholesky_factor")
@@ -410,7 +428,12 @@ class MPCPlanner:
         states = rollout(problem.state, problem.a_x, controls, c, problem.v_max)
         px, py = states[1:, 2], states[1:, 3]
         values, gx, gy = combined_potential_and_gradient(px, py, problem.obstacles, problem.road)
-        cost = float(c.q_field * np.dot(values, values) + c.q_lateral * np.sum((py - problem.target_y) ** 2) + c.r_control * np.dot(controls, controls))
+        cost = float(
+            c.q_field * np.dot(values, values)
+            + c.q_lateral * np.sum((py - problem.target_y) ** 2)
+            + c.r_control * np.dot(controls, controls)
+            + c.r_rate * float(np.sum(_variation(controls, problem.u_prev) ** 2))
+        )
         return cost, (states, values, gx, gy)
 
     def _linearize(self, problem: PlanningProblem, controls: FloatArray, cached: tuple | None = None) -> _Linearization:
@@ -429,12 +452,16 @@ class MPCPlanner:
 
     def _set_qp(self, problem: PlanningProblem, lin: _Linearization, controls: FloatArray, radius: float) -> None:
         c = self.config
-        rows = np.vstack([math.sqrt(c.q_field) * lin.jac_field, math.sqrt(c.q_lateral) * lin.jac_y, math.sqrt(c.r_control) * np.eye(c.n_c)])
-        target = -np.concatenate(
-            [math.sqrt(c.q_field) * lin.field, math.sqrt(c.q_lateral) * (lin.states[1:, 3] - problem.target_y), math.sqrt(c.r_control) * controls]
+        # normal equations of the least-squares QP; the control and variation blocks are constant
+        resid_y = lin.states[1:, 3] - problem.target_y
+        rate_resid = _variation(controls, problem.u_prev)
+        hessian = c.q_field * (lin.jac_field.T @ lin.jac_field) + c.q_lateral * (lin.jac_y.T @ lin.jac_y) + self._h_const
+        grad = -(
+            c.q_field * (lin.jac_field.T @ lin.field)
+            + c.q_lateral * (lin.jac_y.T @ resid_y)
+            + c.r_control * controls
+            + c.r_rate * (self._diff.T @ rate_resid)
         )
-        hessian = rows.T @ rows
-        grad = rows.T @ target
         chol = np.linalg.cholesky(hessian)  # H = L L^T, PD since r_control > 0
         values = (
             chol.T,
@@ -525,7 +552,7 @@ class MPCPlanner:
                 if np.isfinite(cost):
                     return PlanResult(u, states, problem.a_x, "shifted", status, iterations, cost, solver_time, time.perf_counter() - start)
             return self._brake_plan(problem, start, status, iterations, solver_time)
-        states = rollout(problem.state, problem.a_x, controls, c, problem.v_max)
+        states = cache[0]
         if not (self._valid(controls) and np.all(np.isfinite(states)) and np.isfinite(best_cost)):
             return self._brake_plan(problem, start, status, iterations, solver_time)
         source = "inaccurate" if inaccurate else "optimal"

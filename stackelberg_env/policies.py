@@ -258,6 +258,7 @@ class StackelbergPlanner:
             road=world.road,
             obstacles=self._obstacles(world, decision, followers),
             v_max=float(world.speed_limit),
+            u_prev=float(self._last_plan.a_y) if self._last_plan is not None else 0.0,
         )
         plan = self.mpc.plan(problem, warm_start=self._last_plan)
         self.stats.mpc_s.append(plan.wall_time_s)

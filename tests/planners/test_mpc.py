@@ -24,7 +24,7 @@ def closed_loop(planner, problem_fn, steps=60):
     prev = None
     ys = []
     for k in range(steps):
-        prob = problem_fn(s, k)
+        prob = problem_fn(s, k, 0.0 if prev is None else prev.a_y)
         res = planner.plan(prob, warm_start=prev)
         prev = res
         v, phi, x, y = s
@@ -47,7 +47,7 @@ def test_lane_change_without_obstacles(planner):
     assert res.cost <= true_cost(prob, np.zeros(c.n_c), c) + 1e-9
     assert res.cost == pytest.approx(true_cost(prob, res.controls, c))
     # receding horizon: reaches lane 1's centre line and stays on the road
-    ys = closed_loop(planner, lambda s, k: PlanningProblem(s, 0.0, float(ROAD.lane_center(1)), ROAD))
+    ys = closed_loop(planner, lambda s, k, u_prev: PlanningProblem(s, 0.0, float(ROAD.lane_center(1)), ROAD, u_prev=u_prev))
     assert abs(ys[-1] - ROAD.lane_center(1)) < 0.2
     assert ys.max() < ROAD.width and ys.min() > 0
 
