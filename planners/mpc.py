@@ -251,6 +251,10 @@ class MPCPlanner:
 
     One planner holds one cvxpy problem (built in ``__init__``) and re-solves
     it; it is not thread-safe. ``plan`` never raises for numerical trouble.
+
+    config : MPCConfig
+    backend : "fast" (re-use cvxpy's canonical data, Clarabel data updates) or "cvxpy"
+        (``problem.solve(solver=cp.CLARABEL)`` each iteration); same model, same answers
     """
 
     def __init__(self, config: MPCConfig | None = None, backend: str = "fast") -> None:

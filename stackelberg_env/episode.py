@@ -88,7 +88,17 @@ def run_episode(
 ) -> Trajectory:
     """Run one episode with built-in policies (or plugged-in followers) and return its :class:`Trajectory`.
 
-    ``follower_policies`` keys are paper names ("V2") or agent names ("vehicle_2").
+    Parameters
+    ----------
+    scenario : "case1" | "case2" | "case3" | "random" | TOML path | Scenario
+    styles : {paper vehicle name: style}, e.g. ``{"V2": "aggressive"}``
+    follower_policies : {name: policy}; keys are paper names ("V2") or agent names ("vehicle_2")
+    seed : reset seed (chooses the scene for "random")
+    game_config, mpc_config : planner parameters (defaults: the calibrated ones)
+    max_steps : step limit (default: the scenario's duration)
+    follower_actions : "continuous" or "discrete" (what plugged-in policies output)
+    anticipate : see below
+
     With ``anticipate`` (default) the host's response model queries the plugged-in
     policies on counterfactual observations (:class:`PolicyResponseModel`); without
     it the host keeps assuming each follower's style.

@@ -31,7 +31,9 @@ class FollowerEnv(gym.Env):
 
     scenario : as for :class:`raw_env` ("case1", "random", a Scenario, a TOML path)
     reward_style : style whose Table II weights define the reward (None: the scenario's)
+    styles : {name: style} for the scenario's other vehicles
     other_policies : optional {name: policy} for the other followers
+    max_steps, render_mode, game_config, mpc_config : as for :class:`raw_env`
     reward_scale : factor applied to the reward (costs of eq. (20) reach hundreds per
         step near a collision; RL libraries learn better on a smaller scale)
     normalize_actions : expose the action as [-1, 1] (mapped linearly onto

@@ -209,7 +209,14 @@ class HostStep:
 
 
 class StackelbergPlanner:
-    """The host's integrated decision + MPC policy (Fig. 7)."""
+    """The host's integrated decision + MPC policy (Fig. 7).
+
+    game : decision-game parameters (GameConfig)
+    mpc : MPC parameters (MPCConfig)
+    response_model : how followers are anticipated (default: their styles)
+    fig7_iterations : cap on decide -> plan -> decide rounds per step
+    field_range : vehicles farther than this along X are left out of the potential field [m]
+    """
 
     def __init__(
         self,

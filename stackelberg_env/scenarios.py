@@ -86,6 +86,8 @@ class VehicleSpec:
 class Scenario:
     """A road and its vehicles; ``vehicles[0]`` is the host.
 
+    name : label used in reports
+    vehicles : VehicleSpec tuple, host first
     n_lanes : number of lanes (1..5)
     duration_s : episode length before truncation [s]
     dt : sampling time Delta T [s]

@@ -1,0 +1,39 @@
+"""Every keyword of the public constructors and every config field is documented; unknown ones are rejected."""
+
+import dataclasses
+import inspect
+
+import pytest
+
+from planners.mpc import MPCConfig, MPCPlanner, PlanningProblem
+from planners.params import CostParams, GameConfig
+from planners.potential_field import RoadField
+from stackelberg_env import StackelbergPlanner, raw_env, run_episode
+from stackelberg_env.gym_view import FollowerEnv
+from stackelberg_env.scenarios import Scenario, VehicleSpec
+from styles import FieldShape
+
+CALLABLES = [raw_env, run_episode, FollowerEnv, StackelbergPlanner, MPCPlanner]
+DATACLASSES = [GameConfig, CostParams, MPCConfig, PlanningProblem, RoadField, Scenario, VehicleSpec, FieldShape]
+
+
+@pytest.mark.parametrize("obj", CALLABLES, ids=lambda o: o.__name__)
+def test_keywords_are_documented(obj):
+    doc = inspect.getdoc(obj) or ""
+    target = obj.__init__ if inspect.isclass(obj) else obj
+    params = [p for p in inspect.signature(target).parameters if p not in ("self", "kwargs", "env_kwargs")]
+    missing = [p for p in params if p not in doc and p not in (inspect.getdoc(target) or "")]
+    assert not missing, f"{obj.__name__}: undocumented {missing}"
+
+
+@pytest.mark.parametrize("cls", DATACLASSES, ids=lambda c: c.__name__)
+def test_config_fields_are_documented(cls):
+    doc = inspect.getdoc(cls) or ""
+    missing = [f.name for f in dataclasses.fields(cls) if f.name not in doc]
+    assert not missing, f"{cls.__name__}: undocumented fields {missing}"
+
+
+@pytest.mark.parametrize("factory", [lambda: raw_env(warp_drive=True), lambda: GameConfig(warp=1), lambda: MPCConfig(warp=1)])
+def test_unknown_keywords_are_rejected(factory):
+    with pytest.raises(TypeError, match="warp"):
+        factory()
