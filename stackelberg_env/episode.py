@@ -34,7 +34,7 @@ class Trajectory:
     t (T,) [s]; x, y, v, phi (T, n) at the start of each cycle; a_x (T, n) applied
     [m/s^2] (NaN after a vehicle left); host_a_y (T,); alpha, turn_signal, host_lane (T,);
     intention (list of tuples); rewards (T, n); plan_source (list of str);
-    predicted_responses (list of dict name -> m/s^2); final_* the state after the last step.
+    predicted_responses (list of dict name -> m/s^2).
     """
 
     scenario: Scenario
@@ -163,8 +163,6 @@ def run_episode(
         env.step(action)
         j = agent_names.index(agent)
         rec["a_x"][-1][j] = base.infos[agent]["a_x"] if agent in base.infos else np.nan
-        if base.agent_selection == HOST or not env.agents or env.agent_selection == agent_names[1 if n > 1 else 0]:
-            pass
         # a cycle has ended when the world clock moved
         if base.world.t > rec["t"][-1] + 1e-9:
             rew = np.full(n, np.nan)
@@ -181,14 +179,13 @@ def run_episode(
             if env.agents and not all(base.terminations[a] or base.truncations[a] for a in base.agents):
                 snapshot_state()
             else:
-                final = {k: np.full(n, np.nan) for k in ("x", "y", "v", "phi")}
                 break
     T = len(rec["rew"])
     arr = lambda k: np.array(rec[k][:T])  # noqa: E731
     return Trajectory(
         scenario=base.scenario,
         names=names,
-        styles=tuple(s.name for s in base.world.styles) if len(base.world.styles) == n else tuple(v.driving_style.name for v in base.scenario.vehicles),
+        styles=tuple(v.driving_style.name for v in base.scenario.vehicles),
         t=arr("t"),
         x=arr("x"),
         y=arr("y"),
