@@ -44,7 +44,7 @@ def _parse_styles(items: list[str] | None) -> dict[str, str]:
 
 
 def format_table(runs: list[dict]) -> str:
-    head = f"{'case':6} {'styles':28} {'lane changes (t_start-t_end s, X_end m, from->to)':52} {'final':5} {'gap m':>6} {'TTC s':>6} {'coll':>4} {'ms':>5}"
+    head = f"{'case':6} {'styles':28} {'lane changes (t_start-t_end s, X_end m, from->to)':52} {'final':5} {'gap m':>6} {'TTC s':>6} {'coll':>4} {'ms':>5}  (ms: median host planner time per step)"
     lines = [head, "-" * len(head)]
     for r in runs:
         styles = ", ".join(f"{k}={v}" for k, v in r["styles"].items())
@@ -123,10 +123,10 @@ def cmd_demo(args: argparse.Namespace) -> int:
     for i, row in enumerate(rows):
         print(f"  {row:12} " + "  ".join(f"({host[i][j]}, {obstacle[i][j]})" for j in range(2)))
     print(f"Stackelberg equilibrium: host {rows[r.leader_action]}, obstacle {cols[r.follower_action]}, costs ({r.leader_cost:g}, {r.follower_cost:g})\n")
-    print("Case-1-like situation: host 20 m/s in lane 2, V1 40 m ahead at 15 m/s, V2 12 m behind in lane 1 at 12 m/s")
+    print("Case-1-like situation: host 20 m/s in lane 2, V1 40 m ahead at 15 m/s, V2 10 m behind in lane 1 at 12 m/s")
     print(f"  {'V2 style':10} {'alpha*':>6} {'a_x*':>6} {'V2 response':>11}  option costs (alpha: cost)")
     for style in ("aggressive", "normal", "cautious"):
-        s = Situation(Car(12.0, 20.0), 2, 2, 20.0, ahead=Car(52.0, 15.0), left=Side(Follower(Car(0.0, 12.0), get_style(style).weights)))
+        s = Situation(Car(10.0, 20.0), 2, 2, 20.0, ahead=Car(50.0, 15.0), left=Side(Follower(Car(0.0, 12.0), get_style(style).weights)))
         d = decide(s)
         costs = ", ".join(f"{a:+d}: {c:.2f}" for a, c in sorted(d.option_costs.items()))
         print(f"  {style:10} {d.alpha:6d} {d.accel:6.1f} {d.responses.get(-1, float('nan')):11.1f}  {costs}")
