@@ -220,9 +220,13 @@ def _variation(controls: FloatArray, u_prev: float) -> FloatArray:
     return out
 
 
-def _stage_terms(problem: PlanningProblem, states: FloatArray, controls: FloatArray, config: MPCConfig) -> float:
+def _stage_terms(
+    problem: PlanningProblem, states: FloatArray, controls: FloatArray, config: MPCConfig, field_values: FloatArray | None = None
+) -> float:
+    """Eq. (40) on a rolled-out trajectory (``field_values`` at steps 1..n_p if already known)."""
     pos_x, pos_y = states[1:, 2], states[1:, 3]
-    field_values = combined_potential(pos_x, pos_y, problem.obstacles, problem.road)
+    if field_values is None:
+        field_values = combined_potential(pos_x, pos_y, problem.obstacles, problem.road)
     return float(
         config.q_field * np.sum(field_values**2)
         + config.q_lateral * np.sum((pos_y - problem.target_y) ** 2)
@@ -432,13 +436,7 @@ class MPCPlanner:
         states = rollout(problem.state, problem.a_x, controls, c, problem.v_max)
         px, py = states[1:, 2], states[1:, 3]
         values, gx, gy = combined_potential_and_gradient(px, py, problem.obstacles, problem.road)
-        cost = float(
-            c.q_field * np.dot(values, values)
-            + c.q_lateral * np.sum((py - problem.target_y) ** 2)
-            + c.r_control * np.dot(controls, controls)
-            + c.r_rate * float(np.sum(_variation(controls, problem.u_prev) ** 2))
-        )
-        return cost, (states, values, gx, gy)
+        return _stage_terms(problem, states, controls, c, values), (states, values, gx, gy)
 
     def _linearize(self, problem: PlanningProblem, controls: FloatArray, cached: tuple | None = None) -> _Linearization:
         c = self.config

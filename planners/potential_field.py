@@ -63,6 +63,16 @@ def _field_and_gradient(dx: FloatArray, dy: FloatArray, v: FloatArray, amp, rho_
     return p, g_x, g_y
 
 
+def _offsets(x: ArrayLike, y: ArrayLike, x_ov: ArrayLike, y_ov: ArrayLike, v_ov: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray]:
+    dx = np.asarray(x, dtype=float) - np.asarray(x_ov, dtype=float)
+    dy = np.asarray(y, dtype=float) - np.asarray(y_ov, dtype=float)
+    return dx, dy, np.asarray(v_ov, dtype=float)
+
+
+def _shape_params(shape: FieldShape) -> tuple[float, float, float, float, float]:
+    return shape.amplitude, shape.rho_x, shape.rho_y, shape.shape_b, shape.speed_gain
+
+
 def vehicle_potential(x: ArrayLike, y: ArrayLike, x_ov: ArrayLike, y_ov: ArrayLike, v_ov: ArrayLike, shape: FieldShape) -> FloatArray:
     """Obstacle-vehicle potential, eq. (26)-(29): P^ov = a e^eta.
 
@@ -70,42 +80,15 @@ def vehicle_potential(x: ArrayLike, y: ArrayLike, x_ov: ArrayLike, y_ov: ArrayLi
     xi = k dX^2/(2 rho_X^2) / sqrt(s),  k = sign(dX) (eq. 29, +1 at dX = 0).
     At the vehicle's own centre (s = 0) xi is its limit 0, so P^ov = a there.
     """
-    dx = np.asarray(x, dtype=float) - np.asarray(x_ov, dtype=float)
-    dy = np.asarray(y, dtype=float) - np.asarray(y_ov, dtype=float)
-    sx = dx**2 / (2.0 * shape.rho_x**2)
-    s = sx + dy**2 / (2.0 * shape.rho_y**2)
-    k = np.where(dx < 0.0, -1.0, 1.0)
-    root = np.sqrt(np.maximum(s, _S_EPS))
-    xi = np.where(s > _S_EPS, k * sx / root, 0.0)
-    eta = -(s**shape.shape_b) + shape.speed_gain * np.asarray(v_ov, dtype=float) * xi
-    return shape.amplitude * np.exp(eta)
+    p, _, _ = _field_and_gradient(*_offsets(x, y, x_ov, y_ov, v_ov), *_shape_params(shape), want_gradient=False)
+    return p
 
 
 def vehicle_potential_gradient(
     x: ArrayLike, y: ArrayLike, x_ov: ArrayLike, y_ov: ArrayLike, v_ov: ArrayLike, shape: FieldShape
 ) -> tuple[FloatArray, FloatArray]:
     """(dP/dX, dP/dY) of eq. (26)-(29); taken as 0 at the singular point."""
-    dx = np.asarray(x, dtype=float) - np.asarray(x_ov, dtype=float)
-    dy = np.asarray(y, dtype=float) - np.asarray(y_ov, dtype=float)
-    v = np.asarray(v_ov, dtype=float)
-    ax = 1.0 / (2.0 * shape.rho_x**2)
-    ay = 1.0 / (2.0 * shape.rho_y**2)
-    sx = ax * dx**2
-    s = sx + ay * dy**2
-    ok = s > _S_EPS
-    s_safe = np.where(ok, s, 1.0)
-    k = np.where(dx < 0.0, -1.0, 1.0)
-    root = np.sqrt(s_safe)
-    p = vehicle_potential(x, y, x_ov, y_ov, v_ov, shape)
-    ds_dx, ds_dy = 2.0 * ax * dx, 2.0 * ay * dy
-    b = shape.shape_b
-    d_sb = b * s_safe ** (b - 1.0)
-    # xi = k sx s^{-1/2}; dxi = k (dsx s^{-1/2} - 0.5 sx s^{-3/2} ds)
-    dxi_dx = k * (2.0 * ax * dx / root - 0.5 * sx * ds_dx / (s_safe * root))
-    dxi_dy = k * (-0.5 * sx * ds_dy / (s_safe * root))
-    c = shape.speed_gain * v
-    g_x = np.where(ok, p * (-d_sb * ds_dx + c * dxi_dx), 0.0)
-    g_y = np.where(ok, p * (-d_sb * ds_dy + c * dxi_dy), 0.0)
+    _, g_x, g_y = _field_and_gradient(*_offsets(x, y, x_ov, y_ov, v_ov), *_shape_params(shape), want_gradient=True)
     return g_x, g_y
 
 

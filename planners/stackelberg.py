@@ -246,10 +246,6 @@ class StackelbergDecision:
     responses: Mapping[int, float]
     tables: Mapping[int, CostTable] = field(repr=False)
 
-    @property
-    def target_offset(self) -> int:
-        return self.alpha
-
 
 def _within(car: Car | None, host: Car, max_ahead: float) -> Car | None:
     if car is None or car.x - host.x > max_ahead:

@@ -102,7 +102,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     name = args.scenario if isinstance(args.scenario, str) else "custom"
     run = summarize(tr, Path(name).stem, styles)
     if followers:
-        run["followers"] = {k: str(getattr(v, "path", v)) for k, v in (args.follower and dict(f.split("=", 1) for f in args.follower)).items()}
+        run["followers"] = {name.strip(): spec.strip() for name, spec in (f.split("=", 1) for f in args.follower)}
     print()
     print(format_table([run]))
     if args.json:

@@ -170,12 +170,6 @@ class raw_env(AECEnv):
             raise ValueError(f"agent {agent!r} is not in the environment (alive: {list(self._index)})")
         return self._index[agent]
 
-    def agent_of(self, index: int) -> str:
-        for a, i in self._index.items():
-            if i == index:
-                return a
-        raise ValueError(f"no live agent at world index {index}")
-
     @property
     def committed(self) -> HostCommand:
         """The host's decision committed in the current cycle (or the last one)."""

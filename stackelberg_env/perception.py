@@ -17,7 +17,6 @@ import numpy as np
 
 from planners.params import GameConfig
 from planners.stackelberg import Car, Follower, Side, Situation
-from styles import Weights
 
 from .world import World
 
@@ -130,9 +129,3 @@ def follower_engaged(world: World, index: int, intention: "tuple[int, ...]", con
             return True
     return False
 
-
-def style_weights(world: World) -> "callable":
-    def weights_of(j: int) -> Weights:
-        return world.styles[j].weights
-
-    return weights_of

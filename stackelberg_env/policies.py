@@ -22,7 +22,7 @@ until (alpha, a_x) repeats or ``fig7_iterations`` is reached.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Protocol
 
 import numpy as np
@@ -290,8 +290,14 @@ class StackelbergPlanner:
         while iterations < self.fig7_iterations:
             if decision.alpha != 0:
                 self._lateral[decision.alpha] = max(plan.rms_lateral_accel, 0.1)
-            ctx = host_context(world, self.game, weights_of, self._lateral)
-            new = decide(ctx.situation, self.game, predicted)
+            # only the MPC's lateral-acceleration feedback changed: update the sides, keep the perception
+            situation = replace(
+                ctx.situation,
+                left=ctx.situation.left and replace(ctx.situation.left, lateral_accel=self._lateral.get(-1)),
+                right=ctx.situation.right and replace(ctx.situation.right, lateral_accel=self._lateral.get(1)),
+            )
+            ctx = replace(ctx, situation=situation)
+            new = decide(situation, self.game, predicted)
             iterations += 1
             if (new.alpha, new.accel) == (decision.alpha, decision.accel):
                 decision = new

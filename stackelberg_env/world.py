@@ -8,6 +8,7 @@ n-lane road has its centre at Y = (n - delta + 0.5) * lane_width.
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from functools import cached_property
 
 import numpy as np
 from numpy.typing import NDArray
@@ -45,7 +46,11 @@ class World:
         return self.x.size
 
     def lanes(self) -> NDArray[np.int64]:
-        """Lane of each vehicle's centre (1 = leftmost)."""
+        """Lane of each vehicle's centre (1 = leftmost); computed once per snapshot."""
+        return self._lanes
+
+    @cached_property
+    def _lanes(self) -> NDArray[np.int64]:
         return self.road.lane_of(self.y)
 
 
