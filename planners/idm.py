@@ -1,0 +1,366 @@
+"""Intelligent Driver Model (IDM) and the MOBIL lane-change rule, as pure functions.
+
+Not part of the paper: these are the baseline traffic models that interaction
+research compares the Stackelberg host against (highway-env's traffic is IDM
+plus MOBIL). They take plain numbers or numpy arrays, so the environment's
+adapters only have to find the neighbours and read their states.
+
+IDM (Treiber, Hennecke & Helbing, Phys. Rev. E 62, 1805, 2000)::
+
+    a = a_max * [1 - (v / v0)^delta - (s* / s)^2]
+    s* = s0 + v T + v (v - v_front) / (2 sqrt(a_max b))
+
+MOBIL (Kesting, Treiber & Helbing, Transp. Res. Rec. 1999, 2007), symmetric
+form as highway-env implements it: change lanes when the new follower is not
+forced to brake harder than ``b_safe`` and::
+
+    (a_self_after - a_self) + p * (new_follower gain + old follower gain) >= a_th
+
+Distance conventions. :func:`acceleration` always takes the bumper-to-bumper
+``gap`` [m]. Each :class:`IDMParams` says how it measures distance through
+``gap_offset``: the formula uses ``s = gap + gap_offset``. The textbook
+parameters use the gap itself (``gap_offset = 0``). highway-env measures the
+distance centre to centre (``lane_distance_to``) and sets its jam distance to
+5 m + the car length (10 m, also centre to centre), so its preset has
+``gap_offset`` = the vehicle length and ``jam_distance`` = 10 m: for its 5 m
+cars that is 5 m bumper to bumper.
+
+What the adapter still owns (kept out of these formulas, as highway-env keeps
+it out of ``IDMVehicle.acceleration``): clipping the command to
+``IDMParams.command_limit`` (:func:`clip_command`); taking the minimum of the
+current and target lanes' IDM while a lane change is under way; evaluating
+MOBIL only every ``MOBILParams.decision_interval`` seconds.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+FloatArray = NDArray[np.float64]
+
+__all__ = [
+    "IDMParams",
+    "acceleration",
+    "clip_command",
+    "MOBILParams",
+    "LaneCar",
+    "MobilSide",
+    "side_accelerations",
+    "mobil_change",
+    "mobil_lane_change",
+]
+
+# highway-env's utils.not_zero: divisors smaller than this (in magnitude) are replaced by it.
+_NOT_ZERO = 1e-2
+
+
+def _number(owner: str, name: str, value: object, low: float | None = None, strict: bool = False, allow_inf: bool = False) -> None:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or math.isnan(value):
+        raise ValueError(f"{owner}.{name} must be a number, got {value!r}")
+    if math.isinf(value) and not (allow_inf and value > 0):
+        raise ValueError(f"{owner}.{name} must be finite, got {value!r}")
+    if low is not None and (value <= low if strict else value < low):
+        raise ValueError(f"{owner}.{name} must be {'>' if strict else '>='} {low}, got {value!r}")
+
+
+@dataclass(frozen=True)
+class IDMParams:
+    """Parameters of the Intelligent Driver Model.
+
+    The defaults are the highway values of Treiber, Hennecke & Helbing (2000):
+    a_max = 0.73 m/s^2, b = 1.67 m/s^2, delta = 4, T = 1.6 s, s0 = 2 m, measured
+    bumper to bumper. The desired speed v0 is an argument of :func:`acceleration`,
+    not a parameter, because it differs per vehicle.
+
+    max_accel : a_max, maximum (comfortable) acceleration [m/s^2], > 0
+    comfortable_decel : b, comfortable deceleration, a positive number [m/s^2], > 0
+    delta : acceleration exponent [-], > 0
+    time_headway : T, desired time gap [s], >= 0
+    jam_distance : s0, minimum distance at standstill [m], >= 0, in the convention of ``gap_offset``
+    gap_offset : added to the bumper-to-bumper gap to get the distance the formula uses [m], >= 0
+        (0: bumper to bumper; highway-env: the car length, i.e. centre to centre)
+    clamp_dynamic_gap : True takes max(0, v T + v dv / (2 sqrt(a b))) in s*, as Treiber & Kesting's
+        textbook does (a fast-approaching leader never *shrinks* s*); False is the 2000 paper's
+        and highway-env's unclamped s*
+    command_limit : bound |a| of the applied command [m/s^2], > 0 (inf: none); used by
+        :func:`clip_command`, not by :func:`acceleration` (MOBIL reasons on unclipped values)
+    """
+
+    max_accel: float = 0.73
+    comfortable_decel: float = 1.67
+    delta: float = 4.0
+    time_headway: float = 1.6
+    jam_distance: float = 2.0
+    gap_offset: float = 0.0
+    clamp_dynamic_gap: bool = True
+    command_limit: float = math.inf
+
+    def __post_init__(self) -> None:
+        _number("IDMParams", "max_accel", self.max_accel, 0.0, strict=True)
+        _number("IDMParams", "comfortable_decel", self.comfortable_decel, 0.0, strict=True)
+        _number("IDMParams", "delta", self.delta, 0.0, strict=True)
+        _number("IDMParams", "time_headway", self.time_headway, 0.0)
+        _number("IDMParams", "jam_distance", self.jam_distance, 0.0)
+        _number("IDMParams", "gap_offset", self.gap_offset, 0.0)
+        if not isinstance(self.clamp_dynamic_gap, bool):
+            raise ValueError(f"IDMParams.clamp_dynamic_gap must be a bool, got {self.clamp_dynamic_gap!r}")
+        _number("IDMParams", "command_limit", self.command_limit, 0.0, strict=True, allow_inf=True)
+
+    @classmethod
+    def highway_env(cls, vehicle_length: float = 5.0) -> "IDMParams":
+        """highway-env's ``IDMVehicle``: COMFORT_ACC_MAX 3, COMFORT_ACC_MIN -5, DELTA 4, TIME_WANTED 1.5 s,
+        DISTANCE_WANTED 5 m + 5 m, ACC_MAX 6, distances centre to centre, s* unclamped.
+
+        vehicle_length : length of the two cars [m] (highway-env's is 5 m); the centre-to-centre
+            distance is the gap plus this. For cars of different lengths pass the mean of the
+            follower's and the leader's. DISTANCE_WANTED stays 10 m, as highway-env hard-codes
+            it from its default length.
+        """
+        _number("IDMParams.highway_env", "vehicle_length", vehicle_length, 0.0)
+        return cls(
+            max_accel=3.0,
+            comfortable_decel=5.0,
+            delta=4.0,
+            time_headway=1.5,
+            jam_distance=10.0,
+            gap_offset=float(vehicle_length),
+            clamp_dynamic_gap=False,
+            command_limit=6.0,
+        )
+
+
+def _array(name: str, value: ArrayLike) -> FloatArray:
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{name} must be numeric, got {value!r}") from exc
+    return arr
+
+
+def acceleration(
+    speed: ArrayLike,
+    desired_speed: ArrayLike,
+    gap: ArrayLike,
+    front_speed: ArrayLike,
+    params: IDMParams = IDMParams(),
+) -> FloatArray:
+    """IDM acceleration [m/s^2], vectorized (all arguments broadcast).
+
+    speed : v, the vehicle's speed [m/s], finite and >= 0
+    desired_speed : v0 [m/s], finite and > 0
+    gap : bumper-to-bumper gap to the leader [m]; ``inf`` when there is no leader (free road).
+        Overlapping cars (negative gaps) are allowed; the distance magnitude is floored at
+        1 cm as highway-env's ``not_zero`` does, so the result stays finite.
+    front_speed : the leader's speed [m/s], finite and >= 0; ignored (may be NaN) where gap is inf
+
+    Returns a_max [1 - (v/v0)^delta - (s*/s)^2] with s = gap + gap_offset. With
+    :meth:`IDMParams.highway_env` this is exactly ``IDMVehicle.acceleration`` for
+    aligned cars on a straight lane.
+    """
+    p = params
+    v = _array("speed", speed)
+    v0 = _array("desired_speed", desired_speed)
+    s_gap = _array("gap", gap)
+    v_front = _array("front_speed", front_speed)
+    if not np.all(np.isfinite(v)) or np.any(v < 0):
+        raise ValueError(f"speed must be finite and >= 0 [m/s], got {speed!r}")
+    if not np.all(np.isfinite(v0)) or np.any(v0 <= 0):
+        raise ValueError(f"desired_speed must be finite and > 0 [m/s], got {desired_speed!r}")
+    if np.any(np.isnan(s_gap)) or np.any(s_gap == -np.inf):
+        raise ValueError(f"gap must be a number or +inf (no leader) [m], got {gap!r}")
+    has_leader = np.isfinite(s_gap)
+    front_ok = np.isfinite(v_front) & (v_front >= 0)
+    if np.any(has_leader & ~np.broadcast_to(front_ok, np.broadcast_shapes(has_leader.shape, front_ok.shape))):
+        raise ValueError(f"front_speed must be finite and >= 0 [m/s] where there is a leader, got {front_speed!r}")
+
+    free = p.max_accel * (1.0 - np.power(v / np.maximum(v0, _NOT_ZERO), p.delta))
+    dynamic = v * p.time_headway + v * (v - np.where(has_leader, v_front, 0.0)) / (2.0 * math.sqrt(p.max_accel * p.comfortable_decel))
+    if p.clamp_dynamic_gap:
+        dynamic = np.maximum(dynamic, 0.0)
+    desired = p.jam_distance + dynamic
+    distance = np.maximum(np.abs(np.where(has_leader, s_gap + p.gap_offset, 1.0)), _NOT_ZERO)
+    interaction = np.where(has_leader, p.max_accel * (desired / distance) ** 2, 0.0)
+    return np.asarray(free - interaction, dtype=float)
+
+
+def clip_command(accel: ArrayLike, params: IDMParams = IDMParams()) -> FloatArray:
+    """The applied command: ``accel`` [m/s^2] clipped to [-command_limit, command_limit] (highway-env's ACC_MAX)."""
+    return np.clip(_array("accel", accel), -params.command_limit, params.command_limit)
+
+
+# ---------------------------------------------------------------------------
+# MOBIL
+# ---------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class MOBILParams:
+    """Parameters of the MOBIL lane-change rule (symmetric form, no keep-right bias).
+
+    Defaults are typical textbook values (Kesting, Treiber & Helbing 2007): p = 0.5,
+    a_th = 0.1 m/s^2, b_safe = 4 m/s^2; no minimum speed.
+
+    politeness : p, weight of the other drivers' acceleration gains [-], in [0, 1]
+    min_accel_gain : a_th, the change must gain at least this much acceleration [m/s^2], >= 0
+    max_braking_imposed : b_safe, the new follower may not have to brake harder than this [m/s^2], >= 0
+    min_speed : no lane change below this speed [m/s], >= 0 (highway-env: 1)
+    decision_interval : how often the adapter should evaluate the rule [s], > 0 (highway-env's
+        LANE_CHANGE_DELAY; not used by the pure functions)
+    """
+
+    politeness: float = 0.5
+    min_accel_gain: float = 0.1
+    max_braking_imposed: float = 4.0
+    min_speed: float = 0.0
+    decision_interval: float = 1.0
+
+    def __post_init__(self) -> None:
+        _number("MOBILParams", "politeness", self.politeness, 0.0)
+        if self.politeness > 1.0:
+            raise ValueError(f"MOBILParams.politeness must lie in [0, 1], got {self.politeness!r}")
+        _number("MOBILParams", "min_accel_gain", self.min_accel_gain, 0.0)
+        _number("MOBILParams", "max_braking_imposed", self.max_braking_imposed, 0.0)
+        _number("MOBILParams", "min_speed", self.min_speed, 0.0)
+        _number("MOBILParams", "decision_interval", self.decision_interval, 0.0, strict=True)
+
+    @classmethod
+    def highway_env(cls) -> "MOBILParams":
+        """highway-env's ``IDMVehicle``: POLITENESS 0, LANE_CHANGE_MIN_ACC_GAIN 0.2, LANE_CHANGE_MAX_BRAKING_IMPOSED 2,
+        LANE_CHANGE_DELAY 1 s, and no change below 1 m/s."""
+        return cls(politeness=0.0, min_accel_gain=0.2, max_braking_imposed=2.0, min_speed=1.0, decision_interval=1.0)
+
+
+class MobilSide(NamedTuple):
+    """The six IDM accelerations [m/s^2] MOBIL compares for one candidate lane.
+
+    ``*_after`` are those after the change. A vehicle that does not exist has 0 before and
+    after (highway-env's rule: the IDM of a missing vehicle is 0), so it neither vetoes the
+    change nor counts in the politeness term.
+
+    self_accel : host behind its current leader; self_accel_after : host behind the target lane's leader
+    new_follower_accel : target lane's follower behind the target lane's leader; ..._after : behind the host
+    old_follower_accel : current lane's follower behind the host; ..._after : behind the current leader
+    """
+
+    self_accel: float
+    self_accel_after: float
+    new_follower_accel: float
+    new_follower_accel_after: float
+    old_follower_accel: float
+    old_follower_accel_after: float
+
+
+@dataclass(frozen=True)
+class LaneCar:
+    """One vehicle as IDM/MOBIL see it: centre position x [m], speed v [m/s] (>= 0), desired speed [m/s] (> 0), length [m]."""
+
+    x: float
+    v: float
+    desired_speed: float
+    length: float = 5.0
+
+    def __post_init__(self) -> None:
+        _number("LaneCar", "x", self.x)
+        _number("LaneCar", "v", self.v, 0.0)
+        _number("LaneCar", "desired_speed", self.desired_speed, 0.0, strict=True)
+        _number("LaneCar", "length", self.length, 0.0)
+
+
+def _idm_of(ego: LaneCar | None, front: LaneCar | None, params: IDMParams) -> float:
+    if ego is None:
+        return 0.0
+    if front is None:
+        return float(acceleration(ego.v, ego.desired_speed, math.inf, 0.0, params))
+    gap = front.x - ego.x - 0.5 * (front.length + ego.length)
+    return float(acceleration(ego.v, ego.desired_speed, gap, front.v, params))
+
+
+def side_accelerations(
+    host: LaneCar,
+    old_ahead: LaneCar | None,
+    old_behind: LaneCar | None,
+    new_ahead: LaneCar | None,
+    new_behind: LaneCar | None,
+    params: IDMParams = IDMParams(),
+) -> MobilSide:
+    """The :class:`MobilSide` of one candidate lane, from the states of the four neighbours.
+
+    Which vehicles count (highway-env's ``Road.neighbour_vehicles``): in each lane, the
+    nearest vehicle with x >= the host's is "ahead", the nearest with x < the host's is
+    "behind"; None when the lane has no such vehicle. The gap is centre distance minus
+    half of each car's length.
+    """
+    return MobilSide(
+        self_accel=_idm_of(host, old_ahead, params),
+        self_accel_after=_idm_of(host, new_ahead, params),
+        new_follower_accel=_idm_of(new_behind, new_ahead, params),
+        new_follower_accel_after=_idm_of(new_behind, host, params),
+        old_follower_accel=_idm_of(old_behind, host, params),
+        old_follower_accel_after=_idm_of(old_behind, old_ahead, params),
+    )
+
+
+def mobil_change(
+    self_accel: ArrayLike,
+    self_accel_after: ArrayLike,
+    new_follower_accel: ArrayLike,
+    new_follower_accel_after: ArrayLike,
+    old_follower_accel: ArrayLike,
+    old_follower_accel_after: ArrayLike,
+    params: MOBILParams = MOBILParams(),
+    speed: ArrayLike | None = None,
+) -> NDArray[np.bool_]:
+    """MOBIL for one candidate lane, vectorized: True where the change should be made.
+
+    Accelerations [m/s^2] as in :class:`MobilSide`; pass 0 before and after for a vehicle
+    that does not exist. The change is made when, as in highway-env's ``IDMVehicle.mobil``
+    (its route branch aside):
+
+    * safety: ``new_follower_accel_after >= -max_braking_imposed`` (highway-env rejects when
+      it is strictly below), and
+    * incentive: ``(self_accel_after - self_accel) + politeness * (new_follower_accel_after -
+      new_follower_accel + old_follower_accel_after - old_follower_accel) >= min_accel_gain``, and
+    * ``|speed| >= min_speed`` when ``speed`` [m/s] is given.
+    """
+    values = [_array(n, a) for n, a in (
+        ("self_accel", self_accel), ("self_accel_after", self_accel_after),
+        ("new_follower_accel", new_follower_accel), ("new_follower_accel_after", new_follower_accel_after),
+        ("old_follower_accel", old_follower_accel), ("old_follower_accel_after", old_follower_accel_after),
+    )]
+    for name, arr in zip(MobilSide._fields, values):
+        if not np.all(np.isfinite(arr)):
+            raise ValueError(f"{name} must be finite [m/s^2] (use 0 for a missing vehicle), got {arr!r}")
+    a_self, a_self_new, a_nf, a_nf_new, a_of, a_of_new = values
+    safe = a_nf_new >= -params.max_braking_imposed
+    gain = (a_self_new - a_self) + params.politeness * (a_nf_new - a_nf + a_of_new - a_of)
+    change = safe & (gain >= params.min_accel_gain)
+    if speed is not None:
+        v = _array("speed", speed)
+        if not np.all(np.isfinite(v)):
+            raise ValueError(f"speed must be finite [m/s], got {speed!r}")
+        change = change & (np.abs(v) >= params.min_speed)
+    return np.asarray(change, dtype=bool)
+
+
+def mobil_lane_change(
+    left: MobilSide | None, right: MobilSide | None, speed: float, params: MOBILParams = MOBILParams()
+) -> int:
+    """The lane change alpha in {-1, 0, +1} that MOBIL recommends (paper convention: -1 = left).
+
+    left, right : the candidate lanes' accelerations, None where that lane does not exist
+    speed : the host's speed [m/s]
+
+    highway-env checks the lane of index - 1 (its left) and then index + 1 (its right), each
+    passing check overwriting the target, so when both sides pass the right one wins. We keep
+    that rule for comparability.
+    """
+    alpha = 0
+    for side, candidate in ((-1, left), (1, right)):
+        if candidate is not None and bool(mobil_change(*candidate, params=params, speed=speed)):
+            alpha = side
+    return alpha
