@@ -8,6 +8,9 @@ policies), :mod:`stackelberg_env.scenarios` (Cases 1-3, random scenes, TOML).
 
 from .env import HOST, env, raw_env
 from .episode import Trajectory, run_episode
+from .gym_view import FollowerEnv
+from .metrics import lane_changes, min_gap_and_ttc, summarize
+from .plugins import SB3Policy, load_policy
 from .policies import HostCommand, StackelbergPlanner, StyleFollowerPolicy, StyleResponseModel
 from .scenarios import Scenario, VehicleSpec, get_scenario, random_scenario
 from .wrapper import StackelbergWrapper
@@ -27,4 +30,10 @@ __all__ = [
     "StyleFollowerPolicy",
     "StyleResponseModel",
     "HostCommand",
+    "FollowerEnv",
+    "SB3Policy",
+    "load_policy",
+    "lane_changes",
+    "min_gap_and_ttc",
+    "summarize",
 ]

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import time
 from pathlib import Path
@@ -43,6 +44,37 @@ def _parse_styles(items: list[str] | None) -> dict[str, str]:
     return out
 
 
+def writable_file(path: str, option: str) -> Path:
+    """``path`` as a file we can write, checked (and its folder created) before any work is done."""
+    p = Path(path)
+    parent = p.parent
+    if parent.exists() and not parent.is_dir():
+        raise ValueError(f"{option} {p}: {parent} is a file, not a folder")
+    try:
+        parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ValueError(f"{option} {p}: cannot create folder {parent}: {exc.strerror}") from None
+    if p.is_dir():
+        raise ValueError(f"{option} {p} is a folder; give a file name")
+    if not os.access(parent, os.W_OK):
+        raise ValueError(f"{option} {p}: folder {parent} is not writable")
+    return p
+
+
+def writable_dir(path: str, option: str) -> Path:
+    """``path`` as a folder we can write into, created if needed, checked before any work is done."""
+    p = Path(path)
+    if p.exists() and not p.is_dir():
+        raise ValueError(f"{option} {p} is a file, not a folder")
+    try:
+        p.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ValueError(f"{option} {p}: cannot create it: {exc.strerror}") from None
+    if not os.access(p, os.W_OK):
+        raise ValueError(f"{option} {p} is not writable")
+    return p
+
+
 def format_table(runs: list[dict]) -> str:
     head = f"{'case':6} {'styles':28} {'lane changes (t_start-t_end s, X_end m, from->to)':52} {'final':5} {'gap m':>6} {'TTC s':>6} {'coll':>4} {'ms':>5}  (ms: median host planner time per step)"
     lines = [head, "-" * len(head)]
@@ -58,16 +90,15 @@ def format_table(runs: list[dict]) -> str:
 def cmd_reproduce(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
-    from .episode import run_episode
+    from . import episode
     from .figures import plot_fields, plot_paths, plot_time_series
     from .metrics import summarize
 
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = writable_dir(args.out, "--out")
     start = time.perf_counter()
     runs, by_case = [], {}
     for case, styles in tqdm(REPRODUCTION_RUNS, desc="reproducing Section VI", unit="run", disable=args.quiet):
-        tr = run_episode(case, styles)
+        tr = episode.run_episode(case, styles)
         runs.append(summarize(tr, case, styles))
         by_case.setdefault(case, []).append((styles, tr))
     elapsed = time.perf_counter() - start
@@ -84,14 +115,17 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    from .episode import run_episode
+    from . import episode
     from .metrics import summarize
-
     from .plugins import parse_follower_specs
+    from .scenarios import get_scenario
 
+    json_path = writable_file(args.json, "--json") if args.json else None
     styles = _parse_styles(args.style)
+    if args.scenario != "random":
+        get_scenario(args.scenario, styles)  # a bad name, file or style fails here, before any work
     followers = parse_follower_specs(args.follower)
-    tr = run_episode(args.scenario, styles, follower_policies=followers, anticipate=not args.no_anticipate)
+    tr = episode.run_episode(args.scenario, styles, follower_policies=followers, anticipate=not args.no_anticipate, seed=args.seed)
     every = max(1, int(round(args.print_every / tr.scenario.dt)))
     print(f"{'t [s]':>6} {'X [m]':>7} {'Y [m]':>6} {'v [m/s]':>7} {'a_x':>5} {'a_y':>5} {'alpha':>5} {'intent':>7} lane plan")
     for k in range(0, len(tr.t), every):
@@ -99,15 +133,14 @@ def cmd_run(args: argparse.Namespace) -> int:
         print(
             f"{tr.t[k]:6.1f} {tr.x[k, 0]:7.1f} {tr.y[k, 0]:6.2f} {tr.v[k, 0]:7.2f} {tr.a_x[k, 0]:5.1f} {tr.host_a_y[k]:5.2f} {int(tr.alpha[k]):5d} {intent:>7} {int(tr.host_lane[k]):4d} {tr.plan_source[k]}"
         )
-    name = args.scenario if isinstance(args.scenario, str) else "custom"
-    run = summarize(tr, Path(name).stem, styles)
+    run = summarize(tr, tr.scenario.name, styles)
     if followers:
         run["followers"] = {name.strip(): spec.strip() for name, spec in (f.split("=", 1) for f in args.follower)}
     print()
     print(format_table([run]))
-    if args.json:
-        Path(args.json).write_text(json.dumps(run, indent=2))
-        print(f"wrote {args.json}")
+    if json_path is not None:
+        json_path.write_text(json.dumps(run, indent=2))
+        print(f"wrote {json_path}")
     return 0
 
 
@@ -136,6 +169,8 @@ def cmd_demo(args: argparse.Namespace) -> int:
 def cmd_bench(args: argparse.Namespace) -> int:
     from planners.benchmark import main as bench_main
 
+    if args.json:
+        writable_file(args.json, "--json")
     argv = (["--json", args.json] if args.json else []) + (["--quick"] if args.quick else [])
     return bench_main(argv)
 
@@ -148,7 +183,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_reproduce)
     p = sub.add_parser("run", help="run one closed-loop episode and print the host's decisions")
-    p.add_argument("scenario", help="case1 | case2 | case3 | path to a .toml scenario")
+    p.add_argument("scenario", help="case1 | case2 | case3 | random | path to a .toml scenario")
+    p.add_argument("--seed", type=int, default=0, help="reset seed; for 'random' it chooses the scene (default 0)")
     p.add_argument("--style", action="append", metavar="NAME=STYLE", help="style of a vehicle, e.g. V2=aggressive (repeatable)")
     p.add_argument("--json", metavar="FILE", help="write the run in summary.json's run format")
     p.add_argument("--follower", action="append", metavar="NAME=SPEC", help="drive a follower with module:callable or a saved SB3 model.zip (repeatable)")
@@ -164,8 +200,8 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         return int(args.func(args))
-    except ValueError as exc:
-        print(f"error: {exc}", file=sys.stderr)
+    except (ValueError, OSError) as exc:  # user errors: one line, no traceback
+        print(f"error: {exc}".splitlines()[0], file=sys.stderr)
         return 2
 
 

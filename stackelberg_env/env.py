@@ -66,11 +66,12 @@ from planners.mpc import MPCConfig
 from planners.params import GameConfig
 from styles import DrivingStyle
 
+from .actions import check_action
 from .observation import build_observation, observation_space
 from .policies import HostCommand
 from .rewards import follower_step_cost, host_step_cost
-from .scenarios import Scenario, get_scenario, random_scenario
-from .world import World, advance, collisions, off_road, world_from_scenario
+from .scenarios import Scenario, check_seed, get_scenario, random_scenario
+from .world import World, advance, collisions, off_road, without_vehicle, world_from_scenario
 
 __all__ = ["raw_env", "env", "HOST"]
 
@@ -123,10 +124,12 @@ class raw_env(AECEnv):
         self._random = isinstance(scenario, str) and scenario == "random"
         self._random_shape = (random_lanes, random_vehicles)
         self._styles = dict(styles) if styles else None
+        self._rng: np.random.Generator | None = None
         if self._random:
-            self.scenario = random_scenario(0, random_lanes, random_vehicles)
+            self.scenario = get_scenario(random_scenario(0, random_lanes, random_vehicles), styles)
         else:
             self.scenario = get_scenario(scenario, styles)
+        self._check_dt(self.scenario)
         self._max_steps_arg = max_steps
         n = len(self.scenario.vehicles)
         self.possible_agents = [HOST] + [f"vehicle_{i}" for i in range(1, n)]
@@ -149,6 +152,14 @@ class raw_env(AECEnv):
         self._obs_spaces = {a: self._obs_space for a in self.possible_agents}
         self.world: World | None = None
         self._renderer = None
+
+    def _check_dt(self, scenario: Scenario) -> None:
+        if abs(scenario.dt - self.mpc_config.dt) > 1e-12:
+            raise ValueError(
+                f"scenario {scenario.name!r} has dt {scenario.dt} s but the host plans with MPCConfig.dt "
+                f"{self.mpc_config.dt} s; plan with the scenario's sampling time by passing "
+                f"mpc_config=MPCConfig(dt={scenario.dt})"
+            )
 
     # -- spaces ----------------------------------------------------------------
 
@@ -187,42 +198,31 @@ class raw_env(AECEnv):
         a = np.array([command.a_x, command.a_y, float(command.left), float(command.right)], dtype=np.float32)
         return np.clip(a, lo, hi)
 
+    def label(self, agent: str) -> str:
+        """``vehicle_2 (V2)``: the agent name and the scenario's vehicle name."""
+        j = self.possible_agents.index(agent)
+        return f"{agent} ({self.scenario.vehicles[j].name})"
+
     def _check_action(self, agent: str, action: Any) -> tuple[Any, bool]:
-        space = self._spaces[agent]
-        if isinstance(space, spaces.Discrete):
-            if isinstance(action, (bool, np.bool_)) or not isinstance(action, (int, np.integer)) and not (
-                isinstance(action, np.ndarray) and action.shape in ((), (1,)) and np.issubdtype(action.dtype, np.integer)
-            ):
-                raise ValueError(f"action of {agent} must be an integer in [0, {space.n - 1}], got {action!r}")
-            a = int(np.asarray(action).reshape(()))
-            if not 0 <= a < space.n:
-                raise ValueError(f"action of {agent} must be an integer in [0, {space.n - 1}], got {a}")
-            return a, False
-        try:
-            arr = np.asarray(action, dtype=np.float64)
-        except (TypeError, ValueError):
-            raise ValueError(f"action of {agent} must be an array of shape {space.shape}, got {action!r}") from None
-        if arr.shape != space.shape:
-            raise ValueError(f"action of {agent} must have shape {space.shape}, got {arr.shape}")
-        if not np.all(np.isfinite(arr)):
-            raise ValueError(f"action of {agent} must be finite, got {arr.tolist()}")
-        lo, hi = space.low.astype(np.float64), space.high.astype(np.float64)
-        tol = 1e-6
-        if np.any(arr < lo - tol) or np.any(arr > hi + tol):
-            if not self.clip_actions:
-                raise ValueError(f"action of {agent} must lie in [{lo.tolist()}, {hi.tolist()}], got {arr.tolist()} (pass clip_actions=True to clip)")
-            return np.clip(arr, lo, hi), True
-        return np.clip(arr, lo, hi), False
+        return check_action(self._spaces[agent], action, self.label(agent), self.clip_actions)
 
     # -- AEC API -----------------------------------------------------------------
 
     def reset(self, seed: int | None = None, options: dict | None = None) -> None:
+        """Start an episode. Seeds follow Gymnasium: ``reset(seed=s)`` seeds the generator (and,
+        for ``scenario="random"``, draws the scene ``random_scenario(s)``); a later ``reset()``
+        without a seed continues the generator, so it draws a new scene; a first reset without
+        any seed takes one from the OS."""
+        seed = check_seed(seed)
         if seed is not None:
-            self._seed = int(seed)
-        elif not hasattr(self, "_seed"):
-            self._seed = 0
+            self._rng = np.random.default_rng(seed)
+            scene_seed = seed
+        else:
+            if self._rng is None:
+                self._rng = np.random.default_rng()
+            scene_seed = int(self._rng.integers(0, 2**31 - 1))
         if self._random:
-            base = random_scenario(self._seed, *self._random_shape)
+            base = random_scenario(scene_seed, *self._random_shape)
             self.scenario = get_scenario(base, self._styles) if self._styles else base
         self.world = world_from_scenario(self.scenario)
         self.agents = self.possible_agents[:]
@@ -235,6 +235,7 @@ class raw_env(AECEnv):
         self._pending: dict[str, float] = {}
         self._clipped: dict[str, bool] = {}
         self.steps = 0
+        self.applied_a_x: dict[str, float] = {}
         self.infos = {a: self._base_info(a) for a in self.agents}
         self._agent_selector = AgentSelector(self.agents)
         self.agent_selection = self._agent_selector.next()
@@ -266,6 +267,8 @@ class raw_env(AECEnv):
     def step(self, action: Any) -> None:
         if self.world is None:
             raise RuntimeError("call reset() before step()")
+        if not self.agents:
+            raise RuntimeError("the episode is over (every agent is done): call reset() before step()")
         agent = self.agent_selection
         if self.terminations[agent] or self.truncations[agent]:
             if action is not None:
@@ -298,6 +301,7 @@ class raw_env(AECEnv):
             a_x[i] = self._command.a_x if agent == HOST else self._pending.get(agent, 0.0)
         self.world = w = advance(w, a_x, self._command.a_y, self.scenario.dt)
         self.steps += 1
+        self.applied_a_x = {agent: float(a_x[i]) for agent, i in self._index.items()}
         crashed = {i for pair in collisions(w) for i in pair}
         host_off = off_road(w, 0)
         game_over = host_off or 0 in crashed
@@ -323,17 +327,8 @@ class raw_env(AECEnv):
             self._remove_vehicle(agent)
 
     def _remove_vehicle(self, agent: str) -> None:
-        from dataclasses import replace
-
         i = self._index.pop(agent)
-        keep = np.array([j for j in range(self.world.n) if j != i])
-        w = self.world
-        self.world = replace(
-            w,
-            x=w.x[keep], y=w.y[keep], v=w.v[keep], phi=w.phi[keep], length=w.length[keep], width=w.width[keep],
-            names=tuple(w.names[j] for j in keep), styles=tuple(w.styles[j] for j in keep),
-            reactive=tuple(w.reactive[j] for j in keep), cruise_speed=w.cruise_speed[keep],
-        )
+        self.world = without_vehicle(self.world, i)
         self._index = {a: (j if j < i else j - 1) for a, j in self._index.items()}
 
     # -- rendering -------------------------------------------------------------

@@ -20,7 +20,7 @@ from planners.mpc import MPCConfig
 from planners.params import GameConfig
 
 from .env import HOST, raw_env
-from .policies import StyleFollowerPolicy
+from .driving import FollowerDriver, resolve_followers
 from .wrapper import StackelbergWrapper
 
 __all__ = ["FollowerEnv"]
@@ -80,28 +80,18 @@ class FollowerEnv(gym.Env):
         else:
             self.action_space = self._raw_space
         self.render_mode = render_mode
-        self._others = dict(other_policies or {})
-        self._builtin = StyleFollowerPolicy(self._raw.game)
+        self._driver = FollowerDriver(self._raw, resolve_followers(self._raw, other_policies, "other_policies"))
         self._env = StackelbergWrapper(self._raw)
 
     def _drive_others(self) -> bool:
         """Step other followers until it is our agent's turn; False when our agent is gone."""
-        env, raw = self._env, self._raw
+        env = self._env
         while env.agents:
             agent = env.agent_selection
             if agent == self.agent:
                 return True
             obs, _, term, trunc, _ = env.last()
-            if term or trunc:
-                env.step(None)
-                continue
-            name = raw.scenario.vehicles[raw.possible_agents.index(agent)].name
-            if name in self._others:
-                pol = self._others[name]
-                action = pol.act(obs) if hasattr(pol, "act") else pol(obs)
-            else:
-                action = raw.encode_follower_action(self._builtin.act(raw.world, raw.index_of(agent), raw.committed))
-            env.step(action)
+            env.step(None if term or trunc else self._driver.action(agent))
         return False
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):

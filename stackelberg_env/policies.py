@@ -115,8 +115,10 @@ class PolicyResponseModel:
     def weights_of(self, world: World, index: int) -> Weights:
         return self.fallback.weights_of(world, index)
 
-    def _decode(self, actions, n: int, game: GameConfig) -> np.ndarray:
+    def _decode(self, actions, n: int, game: GameConfig, name: str = "") -> np.ndarray:
         a = np.asarray(actions)
+        if a.dtype.kind not in "iuf" or not np.all(np.isfinite(a)):
+            raise ValueError(f"the policy of {name} returned {a.tolist()!r} on counterfactual observations; it must return finite actions")
         if self.discrete:
             grid = game.follower_grid()
             return grid[np.clip(a.reshape(n).astype(int), 0, grid.size - 1)]
@@ -137,12 +139,12 @@ class PolicyResponseModel:
                 self.calls += 1
                 if out.shape[0] == n and out.size in (n, n * (out.size // n)):
                     self._batched[name] = True
-                    return self._decode(out, n, game)
+                    return self._decode(out, n, game, name)
             except Exception:  # a policy that only takes single observations
                 pass
             self._batched[name] = False
         self.calls += n
-        return self._decode(np.array([np.asarray(policy(o)).reshape(-1)[0] for o in obs]), n, game)
+        return self._decode(np.array([np.asarray(policy(o)).reshape(-1)[0] for o in obs]), n, game, name)
 
 
 def cruise_limit(world: World, index: int, engaged: bool) -> float:

@@ -22,7 +22,38 @@ import numpy as np
 
 from styles import DrivingStyle, resolve_style
 
-__all__ = ["VehicleSpec", "Scenario", "case1", "case2", "case3", "CASES", "random_scenario", "load_scenario", "get_scenario", "with_styles"]
+__all__ = [
+    "VehicleSpec",
+    "Scenario",
+    "case1",
+    "case2",
+    "case3",
+    "CASES",
+    "random_scenario",
+    "load_scenario",
+    "get_scenario",
+    "with_styles",
+    "check_seed",
+    "BRAKING_BOUND",
+]
+
+# Deceleration every vehicle can apply [m/s^2]: the magnitude of the lower bound of the host's and
+# the followers' acceleration grids (GameConfig.host_accel_min = follower_accel_min = -4).
+BRAKING_BOUND = 4.0
+
+
+def check_seed(seed: object, owner: str = "seed", allow_none: bool = True) -> int | None:
+    """A seed as a non-negative Python int (numpy integers accepted), or None when allowed.
+
+    Floats, bools, strings and negative numbers are refused: ``reset(seed=1.7)`` silently
+    becoming 1 would make two "different" seeds give the same run.
+    """
+    if seed is None and allow_none:
+        return None
+    if isinstance(seed, (bool, np.bool_)) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        allowed = "a non-negative integer" + (" or None" if allow_none else "")
+        raise ValueError(f"{owner} must be {allowed}, got {seed!r}")
+    return int(seed)
 
 
 def _num(owner: str, name: str, value: object, low: float | None = None, strict: bool = False) -> None:
@@ -82,6 +113,28 @@ class VehicleSpec:
         return self.speed if self.desired_speed is None else float(self.desired_speed)
 
 
+_REQUIRED_VEHICLE_FIELDS = ("name", "lane", "x", "speed")
+
+
+def _vehicle_spec(owner: str, i: int, value: object) -> VehicleSpec:
+    """``vehicles[i]`` as a VehicleSpec: a VehicleSpec, or a mapping of its fields."""
+    if isinstance(value, VehicleSpec):
+        return value
+    if not isinstance(value, Mapping):
+        raise ValueError(f"{owner}: vehicles[{i}] must be a VehicleSpec or a mapping of its fields, got {type(value).__name__} {value!r}")
+    allowed = set(VehicleSpec.__dataclass_fields__)
+    unknown = sorted(set(value) - allowed)
+    if unknown:
+        raise ValueError(f"{owner}: vehicles[{i}] has unknown fields {unknown}; allowed: {sorted(allowed)}")
+    missing = [k for k in _REQUIRED_VEHICLE_FIELDS if k not in value]
+    if missing:
+        raise ValueError(f"{owner}: vehicles[{i}] is missing required fields {missing} (required: {list(_REQUIRED_VEHICLE_FIELDS)})")
+    try:
+        return VehicleSpec(**value)
+    except ValueError as exc:
+        raise ValueError(f"{owner}: vehicles[{i}]: {exc}") from None
+
+
 @dataclass(frozen=True)
 class Scenario:
     """A road and its vehicles; ``vehicles[0]`` is the host.
@@ -109,9 +162,18 @@ class Scenario:
         owner = f"scenario {self.name!r}"
         if isinstance(self.n_lanes, bool) or not isinstance(self.n_lanes, int) or not 1 <= self.n_lanes <= 5:
             raise ValueError(f"{owner}: n_lanes must be an integer in [1, 5], got {self.n_lanes!r}")
-        object.__setattr__(self, "vehicles", tuple(self.vehicles))
+        if isinstance(self.vehicles, (str, bytes)) or not hasattr(self.vehicles, "__iter__"):
+            raise ValueError(f"{owner}: vehicles must be a sequence of VehicleSpec (or mappings of its fields), host first")
+        object.__setattr__(self, "vehicles", tuple(_vehicle_spec(owner, i, v) for i, v in enumerate(self.vehicles)))
         if len(self.vehicles) < 1:
             raise ValueError(f"{owner}: vehicles must hold at least the host")
+        host = self.vehicles[0]
+        if resolve_style(host.style).name != "normal" or not host.reactive:
+            raise ValueError(
+                f"{owner}: vehicle {host.name!r} is the host; its cost weights are GameConfig.host_weights (eq. 11), "
+                "not a driving style, and it always reacts: remove its style/reactive fields, or pass "
+                "game_config=GameConfig(host_weights=Weights(...))"
+            )
         _num(owner, "duration_s", self.duration_s, 0.0, strict=True)
         _num(owner, "dt", self.dt, 0.0, strict=True)
         _num(owner, "lane_width", self.lane_width, 0.0, strict=True)
@@ -121,8 +183,6 @@ class Scenario:
         if len(set(names)) != len(names):
             raise ValueError(f"{owner}: vehicle names must be unique, got {names}")
         for v in self.vehicles:
-            if not isinstance(v, VehicleSpec):
-                raise ValueError(f"{owner}: vehicles must be VehicleSpec, got {type(v).__name__}")
             if not 1 <= v.lane <= self.n_lanes:
                 raise ValueError(f"{owner}: vehicle {v.name!r} lane must lie in [1, {self.n_lanes}] (else it is off the road), got {v.lane}")
             if v.width >= self.lane_width:
@@ -161,6 +221,11 @@ def with_styles(scenario: Scenario, styles: Mapping[str, str | DrivingStyle] | N
         return scenario
     names = {v.name for v in scenario.vehicles}
     for key in styles:
+        if key == scenario.host.name:
+            raise ValueError(
+                f"styles: {key!r} is the host of scenario {scenario.name!r}; its cost weights are GameConfig.host_weights "
+                "(eq. 11), not a driving style: pass game_config=GameConfig(host_weights=Weights(...)) instead"
+            )
         if key not in names:
             raise ValueError(f"styles: scenario {scenario.name!r} has no vehicle {key!r}; it has {sorted(names)}")
     vehicles = tuple(replace(v, style=styles[v.name]) if v.name in styles else v for v in scenario.vehicles)
@@ -226,68 +291,108 @@ def case3(v2: str | DrivingStyle = "normal", v4: str | DrivingStyle = "normal") 
 CASES = {"case1": case1, "case2": case2, "case3": case3}
 
 
+def _avoidable(rear_x: float, rear_v: float, front_x: float, front_v: float, length: float, headway: float) -> bool:
+    """True when the rear vehicle avoids its leader by braking at :data:`BRAKING_BOUND` from t = 0
+    while the leader keeps its speed: the bumper gap exceeds ``headway`` plus the distance
+    (v_rear - v_front)^2 / (2 b) that the closing speed eats before it is gone."""
+    closing = max(rear_v - front_v, 0.0)
+    return front_x - rear_x - length >= headway + closing**2 / (2.0 * BRAKING_BOUND)
+
+
 def random_scenario(seed: int, n_lanes: int = 3, n_vehicles: int = 6, duration_s: float = 20.0) -> Scenario:
     """A valid random scene: host at X = 0 plus ``n_vehicles - 1`` obstacle vehicles.
 
-    Lanes, positions (-80..160 m), speeds (8..20 m/s) and styles (the three
-    presets) are drawn from ``numpy.random.default_rng(seed)``; positions are
-    re-drawn until no two vehicles of a lane are closer than the headway.
+    Lanes, positions, speeds (8..20 m/s) and styles (the three presets) are drawn from
+    ``numpy.random.default_rng(seed)``. Positions span [-80, -80 + L] m with
+    L = max(240, 45 * n_vehicles / n_lanes) m, so dense scenes get a longer road.
+
+    Start rule (every start is avoidable): a vehicle is re-drawn until, with every vehicle of its
+    lane, the rear one of the pair can avoid the front one by braking at ``BRAKING_BOUND``
+    (4 m/s^2, the bound of the acceleration grids) from t = 0 while the front one keeps its speed:
+    bumper gap >= 2 m + max(v_rear - v_front, 0)^2 / (2 * 4 m/s^2).
+
+    seed : non-negative integer
+    n_lanes : 2..5
+    n_vehicles : 2..100, host included
     """
+    seed = check_seed(seed, "random_scenario: seed", allow_none=False)
     if isinstance(n_lanes, bool) or not isinstance(n_lanes, int) or not 2 <= n_lanes <= 5:
         raise ValueError(f"random_scenario: n_lanes must be an integer in [2, 5], got {n_lanes!r}")
-    if isinstance(n_vehicles, bool) or not isinstance(n_vehicles, int) or not 2 <= n_vehicles <= 12:
-        raise ValueError(f"random_scenario: n_vehicles must be an integer in [2, 12], got {n_vehicles!r}")
+    if isinstance(n_vehicles, bool) or not isinstance(n_vehicles, int) or not 2 <= n_vehicles <= 100:
+        raise ValueError(f"random_scenario: n_vehicles must be an integer in [2, 100], got {n_vehicles!r}")
     rng = np.random.default_rng(seed)
     styles = ("aggressive", "normal", "cautious")
-    length, headway = 4.8, 6.0
+    length, headway = 4.8, 2.0
+    span = max(240.0, 45.0 * n_vehicles / n_lanes)
     host_lane = int(rng.integers(1, n_lanes + 1))
-    vehicles = [VehicleSpec("HV", host_lane, 0.0, float(np.round(rng.uniform(14.0, 20.0), 2)))]
-    placed: list[tuple[int, float]] = [(host_lane, 0.0)]
+    host_speed = float(np.round(rng.uniform(14.0, 20.0), 2))
+    vehicles = [VehicleSpec("HV", host_lane, 0.0, host_speed)]
+    placed: list[tuple[int, float, float]] = [(host_lane, 0.0, host_speed)]
+
+    def fits(lane: int, x: float, v: float) -> bool:
+        for other_lane, ox, ov in placed:
+            if other_lane != lane:
+                continue
+            ok = _avoidable(ox, ov, x, v, length, headway) if x >= ox else _avoidable(x, v, ox, ov, length, headway)
+            if not ok:
+                return False
+        return True
+
     for k in range(1, n_vehicles):
-        for _ in range(1000):
+        for _ in range(5000):
             lane = int(rng.integers(1, n_lanes + 1))
-            x = float(np.round(rng.uniform(-80.0, 160.0), 2))
-            if all(l != lane or abs(x - px) - length >= headway for l, px in placed):
+            x = float(np.round(rng.uniform(-80.0, -80.0 + span), 2))
+            v = float(np.round(rng.uniform(8.0, 20.0), 2))
+            if fits(lane, x, v):
                 break
-        else:  # pragma: no cover - 12 vehicles on >= 2 lanes over 240 m always fit
-            raise RuntimeError("random_scenario could not place the vehicles")
-        placed.append((lane, x))
-        vehicles.append(
-            VehicleSpec(f"V{k}", lane, x, float(np.round(rng.uniform(8.0, 20.0), 2)), style=styles[int(rng.integers(0, 3))])
-        )
-    return Scenario(f"random_{seed}", n_lanes, tuple(vehicles), duration_s=duration_s, min_headway=2.0)
+        else:  # pragma: no cover - the road length grows with the number of vehicles
+            raise RuntimeError(f"random_scenario could not place {n_vehicles} vehicles on {n_lanes} lanes (seed {seed})")
+        placed.append((lane, x, v))
+        vehicles.append(VehicleSpec(f"V{k}", lane, x, v, style=styles[int(rng.integers(0, 3))]))
+    return Scenario(f"random_{seed}", n_lanes, tuple(vehicles), duration_s=duration_s, min_headway=headway)
 
 
 def load_scenario(path: str | Path) -> Scenario:
-    """Read a scenario from TOML: top-level Scenario fields and a ``[[vehicles]]`` array (host first)."""
+    """Read a scenario from TOML: top-level Scenario fields and a ``[[vehicles]]`` array (host first).
+
+    Every problem is a ValueError that names the file: a missing file, a TOML syntax error,
+    unknown or missing fields, invalid values.
+    """
     p = Path(path)
-    with p.open("rb") as fh:
-        raw = tomllib.load(fh)
+    if not p.is_file():
+        raise ValueError(f"scenario file {p} does not exist")
+    try:
+        with p.open("rb") as fh:
+            raw = tomllib.load(fh)
+    except tomllib.TOMLDecodeError as exc:
+        raise ValueError(f"{p}: TOML syntax error: {exc}") from None
     if "vehicles" not in raw or not isinstance(raw["vehicles"], list):
         raise ValueError(f"{p}: needs a [[vehicles]] array, host first")
-    allowed_v = set(VehicleSpec.__dataclass_fields__)
-    vehicles = []
-    for i, entry in enumerate(raw.pop("vehicles")):
-        unknown = set(entry) - allowed_v
-        if unknown:
-            raise ValueError(f"{p}: vehicles[{i}] has unknown fields {sorted(unknown)}; allowed: {sorted(allowed_v)}")
-        vehicles.append(VehicleSpec(**entry))
+    vehicles = raw.pop("vehicles")
     allowed = set(Scenario.__dataclass_fields__) - {"vehicles"}
     unknown = set(raw) - allowed
     if unknown:
         raise ValueError(f"{p}: unknown scenario fields {sorted(unknown)}; allowed: {sorted(allowed)}")
+    if "n_lanes" not in raw:
+        raise ValueError(f"{p}: missing required scenario field 'n_lanes' (an integer in [1, 5])")
     raw.setdefault("name", p.stem)
-    return Scenario(vehicles=tuple(vehicles), **raw)
+    try:
+        return Scenario(vehicles=tuple(vehicles), **raw)
+    except ValueError as exc:
+        raise ValueError(f"{p}: {exc}") from None
 
 
 def get_scenario(scenario: "str | Scenario | Path", styles: Mapping[str, str | DrivingStyle] | None = None) -> Scenario:
-    """A Scenario from a case name ("case1".."case3"), a TOML path or a Scenario, with styles applied."""
+    """A Scenario from a case name ("case1".."case3", "random" = ``random_scenario(0)``), a TOML path or a
+    Scenario, with styles applied."""
     if isinstance(scenario, Scenario):
         base = scenario
     elif isinstance(scenario, Path) or (isinstance(scenario, str) and scenario.endswith(".toml")):
         base = load_scenario(scenario)
     elif isinstance(scenario, str) and scenario in CASES:
         base = CASES[scenario]()
+    elif isinstance(scenario, str) and scenario == "random":
+        base = random_scenario(0)
     else:
-        raise ValueError(f"scenario must be one of {sorted(CASES)}, a .toml path or a Scenario, got {scenario!r}")
+        raise ValueError(f"scenario must be one of {sorted(CASES) + ['random']}, a .toml path or a Scenario, got {scenario!r}")
     return with_styles(base, styles)

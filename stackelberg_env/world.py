@@ -7,7 +7,7 @@ n-lane road has its centre at Y = (n - delta + 0.5) * lane_width.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, fields, replace
 from functools import cached_property
 
 import numpy as np
@@ -20,7 +20,7 @@ from .scenarios import Scenario
 
 FloatArray = NDArray[np.float64]
 
-__all__ = ["World", "world_from_scenario", "advance", "collisions", "off_road"]
+__all__ = ["World", "world_from_scenario", "advance", "collisions", "off_road", "without_vehicle"]
 
 
 @dataclass(frozen=True)
@@ -52,6 +52,23 @@ class World:
     @cached_property
     def _lanes(self) -> NDArray[np.int64]:
         return self.road.lane_of(self.y)
+
+
+def without_vehicle(world: World, i: int) -> World:
+    """The world without vehicle ``i``: every per-vehicle field (an array or tuple of length n) loses row i.
+
+    The per-vehicle fields are found from the dataclass itself, so a new field cannot be forgotten.
+    """
+    n = world.n
+    keep = np.array([j for j in range(n) if j != i], dtype=int)
+    changes = {}
+    for f in fields(world):
+        value = getattr(world, f.name)
+        if isinstance(value, np.ndarray) and value.shape[:1] == (n,):
+            changes[f.name] = value[keep]
+        elif isinstance(value, tuple) and len(value) == n:
+            changes[f.name] = tuple(value[j] for j in keep)
+    return replace(world, **changes)
 
 
 def world_from_scenario(scenario: Scenario) -> World:

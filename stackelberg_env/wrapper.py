@@ -15,32 +15,10 @@ from typing import Any
 from pettingzoo.utils.wrappers import BaseWrapper
 
 from .env import HOST, raw_env
+from .episode import host_info
 from .policies import HostStep, StackelbergPlanner
 
 __all__ = ["StackelbergWrapper", "host_info"]
-
-
-def host_info(step: HostStep, names: tuple[str, ...]) -> dict:
-    """Plain-data summary of a host step (deterministic: no timings)."""
-    d = step.decision
-    responses = {}
-    for side, accel in d.responses.items():
-        j = step.follower_of_side.get(side)
-        if j is not None:
-            responses[names[j]] = float(accel)
-    return {
-        "alpha": int(d.alpha),
-        "a_x": float(d.accel),
-        "intention": list(d.intention),
-        "turn_signal": int(d.turn_signal),
-        "leader_cost": float(d.leader_cost),
-        "option_costs": {int(k): float(v) for k, v in d.option_costs.items()},
-        "predicted_responses": responses,
-        "plan_source": step.plan.source,
-        "plan_status": step.plan.status,
-        "scp_iterations": int(step.plan.iterations),
-        "fig7_iterations": int(step.fig7_iterations),
-    }
 
 
 class StackelbergWrapper(BaseWrapper):
@@ -51,6 +29,11 @@ class StackelbergWrapper(BaseWrapper):
         raw = env.unwrapped
         if not isinstance(raw, raw_env):
             raise ValueError(f"StackelbergWrapper needs a stackelberg_env environment, got {type(raw).__name__}")
+        if len(raw.possible_agents) < 2:
+            raise ValueError(
+                f"StackelbergWrapper needs at least one follower, but scenario {raw.scenario.name!r} has only the host; "
+                "run it with run_episode() or the raw env"
+            )
         self._raw = raw
         self.planner = planner or StackelbergPlanner(game=raw.game, mpc=raw.mpc_config)
         self.last_host_step: HostStep | None = None
@@ -120,7 +103,10 @@ class StackelbergWrapper(BaseWrapper):
             step = self.planner.act(self._raw.world)
             self.last_host_step = step
             self._host_info = host_info(step, self._raw.world.names)
+            cycle = self._raw.steps
             self.env.step(self._raw.encode_host_action(step.command))
+            if self._raw.steps != cycle:
+                self.cycle_rewards = {a: float(r) for a, r in self.env.rewards.items()}
             self._add_rewards()
 
     def reset(self, seed: int | None = None, options: dict | None = None) -> None:
@@ -134,10 +120,12 @@ class StackelbergWrapper(BaseWrapper):
         self._step_rewards = {}
 
     def step(self, action: Any) -> None:
+        if self._raw.world is None:
+            raise RuntimeError("call reset() before step()")
         self._step_rewards = {}
-        t_before = self._raw.world.t
+        cycle = self._raw.steps
         self.env.step(action)
-        if self._raw.world is not None and self._raw.world.t > t_before:
+        if self._raw.steps != cycle:
             # physics advanced: every agent's reward of this cycle, the host's included
             self.cycle_rewards = {a: float(r) for a, r in self.env.rewards.items()}
         self._add_rewards()

@@ -5,13 +5,19 @@ from pettingzoo.test import api_test, seed_test
 import stackelberg_env as se
 from stackelberg_env import HOST, StackelbergWrapper, raw_env
 
+# By design the host (Box(4,)) and the followers (Box(1,)) have different action spaces; PettingZoo's
+# api_test warns about that since 1.28. Only that warning is filtered, and only where api_test runs.
+heterogeneous_spaces = pytest.mark.filterwarnings("ignore:Agents have different action space sizes:UserWarning")
 
+
+@heterogeneous_spaces
 @pytest.mark.parametrize("scenario", ["case1", "case2", "case3", "random"])
 def test_pettingzoo_api_and_seed_tests(scenario):
     api_test(se.env(scenario=scenario, clip_actions=True), num_cycles=40)
     seed_test(lambda: se.env(scenario=scenario, clip_actions=True), num_cycles=40)
 
 
+@heterogeneous_spaces
 @pytest.mark.parametrize("lanes, vehicles", [(2, 2), (4, 9), (5, 12)])
 def test_random_scenarios_pass_api_test(lanes, vehicles):
     api_test(se.env(scenario="random", random_lanes=lanes, random_vehicles=vehicles, clip_actions=True), num_cycles=25)

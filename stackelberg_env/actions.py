@@ -1,0 +1,52 @@
+"""Validation of one agent's action against its space (the env's action contract).
+
+An action is refused, with a ValueError naming the agent, when it has the wrong shape, is not a
+real number (bools, complex numbers, strings and objects are refused rather than silently
+converted), is not finite, or lies outside the space (unless clipping is asked for).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+
+__all__ = ["check_action"]
+
+_TOLERANCE = 1e-6
+
+
+def _check_discrete(space: spaces.Discrete, action: Any, label: str) -> int:
+    arr = np.asarray(action) if isinstance(action, (np.ndarray, list, tuple)) else None
+    ok_scalar = isinstance(action, (int, np.integer)) and not isinstance(action, (bool, np.bool_))
+    ok_array = arr is not None and arr.shape in ((), (1,)) and arr.dtype.kind in "iu"
+    if not (ok_scalar or ok_array):
+        raise ValueError(f"action of {label} must be an integer in [0, {space.n - 1}], got {action!r}")
+    a = int(np.asarray(action).reshape(()))
+    if not 0 <= a < space.n:
+        raise ValueError(f"action of {label} must be an integer in [0, {space.n - 1}], got {a}")
+    return a
+
+
+def check_action(space: spaces.Space, action: Any, label: str, clip: bool) -> tuple[Any, bool]:
+    """(validated action, whether it was clipped). Discrete spaces give an int, boxes a float64 array."""
+    if isinstance(space, spaces.Discrete):
+        return _check_discrete(space, action, label), False
+    try:
+        raw = np.asarray(action)
+    except (TypeError, ValueError):
+        raise ValueError(f"action of {label} must be an array of shape {space.shape}, got {action!r}") from None
+    if raw.dtype.kind not in "iuf":
+        raise ValueError(f"action of {label} must be real numbers (int or float) of shape {space.shape}, got dtype {raw.dtype} in {action!r}")
+    arr = raw.astype(np.float64)
+    if arr.shape != space.shape:
+        raise ValueError(f"action of {label} must have shape {space.shape}, got {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"action of {label} must be finite, got {arr.tolist()}")
+    lo, hi = space.low.astype(np.float64), space.high.astype(np.float64)
+    if np.any(arr < lo - _TOLERANCE) or np.any(arr > hi + _TOLERANCE):
+        if not clip:
+            raise ValueError(f"action of {label} must lie in [{lo.tolist()}, {hi.tolist()}], got {arr.tolist()} (pass clip_actions=True to clip)")
+        return np.clip(arr, lo, hi), True
+    return np.clip(arr, lo, hi), False

@@ -1,0 +1,65 @@
+"""One way to drive the followers of an environment: plugged-in policies, built-in styles for the rest.
+
+Used by :func:`~stackelberg_env.episode.run_episode` and the single-follower Gymnasium view, so the
+same rules apply everywhere: a plugged-in policy sees exactly the agent's observation (with the
+host's decision committed in this cycle) and must return an action of the agent's space; every
+other follower plays the built-in style best response (:class:`StyleFollowerPolicy`).
+"""
+
+from __future__ import annotations
+
+from typing import Any, Callable, Mapping
+
+import numpy as np
+
+from .env import HOST, raw_env
+from .policies import StyleFollowerPolicy
+
+__all__ = ["as_policy", "resolve_followers", "FollowerDriver"]
+
+
+def as_policy(policy: Any, owner: str = "a follower policy") -> Callable[[np.ndarray], Any]:
+    """A callable ``observation -> action`` from a callable or an object with ``act``."""
+    if hasattr(policy, "act") and callable(policy.act):
+        return policy.act
+    if callable(policy):
+        return policy
+    raise ValueError(f"{owner} must be callable or have an act(observation) method, got {type(policy).__name__}")
+
+
+def resolve_followers(env: raw_env, policies: Mapping[str, Any] | None, owner: str = "follower_policies") -> dict[str, Callable]:
+    """``{agent name: policy}`` from keys that are paper names ("V2") or agent names ("vehicle_2")."""
+    names = [v.name for v in env.scenario.vehicles]
+    agents = env.possible_agents
+    by_name = dict(zip(names, agents))
+    out: dict[str, Callable] = {}
+    for key, pol in (policies or {}).items():
+        agent = by_name.get(key, key)
+        if agent not in agents or agent == HOST:
+            raise ValueError(f"{owner}: no follower {key!r}; followers are {names[1:]} / {agents[1:]}")
+        out[agent] = as_policy(pol, f"{owner}[{key!r}]")
+    return out
+
+
+class FollowerDriver:
+    """Chooses the action of the follower whose turn it is.
+
+    env : the raw environment
+    plugged : ``{agent name: policy}`` (see :func:`resolve_followers`)
+    builtin : policy for the other followers (default: their style best response)
+    """
+
+    def __init__(self, env: raw_env, plugged: Mapping[str, Callable] | None = None, builtin: StyleFollowerPolicy | None = None) -> None:
+        self.env = env
+        self.plugged = dict(plugged or {})
+        self.builtin = builtin or StyleFollowerPolicy(env.game)
+
+    def action(self, agent: str) -> Any:
+        env = self.env
+        policy = self.plugged.get(agent)
+        if policy is None:
+            return env.encode_follower_action(self.builtin.act(env.world, env.index_of(agent), env.committed))
+        action = policy(env.observe(agent))
+        if action is None:
+            raise ValueError(f"the policy of {env.label(agent)} returned None; it must return an action of {env.action_space(agent)}")
+        return action
