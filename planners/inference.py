@@ -276,7 +276,9 @@ def update(
 
     The likelihood is N(observed; predicted[theta], sigma^2), evaluated as log-likelihoods
     shifted by their maximum, so observations far from every prediction neither underflow
-    nor divide by zero. When every hypothesis has the same likelihood (all predictions equal,
+    nor divide by zero; residuals so large that even the log-likelihoods overflow give the
+    limit of Bayes' rule (the nearest predictions among hypotheses with probability > 0 share
+    the mass in their prior ratios). When every hypothesis has the same likelihood (all predictions equal,
     or equally far from the observation) the Bayes step leaves the posterior bitwise unchanged.
     Returns a new mapping in the order of ``posterior``.
     """
@@ -292,16 +294,24 @@ def update(
     floor = _check_floor(floor, len(prior))
     names = list(prior)
     mean = np.array([_finite(f"predicted[{k!r}]", predicted[k]) for k in names])
-    log_lik = -0.5 * ((a - mean) / s) ** 2
-    if np.all(log_lik == log_lik[0]):
-        return apply_floor(prior, floor)
     p = np.array([prior[k] for k in names])
-    with np.errstate(divide="ignore"):
-        log_post = np.log(p) + log_lik
-    # the prior sums to 1, so some p > 0 and the maximum is finite
-    log_post -= np.max(log_post)
-    weights = np.exp(log_post)
-    weights /= weights.sum()
+    half_residual = np.abs(0.5 * a - 0.5 * mean)  # halves: finite for any finite inputs
+    with np.errstate(over="ignore"):
+        log_lik = -2.0 * (half_residual / s) ** 2  # = -0.5 * ((a - mean) / s)^2
+    if np.all(np.isfinite(log_lik)):
+        if np.all(log_lik == log_lik[0]):
+            return apply_floor(prior, floor)
+        with np.errstate(divide="ignore"):
+            log_post = np.log(p) + log_lik
+        # the prior sums to 1, so some p > 0 and the maximum is finite
+        weights = np.exp(log_post - np.max(log_post))
+    else:
+        # Residuals / sigma beyond the float range: Bayes' rule in its limit, where the nearest
+        # prediction(s) among the live hypotheses take all the mass (in the prior's ratios).
+        live = p > 0.0
+        nearest = live & (half_residual == half_residual[live].min())
+        weights = np.where(nearest, p, 0.0)
+    weights = weights / weights.sum()
     return apply_floor(dict(zip(names, weights.tolist())), floor)
 
 

@@ -420,3 +420,12 @@ def test_side_without_follower_ignores_the_belief():
     d = decide_with_belief(situation, {-1: {"aggressive": 0.5, "cautious": 0.5}})
     _assert_same_decision(d, decide(situation))
     assert d.hypothesis_responses == {-1: {}}
+
+
+def test_residuals_beyond_the_float_range_give_the_limit_of_bayes_rule():
+    # (a - mean) / sigma overflows: the nearest prediction takes the mass (sigma -> 0 limit)
+    post = update({"a": 0.5, "b": 0.5}, 1e300, {"a": -1e300, "b": 0.0}, 1e-300, floor=0.0)
+    assert post == {"a": 0.0, "b": 1.0}
+    # equally near: the prior's ratio is kept; a dead hypothesis stays dead even if nearest
+    post = update({"a": 0.2, "b": 0.8, "c": 0.0}, 1e300, {"a": -1e300, "b": 3e300, "c": 1e300}, 1e-300, floor=0.0)
+    assert post == pytest.approx({"a": 0.2, "b": 0.8, "c": 0.0})
