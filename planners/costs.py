@@ -59,11 +59,12 @@ def predict_longitudinal(
     x0, v0, a, t, vmax = (np.asarray(q, dtype=float) for q in (x0, v0, accel, t, v_max))
     vmax = np.maximum(vmax, v0)
     bound = np.where(a >= 0.0, vmax, 0.0)
-    with np.errstate(divide="ignore", invalid="ignore"):
+    # overflow: a subnormal |accel| gives an infinite saturation time, which is what it is
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         t_sat = np.where(a != 0.0, (bound - v0) / a, np.inf)
-    t_sat = np.clip(t_sat, 0.0, None)
-    t_move = np.minimum(t, t_sat)
-    v = np.clip(v0 + a * t_move, 0.0, vmax)
+    # maximum/minimum are np.clip without its wrapper (same numbers: nothing here is NaN)
+    t_move = np.minimum(t, np.maximum(t_sat, 0.0))
+    v = np.minimum(np.maximum(v0 + a * t_move, 0.0), vmax)
     x = x0 + v0 * t_move + 0.5 * a * t_move**2 + v * np.maximum(t - t_move, 0.0)
     return x, v
 

@@ -34,8 +34,8 @@ intended one).
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
+from functools import lru_cache
 from typing import Mapping
 
 import numpy as np
@@ -44,7 +44,7 @@ from numpy.typing import ArrayLike, NDArray
 from styles import Weights
 
 from . import costs
-from .params import GameConfig
+from .params import GameConfig, _finite
 
 FloatArray = NDArray[np.float64]
 
@@ -62,6 +62,8 @@ __all__ = [
     "stay_costs",
     "follower_cost_grid",
     "decide",
+    "PreparedDecision",
+    "prepare_decision",
 ]
 
 
@@ -135,13 +137,6 @@ def solve_matrix_game(leader_costs: ArrayLike, follower_costs: ArrayLike, tolera
 # ---------------------------------------------------------------------------
 
 
-def _check_number(owner: str, name: str, value: float, low: float | None = None) -> None:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise ValueError(f"{owner}.{name} must be a finite number, got {value!r}")
-    if low is not None and value < low:
-        raise ValueError(f"{owner}.{name} must be >= {low}, got {value!r}")
-
-
 @dataclass(frozen=True)
 class Car:
     """Longitudinal snapshot of a vehicle: position X [m] and speed v_x [m/s] (>= 0)."""
@@ -150,8 +145,8 @@ class Car:
     v: float
 
     def __post_init__(self) -> None:
-        _check_number("Car", "x", self.x)
-        _check_number("Car", "v", self.v, 0.0)
+        _finite("Car", "x", self.x)
+        _finite("Car", "v", self.v, 0.0)
 
 
 @dataclass(frozen=True)
@@ -198,9 +193,7 @@ class Situation:
             raise ValueError(f"Situation.n_lanes must be an integer >= 1, got {self.n_lanes!r}")
         if isinstance(self.lane, bool) or not isinstance(self.lane, int) or not 1 <= self.lane <= self.n_lanes:
             raise ValueError(f"Situation.lane must be an integer in [1, {self.n_lanes}], got {self.lane!r}")
-        _check_number("Situation", "v_max", self.v_max, 0.0)
-        if self.v_max <= 0:
-            raise ValueError(f"Situation.v_max must be > 0, got {self.v_max!r}")
+        _finite("Situation", "v_max", self.v_max, 0.0, strict=True)
         if (self.left is not None) != (self.lane > 1):
             raise ValueError(f"Situation.left must be given exactly when lane {self.lane} has a left neighbour")
         if (self.right is not None) != (self.lane < self.n_lanes):
@@ -253,19 +246,78 @@ def _within(car: Car | None, host: Car, max_ahead: float) -> Car | None:
     return car
 
 
-def _const_speed(car: Car | None, t: FloatArray, v_max: float) -> tuple[FloatArray, FloatArray] | None:
+def _const_speed(car: Car | None, t: FloatArray) -> tuple[FloatArray, FloatArray] | None:
+    """Eq. (23) at zero acceleration, X = X_0 + v_x t and v_x constant [m, m/s].
+
+    The same numbers :func:`~planners.costs.predict_longitudinal` gives for ``accel = 0``
+    (no saturation can occur), without its saturation bookkeeping.
+    """
     if car is None:
         return None
-    return costs.predict_longitudinal(car.x, car.v, 0.0, t, max(v_max, car.v))
+    return car.x + car.v * t, np.full_like(t, car.v)
 
 
-def stay_costs(situation: Situation, config: GameConfig) -> FloatArray:
-    """Host cost of alpha = 0 for every host acceleration, eq. (1)-(4), (8)-(11), averaged over the horizon."""
+def _frozen(*arrays: FloatArray) -> None:
+    for a in arrays:
+        a.flags.writeable = False
+
+
+@dataclass(frozen=True)
+class _Predictions:
+    """Eq. (23) predictions one decision needs, from one batched evaluation.
+
+    host : (X, v_x) of the host grid, shape (n_h, n_t); followers : alpha -> (X, v_x) of that
+    side's follower over Phi^2, shape (n_f, n_t) (only sides whose follower is in range).
+    """
+
+    t: FloatArray
+    host_grid: FloatArray
+    follower_grid: FloatArray
+    host: tuple[FloatArray, FloatArray]
+    followers: Mapping[int, tuple[FloatArray, FloatArray]]
+
+
+def _engaged_follower(situation: Situation, alpha: int, config: GameConfig) -> Follower | None:
+    side = situation.side(alpha)
+    follower = None if side is None else side.follower
+    if follower is None or abs(follower.car.x - situation.host.x) > config.interaction_range:
+        return None
+    return follower
+
+
+@lru_cache(maxsize=8)
+def _grids(config: GameConfig) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """(prediction instants, host grid, Phi^2) of ``config``, read-only (a pure function's memo)."""
+    out = (config.sample_times(), config.host_grid(), config.follower_grid())
+    _frozen(*out)
+    return out
+
+
+def _predict(situation: Situation, config: GameConfig) -> _Predictions:
+    """All accelerated predictions of a decision (host grid and both sides' followers over Phi^2) in
+    one call of eq. (23): rows are stacked, so every entry is computed as a separate call would."""
+    t, host_grid, follower_grid = _grids(config)
+    sides = [a for a in (-1, 1) if _engaged_follower(situation, a, config) is not None]
+    x0 = [np.full(host_grid.size, situation.host.x)]
+    v0 = [np.full(host_grid.size, situation.host.v)]
+    accel = [host_grid]
+    for alpha in sides:
+        car = _engaged_follower(situation, alpha, config).car  # type: ignore[union-attr]
+        x0.append(np.full(follower_grid.size, car.x))
+        v0.append(np.full(follower_grid.size, car.v))
+        accel.append(follower_grid)
+    x, v = costs.predict_longitudinal(
+        np.concatenate(x0)[:, None], np.concatenate(v0)[:, None], np.concatenate(accel)[:, None], t[None, :], situation.v_max
+    )
+    n_h, n_f = host_grid.size, follower_grid.size
+    followers = {a: (x[n_h + k * n_f : n_h + (k + 1) * n_f], v[n_h + k * n_f : n_h + (k + 1) * n_f]) for k, a in enumerate(sides)}
+    return _Predictions(t, host_grid, follower_grid, (x[:n_h], v[:n_h]), followers)
+
+
+def _stay_from(situation: Situation, config: GameConfig, pred: _Predictions) -> FloatArray:
     p = config.cost
-    t = config.sample_times()
-    grid = config.host_grid()
-    xh, vh = costs.predict_longitudinal(situation.host.x, situation.host.v, grid[:, None], t[None, :], situation.v_max)
-    ahead = _const_speed(_within(situation.ahead, situation.host, config.ahead_range), t, situation.v_max)
+    xh, vh = pred.host
+    ahead = _const_speed(_within(situation.ahead, situation.host, config.ahead_range), pred.t)
     if ahead is None:
         longitudinal = np.zeros_like(xh)
         v_bar = np.full_like(vh, situation.v_max)
@@ -273,9 +325,48 @@ def stay_costs(situation: Situation, config: GameConfig) -> FloatArray:
         longitudinal = costs.host_longitudinal_safety(xh, vh, ahead[0], ahead[1], p)
         v_bar = costs.target_speed(situation.v_max, ahead[1])
     safety = costs.host_safety(0, longitudinal, 0.0)
-    comfort = costs.host_comfort(0, grid[:, None], 0.0, p)
+    comfort = costs.host_comfort(0, pred.host_grid[:, None], 0.0, p)
     efficiency = costs.efficiency_cost(vh, v_bar) + config.lane_speed_weight * costs.lane_speed_deficit(situation.v_max, v_bar)
     return costs.host_cost(safety, comfort, efficiency, config.host_weights).mean(axis=-1)
+
+
+def stay_costs(situation: Situation, config: GameConfig) -> FloatArray:
+    """Host cost of alpha = 0 for every host acceleration, eq. (1)-(4), (8)-(11), averaged over the horizon."""
+    return _stay_from(situation, config, _predict(situation, config))
+
+
+def _follower_costs(
+    follower: Follower,
+    hx: FloatArray,
+    hv: FloatArray,
+    follower_traj: tuple[FloatArray, FloatArray],
+    t: FloatArray,
+    follower_accels: FloatArray,
+    v_limit: float,
+    config: GameConfig,
+    engaged: bool,
+) -> tuple[FloatArray, FloatArray]:
+    """Eq. (12)-(20) given the follower's predicted (X, v_x) over its grid; see :func:`follower_cost_grid`."""
+    p = config.cost
+    hx = hx[..., None, :]
+    hv = hv[..., None, :]
+    fx, fv = follower_traj
+    own = _const_speed(follower.ahead, t)
+    own_v = np.full_like(t, np.inf) if own is None else own[1]
+    comfort = costs.obstacle_comfort(follower_accels[:, None], p)
+    if engaged:
+        lateral = costs.lateral_safety(hx, hv, fx, fv, p)
+        v_ahead = np.where(hx > fx, hv, own_v)
+        safety = costs.obstacle_safety(1, 0.0, lateral)
+    else:
+        lateral = np.zeros(np.broadcast_shapes(hx.shape, fx.shape))
+        longitudinal = np.zeros_like(fx) if own is None else costs.host_longitudinal_safety(fx, fv, own[0], own[1], p)
+        v_ahead = own_v
+        safety = costs.obstacle_safety(0, longitudinal, 0.0)
+    v_bar = costs.target_speed(v_limit, v_ahead)
+    efficiency = costs.efficiency_cost(fv, v_bar)
+    total = costs.obstacle_cost(safety, comfort, efficiency, follower.weights)
+    return np.broadcast_to(total, np.broadcast_shapes(total.shape, lateral.shape)), lateral
 
 
 def follower_cost_grid(
@@ -303,31 +394,91 @@ def follower_cost_grid(
     Returns (total cost, lateral safety term) with shape (..., n_f, n_t); the lateral term is
     the host's eq. (5) as well (eq. (16)), so the caller need not recompute it.
     """
-    p = config.cost
-    hx = np.asarray(host_x, dtype=float)[..., None, :]
-    hv = np.asarray(host_v, dtype=float)[..., None, :]
     cap = v_limit if v_cap is None else v_cap
-    fx, fv = costs.predict_longitudinal(follower.car.x, follower.car.v, follower_accels[:, None], t[None, :], cap)
-    own = _const_speed(follower.ahead, t, cap)
-    own_v = np.full_like(t, np.inf) if own is None else own[1]
-    comfort = costs.obstacle_comfort(follower_accels[:, None], p)
-    if engaged:
-        lateral = costs.lateral_safety(hx, hv, fx, fv, p)
-        host_in_front = hx > fx
-        v_ahead = np.where(host_in_front, hv, own_v)
-        safety = costs.obstacle_safety(1, 0.0, lateral)
+    traj = costs.predict_longitudinal(follower.car.x, follower.car.v, follower_accels[:, None], t[None, :], cap)
+    hx, hv = np.asarray(host_x, dtype=float), np.asarray(host_v, dtype=float)
+    return _follower_costs(follower, hx, hv, traj, t, follower_accels, v_limit, config, engaged)
+
+
+@dataclass(frozen=True)
+class _SideParts:
+    """The a_y-independent part of one side's game: everything but the comfort term eq. (8).
+
+    safety, efficiency : host terms of eq. (11) on the (n_h, n_f, n_t) grid; follower : the
+    horizon-averaged follower costs (n_h, n_f); mask : the follower's best-response set, eq. (22).
+    """
+
+    alpha: int
+    follower_grid: FloatArray
+    safety: FloatArray
+    efficiency: FloatArray
+    follower: FloatArray
+    mask: NDArray[np.bool_]
+
+
+def _host_longitudinal(situation: Situation, side: Side, config: GameConfig, pred: _Predictions) -> FloatArray:
+    """Eq. (2) during a lane change (``keep_longitudinal_safety``, module docstring), (n_h, 1, n_t)."""
+    xh, vh = pred.host
+    longitudinal = np.zeros_like(xh)
+    if config.keep_longitudinal_safety:
+        ahead = _const_speed(_within(side.ahead, situation.host, config.ahead_range), pred.t)
+        current = _const_speed(_within(situation.ahead, situation.host, config.ahead_range), pred.t)
+        before_exit = pred.t < config.lane_exit_time
+        for leader_traj, mask in ((current, before_exit), (ahead, ~before_exit)):
+            if leader_traj is not None:
+                term = costs.host_longitudinal_safety(xh, vh, leader_traj[0], leader_traj[1], config.cost)
+                longitudinal = longitudinal + np.where(mask, term, 0.0)
+    return longitudinal[:, None, :]
+
+
+def _side_parts(situation: Situation, alpha: int, config: GameConfig, pred: _Predictions, responses: ArrayLike | None) -> _SideParts:
+    side = situation.side(alpha)
+    if side is None:
+        raise ValueError(f"alpha={alpha} leads off the road from lane {situation.lane} of {situation.n_lanes}")
+    p, t = config.cost, pred.t
+    xh, vh = pred.host
+    ahead = _const_speed(_within(side.ahead, situation.host, config.ahead_range), t)
+    v_ahead_lane = np.full_like(t, np.inf) if ahead is None else ahead[1]
+    longitudinal = _host_longitudinal(situation, side, config, pred)
+    follower = _engaged_follower(situation, alpha, config)
+    if follower is None:
+        follower_grid = np.zeros(1)
+        lateral = np.zeros((pred.host_grid.size, 1, t.size))
+        v_bar = costs.target_speed(situation.v_max, v_ahead_lane)[None, None, :]
+        f_mean = np.zeros((pred.host_grid.size, 1))
     else:
-        lateral = np.zeros(np.broadcast_shapes(hx.shape, fx.shape))
-        if own is None:
-            longitudinal = np.zeros_like(fx)
+        if responses is None:
+            follower_grid = pred.follower_grid
+            fx, fv = pred.followers[alpha]
+            f_total, lateral = _follower_costs(follower, xh, vh, (fx, fv), t, follower_grid, situation.v_max, config, engaged=True)
+            fx, fv = fx[None], fv[None]  # (1, n_f, n_t)
         else:
-            longitudinal = costs.host_longitudinal_safety(fx, fv, own[0], own[1], p)
-        v_ahead = own_v
-        safety = costs.obstacle_safety(0, longitudinal, 0.0)
-    v_bar = costs.target_speed(v_limit, v_ahead)
-    efficiency = costs.efficiency_cost(fv, v_bar)
-    total = costs.obstacle_cost(safety, comfort, efficiency, follower.weights)
-    return np.broadcast_to(total, np.broadcast_shapes(total.shape, lateral.shape)), lateral
+            follower_grid = np.asarray(responses, dtype=float).reshape(pred.host_grid.size)
+            if not np.all(np.isfinite(follower_grid)):
+                raise ValueError("responses must be finite accelerations, one per host acceleration")
+            fx, fv = costs.predict_longitudinal(follower.car.x, follower.car.v, follower_grid[:, None], t[None, :], situation.v_max)
+            fx, fv = fx[:, None, :], fv[:, None, :]  # (n_h, 1, n_t): row i meets its own response
+            lateral = costs.lateral_safety(xh[:, None, :], vh[:, None, :], fx, fv, p)
+            f_total = np.zeros_like(lateral)  # the follower's own cost is not the model here
+        # A follower clearly ahead of the host bounds the host's eq. (10) speed in that lane.
+        follower_ahead = (fx - xh[:, None, :]) >= p.l_v
+        v_bar = costs.target_speed(situation.v_max, np.minimum(v_ahead_lane[None, None, :], np.where(follower_ahead, fv, np.inf)))
+        f_mean = f_total.mean(axis=-1)
+    efficiency = costs.efficiency_cost(vh[:, None, :], v_bar) + config.lane_speed_weight * costs.lane_speed_deficit(situation.v_max, v_bar)
+    safety = costs.host_safety(alpha, 0.0, lateral) + longitudinal
+    return _SideParts(alpha, follower_grid, safety, efficiency, f_mean, best_response_set(f_mean, config.tie_tolerance))
+
+
+def _side_table(parts: _SideParts, lateral_accel: float | None, config: GameConfig, host_grid: FloatArray) -> CostTable:
+    """Add the comfort term eq. (8) at |a_y| = ``lateral_accel`` and solve the pessimistic rows, eq. (21)."""
+    a_y = config.nominal_lateral_accel if lateral_accel is None else lateral_accel
+    comfort = costs.host_comfort(parts.alpha, host_grid[:, None, None], a_y, config.cost)
+    total = costs.host_cost(parts.safety, comfort, parts.efficiency, config.host_weights)
+    leader = total.sum(axis=-1) / total.shape[-1]  # what .mean(axis=-1) computes, without its wrapper
+    masked = np.where(parts.mask, leader, -np.inf)
+    cols = np.argmax(masked, axis=-1)
+    worst = masked[np.arange(masked.shape[0]), cols]
+    return CostTable(parts.alpha, host_grid, parts.follower_grid, leader, parts.follower, worst, cols)
 
 
 def side_cost_tables(situation: Situation, alpha: int, config: GameConfig, responses: ArrayLike | None = None) -> CostTable:
@@ -345,57 +496,8 @@ def side_cost_tables(situation: Situation, alpha: int, config: GameConfig, respo
     side = situation.side(alpha)
     if side is None:
         raise ValueError(f"alpha={alpha} leads off the road from lane {situation.lane} of {situation.n_lanes}")
-    p = config.cost
-    t = config.sample_times()
-    host_grid = config.host_grid()
-    xh, vh = costs.predict_longitudinal(situation.host.x, situation.host.v, host_grid[:, None], t[None, :], situation.v_max)
-    a_y = config.nominal_lateral_accel if side.lateral_accel is None else side.lateral_accel
-    comfort = costs.host_comfort(alpha, host_grid[:, None, None], a_y, p)
-    ahead = _const_speed(_within(side.ahead, situation.host, config.ahead_range), t, situation.v_max)
-    v_ahead_lane = np.full_like(t, np.inf) if ahead is None else ahead[1]
-    longitudinal = np.zeros_like(xh)
-    if config.keep_longitudinal_safety:
-        current = _const_speed(_within(situation.ahead, situation.host, config.ahead_range), t, situation.v_max)
-        before_exit = t < config.lane_exit_time
-        for leader_traj, mask in ((current, before_exit), (ahead, ~before_exit)):
-            if leader_traj is not None:
-                term = costs.host_longitudinal_safety(xh, vh, leader_traj[0], leader_traj[1], p)
-                longitudinal = longitudinal + np.where(mask, term, 0.0)
-    longitudinal = longitudinal[:, None, :]
-
-    follower = side.follower
-    if follower is None or abs(follower.car.x - situation.host.x) > config.interaction_range:
-        follower_grid = np.zeros(1)
-        lateral = np.zeros((host_grid.size, 1, t.size))
-        v_bar = costs.target_speed(situation.v_max, v_ahead_lane)[None, None, :]
-        efficiency = costs.efficiency_cost(vh[:, None, :], v_bar) + config.lane_speed_weight * costs.lane_speed_deficit(situation.v_max, v_bar)
-        leader = costs.host_cost(costs.host_safety(alpha, 0.0, lateral) + longitudinal, comfort, efficiency, config.host_weights)
-        leader = leader.mean(axis=-1)
-        follower_costs = np.zeros_like(leader)
-    else:
-        if responses is None:
-            follower_grid = config.follower_grid()
-            f_total, lateral = follower_cost_grid(follower, xh, vh, t, follower_grid, situation.v_max, config, engaged=True)
-            fx, fv = costs.predict_longitudinal(follower.car.x, follower.car.v, follower_grid[:, None], t[None, :], situation.v_max)
-            fx, fv = fx[None], fv[None]  # (1, n_f, n_t)
-        else:
-            follower_grid = np.asarray(responses, dtype=float).reshape(host_grid.size)
-            if not np.all(np.isfinite(follower_grid)):
-                raise ValueError("responses must be finite accelerations, one per host acceleration")
-            fx, fv = costs.predict_longitudinal(follower.car.x, follower.car.v, follower_grid[:, None], t[None, :], situation.v_max)
-            fx, fv = fx[:, None, :], fv[:, None, :]  # (n_h, 1, n_t): row i meets its own response
-            lateral = costs.lateral_safety(xh[:, None, :], vh[:, None, :], fx, fv, p)
-            f_total = np.zeros_like(lateral)  # the follower's own cost is not the model here
-        # A follower clearly ahead of the host bounds the host's eq. (10) speed in that lane.
-        follower_ahead = (fx - xh[:, None, :]) >= p.l_v
-        v_ahead = np.minimum(v_ahead_lane[None, None, :], np.where(follower_ahead, fv, np.inf))
-        v_bar = costs.target_speed(situation.v_max, v_ahead)
-        efficiency = costs.efficiency_cost(vh[:, None, :], v_bar) + config.lane_speed_weight * costs.lane_speed_deficit(situation.v_max, v_bar)
-        safety = costs.host_safety(alpha, 0.0, lateral) + longitudinal
-        leader = costs.host_cost(safety, comfort, efficiency, config.host_weights).mean(axis=-1)
-        follower_costs = f_total.mean(axis=-1)
-    worst, cols = _pessimistic_rows(leader, follower_costs, config.tie_tolerance)
-    return CostTable(alpha, host_grid, follower_grid, leader, follower_costs, worst, cols)
+    pred = _predict(situation, config)
+    return _side_table(_side_parts(situation, alpha, config, pred, responses), side.lateral_accel, config, pred.host_grid)
 
 
 def _lane_target_speed(situation: Situation, alpha: int, config: GameConfig) -> float:
@@ -415,6 +517,101 @@ def _lane_target_speed(situation: Situation, alpha: int, config: GameConfig) -> 
     return v
 
 
+@dataclass(frozen=True)
+class PreparedDecision:
+    """What :func:`decide` computes before the MPC's a_y feedback enters (Fig. 7).
+
+    Within one host step the Fig. 7 loop re-decides with a new |a_y| in eq. (8) only; everything
+    else (predictions eq. (23), safety and efficiency terms, follower costs and best-response sets
+    eq. (22), the stay costs) is the same and is computed once here. ``decide`` on the result
+    gives exactly the numbers of :func:`decide` on the full situation.
+    """
+
+    situation: Situation
+    config: GameConfig
+    host_grid: FloatArray
+    stay: FloatArray
+    sides: Mapping[int, _SideParts]
+    external: frozenset[int]
+
+    def decide(self, situation: Situation | None = None) -> StackelbergDecision:
+        """Decision for ``situation`` (default: the prepared one), which may differ from the prepared
+        one only in the sides' ``lateral_accel``."""
+        return _finish(situation or self.situation, self.config, self)
+
+
+def _strip_feedback(situation: Situation) -> Situation:
+    """The situation without the MPC's a_y feedback (the part :class:`PreparedDecision` depends on)."""
+    left = situation.left if situation.left is None or situation.left.lateral_accel is None else replace(situation.left, lateral_accel=None)
+    right = situation.right if situation.right is None or situation.right.lateral_accel is None else replace(situation.right, lateral_accel=None)
+    if left is situation.left and right is situation.right:
+        return situation
+    return replace(situation, left=left, right=right)
+
+
+def prepare_decision(situation: Situation, config: GameConfig | None = None, responses: Mapping[int, ArrayLike] | None = None) -> PreparedDecision:
+    """Everything of eq. (21)-(25) that does not depend on the MPC's a_y feedback; see :class:`PreparedDecision`."""
+    config = config or GameConfig()
+    responses = responses or {}
+    pred = _predict(situation, config)
+    stay = _stay_from(situation, config, pred)
+    sides = {}
+    for alpha in (-1, 1):
+        if situation.side(alpha) is not None:
+            sides[alpha] = _side_parts(situation, alpha, config, pred, responses.get(alpha))
+            _frozen(sides[alpha].safety, sides[alpha].efficiency, sides[alpha].follower, sides[alpha].mask)
+    _frozen(stay)
+    return PreparedDecision(situation, config, pred.host_grid, stay, sides, frozenset(a for a in responses if a in sides))
+
+
+def _finish(situation: Situation, config: GameConfig, prepared: PreparedDecision) -> StackelbergDecision:
+    grid = prepared.host_grid
+    stay = prepared.stay
+    best_row = {0: int(np.argmin(stay))}
+    option_costs = {0: float(stay[best_row[0]])}
+    tables: dict[int, CostTable] = {}
+    predicted: dict[int, float] = {}
+    for alpha, parts in prepared.sides.items():
+        side = situation.side(alpha)
+        assert side is not None
+        table = _side_table(parts, side.lateral_accel, config, grid)
+        tables[alpha] = table
+        row = int(np.argmin(table.worst_case))
+        best_row[alpha] = row
+        option_costs[alpha] = float(table.worst_case[row])
+        if alpha in prepared.external and table.leader.shape[1] == 1 and table.follower_accels.size == grid.size:
+            predicted[alpha] = float(table.follower_accels[row])
+        elif table.follower_accels.size > 1:
+            predicted[alpha] = float(table.follower_accels[table.response_index[row]])
+    alpha_star = 0
+    for alpha in (-1, 1):
+        if alpha in option_costs and option_costs[alpha] < option_costs[alpha_star]:
+            alpha_star = alpha
+    signal = alpha_star
+    intention: tuple[int, ...] = (alpha_star,) if alpha_star != 0 else ()
+    if alpha_star == 0:
+        current = _lane_target_speed(situation, 0, config)
+        wanted = [a for a in (-1, 1) if a in option_costs and _lane_target_speed(situation, a, config) > current + config.desire_margin]
+        if wanted:
+            signal = min(wanted, key=lambda a: (option_costs[a], a))
+            intention = tuple(wanted)
+    return StackelbergDecision(
+        alpha=alpha_star,
+        accel=float(grid[best_row[alpha_star]]),
+        turn_signal=signal,
+        intention=intention,
+        leader_cost=option_costs[alpha_star],
+        option_costs=option_costs,
+        responses=predicted,
+        tables=tables,
+    )
+
+
+@lru_cache(maxsize=4)
+def _prepared_without_responses(situation: Situation, config: GameConfig) -> PreparedDecision:
+    return prepare_decision(situation, config)
+
+
 def decide(
     situation: Situation, config: GameConfig | None = None, responses: Mapping[int, ArrayLike] | None = None
 ) -> StackelbergDecision:
@@ -427,49 +624,14 @@ def decide(
 
     responses : optional ``{alpha: accelerations per host row}`` replacing the
         style best response of that side's follower (see :func:`side_cost_tables`).
+
+    Speed: the part that does not depend on the sides' ``lateral_accel`` (a
+    :class:`PreparedDecision`) is memoized for the last few situations without
+    ``responses``, so the Fig. 7 loop's re-decisions within one host step reuse it.
+    The memo is a pure function's cache (read-only arrays): it never changes a result.
+    Callers holding external responses can call :func:`prepare_decision` once per step.
     """
     config = config or GameConfig()
-    responses = responses or {}
-    stay = stay_costs(situation, config)
-    grid = config.host_grid()
-    best_row = {0: int(np.argmin(stay))}
-    option_costs = {0: float(stay[best_row[0]])}
-    tables: dict[int, CostTable] = {}
-    predicted: dict[int, float] = {}
-    for alpha in (-1, 1):
-        if situation.side(alpha) is None:
-            continue
-        table = side_cost_tables(situation, alpha, config, responses.get(alpha))
-        tables[alpha] = table
-        row = int(np.argmin(table.worst_case))
-        best_row[alpha] = row
-        option_costs[alpha] = float(table.worst_case[row])
-        external = alpha in responses and table.leader.shape[1] == 1 and table.follower_accels.size == grid.size
-        if external:
-            predicted[alpha] = float(table.follower_accels[row])
-        elif table.follower_accels.size > 1:
-            predicted[alpha] = float(table.follower_accels[table.response_index[row]])
-    alpha_star = 0
-    for alpha in (-1, 1):
-        if alpha in option_costs and option_costs[alpha] < option_costs[alpha_star]:
-            alpha_star = alpha
-    accel = float(grid[best_row[alpha_star]])
-
-    signal = alpha_star
-    intention: tuple[int, ...] = (alpha_star,) if alpha_star != 0 else ()
-    if alpha_star == 0:
-        current = _lane_target_speed(situation, 0, config)
-        wanted = [a for a in (-1, 1) if a in option_costs and _lane_target_speed(situation, a, config) > current + config.desire_margin]
-        if wanted:
-            signal = min(wanted, key=lambda a: (option_costs[a], a))
-            intention = tuple(wanted)
-    return StackelbergDecision(
-        alpha=alpha_star,
-        accel=accel,
-        turn_signal=signal,
-        intention=intention,
-        leader_cost=option_costs[alpha_star],
-        option_costs=option_costs,
-        responses=predicted,
-        tables=tables,
-    )
+    if responses:
+        return prepare_decision(situation, config, responses).decide(situation)
+    return _prepared_without_responses(_strip_feedback(situation), config).decide(situation)
