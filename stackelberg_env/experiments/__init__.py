@@ -1,0 +1,1 @@
+"""Experiments over many episodes: parameter sweeps (:mod:`.sweep`) and, later, the reproduction of Section VI."""

@@ -1,0 +1,233 @@
+"""Phase diagrams of a sweep: heatmaps of one outcome over two axes, one panel per value of a third.
+
+A request reads ``X,Y[,FACET]:OUTCOME`` (``X:OUTCOME`` gives one row). A cell
+shows the mean of the outcome over the valid runs that fall in it (the axes
+not plotted are averaged over); booleans show the fraction true, and
+``first_change_dir`` maps left/none/right to -1/0/+1. Sampled axes are binned
+(8 equal bins over their range; integer axes with at most 12 values keep one
+column per value). Grey cells: only invalid or failed runs; "-": no value
+(for instance no lane change, so no first_change_t).
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from pathlib import Path
+from typing import Any, Sequence
+
+import numpy as np
+
+from .sweep_spec import Axis, SweepSpec
+
+__all__ = ["PLOT_OUTCOMES", "check_plot_requests", "default_plot_request", "plot_phase", "write_phase_plots"]
+
+PLOT_OUTCOMES = {
+    "n_lane_changes": "number of host lane changes",
+    "first_change_t": "start of the first lane change [s]",
+    "first_change_dir": "first lane change (-1 left, 0 none, +1 right)",
+    "x_end_last_change": "X at the end of the last lane change [m]",
+    "final_lane": "host's final lane (1 = leftmost)",
+    "collision": "collision rate",
+    "off_road": "road departure rate",
+    "min_gap_m": "smallest bumper gap to a vehicle in the host's path [m]",
+    "min_ttc_s": "smallest time to collision [s]",
+    "host_cost": "host's summed cost",
+}
+_FIELD_LABELS = {
+    "x": "initial X [m]",
+    "speed": "initial speed [m/s]",
+    "desired_speed": "desired speed [m/s]",
+    "lane": "initial lane",
+    "style": "style",
+    "reactive": "reactive",
+    "length": "length [m]",
+    "width": "width [m]",
+}
+_SCENARIO_LABELS = {
+    "speed_limit": "speed limit [m/s]",
+    "duration_s": "duration [s]",
+    "dt": "sampling time [s]",
+    "lane_width": "lane width [m]",
+    "min_headway": "min headway [m]",
+    "n_lanes": "number of lanes",
+}
+N_BINS = 8
+
+Request = tuple[str, "str | None", "str | None", str]
+
+
+def axis_label(axis: Axis) -> str:
+    """Readable label of an axis, e.g. "V1.x" -> "V1 initial X [m]"."""
+    t = axis.target
+    if t[0] == "vehicle":
+        return f"{t[1]} {_FIELD_LABELS[t[2]]}"
+    if t[0] == "scenario":
+        return _SCENARIO_LABELS.get(t[1], t[1])
+    return axis.key
+
+
+def default_plot_request(spec: SweepSpec) -> Request | None:
+    """Two numeric varying axes as X and Y (else whatever varies), the next categorical one as facet."""
+    varying = [a for a in spec.axes if a.sampled and a.low != a.high or not a.sampled and len(a.values) > 1]
+    if not varying:
+        return None
+    numeric = [a for a in varying if a.kind in (int, float)]
+    order = numeric + [a for a in varying if a not in numeric]
+    x, y = order[0], order[1] if len(order) > 1 else None
+    rest = [a for a in varying if a is not x and a is not y]
+    rest.sort(key=lambda a: a.kind in (int, float))  # categorical first
+    return (x.key, y.key if y else None, rest[0].key if rest else None, "n_lane_changes")
+
+
+def check_plot_requests(spec: SweepSpec, requests: Sequence[str] | None) -> list[Request]:
+    """Parse and check plot requests against the spec's axes (None = the default one)."""
+    if requests is None:
+        default = default_plot_request(spec)
+        return [default] if default else []
+    keys = [a.key for a in spec.axes]
+    out = []
+    for text in requests:
+        if not isinstance(text, str) or text.count(":") != 1:
+            raise ValueError(f"plot {text!r}: expected X,Y[,FACET]:OUTCOME, e.g. {','.join(keys[:3])}:n_lane_changes")
+        where, outcome = (s.strip() for s in text.split(":"))
+        names = [s.strip() for s in where.split(",")]
+        if not 1 <= len(names) <= 3 or len(set(names)) != len(names):
+            raise ValueError(f"plot {text!r}: give 1 to 3 distinct axes before the colon")
+        for n in names:
+            if n not in keys:
+                raise ValueError(f"plot {text!r}: {n!r} is not an axis of this sweep; axes: {', '.join(keys)}")
+        if outcome not in PLOT_OUTCOMES:
+            raise ValueError(f"plot {text!r}: unknown outcome {outcome!r}; allowed: {', '.join(PLOT_OUTCOMES)}")
+        names += [None] * (3 - len(names))
+        out.append((names[0], names[1], names[2], outcome))
+    return out
+
+
+def _levels(axis: Axis | None, rows: list[dict]) -> tuple[list[str], Any]:
+    """Tick labels and a function value -> level index for one plotted axis."""
+    if axis is None:
+        return [""], lambda v: 0
+    if not axis.sampled:
+        values = sorted(axis.values) if axis.kind in (int, float) else list(axis.values)
+        index = {v: i for i, v in enumerate(values)}
+        return [_fmt_level(v) for v in values], lambda v: index.get(v)
+    lo, hi = axis.low, axis.high
+    if axis.kind is int and hi - lo < 12:
+        return [str(v) for v in range(int(lo), int(hi) + 1)], lambda v: int(v) - int(lo)
+    edges = np.linspace(lo, hi, N_BINS + 1)
+    labels = [f"{0.5 * (a + b):.3g}" for a, b in zip(edges[:-1], edges[1:])]
+    return labels, lambda v: min(int((v - lo) / (hi - lo) * N_BINS), N_BINS - 1) if hi > lo else 0
+
+
+def _fmt_level(v: Any) -> str:
+    if isinstance(v, bool):
+        return "yes" if v else "no"
+    if isinstance(v, float):
+        return f"{v:g}"
+    return str(v)
+
+
+def _numeric(outcome: str, value: Any) -> float:
+    if value is None:
+        return math.nan
+    if outcome == "first_change_dir":
+        return {"left": -1.0, "none": 0.0, "right": 1.0}[value]
+    return float(value)
+
+
+def plot_phase(spec: SweepSpec, rows: list[dict], request: Request, path: str | Path) -> Path:
+    """Draw one phase diagram of ``rows`` (from :func:`load_results`) to a PNG at ``path``."""
+    import matplotlib
+    import matplotlib.patches
+    from matplotlib.figure import Figure
+
+    x_key, y_key, f_key, outcome = request
+    by_key = {a.key: a for a in spec.axes}
+    x_ax, y_ax, f_ax = (by_key.get(k) if k else None for k in (x_key, y_key, f_key))
+    x_labels, x_of = _levels(x_ax, rows)
+    y_labels, y_of = _levels(y_ax, rows)
+    f_labels, f_of = _levels(f_ax, rows)
+    shape = (len(f_labels), len(y_labels), len(x_labels))
+    total, count, seen = np.zeros(shape), np.zeros(shape), np.zeros(shape)
+    valid_runs = np.zeros(shape, dtype=bool)
+    for r in rows:
+        idx = (f_of(r[f_key]) if f_key else 0, y_of(r[y_key]) if y_key else 0, x_of(r[x_key]))
+        if None in idx:
+            continue
+        seen[idx] += 1
+        if r["status"] != "ok":
+            continue
+        valid_runs[idx] = True
+        v = _numeric(outcome, r[outcome])
+        if math.isfinite(v):
+            total[idx] += v
+            count[idx] += 1
+    with np.errstate(invalid="ignore", divide="ignore"):
+        mean = np.where(count > 0, total / np.maximum(count, 1), np.nan)
+    finite = mean[np.isfinite(mean)]
+    if outcome == "first_change_dir":
+        vmin, vmax, cmap = -1.0, 1.0, "coolwarm"
+    elif outcome in ("collision", "off_road"):
+        vmin, vmax, cmap = 0.0, 1.0, "Reds"
+    else:
+        vmin, vmax = (float(finite.min()), float(finite.max())) if finite.size else (0.0, 1.0)
+        if vmax - vmin < 1e-12:
+            vmin, vmax = vmin - 0.5, vmax + 0.5
+        cmap = "viridis"
+    n_panels = len(f_labels)
+    ncols = min(n_panels, 3)
+    nrows = math.ceil(n_panels / ncols)
+    cell_w, cell_h = 0.62 if len(x_labels) <= 12 else 0.35, 0.5 if len(y_labels) <= 12 else 0.3
+    fig = Figure(figsize=(ncols * (len(x_labels) * cell_w + 1.6) + 1.4, nrows * (len(y_labels) * cell_h + 1.6) + 0.9), layout="constrained")
+    axes = np.atleast_1d(fig.subplots(nrows, ncols, squeeze=False)).ravel()
+    annotate = len(x_labels) * len(y_labels) <= 150
+    image = None
+    for k in range(len(axes)):
+        ax = axes[k]
+        if k >= n_panels:
+            ax.set_visible(False)
+            continue
+        data = np.ma.masked_invalid(mean[k])
+        cm = matplotlib.colormaps[cmap].with_extremes(bad="white")
+        image = ax.imshow(data, origin="lower", aspect="auto", cmap=cm, vmin=vmin, vmax=vmax, interpolation="nearest")
+        for j in range(len(y_labels)):
+            for i in range(len(x_labels)):
+                if seen[k, j, i] and not valid_runs[k, j, i]:
+                    ax.add_patch(matplotlib.patches.Rectangle((i - 0.5, j - 0.5), 1, 1, color="0.75"))
+                    if annotate:
+                        ax.text(i, j, "invalid", ha="center", va="center", fontsize=7, color="0.3")
+                elif annotate and seen[k, j, i]:
+                    v = mean[k, j, i]
+                    text = "-" if not math.isfinite(v) else f"{v:.3g}"
+                    dark = math.isfinite(v) and (v - vmin) / (vmax - vmin) < 0.5 and cmap == "viridis"
+                    ax.text(i, j, text, ha="center", va="center", fontsize=8, color="white" if dark else "black")
+        ax.set_xticks(range(len(x_labels)), x_labels, rotation=45 if len(x_labels) > 8 else 0)
+        ax.set_xlabel(axis_label(x_ax))
+        if y_ax is not None:
+            ax.set_yticks(range(len(y_labels)), y_labels)
+            ax.set_ylabel(axis_label(y_ax))
+        else:
+            ax.set_yticks([])
+        if f_ax is not None:
+            ax.set_title(f"{axis_label(f_ax)} = {f_labels[k]}")
+    if image is not None:
+        bar = fig.colorbar(image, ax=axes[:n_panels].tolist(), shrink=0.9)
+        bar.set_label(PLOT_OUTCOMES[outcome])
+        if outcome == "first_change_dir":
+            bar.set_ticks([-1, 0, 1], labels=["left", "none", "right"])
+    fig.suptitle(f"{spec.base_label}: {PLOT_OUTCOMES[outcome]}")
+    out = Path(path)
+    fig.savefig(out, dpi=110)
+    return out
+
+
+def plot_file_name(request: Request) -> str:
+    x, y, f, outcome = request
+    parts = [outcome, x] + ([y] if y else []) + ([f"by_{f}"] if f else [])
+    return "phase_" + "__".join(re.sub(r"[^A-Za-z0-9_.-]", "-", p) for p in parts) + ".png"
+
+
+def write_phase_plots(out_dir: Path, spec: SweepSpec, requests: list[Request], rows: list[dict]) -> list[Path]:
+    """Draw every request into ``out_dir``; returns the written paths."""
+    return [plot_phase(spec, rows, r, Path(out_dir) / plot_file_name(r)) for r in requests] if rows else []

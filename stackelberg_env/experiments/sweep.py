@@ -1,0 +1,497 @@
+"""Parameter sweeps: phase diagrams of interaction outcomes, on a local process pool or on Ray.
+
+    stackelberg-sim sweep SPEC.toml --out DIR [--backend local|ray] [--workers N] [--address ADDR]
+                                             [--plot X,Y[,FACET]:OUTCOME ...] [--quiet]
+
+A sweep is a list of independent points (see :mod:`.sweep_spec` for the spec);
+each is run by the pure function :func:`run_point` (point -> result row), the
+same function whether a ``ProcessPoolExecutor`` or a Ray task runs it.
+
+Output in DIR:
+
+- ``results.csv``: one row per point: the axis columns, then the outcomes
+  (:data:`OUTCOME_COLUMNS`), then ``seed`` (the reset seed used) and ``point``
+  (its index in the expansion). Empty cell = no value (no lane change, or the
+  point is invalid). Booleans are ``true``/``false``; floats are rounded to 6
+  decimals and written with ``repr``, so the same spec gives byte-identical rows
+  on every backend. No timings: those go to ``timings.csv``.
+- ``spec.json``: the normalized spec and its fingerprint; a different spec
+  pointed at the same DIR is refused.
+- ``phase_*.png``: heatmaps (see :mod:`.phase`).
+
+Durability: each finished row is appended as one write of a complete line and
+fsync'ed. A rerun truncates a trailing partial line, skips the points already
+on disk and computes only the missing ones. When every point is done, the file
+is rewritten sorted by ``point`` (atomically: temporary file + rename).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import io
+import json
+import math
+import os
+import socket
+import sys
+import time
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from pathlib import Path
+from typing import Any, Callable, Iterator, Mapping, Sequence
+
+import numpy as np
+
+from .sweep_spec import SweepSpec, build_point, load_spec, parse_spec, point_seed
+
+__all__ = ["run_point", "run_sweep", "load_results", "register", "cmd_sweep", "OUTCOME_COLUMNS", "BACKENDS"]
+
+# name -> kind, in results.csv order (after the axis columns)
+OUTCOME_COLUMNS: dict[str, type] = {
+    "n_lane_changes": int,
+    "first_change_t": float,
+    "first_change_dir": str,
+    "x_end_last_change": float,
+    "final_lane": int,
+    "collision": bool,
+    "off_road": bool,
+    "min_gap_m": float,
+    "min_ttc_s": float,
+    "host_cost": float,
+    "status": str,
+}
+TRAILING_COLUMNS: dict[str, type] = {"seed": int, "point": int}
+TIMING_COLUMNS = ("point", "wall_s", "backend", "host", "pid")
+BACKENDS = ("local", "ray")
+_KIND_NAMES = {bool: "bool", int: "int", float: "float", str: "str"}
+_KINDS = {v: k for k, v in _KIND_NAMES.items()}
+
+
+def _metrics() -> tuple[Callable, Callable]:
+    """(lane_changes, min_gap_and_ttc): top-level names once re-exported, else their current module."""
+    import stackelberg_env as se
+
+    try:
+        return se.lane_changes, se.min_gap_and_ttc
+    except AttributeError:
+        from stackelberg_env.metrics import lane_changes, min_gap_and_ttc
+
+        return lane_changes, min_gap_and_ttc
+
+
+def _one_line(text: str) -> str:
+    return " ".join(str(text).split())
+
+
+def run_point(spec_point: Mapping[str, Any]) -> dict[str, Any]:
+    """Run one point and return its row (axis values, outcomes, status, seed, point).
+
+    spec_point : {"point": index, "base": Scenario, "values": {axis key: value}, "seed": int}
+        ``seed`` is used unless the point has a ``seed`` axis.
+
+    Outcomes: n_lane_changes; first_change_t, the start of the first change [s];
+    first_change_dir, left (to a lower lane number, alpha = -1) / right / none;
+    x_end_last_change, X where the last change settled [m]; final_lane; collision;
+    off_road; min_gap_m, min_ttc_s (``metrics.min_gap_and_ttc``: bumper gap [m] and
+    time to collision [s], 999 = never closing); host_cost, the host's summed cost
+    over the cycles, -sum(rewards[:, 0]) (empty when a cycle's reward is not finite).
+    status: "ok", "invalid: <reason>" for a combination the scenario or configs refuse,
+    "error: <reason>" if the episode itself failed; the sweep goes on in every case.
+    """
+    import stackelberg_env as se
+
+    values = dict(spec_point["values"])
+    row: dict[str, Any] = dict(values)
+    row.update({k: None for k in OUTCOME_COLUMNS})
+    row["point"] = int(spec_point["point"])
+    try:
+        scenario, game, mpc, seed = build_point(spec_point["base"], values)
+    except ValueError as exc:
+        row.update(status=f"invalid: {_one_line(exc)}", seed=int(values.get("seed", spec_point["seed"])))
+        return row
+    seed = int(spec_point["seed"]) if seed is None else seed
+    row["seed"] = seed
+    try:
+        tr = se.run_episode(scenario, seed=seed, game_config=game, mpc_config=mpc)
+        lane_changes, min_gap_and_ttc = _metrics()
+        changes = lane_changes(tr)
+        gap, ttc = min_gap_and_ttc(tr)
+    except Exception as exc:  # a numerical failure of one point must not end the sweep
+        row["status"] = f"error: {type(exc).__name__}: {_one_line(exc)}"
+        return row
+    host_rewards = np.asarray(tr.rewards, dtype=float)[:, 0] if len(tr.rewards) else np.zeros(0)
+    row.update(
+        n_lane_changes=len(changes),
+        first_change_t=changes[0].t_start if changes else None,
+        first_change_dir=("left" if changes[0].to_lane < changes[0].from_lane else "right") if changes else "none",
+        x_end_last_change=changes[-1].x_end if changes else None,
+        final_lane=int(tr.host_lane[-1]) if len(tr.host_lane) else int(scenario.host.lane),
+        collision=bool(tr.collision),
+        off_road=bool(tr.off_road),
+        min_gap_m=gap,
+        min_ttc_s=ttc,
+        host_cost=float(-host_rewards.sum()) if np.all(np.isfinite(host_rewards)) else None,
+        status="ok",
+    )
+    return row
+
+
+def _run_timed(spec_point: Mapping[str, Any]) -> tuple[dict[str, Any], float, str, int]:
+    """What both backends execute: :func:`run_point` plus its wall time [s], host and pid (for timings.csv)."""
+    start = time.perf_counter()
+    row = run_point(spec_point)
+    return row, time.perf_counter() - start, socket.gethostname(), os.getpid()
+
+
+def _cell(value: Any) -> str:
+    """Fixed text of a value, identical on every backend."""
+    if value is None:
+        return ""
+    if isinstance(value, (bool, np.bool_)):
+        return "true" if value else "false"
+    if isinstance(value, (int, np.integer)):
+        return str(int(value))
+    if isinstance(value, (float, np.floating)):
+        return repr(round(float(value), 6)) if math.isfinite(value) else ""
+    return str(value)
+
+
+def _csv_line(cells: Sequence[str]) -> str:
+    buf = io.StringIO()
+    csv.writer(buf, lineterminator="\n").writerow(cells)
+    return buf.getvalue()
+
+
+def _parse(text: str, kind: type) -> Any:
+    if text == "":
+        return None
+    if kind is bool:
+        return text == "true"
+    return kind(text)
+
+
+def _fsync_write(path: Path, data: str) -> None:
+    """Replace ``path`` by ``data`` atomically (temporary file, fsync, rename, fsync of the folder)."""
+    tmp = path.with_name(path.name + ".tmp")
+    with open(tmp, "w", encoding="utf-8", newline="") as fh:
+        fh.write(data)
+        fh.flush()
+        os.fsync(fh.fileno())
+    os.replace(tmp, path)
+    if hasattr(os, "O_DIRECTORY"):
+        fd = os.open(path.parent, os.O_RDONLY | os.O_DIRECTORY)
+        try:
+            os.fsync(fd)
+        finally:
+            os.close(fd)
+
+
+class _AppendLog:
+    """A CSV file that only grows by complete, fsync'ed lines; a trailing partial line is cut on open."""
+
+    def __init__(self, path: Path, columns: Sequence[str]) -> None:
+        self.path, self.columns = path, list(columns)
+        header = _csv_line(self.columns)
+        if not path.exists():
+            _fsync_write(path, header)
+        raw = path.read_bytes()
+        if not raw.startswith(header.encode()):
+            raise ValueError(f"{path}: its header is not {','.join(self.columns)}; it is not this sweep's file (use a new --out)")
+        complete = raw.rfind(b"\n") + 1
+        if complete < len(raw):
+            with open(path, "r+b") as fh:
+                fh.truncate(complete)
+                fh.flush()
+                os.fsync(fh.fileno())
+        self.fd = os.open(path, os.O_WRONLY | os.O_APPEND)
+
+    def rows(self) -> list[list[str]]:
+        with open(self.path, encoding="utf-8", newline="") as fh:
+            rows = list(csv.reader(fh))[1:]
+        for i, r in enumerate(rows, start=2):
+            if len(r) != len(self.columns):
+                raise ValueError(f"{self.path}: line {i} has {len(r)} fields, expected {len(self.columns)}; the file was edited by hand")
+        return rows
+
+    def append(self, cells: Sequence[str]) -> None:
+        os.write(self.fd, _csv_line(cells).encode("utf-8"))
+        os.fsync(self.fd)
+
+    def close(self) -> None:
+        os.close(self.fd)
+
+
+def _columns(spec: SweepSpec) -> dict[str, type]:
+    cols = {a.key: a.kind for a in spec.axes}
+    cols.update(OUTCOME_COLUMNS)
+    cols.update({k: v for k, v in TRAILING_COLUMNS.items() if k not in cols})
+    return cols
+
+
+def _open_dir(spec: SweepSpec, out: Path) -> tuple[_AppendLog, _AppendLog, dict[str, type]]:
+    """Create or reopen DIR; refuse a DIR written by a different spec."""
+    columns = _columns(spec)
+    out.mkdir(parents=True, exist_ok=True)
+    meta_path = out / "spec.json"
+    fingerprint = spec.fingerprint()
+    if meta_path.exists():
+        try:
+            meta = json.loads(meta_path.read_text())
+            old = meta["fingerprint"]
+        except (ValueError, KeyError, TypeError):
+            raise ValueError(f"{meta_path} is unreadable; use a new --out") from None
+        if old != fingerprint:
+            raise ValueError(
+                f"{out} holds the results of a different sweep spec (fingerprint {old[:12]} != {fingerprint[:12]}); "
+                "use a new --out DIR, or delete the old one to start over"
+            )
+    else:
+        if (out / "results.csv").exists():
+            raise ValueError(f"{out} has a results.csv but no spec.json; use a new --out DIR")
+        meta = {
+            "fingerprint": fingerprint,
+            "n_points": spec.n_points,
+            "columns": [[k, _KIND_NAMES[v]] for k, v in columns.items()],
+            "spec": spec.normalized(),
+        }
+        _fsync_write(meta_path, json.dumps(meta, indent=2) + "\n")
+    return _AppendLog(out / "results.csv", list(columns)), _AppendLog(out / "timings.csv", TIMING_COLUMNS), columns
+
+
+def _local_backend(todo: list[dict], workers: int) -> Iterator[tuple]:
+    import multiprocessing as mp
+
+    if "forkserver" in mp.get_all_start_methods():
+        ctx = mp.get_context("forkserver")
+        # workers fork from a server that has imported the planners once
+        ctx.set_forkserver_preload(["stackelberg_env.experiments.sweep"])
+    else:  # pragma: no cover - Windows
+        ctx = mp.get_context("spawn")
+    window = 4 * workers
+    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
+        pending: set = set()
+        queue = iter(todo)
+        try:
+            while True:
+                for p in queue:
+                    pending.add(pool.submit(_run_timed, p))
+                    if len(pending) >= window:
+                        break
+                if not pending:
+                    return
+                done, pending = wait(pending, return_when=FIRST_COMPLETED)
+                for f in done:
+                    yield f.result()
+        except BaseException:
+            pool.shutdown(wait=False, cancel_futures=True)
+            raise
+
+
+def _ray_backend(todo: list[dict], workers: int, address: str | None) -> Iterator[tuple]:
+    """Start (or join) Ray now, so that its start-up is not in the progress bar's ETA; yield results as they finish."""
+    try:
+        import ray
+    except ImportError:
+        raise ValueError('backend "ray" needs Ray: pip install "stackelberg-highway[ray]" (or pip install "ray>=2.9")') from None
+    started = not ray.is_initialized()
+    if started and address:
+        ray.init(address=address)
+    elif started:
+        ray.init(num_cpus=workers, include_dashboard=False)
+
+    def results() -> Iterator[tuple]:
+        try:
+            task = ray.remote(num_cpus=1)(_run_timed)
+            window = 4 * max(1, int(ray.cluster_resources().get("CPU", workers)))
+            pending: list = []
+            queue = iter(todo)
+            try:
+                while True:
+                    for p in queue:
+                        pending.append(task.remote(p))
+                        if len(pending) >= window:
+                            break
+                    if not pending:
+                        return
+                    done, pending = ray.wait(pending, num_returns=1)
+                    for ref in done:
+                        yield ray.get(ref)
+            except BaseException:
+                for ref in pending:
+                    ray.cancel(ref, force=True)
+                raise
+        finally:
+            if started:
+                ray.shutdown()
+
+    return results()
+
+
+def run_sweep(
+    spec: "str | Path | Mapping[str, Any] | SweepSpec",
+    out_dir: str | Path,
+    backend: str = "local",
+    workers: int | None = None,
+    address: str | None = None,
+    plots: Sequence[str] | None = None,
+    progress: bool = True,
+) -> Path:
+    """Run (or resume) a sweep into ``out_dir`` and return the path of its results.csv.
+
+    spec : TOML path, spec dict (relative base paths from the working folder) or SweepSpec
+    backend : "local" (process pool) or "ray" (``ray.init()`` here, or ``address`` of a cluster,
+        which must have this package installed; an already initialized Ray is used as is)
+    workers : processes / Ray CPUs (default: the CPU count); with ``address``, Ray's own size is used
+    plots : phase plots "X,Y[,FACET]:OUTCOME" (default: the spec's ``plot`` list, else a guess; [] = none)
+    progress : tqdm bar with ETA and a one-line summary on stderr / stdout
+    """
+    from .phase import check_plot_requests
+
+    if isinstance(spec, SweepSpec):
+        checked = spec
+    elif isinstance(spec, Mapping):
+        checked = parse_spec(spec)
+    else:
+        checked = load_spec(spec)
+    if backend not in BACKENDS:
+        raise ValueError(f"backend must be one of {', '.join(BACKENDS)}, got {backend!r}")
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
+        raise ValueError(f"workers must be an integer >= 1, got {workers!r}")
+    workers = workers or os.cpu_count() or 1
+    requests = check_plot_requests(checked, list(plots) if plots is not None else (list(checked.plots) or None))
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    lock = _lock(out)
+    try:
+        return _run_locked(checked, out, backend, workers, address, requests, progress)
+    finally:
+        os.close(lock)
+
+
+def _lock(out: Path) -> int:
+    """An exclusive lock on DIR/.lock (released by the OS if the process is killed); refuse a second writer."""
+    fd = os.open(out / ".lock", os.O_RDWR | os.O_CREAT, 0o644)
+    try:
+        import fcntl
+    except ImportError:  # pragma: no cover - Windows: no lock
+        return fd
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        os.close(fd)
+        raise ValueError(f"another sweep is writing to {out}; wait for it or use another --out") from None
+    return fd
+
+
+def _run_locked(checked: SweepSpec, out: Path, backend: str, workers: int, address: str | None, requests: list, progress: bool) -> Path:
+    from tqdm import tqdm
+
+    from .phase import write_phase_plots
+
+    results, timings, columns = _open_dir(checked, out)
+    start = time.perf_counter()
+    try:
+        done_ids = {int(r[list(columns).index("point")]) for r in results.rows()}
+        todo = [
+            {"point": i, "base": checked.base, "values": values, "seed": point_seed(values)}
+            for i, values in enumerate(checked.points())
+            if i not in done_ids
+        ]
+        already = checked.n_points - len(todo)
+        if not todo:
+            run: Iterator[tuple] = iter(())
+        elif backend == "local":
+            run = _local_backend(todo, workers)
+        else:
+            run = _ray_backend(todo, workers, address)
+        bar = tqdm(total=checked.n_points, initial=already, desc="sweep", unit="run", disable=not progress or not todo)
+        try:
+            for row, wall, host, pid in run:
+                results.append([_cell(row.get(k)) for k in columns])
+                timings.append([str(row["point"]), _cell(wall), backend, host, str(pid)])
+                bar.update(1)
+        except KeyboardInterrupt:
+            bar.close()
+            n_disk = len(results.rows())
+            print(f"interrupted: {n_disk} of {checked.n_points} runs are on disk in {out}; rerun the same command to continue", file=sys.stderr)
+            raise
+        finally:
+            bar.close()
+        rows = results.rows()
+    finally:
+        results.close()
+        timings.close()
+    point_col = list(columns).index("point")
+    unique = {int(r[point_col]): r for r in reversed(rows)}  # first write of a point wins
+    if len(unique) == checked.n_points and (len(rows) != len(unique) or [int(r[point_col]) for r in rows] != sorted(unique)):
+        _fsync_write(out / "results.csv", _csv_line(list(columns)) + "".join(_csv_line(unique[i]) for i in sorted(unique)))
+    written = write_phase_plots(out, checked, requests, load_results(out))
+    if progress:
+        status = [r[list(columns).index("status")].split(":")[0] for r in unique.values()]
+        counts = ", ".join(f"{status.count(s)} {s}" for s in ("ok", "invalid", "error") if status.count(s))
+        print(
+            f"sweep: {checked.n_points} points ({counts}); computed {len(todo)} now, {already} were on disk; "
+            f"{time.perf_counter() - start:.1f} s on {backend} x{workers}; wrote {out / 'results.csv'}"
+            + (f" and {len(written)} phase plot(s)" if written else "")
+        )
+    return out / "results.csv"
+
+
+def load_results(out_dir: str | Path) -> list[dict[str, Any]]:
+    """The rows of DIR/results.csv as dicts with typed values (None = empty cell), sorted by point.
+
+    For a data frame: ``pandas.read_csv(DIR / "results.csv")`` or ``polars.read_csv(...)`` read it as is.
+    """
+    out = Path(out_dir)
+    meta_path = out / "spec.json"
+    if not meta_path.exists():
+        raise ValueError(f"{out} is not a sweep folder (no spec.json)")
+    kinds = {name: _KINDS[kind] for name, kind in json.loads(meta_path.read_text())["columns"]}
+    with open(out / "results.csv", encoding="utf-8", newline="") as fh:
+        reader = csv.DictReader(fh)
+        rows = [{k: _parse(v, kinds[k]) for k, v in r.items()} for r in reader if None not in r and None not in r.values()]
+    return sorted(rows, key=lambda r: r["point"])
+
+
+def register(subparsers: Any) -> argparse.ArgumentParser:
+    """Add the ``sweep`` subcommand to a ``stackelberg-sim`` subparsers object."""
+    p = subparsers.add_parser(
+        "sweep",
+        help="run a parameter sweep (phase diagrams of outcomes) locally or on Ray",
+        description="Run every point of SPEC.toml, write DIR/results.csv, timings.csv and phase_*.png. "
+        "Rerunning the same command resumes: only the missing points are computed.",
+    )
+    p.add_argument("spec", help="sweep spec TOML (base, duration_s, [grid], [sample], plot)")
+    p.add_argument("--out", required=True, metavar="DIR", help="output folder (results.csv, timings.csv, spec.json, phase_*.png)")
+    p.add_argument("--backend", choices=BACKENDS, default="local", help="local process pool (default) or Ray tasks")
+    p.add_argument("--workers", type=int, metavar="N", help="worker processes / Ray CPUs (default: all CPUs)")
+    p.add_argument("--address", metavar="ADDR", help="address of an existing Ray cluster (with --backend ray)")
+    p.add_argument(
+        "--plot", action="append", metavar="X,Y[,FACET]:OUTCOME", help="a phase plot to draw, e.g. V1.x,V2.x,V2.style:n_lane_changes (repeatable)"
+    )
+    p.add_argument("--quiet", action="store_true", help="no progress bar and no summary line")
+    p.set_defaults(func=cmd_sweep)
+    return p
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    """``stackelberg-sim sweep``: a user error raises ValueError (the CLI prints it and exits with 2)."""
+    if args.address and args.backend != "ray":
+        raise ValueError("--address needs --backend ray")
+    try:
+        run_sweep(args.spec, args.out, backend=args.backend, workers=args.workers, address=args.address, plots=args.plot, progress=not args.quiet)
+    except KeyboardInterrupt:
+        return 130
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    """The ``sweep`` subcommand on its own: ``main(["SPEC.toml", "--out", "DIR"])`` == ``stackelberg-sim sweep SPEC.toml --out DIR``."""
+    parser = argparse.ArgumentParser(prog="stackelberg-sim")
+    register(parser.add_subparsers(dest="command", required=True))
+    args = parser.parse_args(["sweep", *(sys.argv[1:] if argv is None else argv)])
+    try:
+        return args.func(args)
+    except ValueError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
