@@ -159,7 +159,7 @@ def test_bad_policy_specs():
 
 def test_sb3_training_smoke(tmp_path):
     """A few hundred PPO steps on the Gymnasium view, save, reload, and drive V2 with it."""
-    sb3 = pytest.importorskip("stable_baselines3", reason="the rl extra is not installed (CI installs it)")
+    import stable_baselines3 as sb3  # the rl extra; the README's test command installs it
     env = FollowerEnv("case1", "V2", reward_style="aggressive", normalize_actions=True)
     model = sb3.PPO("MlpPolicy", env, n_steps=128, batch_size=64, n_epochs=2, seed=0, device="cpu")
     model.learn(total_timesteps=256)
