@@ -35,11 +35,13 @@ MOBIL only every ``MOBILParams.decision_interval`` seconds.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
-from typing import NamedTuple
+from dataclasses import dataclass, field
+from typing import Mapping, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+
+from .stackelberg import StackelbergDecision
 
 FloatArray = NDArray[np.float64]
 
@@ -53,6 +55,9 @@ __all__ = [
     "side_accelerations",
     "mobil_change",
     "mobil_lane_change",
+    "LaneNeighbours",
+    "MobilDecision",
+    "decide_mobil",
 ]
 
 # highway-env's utils.not_zero: divisors smaller than this (in magnitude) are replaced by it.
@@ -364,3 +369,83 @@ def mobil_lane_change(
         if candidate is not None and bool(mobil_change(*candidate, params=params, speed=speed)):
             alpha = side
     return alpha
+
+
+# ---------------------------------------------------------------------------
+# The host as an IDM + MOBIL driver, in the common decision form
+# ---------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class LaneNeighbours:
+    """The host's neighbours in one lane (highway-env's rule: ahead has x >= the host's, behind x <)."""
+
+    ahead: LaneCar | None = None
+    behind: LaneCar | None = None
+
+
+@dataclass(frozen=True)
+class MobilDecision(StackelbergDecision):
+    """:class:`~planners.stackelberg.StackelbergDecision` of an IDM + MOBIL host (no game, no tables).
+
+    ``option_costs`` are *minus* MOBIL's incentive per side [m/s^2] (0 for keeping the lane), so
+    lower is better as for the game models, but the units differ: do not compare them with
+    game costs. ``leader_cost`` is that of the chosen option.
+
+    sides : the :class:`MobilSide` accelerations of each existing adjacent lane
+    safe : per side, whether the new follower's braking stays within ``max_braking_imposed``
+    """
+
+    sides: Mapping[int, MobilSide] = field(default_factory=dict)
+    safe: Mapping[int, bool] = field(default_factory=dict)
+
+
+def decide_mobil(
+    host: LaneCar,
+    current: LaneNeighbours,
+    left: LaneNeighbours | None,
+    right: LaneNeighbours | None,
+    idm: IDMParams = IDMParams(),
+    mobil: MOBILParams = MOBILParams(),
+) -> MobilDecision:
+    """The host's (alpha, a_x) from MOBIL and IDM, in the form the Fig. 7 loop and the MPC take.
+
+    host : the host, with its desired speed
+    current : its neighbours in its own lane; left, right : in the adjacent lanes (None: no lane)
+
+    alpha is :func:`mobil_lane_change`; a_x is the IDM behind the current lane's leader and, when
+    changing, the smaller of that and the IDM behind the target lane's leader (highway-env, while
+    a change is under way), clipped by :func:`clip_command`. The decision announces only a
+    chosen change (``intention`` = (alpha,)); ``responses`` is empty, since MOBIL predicts no
+    follower reaction beyond the IDM. Re-evaluating only every ``decision_interval`` and not
+    during a change is the caller's job (it holds the state).
+    """
+    sides: dict[int, MobilSide] = {}
+    for alpha, lane in ((-1, left), (1, right)):
+        if lane is not None:
+            sides[alpha] = side_accelerations(host, current.ahead, current.behind, lane.ahead, lane.behind, idm)
+    alpha = mobil_lane_change(sides.get(-1), sides.get(1), host.v, mobil)
+    safe = {a: bool(s.new_follower_accel_after >= -mobil.max_braking_imposed) for a, s in sides.items()}
+    option_costs = {0: 0.0}
+    for a, s in sides.items():
+        gain = (s.self_accel_after - s.self_accel) + mobil.politeness * (
+            s.new_follower_accel_after - s.new_follower_accel + s.old_follower_accel_after - s.old_follower_accel
+        )
+        option_costs[a] = float(-gain)
+    accel = _idm_of(host, current.ahead, idm)
+    if alpha != 0:
+        target = left if alpha == -1 else right
+        assert target is not None
+        accel = min(accel, _idm_of(host, target.ahead, idm))
+    return MobilDecision(
+        alpha=alpha,
+        accel=float(clip_command(accel, idm)),
+        turn_signal=alpha,
+        intention=(alpha,) if alpha != 0 else (),
+        leader_cost=option_costs[alpha],
+        option_costs=option_costs,
+        responses={},
+        tables={},
+        sides=sides,
+        safe=safe,
+    )

@@ -9,9 +9,12 @@ from planners.idm import (
     IDMParams,
     LaneCar,
     MOBILParams,
+    LaneNeighbours,
+    MobilDecision,
     MobilSide,
     acceleration,
     clip_command,
+    decide_mobil,
     mobil_change,
     mobil_lane_change,
     side_accelerations,
@@ -347,3 +350,34 @@ def test_mobil_pipeline_matches_highway_env(host_v, host_target, old_ahead, old_
     side = side_accelerations(LaneCar(*host), lane["oa"], lane["ob"], lane["na"], lane["nb"], HIGHWAY)
     ours = bool(mobil_change(*side, params=HW_MOBIL, speed=host_v))
     assert ours is _highway_env_mobil(host, cars["oa"], cars["ob"], cars["na"], cars["nb"])
+
+
+def test_decide_mobil_hand_computed():
+    # highway-env presets; leader 40 m ahead at equal speed: host IDM -3 (see the hand values);
+    # left lane: follower 60 m behind (brakes 4/3 <= 2, safe), gain 0 - (-3) = 3 >= 0.2
+    # right lane: follower 40 m behind (would brake 3 > 2, unsafe), same gain
+    host = LaneCar(0.0, 20.0, 20.0)
+    current = LaneNeighbours(ahead=LaneCar(40.0, 20.0, 20.0))
+    left = LaneNeighbours(behind=LaneCar(-60.0, 20.0, 20.0))
+    right = LaneNeighbours(behind=LaneCar(-40.0, 20.0, 20.0))
+    d = decide_mobil(host, current, left, right, HIGHWAY, HW_MOBIL)
+    assert isinstance(d, MobilDecision)
+    assert (d.alpha, d.turn_signal, d.intention) == (-1, -1, (-1,))
+    # while changing: min(IDM in the current lane -3, free target lane 0)
+    assert d.accel == pytest.approx(-3.0)
+    assert d.option_costs == pytest.approx({0: 0.0, -1: -3.0, 1: -3.0})
+    assert d.safe == {-1: True, 1: False} and d.leader_cost == pytest.approx(-3.0)
+    assert d.responses == {} and d.tables == {}
+    # both sides safe: highway-env's order makes the right lane win
+    d = decide_mobil(host, current, left, left, HIGHWAY, HW_MOBIL)
+    assert d.alpha == 1
+    # nothing to gain: keep the lane, free-road IDM
+    d = decide_mobil(host, LaneNeighbours(), left, None, HIGHWAY, HW_MOBIL)
+    assert (d.alpha, d.accel, d.intention, d.leader_cost) == (0, 0.0, (), 0.0)
+
+
+def test_decide_mobil_clips_the_command():
+    # centre distance 12 m at 20 m/s: IDM far below -6, highway-env's ACC_MAX clips it
+    host = LaneCar(0.0, 20.0, 20.0)
+    d = decide_mobil(host, LaneNeighbours(ahead=LaneCar(12.0, 20.0, 20.0)), None, None, HIGHWAY, HW_MOBIL)
+    assert d.alpha == 0 and d.accel == -6.0
