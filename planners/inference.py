@@ -54,7 +54,6 @@ and :func:`map_style` reports that closest style.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, replace
 from typing import Iterable, Mapping
 
@@ -64,7 +63,7 @@ from numpy.typing import NDArray
 from styles import get_style, style_names
 
 from . import stackelberg as sb
-from .params import GameConfig
+from .params import GameConfig, _finite
 from .stackelberg import CostTable, Situation, StackelbergDecision
 
 FloatArray = NDArray[np.float64]
@@ -96,13 +95,12 @@ _SUM_TOLERANCE = 1e-6
 _MODES = ("expected", "worst")
 
 
-def _finite(name: str, value: object) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
-        raise ValueError(f"{name} must be a finite number, got {value!r}")
-    value = float(value)
-    if not math.isfinite(value):
-        raise ValueError(f"{name} must be a finite number, got {value!r}")
-    return value
+def _number(owner: str, name: str, value: object) -> float:
+    """``value`` as a float after the package's finite-number check (numpy scalars accepted)."""
+    if isinstance(value, (np.floating, np.integer)):
+        value = float(value)
+    _finite(owner, name, value)  # type: ignore[arg-type]
+    return float(value)  # type: ignore[arg-type]
 
 
 def _style_key(name: object, field_name: str) -> str:
@@ -113,7 +111,7 @@ def _style_key(name: object, field_name: str) -> str:
 
 
 def _check_floor(floor: object, n: int) -> float:
-    value = _finite("floor", floor)
+    value = _number("update", "floor", floor)
     if not 0.0 <= value <= 1.0 / n:
         raise ValueError(f"floor must lie in [0, 1/{n}] for {n} hypotheses, got {floor!r}")
     return value
@@ -127,9 +125,9 @@ def _as_distribution(name: str, belief: object) -> dict[str, float]:
     for key, value in belief.items():
         if not isinstance(key, str):
             raise ValueError(f"{name} keys must be style names (strings), got {key!r}")
-        p = _finite(f"{name}[{key!r}]", value)
+        p = _number(name, key, value)
         if p < 0.0:
-            raise ValueError(f"{name}[{key!r}] must be >= 0, got {value!r}")
+            raise ValueError(f"{name}.{key} must be >= 0, got {value!r}")
         out[key] = p
     total = sum(out.values())
     if abs(total - 1.0) > _SUM_TOLERANCE:
@@ -163,15 +161,15 @@ class InferenceConfig:
     plausibility_threshold: float = 0.1
 
     def __post_init__(self) -> None:
-        sigma = _finite("InferenceConfig.sigma", self.sigma)
+        sigma = _number("InferenceConfig", "sigma", self.sigma)
         if sigma <= 0.0:
             raise ValueError(f"InferenceConfig.sigma must be > 0 [m/s^2], got {self.sigma!r}")
-        floor = _finite("InferenceConfig.floor", self.floor)
+        floor = _number("InferenceConfig", "floor", self.floor)
         if not 0.0 <= floor < 1.0:
             raise ValueError(f"InferenceConfig.floor must lie in [0, 1), got {self.floor!r}")
         if self.mode not in _MODES:
             raise ValueError(f"InferenceConfig.mode must be one of {list(_MODES)}, got {self.mode!r}")
-        threshold = _finite("InferenceConfig.plausibility_threshold", self.plausibility_threshold)
+        threshold = _number("InferenceConfig", "plausibility_threshold", self.plausibility_threshold)
         if not floor < threshold <= 1.0:
             raise ValueError(
                 f"InferenceConfig.plausibility_threshold must lie in (floor={floor}, 1], got {self.plausibility_threshold!r}"
@@ -186,7 +184,7 @@ class InferenceConfig:
         if self.prior is not None:
             pairs = tuple(self.prior.items()) if isinstance(self.prior, Mapping) else tuple(self.prior)
             keys = [_style_key(k, "InferenceConfig.prior") for k, _ in pairs]
-            weights = [_finite(f"InferenceConfig.prior[{k!r}]", w) for k, w in pairs]
+            weights = [_number("InferenceConfig.prior", k, w) for k, w in pairs]
             if not keys or len(set(keys)) != len(keys):
                 raise ValueError(f"InferenceConfig.prior must be non-empty and without repeated names, got {self.prior!r}")
             if min(weights) < 0.0 or sum(weights) <= 0.0:
@@ -287,13 +285,13 @@ def update(
         raise ValueError(f"predicted must be a mapping {{style name: acceleration}}, got {predicted!r}")
     if set(predicted) != set(prior):
         raise ValueError(f"predicted must have the posterior's names {list(prior)}, got {list(predicted)}")
-    a = _finite("observed", observed)
-    s = _finite("sigma", sigma)
+    a = _number("update", "observed", observed)
+    s = _number("update", "sigma", sigma)
     if s <= 0.0:
         raise ValueError(f"sigma must be > 0 [m/s^2], got {sigma!r}")
     floor = _check_floor(floor, len(prior))
     names = list(prior)
-    mean = np.array([_finite(f"predicted[{k!r}]", predicted[k]) for k in names])
+    mean = np.array([_number("predicted", k, predicted[k]) for k in names])
     p = np.array([prior[k] for k in names])
     half_residual = np.abs(0.5 * a - 0.5 * mean)  # halves: finite for any finite inputs
     with np.errstate(over="ignore"):
@@ -326,7 +324,7 @@ def plausible_styles(posterior: Mapping[str, float], threshold: float) -> tuple[
     """Styles with probability >= ``threshold`` (in the mapping's order), never empty: the MAP
     style counts even when the threshold exceeds every probability."""
     p = _as_distribution("posterior", posterior)
-    t = _finite("threshold", threshold)
+    t = _number("plausible_styles", "threshold", threshold)
     if not 0.0 < t <= 1.0:
         raise ValueError(f"threshold must lie in (0, 1], got {threshold!r}")
     chosen = tuple(k for k in p if p[k] >= t)

@@ -110,20 +110,20 @@ def test_repeated_observations_pick_the_closest_style():
 @pytest.mark.parametrize(
     "kwargs, match",
     [
-        (dict(observed=float("nan")), "observed"),
+        (dict(observed=float("nan")), "update.observed must be a finite"),
         (dict(observed=float("inf")), "observed"),
         (dict(observed=None), "observed"),
-        (dict(predicted={"a": 0.0, "b": float("nan")}), r"predicted\['b'\]"),
-        (dict(predicted={"a": 0.0, "b": -float("inf")}), r"predicted\['b'\]"),
+        (dict(predicted={"a": 0.0, "b": float("nan")}), r"predicted\.b must be a finite"),
+        (dict(predicted={"a": 0.0, "b": -float("inf")}), r"predicted\.b must be a finite"),
         (dict(predicted={"a": 0.0}), "predicted must have"),
         (dict(predicted={"a": 0.0, "c": 1.0}), "predicted must have"),
         (dict(predicted=[0.0, 1.0]), "predicted must be a mapping"),
         (dict(sigma=0.0), "sigma"),
-        (dict(sigma=float("nan")), "sigma"),
+        (dict(sigma=float("nan")), "update.sigma must be a finite"),
         (dict(floor=0.6), r"floor must lie in \[0, 1/2\]"),
         (dict(floor=-0.1), "floor"),
-        (dict(posterior={"a": 0.5, "b": float("nan")}), r"posterior\['b'\]"),
-        (dict(posterior={"a": 1.5, "b": -0.5}), r"posterior\['b'\] must be >= 0"),
+        (dict(posterior={"a": 0.5, "b": float("nan")}), r"posterior\.b must be a finite"),
+        (dict(posterior={"a": 1.5, "b": -0.5}), r"posterior\.b must be >= 0"),
         (dict(posterior={"a": 0.5, "b": 0.6}), "sum to 1"),
         (dict(posterior={}), "non-empty"),
     ],
@@ -381,7 +381,7 @@ def test_expected_cost_lies_between_the_types_and_below_the_worst(gap, v_host, v
         ({0: {"normal": 1.0}}, "beliefs keys"),
         ({-1: {"normal": 0.5}}, r"beliefs\[-1\] must sum to 1"),
         ({-1: {"nobody": 1.0}}, "style must be one of"),
-        ({-1: {"normal": float("nan")}}, r"beliefs\[-1\]\['normal'\]"),
+        ({-1: {"normal": float("nan")}}, r"beliefs\[-1\]\.normal must be a finite"),
         ([0.5, 0.5], "beliefs must be a mapping"),
     ],
 )
@@ -429,3 +429,10 @@ def test_residuals_beyond_the_float_range_give_the_limit_of_bayes_rule():
     # equally near: the prior's ratio is kept; a dead hypothesis stays dead even if nearest
     post = update({"a": 0.2, "b": 0.8, "c": 0.0}, 1e300, {"a": -1e300, "b": 3e300, "c": 1e300}, 1e-300, floor=0.0)
     assert post == pytest.approx({"a": 0.2, "b": 0.8, "c": 0.0})
+
+
+def test_numpy_scalars_are_accepted():
+    # a learned policy's action arrives as np.float32; the same numbers as the first hand case
+    post = update({"a": np.float64(0.5), "b": 0.5}, np.float32(0.0), {"a": np.int64(0), "b": np.float32(1.0)}, 1.0, floor=0.0)
+    assert post["a"] == pytest.approx(0.6224593312, rel=1e-9)
+    assert all(type(v) is float for v in post.values())
