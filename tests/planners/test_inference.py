@@ -436,3 +436,13 @@ def test_numpy_scalars_are_accepted():
     post = update({"a": np.float64(0.5), "b": 0.5}, np.float32(0.0), {"a": np.int64(0), "b": np.float32(1.0)}, 1.0, floor=0.0)
     assert post["a"] == pytest.approx(0.6224593312, rel=1e-9)
     assert all(type(v) is float for v in post.values())
+
+
+def test_every_config_field_is_documented_and_unknown_keywords_are_rejected():
+    from dataclasses import fields
+
+    doc = InferenceConfig.__doc__ or ""
+    for f in fields(InferenceConfig):
+        assert f"{f.name} :" in doc, f.name
+    with pytest.raises(TypeError):
+        InferenceConfig(sigmaa=0.5)  # type: ignore[call-arg]
