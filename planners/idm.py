@@ -159,8 +159,10 @@ def acceleration(
     speed : v, the vehicle's speed [m/s], finite and >= 0
     desired_speed : v0 [m/s], finite and > 0
     gap : bumper-to-bumper gap to the leader [m]; ``inf`` when there is no leader (free road).
-        Overlapping cars (negative gaps) are allowed; the distance magnitude is floored at
-        1 cm as highway-env's ``not_zero`` does, so the result stays finite.
+        Overlapping cars (negative gaps) are allowed: the distance s is floored at 1 cm, so the
+        result stays finite and a deeper overlap never brakes less. (highway-env's ``not_zero``
+        keeps the sign instead; the two agree whenever its leader is ahead, s >= 0, which is
+        how its ``neighbour_vehicles`` picks leaders.)
     front_speed : the leader's speed [m/s], finite and >= 0; ignored (may be NaN) where gap is inf
 
     Returns a_max [1 - (v/v0)^delta - (s*/s)^2] with s = gap + gap_offset. With
@@ -188,7 +190,7 @@ def acceleration(
     if p.clamp_dynamic_gap:
         dynamic = np.maximum(dynamic, 0.0)
     desired = p.jam_distance + dynamic
-    distance = np.maximum(np.abs(np.where(has_leader, s_gap + p.gap_offset, 1.0)), _NOT_ZERO)
+    distance = np.maximum(np.where(has_leader, s_gap + p.gap_offset, 1.0), _NOT_ZERO)
     interaction = np.where(has_leader, p.max_accel * (desired / distance) ** 2, 0.0)
     return np.asarray(free - interaction, dtype=float)
 

@@ -90,7 +90,7 @@ def test_no_leader_ignores_front_speed():
 
 
 def test_closer_leader_never_allows_more_acceleration():
-    gaps = np.linspace(0.5, 200.0, 400)
+    gaps = np.linspace(-6.0, 200.0, 800)  # overlaps included
     for params in (TEXTBOOK, HIGHWAY):
         a = acceleration(15.0, 25.0, gaps, 10.0, params)
         assert np.all(np.diff(a) >= -1e-12)
@@ -99,6 +99,8 @@ def test_closer_leader_never_allows_more_acceleration():
 def test_overlap_stays_finite_and_brakes():
     a = float(acceleration(10.0, 20.0, -0.5, 10.0))
     assert math.isfinite(a) and a < -100
+    # s floored at 1 cm: s* = 2 + 16 = 18, a = 0.73 (1 - 1/16 - (18 / 0.01)^2)
+    assert a == pytest.approx(0.73 * (1 - 1 / 16 - 1800.0**2), rel=1e-12)
 
 
 @pytest.mark.parametrize(
@@ -179,7 +181,7 @@ def _highway_env_idm(ego_x, ego_v, target_speed, front_x=None, front_v=None):
 @given(
     ego_v=st.floats(0, 40),
     target=st.floats(0.5, 40),
-    distance=st.floats(-3, 150),
+    distance=st.floats(0, 150),  # highway-env's leaders are never behind (s_front >= s)
     front_v=st.floats(0, 40),
 )
 def test_highway_env_preset_matches_its_formula(ego_v, target, distance, front_v):
@@ -294,6 +296,11 @@ def test_side_accelerations_old_follower_and_lengths():
     assert side.old_follower_accel == pytest.approx(float(acceleration(10.0, 20.0, 25.0, 10.0)))
     assert side.old_follower_accel_after == pytest.approx(float(acceleration(10.0, 20.0, np.inf, 0.0)))
     assert side.new_follower_accel == 0.0 and side.new_follower_accel_after == 0.0
+    # with a current leader 50 m ahead (4 m long), the old follower then follows it: gap 80 - 4 = 76
+    ahead = LaneCar(50.0, 15.0, 20.0, length=4.0)
+    side = side_accelerations(host, ahead, behind, None, None, TEXTBOOK)
+    assert side.old_follower_accel_after == pytest.approx(float(acceleration(10.0, 20.0, 76.0, 15.0)))
+    assert side.self_accel == pytest.approx(float(acceleration(10.0, 20.0, 45.0, 15.0)))
 
 
 def test_both_sides_pass_right_wins_as_in_highway_env():
