@@ -23,7 +23,7 @@ from planners.games import (
     solve_nash_game,
 )
 from planners.params import GameConfig
-from planners.stackelberg import Car, Follower, Side, Situation, StackelbergDecision, decide, solve_matrix_game
+from planners.stackelberg import Car, Follower, Side, Situation, StackelbergDecision, decide, solve_matrix_game, stay_costs
 from styles import get_style
 
 # Table I: rows (Change Lane, Stay), columns (Accelerate, Decelerate)
@@ -310,6 +310,32 @@ def test_decide_nash_is_an_equilibrium_of_its_tables(style):
         if d.alpha == -1:
             assert table.follower[row, col] == pytest.approx(table.follower[row].min())
             assert d.leader_cost == pytest.approx(table.leader[row, col])
+
+
+def test_decide_nash_falls_back_on_a_real_situation_without_equilibrium():
+    # slow host (6 m/s) 20 m behind an aggressive 16 m/s follower in the left lane. If the host
+    # stays, the follower keeps its speed, and against that the host prefers to go left; if the
+    # host goes left, the engaged follower accelerates (eq. 19 at the lane's limit), raising the
+    # host's eq. (10) speed of that lane, and the host prefers to stay: a cycle, no pure NE.
+    cfg = GameConfig()
+    s = Situation(Car(-20.0, 6.0), 2, 2, 22.0, ahead=Car(10.0, 8.0), left=Side(Follower(Car(0.0, 16.0), get_style("aggressive").weights)))
+    game = lane_game(s, cfg)
+    side = game.sides[-1]
+    n_h, n_f = game.host_accels.size, side.follower_accels.size
+    for alpha, row in itertools.product((0, -1), range(n_h)):
+        own = side.engaged[row] if alpha == -1 else side.idle
+        col = int(np.argmin(own))
+        assert np.sum(own <= own.min() + 1e-9 * (1 + abs(own.min()))) == 1  # the best response is unique
+        host = game.stay[row] if alpha == 0 else side.leader[row, col]
+        assert min(game.stay.min(), side.leader[:, col].min()) < host  # the host would deviate
+    d = decide_nash(s, cfg)
+    assert (d.solution, d.n_equilibria) == ("security", 0)
+    stay = stay_costs(s, cfg)
+    security = min(stay.min(), d.tables[-1].leader.max(axis=1).min())
+    assert d.leader_cost == pytest.approx(security)
+    assert (d.alpha, d.accel) == (0, float(cfg.host_grid()[np.argmin(stay)]))
+    assert d.option_costs[-1] == pytest.approx(d.tables[-1].leader.max(axis=1).min())
+    assert n_f == cfg.follower_grid().size
 
 
 def test_decide_nash_three_lanes_reports_both_followers():
