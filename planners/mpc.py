@@ -23,13 +23,12 @@ accepted only when the exact (numpy twin) cost decreases, makes it a descent
 method; iterations stop when the increment is below ``tolerance`` or after
 ``max_iterations``.
 
-The QP is built **once** as a DPP cvxpy problem with vector/matrix Parameters.
-Two ways of solving it, same model:
+The QP (condensed: N_c variables, box constraints) and its two solvers live in
+:mod:`planners.qp`:
 
-* ``backend="cvxpy"``: ``problem.solve(solver=cp.CLARABEL)``;
-* ``backend="fast"`` (default): the canonicalized data that cvxpy produced for
-  Clarabel is re-instantiated from the Parameters with cvxpy's own parameter
-  program, and a persistent Clarabel solver receives only data updates.
+* ``backend="cvxpy"``: the cvxpy Problem with Parameters, ``problem.solve(solver=cp.CLARABEL)``;
+* ``backend="fast"`` (default): a persistent Clarabel solver fed the same data
+  cvxpy would hand it, receiving only numeric updates.
 
 Solver outcomes are values (:class:`PlanResult.source`): ``optimal``,
 ``inaccurate`` (Clarabel's reduced-accuracy success, accepted only after a numpy
@@ -44,12 +43,10 @@ import math
 import time
 from dataclasses import dataclass, field
 
-import clarabel
-import cvxpy as cp
 import numpy as np
-import scipy.sparse as sp
 from numpy.typing import ArrayLike, NDArray
 
+from .qp import ClarabelQP, CvxpyQP, QPSolution
 from .potential_field import RoadField, VehicleFieldSource, combined_potential, combined_potential_and_gradient
 
 FloatArray = NDArray[np.float64]
@@ -156,7 +153,8 @@ class PlanResult:
     status : last solver status (``"not_run"`` for fallbacks that ran no solve)
     iterations : SCP iterations (QP solves) used
     cost : exact eq. (40) cost of ``controls`` (numpy twin)
-    solver_time_s : time inside Clarabel, summed over iterations [s]
+    solver_time_s : wall time of the QP solver calls (``time.perf_counter`` around Clarabel's
+        ``solve()``), summed over iterations [s]
     wall_time_s : time of the whole plan [s]
     """
 
@@ -250,14 +248,29 @@ class _Linearization:
     jac_y: FloatArray
 
 
+@dataclass
+class _SCPOutcome:
+    """Where the SCP loop of :meth:`MPCPlanner.plan` ended (mutable while it runs)."""
+
+    controls: FloatArray
+    cost: float
+    cache: tuple
+    iterations: int = 0
+    solver_time: float = 0.0
+    status: str = "not_run"
+    accepted_any: bool = False
+    inaccurate: bool = False
+    failed: bool = False
+
+
 class MPCPlanner:
     """The MPC of eq. (41), convexified and solved by SCP with Clarabel.
 
-    One planner holds one cvxpy problem (built in ``__init__``) and re-solves
-    it; it is not thread-safe. ``plan`` never raises for numerical trouble.
+    One planner holds one QP solver and re-solves it; it is not thread-safe.
+    ``plan`` never raises for numerical trouble.
 
     config : MPCConfig
-    backend : "fast" (re-use cvxpy's canonical data, Clarabel data updates) or "cvxpy"
+    backend : "fast" (persistent Clarabel solver, data updates) or "cvxpy"
         (``problem.solve(solver=cp.CLARABEL)`` each iteration); same model, same answers
     """
 
@@ -272,163 +285,14 @@ class MPCPlanner:
         self._strict_lower = (j[:, None] > j[None, :]).astype(float)  # [i, j] = 1 for j < i
         self._diff = np.eye(c.n_c) - np.eye(c.n_c, k=-1)  # (u_j - u_{j-1}) as a matrix on u
         self._h_const = c.r_control * np.eye(c.n_c) + c.r_rate * (self._diff.T @ self._diff)
-        # cvxpy model: min ||R d - c||^2  s.t.  lo <= d <= hi   (d = control increment)
-        self._delta = cp.Variable(c.n_c, name="delta")
-        self._chol = cp.Parameter((c.n_c, c.n_c), name="cholesky_factor")
-        self._rhs = cp.Parameter(c.n_c, name="rhs")
-        self._lo = cp.Parameter(c.n_c, name="lower")
-        self._hi = cp.Parameter(c.n_c, name="upper")
-        objective = cp.Minimize(cp.sum_squares(self._chol @ self._delta - self._rhs))
-        self.problem = cp.Problem(objective, [self._delta >= self._lo, self._delta <= self._hi])
-        assert self.problem.is_dpp()
-        self._chol.value = np.eye(c.n_c)
-        self._rhs.value = np.zeros(c.n_c)
-        self._lo.value = -np.ones(c.n_c)
-        self._hi.value = np.ones(c.n_c)
-        self._fast: dict | None = None
-        if backend == "fast":
-            self._init_fast()
-
-    # -- QP backends -------------------------------------------------------
-
-    def _init_fast(self) -> None:
-        """Canonicalize once and keep cvxpy's affine map from Parameters to Clarabel's data.
-
-        cvxpy stores, for a DPP problem, sparse tensors mapping the stacked
-        parameter vector to the non-zeros of the solver's matrices. Applying
-        them ourselves skips scipy's per-call matrix rebuilding; the result is
-        checked once against ``apply_parameters`` and, should a cvxpy version
-        lay its internals out differently, we keep using ``apply_parameters``.
-        """
-        data, _, _ = self.problem.get_problem_data(cp.CLARABEL)
-        prog = data["param_prob"]
-        dims = data["dims"]
-        cones = []
-        if dims.zero:
-            cones.append(clarabel.ZeroConeT(dims.zero))
-        if dims.nonneg:
-            cones.append(clarabel.NonnegativeConeT(dims.nonneg))
-        if dims.soc:
-            cones.extend(clarabel.SecondOrderConeT(int(k)) for k in dims.soc)
-        if dims.exp or dims.psd or dims.p3d:
-            raise RuntimeError("unexpected cone types in the MPC's canonical form")
-        settings = clarabel.DefaultSettings()
-        settings.verbose = False
-        settings.presolve_enable = False
-        settings.input_sparse_dropzeros = False
-        settings.chordal_decomposition_enable = False
-        params = (self._chol, self._rhs, self._lo, self._hi)
-        self._fast = {
-            "prog": prog,
-            "cones": cones,
-            "settings": settings,
-            "offset": prog.var_id_to_col[self._delta.id],
-            "solver": None,
-            "cols": [(prog.param_id_to_col[p.id], p.size) for p in params],
-            "param_vec": np.zeros(prog.total_param_size + 1),
-            "direct": False,
-        }
-        self._fast["param_vec"][-1] = 1.0
-        try:
-            self._fast.update(self._direct_maps(prog))
-            rng = np.random.default_rng(7)
-            probe = [rng.normal(size=p.shape) for p in params]
-            for p, v in zip(params, probe):
-                p.value = v
-            reference = self._canonical_data_generic()
-            self._load_param_vec(probe)
-            self._fast["direct"] = True
-            mine = self._canonical_data_direct()
-            ok = all(np.allclose(_dense(a), _dense(b)) for a, b in zip(reference, mine))
-            self._fast["direct"] = ok
-        except (AttributeError, KeyError, TypeError, ValueError, IndexError):
-            self._fast["direct"] = False
-
-    def _direct_maps(self, prog) -> dict:
-        prog.reduced_A.cache(keep_zeros=True)
-        prog.reduced_P.cache(keep_zeros=True)
-        a_idx, a_ptr, a_shape = prog.reduced_A.problem_data_index
-        n = a_shape[1] - 1  # last column is the offset b
-        split = a_ptr[n]
-        p_idx, p_ptr, p_shape = prog.reduced_P.problem_data_index
-        p_rows = np.asarray(p_idx)
-        p_cols = np.repeat(np.arange(p_shape[1]), np.diff(p_ptr))
-        upper = p_rows <= p_cols
-        p_upper = sp.csc_array((np.ones(int(upper.sum())), (p_rows[upper], p_cols[upper])), shape=(n, n))
-        p_upper.sort_indices()
-        # order of the kept entries inside the upper-triangular CSC
-        order = np.lexsort((p_rows[upper], p_cols[upper]))
-        return {
-            "A_map": sp.csr_array(prog.reduced_A.reduced_mat),
-            "A_split": split,
-            "A_pattern": (np.asarray(a_idx[:split]), np.asarray(a_ptr[: n + 1]), (a_shape[0], n)),
-            "b_rows": np.asarray(a_idx[split:]),
-            "b_len": a_shape[0],
-            "P_map": sp.csr_array(prog.reduced_P.reduced_mat),
-            "P_upper": upper,
-            "P_order": order,
-            "P_pattern": (p_upper.indices.copy(), p_upper.indptr.copy(), (n, n)),
-            "q_map": sp.csr_array(prog.q),
-            "n_vars": n,
-        }
-
-    def _load_param_vec(self, values) -> None:
-        vec = self._fast["param_vec"]
-        for (col, size), v in zip(self._fast["cols"], values):
-            vec[col : col + size] = np.asarray(v, dtype=float).ravel(order="F")
-
-    def _canonical_data_generic(self):
-        P, q, _, A, b = self._fast["prog"].apply_parameters(quad_obj=True, keep_zeros=True)
-        P = sp.triu(sp.csc_array(P)).tocsc()
-        P.sort_indices()
-        A = -sp.csc_array(A)  # cvxpy's ConicSolver.apply hands Clarabel -A (A x + s = b)
-        A.sort_indices()
-        return P, np.asarray(q, dtype=float), A, np.asarray(b, dtype=float)
-
-    def _canonical_values(self) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
-        """Non-zeros of P (upper triangle) and A in CSC order, and q, b, from the parameter vector."""
-        f = self._fast
-        vec = f["param_vec"]
-        a_vals = f["A_map"] @ vec
-        b = np.zeros(f["b_len"])
-        np.add.at(b, f["b_rows"], a_vals[f["A_split"] :])
-        p_vals = (f["P_map"] @ vec)[f["P_upper"]][f["P_order"]]
-        q = (f["q_map"] @ vec)[: f["n_vars"]]
-        return p_vals, q, -a_vals[: f["A_split"]], b
-
-    def _canonical_data_direct(self):
-        f = self._fast
-        p_vals, q, a_vals, b = self._canonical_values()
-        P = sp.csc_array((p_vals, *f["P_pattern"][:2]), shape=f["P_pattern"][2])
-        A = sp.csc_array((a_vals, *f["A_pattern"][:2]), shape=f["A_pattern"][2])
-        return P, q, A, b
+        self._qp: ClarabelQP | CvxpyQP = ClarabelQP(c.n_c) if backend == "fast" else CvxpyQP(c.n_c)
+        self._qp_data: tuple[FloatArray, FloatArray, FloatArray, FloatArray] | None = None
 
     def _solve_qp(self) -> tuple[FloatArray | None, str, float]:
-        """Solve the QP with the current Parameter values: (increment or None, status, solver seconds)."""
-        if self.backend == "cvxpy":
-            self.problem.solve(solver=cp.CLARABEL, warm_start=True)
-            stats = self.problem.solver_stats
-            status = str(self.problem.status)
-            t = float(stats.solve_time or 0.0) if stats is not None else 0.0
-            val = self._delta.value
-            return (None if val is None else np.array(val, dtype=float)), status, t
-        f = self._fast
-        assert f is not None
-        if f["solver"] is not None and f["direct"]:
-            p_vals, q, a_vals, b = self._canonical_values()
-            f["solver"].update(P=p_vals, q=q, A=a_vals, b=b)
-        else:
-            P, q, A, b = self._canonical_data_direct() if f["direct"] else self._canonical_data_generic()
-            if f["solver"] is None:
-                f["solver"] = clarabel.DefaultSolver(P, q, A, b, f["cones"], f["settings"])
-            else:
-                f["solver"].update(P=P.data, q=q, A=A.data, b=b)
-        sol = f["solver"].solve()
-        status = _CLARABEL_STATUS.get(str(sol.status), str(sol.status))
-        x = np.asarray(sol.x, dtype=float)
-        return x[f["offset"] : f["offset"] + self.config.n_c], status, float(sol.solve_time)
-
-    # -- SCP -----------------------------------------------------------------
+        """Solve the QP last set by ``_set_qp``: (increment or None, status, solver wall seconds)."""
+        assert self._qp_data is not None
+        sol: QPSolution = self._qp.solve(*self._qp_data)
+        return sol.increment, sol.status, sol.solve_s
 
     def _evaluate(self, problem: PlanningProblem, controls: FloatArray) -> tuple[float, tuple]:
         """Exact cost (same numbers as :func:`true_cost`) plus what the next linearization needs."""
@@ -453,8 +317,8 @@ class MPCPlanner:
         return _Linearization(states, values, jac_field, jac_y)
 
     def _set_qp(self, problem: PlanningProblem, lin: _Linearization, controls: FloatArray, radius: float) -> None:
+        """Normal equations of the linearized eq. (40) in the increment; the control and variation blocks are constant."""
         c = self.config
-        # normal equations of the least-squares QP; the control and variation blocks are constant
         resid_y = lin.states[1:, 3] - problem.target_y
         rate_resid = _variation(controls, problem.u_prev)
         hessian = c.q_field * (lin.jac_field.T @ lin.jac_field) + c.q_lateral * (lin.jac_y.T @ lin.jac_y) + self._h_const
@@ -464,18 +328,9 @@ class MPCPlanner:
             + c.r_control * controls
             + c.r_rate * (self._diff.T @ rate_resid)
         )
-        chol = np.linalg.cholesky(hessian)  # H = L L^T, PD since r_control > 0
-        values = (
-            chol.T,
-            np.linalg.solve(chol, grad),
-            np.maximum(-c.a_y_max - controls, -radius),
-            np.minimum(c.a_y_max - controls, radius),
-        )
-        if self._fast is not None and self._fast["direct"]:
-            self._load_param_vec(values)  # the Parameters' own slots in cvxpy's parameter vector
-        else:
-            for param, value in zip((self._chol, self._rhs, self._lo, self._hi), values):
-                param.value = value
+        lower = np.maximum(-c.a_y_max - controls, -radius)
+        upper = np.minimum(c.a_y_max - controls, radius)
+        self._qp_data = (hessian, grad, lower, upper)
 
     def _valid(self, controls: FloatArray | None) -> bool:
         return controls is not None and bool(np.all(np.isfinite(controls))) and bool(np.all(np.abs(controls) <= self.config.a_y_max + 1e-6))
@@ -498,85 +353,66 @@ class MPCPlanner:
         cost = _stage_terms(problem, states, controls, c)
         return PlanResult(controls, states, a_x, "brake", status, iterations, cost, solver_time, time.perf_counter() - start)
 
-    def plan(self, problem: PlanningProblem, warm_start: PlanResult | ArrayLike | None = None) -> PlanResult:
-        """Plan the path for ``problem``; ``warm_start`` is the previous plan (shifted here) or a control guess."""
-        start = time.perf_counter()
+    def _initial_guess(self, warm_start: PlanResult | ArrayLike | None) -> FloatArray:
         c = self.config
-        previous: PlanResult | None = warm_start if isinstance(warm_start, PlanResult) else None
-        if previous is not None and previous.source in ("optimal", "inaccurate", "shifted"):
-            guess = self.shifted(previous)
+        if isinstance(warm_start, PlanResult) and warm_start.source in ("optimal", "inaccurate", "shifted"):
+            guess = self.shifted(warm_start)
         elif warm_start is not None and not isinstance(warm_start, PlanResult):
             guess = np.asarray(warm_start, dtype=float).reshape(c.n_c)
         else:
             guess = np.zeros(c.n_c)
-        guess = np.clip(np.nan_to_num(guess, nan=0.0), -c.a_y_max, c.a_y_max)
-        controls = guess
-        best_cost, cache = self._evaluate(problem, controls)
+        return np.clip(np.nan_to_num(guess, nan=0.0), -c.a_y_max, c.a_y_max)
+
+    def _scp(self, problem: PlanningProblem, controls: FloatArray) -> _SCPOutcome:
+        """Trust-region SCP from ``controls`` (module docstring): linearize, solve the QP, accept on descent."""
+        c = self.config
+        out = _SCPOutcome(controls, *self._evaluate(problem, controls))
         radius = c.trust_radius
-        iterations = 0
-        solver_time = 0.0
-        status = "not_run"
-        accepted_any = False
-        inaccurate = False
-        failed = False
-        while iterations < c.max_iterations:
-            lin = self._linearize(problem, controls, cache)
-            self._set_qp(problem, lin, controls, radius)
-            iterations += 1
+        while out.iterations < c.max_iterations:
+            self._set_qp(problem, self._linearize(problem, out.controls, out.cache), out.controls, radius)
+            out.iterations += 1
             try:
-                delta, status, t_solve = self._solve_qp()
+                delta, out.status, t_solve = self._solve_qp()
             except Exception as exc:  # the solver itself failed: a value, not a crash
-                delta, status, t_solve = None, f"solver_error: {type(exc).__name__}", 0.0
-            solver_time += t_solve
-            if status not in ("optimal", "optimal_inaccurate") or delta is None or not np.all(np.isfinite(delta)):
-                failed = True
+                delta, out.status, t_solve = None, f"solver_error: {type(exc).__name__}", 0.0
+            out.solver_time += t_solve
+            if out.status not in ("optimal", "optimal_inaccurate") or delta is None or not np.all(np.isfinite(delta)):
+                out.failed = True
                 break
-            candidate = np.clip(controls + delta, -c.a_y_max, c.a_y_max)
+            candidate = np.clip(out.controls + delta, -c.a_y_max, c.a_y_max)
             cand_cost, cand_cache = self._evaluate(problem, candidate)
-            step = float(np.max(np.abs(candidate - controls)))
-            if np.isfinite(cand_cost) and cand_cost <= best_cost + 1e-9 * (1.0 + abs(best_cost)):
-                improvement = best_cost - cand_cost
-                controls, best_cost, cache = candidate, cand_cost, cand_cache
-                accepted_any = True
-                inaccurate = inaccurate or status == "optimal_inaccurate"
+            step = float(np.max(np.abs(candidate - out.controls)))
+            if np.isfinite(cand_cost) and cand_cost <= out.cost + 1e-9 * (1.0 + abs(out.cost)):
+                improvement = out.cost - cand_cost
+                out.controls, out.cost, out.cache = candidate, cand_cost, cand_cache
+                out.accepted_any = True
+                out.inaccurate = out.inaccurate or out.status == "optimal_inaccurate"
                 radius = min(2.0 * radius, 2.0 * c.a_y_max) if step > 0.5 * radius else radius
-                if step < c.tolerance or improvement <= 1e-6 * (1.0 + abs(best_cost)):
+                if step < c.tolerance or improvement <= 1e-6 * (1.0 + abs(out.cost)):
                     break
             else:
                 radius *= 0.4
                 if radius < c.tolerance:
                     break
-        if failed and not accepted_any:
+        return out
+
+    def plan(self, problem: PlanningProblem, warm_start: PlanResult | ArrayLike | None = None) -> PlanResult:
+        """Plan the path for ``problem``; ``warm_start`` is the previous plan (shifted here) or a control guess."""
+        start = time.perf_counter()
+        c = self.config
+        previous = warm_start if isinstance(warm_start, PlanResult) else None
+        out = self._scp(problem, self._initial_guess(warm_start))
+        if out.failed and not out.accepted_any:
             if previous is not None and previous.source != "brake" and self._valid(self.shifted(previous)):
                 u = self.shifted(previous)
                 states = rollout(problem.state, problem.a_x, u, c, problem.v_max)
                 cost = _stage_terms(problem, states, u, c)
                 if np.isfinite(cost):
-                    return PlanResult(u, states, problem.a_x, "shifted", status, iterations, cost, solver_time, time.perf_counter() - start)
-            return self._brake_plan(problem, start, status, iterations, solver_time)
-        states = cache[0]
-        if not (self._valid(controls) and np.all(np.isfinite(states)) and np.isfinite(best_cost)):
-            return self._brake_plan(problem, start, status, iterations, solver_time)
-        source = "inaccurate" if inaccurate else "optimal"
-        if failed:
-            status = f"{status} (after {iterations - 1} accepted iterations)"
-        return PlanResult(controls, states, problem.a_x, source, status, iterations, best_cost, solver_time, time.perf_counter() - start)
-
-
-def _dense(x) -> FloatArray:
-    return x.toarray() if sp.issparse(x) else np.asarray(x)
-
-
-_CLARABEL_STATUS = {
-    "Solved": "optimal",
-    "AlmostSolved": "optimal_inaccurate",
-    "PrimalInfeasible": "infeasible",
-    "DualInfeasible": "unbounded",
-    "AlmostPrimalInfeasible": "infeasible_inaccurate",
-    "AlmostDualInfeasible": "unbounded_inaccurate",
-    "MaxIterations": "user_limit",
-    "MaxTime": "user_limit",
-    "NumericalError": "solver_error",
-    "InsufficientProgress": "solver_error",
-    "Unsolved": "solver_error",
-}
+                    return PlanResult(u, states, problem.a_x, "shifted", out.status, out.iterations, cost, out.solver_time, time.perf_counter() - start)
+            return self._brake_plan(problem, start, out.status, out.iterations, out.solver_time)
+        states = out.cache[0]
+        if not (self._valid(out.controls) and np.all(np.isfinite(states)) and np.isfinite(out.cost)):
+            return self._brake_plan(problem, start, out.status, out.iterations, out.solver_time)
+        source = "inaccurate" if out.inaccurate else "optimal"
+        status = f"{out.status} (after {out.iterations - 1} accepted iterations)" if out.failed else out.status
+        return PlanResult(out.controls, states, problem.a_x, source, status, out.iterations, out.cost, out.solver_time, time.perf_counter() - start)
