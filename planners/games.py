@@ -42,9 +42,13 @@ Players that are not players: a side whose follower is absent or beyond
 a side given a ``responses`` model (e.g. a learned policy) has its follower's
 play fixed by that model, row by row, so it is not a strategic player.
 
-Ties among a follower's best responses go to the smallest |a| (as the env's
-style follower), among the host's options to: keep lane, then left, then
-right, then the lowest row (as ``decide``).
+Ties. In the Nash enumeration every tied best response is a candidate
+profile. Where one response must be picked (level-k, the fallback), a
+follower's ties go to the smallest |a| (as the env's style follower) and the
+host's to: keep lane, then left, then right, then the lowest row (as ``decide``).
+
+Every host model has the signature of :class:`HostDecisionModel`, so the env
+swaps ``decide`` for another without changing the Fig. 7 loop or the MPC.
 """
 
 from __future__ import annotations
@@ -52,7 +56,7 @@ from __future__ import annotations
 import itertools
 import math
 from dataclasses import dataclass
-from typing import Mapping
+from typing import Mapping, Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -73,6 +77,7 @@ from .stackelberg import (
 FloatArray = NDArray[np.float64]
 
 __all__ = [
+    "HostDecisionModel",
     "NashGameResult",
     "pure_nash_equilibria",
     "security_strategy",
@@ -93,6 +98,15 @@ __all__ = [
 ]
 
 _ALPHA_ORDER = {0: 0, -1: 1, 1: 2}
+
+
+class HostDecisionModel(Protocol):
+    """What a host decision model is: ``planners.stackelberg.decide``, :func:`decide_nash`, and
+    ``functools.partial(decide_level_k, k=...)`` all fit (k is keyword-only for that reason)."""
+
+    def __call__(
+        self, situation: Situation, config: GameConfig | None = None, responses: Mapping[int, ArrayLike] | None = None
+    ) -> StackelbergDecision: ...
 
 
 # ---------------------------------------------------------------------------
@@ -520,7 +534,7 @@ def decide_nash(
 
 
 def decide_level_k(
-    situation: Situation, config: GameConfig | None = None, k: int = 2, responses: Mapping[int, ArrayLike] | None = None
+    situation: Situation, config: GameConfig | None = None, responses: Mapping[int, ArrayLike] | None = None, *, k: int = 2
 ) -> LevelKDecision:
     """The decision of a level-k host (default k = 2) on the lane game (:func:`level_k_profile`).
 
@@ -539,7 +553,7 @@ def decide_level_k(
 
 
 def level_k_response(
-    situation: Situation, alpha: int, config: GameConfig | None = None, k: int = 2, responses: Mapping[int, ArrayLike] | None = None
+    situation: Situation, alpha: int, config: GameConfig | None = None, responses: Mapping[int, ArrayLike] | None = None, *, k: int = 2
 ) -> float:
     """Acceleration [m/s^2] of side alpha's follower reasoning at level k (default 2).
 

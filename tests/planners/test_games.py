@@ -1,3 +1,4 @@
+import functools
 import itertools
 
 import numpy as np
@@ -6,6 +7,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from planners.games import (
+    HostDecisionModel,
     LaneGame,
     LevelKDecision,
     NashDecision,
@@ -443,3 +445,18 @@ def test_bad_decision_inputs():
         level_k_response(s, 0)
     with pytest.raises(ValueError, match="strategic follower"):
         level_k_response(s, 1)
+
+
+def test_models_share_the_host_protocol():
+    # same positional call for every model; level-k's k cannot be hit by a positional `responses`
+    cfg = GameConfig()
+    s = _three_lanes()
+    n_h = cfg.host_grid().size
+    responses = {1: np.zeros(n_h)}
+    models: list[HostDecisionModel] = [decide, decide_nash, functools.partial(decide_level_k, k=3)]
+    for model in models:
+        d = model(s, cfg, responses)
+        _assert_valid(d, s, cfg)
+        assert d.responses[1] == 0.0  # the response model fixed the right follower
+    with pytest.raises(TypeError):
+        decide_level_k(s, cfg, None, 3)
