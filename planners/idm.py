@@ -51,6 +51,7 @@ __all__ = [
     "clip_command",
     "MOBILParams",
     "LaneCar",
+    "follow_leader",
     "MobilSide",
     "side_accelerations",
     "mobil_change",
@@ -278,7 +279,13 @@ class LaneCar:
         _number("LaneCar", "length", self.length, 0.0)
 
 
-def _idm_of(ego: LaneCar | None, front: LaneCar | None, params: IDMParams) -> float:
+def follow_leader(ego: LaneCar | None, front: LaneCar | None, params: IDMParams = IDMParams()) -> float:
+    """IDM acceleration [m/s^2] of ``ego`` behind ``front`` in its lane (None: free road).
+
+    The gap is the centre distance minus half of each car's length. A missing ``ego`` gives 0
+    (highway-env's rule, which MOBIL relies on). This is the "idm" follower: it sees the host
+    only as ``front``, once the host is the nearest car ahead in its lane.
+    """
     if ego is None:
         return 0.0
     if front is None:
@@ -303,12 +310,12 @@ def side_accelerations(
     half of each car's length.
     """
     return MobilSide(
-        self_accel=_idm_of(host, old_ahead, params),
-        self_accel_after=_idm_of(host, new_ahead, params),
-        new_follower_accel=_idm_of(new_behind, new_ahead, params),
-        new_follower_accel_after=_idm_of(new_behind, host, params),
-        old_follower_accel=_idm_of(old_behind, host, params),
-        old_follower_accel_after=_idm_of(old_behind, old_ahead, params),
+        self_accel=follow_leader(host, old_ahead, params),
+        self_accel_after=follow_leader(host, new_ahead, params),
+        new_follower_accel=follow_leader(new_behind, new_ahead, params),
+        new_follower_accel_after=follow_leader(new_behind, host, params),
+        old_follower_accel=follow_leader(old_behind, host, params),
+        old_follower_accel_after=follow_leader(old_behind, old_ahead, params),
     )
 
 
@@ -434,11 +441,11 @@ def decide_mobil(
             s.new_follower_accel_after - s.new_follower_accel + s.old_follower_accel_after - s.old_follower_accel
         )
         option_costs[a] = float(-gain)
-    accel = _idm_of(host, current.ahead, idm)
+    accel = follow_leader(host, current.ahead, idm)
     if alpha != 0:
         target = left if alpha == -1 else right
         assert target is not None
-        accel = min(accel, _idm_of(host, target.ahead, idm))
+        accel = min(accel, follow_leader(host, target.ahead, idm))
     return MobilDecision(
         alpha=alpha,
         accel=float(clip_command(accel, idm)),

@@ -15,6 +15,7 @@ from planners.idm import (
     acceleration,
     clip_command,
     decide_mobil,
+    follow_leader,
     mobil_change,
     mobil_lane_change,
     side_accelerations,
@@ -388,3 +389,10 @@ def test_decide_mobil_clips_the_command():
     host = LaneCar(0.0, 20.0, 20.0)
     d = decide_mobil(host, LaneNeighbours(ahead=LaneCar(12.0, 20.0, 20.0)), None, None, HIGHWAY, HW_MOBIL)
     assert d.alpha == 0 and d.accel == -6.0
+
+
+def test_follow_leader():
+    me = LaneCar(0.0, 20.0, 20.0)
+    assert follow_leader(me, LaneCar(40.0, 20.0, 20.0), HIGHWAY) == pytest.approx(-3.0)  # hand value above
+    assert follow_leader(me, None, HIGHWAY) == 0.0  # at its desired speed on a free road
+    assert follow_leader(None, me, HIGHWAY) == 0.0  # a missing vehicle
