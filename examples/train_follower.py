@@ -18,10 +18,10 @@ import time
 
 import numpy as np
 
-from stackelberg_env.episode import run_episode
-from stackelberg_env.gym_view import FollowerEnv
-from stackelberg_env.metrics import lane_changes, min_gap_and_ttc
-from stackelberg_env.plugins import SB3Policy
+from stackelberg_env.rollout.episode import run_episode
+from stackelberg_env.envs.gym_follower import FollowerEnv
+from stackelberg_env.rollout.metrics import lane_changes, min_gap_and_ttc
+from stackelberg_env.integrations.sb3 import SB3Policy
 from stackelberg_env.scenarios import case1, random_scenario, with_styles
 
 

@@ -12,27 +12,11 @@ import argparse
 import json
 import os
 import sys
-import time
 from pathlib import Path
 
-import numpy as np
+from stackelberg_env.experiments.reproduce import OBSTACLE_OF_CASE, REPRODUCTION_RUNS, format_table, reproduce
 
-__all__ = ["main", "REPRODUCTION_RUNS"]
-
-# (case, scenario name, styles) of Section VI
-REPRODUCTION_RUNS: tuple[tuple[str, dict[str, str]], ...] = (
-    ("case1", {"V2": "aggressive"}),
-    ("case1", {"V2": "normal"}),
-    ("case1", {"V2": "cautious"}),
-    ("case2", {"V1": "aggressive"}),
-    ("case2", {"V1": "normal"}),
-    ("case2", {"V1": "cautious"}),
-    ("case3", {"V2": "aggressive", "V4": "aggressive"}),
-    ("case3", {"V2": "aggressive", "V4": "normal"}),
-    ("case3", {"V2": "normal", "V4": "normal"}),
-)
-OBSTACLE_OF_CASE = {"case1": "V2", "case2": "V1", "case3": "V4"}
-
+__all__ = ["main", "REPRODUCTION_RUNS", "OBSTACLE_OF_CASE", "format_table"]
 
 def _parse_styles(items: list[str] | None) -> dict[str, str]:
     out = {}
@@ -75,50 +59,19 @@ def writable_dir(path: str, option: str) -> Path:
     return p
 
 
-def format_table(runs: list[dict]) -> str:
-    head = f"{'case':6} {'styles':28} {'lane changes (t_start-t_end s, X_end m, from->to)':52} {'final':5} {'gap m':>6} {'TTC s':>6} {'coll':>4} {'ms':>5}  (ms: median host planner time per step)"
-    lines = [head, "-" * len(head)]
-    for r in runs:
-        styles = ", ".join(f"{k}={v}" for k, v in r["styles"].items())
-        ch = "; ".join(f"{c['t_start']:.1f}-{c['t_end']:.1f}, {c['x_end']:.0f}, {c['from_lane']}->{c['to_lane']}" for c in r["lane_changes"]) or "none"
-        lines.append(
-            f"{r['case']:6} {styles:28} {ch:52} {r['final_lane']:5d} {r['min_gap_m']:6.1f} {r['min_ttc_s']:6.1f} {'yes' if r['collision'] else 'no':>4} {r['planner_ms_median']:5.1f}"
-        )
-    return "\n".join(lines)
-
 
 def cmd_reproduce(args: argparse.Namespace) -> int:
-    from tqdm import tqdm
-
-    from . import episode
-    from .figures import plot_fields, plot_paths, plot_time_series
-    from .metrics import summarize
-
     out = writable_dir(args.out, "--out")
-    start = time.perf_counter()
-    runs, by_case = [], {}
-    for case, styles in tqdm(REPRODUCTION_RUNS, desc="reproducing Section VI", unit="run", disable=args.quiet):
-        tr = episode.run_episode(case, styles)
-        runs.append(summarize(tr, case, styles))
-        by_case.setdefault(case, []).append((styles, tr))
-    elapsed = time.perf_counter() - start
-    figures = []
-    for case, items in by_case.items():
-        figures.append(plot_paths(case, items, out / f"{case}_paths.png"))
-        figures.append(plot_time_series(case, items, OBSTACLE_OF_CASE[case], out / f"{case}_time_series.png"))
-    figures.extend(plot_fields(out))
-    summary = {"runs": runs, "elapsed_s": round(elapsed, 2), "figures": [p.name for p in figures]}
-    (out / "summary.json").write_text(json.dumps(summary, indent=2))
-    print(format_table(runs))
-    print(f"\n{len(runs)} episodes in {elapsed:.1f} s; wrote {out / 'summary.json'} and {len(figures)} figures to {out}/")
+    summary = reproduce(out, quiet=args.quiet)
+    print(format_table(summary["runs"]))
+    print(f"\n{len(summary['runs'])} episodes in {summary['elapsed_s']:.1f} s; wrote {out / 'summary.json'} and {len(summary['figures'])} figures to {out}/")
     return 0
 
-
 def cmd_run(args: argparse.Namespace) -> int:
-    from . import episode
-    from .metrics import summarize
-    from .plugins import parse_follower_specs
-    from .scenarios import get_scenario
+    from stackelberg_env.rollout import episode
+    from stackelberg_env.rollout.metrics import summarize
+    from stackelberg_env.integrations.sb3 import parse_follower_specs
+    from stackelberg_env.scenarios import get_scenario
 
     json_path = writable_file(args.json, "--json") if args.json else None
     styles = _parse_styles(args.style)

@@ -9,7 +9,7 @@ from planners.mpc import MPCConfig, MPCPlanner, PlanningProblem
 from planners.params import CostParams, GameConfig
 from planners.potential_field import RoadField
 from stackelberg_env import StackelbergPlanner, raw_env, run_episode
-from stackelberg_env.gym_view import FollowerEnv
+from stackelberg_env.envs.gym_follower import FollowerEnv
 from stackelberg_env.scenarios import Scenario, VehicleSpec
 from styles import FieldShape
 

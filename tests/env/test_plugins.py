@@ -8,13 +8,16 @@ from gymnasium.utils.env_checker import check_env
 
 from stackelberg_env import raw_env
 from stackelberg_env.cli import main as cli_main
-from stackelberg_env.episode import run_episode
-from stackelberg_env.gym_view import FollowerEnv
-from stackelberg_env.metrics import lane_changes
-from stackelberg_env.plugins import load_policy
-from stackelberg_env.policies import HostCommand, PolicyResponseModel, StackelbergPlanner, StyleFollowerPolicy
-from stackelberg_env.scripted import always_accelerate, always_brake
-from stackelberg_env.wrapper import StackelbergWrapper
+from stackelberg_env.rollout.episode import run_episode
+from stackelberg_env.envs.gym_follower import FollowerEnv
+from stackelberg_env.rollout.metrics import lane_changes
+from stackelberg_env.integrations.sb3 import load_policy
+from stackelberg_env.sim.commands import HostCommand
+from stackelberg_env.agents.responses import PolicyResponseModel
+from stackelberg_env.agents.host.stackelberg import StackelbergPlanner
+from stackelberg_env.agents.followers.style import StyleFollowerPolicy
+from stackelberg_env.agents.followers.scripted import always_accelerate, always_brake
+from stackelberg_env.envs.host_wrapper import StackelbergWrapper
 
 
 def test_always_braking_follower_lets_the_host_in_despite_aggressive_label():
@@ -137,7 +140,7 @@ def test_single_agent_view_passes_gymnasium_check_env(normalize):
 
 def test_cli_run_with_plugged_follower(tmp_path, capsys):
     out = tmp_path / "run.json"
-    assert cli_main(["run", "case1", "--style", "V2=aggressive", "--follower", "V2=stackelberg_env.scripted:always_brake", "--json", str(out)]) == 0
+    assert cli_main(["run", "case1", "--style", "V2=aggressive", "--follower", "V2=stackelberg_env.agents.followers.scripted:always_brake", "--json", str(out)]) == 0
     run = json.loads(out.read_text())
     assert run["case"] == "case1" and run["styles"] == {"V2": "aggressive"}
     assert [(c["from_lane"], c["to_lane"]) for c in run["lane_changes"]] == [(2, 1)]

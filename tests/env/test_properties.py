@@ -15,8 +15,8 @@ from hypothesis import strategies as st
 
 from stackelberg_env import HOST, raw_env, run_episode
 from stackelberg_env.scenarios import random_scenario
-from stackelberg_env.scripted import always_accelerate, always_brake, constant, keep_speed
-from stackelberg_env.world import collisions, off_road, without_vehicle, world_from_scenario
+from stackelberg_env.agents.followers.scripted import always_accelerate, always_brake, constant, keep_speed
+from stackelberg_env.sim.world import collisions, off_road, without_vehicle, world_from_scenario
 
 scenes = st.tuples(st.integers(0, 10**6), st.integers(2, 5), st.integers(2, 12))
 
@@ -64,7 +64,7 @@ def test_episode_reports_equal_the_world(scene, script, data):
     a = tr.a_x[:-1]
     ok = np.isfinite(dv) & (tr.v[:-1] > 1e-9) & (tr.v[1:] > 1e-9) & (tr.v[1:] < sc.speed_limit - 1e-9) & (tr.v[:-1] < sc.speed_limit - 1e-9)
     np.testing.assert_allclose(a[ok], dv[ok], atol=1e-9)
-    assert np.all(np.isfinite(tr.rewards[np.isfinite(tr.x)]))
+    assert np.array_equal(np.isfinite(tr.rewards), np.isfinite(tr.a_x))  # a reward for every vehicle that acted
 
 
 @given(scene=scenes, actions_seed=st.integers(0, 2**16), cycles=st.integers(1, 25))

@@ -5,8 +5,8 @@ import pytest
 
 from planners.params import GameConfig
 from stackelberg_env.cli import REPRODUCTION_RUNS
-from stackelberg_env.episode import run_episode
-from stackelberg_env.metrics import lane_changes, summarize
+from stackelberg_env.rollout.episode import run_episode
+from stackelberg_env.rollout.metrics import lane_changes, summarize
 
 
 @pytest.fixture(scope="module")

@@ -16,9 +16,9 @@ import stackelberg_env as se
 from planners.mpc import MPCConfig
 from stackelberg_env import HOST, StackelbergPlanner, StackelbergWrapper, raw_env, run_episode
 from stackelberg_env.cli import main as cli_main
-from stackelberg_env.gym_view import FollowerEnv
+from stackelberg_env.envs.gym_follower import FollowerEnv
 from stackelberg_env.scenarios import Scenario, VehicleSpec, case1, get_scenario, random_scenario
-from stackelberg_env.world import collisions, off_road, world_from_scenario
+from stackelberg_env.sim.world import collisions, off_road, world_from_scenario
 
 
 # -- 1. a host that leaves the road is reported --------------------------------------------
@@ -309,7 +309,7 @@ def test_cli_user_errors_print_one_line(tmp_path, capsys):
 
 
 def test_cli_checks_outputs_before_running(tmp_path, capsys, monkeypatch):
-    import stackelberg_env.episode as episode
+    import stackelberg_env.rollout.episode as episode
 
     ran = []
     monkeypatch.setattr(episode, "run_episode", lambda *a, **k: ran.append(1))

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .episode import Trajectory
+from stackelberg_env.rollout.recorder import Trajectory
 
 __all__ = ["LaneChange", "lane_changes", "min_gap_and_ttc", "summarize"]
 

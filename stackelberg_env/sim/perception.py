@@ -18,7 +18,7 @@ import numpy as np
 from planners.params import GameConfig
 from planners.stackelberg import Car, Follower, Side, Situation
 
-from .world import World
+from stackelberg_env.sim.world import World
 
 __all__ = ["nearest_ahead", "nearest_behind", "side_follower", "HostContext", "host_context", "follower_engaged"]
 

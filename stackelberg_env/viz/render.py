@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .world import World
+from stackelberg_env.sim.world import World
 
 __all__ = ["render_frame", "HumanWindow", "STYLE_COLOURS"]
 

@@ -30,30 +30,53 @@ cycle; for the host they are its own previous command.
 
 from __future__ import annotations
 
+from enum import IntEnum
+
 import numpy as np
-from gymnasium import spaces
 
 from planners.params import GameConfig
 
-from .perception import follower_engaged, nearest_ahead, nearest_behind
-from .world import World
+from stackelberg_env.sim.perception import follower_engaged, nearest_ahead, nearest_behind
+from stackelberg_env.sim.world import World
 
-__all__ = ["OBS_SIZE", "observation_space", "build_observation", "OBS_LOW", "OBS_HIGH"]
+__all__ = ["OBS_SIZE", "Obs", "NEIGHBOUR_SLOTS", "neighbour_slot", "build_observation", "OBS_LOW", "OBS_HIGH"]
 
-_SLOT = [(1.0, 200.0, 20.0, 60.0)]
-OBS_HIGH = np.array(
-    [60.0, np.pi, 5.0, 5.0, 5.0, 1.0] + [v for _ in range(6) for v in _SLOT[0]] + [1.0, 1.0, 10.0, 10.0, 1.0, 200.0, 20.0, 60.0],
-    dtype=np.float32,
-)
-OBS_LOW = np.array(
-    [0.0, -np.pi, -5.0, 1.0, 1.0, 0.0] + [v for _ in range(6) for v in (0.0, -200.0, -20.0, -60.0)] + [0.0, 0.0, -10.0, -10.0, 0.0, -200.0, -20.0, -60.0],
-    dtype=np.float32,
-)
+
+class Obs(IntEnum):
+    """Named indices of the observation vector (see the table above)."""
+
+    SPEED = 0
+    HEADING = 1
+    LATERAL_OFFSET = 2
+    LANE = 3
+    N_LANES = 4
+    IS_HOST = 5
+    NEIGHBOURS = 6  # six slots of [present, dX, dY, dv], in NEIGHBOUR_SLOTS order
+    HOST_LEFT = 30
+    HOST_RIGHT = 31
+    HOST_A_X = 32
+    HOST_A_Y = 33
+    ENGAGED = 34
+    HOST_DX = 35
+    HOST_DY = 36
+    HOST_DV = 37
+
+
+# (lane offset, "ahead" | "behind") of each neighbour slot; offset -1 is the lane to the left
+NEIGHBOUR_SLOTS = ((0, "ahead"), (0, "behind"), (-1, "ahead"), (-1, "behind"), (1, "ahead"), (1, "behind"))
+_SLOT_HIGH = (1.0, 200.0, 20.0, 60.0)
+_SLOT_LOW = (0.0, -200.0, -20.0, -60.0)
+
+
+def neighbour_slot(k: int) -> slice:
+    """The four entries [present, dX, dY, dv] of neighbour slot ``k`` (0..5, NEIGHBOUR_SLOTS order)."""
+    start = Obs.NEIGHBOURS + 4 * k
+    return slice(start, start + 4)
+
+
+OBS_HIGH = np.array([60.0, np.pi, 5.0, 5.0, 5.0, 1.0] + list(_SLOT_HIGH) * 6 + [1.0, 1.0, 10.0, 10.0, 1.0, 200.0, 20.0, 60.0], dtype=np.float32)
+OBS_LOW = np.array([0.0, -np.pi, -5.0, 1.0, 1.0, 0.0] + list(_SLOT_LOW) * 6 + [0.0, 0.0, -10.0, -10.0, 0.0, -200.0, -20.0, -60.0], dtype=np.float32)
 OBS_SIZE = OBS_HIGH.size
-
-
-def observation_space() -> spaces.Box:
-    return spaces.Box(OBS_LOW, OBS_HIGH, dtype=np.float32)
 
 
 def build_observation(world: World, index: int, intention: tuple[int, ...], a_x: float, a_y: float, game: GameConfig) -> np.ndarray:
@@ -65,26 +88,24 @@ def build_observation(world: World, index: int, intention: tuple[int, ...], a_x:
     lanes = world.lanes()
     lane = int(lanes[index])
     obs = np.zeros(OBS_SIZE, dtype=np.float64)
-    obs[0] = world.v[index]
-    obs[1] = world.phi[index]
-    obs[2] = world.y[index] - float(world.road.lane_center(lane))
-    obs[3] = lane
-    obs[4] = world.road.n_lanes
-    obs[5] = 1.0 if index == 0 else 0.0
+    obs[Obs.SPEED] = world.v[index]
+    obs[Obs.HEADING] = world.phi[index]
+    obs[Obs.LATERAL_OFFSET] = world.y[index] - float(world.road.lane_center(lane))
+    obs[Obs.LANE] = lane
+    obs[Obs.N_LANES] = world.road.n_lanes
+    obs[Obs.IS_HOST] = 1.0 if index == 0 else 0.0
     x = float(world.x[index])
-    k = 6
-    for offset in (0, -1, 1):
+    for k, (offset, where) in enumerate(NEIGHBOUR_SLOTS):
         target = lane + offset
-        for finder in (nearest_ahead, nearest_behind):
-            j = finder(world, target, x, exclude=(index,)) if 1 <= target <= world.road.n_lanes else None
-            if j is not None:
-                obs[k : k + 4] = (1.0, world.x[j] - x, world.y[j] - world.y[index], world.v[j] - world.v[index])
-            k += 4
-    obs[30] = 1.0 if -1 in intention else 0.0
-    obs[31] = 1.0 if 1 in intention else 0.0
-    obs[32] = a_x
-    obs[33] = a_y
-    obs[34] = 1.0 if follower_engaged(world, index, intention, game) else 0.0
+        finder = nearest_ahead if where == "ahead" else nearest_behind
+        j = finder(world, target, x, exclude=(index,)) if 1 <= target <= world.road.n_lanes else None
+        if j is not None:
+            obs[neighbour_slot(k)] = (1.0, world.x[j] - x, world.y[j] - world.y[index], world.v[j] - world.v[index])
+    obs[Obs.HOST_LEFT] = 1.0 if -1 in intention else 0.0
+    obs[Obs.HOST_RIGHT] = 1.0 if 1 in intention else 0.0
+    obs[Obs.HOST_A_X] = a_x
+    obs[Obs.HOST_A_Y] = a_y
+    obs[Obs.ENGAGED] = 1.0 if follower_engaged(world, index, intention, game) else 0.0
     if index != 0:
-        obs[35:38] = (world.x[0] - x, world.y[0] - world.y[index], world.v[0] - world.v[index])
+        obs[Obs.HOST_DX : Obs.HOST_DV + 1] = (world.x[0] - x, world.y[0] - world.y[index], world.v[0] - world.v[index])
     return np.clip(obs, OBS_LOW, OBS_HIGH).astype(np.float32)

@@ -1,4 +1,4 @@
-"""Scripted follower policies for stress tests and examples (``--follower V2=stackelberg_env.scripted:always_brake``).
+"""Scripted follower policies for stress tests and examples (``--follower V2=stackelberg_env.agents.followers.scripted:always_brake``).
 
 Each takes an observation or a batch of them (n, 38) and returns accelerations of shape
 (1,) or (n, 1) in m/s^2, i.e. actions of the continuous follower space.

@@ -1,6 +1,6 @@
 """One way to drive the followers of an environment: plugged-in policies, built-in styles for the rest.
 
-Used by :func:`~stackelberg_env.episode.run_episode` and the single-follower Gymnasium view, so the
+Used by :func:`~stackelberg_env.rollout.episode.run_episode` and the single-follower Gymnasium view, so the
 same rules apply everywhere: a plugged-in policy sees exactly the agent's observation (with the
 host's decision committed in this cycle) and must return an action of the agent's space; every
 other follower plays the built-in style best response (:class:`StyleFollowerPolicy`).
@@ -12,8 +12,8 @@ from typing import Any, Callable, Mapping
 
 import numpy as np
 
-from .env import HOST, raw_env
-from .policies import StyleFollowerPolicy
+from stackelberg_env.envs.aec import HOST, raw_env
+from stackelberg_env.agents.followers.style import StyleFollowerPolicy
 
 __all__ = ["as_policy", "resolve_followers", "FollowerDriver"]
 

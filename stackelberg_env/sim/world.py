@@ -16,7 +16,7 @@ from numpy.typing import NDArray
 from planners.potential_field import RoadField
 from styles import DrivingStyle
 
-from .scenarios import Scenario
+from stackelberg_env.scenarios import Scenario
 
 FloatArray = NDArray[np.float64]
 

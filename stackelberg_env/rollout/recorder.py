@@ -1,35 +1,24 @@
-"""Run a whole closed-loop episode and record its trajectory.
+"""Recording an episode from the world: :class:`Trajectory` and :class:`Recorder`.
 
-:func:`run_episode` plays the host with the built-in Stackelberg planner and every follower with
-its built-in style policy, unless a policy is plugged in for it
-(``follower_policies={"V2": my_policy}``): a callable ``observation -> action`` or an object with
-an ``act(observation)`` method, where the action is in that agent's action space.
-
-What a :class:`Trajectory` reports is read from the world itself by the :class:`Recorder`: the
-state at the start of each cycle, the accelerations the physics step applied, and the collisions
-and road departures of the world right after each step (not from ``infos``, which a wrapper may
-already have dropped when an agent died).
+What a :class:`Trajectory` reports is read from the world itself: the state at the start of each
+cycle, the accelerations the physics step applied, and the collisions and road departures of the
+world right after each step (not from ``infos``, which a wrapper may already have dropped when an
+agent died).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from pathlib import Path
-from typing import Any, Mapping
+from typing import Mapping
 
 import numpy as np
 
-from planners.mpc import MPCConfig
-from planners.params import GameConfig
-from styles import DrivingStyle
+from stackelberg_env.agents.host.stackelberg import HostStep, PlannerStats
+from stackelberg_env.envs.aec import raw_env
+from stackelberg_env.scenarios import Scenario
+from stackelberg_env.sim.world import World, collisions, off_road
 
-from .driving import FollowerDriver, resolve_followers
-from .env import HOST, raw_env
-from .policies import HostStep, PlannerStats, PolicyResponseModel, StackelbergPlanner
-from .scenarios import Scenario
-from .world import World, collisions, off_road
-
-__all__ = ["Trajectory", "Recorder", "run_episode", "host_info"]
+__all__ = ["Trajectory", "Recorder", "host_info"]
 
 
 def host_info(step: HostStep, names: tuple[str, ...]) -> dict:
@@ -125,6 +114,7 @@ class Recorder:
         self.rows: dict[str, list] = {k: [] for k in ("t", "x", "y", "v", "phi", "a_x", "a_y", "alpha", "signal", "lane", "intention", "rew", "src", "resp")}
         self.events: list[dict] = []
         self.final_world: World | None = None
+        self._state_world: World | None = None
 
     def _by_agent(self, values: Mapping[str, float]) -> np.ndarray:
         out = np.full(len(self.agents), np.nan)
@@ -132,11 +122,18 @@ class Recorder:
             out[self.agents.index(agent)] = value
         return out
 
+    def _by_name(self, world: World, column: np.ndarray) -> np.ndarray:
+        out = np.full(len(self.names), np.nan)
+        for i, name in enumerate(world.names):
+            out[self.names.index(name)] = column[i]
+        return out
+
     def start_cycle(self, step: HostStep | None) -> None:
-        env, w, r = self.env, self.env.world, self.rows
+        """The state the cycle starts from is the world right after the previous step (so a vehicle
+        that crashed there still shows where it crashed) and the host's decision of this cycle."""
+        w, r = self._state_world or self.env.world, self.rows
         for key in ("x", "y", "v", "phi"):
-            column = getattr(w, key)
-            r[key].append(self._by_agent({a: column[env.index_of(a)] for a in env.agents if a in self.agents}))
+            r[key].append(self._by_name(w, getattr(w, key)))
         r["t"].append(float(w.t))
         r["lane"].append(int(w.lanes()[0]))
         r["a_y"].append(step.command.a_y if step else 0.0)
@@ -144,7 +141,7 @@ class Recorder:
         r["signal"].append(step.decision.turn_signal if step else 0)
         r["intention"].append(step.decision.intention if step else ())
         r["src"].append(step.plan.source if step else "none")
-        r["resp"].append(host_info(step, w.names)["predicted_responses"] if step else {})
+        r["resp"].append(host_info(step, self.env.world.names)["predicted_responses"] if step else {})
 
     def end_cycle(self) -> None:
         env, w = self.env, self.env.world
@@ -154,7 +151,7 @@ class Recorder:
             self.events.append({"t": round(float(w.t), 9), "kind": "collision", "vehicles": [w.names[i], w.names[j]]})
         if off_road(w, 0):
             self.events.append({"t": round(float(w.t), 9), "kind": "off_road", "vehicles": [w.names[0]]})
-        self.final_world = w
+        self.final_world = self._state_world = w
 
     def trajectory(self, stats: PlannerStats) -> Trajectory:
         r = self.rows
@@ -191,63 +188,3 @@ class Recorder:
             stats=stats,
         )
 
-
-def run_episode(
-    scenario: "str | Path | Scenario",
-    styles: Mapping[str, "str | DrivingStyle"] | None = None,
-    follower_policies: Mapping[str, Any] | None = None,
-    seed: int = 0,
-    game_config: GameConfig | None = None,
-    mpc_config: MPCConfig | None = None,
-    max_steps: int | None = None,
-    follower_actions: str = "continuous",
-    anticipate: bool = True,
-) -> Trajectory:
-    """Run one episode with built-in policies (or plugged-in followers) and return its :class:`Trajectory`.
-
-    Parameters
-    ----------
-    scenario : "case1" | "case2" | "case3" | "random" | TOML path | Scenario
-    styles : {paper vehicle name: style}, e.g. ``{"V2": "aggressive"}`` (not the host: its weights
-        are ``GameConfig.host_weights``)
-    follower_policies : {name: policy}; keys are paper names ("V2") or agent names ("vehicle_2")
-    seed : reset seed (chooses the scene for "random")
-    game_config, mpc_config : planner parameters (defaults: the calibrated ones); the scenario's
-        dt must equal ``mpc_config.dt``
-    max_steps : step limit (default: the scenario's duration)
-    follower_actions : "continuous" or "discrete" (what plugged-in policies output)
-    anticipate : see below
-
-    With ``anticipate`` (default) the host's response model queries the plugged-in
-    policies on counterfactual observations (:class:`PolicyResponseModel`); without
-    it the host keeps assuming each follower's style.
-    """
-    env = raw_env(
-        scenario=scenario, styles=styles, game_config=game_config, mpc_config=mpc_config, max_steps=max_steps, follower_actions=follower_actions
-    )
-    plugged = resolve_followers(env, follower_policies)
-    model = None
-    if plugged and anticipate:
-        vehicle_of = dict(zip(env.possible_agents, (v.name for v in env.scenario.vehicles)))
-        model = PolicyResponseModel({vehicle_of[a]: p for a, p in plugged.items()}, discrete=follower_actions == "discrete")
-    planner = StackelbergPlanner(game=env.game, mpc=env.mpc_config, response_model=model)
-    env.reset(seed=seed)
-    planner.reset()
-    driver = FollowerDriver(env, plugged)
-    recorder = Recorder(env)
-    while env.agents:
-        agent = env.agent_selection
-        if env.terminations[agent] or env.truncations[agent]:
-            env.step(None)
-            continue
-        if agent == HOST:
-            step = planner.act(env.world)
-            recorder.start_cycle(step)
-            action = env.encode_host_action(step.command)
-        else:
-            action = driver.action(agent)
-        cycle = env.steps
-        env.step(action)
-        if env.steps != cycle:
-            recorder.end_cycle()
-    return recorder.trajectory(planner.stats)

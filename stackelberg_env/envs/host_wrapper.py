@@ -14,9 +14,9 @@ from typing import Any
 
 from pettingzoo.utils.wrappers import BaseWrapper
 
-from .env import HOST, raw_env
-from .episode import host_info
-from .policies import HostStep, StackelbergPlanner
+from stackelberg_env.envs.aec import HOST, raw_env
+from stackelberg_env.rollout.recorder import host_info
+from stackelberg_env.agents.host.stackelberg import HostStep, StackelbergPlanner
 
 __all__ = ["StackelbergWrapper", "host_info"]
 

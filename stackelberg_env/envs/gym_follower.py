@@ -19,9 +19,9 @@ import numpy as np
 from planners.mpc import MPCConfig
 from planners.params import GameConfig
 
-from .env import HOST, raw_env
-from .driving import FollowerDriver, resolve_followers
-from .wrapper import StackelbergWrapper
+from stackelberg_env.envs.aec import HOST, raw_env
+from stackelberg_env.envs.driving import FollowerDriver, resolve_followers
+from stackelberg_env.envs.host_wrapper import StackelbergWrapper
 
 __all__ = ["FollowerEnv"]
 

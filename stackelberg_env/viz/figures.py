@@ -14,8 +14,8 @@ import numpy as np  # noqa: E402
 from planners.potential_field import RoadField, VehicleFieldSource, combined_potential, road_potential, vehicle_potential  # noqa: E402
 from styles import get_style  # noqa: E402
 
-from .episode import Trajectory  # noqa: E402
-from .render import STYLE_COLOURS  # noqa: E402
+from stackelberg_env.rollout.recorder import Trajectory  # noqa: E402
+from stackelberg_env.viz.render import STYLE_COLOURS  # noqa: E402
 
 __all__ = ["plot_paths", "plot_time_series", "plot_fields"]
 

@@ -37,7 +37,7 @@ An invalid action (wrong shape, NaN/inf, outside the space) raises
 (finite) actions are clipped instead and ``info["action_clipped"]`` is True.
 An announcement toward a lane that does not exist is ignored.
 
-Observations: see :mod:`stackelberg_env.observation` (38 floats, same layout
+Observations: see :mod:`stackelberg_env.sim.observation` (38 floats, same layout
 for every agent).
 
 Termination and truncation: a collision (footprint overlap) terminates the
@@ -66,12 +66,12 @@ from planners.mpc import MPCConfig
 from planners.params import GameConfig
 from styles import DrivingStyle
 
-from .actions import check_action
-from .observation import build_observation, observation_space
-from .policies import HostCommand
-from .rewards import follower_step_cost, host_step_cost
-from .scenarios import Scenario, check_seed, get_scenario, random_scenario
-from .world import World, advance, collisions, off_road, without_vehicle, world_from_scenario
+from stackelberg_env.envs.actions import check_action
+from stackelberg_env.sim.observation import OBS_HIGH, OBS_LOW, build_observation
+from stackelberg_env.sim.commands import HostCommand
+from stackelberg_env.sim.rewards import follower_step_cost, host_step_cost
+from stackelberg_env.scenarios import Scenario, check_seed, get_scenario, random_scenario
+from stackelberg_env.sim.world import World, advance, collisions, off_road, without_vehicle, world_from_scenario
 
 __all__ = ["raw_env", "env", "HOST"]
 
@@ -133,7 +133,7 @@ class raw_env(AECEnv):
         self._max_steps_arg = max_steps
         n = len(self.scenario.vehicles)
         self.possible_agents = [HOST] + [f"vehicle_{i}" for i in range(1, n)]
-        self._obs_space = observation_space()
+        self._obs_space = spaces.Box(OBS_LOW, OBS_HIGH, dtype=np.float32)
         self._host_space = spaces.Box(
             low=np.array([self.game.host_accel_min, -self.mpc_config.a_y_max, 0.0, 0.0], dtype=np.float32),
             high=np.array([self.game.host_accel_max, self.mpc_config.a_y_max, 1.0, 1.0], dtype=np.float32),
@@ -339,13 +339,13 @@ class raw_env(AECEnv):
 
             gymnasium.logger.warn("render() called without a render_mode; pass render_mode='rgb_array' or 'human'")
             return None
-        from .render import render_frame
+        from stackelberg_env.viz.render import render_frame
 
         frame = render_frame(self.world, plan_states=plan_states, intention=self._command.intention)
         if self.render_mode == "rgb_array":
             return frame
         if self._renderer is None:
-            from .render import HumanWindow
+            from stackelberg_env.viz.render import HumanWindow
 
             self._renderer = HumanWindow(self.metadata["render_fps"])
         self._renderer.show(frame)

@@ -1,0 +1,49 @@
+"""Built-in follower: the style-weighted best response of eq. (12)-(20), (22).
+
+When the host announces a change into the follower's lane and the follower is that side's
+obstacle vehicle, it plays its best response of eq. (22): the acceleration on Phi^2 minimizing its
+style-weighted cost eq. (12)-(20) given the committed host acceleration. Any other time it is a
+car follower: the same cost with alpha = 0 (eq. 13 against its own vehicle ahead) and its cruise
+speed as v^max of eq. (19), so it keeps its speed unless it must brake. This is how the paper's V1
+"moves forward at a constant speed at first" and reacts "if it finds HV has a lane change
+intention" (Section VI.B). Vehicles marked non-reactive keep their speed.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from planners import costs
+from planners.params import GameConfig
+from styles import Weights
+
+from stackelberg_env.sim.commands import HostCommand
+from stackelberg_env.sim.rewards import follower_cost_table
+from stackelberg_env.sim.world import World
+
+__all__ = ["StyleFollowerPolicy"]
+
+
+class StyleFollowerPolicy:
+    """Acceleration of an obstacle vehicle from its style-weighted cost, eq. (12)-(20)."""
+
+    def __init__(self, game: GameConfig | None = None) -> None:
+        self.game = game or GameConfig()
+        self._grid = self.game.follower_grid()
+        self._t = self.game.sample_times()
+
+    def cost_grid(self, world: World, index: int, command: HostCommand, weights: Weights | None = None) -> tuple[np.ndarray, bool]:
+        """Horizon-averaged cost of every candidate acceleration, and whether the follower is engaged."""
+        hx, hv = costs.predict_longitudinal(world.x[0], world.v[0], command.a_x, self._t, world.speed_limit)
+        total, engaged = follower_cost_table(world, index, command.intention, hx, hv, self._t, self._grid, self.game, weights)
+        return total.mean(axis=-1), engaged
+
+    def act(self, world: World, index: int, command: HostCommand) -> float:
+        """Best response [m/s^2]; ties go to the smallest |a|."""
+        if not world.reactive[index]:
+            return 0.0
+        cost, _ = self.cost_grid(world, index, command)
+        best = cost.min()
+        ties = np.flatnonzero(cost <= best + self.game.tie_tolerance * (1.0 + abs(best)))
+        return float(self._grid[ties[np.argmin(np.abs(self._grid[ties]))]])
+

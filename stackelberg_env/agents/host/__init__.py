@@ -1,0 +1,1 @@
+"""Host (leader) decision models. ``stackelberg``: the paper's Stackelberg decision + MPC (Fig. 7)."""

@@ -1,0 +1,155 @@
+"""The host's built-in policy: the Stackelberg decision + MPC of Section V.C, Fig. 7.
+
+Decide (eq. 21-25) -> plan with the MPC (eq. 32-42) toward lane delta + alpha* at a_x* -> feed the
+plan's lateral acceleration back into the decision's comfort term eq. (8) -> decide again, until
+(alpha, a_x) repeats or ``fig7_iterations`` is reached. Works on a World snapshot, so it can be
+used without the PettingZoo layer. ("Planner" in this package's names means this host policy;
+the path planner inside it is the MPC, :class:`planners.mpc.MPCPlanner`.)
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from planners import costs
+from planners.mpc import MPCConfig, MPCPlanner, PlanningProblem, PlanResult
+from planners.params import GameConfig
+from planners.potential_field import VehicleFieldSource
+from planners.stackelberg import StackelbergDecision, decide
+
+from stackelberg_env.agents.responses import ResponseModel, StyleResponseModel
+from stackelberg_env.sim.commands import HostCommand
+from stackelberg_env.sim.perception import host_context
+from stackelberg_env.sim.world import World
+
+__all__ = ["StackelbergPlanner", "HostStep", "PlannerStats"]
+
+
+@dataclass
+class PlannerStats:
+    """Wall-clock timings of the host planner (kept out of ``infos`` so seeded runs stay identical)."""
+
+    step_s: list[float] = field(default_factory=list)
+    mpc_s: list[float] = field(default_factory=list)
+    clarabel_s: list[float] = field(default_factory=list)
+
+    def median_ms(self) -> float:
+        return float(np.median(self.step_s) * 1e3) if self.step_s else 0.0
+
+
+@dataclass(frozen=True)
+class HostStep:
+    """One step of the host planner: the command and how it came about."""
+
+    command: HostCommand
+    decision: StackelbergDecision
+    plan: PlanResult
+    fig7_iterations: int
+    follower_of_side: dict[int, int]
+
+
+class StackelbergPlanner:
+    """The host's integrated decision + MPC policy (Fig. 7).
+
+    game : decision-game parameters (GameConfig)
+    mpc : MPC parameters (MPCConfig)
+    response_model : how followers are anticipated (default: their styles)
+    fig7_iterations : cap on decide -> plan -> decide rounds per step
+    field_range : vehicles farther than this along X are left out of the potential field [m]
+    """
+
+    def __init__(
+        self,
+        game: GameConfig | None = None,
+        mpc: MPCConfig | None = None,
+        response_model: ResponseModel | None = None,
+        fig7_iterations: int = 3,
+        field_range: float = 80.0,
+    ) -> None:
+        if isinstance(fig7_iterations, bool) or not isinstance(fig7_iterations, int) or fig7_iterations < 1:
+            raise ValueError(f"fig7_iterations must be an integer >= 1, got {fig7_iterations!r}")
+        self.game = game or GameConfig()
+        self.mpc = MPCPlanner(mpc or MPCConfig())
+        self.response_model = response_model or StyleResponseModel()
+        self.fig7_iterations = fig7_iterations
+        self.field_range = field_range
+        self.stats = PlannerStats()
+        self.reset()
+
+    def reset(self) -> None:
+        self._last_plan: PlanResult | None = None
+        self._lateral: dict[int, float] = {}
+
+    def _obstacles(self, world: World, decision: StackelbergDecision, followers: dict[int, int]) -> VehicleFieldSource | None:
+        cfg = self.mpc.config
+        idx = [j for j in range(1, world.n) if abs(world.x[j] - world.x[0]) <= self.field_range]
+        if not idx:
+            return None
+        t = cfg.dt * np.arange(1, cfg.n_p + 1)
+        accel = np.zeros(len(idx))
+        sides = (decision.alpha,) if decision.alpha != 0 else decision.intention
+        for side in sides:
+            if side in followers and side in decision.responses and followers[side] in idx:
+                accel[idx.index(followers[side])] = decision.responses[side]
+        xs, _ = costs.predict_longitudinal(world.x[idx][:, None], world.v[idx][:, None], accel[:, None], t[None, :], world.speed_limit)
+        ys = np.repeat(world.y[idx][:, None], cfg.n_p, axis=1)
+        vs = np.repeat(world.v[idx][:, None], cfg.n_p, axis=1)
+        return VehicleFieldSource(xs, ys, vs, tuple(world.styles[j].field for j in idx))
+
+    def _plan(self, world: World, decision: StackelbergDecision, followers: dict[int, int]) -> PlanResult:
+        lane = int(world.lanes()[0]) + decision.alpha
+        problem = PlanningProblem(
+            state=np.array([world.v[0], world.phi[0], world.x[0], world.y[0]]),
+            a_x=decision.accel,
+            target_y=float(world.road.lane_center(lane)),
+            road=world.road,
+            obstacles=self._obstacles(world, decision, followers),
+            v_max=float(world.speed_limit),
+            u_prev=float(self._last_plan.a_y) if self._last_plan is not None else 0.0,
+        )
+        plan = self.mpc.plan(problem, warm_start=self._last_plan)
+        self.stats.mpc_s.append(plan.wall_time_s)
+        self.stats.clarabel_s.append(plan.solver_time_s)
+        return plan
+
+    def act(self, world: World) -> HostStep:
+        start = time.perf_counter()
+        weights_of = lambda j: self.response_model.weights_of(world, j)  # noqa: E731
+        ctx = host_context(world, self.game, weights_of, self._lateral)
+        predicted = {}
+        grid = self.game.host_grid()
+        for side, j in ctx.followers.items():
+            # counterfactual lateral acceleration of a change toward `side` (Y grows to the left)
+            a_y = -side * self._lateral.get(side, self.game.nominal_lateral_accel)
+            r = self.response_model.predict_responses(world, j, side, grid, a_y, self.game)
+            if r is not None:
+                predicted[side] = r
+        decision = decide(ctx.situation, self.game, predicted)
+        plan = self._plan(world, decision, ctx.followers)
+        iterations = 1
+        while iterations < self.fig7_iterations:
+            if decision.alpha != 0:
+                self._lateral[decision.alpha] = max(plan.rms_lateral_accel, 0.1)
+            # only the MPC's lateral-acceleration feedback changed: update the sides, keep the perception
+            situation = replace(
+                ctx.situation,
+                left=ctx.situation.left and replace(ctx.situation.left, lateral_accel=self._lateral.get(-1)),
+                right=ctx.situation.right and replace(ctx.situation.right, lateral_accel=self._lateral.get(1)),
+            )
+            ctx = replace(ctx, situation=situation)
+            new = decide(situation, self.game, predicted)
+            iterations += 1
+            if (new.alpha, new.accel) == (decision.alpha, decision.accel):
+                decision = new
+                break
+            decision = new
+            plan = self._plan(world, decision, ctx.followers)
+        self._last_plan = plan
+        a_x = plan.a_x if plan.source == "brake" else decision.accel
+        command = HostCommand(a_x=float(a_x), a_y=float(plan.a_y), left=-1 in decision.intention, right=1 in decision.intention)
+        self.stats.step_s.append(time.perf_counter() - start)
+        return HostStep(command, decision, plan, iterations, dict(ctx.followers))
+

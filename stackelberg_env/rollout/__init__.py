@@ -1,0 +1,2 @@
+"""Whole episodes: ``episode`` (run_episode), ``recorder`` (Trajectory from the world), ``metrics``
+(lane changes, gaps, TTC, summaries)."""

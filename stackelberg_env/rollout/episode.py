@@ -1,0 +1,88 @@
+"""Run a whole closed-loop episode: :func:`run_episode`.
+
+It plays the host with the built-in Stackelberg planner and every follower with its built-in
+style policy, unless a policy is plugged in for it (``follower_policies={"V2": my_policy}``): a
+callable ``observation -> action`` or an object with an ``act(observation)`` method, where the
+action is in that agent's action space. The :class:`~stackelberg_env.rollout.recorder.Recorder`
+writes the :class:`~stackelberg_env.rollout.recorder.Trajectory` from the world.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, Mapping
+
+from planners.mpc import MPCConfig
+from planners.params import GameConfig
+from styles import DrivingStyle
+
+from stackelberg_env.agents.host.stackelberg import StackelbergPlanner
+from stackelberg_env.agents.responses import PolicyResponseModel
+from stackelberg_env.envs.aec import HOST, raw_env
+from stackelberg_env.envs.driving import FollowerDriver, resolve_followers
+from stackelberg_env.rollout.recorder import Recorder, Trajectory
+from stackelberg_env.scenarios import Scenario
+
+__all__ = ["run_episode"]
+
+
+def run_episode(
+    scenario: "str | Path | Scenario",
+    styles: Mapping[str, "str | DrivingStyle"] | None = None,
+    follower_policies: Mapping[str, Any] | None = None,
+    seed: int = 0,
+    game_config: GameConfig | None = None,
+    mpc_config: MPCConfig | None = None,
+    max_steps: int | None = None,
+    follower_actions: str = "continuous",
+    anticipate: bool = True,
+) -> Trajectory:
+    """Run one episode with built-in policies (or plugged-in followers) and return its :class:`Trajectory`.
+
+    Parameters
+    ----------
+    scenario : "case1" | "case2" | "case3" | "random" | TOML path | Scenario
+    styles : {paper vehicle name: style}, e.g. ``{"V2": "aggressive"}`` (not the host: its weights
+        are ``GameConfig.host_weights``)
+    follower_policies : {name: policy}; keys are paper names ("V2") or agent names ("vehicle_2")
+    seed : reset seed (chooses the scene for "random")
+    game_config, mpc_config : planner parameters (defaults: the calibrated ones); the scenario's
+        dt must equal ``mpc_config.dt``
+    max_steps : step limit (default: the scenario's duration)
+    follower_actions : "continuous" or "discrete" (what plugged-in policies output)
+    anticipate : see below
+
+    With ``anticipate`` (default) the host's response model queries the plugged-in
+    policies on counterfactual observations (:class:`PolicyResponseModel`); without
+    it the host keeps assuming each follower's style.
+    """
+    env = raw_env(
+        scenario=scenario, styles=styles, game_config=game_config, mpc_config=mpc_config, max_steps=max_steps, follower_actions=follower_actions
+    )
+    plugged = resolve_followers(env, follower_policies)
+    model = None
+    if plugged and anticipate:
+        vehicle_of = dict(zip(env.possible_agents, (v.name for v in env.scenario.vehicles)))
+        model = PolicyResponseModel({vehicle_of[a]: p for a, p in plugged.items()}, discrete=follower_actions == "discrete")
+    planner = StackelbergPlanner(game=env.game, mpc=env.mpc_config, response_model=model)
+    env.reset(seed=seed)
+    planner.reset()
+    driver = FollowerDriver(env, plugged)
+    recorder = Recorder(env)
+    while env.agents:
+        agent = env.agent_selection
+        if env.terminations[agent] or env.truncations[agent]:
+            env.step(None)
+            continue
+        if agent == HOST:
+            step = planner.act(env.world)
+            recorder.start_cycle(step)
+            action = env.encode_host_action(step.command)
+        else:
+            action = driver.action(agent)
+        cycle = env.steps
+        env.step(action)
+        if env.steps != cycle:
+            recorder.end_cycle()
+    return recorder.trajectory(planner.stats)
+

@@ -1,0 +1,71 @@
+"""Seeded random scenes whose every start is avoidable by braking."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from stackelberg_env.scenarios.spec import BRAKING_BOUND, Scenario, VehicleSpec, check_seed
+
+__all__ = ["random_scenario"]
+
+
+def _avoidable(rear_x: float, rear_v: float, front_x: float, front_v: float, length: float, headway: float) -> bool:
+    """True when the rear vehicle avoids its leader by braking at :data:`BRAKING_BOUND` from t = 0
+    while the leader keeps its speed: the bumper gap exceeds ``headway`` plus the distance
+    (v_rear - v_front)^2 / (2 b) that the closing speed eats before it is gone."""
+    closing = max(rear_v - front_v, 0.0)
+    return front_x - rear_x - length >= headway + closing**2 / (2.0 * BRAKING_BOUND)
+
+
+def random_scenario(seed: int, n_lanes: int = 3, n_vehicles: int = 6, duration_s: float = 20.0) -> Scenario:
+    """A valid random scene: host at X = 0 plus ``n_vehicles - 1`` obstacle vehicles.
+
+    Lanes, positions, speeds (8..20 m/s) and styles (the three presets) are drawn from
+    ``numpy.random.default_rng(seed)``. Positions span [-80, -80 + L] m with
+    L = max(240, 45 * n_vehicles / n_lanes) m, so dense scenes get a longer road.
+
+    Start rule (every start is avoidable): a vehicle is re-drawn until, with every vehicle of its
+    lane, the rear one of the pair can avoid the front one by braking at ``BRAKING_BOUND``
+    (4 m/s^2, the bound of the acceleration grids) from t = 0 while the front one keeps its speed:
+    bumper gap >= 2 m + max(v_rear - v_front, 0)^2 / (2 * 4 m/s^2).
+
+    seed : non-negative integer
+    n_lanes : 2..5
+    n_vehicles : 2..100, host included
+    """
+    seed = check_seed(seed, "random_scenario: seed", allow_none=False)
+    if isinstance(n_lanes, bool) or not isinstance(n_lanes, int) or not 2 <= n_lanes <= 5:
+        raise ValueError(f"random_scenario: n_lanes must be an integer in [2, 5], got {n_lanes!r}")
+    if isinstance(n_vehicles, bool) or not isinstance(n_vehicles, int) or not 2 <= n_vehicles <= 100:
+        raise ValueError(f"random_scenario: n_vehicles must be an integer in [2, 100], got {n_vehicles!r}")
+    rng = np.random.default_rng(seed)
+    styles = ("aggressive", "normal", "cautious")
+    length, headway = 4.8, 2.0
+    span = max(240.0, 45.0 * n_vehicles / n_lanes)
+    host_lane = int(rng.integers(1, n_lanes + 1))
+    host_speed = float(np.round(rng.uniform(14.0, 20.0), 2))
+    vehicles = [VehicleSpec("HV", host_lane, 0.0, host_speed)]
+    placed: list[tuple[int, float, float]] = [(host_lane, 0.0, host_speed)]
+
+    def fits(lane: int, x: float, v: float) -> bool:
+        for other_lane, ox, ov in placed:
+            if other_lane != lane:
+                continue
+            ok = _avoidable(ox, ov, x, v, length, headway) if x >= ox else _avoidable(x, v, ox, ov, length, headway)
+            if not ok:
+                return False
+        return True
+
+    for k in range(1, n_vehicles):
+        for _ in range(5000):
+            lane = int(rng.integers(1, n_lanes + 1))
+            x = float(np.round(rng.uniform(-80.0, -80.0 + span), 2))
+            v = float(np.round(rng.uniform(8.0, 20.0), 2))
+            if fits(lane, x, v):
+                break
+        else:  # pragma: no cover - the road length grows with the number of vehicles
+            raise RuntimeError(f"random_scenario could not place {n_vehicles} vehicles on {n_lanes} lanes (seed {seed})")
+        placed.append((lane, x, v))
+        vehicles.append(VehicleSpec(f"V{k}", lane, x, v, style=styles[int(rng.integers(0, 3))]))
+    return Scenario(f"random_{seed}", n_lanes, tuple(vehicles), duration_s=duration_s, min_headway=headway)
+

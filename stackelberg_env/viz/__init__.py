@@ -1,0 +1,1 @@
+"""Pictures: ``render`` (top-down frames of the env), ``figures`` (the reproduction's PNGs)."""
