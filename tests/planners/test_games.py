@@ -6,24 +6,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from planners.games import (
-    HostDecisionModel,
-    LaneGame,
-    LevelKDecision,
-    NashDecision,
-    SideGame,
-    announce,
-    decide_level_k,
-    decide_nash,
-    lane_game,
-    level_k_actions,
-    level_k_profile,
-    level_k_response,
-    nash_profile,
-    pure_nash_equilibria,
-    security_strategy,
-    solve_nash_game,
-)
+from planners.games import HostDecisionModel, LaneGame, SideGame, announce, lane_game
+from planners.level_k import LevelKDecision, decide_level_k, level_k_actions, level_k_profile, level_k_response
+from planners.nash import NashDecision, decide_nash, nash_profile, pure_nash_equilibria, security_strategy, solve_nash_game
 from planners.params import GameConfig
 from planners.stackelberg import Car, Follower, Side, Situation, StackelbergDecision, decide, solve_matrix_game, stay_costs
 from styles import get_style
