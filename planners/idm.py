@@ -309,14 +309,20 @@ def side_accelerations(
     "behind"; None when the lane has no such vehicle. The gap is centre distance minus
     half of each car's length.
     """
-    return MobilSide(
-        self_accel=follow_leader(host, old_ahead, params),
-        self_accel_after=follow_leader(host, new_ahead, params),
-        new_follower_accel=follow_leader(new_behind, new_ahead, params),
-        new_follower_accel_after=follow_leader(new_behind, host, params),
-        old_follower_accel=follow_leader(old_behind, host, params),
-        old_follower_accel_after=follow_leader(old_behind, old_ahead, params),
+    pairs = (
+        (host, old_ahead), (host, new_ahead), (new_behind, new_ahead),
+        (new_behind, host), (old_behind, host), (old_behind, old_ahead),
     )
+    # one vectorized IDM call for the pairs whose follower exists (a missing one gives 0)
+    present = [(ego, front) for ego, front in pairs if ego is not None]
+    out = np.zeros(len(pairs))
+    if present:
+        speed = [ego.v for ego, _ in present]
+        desired = [ego.desired_speed for ego, _ in present]
+        gap = [math.inf if f is None else f.x - e.x - 0.5 * (f.length + e.length) for e, f in present]
+        front = [0.0 if f is None else f.v for _, f in present]
+        out[[i for i, (ego, _) in enumerate(pairs) if ego is not None]] = acceleration(speed, desired, gap, front, params)
+    return MobilSide(*(float(a) for a in out))
 
 
 def mobil_change(
