@@ -126,6 +126,10 @@ class IDMParams:
             distance is the gap plus this. For cars of different lengths pass the mean of the
             follower's and the leader's. DISTANCE_WANTED stays 10 m, as highway-env hard-codes
             it from its default length.
+
+        highway-env first clips the target speed to the lane's speed limit: pass that clipped
+        value as ``desired_speed``. Its lane index grows to the right (index - 1 is the left
+        lane), so its side lanes map onto the paper's alpha = -1 / +1 in that order.
         """
         _number("IDMParams.highway_env", "vehicle_length", vehicle_length, 0.0)
         return cls(
