@@ -6,7 +6,7 @@ not plotted are averaged over); booleans show the fraction true, and
 ``first_change_dir`` maps left/none/right to -1/0/+1. Sampled axes are binned
 (8 equal bins over their range; integer axes with at most 12 values keep one
 column per value). Grey cells: only invalid or failed runs; "-": no value
-(for instance no lane change, so no first_change_t).
+(for first_change_t and x_end_last_change: "none", no lane change).
 """
 
 from __future__ import annotations
@@ -53,6 +53,10 @@ _SCENARIO_LABELS = {
     "n_lanes": "number of lanes",
 }
 N_BINS = 8
+MAX_WIDTH_IN = 13.0
+_INTEGER_OUTCOMES = ("n_lane_changes", "final_lane")
+# outcomes that are empty when the host never changed lane
+_NO_CHANGE_EMPTY = ("first_change_t", "x_end_last_change")
 
 Request = tuple[str, "str | None", "str | None", str]
 
@@ -140,6 +144,7 @@ def plot_phase(spec: SweepSpec, rows: list[dict], request: Request, path: str | 
     """Draw one phase diagram of ``rows`` (from :func:`load_results`) to a PNG at ``path``."""
     import matplotlib
     import matplotlib.patches
+    import matplotlib.ticker
     from matplotlib.figure import Figure
 
     x_key, y_key, f_key, outcome = request
@@ -178,8 +183,10 @@ def plot_phase(spec: SweepSpec, rows: list[dict], request: Request, path: str | 
     n_panels = len(f_labels)
     ncols = min(n_panels, 3)
     nrows = math.ceil(n_panels / ncols)
-    cell_w, cell_h = 0.62 if len(x_labels) <= 12 else 0.35, 0.5 if len(y_labels) <= 12 else 0.3
-    fig = Figure(figsize=(ncols * (len(x_labels) * cell_w + 1.6) + 1.4, nrows * (len(y_labels) * cell_h + 1.6) + 0.9), layout="constrained")
+    # cells as large as readable, the whole figure at most MAX_WIDTH_IN wide
+    cell_w = max(0.2, min(0.6, (MAX_WIDTH_IN / ncols - 1.4) / len(x_labels)))
+    cell_h = max(0.2, min(0.45, 0.8 * cell_w + 0.05))
+    fig = Figure(figsize=(ncols * (len(x_labels) * cell_w + 1.4) + 1.2, nrows * (len(y_labels) * cell_h + 1.3) + 0.8), layout="constrained")
     axes = np.atleast_1d(fig.subplots(nrows, ncols, squeeze=False)).ravel()
     annotate = len(x_labels) * len(y_labels) <= 150
     image = None
@@ -196,13 +203,13 @@ def plot_phase(spec: SweepSpec, rows: list[dict], request: Request, path: str | 
                 if seen[k, j, i] and not valid_runs[k, j, i]:
                     ax.add_patch(matplotlib.patches.Rectangle((i - 0.5, j - 0.5), 1, 1, color="0.75"))
                     if annotate:
-                        ax.text(i, j, "invalid", ha="center", va="center", fontsize=7, color="0.3")
+                        ax.text(i, j, "invalid", ha="center", va="center", fontsize=6, color="0.3")
                 elif annotate and seen[k, j, i]:
                     v = mean[k, j, i]
-                    text = "-" if not math.isfinite(v) else f"{v:.3g}"
+                    text = f"{v:.3g}" if math.isfinite(v) else ("none" if outcome in _NO_CHANGE_EMPTY else "-")
                     dark = math.isfinite(v) and (v - vmin) / (vmax - vmin) < 0.5 and cmap == "viridis"
-                    ax.text(i, j, text, ha="center", va="center", fontsize=8, color="white" if dark else "black")
-        ax.set_xticks(range(len(x_labels)), x_labels, rotation=45 if len(x_labels) > 8 else 0)
+                    ax.text(i, j, text, ha="center", va="center", fontsize=7 if cell_w < 0.45 else 8, color="white" if dark else "black")
+        ax.set_xticks(range(len(x_labels)), x_labels, rotation=45 if len(x_labels) * max(map(len, x_labels)) * 0.09 > len(x_labels) * cell_w else 0)
         ax.set_xlabel(axis_label(x_ax))
         if y_ax is not None:
             ax.set_yticks(range(len(y_labels)), y_labels)
@@ -216,7 +223,11 @@ def plot_phase(spec: SweepSpec, rows: list[dict], request: Request, path: str | 
         bar.set_label(PLOT_OUTCOMES[outcome])
         if outcome == "first_change_dir":
             bar.set_ticks([-1, 0, 1], labels=["left", "none", "right"])
-    fig.suptitle(f"{spec.base_label}: {PLOT_OUTCOMES[outcome]}")
+        elif outcome in _INTEGER_OUTCOMES:
+            bar.locator = matplotlib.ticker.MaxNLocator(integer=True)
+            bar.update_ticks()
+    note = " (none: the host never changed lane)" if outcome in _NO_CHANGE_EMPTY else ""
+    fig.suptitle(f"{spec.base_label}: {PLOT_OUTCOMES[outcome]}{note}")
     out = Path(path)
     fig.savefig(out, dpi=110)
     return out

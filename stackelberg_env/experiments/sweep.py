@@ -38,7 +38,7 @@ import sys
 import time
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from pathlib import Path
-from typing import Any, Callable, Iterator, Mapping, Sequence
+from typing import Any, Iterator, Mapping, Sequence
 
 import numpy as np
 
@@ -65,18 +65,6 @@ TIMING_COLUMNS = ("point", "wall_s", "backend", "host", "pid")
 BACKENDS = ("local", "ray")
 _KIND_NAMES = {bool: "bool", int: "int", float: "float", str: "str"}
 _KINDS = {v: k for k, v in _KIND_NAMES.items()}
-
-
-def _metrics() -> tuple[Callable, Callable]:
-    """(lane_changes, min_gap_and_ttc): top-level names once re-exported, else their current module."""
-    import stackelberg_env as se
-
-    try:
-        return se.lane_changes, se.min_gap_and_ttc
-    except AttributeError:
-        from stackelberg_env.metrics import lane_changes, min_gap_and_ttc
-
-        return lane_changes, min_gap_and_ttc
 
 
 def _one_line(text: str) -> str:
@@ -113,9 +101,8 @@ def run_point(spec_point: Mapping[str, Any]) -> dict[str, Any]:
     row["seed"] = seed
     try:
         tr = se.run_episode(scenario, seed=seed, game_config=game, mpc_config=mpc)
-        lane_changes, min_gap_and_ttc = _metrics()
-        changes = lane_changes(tr)
-        gap, ttc = min_gap_and_ttc(tr)
+        changes = se.lane_changes(tr)
+        gap, ttc = se.min_gap_and_ttc(tr)
     except Exception as exc:  # a numerical failure of one point must not end the sweep
         row["status"] = f"error: {type(exc).__name__}: {_one_line(exc)}"
         return row
@@ -341,7 +328,7 @@ def run_sweep(
     spec : TOML path, spec dict (relative base paths from the working folder) or SweepSpec
     backend : "local" (process pool) or "ray" (``ray.init()`` here, or ``address`` of a cluster,
         which must have this package installed; an already initialized Ray is used as is)
-    workers : processes / Ray CPUs (default: the CPU count); with ``address``, Ray's own size is used
+    workers : processes / Ray CPUs (default: the CPUs this process may use); with ``address``, the cluster's size is used
     plots : phase plots "X,Y[,FACET]:OUTCOME" (default: the spec's ``plot`` list, else a guess; [] = none)
     progress : tqdm bar with ETA and a one-line summary on stderr / stdout
     """
@@ -357,7 +344,7 @@ def run_sweep(
         raise ValueError(f"backend must be one of {', '.join(BACKENDS)}, got {backend!r}")
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
         raise ValueError(f"workers must be an integer >= 1, got {workers!r}")
-    workers = workers or os.cpu_count() or 1
+    workers = workers or _usable_cpus()
     requests = check_plot_requests(checked, list(plots) if plots is not None else (list(checked.plots) or None))
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -366,6 +353,13 @@ def run_sweep(
         return _run_locked(checked, out, backend, workers, address, requests, progress)
     finally:
         os.close(lock)
+
+
+def _usable_cpus() -> int:
+    """CPUs this process may run on (the affinity mask where the OS has one, else the CPU count)."""
+    if hasattr(os, "sched_getaffinity"):
+        return max(1, len(os.sched_getaffinity(0)))
+    return os.cpu_count() or 1  # pragma: no cover - macOS / Windows
 
 
 def _lock(out: Path) -> int:

@@ -35,15 +35,6 @@ OUTCOMES = [
 ]  # fmt: skip
 
 
-def _metrics():
-    try:
-        return se.lane_changes, se.min_gap_and_ttc
-    except AttributeError:
-        from stackelberg_env.metrics import lane_changes, min_gap_and_ttc
-
-        return lane_changes, min_gap_and_ttc
-
-
 def _lines(path: Path) -> list[str]:
     return path.read_text().splitlines()
 
@@ -193,9 +184,8 @@ def test_row_matches_a_direct_run(tiny_dir):
     hv, v1, v2 = base.vehicles
     scenario = dataclasses.replace(base, vehicles=(hv, dataclasses.replace(v1, x=40.0), dataclasses.replace(v2, x=-30.0, lane=2)))
     tr = se.run_episode(scenario, seed=row["seed"])
-    lane_changes, min_gap_and_ttc = _metrics()
-    gap, ttc = min_gap_and_ttc(tr)
-    assert row["status"] == "ok" and row["n_lane_changes"] == len(lane_changes(tr))
+    gap, ttc = se.min_gap_and_ttc(tr)
+    assert row["status"] == "ok" and row["n_lane_changes"] == len(se.lane_changes(tr))
     assert row["min_gap_m"] == pytest.approx(gap, abs=1e-6) and row["min_ttc_s"] == pytest.approx(ttc, abs=1e-6)
     assert row["host_cost"] == pytest.approx(-np.sum(tr.rewards[:, 0]), abs=1e-6)
     assert row["collision"] is bool(tr.collision) and row["final_lane"] == int(tr.host_lane[-1])
