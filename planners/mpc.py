@@ -42,6 +42,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
+from functools import lru_cache
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -186,6 +187,15 @@ def _hold_matrix(n_p: int, n_c: int) -> FloatArray:
     return e
 
 
+@lru_cache(maxsize=8)
+def _horizon_indices(n_p: int, n_c: int) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+    """(index of the control applied at steps 0..n_p-1 (eq. 37), steps 0..n_p), read-only."""
+    hold, steps = np.minimum(np.arange(n_p), n_c - 1), np.arange(n_p + 1)
+    hold.flags.writeable = False
+    steps.flags.writeable = False
+    return hold, steps
+
+
 def rollout(state: ArrayLike, a_x: float, controls: ArrayLike, config: MPCConfig, v_max: float = 40.0) -> FloatArray:
     """Exact discretized model, eq. (35), over n_p steps with u held after n_c (eq. 37).
 
@@ -197,9 +207,9 @@ def rollout(state: ArrayLike, a_x: float, controls: ArrayLike, config: MPCConfig
     s = np.asarray(state, dtype=float)
     u = np.asarray(controls, dtype=float)
     n_p, dt = config.n_p, config.dt
-    full = u[np.minimum(np.arange(n_p), config.n_c - 1)]
-    steps = np.arange(n_p + 1)
-    v = np.clip(s[0] + dt * a_x * steps, 0.0, max(v_max, s[0]))
+    hold_index, steps = _horizon_indices(n_p, config.n_c)
+    full = u[hold_index]
+    v = np.minimum(np.maximum(s[0] + dt * a_x * steps, 0.0), max(v_max, s[0]))  # np.clip's numbers
     out = np.empty((n_p + 1, 4))
     out[:, 0] = v
     out[0, 1:] = s[1:]
@@ -225,11 +235,14 @@ def _stage_terms(
     pos_x, pos_y = states[1:, 2], states[1:, 3]
     if field_values is None:
         field_values = combined_potential(pos_x, pos_y, problem.obstacles, problem.road)
+    lateral = pos_y - problem.target_y
+    rate = _variation(controls, problem.u_prev)
+    # (x * x).sum() is np.sum(x**2) without the wrappers (same numbers)
     return float(
-        config.q_field * np.sum(field_values**2)
-        + config.q_lateral * np.sum((pos_y - problem.target_y) ** 2)
-        + config.r_control * np.sum(controls**2)
-        + config.r_rate * float(np.sum(_variation(controls, problem.u_prev) ** 2))
+        config.q_field * (field_values * field_values).sum()
+        + config.q_lateral * (lateral * lateral).sum()
+        + config.r_control * (controls * controls).sum()
+        + config.r_rate * float((rate * rate).sum())
     )
 
 

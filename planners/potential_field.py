@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -136,18 +137,26 @@ class RoadField:
         return np.clip(idx, 1, self.n_lanes)
 
 
+@lru_cache(maxsize=16)
+def _road_lines(road: RoadField) -> tuple[FloatArray, FloatArray]:
+    """Lane-mark positions Y [m] and the amplitudes of all lines (marks, then the two edges); read-only."""
+    marks = road.lane_width * np.arange(1, road.n_lanes)
+    amp = np.concatenate([np.full(marks.size, road.mark_amplitude), [road.edge_amplitude, road.edge_amplitude]])
+    marks.flags.writeable = False
+    amp.flags.writeable = False
+    return marks, amp
+
+
 def _road_terms(y: FloatArray, road: RoadField) -> tuple[FloatArray, FloatArray, FloatArray]:
     """Per line (marks, then the two edges): amplitude, distance d and dd/dY."""
-    marks = road.lane_width * np.arange(1, road.n_lanes)
-    dist_marks = np.abs(y[..., None] - marks)
-    dd_marks = np.sign(y[..., None] - marks)
+    marks, amp = _road_lines(road)
+    y_col = y[..., None]
+    offset = y_col - marks
     # Edges use a signed distance (negative off the road) so the field keeps
     # rising outside instead of decaying again: a departure from eq. (30).
-    d_right = y[..., None]
-    d_left = road.width - y[..., None]
-    dist = np.concatenate([dist_marks, d_right, d_left], axis=-1)
-    dd = np.concatenate([dd_marks, np.ones_like(d_right), -np.ones_like(d_left)], axis=-1)
-    amp = np.concatenate([np.full(marks.size, road.mark_amplitude), [road.edge_amplitude, road.edge_amplitude]])
+    dist = np.concatenate([np.abs(offset), y_col, road.width - y_col], axis=-1)
+    ones = np.ones_like(y_col)
+    dd = np.concatenate([np.sign(offset), ones, -ones], axis=-1)
     return amp, dist, dd
 
 
@@ -186,14 +195,39 @@ class VehicleFieldSource:
             object.__setattr__(self, name, arr)
         params = np.array([[f.amplitude, f.rho_x, f.rho_y, f.shape_b, f.speed_gain] for f in self.shapes], dtype=float).reshape(m, 5)
         extra = (1,) * (self.x.ndim - 1)
-        object.__setattr__(self, "_params", tuple(params[:, i].reshape((m,) + extra) for i in range(5)))
+        amp, rho_x, rho_y, b, c = (params[:, i].reshape((m,) + extra) for i in range(5))
+        object.__setattr__(self, "_params", (amp, rho_x, rho_y, b, c))
+        # Per-source constants of eq. (26)-(29), computed exactly as _field_and_gradient does per call.
+        ax, ay = 1.0 / (2.0 * rho_x**2), 1.0 / (2.0 * rho_y**2)
+        object.__setattr__(self, "_consts", (amp, ax, ay, 2.0 * ax, 2.0 * ay, b, b - 1.0, c * self.v))
 
     def field(self, x: FloatArray, y: FloatArray, want_gradient: bool = False):
-        """Sum over vehicles of eq. (26) at (x, y), and optionally its gradient, in one vectorized pass."""
-        p, gx, gy = _field_and_gradient(x - self.x, y - self.y, self.v, *self._params, want_gradient=want_gradient)
+        """Sum over vehicles of eq. (26) at (x, y), and optionally its gradient, in one vectorized pass.
+
+        Same operations as :func:`vehicle_potential` / :func:`vehicle_potential_gradient` (same
+        numbers), with the per-vehicle constants computed once and, when no point sits on a
+        vehicle's centre, without the singular-point masking.
+        """
+        dx, dy = x - self.x, y - self.y
+        amp, ax, ay, two_ax, two_ay, b, b_minus_1, cv = self._consts
+        sx = ax * dx**2
+        s = sx + ay * dy**2
+        if not np.all(s > _S_EPS):
+            p, gx, gy = _field_and_gradient(dx, dy, self.v, *self._params, want_gradient=want_gradient)
+            return p.sum(axis=0), (None if gx is None else gx.sum(axis=0)), (None if gy is None else gy.sum(axis=0))
+        k = np.where(dx < 0.0, -1.0, 1.0)
+        root = np.sqrt(s)
+        p = amp * np.exp(-(s**b) + cv * (k * sx / root))
         if not want_gradient:
             return p.sum(axis=0), None, None
-        return p.sum(axis=0), gx.sum(axis=0), gy.sum(axis=0)
+        ds_dx, ds_dy = two_ax * dx, two_ay * dy
+        d_sb = b * s**b_minus_1
+        half_sx, s_root = 0.5 * sx, s * root
+        dxi_dx = k * (ds_dx / root - half_sx * ds_dx / s_root)
+        dxi_dy = k * (-half_sx * ds_dy / s_root)
+        g_x = p * (-d_sb * ds_dx + cv * dxi_dx)
+        g_y = p * (-d_sb * ds_dy + cv * dxi_dy)
+        return p.sum(axis=0), g_x.sum(axis=0), g_y.sum(axis=0)
 
 
 def combined_potential(x: ArrayLike, y: ArrayLike, vehicles: VehicleFieldSource | None, road: RoadField) -> FloatArray:

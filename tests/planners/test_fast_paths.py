@@ -1,0 +1,62 @@
+"""Fast paths of the MPC's hot loop give exactly the numbers of the plain reference functions."""
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from planners.mpc import MPCConfig, rollout
+from planners.potential_field import (
+    RoadField,
+    VehicleFieldSource,
+    combined_potential_and_gradient,
+    road_potential,
+    road_potential_gradient,
+    vehicle_potential,
+    vehicle_potential_gradient,
+)
+from styles import get_style
+
+STYLES = ("aggressive", "normal", "cautious")
+
+
+@settings(max_examples=80, deadline=None)
+@given(st.integers(1, 5), st.integers(0, 10_000), st.booleans())
+def test_vehicle_source_field_equals_per_vehicle_reference(m, seed, on_centre):
+    rng = np.random.default_rng(seed)
+    n_t = 30
+    xs, ys = rng.uniform(-40, 40, (m, n_t)), rng.uniform(0, 7, (m, n_t))
+    vs = rng.uniform(0, 30, (m, n_t))
+    shapes = tuple(get_style(STYLES[i % 3]).field for i in range(m))
+    px, py = rng.uniform(-40, 40, n_t), rng.uniform(0, 7, n_t)
+    if on_centre:  # the singular point xi -> 0 takes the masked reference path
+        px[3], py[3] = xs[0, 3], ys[0, 3]
+    source = VehicleFieldSource(xs, ys, vs, shapes)
+    road = RoadField(2)
+    value, g_x, g_y = combined_potential_and_gradient(px, py, source, road)
+    per_p = np.stack([vehicle_potential(px, py, xs[i], ys[i], vs[i], shapes[i]) for i in range(m)])
+    per_g = [vehicle_potential_gradient(px, py, xs[i], ys[i], vs[i], shapes[i]) for i in range(m)]
+    np.testing.assert_array_equal(value, road_potential(py, road) + per_p.sum(axis=0))
+    np.testing.assert_array_equal(g_x, np.zeros(n_t) + np.stack([g[0] for g in per_g]).sum(axis=0))
+    np.testing.assert_array_equal(g_y, road_potential_gradient(py, road) + np.stack([g[1] for g in per_g]).sum(axis=0))
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.floats(0, 35), st.floats(-0.2, 0.2), st.floats(-4, 2), st.lists(st.floats(-2, 2), min_size=20, max_size=20), st.floats(5, 40))
+def test_rollout_equals_step_by_step_recursion(v0, phi0, a_x, controls, v_max):
+    """Eq. (35) as the plain forward-Euler loop the rollout's cumulative sums replace."""
+    cfg = MPCConfig()
+    state = np.array([v0, phi0, 3.0, 5.25])
+    got = rollout(state, a_x, np.array(controls), cfg, v_max)
+    x = state.copy()
+    rows = [x.copy()]
+    for k in range(cfg.n_p):
+        u = controls[min(k, cfg.n_c - 1)]
+        v, phi = x[0], x[1]
+        x = np.array([
+            min(max(v0 + cfg.dt * a_x * (k + 1), 0.0), max(v_max, v0)),
+            phi + cfg.dt * u / max(v, cfg.v_min),
+            x[2] + cfg.dt * v * np.cos(phi),
+            x[3] + cfg.dt * v * np.sin(phi),
+        ])
+        rows.append(x)
+    np.testing.assert_allclose(got, np.array(rows), rtol=1e-12, atol=1e-9)
