@@ -45,7 +45,13 @@ def test_diagonal_qp_is_clipped_newton_step(diag, linear, half_width):
     lower, upper = np.full(4, -half_width), np.full(4, half_width)
     sol = ClarabelQP(4).solve(np.diag(h), g, lower, upper)
     assert sol.status == "optimal"
-    np.testing.assert_allclose(sol.increment, np.clip(g / h, lower, upper), atol=1e-6)
+    best = np.clip(g / h, lower, upper)
+    objective = lambda d: 0.5 * np.sum(h * d**2) - g @ d  # noqa: E731
+    # the interior-point tolerances bound the objective gap; at a degenerate optimum (unconstrained
+    # minimizer exactly on a bound) the point itself is only sqrt(tolerance)-accurate
+    assert objective(sol.increment) <= objective(best) + 1e-7 * (1 + abs(objective(best)))
+    np.testing.assert_allclose(sol.increment, best, atol=1e-3)
+    assert np.all(sol.increment >= lower - 1e-8) and np.all(sol.increment <= upper + 1e-8)
 
 
 def test_persistent_solver_updates_match_fresh_solvers_and_cvxpy():
