@@ -37,3 +37,27 @@ def test_config_fields_are_documented(cls):
 def test_unknown_keywords_are_rejected(factory):
     with pytest.raises(TypeError, match="warp"):
         factory()
+
+
+def test_info_keys_are_the_documented_ones():
+    """Every key the env writes into ``infos`` is named in the env's docstring, and the wrapper's too."""
+    import re
+
+    import numpy as np
+
+    import stackelberg_env.envs.aec as aec
+    from stackelberg_env import StackelbergWrapper, env
+
+    documented = set(re.findall(r"``(\w+)``", aec.__doc__.split("Infos")[1].split("Actions")[0] if "Actions" in aec.__doc__.split("Infos")[1] else aec.__doc__.split("Infos")[1]))
+    e = raw_env(scenario="case3")
+    e.reset(seed=0)
+    seen = set()
+    for agent in e.agent_iter(max_iter=40):
+        obs, rew, term, trunc, info = e.last()
+        seen |= set(info)
+        e.step(None if term or trunc else e.action_space(agent).sample() * 0)
+    assert {"engaged", "off_road", "a_y"} <= seen
+    assert seen <= documented, f"undocumented info keys {sorted(seen - documented)}"
+    w = StackelbergWrapper(env(scenario="case1"))
+    w.reset(seed=0)
+    assert set(w.last()[4]) - seen <= documented

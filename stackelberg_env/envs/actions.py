@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 from gymnasium import spaces
 
-__all__ = ["check_action"]
+__all__ = ["check_action", "encode_follower_action", "encode_host_action"]
 
 _TOLERANCE = 1e-6
 
@@ -50,3 +50,18 @@ def check_action(space: spaces.Space, action: Any, label: str, clip: bool) -> tu
             raise ValueError(f"action of {label} must lie in [{lo.tolist()}, {hi.tolist()}], got {arr.tolist()} (pass clip_actions=True to clip)")
         return np.clip(arr, lo, hi), True
     return np.clip(arr, lo, hi), False
+
+
+def encode_follower_action(space: spaces.Space, grid: np.ndarray, a_x: float) -> Any:
+    """The action of a follower's ``space`` that applies ``a_x`` [m/s^2]: the nearest index of ``grid``
+    for a Discrete space, else ``[a_x]`` clipped to the box."""
+    if isinstance(space, spaces.Discrete):
+        return int(np.argmin(np.abs(grid - a_x)))
+    lo, hi = float(space.low[0]), float(space.high[0])
+    return np.array([min(max(a_x, lo), hi)], dtype=np.float32)
+
+
+def encode_host_action(space: spaces.Box, command: Any) -> np.ndarray:
+    """[a_x, a_y, left, right] of a HostCommand, clipped to the host's box."""
+    a = np.array([command.a_x, command.a_y, float(command.left), float(command.right)], dtype=np.float32)
+    return np.clip(a, space.low, space.high)

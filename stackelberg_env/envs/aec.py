@@ -16,7 +16,8 @@ Agents are ``host_0`` (the leader, the paper's HV) and ``vehicle_1`` ...
    terminations and truncations are computed for everyone at once.
 
 Rewards: the negative of each agent's own cost, eq. (11) for the host and
-eq. (20) for a follower, on the state after the step. A reward becomes
+eq. (20) for a follower, on the state after the step (``NONFINITE_REWARD`` = -1e6 of
+:mod:`stackelberg_env.sim.rewards` should a cost ever not be finite). A reward becomes
 visible through ``last()`` when that agent is next selected, i.e. in the next
 cycle (PettingZoo's accumulated-reward convention).
 
@@ -45,15 +46,16 @@ vehicles involved; the host leaving the road, or the host colliding, ends the
 game and terminates everyone. Reaching ``max_steps`` (default: the scenario's
 duration) truncates everyone.
 
-Infos: ``t`` [s], ``lane``, ``intention`` (host's committed sides), ``a_x`` applied,
-``collision``, ``off_road`` (host), ``engaged`` (followers), ``action_clipped``.
-The Stackelberg wrapper adds the host's decision and plan. No wall-clock
-times (see ``StackelbergPlanner.stats``).
+Infos (every agent): ``t`` [s] (world time after the step), ``lane`` (1 = leftmost),
+``intention`` (the host's committed sides, -1 left / +1 right), ``a_x`` (the acceleration
+applied [m/s^2]), ``collision``, ``action_clipped``; the host also ``a_y`` [m/s^2] and
+``off_road``; a follower also ``engaged`` (the host announced a change into its lane and it is
+that side's follower). The Stackelberg wrapper adds ``host`` (the host's decision and plan). No
+wall-clock times (see ``StackelbergPlanner.stats``).
 """
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 from typing import Any, Mapping
 
@@ -66,10 +68,13 @@ from planners.mpc import MPCConfig
 from planners.params import GameConfig
 from styles import DrivingStyle
 
-from stackelberg_env.envs.actions import check_action
-from stackelberg_env.sim.observation import OBS_HIGH, OBS_LOW, build_observation
+from stackelberg_env.envs.actions import check_action, encode_follower_action, encode_host_action
+from stackelberg_env.viz.render import RenderMixin
+from stackelberg_env.envs.spaces import follower_action_space, host_action_box, observation_box
+from stackelberg_env.sim.observation import build_observation
+from stackelberg_env.sim.perception import follower_engaged
 from stackelberg_env.sim.commands import HostCommand
-from stackelberg_env.sim.rewards import follower_step_cost, host_step_cost
+from stackelberg_env.sim.rewards import step_reward
 from stackelberg_env.scenarios import Scenario, check_seed, get_scenario, random_scenario
 from stackelberg_env.sim.world import World, advance, collisions, off_road, without_vehicle, world_from_scenario
 
@@ -78,7 +83,51 @@ __all__ = ["raw_env", "env", "HOST"]
 HOST = "host_0"
 
 
-class raw_env(AECEnv):
+def check_dt(scenario: Scenario, mpc: MPCConfig) -> None:
+    """The host plans with the simulation's sampling time, or the run is refused."""
+    if abs(scenario.dt - mpc.dt) > 1e-12:
+        raise ValueError(
+            f"scenario {scenario.name!r} has dt {scenario.dt} s but the host plans with MPCConfig.dt {mpc.dt} s; "
+            f"plan with the scenario's sampling time by passing mpc_config=MPCConfig(dt={scenario.dt})"
+        )
+
+
+def check_options(render_mode: str | None, render_modes: list[str], max_steps: int | None) -> None:
+    if render_mode is not None and render_mode not in render_modes:
+        raise ValueError(f"render_mode must be None or one of {render_modes}, got {render_mode!r}")
+    if max_steps is not None and (isinstance(max_steps, bool) or not isinstance(max_steps, int) or max_steps < 1):
+        raise ValueError(f"max_steps must be a positive integer or None, got {max_steps!r}")
+
+
+def next_scene_seed(rng: np.random.Generator | None, seed: object) -> tuple[np.random.Generator, int]:
+    """Gymnasium's seeding rule: a seed re-seeds the generator (and is the scene's seed); without one
+    the generator continues (seeded from the OS the first time) and draws the scene's seed."""
+    seed = check_seed(seed)
+    if seed is not None:
+        return np.random.default_rng(seed), seed
+    rng = rng if rng is not None else np.random.default_rng()
+    return rng, int(rng.integers(0, 2**31 - 1))
+
+
+def agent_info(world: World, i: int, command: HostCommand, a_x: float, clipped: bool, collision: bool, off: bool, engaged: bool) -> dict:
+    """The ``infos`` entry of the vehicle in row ``i`` (keys listed in the module docstring)."""
+    info = {
+        "t": round(float(world.t), 9),
+        "lane": int(world.lanes()[i]),
+        "intention": list(command.intention),
+        "collision": bool(collision),
+        "action_clipped": bool(clipped),
+        "a_x": float(a_x),
+    }
+    if i == 0:
+        info["a_y"] = float(command.a_y)
+        info["off_road"] = bool(off)
+    else:
+        info["engaged"] = bool(engaged)
+    return info
+
+
+class raw_env(RenderMixin, AECEnv):
     """Stackelberg highway AEC environment (see the module docstring for the full contract).
 
     Parameters
@@ -110,12 +159,7 @@ class raw_env(AECEnv):
         random_vehicles: int = 6,
     ) -> None:
         super().__init__()
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(f"render_mode must be None or one of {self.metadata['render_modes']}, got {render_mode!r}")
-        if follower_actions not in ("continuous", "discrete"):
-            raise ValueError(f"follower_actions must be 'continuous' or 'discrete', got {follower_actions!r}")
-        if max_steps is not None and (isinstance(max_steps, bool) or not isinstance(max_steps, int) or max_steps < 1):
-            raise ValueError(f"max_steps must be a positive integer or None, got {max_steps!r}")
+        check_options(render_mode, self.metadata["render_modes"], max_steps)
         self.game = game_config or GameConfig()
         self.mpc_config = mpc_config or MPCConfig()
         self.render_mode = render_mode
@@ -129,37 +173,18 @@ class raw_env(AECEnv):
             self.scenario = get_scenario(random_scenario(0, random_lanes, random_vehicles), styles)
         else:
             self.scenario = get_scenario(scenario, styles)
-        self._check_dt(self.scenario)
+        check_dt(self.scenario, self.mpc_config)
         self._max_steps_arg = max_steps
         n = len(self.scenario.vehicles)
         self.possible_agents = [HOST] + [f"vehicle_{i}" for i in range(1, n)]
-        self._obs_space = spaces.Box(OBS_LOW, OBS_HIGH, dtype=np.float32)
-        self._host_space = spaces.Box(
-            low=np.array([self.game.host_accel_min, -self.mpc_config.a_y_max, 0.0, 0.0], dtype=np.float32),
-            high=np.array([self.game.host_accel_max, self.mpc_config.a_y_max, 1.0, 1.0], dtype=np.float32),
-            dtype=np.float32,
-        )
+        self._obs_space = observation_box()
+        self._host_space = host_action_box(self.game, self.mpc_config)
         self._follower_grid = self.game.follower_grid()
-        if follower_actions == "discrete":
-            self._follower_space: spaces.Space = spaces.Discrete(self._follower_grid.size)
-        else:
-            self._follower_space = spaces.Box(
-                low=np.array([self.game.follower_accel_min], dtype=np.float32),
-                high=np.array([self.game.follower_accel_max], dtype=np.float32),
-                dtype=np.float32,
-            )
+        self._follower_space = follower_action_space(self.game, follower_actions)
         self._spaces = {a: (self._host_space if a == HOST else self._follower_space) for a in self.possible_agents}
         self._obs_spaces = {a: self._obs_space for a in self.possible_agents}
         self.world: World | None = None
         self._renderer = None
-
-    def _check_dt(self, scenario: Scenario) -> None:
-        if abs(scenario.dt - self.mpc_config.dt) > 1e-12:
-            raise ValueError(
-                f"scenario {scenario.name!r} has dt {scenario.dt} s but the host plans with MPCConfig.dt "
-                f"{self.mpc_config.dt} s; plan with the scenario's sampling time by passing "
-                f"mpc_config=MPCConfig(dt={scenario.dt})"
-            )
 
     # -- spaces ----------------------------------------------------------------
 
@@ -187,16 +212,12 @@ class raw_env(AECEnv):
         return self._command
 
     def encode_follower_action(self, a_x: float) -> Any:
-        """The action in a follower's space that applies acceleration ``a_x``."""
-        if self.follower_actions == "discrete":
-            return int(np.argmin(np.abs(self._follower_grid - a_x)))
-        lo, hi = self.game.follower_accel_min, self.game.follower_accel_max
-        return np.array([min(max(a_x, lo), hi)], dtype=np.float32)
+        """The action in a follower's space that applies acceleration ``a_x`` (the nearest grid index if discrete)."""
+        return encode_follower_action(self._follower_space, self._follower_grid, a_x)
 
     def encode_host_action(self, command: HostCommand) -> np.ndarray:
-        lo, hi = self._host_space.low, self._host_space.high
-        a = np.array([command.a_x, command.a_y, float(command.left), float(command.right)], dtype=np.float32)
-        return np.clip(a, lo, hi)
+        """The host action [a_x, a_y, left, right] of ``command``, clipped to the space."""
+        return encode_host_action(self._host_space, command)
 
     def label(self, agent: str) -> str:
         """``vehicle_2 (V2)``: the agent name and the scenario's vehicle name."""
@@ -213,14 +234,7 @@ class raw_env(AECEnv):
         for ``scenario="random"``, draws the scene ``random_scenario(s)``); a later ``reset()``
         without a seed continues the generator, so it draws a new scene; a first reset without
         any seed takes one from the OS."""
-        seed = check_seed(seed)
-        if seed is not None:
-            self._rng = np.random.default_rng(seed)
-            scene_seed = seed
-        else:
-            if self._rng is None:
-                self._rng = np.random.default_rng()
-            scene_seed = int(self._rng.integers(0, 2**31 - 1))
+        self._rng, scene_seed = next_scene_seed(self._rng, seed)
         if self._random:
             base = random_scenario(scene_seed, *self._random_shape)
             self.scenario = get_scenario(base, self._styles) if self._styles else base
@@ -242,21 +256,9 @@ class raw_env(AECEnv):
 
     def _base_info(self, agent: str, collision: bool = False, off: bool = False) -> dict:
         i = self._index[agent]
-        w = self.world
-        info = {
-            "t": round(float(w.t), 9),
-            "lane": int(w.lanes()[i]),
-            "intention": list(self._command.intention),
-            "collision": bool(collision),
-            "action_clipped": bool(self._clipped.get(agent, False)),
-        }
-        if agent == HOST:
-            info["a_x"] = float(self._command.a_x)
-            info["a_y"] = float(self._command.a_y)
-            info["off_road"] = bool(off)
-        else:
-            info["a_x"] = float(self._pending.get(agent, 0.0))
-        return info
+        applied = self._command.a_x if agent == HOST else self._pending.get(agent, 0.0)
+        engaged = agent != HOST and follower_engaged(self.world, i, self._command.intention, self.game)
+        return agent_info(self.world, i, self._command, applied, self._clipped.get(agent, False), collision, off, engaged)
 
     def observe(self, agent: str) -> np.ndarray:
         if self.world is None:
@@ -305,13 +307,8 @@ class raw_env(AECEnv):
         crashed = {i for pair in collisions(w) for i in pair}
         host_off = off_road(w, 0)
         game_over = host_off or 0 in crashed
-        signal = self._command.signal
         for agent, i in self._index.items():
-            if agent == HOST:
-                cost = host_step_cost(w, signal, self._command.a_x, self._command.a_y, self.game)
-            else:
-                cost = follower_step_cost(w, i, self._command.intention, a_x[i], self.game)
-            self.rewards[agent] = -cost if math.isfinite(cost) else -1e6
+            self.rewards[agent] = step_reward(w, i, self._command, a_x[i], self.game)
             self.terminations[agent] = bool(game_over or i in crashed)
             self.truncations[agent] = self.steps >= self.max_steps
             self.infos[agent] = self._base_info(agent, collision=i in crashed, off=host_off and agent == HOST)
@@ -330,31 +327,6 @@ class raw_env(AECEnv):
         i = self._index.pop(agent)
         self.world = without_vehicle(self.world, i)
         self._index = {a: (j if j < i else j - 1) for a, j in self._index.items()}
-
-    # -- rendering -------------------------------------------------------------
-
-    def render(self, plan_states: np.ndarray | None = None) -> np.ndarray | None:
-        if self.render_mode is None:
-            import gymnasium
-
-            gymnasium.logger.warn("render() called without a render_mode; pass render_mode='rgb_array' or 'human'")
-            return None
-        from stackelberg_env.viz.render import render_frame
-
-        frame = render_frame(self.world, plan_states=plan_states, intention=self._command.intention)
-        if self.render_mode == "rgb_array":
-            return frame
-        if self._renderer is None:
-            from stackelberg_env.viz.render import HumanWindow
-
-            self._renderer = HumanWindow(self.metadata["render_fps"])
-        self._renderer.show(frame)
-        return None
-
-    def close(self) -> None:
-        if self._renderer is not None:
-            self._renderer.close()
-            self._renderer = None
 
 
 def env(**kwargs: Any) -> AECEnv:

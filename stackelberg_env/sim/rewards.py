@@ -7,6 +7,8 @@ reward is what happened).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from planners import costs
@@ -15,10 +17,15 @@ from planners.stackelberg import Car, Follower, follower_cost_grid
 
 from styles import Weights
 
+from stackelberg_env.sim.commands import HostCommand
 from stackelberg_env.sim.perception import follower_engaged, host_context, nearest_ahead
 from stackelberg_env.sim.world import World
 
-__all__ = ["host_step_cost", "follower_step_cost", "follower_cost_table", "cruise_limit"]
+__all__ = ["host_step_cost", "follower_step_cost", "follower_cost_table", "cruise_limit", "step_reward", "NONFINITE_REWARD"]
+
+# Reward given instead of -cost when a cost is not finite (it cannot be with clipped gaps and
+# upsilon > 0; the guard keeps a reward a number whatever a user's custom parameters do).
+NONFINITE_REWARD = -1e6
 
 
 def host_step_cost(world: World, signal: int, a_x: float, a_y: float, game: GameConfig) -> float:
@@ -88,3 +95,13 @@ def follower_step_cost(world: World, index: int, intention: tuple[int, ...], a_x
     """Eq. (12)-(20) at the current state for vehicle ``index`` having applied ``a_x``."""
     total, _ = follower_cost_table(world, index, intention, np.array([world.x[0]]), np.array([world.v[0]]), np.zeros(1), np.array([a_x]), game)
     return float(total.ravel()[0])
+
+
+def step_reward(world: World, index: int, command: HostCommand, a_x: float, game: GameConfig) -> float:
+    """Reward of vehicle ``index`` for the step just taken: -eq. (11) for the host (index 0), -eq. (20)
+    for a follower; :data:`NONFINITE_REWARD` if the cost is not finite."""
+    if index == 0:
+        cost = host_step_cost(world, command.signal, command.a_x, command.a_y, game)
+    else:
+        cost = follower_step_cost(world, index, command.intention, a_x, game)
+    return -cost if math.isfinite(cost) else NONFINITE_REWARD

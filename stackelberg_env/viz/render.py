@@ -114,3 +114,33 @@ class HumanWindow:
 
     def close(self) -> None:
         self._plt.close(self._fig)
+
+
+class RenderMixin:
+    """``render()`` / ``close()`` of the AEC environment: top-down frames of ``self.world``.
+
+    Needs ``render_mode``, ``world``, ``metadata["render_fps"]`` and the committed command
+    (``_command``) on the class it is mixed into.
+    """
+
+    _renderer: "HumanWindow | None" = None
+
+    def render(self, plan_states: np.ndarray | None = None) -> np.ndarray | None:
+        """rgb_array: the frame (H, W, 3) uint8; human: shows it in a window; None without a render_mode."""
+        if self.render_mode is None:
+            import gymnasium
+
+            gymnasium.logger.warn("render() called without a render_mode; pass render_mode='rgb_array' or 'human'")
+            return None
+        frame = render_frame(self.world, plan_states=plan_states, intention=self._command.intention)
+        if self.render_mode == "rgb_array":
+            return frame
+        if self._renderer is None:
+            self._renderer = HumanWindow(self.metadata["render_fps"])
+        self._renderer.show(frame)
+        return None
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
