@@ -4,6 +4,7 @@
     stackelberg-sim run case1 --style V2=aggressive [--follower V2=pkg.mod:policy | V2=model.zip] [--json FILE]
     stackelberg-sim demo                     Table I equilibrium and a Case-1 decision per style
     stackelberg-sim bench [--json FILE]      MPC planner benchmark (see examples/benchmark_planner.py)
+    stackelberg-sim sweep SPEC.toml --out DIR [--backend local|ray]   phase diagrams of outcomes
 """
 
 from __future__ import annotations
@@ -150,6 +151,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--json", metavar="FILE")
     p.add_argument("--quick", action="store_true")
     p.set_defaults(func=cmd_bench)
+    from stackelberg_env.experiments.sweep import register as register_sweep
+
+    register_sweep(sub)
     args = parser.parse_args(argv)
     try:
         return int(args.func(args))
