@@ -61,3 +61,31 @@ def test_info_keys_are_the_documented_ones():
     w = StackelbergWrapper(env(scenario="case1"))
     w.reset(seed=0)
     assert set(w.last()[4]) - seen <= documented
+
+
+def test_every_module_path_the_readme_names_imports():
+    """README names module paths (``stackelberg_env.x.y``, ``planners.x``) and files; each must exist."""
+    import importlib
+    import re
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    text = (root / "README.md").read_text()
+    modules = set(re.findall(r"`((?:stackelberg_env|planners|styles)(?:\.\w+)+)", text))
+    assert modules
+    for dotted in sorted(modules):
+        parts = dotted.split(".")
+        for cut in range(len(parts), 0, -1):  # the longest importable prefix, then attributes
+            try:
+                obj = importlib.import_module(".".join(parts[:cut]))
+                break
+            except ModuleNotFoundError:
+                continue
+        for attr in parts[cut:]:
+            obj = getattr(obj, attr)
+    for path in re.findall(r"`((?:stackelberg_env|planners|styles|examples|tests)/[\w/.]+\.(?:py|toml))`", text):
+        assert (root / path).exists(), path
+    import stackelberg_env as se
+
+    for name in re.findall(r"`se\.(\w+)", text):
+        assert hasattr(se, name), name
