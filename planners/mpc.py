@@ -374,7 +374,8 @@ class MPCPlanner:
             guess = np.asarray(warm_start, dtype=float).reshape(c.n_c)
         else:
             guess = np.zeros(c.n_c)
-        return np.clip(np.nan_to_num(guess, nan=0.0), -c.a_y_max, c.a_y_max)
+        # NaN -> 0, then into the bounds (np.clip(np.nan_to_num(...)) without the wrappers)
+        return np.minimum(np.maximum(np.where(np.isnan(guess), 0.0, guess), -c.a_y_max), c.a_y_max)
 
     def _scp(self, problem: PlanningProblem, controls: FloatArray) -> _SCPOutcome:
         """Trust-region SCP from ``controls`` (module docstring): linearize, solve the QP, accept on descent."""

@@ -174,6 +174,20 @@ def road_potential_gradient(y: ArrayLike, road: RoadField) -> FloatArray:
     return np.sum(-dd * amp * np.exp(-dist + road.safety_threshold + 0.5 * road.vehicle_width), axis=-1)
 
 
+@lru_cache(maxsize=64)
+def _shape_arrays(shapes: tuple[FieldShape, ...], ndim: int) -> tuple[tuple[FloatArray, ...], tuple[FloatArray, ...]]:
+    """Per-vehicle columns (m, 1, ...) of (a, rho_X, rho_Y, b, c) and the derived constants of eq. (26)-(29)
+    (a, ax, ay, 2 ax, 2 ay, b, b - 1), computed exactly as :func:`_field_and_gradient` does; read-only."""
+    m = len(shapes)
+    table = np.array([[f.amplitude, f.rho_x, f.rho_y, f.shape_b, f.speed_gain] for f in shapes], dtype=float).reshape(m, 5)
+    amp, rho_x, rho_y, b, c = (table[:, i].reshape((m,) + (1,) * (ndim - 1)) for i in range(5))
+    ax, ay = 1.0 / (2.0 * rho_x**2), 1.0 / (2.0 * rho_y**2)
+    params, consts = (amp, rho_x, rho_y, b, c), (amp, ax, ay, 2.0 * ax, 2.0 * ay, b, b - 1.0)
+    for a in params + consts:
+        a.flags.writeable = False
+    return params, consts
+
+
 @dataclass(frozen=True)
 class VehicleFieldSource:
     """Arrays describing m obstacle vehicles at one or several instants.
@@ -193,13 +207,9 @@ class VehicleFieldSource:
             if arr.shape[:1] != (m,):
                 raise ValueError(f"VehicleFieldSource.{name} must have {m} rows (one per shape), got shape {arr.shape}")
             object.__setattr__(self, name, arr)
-        params = np.array([[f.amplitude, f.rho_x, f.rho_y, f.shape_b, f.speed_gain] for f in self.shapes], dtype=float).reshape(m, 5)
-        extra = (1,) * (self.x.ndim - 1)
-        amp, rho_x, rho_y, b, c = (params[:, i].reshape((m,) + extra) for i in range(5))
-        object.__setattr__(self, "_params", (amp, rho_x, rho_y, b, c))
-        # Per-source constants of eq. (26)-(29), computed exactly as _field_and_gradient does per call.
-        ax, ay = 1.0 / (2.0 * rho_x**2), 1.0 / (2.0 * rho_y**2)
-        object.__setattr__(self, "_consts", (amp, ax, ay, 2.0 * ax, 2.0 * ay, b, b - 1.0, c * self.v))
+        params, consts = _shape_arrays(tuple(self.shapes), self.x.ndim)
+        object.__setattr__(self, "_params", params)
+        object.__setattr__(self, "_consts", consts + (params[4] * self.v,))
 
     def field(self, x: FloatArray, y: FloatArray, want_gradient: bool = False):
         """Sum over vehicles of eq. (26) at (x, y), and optionally its gradient, in one vectorized pass.

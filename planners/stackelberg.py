@@ -533,6 +533,17 @@ class PreparedDecision:
     stay: FloatArray
     sides: Mapping[int, _SideParts]
     external: frozenset[int]
+    _tables: dict = field(default_factory=dict, compare=False, repr=False)  # (alpha, a_y) -> CostTable
+
+    def table(self, alpha: int, lateral_accel: float | None) -> CostTable:
+        """The side's :class:`CostTable` at |a_y| = ``lateral_accel`` (memoized: the same a_y gives the same table)."""
+        key = (alpha, lateral_accel)
+        table = self._tables.get(key)
+        if table is None:
+            table = _side_table(self.sides[alpha], lateral_accel, self.config, self.host_grid)
+            _frozen(table.leader, table.worst_case, table.response_index)
+            self._tables[key] = table
+        return table
 
     def decide(self, situation: Situation | None = None) -> StackelbergDecision:
         """Decision for ``situation`` (default: the prepared one), which may differ from the prepared
@@ -571,10 +582,10 @@ def _finish(situation: Situation, config: GameConfig, prepared: PreparedDecision
     option_costs = {0: float(stay[best_row[0]])}
     tables: dict[int, CostTable] = {}
     predicted: dict[int, float] = {}
-    for alpha, parts in prepared.sides.items():
+    for alpha in prepared.sides:
         side = situation.side(alpha)
         assert side is not None
-        table = _side_table(parts, side.lateral_accel, config, grid)
+        table = prepared.table(alpha, side.lateral_accel)
         tables[alpha] = table
         row = int(np.argmin(table.worst_case))
         best_row[alpha] = row
