@@ -30,7 +30,7 @@ PLOT_OUTCOMES = {
     "final_lane": "host's final lane (1 = leftmost)",
     "collision": "collision rate",
     "off_road": "road departure rate",
-    "min_gap_m": "smallest bumper gap to a vehicle in the host's path [m]",
+    "min_gap_m": "min bumper gap in the host's path [m]",
     "min_ttc_s": "smallest time to collision [s]",
     "host_cost": "host's summed cost",
 }
