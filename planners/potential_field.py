@@ -210,6 +210,7 @@ class VehicleFieldSource:
         params, consts = _shape_arrays(tuple(self.shapes), self.x.ndim)
         object.__setattr__(self, "_params", params)
         object.__setattr__(self, "_consts", consts + (params[4] * self.v,))
+        object.__setattr__(self, "_unit_b", bool(np.all(params[3] == 1.0)))
 
     def field(self, x: FloatArray, y: FloatArray, want_gradient: bool = False):
         """Sum over vehicles of eq. (26) at (x, y), and optionally its gradient, in one vectorized pass.
@@ -227,11 +228,12 @@ class VehicleFieldSource:
             return p.sum(axis=0), (None if gx is None else gx.sum(axis=0)), (None if gy is None else gy.sum(axis=0))
         k = np.where(dx < 0.0, -1.0, 1.0)
         root = np.sqrt(s)
-        p = amp * np.exp(-(s**b) + cv * (k * sx / root))
+        unit_b = self._unit_b  # b = 1 (every built-in style): s**b is s and s**(b-1) is 1, exactly
+        p = amp * np.exp(-(s if unit_b else s**b) + cv * (k * sx / root))
         if not want_gradient:
             return p.sum(axis=0), None, None
         ds_dx, ds_dy = two_ax * dx, two_ay * dy
-        d_sb = b * s**b_minus_1
+        d_sb = b if unit_b else b * s**b_minus_1
         half_sx, s_root = 0.5 * sx, s * root
         dxi_dx = k * (ds_dx / root - half_sx * ds_dx / s_root)
         dxi_dy = k * (-half_sx * ds_dy / s_root)
@@ -271,13 +273,14 @@ def combined_potential_and_gradient(x: ArrayLike, y: ArrayLike, vehicles: Vehicl
     y = np.asarray(y, dtype=float)
     amp, dist, dd = _road_terms(y, road)
     e = amp * np.exp(-dist + road.safety_threshold + 0.5 * road.vehicle_width)
-    value = e.sum(axis=-1) + np.zeros_like(x)
-    g_y = np.sum(-dd * e, axis=-1) + np.zeros_like(x)
-    g_x = np.zeros_like(value)
+    value = e.sum(axis=-1)
+    g_y = (-dd * e).sum(axis=-1)
+    if value.shape != x.shape:  # the road field is constant along X: broadcast it to the points
+        value, g_y = value + np.zeros_like(x), g_y + np.zeros_like(x)
     if vehicles is not None and vehicles.shapes:
         p, gx, gy = _vehicles_field(x, y, vehicles, want_gradient=True)
-        value, g_x, g_y = value + p, g_x + gx, g_y + gy
-    return value, g_x, g_y
+        return value + p, np.zeros_like(value) + gx, g_y + gy
+    return value, np.zeros_like(value), g_y
 
 
 def combined_potential_gradient(

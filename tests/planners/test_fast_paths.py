@@ -14,19 +14,20 @@ from planners.potential_field import (
     vehicle_potential,
     vehicle_potential_gradient,
 )
-from styles import get_style
+from styles import FieldShape, get_style
 
 STYLES = ("aggressive", "normal", "cautious")
+PEAKED = FieldShape(1.0, rho_x=6.0, rho_y=1.3, shape_b=1.5, speed_gain=0.02)  # b != 1: the general branch
 
 
 @settings(max_examples=80, deadline=None)
-@given(st.integers(1, 5), st.integers(0, 10_000), st.booleans())
-def test_vehicle_source_field_equals_per_vehicle_reference(m, seed, on_centre):
+@given(st.integers(1, 5), st.integers(0, 10_000), st.booleans(), st.booleans())
+def test_vehicle_source_field_equals_per_vehicle_reference(m, seed, on_centre, peaked):
     rng = np.random.default_rng(seed)
     n_t = 30
     xs, ys = rng.uniform(-40, 40, (m, n_t)), rng.uniform(0, 7, (m, n_t))
     vs = rng.uniform(0, 30, (m, n_t))
-    shapes = tuple(get_style(STYLES[i % 3]).field for i in range(m))
+    shapes = tuple(PEAKED if peaked and i == m - 1 else get_style(STYLES[i % 3]).field for i in range(m))
     px, py = rng.uniform(-40, 40, n_t), rng.uniform(0, 7, n_t)
     if on_centre:  # the singular point xi -> 0 takes the masked reference path
         px[3], py[3] = xs[0, 3], ys[0, 3]
