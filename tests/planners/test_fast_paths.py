@@ -36,9 +36,12 @@ def test_vehicle_source_field_equals_per_vehicle_reference(m, seed, on_centre, p
     value, g_x, g_y = combined_potential_and_gradient(px, py, source, road)
     per_p = np.stack([vehicle_potential(px, py, xs[i], ys[i], vs[i], shapes[i]) for i in range(m)])
     per_g = [vehicle_potential_gradient(px, py, xs[i], ys[i], vs[i], shapes[i]) for i in range(m)]
-    np.testing.assert_array_equal(value, road_potential(py, road) + per_p.sum(axis=0))
-    np.testing.assert_array_equal(g_x, np.zeros(n_t) + np.stack([g[0] for g in per_g]).sum(axis=0))
-    np.testing.assert_array_equal(g_y, road_potential_gradient(py, road) + np.stack([g[1] for g in per_g]).sum(axis=0))
+    # exact for b = 1; with b = 1.5 the per-vehicle reference raises to a Python-float exponent, which
+    # numpy may evaluate by a fast path (s**0.5 -> sqrt) one ulp away from the array pow
+    check = np.testing.assert_array_equal if not peaked else lambda a, b: np.testing.assert_allclose(a, b, rtol=1e-13, atol=1e-300)
+    check(value, road_potential(py, road) + per_p.sum(axis=0))
+    check(g_x, np.zeros(n_t) + np.stack([g[0] for g in per_g]).sum(axis=0))
+    check(g_y, road_potential_gradient(py, road) + np.stack([g[1] for g in per_g]).sum(axis=0))
 
 
 @settings(max_examples=60, deadline=None)
