@@ -149,6 +149,16 @@ def test_host_context_side_ahead_excludes_the_follower():
     assert ctx.situation.right.follower is None and ctx.situation.right.ahead is None  # empty lane 3
 
 
+def test_host_context_side_ahead_skips_a_second_car_alongside():
+    # left lane: X = 99 (dX = -1: the follower), X = 103 (dX = 3: alongside, neither the follower nor
+    # "at least l_v in front"), X = 115 (dX = 15: the side's ahead); the follower's own ahead is X = 103
+    w = make_world([car(100.0, 2), car(99.0, 1), car(103.0, 1, v=12.0), car(115.0, 1, v=13.0)])
+    ctx = host_context(w, GAME, _weights_of(w))
+    assert ctx.followers == {-1: 1}
+    assert ctx.situation.left.ahead == Car(115.0, 13.0)
+    assert ctx.situation.left.follower.ahead == Car(103.0, 12.0)
+
+
 def test_host_context_side_ahead_beyond_l_v_is_not_the_followers_business():
     # left lane: X = 90 (follower, dX = -10) and X = 105.5 (dX = 5.5 >= l_v: the side's ahead)
     w = make_world([car(100.0, 2), car(90.0, 1), car(105.5, 1, v=11.0)])
