@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 import re
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Sequence
 
@@ -20,7 +21,7 @@ import numpy as np
 
 from .sweep_spec import Axis, SweepSpec
 
-__all__ = ["PLOT_OUTCOMES", "check_plot_requests", "default_plot_request", "plot_phase", "write_phase_plots"]
+__all__ = ["PLOT_OUTCOMES", "PhaseTable", "check_plot_requests", "default_plot_request", "phase_table", "plot_phase", "write_phase_plots"]
 
 PLOT_OUTCOMES = {
     "n_lane_changes": "number of host lane changes",
@@ -108,7 +109,7 @@ def check_plot_requests(spec: SweepSpec, requests: Sequence[str] | None) -> list
     return out
 
 
-def _levels(axis: Axis | None, rows: list[dict]) -> tuple[list[str], Any]:
+def _levels(axis: Axis | None) -> tuple[list[str], Any]:
     """Tick labels and a function value -> level index for one plotted axis."""
     if axis is None:
         return [""], lambda v: 0
@@ -140,6 +141,50 @@ def _numeric(outcome: str, value: Any) -> float:
     return float(value)
 
 
+@dataclass(frozen=True)
+class PhaseTable:
+    """What a phase diagram shows, arrays of shape (facets, y levels, x levels).
+
+    mean : mean outcome over the valid runs of a cell (NaN: no valid run or no value)
+    runs : number of runs in the cell; valid : whether one of them has status "ok"
+    """
+
+    x_labels: list[str]
+    y_labels: list[str]
+    f_labels: list[str]
+    mean: np.ndarray
+    runs: np.ndarray
+    valid: np.ndarray
+
+
+def phase_table(spec: SweepSpec, rows: list[dict], request: Request) -> PhaseTable:
+    """Bin ``rows`` (from :func:`load_results`) by the request's axes and average its outcome per cell."""
+    x_key, y_key, f_key, outcome = request
+    by_key = {a.key: a for a in spec.axes}
+    x_ax, y_ax, f_ax = (by_key.get(k) if k else None for k in (x_key, y_key, f_key))
+    x_labels, x_of = _levels(x_ax)
+    y_labels, y_of = _levels(y_ax)
+    f_labels, f_of = _levels(f_ax)
+    shape = (len(f_labels), len(y_labels), len(x_labels))
+    total, count, runs = np.zeros(shape), np.zeros(shape), np.zeros(shape, dtype=int)
+    valid = np.zeros(shape, dtype=bool)
+    for r in rows:
+        idx = (f_of(r[f_key]) if f_key else 0, y_of(r[y_key]) if y_key else 0, x_of(r[x_key]))
+        if None in idx:
+            continue
+        runs[idx] += 1
+        if r["status"] != "ok":
+            continue
+        valid[idx] = True
+        v = _numeric(outcome, r[outcome])
+        if math.isfinite(v):
+            total[idx] += v
+            count[idx] += 1
+    mean = np.full(shape, np.nan)
+    np.divide(total, count, out=mean, where=count > 0)
+    return PhaseTable(x_labels, y_labels, f_labels, mean, runs, valid)
+
+
 def plot_phase(spec: SweepSpec, rows: list[dict], request: Request, path: str | Path) -> Path:
     """Draw one phase diagram of ``rows`` (from :func:`load_results`) to a PNG at ``path``."""
     import matplotlib
@@ -150,26 +195,9 @@ def plot_phase(spec: SweepSpec, rows: list[dict], request: Request, path: str | 
     x_key, y_key, f_key, outcome = request
     by_key = {a.key: a for a in spec.axes}
     x_ax, y_ax, f_ax = (by_key.get(k) if k else None for k in (x_key, y_key, f_key))
-    x_labels, x_of = _levels(x_ax, rows)
-    y_labels, y_of = _levels(y_ax, rows)
-    f_labels, f_of = _levels(f_ax, rows)
-    shape = (len(f_labels), len(y_labels), len(x_labels))
-    total, count, seen = np.zeros(shape), np.zeros(shape), np.zeros(shape)
-    valid_runs = np.zeros(shape, dtype=bool)
-    for r in rows:
-        idx = (f_of(r[f_key]) if f_key else 0, y_of(r[y_key]) if y_key else 0, x_of(r[x_key]))
-        if None in idx:
-            continue
-        seen[idx] += 1
-        if r["status"] != "ok":
-            continue
-        valid_runs[idx] = True
-        v = _numeric(outcome, r[outcome])
-        if math.isfinite(v):
-            total[idx] += v
-            count[idx] += 1
-    with np.errstate(invalid="ignore", divide="ignore"):
-        mean = np.where(count > 0, total / np.maximum(count, 1), np.nan)
+    table = phase_table(spec, rows, request)
+    x_labels, y_labels, f_labels, mean = table.x_labels, table.y_labels, table.f_labels, table.mean
+    seen, valid_runs = table.runs, table.valid
     finite = mean[np.isfinite(mean)]
     if outcome == "first_change_dir":
         vmin, vmax, cmap = -1.0, 1.0, "coolwarm"

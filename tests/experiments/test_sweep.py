@@ -343,3 +343,39 @@ def test_every_cli_option_has_help():
     options = [a for a in p._actions if not isinstance(a, argparse._HelpAction)]
     assert {a.dest for a in options} == {"spec", "out", "backend", "workers", "address", "plot", "quiet"}
     assert all(a.help for a in options)
+
+
+def test_phase_table_bins_sampled_axes_and_averages_valid_runs():
+    from stackelberg_env.experiments.phase import phase_table
+
+    spec = parse_spec(
+        {"base": "case1", "grid": {"V2.style": ["cautious", "aggressive"]}, "sample": {"n": 40, "seed": 1, "V2.speed": [10.0, 14.0], "V1.lane": [1, 2]}}
+    )
+    rows = []
+    for i, p in enumerate(spec.points()):
+        bad = p["V2.style"] == "aggressive" and p["V1.lane"] == 2
+        rows.append({**p, "point": i, "status": "invalid: test" if bad else "ok", "min_gap_m": None if bad else 2.0 * p["V2.speed"]})
+    table = phase_table(spec, rows, ("V2.speed", "V1.lane", "V2.style", "min_gap_m"))
+    assert table.f_labels == ["cautious", "aggressive"] and table.y_labels == ["1", "2"] and len(table.x_labels) == 8
+    edges = np.linspace(10.0, 14.0, 9)
+    for f, style in enumerate(("cautious", "aggressive")):
+        for lane in (1, 2):
+            speeds = np.array([r["V2.speed"] for r in rows if r["V2.style"] == style and r["V1.lane"] == lane])
+            counts, _ = np.histogram(speeds, edges)
+            assert table.runs[f, lane - 1].tolist() == counts.tolist()
+            if style == "aggressive" and lane == 2:
+                assert not table.valid[f, lane - 1].any() and np.isnan(table.mean[f, lane - 1]).all()
+                continue
+            sums, _ = np.histogram(speeds, edges, weights=2.0 * speeds)
+            expected = np.where(counts > 0, sums / np.maximum(counts, 1), np.nan)
+            np.testing.assert_allclose(table.mean[f, lane - 1], expected, equal_nan=True)
+
+
+def test_phase_table_maps_directions_and_booleans():
+    from stackelberg_env.experiments.phase import phase_table
+
+    spec = parse_spec({"base": "case1", "grid": {"V1.x": [40, 50], "seed": [0, 1]}})
+    dirs = {(40.0, 0): "left", (40.0, 1): "none", (50.0, 0): "right", (50.0, 1): "right"}
+    rows = [{"V1.x": x, "seed": s, "status": "ok", "first_change_dir": d, "collision": d == "right"} for (x, s), d in dirs.items()]
+    assert phase_table(spec, rows, ("V1.x", None, None, "first_change_dir")).mean.ravel().tolist() == [-0.5, 1.0]
+    assert phase_table(spec, rows, ("V1.x", None, None, "collision")).mean.ravel().tolist() == [0.0, 1.0]
