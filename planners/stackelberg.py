@@ -354,15 +354,17 @@ def _follower_costs(
     own = _const_speed(follower.ahead, t)
     own_v = np.full_like(t, np.inf) if own is None else own[1]
     comfort = costs.obstacle_comfort(follower_accels[:, None], p)
+    # eq. (12) with |alpha| in {0, 1} and the other term 0 is the remaining term itself (both are >= 0,
+    # so obstacle_safety's 0 * x + 1 * y gives exactly y); it is taken directly
     if engaged:
         lateral = costs.lateral_safety(hx, hv, fx, fv, p)
         v_ahead = np.where(hx > fx, hv, own_v)
-        safety = costs.obstacle_safety(1, 0.0, lateral)
+        safety = lateral
     else:
         lateral = np.zeros(np.broadcast_shapes(hx.shape, fx.shape))
         longitudinal = np.zeros_like(fx) if own is None else costs.host_longitudinal_safety(fx, fv, own[0], own[1], p)
         v_ahead = own_v
-        safety = costs.obstacle_safety(0, longitudinal, 0.0)
+        safety = longitudinal
     v_bar = costs.target_speed(v_limit, v_ahead)
     efficiency = costs.efficiency_cost(fv, v_bar)
     total = costs.obstacle_cost(safety, comfort, efficiency, follower.weights)
@@ -465,7 +467,7 @@ def _side_parts(situation: Situation, alpha: int, config: GameConfig, pred: _Pre
         v_bar = costs.target_speed(situation.v_max, np.minimum(v_ahead_lane[None, None, :], np.where(follower_ahead, fv, np.inf)))
         f_mean = f_total.mean(axis=-1)
     efficiency = costs.efficiency_cost(vh[:, None, :], v_bar) + config.lane_speed_weight * costs.lane_speed_deficit(situation.v_max, v_bar)
-    safety = costs.host_safety(alpha, 0.0, lateral) + longitudinal
+    safety = lateral + longitudinal  # eq. (1) at |alpha| = 1 (host_safety(alpha, 0.0, lateral) is lateral exactly)
     return _SideParts(alpha, follower_grid, safety, efficiency, f_mean, best_response_set(f_mean, config.tie_tolerance))
 
 
