@@ -79,7 +79,11 @@ def cmd_run(args: argparse.Namespace) -> int:
     if args.scenario != "random":
         get_scenario(args.scenario, styles)  # a bad name, file or style fails here, before any work
     followers = parse_follower_specs(args.follower)
-    tr = episode.run_episode(args.scenario, styles, follower_policies=followers, anticipate=not args.no_anticipate, seed=args.seed)
+    host_options = {"k": args.k} if args.k is not None else {}
+    tr = episode.run_episode(
+        args.scenario, styles, follower_policies=followers, anticipate=not args.no_anticipate, seed=args.seed,
+        host_model=args.host_model, host_options=host_options, follower_model=args.follower_model,
+    )
     every = max(1, int(round(args.print_every / tr.scenario.dt)))
     print(f"{'t [s]':>6} {'X [m]':>7} {'Y [m]':>6} {'v [m/s]':>7} {'a_x':>5} {'a_y':>5} {'alpha':>5} {'intent':>7} lane plan")
     for k in range(0, len(tr.t), every):
@@ -143,6 +147,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--json", metavar="FILE", help="write the run in summary.json's run format")
     p.add_argument("--follower", action="append", metavar="NAME=SPEC", help="drive a follower with module:callable or a saved SB3 model.zip (repeatable)")
     p.add_argument("--no-anticipate", action="store_true", help="the host keeps its style model of plugged-in followers")
+    p.add_argument("--host-model", default="stackelberg", metavar="NAME", help="host decision model: stackelberg (default), nash, level-k, ...")
+    p.add_argument("--k", type=int, metavar="K", help="reasoning depth of the level-k host (default 2)")
+    p.add_argument("--follower-model", metavar="NAME", help="built-in model of every follower without --follower: style (default), ...")
     p.add_argument("--print-every", type=float, default=0.5, metavar="SECONDS")
     p.set_defaults(func=cmd_run)
     p = sub.add_parser("demo", help="Table I equilibrium and a Case-1 decision per style")

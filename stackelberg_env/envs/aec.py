@@ -41,6 +41,11 @@ An announcement toward a lane that does not exist is ignored.
 Observations: see :mod:`stackelberg_env.sim.observation` (38 floats, same layout
 for every agent).
 
+Scenes of varying size (``scenario="random"`` with ranges): ``possible_agents`` are those of the
+largest scene; ``agents`` after a reset are only the ones with a vehicle in the drawn scene
+(``vehicle_1`` ... ``vehicle_m``), so an agent without a vehicle simply does not take part in
+that episode. The observation layout is the same whatever the scene's size.
+
 Termination and truncation: a collision (footprint overlap) terminates the
 vehicles involved; the host leaving the road, or the host colliding, ends the
 game and terminates everyone. Reaching ``max_steps`` (default: the scenario's
@@ -68,6 +73,7 @@ from planners.mpc import MPCConfig
 from planners.params import GameConfig
 from styles import DrivingStyle
 
+from stackelberg_env.agents.followers import resolve_follower_models
 from stackelberg_env.envs.actions import check_action, encode_follower_action, encode_host_action
 from stackelberg_env.viz.render import RenderMixin
 from stackelberg_env.envs.spaces import follower_action_space, host_action_box, observation_box
@@ -90,6 +96,23 @@ def check_dt(scenario: Scenario, mpc: MPCConfig) -> None:
             f"scenario {scenario.name!r} has dt {scenario.dt} s but the host plans with MPCConfig.dt {mpc.dt} s; "
             f"plan with the scenario's sampling time by passing mpc_config=MPCConfig(dt={scenario.dt})"
         )
+
+
+def random_size(shape: tuple, scene_seed: int) -> tuple[int, int]:
+    """(n_lanes, n_vehicles) of a random scene: fixed ints, or drawn from inclusive (lo, hi) ranges
+    with a generator seeded by the scene's seed (so a seed always gives the same scene)."""
+    rng = None
+    out = []
+    for name, value in zip(("random_lanes", "random_vehicles"), shape):
+        if isinstance(value, int) and not isinstance(value, bool):
+            out.append(value)
+            continue
+        ok = isinstance(value, (tuple, list)) and len(value) == 2 and all(isinstance(v, int) and not isinstance(v, bool) for v in value)
+        if not ok or value[0] > value[1]:
+            raise ValueError(f"{name} must be an int or an inclusive range (lo, hi) of ints with lo <= hi, got {value!r}")
+        rng = rng if rng is not None else np.random.default_rng([scene_seed, 7])
+        out.append(int(rng.integers(value[0], value[1] + 1)))
+    return out[0], out[1]
 
 
 def check_options(render_mode: str | None, render_modes: list[str], max_steps: int | None) -> None:
@@ -141,6 +164,15 @@ class raw_env(RenderMixin, AECEnv):
     clip_actions : clip out-of-bounds actions instead of raising
     max_steps : truncation step limit (default: scenario duration / dt)
     game_config, mpc_config : planner parameters (bounds of the action spaces come from them)
+    random_lanes, random_vehicles : size of the "random" scenes: an int, or an inclusive range
+        (lo, hi) drawn at every reset; the agents are those of the largest scene, and agents
+        without a vehicle in the current scene are done from the first cycle (see the module
+        docstring)
+    host_model : the host's decision model used by the Stackelberg wrapper and run_episode
+        (:mod:`stackelberg_env.agents.host`: "stackelberg", "nash", "level-k", ...)
+    host_options : keyword options of the host model (e.g. ``{"k": 3}`` for level-k)
+    follower_model : built-in model of the followers not driven by an agent's actions: one name
+        for all or {vehicle name: model} (:mod:`stackelberg_env.agents.followers`; default "style")
     """
 
     metadata = {"name": "stackelberg_highway_v0", "render_modes": ["human", "rgb_array"], "render_fps": 10, "is_parallelizable": False}
@@ -155,8 +187,11 @@ class raw_env(RenderMixin, AECEnv):
         max_steps: int | None = None,
         game_config: GameConfig | None = None,
         mpc_config: MPCConfig | None = None,
-        random_lanes: int = 3,
-        random_vehicles: int = 6,
+        random_lanes: "int | tuple[int, int]" = 3,
+        random_vehicles: "int | tuple[int, int]" = 6,
+        host_model: Any = "stackelberg",
+        follower_model: "str | Mapping[str, str] | None" = None,
+        host_options: Mapping[str, Any] | None = None,
     ) -> None:
         super().__init__()
         check_options(render_mode, self.metadata["render_modes"], max_steps)
@@ -167,13 +202,18 @@ class raw_env(RenderMixin, AECEnv):
         self.clip_actions = bool(clip_actions)
         self._random = isinstance(scenario, str) and scenario == "random"
         self._random_shape = (random_lanes, random_vehicles)
+        self.host_model = host_model
+        self.host_options = dict(host_options or {})
         self._styles = dict(styles) if styles else None
         self._rng: np.random.Generator | None = None
         if self._random:
-            self.scenario = get_scenario(random_scenario(0, random_lanes, random_vehicles), styles)
+            largest = [r if isinstance(r, int) else max(r) for r in (random_lanes, random_vehicles)]
+            random_size(self._random_shape, 0)  # checks the ranges
+            self.scenario = get_scenario(random_scenario(0, *largest), styles)
         else:
             self.scenario = get_scenario(scenario, styles)
         check_dt(self.scenario, self.mpc_config)
+        self.follower_models = resolve_follower_models(follower_model, [v.name for v in self.scenario.vehicles])
         self._max_steps_arg = max_steps
         n = len(self.scenario.vehicles)
         self.possible_agents = [HOST] + [f"vehicle_{i}" for i in range(1, n)]
@@ -236,10 +276,10 @@ class raw_env(RenderMixin, AECEnv):
         any seed takes one from the OS."""
         self._rng, scene_seed = next_scene_seed(self._rng, seed)
         if self._random:
-            base = random_scenario(scene_seed, *self._random_shape)
+            base = random_scenario(scene_seed, *random_size(self._random_shape, scene_seed))
             self.scenario = get_scenario(base, self._styles) if self._styles else base
         self.world = world_from_scenario(self.scenario)
-        self.agents = self.possible_agents[:]
+        self.agents = self.possible_agents[: len(self.scenario.vehicles)]
         self._index = {a: i for i, a in enumerate(self.agents)}
         self.rewards = {a: 0.0 for a in self.agents}
         self._cumulative_rewards = {a: 0.0 for a in self.agents}

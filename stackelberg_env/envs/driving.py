@@ -3,7 +3,8 @@
 Used by :func:`~stackelberg_env.rollout.episode.run_episode` and the single-follower Gymnasium view, so the
 same rules apply everywhere: a plugged-in policy sees exactly the agent's observation (with the
 host's decision committed in this cycle) and must return an action of the agent's space; every
-other follower plays the built-in style best response (:class:`StyleFollowerPolicy`).
+other follower plays its built-in model (``env.follower_models``; the paper's style best response
+by default).
 """
 
 from __future__ import annotations
@@ -13,9 +14,10 @@ from typing import Any, Callable, Mapping
 import numpy as np
 
 from stackelberg_env.envs.aec import HOST, raw_env
-from stackelberg_env.agents.followers.style import StyleFollowerPolicy
+from stackelberg_env.agents.followers import make_follower
+from stackelberg_env.agents.protocols import FollowerPolicy
 
-__all__ = ["as_policy", "resolve_followers", "FollowerDriver"]
+__all__ = ["as_policy", "resolve_followers", "FollowerDriver", "applied_by_vehicle"]
 
 
 def as_policy(policy: Any, owner: str = "a follower policy") -> Callable[[np.ndarray], Any]:
@@ -44,22 +46,34 @@ def resolve_followers(env: raw_env, policies: Mapping[str, Any] | None, owner: s
 class FollowerDriver:
     """Chooses the action of the follower whose turn it is.
 
-    env : the raw environment
+    env : the raw environment (its ``follower_models`` say which built-in model drives each vehicle)
     plugged : ``{agent name: policy}`` (see :func:`resolve_followers`)
-    builtin : policy for the other followers (default: their style best response)
     """
 
-    def __init__(self, env: raw_env, plugged: Mapping[str, Callable] | None = None, builtin: StyleFollowerPolicy | None = None) -> None:
+    def __init__(self, env: raw_env, plugged: Mapping[str, Callable] | None = None) -> None:
         self.env = env
         self.plugged = dict(plugged or {})
-        self.builtin = builtin or StyleFollowerPolicy(env.game)
+        names = set(env.follower_models.values()) | {"style"}
+        self._models: dict[str, FollowerPolicy] = {name: make_follower(name, env.game) for name in sorted(names)}
+
+    def builtin(self, agent: str) -> FollowerPolicy:
+        """The built-in model of ``agent``'s vehicle."""
+        env = self.env
+        name = env.scenario.vehicles[env.possible_agents.index(agent)].name
+        return self._models[env.follower_models.get(name, "style")]
 
     def action(self, agent: str) -> Any:
         env = self.env
         policy = self.plugged.get(agent)
         if policy is None:
-            return env.encode_follower_action(self.builtin.act(env.world, env.index_of(agent), env.committed))
+            return env.encode_follower_action(self.builtin(agent).act(env.world, env.index_of(agent), env.committed))
         action = policy(env.observe(agent))
         if action is None:
             raise ValueError(f"the policy of {env.label(agent)} returned None; it must return an action of {env.action_space(agent)}")
         return action
+
+
+def applied_by_vehicle(env: raw_env) -> dict[str, float]:
+    """{vehicle name: acceleration applied in the cycle that just ended [m/s^2]}."""
+    names = [v.name for v in env.scenario.vehicles]
+    return {names[env.possible_agents.index(a)]: a_x for a, a_x in env.applied_a_x.items()}

@@ -16,7 +16,9 @@ from pettingzoo.utils.wrappers import BaseWrapper
 
 from stackelberg_env.envs.aec import HOST, raw_env
 from stackelberg_env.rollout.recorder import host_info
+from stackelberg_env.agents.host import make_host
 from stackelberg_env.agents.host.stackelberg import HostStep, StackelbergPlanner
+from stackelberg_env.envs.driving import applied_by_vehicle
 
 __all__ = ["StackelbergWrapper", "host_info"]
 
@@ -35,7 +37,7 @@ class StackelbergWrapper(BaseWrapper):
                 "run it with run_episode() or the raw env"
             )
         self._raw = raw
-        self.planner = planner or StackelbergPlanner(game=raw.game, mpc=raw.mpc_config)
+        self.planner = planner or make_host(raw.host_model, raw.game, raw.mpc_config, **raw.host_options)
         self.last_host_step: HostStep | None = None
         self._host_info: dict = {}
         self._step_rewards: dict[str, float] = {}
@@ -95,6 +97,12 @@ class StackelbergWrapper(BaseWrapper):
             if a != HOST:
                 self._step_rewards[a] = self._step_rewards.get(a, 0.0) + float(r)
 
+    def _end_cycle(self) -> None:
+        """Physics advanced: keep every agent's reward of this cycle (the host's included) and let the
+        host model see what the followers did."""
+        self.cycle_rewards = {a: float(r) for a, r in self.env.rewards.items()}
+        self.planner.after_cycle(self._raw.world, self._raw.committed, applied_by_vehicle(self._raw))
+
     def _play_host(self) -> None:
         while self.env.agents and self.env.agent_selection == HOST:
             if self.env.terminations[HOST] or self.env.truncations[HOST]:
@@ -106,7 +114,7 @@ class StackelbergWrapper(BaseWrapper):
             cycle = self._raw.steps
             self.env.step(self._raw.encode_host_action(step.command))
             if self._raw.steps != cycle:
-                self.cycle_rewards = {a: float(r) for a, r in self.env.rewards.items()}
+                self._end_cycle()
             self._add_rewards()
 
     def reset(self, seed: int | None = None, options: dict | None = None) -> None:
@@ -126,8 +134,7 @@ class StackelbergWrapper(BaseWrapper):
         cycle = self._raw.steps
         self.env.step(action)
         if self._raw.steps != cycle:
-            # physics advanced: every agent's reward of this cycle, the host's included
-            self.cycle_rewards = {a: float(r) for a, r in self.env.rewards.items()}
+            self._end_cycle()
         self._add_rewards()
         self._play_host()
 

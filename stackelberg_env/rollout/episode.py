@@ -16,10 +16,10 @@ from planners.mpc import MPCConfig
 from planners.params import GameConfig
 from styles import DrivingStyle
 
-from stackelberg_env.agents.host.stackelberg import StackelbergPlanner
+from stackelberg_env.agents.host import make_host
 from stackelberg_env.agents.responses import PolicyResponseModel
 from stackelberg_env.envs.aec import HOST, raw_env
-from stackelberg_env.envs.driving import FollowerDriver, resolve_followers
+from stackelberg_env.envs.driving import FollowerDriver, applied_by_vehicle, resolve_followers
 from stackelberg_env.rollout.recorder import Recorder, Trajectory
 from stackelberg_env.scenarios import Scenario
 
@@ -36,6 +36,9 @@ def run_episode(
     max_steps: int | None = None,
     follower_actions: str = "continuous",
     anticipate: bool = True,
+    host_model: Any = "stackelberg",
+    host_options: Mapping[str, Any] | None = None,
+    follower_model: "str | Mapping[str, str] | None" = None,
 ) -> Trajectory:
     """Run one episode with built-in policies (or plugged-in followers) and return its :class:`Trajectory`.
 
@@ -51,20 +54,25 @@ def run_episode(
     max_steps : step limit (default: the scenario's duration)
     follower_actions : "continuous" or "discrete" (what plugged-in policies output)
     anticipate : see below
+    host_model, host_options : the host's decision model and its options (see
+        :mod:`stackelberg_env.agents.host`); default the paper's Stackelberg leader
+    follower_model : built-in model of the followers without a plugged-in policy: one name for
+        all or {vehicle name: model} (see :mod:`stackelberg_env.agents.followers`; default "style")
 
     With ``anticipate`` (default) the host's response model queries the plugged-in
     policies on counterfactual observations (:class:`PolicyResponseModel`); without
     it the host keeps assuming each follower's style.
     """
     env = raw_env(
-        scenario=scenario, styles=styles, game_config=game_config, mpc_config=mpc_config, max_steps=max_steps, follower_actions=follower_actions
+        scenario=scenario, styles=styles, game_config=game_config, mpc_config=mpc_config, max_steps=max_steps, follower_actions=follower_actions,
+        host_model=host_model, host_options=host_options, follower_model=follower_model,
     )
     plugged = resolve_followers(env, follower_policies)
     model = None
     if plugged and anticipate:
         vehicle_of = dict(zip(env.possible_agents, (v.name for v in env.scenario.vehicles)))
         model = PolicyResponseModel({vehicle_of[a]: p for a, p in plugged.items()}, discrete=follower_actions == "discrete")
-    planner = StackelbergPlanner(game=env.game, mpc=env.mpc_config, response_model=model)
+    planner = make_host(env.host_model, env.game, env.mpc_config, response_model=model, **env.host_options)
     env.reset(seed=seed)
     planner.reset()
     driver = FollowerDriver(env, plugged)
@@ -84,5 +92,6 @@ def run_episode(
         env.step(action)
         if env.steps != cycle:
             recorder.end_cycle()
+            planner.after_cycle(env.world, env.committed, applied_by_vehicle(env))
     return recorder.trajectory(planner.stats)
 

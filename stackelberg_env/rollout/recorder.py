@@ -109,7 +109,7 @@ class Recorder:
 
     def __init__(self, env: raw_env) -> None:
         self.env = env
-        self.agents = list(env.possible_agents)
+        self.agents = list(env.agents)  # this scene's agents (a random-size env may have more possible ones)
         self.names = tuple(v.name for v in env.scenario.vehicles)
         self.rows: dict[str, list] = {k: [] for k in ("t", "x", "y", "v", "phi", "a_x", "a_y", "alpha", "signal", "lane", "intention", "rew", "src", "resp")}
         self.events: list[dict] = []

@@ -1,1 +1,79 @@
-"""Host (leader) decision models. ``stackelberg``: the paper's Stackelberg decision + MPC (Fig. 7)."""
+"""Host (leader) decision models and their registry.
+
+Every model returns the same HostStep (command, decision with alpha / a_x / intention, MPC plan)
+to the environment, so models are interchangeable: ``make_host("nash", game, mpc)``.
+
+=============  ================================================================================
+name           model
+=============  ================================================================================
+stackelberg    the paper's Stackelberg leader, eq. (21)-(25), with the MPC in the Fig. 7 loop
+nash           simultaneous-move pure Nash equilibrium on the same cost tables
+               (:func:`planners.nash.decide_nash`), same MPC and Fig. 7 loop
+level-k        level-k reasoning on the same costs, ``k`` (default 2) from ``options``
+               (:func:`planners.level_k.decide_level_k`), same MPC and Fig. 7 loop
+=============  ================================================================================
+
+Adding a model: write its module here (its solver as a pure function in ``planners/``) and one
+:func:`register_host_model` call.
+"""
+
+from __future__ import annotations
+
+from functools import partial
+from typing import Any, Callable
+
+from planners.mpc import MPCConfig
+from planners.params import GameConfig
+
+from stackelberg_env.agents.host.stackelberg import HostStep, PlannerStats, StackelbergPlanner
+from stackelberg_env.agents.protocols import HostPolicy
+
+__all__ = ["HOST_MODELS", "register_host_model", "make_host", "host_model_names", "HostStep", "PlannerStats", "StackelbergPlanner"]
+
+HostFactory = Callable[..., HostPolicy]
+HOST_MODELS: dict[str, HostFactory] = {}
+
+
+def register_host_model(name: str, factory: HostFactory) -> None:
+    """Register ``factory(game, mpc, response_model=None, **options) -> HostPolicy`` under ``name``."""
+    if not isinstance(name, str) or not name:
+        raise ValueError(f"host model name must be a non-empty string, got {name!r}")
+    HOST_MODELS[name] = factory
+
+
+def host_model_names() -> list[str]:
+    return sorted(HOST_MODELS)
+
+
+def make_host(name: "str | HostPolicy", game: GameConfig, mpc: MPCConfig, response_model: Any = None, **options: Any) -> HostPolicy:
+    """The host model ``name`` (a registered name, or a ready HostPolicy object, returned as is)."""
+    if not isinstance(name, str):
+        if isinstance(name, HostPolicy):
+            return name
+        raise ValueError(f"host_model must be one of {host_model_names()} or an object with reset/act/after_cycle, got {name!r}")
+    if name not in HOST_MODELS:
+        raise ValueError(f"host_model must be one of {host_model_names()}, got {name!r}")
+    return HOST_MODELS[name](game, mpc, response_model=response_model, **options)
+
+
+def _stackelberg(game: GameConfig, mpc: MPCConfig, response_model: Any = None) -> StackelbergPlanner:
+    return StackelbergPlanner(game=game, mpc=mpc, response_model=response_model)
+
+
+def _nash(game: GameConfig, mpc: MPCConfig, response_model: Any = None) -> StackelbergPlanner:
+    from planners.nash import decide_nash
+
+    return StackelbergPlanner(game=game, mpc=mpc, response_model=response_model, decision_model=decide_nash)
+
+
+def _level_k(game: GameConfig, mpc: MPCConfig, response_model: Any = None, k: int = 2) -> StackelbergPlanner:
+    from planners.level_k import decide_level_k
+
+    if isinstance(k, bool) or not isinstance(k, int) or k < 1:
+        raise ValueError(f"level-k host: k must be an integer >= 1, got {k!r}")
+    return StackelbergPlanner(game=game, mpc=mpc, response_model=response_model, decision_model=partial(decide_level_k, k=k))
+
+
+register_host_model("stackelberg", _stackelberg)
+register_host_model("nash", _nash)
+register_host_model("level-k", _level_k)

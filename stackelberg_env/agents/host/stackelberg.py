@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field, replace
+from typing import Callable, Mapping
 
 import numpy as np
 
@@ -59,6 +60,8 @@ class StackelbergPlanner:
     response_model : how followers are anticipated (default: their styles)
     fig7_iterations : cap on decide -> plan -> decide rounds per step
     field_range : vehicles farther than this along X are left out of the potential field [m]
+    decision_model : ``(situation, game, responses) -> StackelbergDecision`` (default: the paper's
+        :func:`planners.stackelberg.decide`; the Nash and level-k hosts plug theirs in here)
     """
 
     def __init__(
@@ -68,6 +71,7 @@ class StackelbergPlanner:
         response_model: ResponseModel | None = None,
         fig7_iterations: int = 3,
         field_range: float = 80.0,
+        decision_model: "Callable[..., StackelbergDecision] | None" = None,
     ) -> None:
         if isinstance(fig7_iterations, bool) or not isinstance(fig7_iterations, int) or fig7_iterations < 1:
             raise ValueError(f"fig7_iterations must be an integer >= 1, got {fig7_iterations!r}")
@@ -76,12 +80,20 @@ class StackelbergPlanner:
         self.response_model = response_model or StyleResponseModel()
         self.fig7_iterations = fig7_iterations
         self.field_range = field_range
+        self.decision_model = decision_model or decide
         self.stats = PlannerStats()
         self.reset()
 
     def reset(self) -> None:
         self._last_plan: PlanResult | None = None
         self._lateral: dict[int, float] = {}
+
+    def after_cycle(self, world: World, command: HostCommand, applied: Mapping[str, float]) -> None:
+        """Nothing to learn: this host is told the followers' styles (see the belief host for inference)."""
+
+    def _decide(self, world: World, ctx, situation, predicted: dict) -> StackelbergDecision:
+        """One decision of the Fig. 7 loop (a hook for hosts that decide differently, e.g. with beliefs)."""
+        return self.decision_model(situation, self.game, predicted)
 
     def _obstacles(self, world: World, decision: StackelbergDecision, followers: dict[int, int]) -> VehicleFieldSource | None:
         cfg = self.mpc.config
@@ -127,7 +139,7 @@ class StackelbergPlanner:
             r = self.response_model.predict_responses(world, j, side, grid, a_y, self.game)
             if r is not None:
                 predicted[side] = r
-        decision = decide(ctx.situation, self.game, predicted)
+        decision = self._decide(world, ctx, ctx.situation, predicted)
         plan = self._plan(world, decision, ctx.followers)
         iterations = 1
         while iterations < self.fig7_iterations:
@@ -140,7 +152,7 @@ class StackelbergPlanner:
                 right=ctx.situation.right and replace(ctx.situation.right, lateral_accel=self._lateral.get(1)),
             )
             ctx = replace(ctx, situation=situation)
-            new = decide(situation, self.game, predicted)
+            new = self._decide(world, ctx, situation, predicted)
             iterations += 1
             if (new.alpha, new.accel) == (decision.alpha, decision.accel):
                 decision = new
