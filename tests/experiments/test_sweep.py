@@ -21,6 +21,7 @@ from planners.params import GameConfig
 from stackelberg_env.experiments import sweep as engine
 from stackelberg_env.experiments.phase import check_plot_requests
 from stackelberg_env.experiments.sweep_spec import build_point, parse_spec, point_seed
+from stackelberg_env.experiments.sweep_store import lock_dir
 from stackelberg_env.sweep import load_results, run_sweep
 
 # 2 x 2 x 2 points of 2 s each; V2 in the host's lane at X = -2 overlaps the host: 2 invalid points.
@@ -238,7 +239,7 @@ def test_changed_spec_is_refused(tiny_copy):
 
 
 def test_second_writer_is_refused(tiny_copy):
-    lock = engine._lock(tiny_copy)
+    lock = lock_dir(tiny_copy)
     try:
         with pytest.raises(ValueError, match="another sweep is writing"):
             run_sweep(TINY, tiny_copy, progress=False)
