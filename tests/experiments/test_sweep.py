@@ -380,3 +380,11 @@ def test_phase_table_maps_directions_and_booleans():
     rows = [{"V1.x": x, "seed": s, "status": "ok", "first_change_dir": d, "collision": d == "right"} for (x, s), d in dirs.items()]
     assert phase_table(spec, rows, ("V1.x", None, None, "first_change_dir")).mean.ravel().tolist() == [-0.5, 1.0]
     assert phase_table(spec, rows, ("V1.x", None, None, "collision")).mean.ravel().tolist() == [0.0, 1.0]
+
+
+@pytest.mark.parametrize("name, n_points", [("case1_blocking.toml", 7 * 9 * 3), ("case2_return.toml", 5 * 3 * 3)])
+def test_shipped_example_specs_are_valid(name, n_points):
+    from stackelberg_env.experiments.sweep_spec import load_spec
+
+    spec = load_spec(Path(__file__).parents[2] / "examples" / "sweeps" / name)
+    assert spec.n_points == n_points and len(check_plot_requests(spec, list(spec.plots))) == 3
