@@ -171,6 +171,9 @@ class raw_env(RenderMixin, AECEnv):
     host_model : the host's decision model used by the Stackelberg wrapper and run_episode
         (:mod:`stackelberg_env.agents.host`: "stackelberg", "nash", "level-k", ...)
     host_options : keyword options of the host model (e.g. ``{"k": 3}`` for level-k)
+    infer_styles : the host is told nothing about the followers' styles and infers them online
+        (see :mod:`stackelberg_env.agents.host`); ``inference`` : its
+        :class:`planners.inference.InferenceConfig` (None: the defaults)
     follower_model : built-in model of the followers not driven by an agent's actions: one name
         for all or {vehicle name: model} (:mod:`stackelberg_env.agents.followers`; default "style")
     """
@@ -192,6 +195,8 @@ class raw_env(RenderMixin, AECEnv):
         host_model: Any = "stackelberg",
         follower_model: "str | Mapping[str, str] | None" = None,
         host_options: Mapping[str, Any] | None = None,
+        infer_styles: bool = False,
+        inference: Any = None,
     ) -> None:
         super().__init__()
         check_options(render_mode, self.metadata["render_modes"], max_steps)
@@ -204,6 +209,10 @@ class raw_env(RenderMixin, AECEnv):
         self._random_shape = (random_lanes, random_vehicles)
         self.host_model = host_model
         self.host_options = dict(host_options or {})
+        if not isinstance(infer_styles, (bool, np.bool_)):
+            raise ValueError(f"infer_styles must be True or False, got {infer_styles!r}")
+        self.infer_styles = bool(infer_styles)
+        self.inference = inference
         self._styles = dict(styles) if styles else None
         self._rng: np.random.Generator | None = None
         if self._random:

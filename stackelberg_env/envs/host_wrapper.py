@@ -37,7 +37,9 @@ class StackelbergWrapper(BaseWrapper):
                 "run it with run_episode() or the raw env"
             )
         self._raw = raw
-        self.planner = planner or make_host(raw.host_model, raw.game, raw.mpc_config, **raw.host_options)
+        self.planner = planner or make_host(
+            raw.host_model, raw.game, raw.mpc_config, infer_styles=raw.infer_styles, inference=raw.inference, **raw.host_options
+        )
         self.last_host_step: HostStep | None = None
         self._host_info: dict = {}
         self._step_rewards: dict[str, float] = {}

@@ -39,6 +39,8 @@ def run_episode(
     host_model: Any = "stackelberg",
     host_options: Mapping[str, Any] | None = None,
     follower_model: "str | Mapping[str, str] | None" = None,
+    infer_styles: bool = False,
+    inference: Any = None,
 ) -> Trajectory:
     """Run one episode with built-in policies (or plugged-in followers) and return its :class:`Trajectory`.
 
@@ -58,6 +60,8 @@ def run_episode(
         :mod:`stackelberg_env.agents.host`); default the paper's Stackelberg leader
     follower_model : built-in model of the followers without a plugged-in policy: one name for
         all or {vehicle name: model} (see :mod:`stackelberg_env.agents.followers`; default "style")
+    infer_styles, inference : the host infers the followers' styles online instead of being told
+        them (``Trajectory.style_posterior`` records its belief each cycle)
 
     With ``anticipate`` (default) the host's response model queries the plugged-in
     policies on counterfactual observations (:class:`PolicyResponseModel`); without
@@ -65,14 +69,14 @@ def run_episode(
     """
     env = raw_env(
         scenario=scenario, styles=styles, game_config=game_config, mpc_config=mpc_config, max_steps=max_steps, follower_actions=follower_actions,
-        host_model=host_model, host_options=host_options, follower_model=follower_model,
+        host_model=host_model, host_options=host_options, follower_model=follower_model, infer_styles=infer_styles, inference=inference,
     )
     plugged = resolve_followers(env, follower_policies)
     model = None
     if plugged and anticipate:
         vehicle_of = dict(zip(env.possible_agents, (v.name for v in env.scenario.vehicles)))
         model = PolicyResponseModel({vehicle_of[a]: p for a, p in plugged.items()}, discrete=follower_actions == "discrete")
-    planner = make_host(env.host_model, env.game, env.mpc_config, response_model=model, **env.host_options)
+    planner = make_host(env.host_model, env.game, env.mpc_config, response_model=model, infer_styles=env.infer_styles, inference=env.inference, **env.host_options)
     env.reset(seed=seed)
     planner.reset()
     driver = FollowerDriver(env, plugged)
@@ -91,7 +95,7 @@ def run_episode(
         cycle = env.steps
         env.step(action)
         if env.steps != cycle:
-            recorder.end_cycle()
             planner.after_cycle(env.world, env.committed, applied_by_vehicle(env))
+            recorder.end_cycle(getattr(planner, "beliefs", None))
     return recorder.trajectory(planner.stats)
 

@@ -59,6 +59,8 @@ class Trajectory:
     rewards (T, n) : each agent's reward of that cycle (NaN for a vehicle that had left)
     plan_source : per cycle, where the host's plan came from (planners.mpc.SOURCES)
     predicted_responses : per cycle, {vehicle name: predicted response [m/s^2]}
+    style_posterior : per cycle, the inferring host's belief after that cycle's update,
+        {vehicle name: {style: probability}} (empty when the host is told the styles)
     events : collisions and road departures read from the world after each step:
         dicts {"t", "kind" ("collision" | "off_road"), "vehicles" (names)}
     collision : any collision happened; off_road : the host left the road
@@ -88,6 +90,7 @@ class Trajectory:
     off_road: bool
     terminated_at: float | None
     events: list = field(default_factory=list)
+    style_posterior: list = field(default_factory=list)
     final_world: World | None = field(default=None, repr=False)
     stats: PlannerStats = field(repr=False, default_factory=PlannerStats)
 
@@ -113,6 +116,7 @@ class Recorder:
         self.names = tuple(v.name for v in env.scenario.vehicles)
         self.rows: dict[str, list] = {k: [] for k in ("t", "x", "y", "v", "phi", "a_x", "a_y", "alpha", "signal", "lane", "intention", "rew", "src", "resp")}
         self.events: list[dict] = []
+        self.style_posterior: list[dict] = []
         self.final_world: World | None = None
         self._state_world: World | None = None
 
@@ -143,8 +147,11 @@ class Recorder:
         r["src"].append(step.plan.source if step else "none")
         r["resp"].append(host_info(step, self.env.world.names)["predicted_responses"] if step else {})
 
-    def end_cycle(self) -> None:
+    def end_cycle(self, beliefs: "Mapping[str, Mapping[str, float]] | None" = None) -> None:
+        """After the physics step (``beliefs``: an inferring host's belief after this cycle, by vehicle name)."""
         env, w = self.env, self.env.world
+        if beliefs is not None:
+            self.style_posterior.append({name: dict(b) for name, b in beliefs.items()})
         self.rows["a_x"].append(self._by_agent(env.applied_a_x))
         self.rows["rew"].append(self._by_agent({a: env.rewards[a] for a in env.applied_a_x}))
         for i, j in collisions(w):
@@ -184,6 +191,7 @@ class Recorder:
             off_road=any(e["kind"] == "off_road" for e in self.events),
             terminated_at=self.events[0]["t"] if self.events else None,
             events=list(self.events),
+            style_posterior=list(self.style_posterior),
             final_world=self.final_world,
             stats=stats,
         )

@@ -28,10 +28,12 @@ from planners.params import GameConfig
 from stackelberg_env.agents.host.stackelberg import HostStep, PlannerStats, StackelbergPlanner
 from stackelberg_env.agents.protocols import HostPolicy
 
-__all__ = ["HOST_MODELS", "register_host_model", "make_host", "host_model_names", "HostStep", "PlannerStats", "StackelbergPlanner"]
+__all__ = ["HOST_MODELS", "INFERRING", "register_host_model", "make_host", "host_model_names", "HostStep", "PlannerStats", "StackelbergPlanner"]
 
 HostFactory = Callable[..., HostPolicy]
 HOST_MODELS: dict[str, HostFactory] = {}
+# host models that can infer the followers' styles online: name -> factory(game, mpc, response_model, inference, **options)
+INFERRING: dict[str, HostFactory] = {}
 
 
 def register_host_model(name: str, factory: HostFactory) -> None:
@@ -45,14 +47,24 @@ def host_model_names() -> list[str]:
     return sorted(HOST_MODELS)
 
 
-def make_host(name: "str | HostPolicy", game: GameConfig, mpc: MPCConfig, response_model: Any = None, **options: Any) -> HostPolicy:
-    """The host model ``name`` (a registered name, or a ready HostPolicy object, returned as is)."""
+def make_host(
+    name: "str | HostPolicy", game: GameConfig, mpc: MPCConfig, response_model: Any = None, infer_styles: bool = False, inference: Any = None, **options: Any
+) -> HostPolicy:
+    """The host model ``name`` (a registered name, or a ready HostPolicy object, returned as is).
+
+    With ``infer_styles`` the model is built by the factory registered under ``INFERRING`` for that
+    name (a host told nothing about the followers' styles, see :data:`INFERRING`), with ``inference``.
+    """
     if not isinstance(name, str):
         if isinstance(name, HostPolicy):
             return name
         raise ValueError(f"host_model must be one of {host_model_names()} or an object with reset/act/after_cycle, got {name!r}")
     if name not in HOST_MODELS:
         raise ValueError(f"host_model must be one of {host_model_names()}, got {name!r}")
+    if infer_styles:
+        if name not in INFERRING:
+            raise ValueError(f"infer_styles=True is available for host models {sorted(INFERRING)}, not {name!r}")
+        return INFERRING[name](game, mpc, response_model=response_model, inference=inference, **options)
     return HOST_MODELS[name](game, mpc, response_model=response_model, **options)
 
 
