@@ -130,7 +130,7 @@ class PlanningProblem:
         s = np.asarray(self.state, dtype=float)
         if s.shape != (4,):
             raise ValueError(f"PlanningProblem.state must have shape (4,) = [v_x, phi, X, Y], got {s.shape}")
-        if not np.all(np.isfinite(s)):
+        if not np.isfinite(s).all():
             raise ValueError(f"PlanningProblem.state must be finite, got {s.tolist()}")
         if s[0] < 0:
             raise ValueError(f"PlanningProblem.state[0] (v_x) must be >= 0, got {s[0]}")
@@ -213,10 +213,11 @@ def rollout(state: ArrayLike, a_x: float, controls: ArrayLike, config: MPCConfig
     out = np.empty((n_p + 1, 4))
     out[:, 0] = v
     out[0, 1:] = s[1:]
-    out[1:, 1] = s[1] + np.cumsum(dt * full / np.maximum(v[:-1], config.v_min))
+    out[1:, 1] = s[1] + (dt * full / np.maximum(v[:-1], config.v_min)).cumsum()
     phi = out[:-1, 1]
-    out[1:, 2] = s[2] + np.cumsum(dt * v[:-1] * np.cos(phi))
-    out[1:, 3] = s[3] + np.cumsum(dt * v[:-1] * np.sin(phi))
+    step = dt * v[:-1]
+    out[1:, 2] = s[2] + (step * np.cos(phi)).cumsum()
+    out[1:, 3] = s[3] + (step * np.sin(phi)).cumsum()
     return out
 
 
@@ -346,7 +347,7 @@ class MPCPlanner:
         self._qp_data = (hessian, grad, lower, upper)
 
     def _valid(self, controls: FloatArray | None) -> bool:
-        return controls is not None and bool(np.all(np.isfinite(controls))) and bool(np.all(np.abs(controls) <= self.config.a_y_max + 1e-6))
+        return controls is not None and bool(np.isfinite(controls).all()) and bool((np.abs(controls) <= self.config.a_y_max + 1e-6).all())
 
     def shifted(self, previous: PlanResult) -> FloatArray:
         """Previous control sequence shifted one step, last value repeated."""
@@ -390,7 +391,7 @@ class MPCPlanner:
             except Exception as exc:  # the solver itself failed: a value, not a crash
                 delta, out.status, t_solve = None, f"solver_error: {type(exc).__name__}", 0.0
             out.solver_time += t_solve
-            if out.status not in ("optimal", "optimal_inaccurate") or delta is None or not np.all(np.isfinite(delta)):
+            if out.status not in ("optimal", "optimal_inaccurate") or delta is None or not np.isfinite(delta).all():
                 out.failed = True
                 break
             candidate = np.clip(out.controls + delta, -c.a_y_max, c.a_y_max)
@@ -425,7 +426,7 @@ class MPCPlanner:
                     return PlanResult(u, states, problem.a_x, "shifted", out.status, out.iterations, cost, out.solver_time, time.perf_counter() - start)
             return self._brake_plan(problem, start, out.status, out.iterations, out.solver_time)
         states = out.cache[0]
-        if not (self._valid(out.controls) and np.all(np.isfinite(states)) and np.isfinite(out.cost)):
+        if not (self._valid(out.controls) and np.isfinite(states).all() and np.isfinite(out.cost)):
             return self._brake_plan(problem, start, out.status, out.iterations, out.solver_time)
         source = "inaccurate" if out.inaccurate else "optimal"
         status = f"{out.status} (after {out.iterations - 1} accepted iterations)" if out.failed else out.status

@@ -223,7 +223,7 @@ class VehicleFieldSource:
         amp, ax, ay, two_ax, two_ay, b, b_minus_1, cv = self._consts
         sx = ax * dx**2
         s = sx + ay * dy**2
-        if not np.all(s > _S_EPS):
+        if not (s > _S_EPS).all():
             p, gx, gy = _field_and_gradient(dx, dy, self.v, *self._params, want_gradient=want_gradient)
             return p.sum(axis=0), (None if gx is None else gx.sum(axis=0)), (None if gy is None else gy.sum(axis=0))
         k = np.where(dx < 0.0, -1.0, 1.0)

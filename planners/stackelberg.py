@@ -34,7 +34,7 @@ intended one).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from functools import lru_cache
 from typing import Mapping
 
@@ -536,6 +536,7 @@ class PreparedDecision:
     sides: Mapping[int, _SideParts]
     external: frozenset[int]
     _tables: dict = field(default_factory=dict, compare=False, repr=False)  # (alpha, a_y) -> CostTable
+    _decisions: dict = field(default_factory=dict, compare=False, repr=False)  # (a_y left, a_y right) -> decision
 
     def table(self, alpha: int, lateral_accel: float | None) -> CostTable:
         """The side's :class:`CostTable` at |a_y| = ``lateral_accel`` (memoized: the same a_y gives the same table)."""
@@ -549,17 +550,28 @@ class PreparedDecision:
 
     def decide(self, situation: Situation | None = None) -> StackelbergDecision:
         """Decision for ``situation`` (default: the prepared one), which may differ from the prepared
-        one only in the sides' ``lateral_accel``."""
-        return _finish(situation or self.situation, self.config, self)
+        one only in the sides' ``lateral_accel``. The same feedback gives the same numbers (memoized;
+        each call returns its own decision object with its own dicts)."""
+        situation = situation or self.situation
+        key = tuple(None if situation.side(a) is None else situation.side(a).lateral_accel for a in (-1, 1))  # type: ignore[union-attr]
+        d = self._decisions.get(key)
+        if d is None:
+            d = self._decisions[key] = _finish(situation, self.config, self)
+        return StackelbergDecision(
+            d.alpha, d.accel, d.turn_signal, d.intention, d.leader_cost, dict(d.option_costs), dict(d.responses), dict(d.tables)
+        )
 
 
 def _strip_feedback(situation: Situation) -> Situation:
     """The situation without the MPC's a_y feedback (the part :class:`PreparedDecision` depends on)."""
-    left = situation.left if situation.left is None or situation.left.lateral_accel is None else replace(situation.left, lateral_accel=None)
-    right = situation.right if situation.right is None or situation.right.lateral_accel is None else replace(situation.right, lateral_accel=None)
-    if left is situation.left and right is situation.right:
+    left, right = situation.left, situation.right
+    if (left is None or left.lateral_accel is None) and (right is None or right.lateral_accel is None):
         return situation
-    return replace(situation, left=left, right=right)
+    # direct construction: dataclasses.replace costs more than the whole memo lookup
+    left = left if left is None or left.lateral_accel is None else Side(left.follower, left.ahead, None)
+    right = right if right is None or right.lateral_accel is None else Side(right.follower, right.ahead, None)
+    s = situation
+    return Situation(s.host, s.lane, s.n_lanes, s.v_max, s.ahead, left, right)
 
 
 def prepare_decision(situation: Situation, config: GameConfig | None = None, responses: Mapping[int, ArrayLike] | None = None) -> PreparedDecision:
