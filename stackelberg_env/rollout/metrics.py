@@ -37,13 +37,18 @@ def lane_changes(tr: Trajectory, settle_tol: float = 0.2) -> list[LaneChange]:
     lanes = tr.host_lane
     y, x, t = tr.y[:, 0], tr.x[:, 0], tr.t
     out = []
-    for i in np.flatnonzero(np.diff(lanes)) + 1:
+    crossings = [int(c) for c in np.flatnonzero(np.diff(lanes)) + 1]
+    for k, i in enumerate(crossings):
         src, dst = int(lanes[i - 1]), int(lanes[i])
-        near_src = np.flatnonzero(np.abs(y[:i] - tr.lane_center(src)) <= settle_tol)
-        start = int(near_src[-1]) if near_src.size else 0
-        near_dst = np.flatnonzero(np.abs(y[i:] - tr.lane_center(dst)) <= settle_tol)
+        # a change starts after the previous crossing and ends before the next one (an aborted
+        # change that crosses back is two changes, each within its own interval)
+        lo = crossings[k - 1] if k > 0 else 0
+        hi = crossings[k + 1] if k + 1 < len(crossings) else len(t)
+        near_src = lo + np.flatnonzero(np.abs(y[lo:i] - tr.lane_center(src)) <= settle_tol)
+        start = int(near_src[-1]) if near_src.size else lo
+        near_dst = np.flatnonzero(np.abs(y[i:hi] - tr.lane_center(dst)) <= settle_tol)
         settled = bool(near_dst.size)
-        end = int(i + near_dst[0]) if settled else len(t) - 1
+        end = int(i + near_dst[0]) if settled else hi - 1
         out.append(LaneChange(float(t[start]), float(t[end]), float(x[end]), src, dst, settled))
     return out
 

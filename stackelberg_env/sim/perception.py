@@ -30,7 +30,7 @@ def nearest_ahead(world: World, lane: int, x: float, exclude: tuple[int, ...] = 
         if j in exclude or lanes[j] != lane:
             continue
         dx = world.x[j] - x
-        if dx > min_dx and dx < best_dx:
+        if dx > 0.0 and dx >= min_dx and dx < best_dx:
             best, best_dx = j, dx
     return best
 

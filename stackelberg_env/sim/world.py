@@ -130,15 +130,21 @@ def _overlap(a: FloatArray, b: FloatArray) -> bool:
 
 
 def collisions(world: World) -> list[tuple[int, int]]:
-    """Pairs of vehicles whose rectangular footprints overlap."""
+    """Pairs (i < j) of vehicles whose rectangular footprints overlap (touching counts).
+
+    Broad phase: only pairs whose bounding circles (radius half the footprint's diagonal, which
+    covers every heading) meet along X and Y go to the separating-axis test.
+    """
+    n = world.n
+    if n < 2:
+        return []
+    radius = 0.5 * np.hypot(world.length, world.width)
+    reach = radius[:, None] + radius[None, :]
+    near = (np.abs(world.x[:, None] - world.x[None, :]) <= reach) & (np.abs(world.y[:, None] - world.y[None, :]) <= reach)
     pairs = []
-    for i in range(world.n):
-        for j in range(i + 1, world.n):
-            reach = 0.5 * (world.length[i] + world.length[j])
-            if abs(world.x[i] - world.x[j]) > reach or abs(world.y[i] - world.y[j]) > reach:
-                continue
-            if _overlap(_corners(world, i), _corners(world, j)):
-                pairs.append((i, j))
+    for i, j in zip(*np.nonzero(np.triu(near, k=1))):
+        if _overlap(_corners(world, int(i)), _corners(world, int(j))):
+            pairs.append((int(i), int(j)))
     return pairs
 
 
