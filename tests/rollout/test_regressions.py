@@ -1,6 +1,5 @@
-"""PENDING (not collected: the file name does not match test_*.py): shows a flaw in
-``stackelberg_env.rollout.metrics.lane_changes`` for an aborted lane change. Move into
-test_metrics.py once fixed.
+"""Regression test of a flaw found while writing the direct tests (it failed before the fix):
+``stackelberg_env.rollout.metrics.lane_changes`` for an aborted lane change.
 
 The host crosses from lane 2 into lane 1 (Y = 7.0 at cycle 4) and comes back (cycle 6) without
 ever reaching lane 1's centre line. ``lane_changes`` searches a change's start over the whole
