@@ -262,6 +262,20 @@ class _Linearization:
     jac_y: FloatArray
 
 
+@dataclass(frozen=True)
+class _SpeedProfile:
+    """Per-plan constants: control index per step (eq. 37), v_x (n_p+1,), max(v_x, v_min) and dt v_x
+    at steps 0..n_p-1, dt v_x and -dt v_x at 0..n_p, and d phi / d u (n_p+1, n_c)."""
+
+    hold_index: NDArray[np.int64]
+    v: FloatArray
+    floor: FloatArray
+    step: FloatArray
+    dt_v: FloatArray
+    minus_dt_v: FloatArray
+    dphi_u: FloatArray
+
+
 @dataclass
 class _SCPOutcome:
     """Where the SCP loop of :meth:`MPCPlanner.plan` ended (mutable while it runs)."""
@@ -308,25 +322,44 @@ class MPCPlanner:
         sol: QPSolution = self._qp.solve(*self._qp_data)
         return sol.increment, sol.status, sol.solve_s
 
-    def _evaluate(self, problem: PlanningProblem, controls: FloatArray) -> tuple[float, tuple]:
+    def _speed_profile(self, problem: PlanningProblem) -> _SpeedProfile:
+        """What the rollout and the linearization share within one plan (v_x does not depend on u)."""
+        c, s = self.config, problem.state
+        hold_index, steps = _horizon_indices(c.n_p, c.n_c)
+        v = np.minimum(np.maximum(s[0] + c.dt * problem.a_x * steps, 0.0), max(problem.v_max, s[0]))
+        floor = np.maximum(v[:-1], c.v_min)
+        # phi_j = phi_0 + sum_{l<j} dt u_l / v_l  ->  d phi / d u_free  (n_p+1, n_c)
+        dphi_u = (self._strict_lower[:, :-1] * (c.dt / floor)[None, :]) @ self._hold
+        return _SpeedProfile(hold_index, v, floor, c.dt * v[:-1], c.dt * v, -c.dt * v, dphi_u)
+
+    def _rollout(self, problem: PlanningProblem, controls: FloatArray, speed: _SpeedProfile) -> FloatArray:
+        """:func:`rollout` with the plan's speed profile precomputed (the same operations, the same numbers)."""
+        c, s = self.config, problem.state
+        out = np.empty((c.n_p + 1, 4))
+        out[:, 0] = speed.v
+        out[0, 1:] = s[1:]
+        out[1:, 1] = s[1] + (c.dt * controls[speed.hold_index] / speed.floor).cumsum()
+        phi = out[:-1, 1]
+        out[1:, 2] = s[2] + (speed.step * np.cos(phi)).cumsum()
+        out[1:, 3] = s[3] + (speed.step * np.sin(phi)).cumsum()
+        return out
+
+    def _evaluate(self, problem: PlanningProblem, controls: FloatArray, speed: _SpeedProfile | None = None) -> tuple[float, tuple]:
         """Exact cost (same numbers as :func:`true_cost`) plus what the next linearization needs."""
         c = self.config
-        states = rollout(problem.state, problem.a_x, controls, c, problem.v_max)
+        speed = speed or self._speed_profile(problem)
+        states = self._rollout(problem, controls, speed)
         px, py = states[1:, 2], states[1:, 3]
         values, gx, gy = combined_potential_and_gradient(px, py, problem.obstacles, problem.road)
         return _stage_terms(problem, states, controls, c, values), (states, values, gx, gy)
 
-    def _linearize(self, problem: PlanningProblem, controls: FloatArray, cached: tuple | None = None) -> _Linearization:
-        c = self.config
-        states, values, gx, gy = cached if cached is not None else self._evaluate(problem, controls)[1]
-        v, phi = states[:, 0], states[:, 1]
-        dt = c.dt
-        # phi_j = phi_0 + sum_{l<j} dt u_l / v_l  ->  d phi / d u_full  (n_p+1, n_p)
-        dphi = self._strict_lower[:, :-1] * (dt / np.maximum(v[:-1], c.v_min))[None, :]
+    def _linearize(self, problem: PlanningProblem, controls: FloatArray, cached: tuple | None = None, speed: _SpeedProfile | None = None) -> _Linearization:
+        speed = speed or self._speed_profile(problem)
+        states, values, gx, gy = cached if cached is not None else self._evaluate(problem, controls, speed)[1]
+        phi = states[:, 1]
         # Y_i = Y_0 + sum_{j<i} dt v_j sin phi_j  ->  dY_i/dphi_j = dt v_j cos phi_j (i = 1..n_p)
-        dphi_u = dphi @ self._hold
-        jac_y = (self._strict_lower[1:, :] * (dt * v * np.cos(phi))[None, :]) @ dphi_u
-        jac_x = (self._strict_lower[1:, :] * (-dt * v * np.sin(phi))[None, :]) @ dphi_u
+        jac_y = (self._strict_lower[1:, :] * (speed.dt_v * np.cos(phi))[None, :]) @ speed.dphi_u
+        jac_x = (self._strict_lower[1:, :] * (speed.minus_dt_v * np.sin(phi))[None, :]) @ speed.dphi_u
         jac_field = gx[:, None] * jac_x + gy[:, None] * jac_y
         return _Linearization(states, values, jac_field, jac_y)
 
@@ -381,10 +414,11 @@ class MPCPlanner:
     def _scp(self, problem: PlanningProblem, controls: FloatArray) -> _SCPOutcome:
         """Trust-region SCP from ``controls`` (module docstring): linearize, solve the QP, accept on descent."""
         c = self.config
-        out = _SCPOutcome(controls, *self._evaluate(problem, controls))
+        speed = self._speed_profile(problem)
+        out = _SCPOutcome(controls, *self._evaluate(problem, controls, speed))
         radius = c.trust_radius
         while out.iterations < c.max_iterations:
-            self._set_qp(problem, self._linearize(problem, out.controls, out.cache), out.controls, radius)
+            self._set_qp(problem, self._linearize(problem, out.controls, out.cache, speed), out.controls, radius)
             out.iterations += 1
             try:
                 delta, out.status, t_solve = self._solve_qp()
@@ -395,7 +429,7 @@ class MPCPlanner:
                 out.failed = True
                 break
             candidate = np.clip(out.controls + delta, -c.a_y_max, c.a_y_max)
-            cand_cost, cand_cache = self._evaluate(problem, candidate)
+            cand_cost, cand_cache = self._evaluate(problem, candidate, speed)
             step = float(np.max(np.abs(candidate - out.controls)))
             if np.isfinite(cand_cost) and cand_cost <= out.cost + 1e-9 * (1.0 + abs(out.cost)):
                 improvement = out.cost - cand_cost

@@ -64,3 +64,22 @@ def test_rollout_equals_step_by_step_recursion(v0, phi0, a_x, controls, v_max):
         ])
         rows.append(x)
     np.testing.assert_allclose(got, np.array(rows), rtol=1e-12, atol=1e-9)
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.floats(0, 35), st.floats(-0.1, 0.1), st.floats(0.5, 6.5), st.floats(-4, 2), st.lists(st.floats(-2, 2), min_size=20, max_size=20), st.integers(0, 1000))
+def test_planner_evaluation_equals_true_cost_exactly(v0, phi0, y0, a_x, controls, seed):
+    """The SCP's cost (per-plan speed profile, fused field) is the numpy twin of eq. (40), to the bit."""
+    from planners.mpc import MPCPlanner, PlanningProblem, true_cost
+
+    rng = np.random.default_rng(seed)
+    cfg = MPCConfig()
+    t = cfg.dt * np.arange(1, cfg.n_p + 1)
+    xs = rng.uniform(-30, 40, (3, 1)) + rng.uniform(5, 25, (3, 1)) * t
+    source = VehicleFieldSource(xs, np.repeat(rng.uniform(0, 7, (3, 1)), cfg.n_p, axis=1), np.full((3, cfg.n_p), 15.0), tuple(get_style(s).field for s in STYLES))
+    problem = PlanningProblem(np.array([v0, phi0, 0.0, y0]), a_x, 1.75, RoadField(2), source, u_prev=0.3)
+    u = np.array(controls)
+    planner = MPCPlanner(cfg)
+    cost, (states, *_rest) = planner._evaluate(problem, u)
+    assert cost == true_cost(problem, u, cfg)
+    np.testing.assert_array_equal(states, rollout(problem.state, a_x, u, cfg, problem.v_max))
