@@ -177,12 +177,12 @@ def road_potential_gradient(y: ArrayLike, road: RoadField) -> FloatArray:
 @lru_cache(maxsize=64)
 def _shape_arrays(shapes: tuple[FieldShape, ...], ndim: int) -> tuple[tuple[FloatArray, ...], tuple[FloatArray, ...]]:
     """Per-vehicle columns (m, 1, ...) of (a, rho_X, rho_Y, b, c) and the derived constants of eq. (26)-(29)
-    (a, ax, ay, 2 ax, 2 ay, b, b - 1), computed exactly as :func:`_field_and_gradient` does; read-only."""
+    (a, ax, ay, 2 ax, 2 ay, b, b - 1, -b), computed exactly as :func:`_field_and_gradient` does; read-only."""
     m = len(shapes)
     table = np.array([[f.amplitude, f.rho_x, f.rho_y, f.shape_b, f.speed_gain] for f in shapes], dtype=float).reshape(m, 5)
     amp, rho_x, rho_y, b, c = (table[:, i].reshape((m,) + (1,) * (ndim - 1)) for i in range(5))
     ax, ay = 1.0 / (2.0 * rho_x**2), 1.0 / (2.0 * rho_y**2)
-    params, consts = (amp, rho_x, rho_y, b, c), (amp, ax, ay, 2.0 * ax, 2.0 * ay, b, b - 1.0)
+    params, consts = (amp, rho_x, rho_y, b, c), (amp, ax, ay, 2.0 * ax, 2.0 * ay, b, b - 1.0, -b)
     for a in params + consts:
         a.flags.writeable = False
     return params, consts
@@ -220,25 +220,51 @@ class VehicleFieldSource:
         vehicle's centre, without the singular-point masking.
         """
         dx, dy = x - self.x, y - self.y
-        amp, ax, ay, two_ax, two_ay, b, b_minus_1, cv = self._consts
-        sx = ax * dx**2
-        s = sx + ay * dy**2
+        amp, ax, ay, two_ax, two_ay, b, b_minus_1, minus_b, cv = self._consts
+        # In-place arithmetic on our own temporaries; every line notes the reference expression it
+        # equals exactly (IEEE + and * commute, negation is exact).
+        sx = dx * dx
+        sx *= ax  # ax * dx**2
+        s = dy * dy
+        s *= ay
+        s += sx  # sx + ay * dy**2
         if not (s > _S_EPS).all():
             p, gx, gy = _field_and_gradient(dx, dy, self.v, *self._params, want_gradient=want_gradient)
             return p.sum(axis=0), (None if gx is None else gx.sum(axis=0)), (None if gy is None else gy.sum(axis=0))
+        unit_b = self._unit_b  # b = 1 (every built-in style): s**b is s and s**(b-1) is 1, exactly
         k = np.where(dx < 0.0, -1.0, 1.0)
         root = np.sqrt(s)
-        unit_b = self._unit_b  # b = 1 (every built-in style): s**b is s and s**(b-1) is 1, exactly
-        p = amp * np.exp(-(s if unit_b else s**b) + cv * (k * sx / root))
+        p = k * sx
+        p /= root
+        p *= cv
+        p -= s if unit_b else s**b  # -s**b + cv * (k * sx / root)
+        np.exp(p, out=p)
+        p *= amp  # amp * exp(eta), eq. (26)
         if not want_gradient:
             return p.sum(axis=0), None, None
-        ds_dx, ds_dy = two_ax * dx, two_ay * dy
-        d_sb = b if unit_b else b * s**b_minus_1
-        half_sx, s_root = 0.5 * sx, s * root
-        dxi_dx = k * (ds_dx / root - half_sx * ds_dx / s_root)
-        dxi_dy = k * (-half_sx * ds_dy / s_root)
-        g_x = p * (-d_sb * ds_dx + cv * dxi_dx)
-        g_y = p * (-d_sb * ds_dy + cv * dxi_dy)
+        minus_d_sb = minus_b if unit_b else s**b_minus_1 * minus_b  # -(b * s**(b - 1))
+        ds_dx, ds_dy = dx, dy
+        ds_dx *= two_ax  # 2 ax dx
+        ds_dy *= two_ay
+        half_sx, s_root = sx, s
+        half_sx *= 0.5
+        s_root *= root
+        dxi_dx = ds_dx / root
+        term = half_sx * ds_dx
+        term /= s_root
+        dxi_dx -= term
+        dxi_dx *= k  # k * (ds_dx / root - half_sx * ds_dx / s_root)
+        minus_dxi_dy = half_sx * ds_dy
+        minus_dxi_dy /= s_root
+        minus_dxi_dy *= k  # -(k * (-half_sx * ds_dy / s_root))
+        g_x = ds_dx * minus_d_sb
+        dxi_dx *= cv
+        g_x += dxi_dx
+        g_x *= p  # p * (-d_sb * ds_dx + cv * dxi_dx)
+        g_y = ds_dy * minus_d_sb
+        minus_dxi_dy *= cv
+        g_y -= minus_dxi_dy
+        g_y *= p  # p * (-d_sb * ds_dy + cv * dxi_dy)
         return p.sum(axis=0), g_x.sum(axis=0), g_y.sum(axis=0)
 
 
