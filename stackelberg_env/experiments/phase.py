@@ -185,6 +185,54 @@ def phase_table(spec: SweepSpec, rows: list[dict], request: Request) -> PhaseTab
     return PhaseTable(x_labels, y_labels, f_labels, mean, runs, valid)
 
 
+def _colour_scale(outcome: str, mean: np.ndarray) -> tuple[float, float, str]:
+    """(vmin, vmax, colormap) of an outcome's heatmap."""
+    finite = mean[np.isfinite(mean)]
+    if outcome == "first_change_dir":
+        return -1.0, 1.0, "coolwarm"
+    if outcome in ("collision", "off_road"):
+        return 0.0, 1.0, "Reds"
+    vmin, vmax = (float(finite.min()), float(finite.max())) if finite.size else (0.0, 1.0)
+    if vmax - vmin < 1e-12:
+        vmin, vmax = vmin - 0.5, vmax + 0.5
+    return vmin, vmax, "viridis"
+
+
+def _draw_panel(ax, k: int, table, outcome: str, scale: tuple, axes_of: tuple, cell_w: float, annotate: bool):
+    """Panel ``k`` (one facet value) of a phase diagram; returns its image for the colorbar."""
+    import matplotlib
+    import matplotlib.patches
+
+    vmin, vmax, cmap = scale
+    x_ax, y_ax, f_ax = axes_of
+    x_labels, y_labels, f_labels, mean = table.x_labels, table.y_labels, table.f_labels, table.mean
+    seen, valid_runs = table.runs, table.valid
+    data = np.ma.masked_invalid(mean[k])
+    cm = matplotlib.colormaps[cmap].with_extremes(bad="white")
+    image = ax.imshow(data, origin="lower", aspect="auto", cmap=cm, vmin=vmin, vmax=vmax, interpolation="nearest")
+    for j in range(len(y_labels)):
+        for i in range(len(x_labels)):
+            if seen[k, j, i] and not valid_runs[k, j, i]:
+                ax.add_patch(matplotlib.patches.Rectangle((i - 0.5, j - 0.5), 1, 1, color="0.75"))
+                if annotate:
+                    ax.text(i, j, "invalid", ha="center", va="center", fontsize=6, color="0.3")
+            elif annotate and seen[k, j, i]:
+                v = mean[k, j, i]
+                text = f"{v:.3g}" if math.isfinite(v) else ("none" if outcome in _NO_CHANGE_EMPTY else "-")
+                dark = math.isfinite(v) and (v - vmin) / (vmax - vmin) < 0.5 and cmap == "viridis"
+                ax.text(i, j, text, ha="center", va="center", fontsize=7 if cell_w < 0.45 else 8, color="white" if dark else "black")
+    ax.set_xticks(range(len(x_labels)), x_labels, rotation=45 if len(x_labels) * max(map(len, x_labels)) * 0.09 > len(x_labels) * cell_w else 0)
+    ax.set_xlabel(axis_label(x_ax))
+    if y_ax is not None:
+        ax.set_yticks(range(len(y_labels)), y_labels)
+        ax.set_ylabel(axis_label(y_ax))
+    else:
+        ax.set_yticks([])
+    if f_ax is not None:
+        ax.set_title(f"{axis_label(f_ax)} = {f_labels[k]}")
+    return image
+
+
 def plot_phase(spec: SweepSpec, rows: list[dict], request: Request, path: str | Path) -> Path:
     """Draw one phase diagram of ``rows`` (from :func:`load_results`) to a PNG at ``path``."""
     import matplotlib
@@ -197,17 +245,7 @@ def plot_phase(spec: SweepSpec, rows: list[dict], request: Request, path: str | 
     x_ax, y_ax, f_ax = (by_key.get(k) if k else None for k in (x_key, y_key, f_key))
     table = phase_table(spec, rows, request)
     x_labels, y_labels, f_labels, mean = table.x_labels, table.y_labels, table.f_labels, table.mean
-    seen, valid_runs = table.runs, table.valid
-    finite = mean[np.isfinite(mean)]
-    if outcome == "first_change_dir":
-        vmin, vmax, cmap = -1.0, 1.0, "coolwarm"
-    elif outcome in ("collision", "off_road"):
-        vmin, vmax, cmap = 0.0, 1.0, "Reds"
-    else:
-        vmin, vmax = (float(finite.min()), float(finite.max())) if finite.size else (0.0, 1.0)
-        if vmax - vmin < 1e-12:
-            vmin, vmax = vmin - 0.5, vmax + 0.5
-        cmap = "viridis"
+    vmin, vmax, cmap = _colour_scale(outcome, mean)
     n_panels = len(f_labels)
     ncols = min(n_panels, 3)
     nrows = math.ceil(n_panels / ncols)
@@ -223,29 +261,7 @@ def plot_phase(spec: SweepSpec, rows: list[dict], request: Request, path: str | 
         if k >= n_panels:
             ax.set_visible(False)
             continue
-        data = np.ma.masked_invalid(mean[k])
-        cm = matplotlib.colormaps[cmap].with_extremes(bad="white")
-        image = ax.imshow(data, origin="lower", aspect="auto", cmap=cm, vmin=vmin, vmax=vmax, interpolation="nearest")
-        for j in range(len(y_labels)):
-            for i in range(len(x_labels)):
-                if seen[k, j, i] and not valid_runs[k, j, i]:
-                    ax.add_patch(matplotlib.patches.Rectangle((i - 0.5, j - 0.5), 1, 1, color="0.75"))
-                    if annotate:
-                        ax.text(i, j, "invalid", ha="center", va="center", fontsize=6, color="0.3")
-                elif annotate and seen[k, j, i]:
-                    v = mean[k, j, i]
-                    text = f"{v:.3g}" if math.isfinite(v) else ("none" if outcome in _NO_CHANGE_EMPTY else "-")
-                    dark = math.isfinite(v) and (v - vmin) / (vmax - vmin) < 0.5 and cmap == "viridis"
-                    ax.text(i, j, text, ha="center", va="center", fontsize=7 if cell_w < 0.45 else 8, color="white" if dark else "black")
-        ax.set_xticks(range(len(x_labels)), x_labels, rotation=45 if len(x_labels) * max(map(len, x_labels)) * 0.09 > len(x_labels) * cell_w else 0)
-        ax.set_xlabel(axis_label(x_ax))
-        if y_ax is not None:
-            ax.set_yticks(range(len(y_labels)), y_labels)
-            ax.set_ylabel(axis_label(y_ax))
-        else:
-            ax.set_yticks([])
-        if f_ax is not None:
-            ax.set_title(f"{axis_label(f_ax)} = {f_labels[k]}")
+        image = _draw_panel(ax, k, table, outcome, (vmin, vmax, cmap), (x_ax, y_ax, f_ax), cell_w, annotate)
     if image is not None:
         bar = fig.colorbar(image, ax=axes[:n_panels].tolist(), shrink=0.9)
         bar.set_label(PLOT_OUTCOMES[outcome])

@@ -255,18 +255,10 @@ def _check_alone(spec_axes: list[Axis], base: Any) -> None:
                 raise ValueError(f"{where}: {exc}") from None
 
 
-def parse_spec(raw: Mapping[str, Any], root: Path | None = None) -> SweepSpec:
-    """Check a spec dict (the parsed TOML) and return the :class:`SweepSpec`; ValueError names what is wrong.
-
-    root : folder that a relative ``base`` TOML path is read from (the spec file's folder)
-    """
+def _parse_base(raw: Mapping[str, Any], root: Path | None) -> tuple[str, Any]:
+    """(label, base Scenario) of a spec, with its duration override applied."""
     import stackelberg_env as se
 
-    if not isinstance(raw, Mapping):
-        raise ValueError(f"a sweep spec must be a table, got {type(raw).__name__}")
-    unknown = [k for k in raw if k not in TOP_LEVEL_KEYS]
-    if unknown:
-        raise ValueError(f"unknown spec keys {unknown}; allowed: {', '.join(TOP_LEVEL_KEYS)}")
     label = raw.get("base")
     if not isinstance(label, str) or not label:
         raise ValueError("spec: base must be a case name (case1, case2, case3) or a scenario .toml path")
@@ -284,13 +276,10 @@ def parse_spec(raw: Mapping[str, Any], root: Path | None = None) -> SweepSpec:
         if isinstance(d, bool) or not isinstance(d, (int, float)) or not math.isfinite(d) or d <= 0:
             raise ValueError(f"spec: duration_s must be a finite number > 0 [s], got {d!r}")
         base = replace(base, duration_s=float(d))
-    names = [v.name for v in base.vehicles]
-    grid = raw.get("grid", {})
-    sample = raw.get("sample")
-    if not isinstance(grid, Mapping):
-        raise ValueError("spec: [grid] must be a table of key = [values]")
-    if not grid and not sample:
-        raise ValueError("spec: needs a [grid] table, a [sample] table or both")
+    return label, base
+
+
+def _grid_axes(grid: Mapping[str, Any], names: list[str]) -> list[Axis]:
     axes: list[Axis] = []
     for key, values in grid.items():
         target, kind = _target(key, names)
@@ -300,30 +289,60 @@ def parse_spec(raw: Mapping[str, Any], root: Path | None = None) -> SweepSpec:
         if len(set(checked)) != len(checked):
             raise ValueError(f"grid {key!r}: values must be distinct, got {list(values)}")
         axes.append(Axis(key, kind, target, values=checked))
+    return axes
+
+
+def _sample_axes(sample: Any, grid: Mapping[str, Any], names: list[str]) -> tuple[list[Axis], int, int]:
+    """(sampled axes, n, seed) of a [sample] table."""
+    if not isinstance(sample, Mapping):
+        raise ValueError("spec: [sample] must be a table with n, seed and key = [low, high] ranges")
+    n_sample, sample_seed = sample.get("n"), sample.get("seed", 0)
+    if isinstance(n_sample, bool) or not isinstance(n_sample, int) or not 1 <= n_sample <= MAX_POINTS:
+        raise ValueError(f"sample: n must be an integer in [1, {MAX_POINTS}], got {n_sample!r}")
+    if isinstance(sample_seed, bool) or not isinstance(sample_seed, int) or sample_seed < 0:
+        raise ValueError(f"sample: seed must be an integer >= 0, got {sample_seed!r}")
+    ranges = {k: v for k, v in sample.items() if k not in ("n", "seed")}
+    if not ranges:
+        raise ValueError("sample: needs at least one key = [low, high] range besides n and seed")
+    axes: list[Axis] = []
+    for key, rng in ranges.items():
+        target, kind = _target(key, names)
+        if key in grid:
+            raise ValueError(f"sample {key!r}: is already a [grid] axis; use one or the other")
+        if kind not in (int, float):
+            raise ValueError(f"sample {key!r}: only numeric fields can be sampled; put it in [grid] instead")
+        if not isinstance(rng, list) or len(rng) != 2:
+            raise ValueError(f"sample {key!r}: must be a [low, high] range, got {rng!r}")
+        lo, hi = (_checked_value(key, kind, v) for v in rng)
+        if lo > hi:
+            raise ValueError(f"sample {key!r}: low must be <= high, got [{lo!r}, {hi!r}]")
+        axes.append(Axis(key, kind, target, low=lo, high=hi))
+    return axes, n_sample, sample_seed
+
+
+def parse_spec(raw: Mapping[str, Any], root: Path | None = None) -> SweepSpec:
+    """Check a spec dict (the parsed TOML) and return the :class:`SweepSpec`; ValueError names what is wrong.
+
+    root : folder that a relative ``base`` TOML path is read from (the spec file's folder)
+    """
+    if not isinstance(raw, Mapping):
+        raise ValueError(f"a sweep spec must be a table, got {type(raw).__name__}")
+    unknown = [k for k in raw if k not in TOP_LEVEL_KEYS]
+    if unknown:
+        raise ValueError(f"unknown spec keys {unknown}; allowed: {', '.join(TOP_LEVEL_KEYS)}")
+    label, base = _parse_base(raw, root)
+    names = [v.name for v in base.vehicles]
+    grid = raw.get("grid", {})
+    sample = raw.get("sample")
+    if not isinstance(grid, Mapping):
+        raise ValueError("spec: [grid] must be a table of key = [values]")
+    if not grid and not sample:
+        raise ValueError("spec: needs a [grid] table, a [sample] table or both")
+    axes = _grid_axes(grid, names)
     n_sample, sample_seed = 0, 0
     if sample is not None:
-        if not isinstance(sample, Mapping):
-            raise ValueError("spec: [sample] must be a table with n, seed and key = [low, high] ranges")
-        n_sample, sample_seed = sample.get("n"), sample.get("seed", 0)
-        if isinstance(n_sample, bool) or not isinstance(n_sample, int) or not 1 <= n_sample <= MAX_POINTS:
-            raise ValueError(f"sample: n must be an integer in [1, {MAX_POINTS}], got {n_sample!r}")
-        if isinstance(sample_seed, bool) or not isinstance(sample_seed, int) or sample_seed < 0:
-            raise ValueError(f"sample: seed must be an integer >= 0, got {sample_seed!r}")
-        ranges = {k: v for k, v in sample.items() if k not in ("n", "seed")}
-        if not ranges:
-            raise ValueError("sample: needs at least one key = [low, high] range besides n and seed")
-        for key, rng in ranges.items():
-            target, kind = _target(key, names)
-            if key in grid:
-                raise ValueError(f"sample {key!r}: is already a [grid] axis; use one or the other")
-            if kind not in (int, float):
-                raise ValueError(f"sample {key!r}: only numeric fields can be sampled; put it in [grid] instead")
-            if not isinstance(rng, list) or len(rng) != 2:
-                raise ValueError(f"sample {key!r}: must be a [low, high] range, got {rng!r}")
-            lo, hi = (_checked_value(key, kind, v) for v in rng)
-            if lo > hi:
-                raise ValueError(f"sample {key!r}: low must be <= high, got [{lo!r}, {hi!r}]")
-            axes.append(Axis(key, kind, target, low=lo, high=hi))
+        sampled, n_sample, sample_seed = _sample_axes(sample, grid, names)
+        axes.extend(sampled)
     _check_alone(axes, base)
     plots = raw.get("plot", [])
     if isinstance(plots, str):
