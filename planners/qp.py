@@ -40,12 +40,11 @@ from typing import Any
 
 import clarabel
 import numpy as np
-import scipy.sparse as sp
 from numpy.typing import NDArray
 
 FloatArray = NDArray[np.float64]
 
-__all__ = ["QPSolution", "ClarabelQP", "CvxpyQP", "CLARABEL_STATUS", "clarabel_data"]
+__all__ = ["QPSolution", "CSCMatrix", "ClarabelQP", "CvxpyQP", "CLARABEL_STATUS", "clarabel_data"]
 
 CLARABEL_STATUS = {
     "Solved": "optimal",
@@ -93,23 +92,68 @@ def _upper_pattern(n: int) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
     return rows, cols
 
 
-def _upper_csc(values: FloatArray, rows: NDArray[np.int64], n: int) -> sp.csc_array:
+@dataclass(frozen=True)
+class CSCMatrix:
+    """A compressed-sparse-column matrix as Clarabel reads it (``data``, ``indices``, ``indptr``, ``shape``).
+
+    Clarabel's Python API takes its matrices through these attributes; handing it this container
+    instead of a ``scipy.sparse`` matrix keeps scipy (about 0.3 s of import) out of every process
+    that only plans. Indices are sorted and unique (canonical format), explicit zeros are kept.
+    """
+
+    data: FloatArray
+    indices: NDArray[np.int64]
+    indptr: NDArray[np.int64]
+    shape: tuple[int, int]
+    has_canonical_format = True
+    has_sorted_indices = True
+    format = "csc"
+
+    @property
+    def nnz(self) -> int:
+        return int(self.data.size)
+
+    def toarray(self) -> FloatArray:
+        out = np.zeros(self.shape)
+        for j in range(self.shape[1]):
+            rows = self.indices[self.indptr[j] : self.indptr[j + 1]]
+            out[rows, j] = self.data[self.indptr[j] : self.indptr[j + 1]]
+        return out
+
+
+def _upper_csc(values: FloatArray, rows: NDArray[np.int64], n: int) -> CSCMatrix:
     """CSC matrix with exactly the dense upper-triangle pattern (explicit zeros kept, so updates fit)."""
-    indptr = np.concatenate([[0], np.cumsum(np.arange(1, n + 1))])
-    return sp.csc_array((values, rows, indptr), shape=(n, n))
+    indptr = np.concatenate([[0], np.cumsum(np.arange(1, n + 1))]).astype(np.int64)
+    return CSCMatrix(np.asarray(values, dtype=float), rows.astype(np.int64), indptr, (n, n))
 
 
-def clarabel_data(hessian: FloatArray, linear: FloatArray, lower: FloatArray, upper: FloatArray) -> tuple[sp.csc_array, FloatArray, sp.csc_array, FloatArray]:
+def _box_rows(n: int) -> CSCMatrix:
+    """A = [-I; I] (2n x n): column j holds -1 in row j and +1 in row n + j."""
+    indices = np.stack([np.arange(n), n + np.arange(n)], axis=1).ravel().astype(np.int64)
+    data = np.tile([-1.0, 1.0], n)
+    return CSCMatrix(data, indices, 2 * np.arange(n + 1, dtype=np.int64), (2 * n, n))
+
+
+def clarabel_data(hessian: FloatArray, linear: FloatArray, lower: FloatArray, upper: FloatArray) -> tuple[CSCMatrix, FloatArray, CSCMatrix, FloatArray]:
     """(P, q, A, b) of Clarabel's ``min 0.5 x'Px + q'x, A x + s = b, s >= 0`` for the QP of this module.
 
     hessian H (n, n) symmetric, linear g (n,) as in ``0.5 d'Hd - g'd``, bounds (n,).
     """
     n = linear.size
     rows, cols = _upper_pattern(n)
-    p = _upper_csc(hessian[rows, cols], rows, n)
-    eye = sp.identity(n, format="csc")
-    a = sp.csc_array(sp.vstack([-eye, eye], format="csc"))
-    return p, -linear, a, np.concatenate([-lower, upper])
+    return _upper_csc(hessian[rows, cols], rows, n), -linear, _box_rows(n), np.concatenate([-lower, upper])
+
+
+def _new_solver(p: CSCMatrix, q: FloatArray, a: CSCMatrix, b: FloatArray, cones: list, settings: Any) -> Any:
+    try:
+        return clarabel.DefaultSolver(p, q, a, b, cones, settings)
+    except (AttributeError, TypeError):  # a Clarabel that insists on scipy matrices
+        import scipy.sparse as sp
+
+        def to_scipy(m: CSCMatrix) -> Any:
+            return sp.csc_matrix((m.data, m.indices, m.indptr), shape=m.shape)
+
+        return clarabel.DefaultSolver(to_scipy(p), q, to_scipy(a), b, cones, settings)
 
 
 class ClarabelQP:
@@ -141,7 +185,7 @@ class ClarabelQP:
         self._b[n:] = upper
         if self._solver is None:
             p, q, a, b = clarabel_data(hessian, linear, lower, upper)
-            self._solver = clarabel.DefaultSolver(p, q, a, b, self._cones, self._settings)
+            self._solver = _new_solver(p, q, a, b, self._cones, self._settings)
         else:
             self._solver.update(P=hessian[self._rows, self._cols], q=-linear, b=self._b)
         start = time.perf_counter()

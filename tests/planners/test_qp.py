@@ -89,3 +89,23 @@ def test_bad_sizes(cls):
         cls(0)
     with pytest.raises(ValueError, match="QP data must be hessian"):
         cls(3).solve(np.eye(2), np.zeros(3), np.zeros(3), np.ones(3))
+
+
+def test_scipy_fallback_when_clarabel_rejects_the_plain_container(monkeypatch):
+    import clarabel
+
+    import planners.qp as qp_module
+
+    real = clarabel.DefaultSolver
+
+    def picky(p, q, a, b, cones, settings):
+        if isinstance(p, qp_module.CSCMatrix):
+            raise TypeError("scipy.sparse matrix required")
+        return real(p, q, a, b, cones, settings)
+
+    qp = _random_qp(3)
+    expected = ClarabelQP(6).solve(*qp)
+    monkeypatch.setattr(qp_module.clarabel, "DefaultSolver", picky)
+    got = ClarabelQP(6).solve(*qp)
+    assert got.status == expected.status == "optimal"
+    np.testing.assert_allclose(got.increment, expected.increment, atol=1e-9)
