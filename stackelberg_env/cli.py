@@ -83,6 +83,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     tr = episode.run_episode(
         args.scenario, styles, follower_policies=followers, anticipate=not args.no_anticipate, seed=args.seed,
         host_model=args.host_model, host_options=host_options, follower_model=args.follower_model,
+        infer_styles=args.infer_styles,
     )
     every = max(1, int(round(args.print_every / tr.scenario.dt)))
     print(f"{'t [s]':>6} {'X [m]':>7} {'Y [m]':>6} {'v [m/s]':>7} {'a_x':>5} {'a_y':>5} {'alpha':>5} {'intent':>7} lane plan")
@@ -96,6 +97,10 @@ def cmd_run(args: argparse.Namespace) -> int:
         run["followers"] = {name.strip(): spec.strip() for name, spec in (f.split("=", 1) for f in args.follower)}
     print()
     print(format_table([run]))
+    if tr.style_posterior:
+        final = tr.style_posterior[-1]
+        shown = (f"{n} {max(b, key=b.get)} {max(b.values()):.2f}" if max(b.values()) > min(b.values()) else f"{n} undecided" for n, b in final.items())
+        print("inferred styles at the end (MAP, probability): " + ", ".join(shown))
     if json_path is not None:
         json_path.write_text(json.dumps(run, indent=2))
         print(f"wrote {json_path}")
@@ -150,6 +155,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--host-model", default="stackelberg", metavar="NAME", help="host decision model: stackelberg (default), nash, level-k, ...")
     p.add_argument("--k", type=int, metavar="K", help="reasoning depth of the level-k host (default 2)")
     p.add_argument("--follower-model", metavar="NAME", help="built-in model of every follower without --follower: style (default), ...")
+    p.add_argument("--infer-styles", action="store_true", help="the host is not told the followers' styles and infers them online")
     p.add_argument("--print-every", type=float, default=0.5, metavar="SECONDS")
     p.set_defaults(func=cmd_run)
     p = sub.add_parser("demo", help="Table I equilibrium and a Case-1 decision per style")

@@ -41,7 +41,17 @@ def host_info(step: HostStep, names: tuple[str, ...]) -> dict:
         "plan_status": step.plan.status,
         "scp_iterations": int(step.plan.iterations),
         "fig7_iterations": int(step.fig7_iterations),
+        **_style_map_info(step),
     }
+
+
+def _style_map_info(step: HostStep) -> dict:
+    """``{"style_map": {vehicle name: [MAP style, probability]}}`` for an inferring host's step
+    (the belief it decided with, :class:`~stackelberg_env.agents.host.belief.BeliefHostStep`), else {}."""
+    style_map = getattr(step, "style_map", None)
+    if style_map is None:
+        return {}
+    return {"style_map": {name: [str(style), float(p)] for name, (style, p) in style_map.items()}}
 
 
 @dataclass

@@ -21,7 +21,18 @@ from stackelberg_env.sim.commands import HostCommand
 from stackelberg_env.sim.rewards import follower_cost_table
 from stackelberg_env.sim.world import World
 
-__all__ = ["StyleFollowerPolicy"]
+__all__ = ["StyleFollowerPolicy", "smallest_best_response"]
+
+
+def smallest_best_response(cost: np.ndarray, grid: np.ndarray, tie_tolerance: float) -> float:
+    """The acceleration of ``grid`` [m/s^2] with the lowest ``cost``; near-ties (within
+    ``tie_tolerance * (1 + |min cost|)``) go to the smallest |a|, then to the first on the grid.
+
+    The follower's tie rule, shared with the hosts that predict it (style inference).
+    """
+    best = cost.min()
+    ties = np.flatnonzero(cost <= best + tie_tolerance * (1.0 + abs(best)))
+    return float(grid[ties[np.argmin(np.abs(grid[ties]))]])
 
 
 class StyleFollowerPolicy:
@@ -43,7 +54,5 @@ class StyleFollowerPolicy:
         if not world.reactive[index]:
             return 0.0
         cost, _ = self.cost_grid(world, index, command)
-        best = cost.min()
-        ties = np.flatnonzero(cost <= best + self.game.tie_tolerance * (1.0 + abs(best)))
-        return float(self._grid[ties[np.argmin(np.abs(self._grid[ties]))]])
+        return smallest_best_response(cost, self._grid, self.game.tie_tolerance)
 

@@ -89,3 +89,12 @@ def _level_k(game: GameConfig, mpc: MPCConfig, response_model: Any = None, k: in
 register_host_model("stackelberg", _stackelberg)
 register_host_model("nash", _nash)
 register_host_model("level-k", _level_k)
+
+
+def _stackelberg_inferring(game: GameConfig, mpc: MPCConfig, response_model: Any = None, inference: Any = None) -> HostPolicy:
+    from stackelberg_env.agents.host.belief import BeliefStackelbergPlanner
+
+    return BeliefStackelbergPlanner(game=game, mpc=mpc, response_model=response_model, inference=inference)
+
+
+INFERRING["stackelberg"] = _stackelberg_inferring
