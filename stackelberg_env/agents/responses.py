@@ -15,7 +15,7 @@ import numpy as np
 from planners.params import GameConfig
 from styles import Weights
 
-from stackelberg_env.sim.observation import build_observation
+from stackelberg_env.sim.observations import make_observer
 from stackelberg_env.sim.world import World
 
 __all__ = ["ResponseModel", "StyleResponseModel", "PolicyResponseModel"]
@@ -58,15 +58,21 @@ class PolicyResponseModel:
     policies : vehicle name ("V2") -> callable ``observation -> action`` or object with ``act``
     discrete : the policies output indices into Phi^2 instead of accelerations
     fallback : response model for the other followers (default: their styles)
+    observer : builds the counterfactual observations; give the environment's (``env.observer``)
+        so a policy trained on, say, occupancy grids is queried with grids. Default: the
+        default "kinematics" layout (:mod:`stackelberg_env.sim.observations`)
     """
 
-    def __init__(self, policies: "dict[str, object]", discrete: bool = False, fallback: "ResponseModel | None" = None) -> None:
+    def __init__(
+        self, policies: "dict[str, object]", discrete: bool = False, fallback: "ResponseModel | None" = None, observer: object = None
+    ) -> None:
         self.policies = {name: (p.act if hasattr(p, "act") and callable(p.act) else p) for name, p in policies.items()}
         for name, p in self.policies.items():
             if not callable(p):
                 raise ValueError(f"policy for {name!r} must be callable or have an act(observation) method")
         self.discrete = discrete
         self.fallback = fallback or StyleResponseModel()
+        self.observer = make_observer("kinematics" if observer is None else observer)
         self._batched: dict[str, bool] = {}
         self.calls = 0
 
@@ -87,7 +93,7 @@ class PolicyResponseModel:
         policy = self.policies.get(name)
         if policy is None:
             return self.fallback.predict_responses(world, index, side, host_accels, a_y, game)
-        obs = np.stack([build_observation(world, index, (side,), float(a), a_y, game) for a in host_accels])
+        obs = np.stack([self.observer.build(world, index, (side,), float(a), a_y, game) for a in host_accels])
         n = len(host_accels)
         if self._batched.get(name, True):
             try:

@@ -38,8 +38,12 @@ An invalid action (wrong shape, NaN/inf, outside the space) raises
 (finite) actions are clipped instead and ``info["action_clipped"]`` is True.
 An announcement toward a lane that does not exist is ignored.
 
-Observations: see :mod:`stackelberg_env.sim.observation` (38 floats, same layout
-for every agent).
+Observations: chosen with ``observation=`` (:mod:`stackelberg_env.sim.observations`), one layout
+for every agent. Default "kinematics": the 38 floats of :mod:`stackelberg_env.sim.observation`;
+options of that type (features, number of nearest vehicles, relative or absolute, normalized)
+in :mod:`stackelberg_env.sim.kinematics`; "occupancy_grid" (lanes x cells around the agent,
+channels such as presence, speed, style) in :mod:`stackelberg_env.sim.occupancy`. Each type
+holds the host's commitment (``env.observer.slices["commitment"]``) and its Box is exact.
 
 Scenes of varying size (``scenario="random"`` with ranges): ``possible_agents`` are those of the
 largest scene; ``agents`` after a reset are only the ones with a vehicle in the drawn scene
@@ -77,7 +81,7 @@ from stackelberg_env.agents.followers import resolve_follower_models
 from stackelberg_env.envs.actions import check_action, encode_follower_action, encode_host_action
 from stackelberg_env.viz.render import RenderMixin
 from stackelberg_env.envs.spaces import follower_action_space, host_action_box, observation_box
-from stackelberg_env.sim.observation import build_observation
+from stackelberg_env.sim.observations import make_observer
 from stackelberg_env.sim.perception import follower_engaged
 from stackelberg_env.sim.commands import HostCommand
 from stackelberg_env.sim.rewards import step_reward
@@ -176,6 +180,11 @@ class raw_env(RenderMixin, AECEnv):
         :class:`planners.inference.InferenceConfig` (None: the defaults)
     follower_model : built-in model of the followers not driven by an agent's actions: one name
         for all or {vehicle name: model} (:mod:`stackelberg_env.agents.followers`; default "style")
+    observation : "kinematics" (default, 38 floats), "occupancy_grid", a dict such as
+        ``{"type": "kinematics", "vehicles_count": 6, "features": [...], "absolute": False,
+        "normalize": True}`` or ``{"type": "occupancy_grid", "cells": 10, "cell_length": 5.0,
+        "channels": ["presence", "speed", "style"]}``, a spec object or an observer
+        (:mod:`stackelberg_env.sim.observations`); ``env.observer`` builds it
     """
 
     metadata = {"name": "stackelberg_highway_v0", "render_modes": ["human", "rgb_array"], "render_fps": 10, "is_parallelizable": False}
@@ -197,6 +206,7 @@ class raw_env(RenderMixin, AECEnv):
         host_options: Mapping[str, Any] | None = None,
         infer_styles: bool = False,
         inference: Any = None,
+        observation: Any = "kinematics",
     ) -> None:
         super().__init__()
         check_options(render_mode, self.metadata["render_modes"], max_steps)
@@ -226,7 +236,8 @@ class raw_env(RenderMixin, AECEnv):
         self._max_steps_arg = max_steps
         n = len(self.scenario.vehicles)
         self.possible_agents = [HOST] + [f"vehicle_{i}" for i in range(1, n)]
-        self._obs_space = observation_box()
+        self.observer = make_observer(observation)
+        self._obs_space = observation_box(self.observer)
         self._host_space = host_action_box(self.game, self.mpc_config)
         self._follower_grid = self.game.follower_grid()
         self._follower_space = follower_action_space(self.game, follower_actions)
@@ -313,7 +324,7 @@ class raw_env(RenderMixin, AECEnv):
         if self.world is None:
             raise RuntimeError("call reset() before observe()")
         c = self._command
-        return build_observation(self.world, self.index_of(agent), c.intention, c.a_x, c.a_y, self.game)
+        return self.observer.build(self.world, self.index_of(agent), c.intention, c.a_x, c.a_y, self.game)
 
     def step(self, action: Any) -> None:
         if self.world is None:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 from gymnasium import spaces
 
@@ -15,9 +17,13 @@ __all__ = ["observation_box", "host_action_box", "follower_action_space", "FOLLO
 FOLLOWER_ACTION_KINDS = ("continuous", "discrete")
 
 
-def observation_box() -> spaces.Box:
-    """The 38-float observation of every agent (see :mod:`stackelberg_env.sim.observation`)."""
-    return spaces.Box(OBS_LOW, OBS_HIGH, dtype=np.float32)
+def observation_box(observer: Any = None) -> spaces.Box:
+    """The Box of an observer's vector (:mod:`stackelberg_env.sim.observations`): its exact
+    ``space_low`` / ``space_high``; without one, the default 38 floats of
+    :mod:`stackelberg_env.sim.observation`."""
+    if observer is None:
+        return spaces.Box(OBS_LOW, OBS_HIGH, dtype=np.float32)
+    return spaces.Box(np.asarray(observer.space_low, dtype=np.float32), np.asarray(observer.space_high, dtype=np.float32), dtype=np.float32)
 
 
 def host_action_box(game: GameConfig, mpc: MPCConfig) -> spaces.Box:

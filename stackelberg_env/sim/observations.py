@@ -1,0 +1,84 @@
+"""Observations researchers can choose: the ``observation=`` keyword of the environments.
+
+=================  ===========================================================================
+``observation=``   layout
+=================  ===========================================================================
+"kinematics"       default: the 38 floats of :mod:`stackelberg_env.sim.observation`
+{"type":           own state, N neighbour rows x chosen features (lane slots or the N nearest
+"kinematics",      vehicles), relative or absolute, raw or normalized, the host's commitment
+...}               and the host's features (:mod:`stackelberg_env.sim.kinematics`)
+"occupancy_grid"   own state, the host's commitment and relative state, and a lanes x cells
+or {"type":        grid around the agent with channels such as presence, speed and style
+"occupancy_grid",  (:mod:`stackelberg_env.sim.occupancy`)
+...}
+a spec object      :class:`KinematicsObservation` or :class:`OccupancyGridObservation`
+an observer        any object with ``build``, ``space_low``, ``space_high`` and ``slices``
+                   (with a ``"commitment"`` block): used as it is
+=================  ===========================================================================
+
+Whatever the type, every observation holds the host's commitment (``observer.slices
+["commitment"]``: wants left, wants right, a_x [m/s^2], a_y [m/s^2], engaged), the same cycle's
+decision for a follower: that is what makes the game a Stackelberg game.
+"""
+
+from __future__ import annotations
+
+from dataclasses import fields
+from types import MappingProxyType
+from typing import Any, Mapping
+
+import numpy as np
+
+from stackelberg_env.sim.kinematics import KinematicsObservation, KinematicsObserver
+from stackelberg_env.sim.occupancy import OccupancyGridObservation, OccupancyGridObserver
+
+__all__ = ["OBSERVATION_TYPES", "make_observer", "observation_spec", "KinematicsObservation", "OccupancyGridObservation"]
+
+# type name -> (spec class, observer class)
+OBSERVATION_TYPES: Mapping[str, tuple[type, type]] = MappingProxyType(
+    {"kinematics": (KinematicsObservation, KinematicsObserver), "occupancy_grid": (OccupancyGridObservation, OccupancyGridObserver)}
+)
+
+
+def observation_spec(spec: Any) -> "KinematicsObservation | OccupancyGridObservation":
+    """The validated spec object of ``spec`` (a type name, a dict with "type", or a spec object)."""
+    if spec is None:
+        return KinematicsObservation()
+    if isinstance(spec, (KinematicsObservation, OccupancyGridObservation)):
+        return spec
+    if isinstance(spec, str):
+        if spec not in OBSERVATION_TYPES:
+            raise ValueError(f"observation must be one of {list(OBSERVATION_TYPES)} (or a dict with 'type'), got {spec!r}")
+        return OBSERVATION_TYPES[spec][0]()
+    if isinstance(spec, Mapping):
+        options = dict(spec)
+        kind = options.pop("type", None)
+        if kind not in OBSERVATION_TYPES:
+            raise ValueError(f"observation['type'] must be one of {list(OBSERVATION_TYPES)}, got {kind!r}")
+        cls = OBSERVATION_TYPES[kind][0]
+        allowed = [f.name for f in fields(cls)]
+        unknown = sorted(k for k in options if k not in allowed)
+        if unknown:
+            raise ValueError(f"observation ({kind}) does not take {unknown}; its options are {allowed}")
+        return cls(**options)
+    raise ValueError(
+        f"observation must be {list(OBSERVATION_TYPES)}, a dict with 'type', a spec object or an observer, got {type(spec).__name__}"
+    )
+
+
+def _is_observer(obj: Any) -> bool:
+    return all(hasattr(obj, name) for name in ("build", "space_low", "space_high", "slices")) and callable(obj.build)
+
+
+def make_observer(spec: Any = "kinematics") -> Any:
+    """The observer of ``spec`` (see the module table); an observer object is checked and returned."""
+    if _is_observer(spec):
+        low, high = np.asarray(spec.space_low), np.asarray(spec.space_high)
+        if low.shape != high.shape or low.ndim != 1 or not np.all(low <= high):
+            raise ValueError("observation: a custom observer's space_low and space_high must be 1-D arrays of one shape with low <= high")
+        if "commitment" not in spec.slices:
+            raise ValueError("observation: a custom observer must expose the host's commitment as slices['commitment']")
+        return spec
+    resolved = observation_spec(spec)
+    observer_cls = OBSERVATION_TYPES["kinematics" if isinstance(resolved, KinematicsObservation) else "occupancy_grid"][1]
+    return observer_cls(resolved)
