@@ -18,7 +18,8 @@ Convexification (our departure from the paper's evolutionary solver, see
 DESIGN.md): sequential convex programming. Around the current control guess
 the trajectory is linearized (exact in phi, first order in sin/cos phi) and the
 field output is linearized (value + analytic gradient), giving a convex
-least-squares QP in the control increment. A trust region on the increment,
+least-squares problem in the control increment, solved as its condensed QP
+(Hessian and gradient of the normal equations). A trust region on the increment,
 accepted only when the exact (numpy twin) cost decreases, makes it a descent
 method; iterations stop when the increment is below ``tolerance`` or after
 ``max_iterations``.
@@ -29,6 +30,10 @@ The QP (condensed: N_c variables, box constraints) and its two solvers live in
 * ``backend="cvxpy"``: the cvxpy Problem with Parameters, ``problem.solve(solver=cp.CLARABEL)``;
 * ``backend="fast"`` (default): a persistent Clarabel solver fed the same data
   cvxpy would hand it, receiving only numeric updates.
+
+Within one plan the speed profile v_x (it does not depend on u) and d phi / d u
+are computed once and shared by every rollout and linearization of the SCP;
+the planner's cost is :func:`true_cost` to the bit (tests/planners/test_fast_paths.py).
 
 Solver outcomes are values (:class:`PlanResult.source`): ``optimal``,
 ``inaccurate`` (Clarabel's reduced-accuracy success, accepted only after a numpy
@@ -41,7 +46,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
