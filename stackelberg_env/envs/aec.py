@@ -79,7 +79,7 @@ from styles import DrivingStyle
 
 from stackelberg_env.agents.followers import resolve_follower_models
 from stackelberg_env.envs.actions import check_action, encode_follower_action, encode_host_action
-from stackelberg_env.viz.render import RenderMixin
+from stackelberg_env.viz.render import RenderMixin, RenderOptions
 from stackelberg_env.envs.spaces import follower_action_space, host_action_box, observation_box
 from stackelberg_env.sim.observations import make_observer
 from stackelberg_env.sim.perception import follower_engaged
@@ -164,6 +164,9 @@ class raw_env(RenderMixin, AECEnv):
         (``random_lanes`` lanes, ``random_vehicles`` vehicles).
     styles : mapping of paper vehicle names to styles, e.g. ``{"V2": "aggressive"}``
     render_mode : None, "rgb_array" or "human"
+    render_options : how frames are drawn, a mapping of :class:`stackelberg_env.viz.render.RenderOptions`
+        fields (width [px], span_m [m], behind_fraction, margin_m [m], hud, labels, plan, field,
+        scale_bar, colour_by); unknown keys are refused
     follower_actions : "continuous" (default) or "discrete"
     clip_actions : clip out-of-bounds actions instead of raising
     max_steps : truncation step limit (default: scenario duration / dt)
@@ -187,7 +190,7 @@ class raw_env(RenderMixin, AECEnv):
         (:mod:`stackelberg_env.sim.observations`); ``env.observer`` builds it
     """
 
-    metadata = {"name": "stackelberg_highway_v0", "render_modes": ["human", "rgb_array"], "render_fps": 10, "is_parallelizable": False}
+    metadata = {"name": "stackelberg_highway_v0", "render_modes": ["human", "rgb_array"], "render_fps": 10, "is_parallelizable": True}  # aec_to_parallel works (parallel_api_test); for the host-first semantics use envs.parallel.parallel_env
 
     def __init__(
         self,
@@ -207,12 +210,14 @@ class raw_env(RenderMixin, AECEnv):
         infer_styles: bool = False,
         inference: Any = None,
         observation: Any = "kinematics",
+        render_options: Mapping[str, Any] | None = None,
     ) -> None:
         super().__init__()
         check_options(render_mode, self.metadata["render_modes"], max_steps)
         self.game = game_config or GameConfig()
         self.mpc_config = mpc_config or MPCConfig()
         self.render_mode = render_mode
+        self.render_options = RenderOptions.from_mapping(render_options)
         self.follower_actions = follower_actions
         self.clip_actions = bool(clip_actions)
         self._random = isinstance(scenario, str) and scenario == "random"

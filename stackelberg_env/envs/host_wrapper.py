@@ -5,7 +5,8 @@ followers as agents: each time the host's turn comes, the wrapper runs the
 integrated decision + MPC loop (Fig. 7) and commits its command, so the next
 follower to act already observes it. The host's decision, predicted follower
 responses and plan status are added to the followers' ``infos`` under
-``"host"``; wall-clock timings stay on ``wrapper.planner.stats``.
+``"host"``; wall-clock timings stay on ``wrapper.planner.stats``. ``render()`` draws the host's
+current decision in the HUD and its planned MPC path.
 """
 
 from __future__ import annotations
@@ -112,6 +113,7 @@ class StackelbergWrapper(BaseWrapper):
                 continue
             step = self.planner.act(self._raw.world)
             self.last_host_step = step
+            self._raw.show_host_step(step)
             self._host_info = host_info(step, self._raw.world.names)
             cycle = self._raw.steps
             self.env.step(self._raw.encode_host_action(step.command))
@@ -123,6 +125,7 @@ class StackelbergWrapper(BaseWrapper):
         self.env.reset(seed=seed, options=options)
         self.planner.reset()
         self.last_host_step = None
+        self._raw.show_host_step(None)
         self._host_info = {}
         self._step_rewards: dict[str, float] = {}
         self.cycle_rewards: dict[str, float] = {}
@@ -144,6 +147,12 @@ class StackelbergWrapper(BaseWrapper):
         agent = self.env.agent_selection
         obs, rew, term, trunc, info = self.env.last(observe)
         return obs, rew, term, trunc, {**info, "host": self._host_info}
+
+    def render(self, plan_states: Any = None) -> Any:
+        """The env's frame with the host's last decision and plan (``plan_states`` overrides the plan)."""
+        if self._raw.render_mode is not None and self._raw.world is None:
+            raise RuntimeError("call reset() before render()")
+        return self._raw.render(plan_states=plan_states)
 
     def observe(self, agent: str):
         return self.env.observe(agent)

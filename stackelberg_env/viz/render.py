@@ -1,94 +1,295 @@
-"""Top-down rendering: a numpy rasterizer for ``rgb_array`` and a matplotlib window for ``human``.
+"""Top-down rendering of the env: :func:`render_frame` (an RGB array drawn with Pillow), a matplotlib
+window for ``render_mode="human"``, and :class:`RenderMixin` (``render()`` / ``close()`` of raw_env).
 
-The view follows the host; the x-axis spans ``span_m`` metres of road.
-Colours: host blue, aggressive red, normal amber, cautious green, any other
-style grey; the host's planned path is drawn as white dots, an announced lane
-change as a yellow bar on that side of the host.
+What a frame shows
+------------------
+* The road (lane 1 = leftmost = top of the image, as in the paper; +Y points up, i.e. to the left
+  of the direction of travel), lane marks, and every vehicle as its rotated footprint, in its
+  identity colour (:func:`vehicle_colour`: the host blue, V1 orange, V2 green, ..., the same
+  colours as the figures) or, with ``colour_by="style"``, in its style colour
+  (:data:`STYLE_COLOURS`). Labels above the vehicles give their names.
+* The host's announced lane change: a yellow bar on that side of the host.
+* The host's planned MPC path (``plan_states``, rows [v, phi, X, Y]): a cyan polyline with dots
+  (:data:`PLAN_COLOUR`).
+* A HUD band on top: time, the host's decision (alpha -1 = change left, 0 = keep, +1 = change
+  right), its a_x and announcement and the plan's source; each vehicle's name and speed.
+* A distance scale in the bottom verge.
+* Optionally the potential field of eq. (31) seen by the host (obstacle vehicles + road), as a
+  magenta tint whose opacity grows with P.
+
+The view follows the host: ``span_m`` metres of road are visible, ``behind_fraction`` of them
+behind the host. All options are fields of :class:`RenderOptions`, reachable from
+``raw_env(render_options={...})``.
 """
 
 from __future__ import annotations
 
+import re
+from dataclasses import dataclass, fields
+from functools import lru_cache
+from typing import Any, Mapping
+
 import numpy as np
+from PIL import Image, ImageDraw, ImageFont
 
 from stackelberg_env.sim.world import World
 
-__all__ = ["render_frame", "HumanWindow", "STYLE_COLOURS"]
+__all__ = [
+    "render_frame",
+    "RenderOptions",
+    "HumanWindow",
+    "RenderMixin",
+    "STYLE_COLOURS",
+    "HOST_COLOUR",
+    "PLAN_COLOUR",
+    "IDENTITY_COLOURS",
+    "vehicle_colour",
+]
 
 STYLE_COLOURS = {"aggressive": (220, 50, 47), "normal": (240, 170, 0), "cautious": (60, 170, 80)}
-_HOST = (40, 110, 230)
+HOST_COLOUR = (40, 110, 230)
+PLAN_COLOUR = (0, 230, 255)
+# Colour of V1, V2, ... (tab10 without its blue, which is the host's): one colour per vehicle in
+# every frame and figure.
+IDENTITY_COLOURS = (
+    (255, 127, 14),
+    (44, 160, 44),
+    (214, 39, 40),
+    (148, 103, 189),
+    (140, 86, 75),
+    (227, 119, 194),
+    (188, 189, 34),
+    (23, 190, 207),
+    (127, 127, 127),
+)
 _ROAD = (70, 70, 74)
 _GRASS = (40, 90, 40)
 _MARK = (235, 235, 235)
+_HUD_BG = (24, 24, 28)
+_HUD_TEXT = (240, 240, 240)
+_SIGNAL = (250, 220, 40)
+_FIELD_TINT = np.array([255, 60, 200], dtype=float)
+_DECISIONS = {-1: "change left", 0: "keep lane", 1: "change right"}
 
 
-def _fill_polygon(img: np.ndarray, poly_px: np.ndarray, colour: tuple[int, int, int]) -> None:
-    h, w, _ = img.shape
-    x0, y0 = np.floor(poly_px.min(axis=0)).astype(int)
-    x1, y1 = np.ceil(poly_px.max(axis=0)).astype(int)
-    x0, y0, x1, y1 = max(x0, 0), max(y0, 0), min(x1, w - 1), min(y1, h - 1)
-    if x1 < x0 or y1 < y0:
-        return
-    xs, ys = np.meshgrid(np.arange(x0, x1 + 1) + 0.5, np.arange(y0, y1 + 1) + 0.5)
-    inside = np.ones_like(xs, dtype=bool)
-    n = len(poly_px)
-    sign = None
-    for k in range(n):
-        ax, ay = poly_px[k]
-        bx, by = poly_px[(k + 1) % n]
-        cross = (bx - ax) * (ys - ay) - (by - ay) * (xs - ax)
-        s = np.sign(np.sum((bx - ax) * (poly_px[:, 1] - ay) - (by - ay) * (poly_px[:, 0] - ax)))
-        sign = s if s != 0 else (sign or 1.0)
-        inside &= cross * sign >= 0
-    img[y0 : y1 + 1, x0 : x1 + 1][inside] = colour
+def vehicle_colour(name: str, index: int) -> tuple[int, int, int]:
+    """Identity colour (RGB 0-255) of a vehicle: the host (``index`` 0) blue; ``V<k>`` the k-th colour
+    of :data:`IDENTITY_COLOURS`; any other name the colour of its scenario position ``index``."""
+    if index == 0:
+        return HOST_COLOUR
+    m = re.fullmatch(r"V(\d+)", name)
+    k = int(m.group(1)) if m and int(m.group(1)) >= 1 else index
+    return IDENTITY_COLOURS[(k - 1) % len(IDENTITY_COLOURS)]
+
+
+@dataclass(frozen=True)
+class RenderOptions:
+    """How :func:`render_frame` draws a frame.
+
+    width : image width [px], 200-4000
+    span_m : visible length of road [m], 10-2000
+    behind_fraction : share of ``span_m`` shown behind the host, in [0, 1)
+    margin_m : verge drawn above and below the road [m], 0-50
+    hud : draw the text band (time, decision, speeds) on top
+    labels : draw each vehicle's name above it
+    plan : draw the host's planned path when one is given
+    field : tint the road with the potential field of eq. (31) (slower: about a few ms a frame)
+    scale_bar : draw a distance scale in the bottom verge
+    colour_by : "identity" (one colour per vehicle, as in the figures) or "style"
+    """
+
+    width: int = 960
+    span_m: float = 120.0
+    behind_fraction: float = 1.0 / 3.0
+    margin_m: float = 3.0
+    hud: bool = True
+    labels: bool = True
+    plan: bool = True
+    field: bool = False
+    scale_bar: bool = True
+    colour_by: str = "identity"
+
+    def __post_init__(self) -> None:
+        if isinstance(self.width, bool) or not isinstance(self.width, (int, np.integer)) or not 200 <= self.width <= 4000:
+            raise ValueError(f"render option width must be an integer in [200, 4000] px, got {self.width!r}")
+        checks = (("span_m", 10.0, 2000.0, True), ("behind_fraction", 0.0, 1.0, False), ("margin_m", 0.0, 50.0, True))
+        for name, lo, hi, hi_inclusive in checks:
+            value = getattr(self, name)
+            ok = isinstance(value, (int, float, np.floating, np.integer)) and not isinstance(value, bool) and np.isfinite(value)
+            ok = ok and lo <= value and (value <= hi if hi_inclusive else value < hi)
+            if not ok:
+                bracket = "]" if hi_inclusive else ")"
+                raise ValueError(f"render option {name} must be a number in [{lo:g}, {hi:g}{bracket}, got {value!r}")
+        for name in ("hud", "labels", "plan", "field", "scale_bar"):
+            if not isinstance(getattr(self, name), (bool, np.bool_)):
+                raise ValueError(f"render option {name} must be True or False, got {getattr(self, name)!r}")
+        if self.colour_by not in ("identity", "style"):
+            raise ValueError(f"render option colour_by must be 'identity' or 'style', got {self.colour_by!r}")
+
+    @classmethod
+    def from_mapping(cls, options: "Mapping[str, Any] | RenderOptions | None") -> "RenderOptions":
+        """Options from a mapping (unknown keys are refused, naming the allowed ones)."""
+        if options is None:
+            return cls()
+        if isinstance(options, RenderOptions):
+            return options
+        if not isinstance(options, Mapping):
+            raise ValueError(f"render_options must be a mapping or RenderOptions, got {type(options).__name__}")
+        allowed = [f.name for f in fields(cls)]
+        unknown = sorted(set(options) - set(allowed))
+        if unknown:
+            raise ValueError(f"render_options has unknown keys {unknown}; allowed: {allowed}")
+        return cls(**dict(options))
+
+
+@lru_cache(maxsize=8)
+def _font(size: int) -> ImageFont.ImageFont:
+    try:
+        return ImageFont.load_default(size=size)
+    except (TypeError, OSError):  # Pillow without FreeType: the fixed bitmap font
+        return ImageFont.load_default()
+
+
+def _nice_length(target: float) -> float:
+    """A round length (1, 2, 5 x 10^k m) close to ``target`` [m]."""
+    exp = np.floor(np.log10(max(target, 1e-9)))
+    for m in (1.0, 2.0, 5.0, 10.0):
+        if m * 10**exp >= target * 0.7:
+            return float(m * 10**exp)
+    return float(10 ** (exp + 1))
+
+
+def _field_tint(world: World, x_left: float, scale: float, top_px: int, height: int, width: int, road_top_m: float) -> np.ndarray:
+    """(height, width) opacity in [0, 0.65] of the eq. (31) field over the drawing area."""
+    from planners.potential_field import VehicleFieldSource, combined_potential
+
+    step = 4
+    cols = (np.arange(0, width, step) + 0.5 * step) / scale + x_left
+    rows = road_top_m - (np.arange(0, height, step) + 0.5 * step) / scale
+    X, Y = np.meshgrid(cols, rows)
+    src = None
+    if world.n > 1:
+        src = VehicleFieldSource(world.x[1:], world.y[1:], world.v[1:], tuple(s.field for s in world.styles[1:]))
+    p = combined_potential(X, Y, src, world.road)
+    alpha = 0.65 * np.clip(p / 1.2, 0.0, 1.0)
+    return np.repeat(np.repeat(alpha, step, axis=0), step, axis=1)[:height, :width]
 
 
 def render_frame(
     world: World,
     plan_states: np.ndarray | None = None,
     intention: tuple[int, ...] = (),
-    width: int = 960,
-    span_m: float = 120.0,
-    margin_m: float = 3.0,
+    options: "RenderOptions | Mapping[str, Any] | None" = None,
+    decision: int | None = None,
+    host_a_x: float | None = None,
+    plan_source: str | None = None,
 ) -> np.ndarray:
-    """A uint8 (H, W, 3) top-down image centred ahead of the host."""
-    scale = width / span_m
+    """A uint8 (H, W, 3) top-down image of ``world`` (see the module docstring for what it shows).
+
+    plan_states : the host's plan, rows [v, phi, X, Y] (m/s, rad, m, m), or None
+    intention : the sides the host announces (-1 left, +1 right)
+    options : :class:`RenderOptions` or a mapping of its fields
+    decision, host_a_x, plan_source : the host's current decision alpha, a_x [m/s^2] and where its
+        plan came from, written in the HUD when given
+    """
+    opt = RenderOptions.from_mapping(options)
+    scale = opt.width / opt.span_m  # px per m
     road_w = world.road.width
-    height = int(np.ceil((road_w + 2 * margin_m) * scale))
-    img = np.empty((height, width, 3), dtype=np.uint8)
-    img[:] = _GRASS
-    x_left = world.x[0] - span_m / 3.0
+    hud_h = 36 if opt.hud else 0
+    scene_h = int(np.ceil((road_w + 2 * opt.margin_m) * scale))
+    height, width = hud_h + scene_h, opt.width
+    x_left = float(world.x[0]) - opt.span_m * opt.behind_fraction
+    road_top_m = road_w + opt.margin_m  # Y [m] at the top row of the scene
 
     def to_px(x: np.ndarray, y: np.ndarray) -> np.ndarray:
-        return np.stack([(x - x_left) * scale, (road_w + margin_m - y) * scale], axis=-1)
+        return np.stack([(np.asarray(x) - x_left) * scale, hud_h + (road_top_m - np.asarray(y)) * scale], axis=-1)
 
-    top, bottom = int(margin_m * scale), int((margin_m + road_w) * scale)
-    img[top:bottom] = _ROAD
+    base = np.empty((height, width, 3), dtype=np.uint8)
+    base[:] = _GRASS
+    top, bottom = hud_h + int(round(opt.margin_m * scale)), hud_h + int(round((opt.margin_m + road_w) * scale))
+    base[top:bottom] = _ROAD
+    if opt.field:
+        a = _field_tint(world, x_left, scale, hud_h, scene_h, width, road_top_m)[top - hud_h : bottom - hud_h, :, None]
+        road = base[top:bottom].astype(float)  # the verges stay green: the tint shows the field on the road
+        base[top:bottom] = np.round(road * (1.0 - a) + _FIELD_TINT * a).astype(np.uint8)
+    img = Image.fromarray(base)
+    draw = ImageDraw.Draw(img)
+
     for k in range(world.road.n_lanes + 1):
-        row = int(round((road_w + margin_m - k * world.road.lane_width) * scale))
-        row = min(max(row, 0), height - 1)
+        row = hud_h + (road_top_m - k * world.road.lane_width) * scale
         if k in (0, world.road.n_lanes):
-            img[max(row - 1, 0) : row + 1] = _MARK
+            draw.line([(0, row), (width, row)], fill=_MARK, width=2)
         else:
-            xs = np.arange(width)
-            dash = (((xs / scale + x_left) % 12.0) < 6.0)
-            img[row, dash] = _MARK
+            start = np.floor(x_left / 12.0) * 12.0
+            for x0 in np.arange(start, x_left + opt.span_m + 12.0, 12.0):
+                p = to_px(np.array([x0, x0 + 6.0]), np.array([0.0, 0.0]))
+                draw.line([(p[0, 0], row), (p[1, 0], row)], fill=_MARK, width=1)
+
+    small = _font(11)
     for i in range(world.n):
         c, s = np.cos(world.phi[i]), np.sin(world.phi[i])
         hl, hw = 0.5 * world.length[i], 0.5 * world.width[i]
         local = np.array([[hl, hw], [hl, -hw], [-hl, -hw], [-hl, hw]])
         corners = local @ np.array([[c, -s], [s, c]]).T + np.array([world.x[i], world.y[i]])
-        colour = _HOST if i == 0 else STYLE_COLOURS.get(world.styles[i].name, (150, 150, 150))
-        _fill_polygon(img, to_px(corners[:, 0], corners[:, 1]), colour)
+        if opt.colour_by == "style" and i > 0:
+            colour = STYLE_COLOURS.get(world.styles[i].name, (150, 150, 150))
+        else:
+            colour = vehicle_colour(world.names[i], i)
+        poly = to_px(corners[:, 0], corners[:, 1])
+        draw.polygon([tuple(p) for p in poly], fill=colour, outline=(15, 15, 15))
+        if opt.labels:
+            cx, cy = poly[:, 0].mean(), poly[:, 1].min()
+            if -20 < cx < width + 20:
+                draw.text((cx, cy - 1), world.names[i], fill=_HUD_TEXT, font=small, anchor="md")
+
     for side in intention:
         bar_y = world.y[0] - side * 0.5 * world.width[0]
         px = to_px(np.array([world.x[0] - 1.0, world.x[0] + 1.0]), np.array([bar_y, bar_y]))
-        r = int(np.clip(px[0, 1], 0, height - 1))
-        img[max(r - 1, 0) : r + 2, int(max(px[0, 0], 0)) : int(min(px[1, 0], width))] = (250, 220, 40)
-    if plan_states is not None and len(plan_states):
-        pts = to_px(np.asarray(plan_states)[:, 2], np.asarray(plan_states)[:, 3]).astype(int)
-        ok = (pts[:, 0] >= 0) & (pts[:, 0] < width) & (pts[:, 1] >= 0) & (pts[:, 1] < height)
-        img[pts[ok, 1], pts[ok, 0]] = (255, 255, 255)
-    return img
+        draw.line([tuple(px[0]), tuple(px[1])], fill=_SIGNAL, width=3)
+
+    if opt.plan and plan_states is not None and len(plan_states):
+        states = np.asarray(plan_states, dtype=float)
+        ok = np.isfinite(states[:, 2]) & np.isfinite(states[:, 3])
+        pts = [tuple(p) for p in to_px(states[ok, 2], states[ok, 3])]
+        if len(pts) > 1:
+            draw.line(pts, fill=PLAN_COLOUR, width=2)
+        for p in pts[:: max(1, len(pts) // 10)]:
+            draw.ellipse([p[0] - 2, p[1] - 2, p[0] + 2, p[1] + 2], fill=PLAN_COLOUR)
+
+    if opt.scale_bar and opt.margin_m * scale >= 8:
+        length_m = _nice_length(opt.span_m / 6.0)
+        x0, y0 = 10, height - max(4, int(opt.margin_m * scale * 0.35))
+        draw.line([(x0, y0), (x0 + length_m * scale, y0)], fill=_MARK, width=2)
+        for xe in (x0, x0 + length_m * scale):
+            draw.line([(xe, y0 - 4), (xe, y0 + 1)], fill=_MARK, width=2)
+        draw.text((x0 + length_m * scale + 6, y0), f"{length_m:g} m", fill=_MARK, font=small, anchor="lm")
+
+    if opt.hud:
+        draw.rectangle([0, 0, width, hud_h - 1], fill=_HUD_BG)
+        parts = [f"t = {world.t:5.1f} s"]
+        if decision is not None:
+            parts.append(f"host decision: alpha {int(decision):+d} ({_DECISIONS.get(int(decision), '?')})")
+        if host_a_x is not None:
+            parts.append(f"a_x {host_a_x:+.1f} m/s^2")
+        sides = ", ".join({-1: "left", 1: "right"}[s] for s in intention) or "none"
+        parts.append(f"announces: {sides}")
+        if plan_source is not None:
+            parts.append(f"plan: {plan_source}")
+        font = _font(12)
+        draw.text((6, 3), "   ".join(parts), fill=_HUD_TEXT, font=font)
+        x = 6.0
+        for i in range(world.n):
+            text = f"{world.names[i]} {world.v[i]:.1f} m/s"
+            w_text = draw.textlength(text, font=font)
+            if x + w_text + 14 > width:
+                draw.text((x, 19), "...", fill=_HUD_TEXT, font=font)
+                break
+            draw.rectangle([x, 22, x + 8, 30], fill=vehicle_colour(world.names[i], i))
+            draw.text((x + 11, 19), text, fill=_HUD_TEXT, font=font)
+            x += w_text + 24
+        legend = "lane 1 = top (leftmost)"
+        draw.text((width - 6, 3), legend, fill=(170, 170, 170), font=small, anchor="ra")
+    return np.asarray(img, dtype=np.uint8).copy()
 
 
 class HumanWindow:
@@ -120,19 +321,57 @@ class RenderMixin:
     """``render()`` / ``close()`` of the AEC environment: top-down frames of ``self.world``.
 
     Needs ``render_mode``, ``world``, ``metadata["render_fps"]`` and the committed command
-    (``_command``) on the class it is mixed into.
+    (``_command``) on the class it is mixed into; ``render_options`` (a :class:`RenderOptions`) is
+    used when present. A loop that plays the host tells the renderer about the host's step with
+    :meth:`show_host_step` (the Stackelberg wrapper does so each cycle); ``render(plan_states=...)``
+    overrides the plan of a single frame.
     """
 
     _renderer: "HumanWindow | None" = None
+    _render_host: "dict[str, Any] | None" = None
+
+    def show_host_step(self, step: Any) -> None:
+        """Remember the host's current step for the HUD and the plan overlay: anything with
+        ``decision.alpha`` and ``plan.states`` (rows [v, phi, X, Y]) and ``plan.source``, e.g. a
+        :class:`~stackelberg_env.agents.host.stackelberg.HostStep`; None forgets it."""
+        if step is None:
+            self._render_host = None
+            return
+        plan = getattr(step, "plan", None)
+        decision = getattr(step, "decision", None)
+        self._render_host = {
+            "t": float(self.world.t) if getattr(self, "world", None) is not None else None,
+            "plan_states": None if plan is None else getattr(plan, "states", None),
+            "plan_source": None if plan is None else getattr(plan, "source", None),
+            "decision": None if decision is None else int(decision.alpha),
+        }
 
     def render(self, plan_states: np.ndarray | None = None) -> np.ndarray | None:
-        """rgb_array: the frame (H, W, 3) uint8; human: shows it in a window; None without a render_mode."""
+        """rgb_array: the frame (H, W, 3) uint8; human: shows it in a window; None without a render_mode.
+
+        plan_states : the host's plan to draw (rows [v, phi, X, Y]); default: the plan of the last
+            step given to :meth:`show_host_step`, if any
+        """
         if self.render_mode is None:
             import gymnasium
 
             gymnasium.logger.warn("render() called without a render_mode; pass render_mode='rgb_array' or 'human'")
             return None
-        frame = render_frame(self.world, plan_states=plan_states, intention=self._command.intention)
+        if self.world is None:
+            raise RuntimeError("call reset() before render()")
+        host = self._render_host or {}
+        if host.get("t") is not None and self.world.t < host["t"] - 1e-9:
+            host = {}  # a step of an earlier episode (the env was reset since)
+        command = self._command
+        frame = render_frame(
+            self.world,
+            plan_states=plan_states if plan_states is not None else host.get("plan_states"),
+            intention=command.intention,
+            options=getattr(self, "render_options", None),
+            decision=host.get("decision"),
+            host_a_x=command.a_x,
+            plan_source=host.get("plan_source"),
+        )
         if self.render_mode == "rgb_array":
             return frame
         if self._renderer is None:

@@ -1,0 +1,165 @@
+"""Videos of episodes: :func:`save_video` (GIF with Pillow, MP4 with imageio when it is installed),
+:class:`FrameRecorder` (collect ``env.render()`` frames from any loop) and :func:`record_episode`
+(one closed-loop episode, as :func:`~stackelberg_env.rollout.episode.run_episode` plays it, with a
+frame per cycle showing the host's decision and planned path).
+
+    from stackelberg_env.viz.video import record_episode, save_video
+    tr, frames = record_episode("case1", {"V2": "normal"})
+    save_video(frames, "case1.gif")
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+
+__all__ = ["save_video", "FrameRecorder", "record_episode", "VIDEO_SUFFIXES"]
+
+VIDEO_SUFFIXES = (".gif", ".mp4")
+
+
+def _check_frames(frames: Sequence[np.ndarray]) -> list[np.ndarray]:
+    frames = [np.asarray(f) for f in frames]
+    if not frames:
+        raise ValueError("save_video needs at least one frame, got none")
+    shape = frames[0].shape
+    for k, f in enumerate(frames):
+        if f.dtype != np.uint8 or f.ndim != 3 or f.shape[2] != 3:
+            raise ValueError(f"frame {k} must be a uint8 (H, W, 3) array, got {f.dtype} {f.shape}")
+        if f.shape != shape:
+            raise ValueError(f"frame {k} has shape {f.shape}, frame 0 has {shape}: all frames must have one size")
+    return frames
+
+
+def save_video(frames: Sequence[np.ndarray], path: "str | Path", fps: float = 10.0) -> Path:
+    """Write ``frames`` (uint8 (H, W, 3) arrays) to ``path`` at ``fps`` frames per second [1/s].
+
+    ``.gif``: Pillow (installed with matplotlib), looping. ``.mp4``: imageio with its ffmpeg plugin,
+    if importable (``pip install imageio[ffmpeg]``); otherwise a ValueError says so.
+    """
+    p = Path(path)
+    suffix = p.suffix.lower()
+    if suffix not in VIDEO_SUFFIXES:
+        raise ValueError(f"video file {p} must end in one of {list(VIDEO_SUFFIXES)}, got {suffix or 'no suffix'!r}")
+    if not (isinstance(fps, (int, float)) and not isinstance(fps, bool) and 0.1 <= fps <= 100):
+        raise ValueError(f"fps must be a number in [0.1, 100] frames per second, got {fps!r}")
+    frames = _check_frames(frames)
+    if suffix == ".gif":
+        from PIL import Image
+
+        images = [Image.fromarray(f) for f in frames]
+        # GIF frame durations are whole milliseconds
+        images[0].save(p, save_all=True, append_images=images[1:], duration=int(round(1000.0 / fps)), loop=0, optimize=False)
+        return p
+    try:
+        import imageio.v2 as imageio
+    except ImportError:
+        raise ValueError(f"writing {p} needs imageio with ffmpeg (pip install 'imageio[ffmpeg]'); or write a .gif") from None
+    try:
+        imageio.mimwrite(p, frames, fps=fps, macro_block_size=1)
+    except Exception as exc:  # imageio without its ffmpeg backend raises several kinds of errors
+        raise ValueError(f"writing {p} failed ({type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''}); install 'imageio[ffmpeg]' or write a .gif") from None
+    return p
+
+
+class FrameRecorder:
+    """Collects ``env.render()`` frames from any loop: call :meth:`capture` where you want a frame,
+    then :meth:`save`. The env must have ``render_mode="rgb_array"``.
+
+        rec = FrameRecorder(env)
+        for agent in env.agent_iter():
+            ...
+            env.step(action)
+            rec.capture()
+        rec.save("episode.gif")
+    """
+
+    def __init__(self, env: Any, every: int = 1) -> None:
+        mode = getattr(env, "render_mode", None)
+        if mode != "rgb_array":
+            raise ValueError(f"FrameRecorder needs an env with render_mode='rgb_array', got {mode!r}")
+        if isinstance(every, bool) or not isinstance(every, int) or every < 1:
+            raise ValueError(f"every must be an integer >= 1 (keep one frame in every), got {every!r}")
+        self.env = env
+        self.every = every
+        self.frames: list[np.ndarray] = []
+        self._calls = 0
+
+    def capture(self) -> None:
+        """Render the env now (kept if this is the first of each ``every`` calls)."""
+        if self._calls % self.every == 0:
+            self.frames.append(self.env.render())
+        self._calls += 1
+
+    def save(self, path: "str | Path", fps: float | None = None) -> Path:
+        """Write the frames (``fps`` default: the env's ``metadata["render_fps"]`` / ``every``)."""
+        if fps is None:
+            fps = float(getattr(self.env, "metadata", {}).get("render_fps", 10)) / self.every
+        return save_video(self.frames, path, fps)
+
+
+def record_episode(
+    scenario: Any,
+    styles: Mapping[str, Any] | None = None,
+    follower_policies: Mapping[str, Any] | None = None,
+    seed: int = 0,
+    every: int = 1,
+    render_options: Mapping[str, Any] | None = None,
+    anticipate: bool = True,
+    **env_kwargs: Any,
+) -> tuple[Any, list[np.ndarray]]:
+    """Run one episode as :func:`~stackelberg_env.rollout.episode.run_episode` does and render a frame
+    at the start of every ``every``-th cycle, after the host has decided (so the frame shows its
+    decision, announcement and plan). Returns ``(trajectory, frames)``.
+
+    The arguments are those of ``run_episode`` (``env_kwargs``: game_config, mpc_config,
+    max_steps, follower_actions, host_model, host_options, follower_model, infer_styles,
+    inference) plus ``every`` and ``render_options`` (see
+    :class:`~stackelberg_env.viz.render.RenderOptions`). The loop is the same as run_episode's, so
+    the trajectory is the same (a test checks it).
+    """
+    from stackelberg_env.agents.host import make_host
+    from stackelberg_env.agents.responses import PolicyResponseModel
+    from stackelberg_env.envs.aec import HOST, raw_env
+    from stackelberg_env.envs.driving import FollowerDriver, applied_by_vehicle, resolve_followers
+    from stackelberg_env.rollout.recorder import Recorder
+
+    if isinstance(every, bool) or not isinstance(every, int) or every < 1:
+        raise ValueError(f"every must be an integer >= 1 (one frame every that many cycles), got {every!r}")
+    env = raw_env(scenario=scenario, styles=styles, render_mode="rgb_array", render_options=render_options, **env_kwargs)
+    plugged = resolve_followers(env, follower_policies)
+    model = None
+    if plugged and anticipate:
+        vehicle_of = dict(zip(env.possible_agents, (v.name for v in env.scenario.vehicles)))
+        model = PolicyResponseModel({vehicle_of[a]: p for a, p in plugged.items()}, discrete=env.follower_actions == "discrete")
+    planner = make_host(env.host_model, env.game, env.mpc_config, response_model=model, infer_styles=env.infer_styles, inference=env.inference, **env.host_options)
+    env.reset(seed=seed)
+    planner.reset()
+    driver = FollowerDriver(env, plugged)
+    recorder = Recorder(env)
+    frames: list[np.ndarray] = []
+    while env.agents:
+        agent = env.agent_selection
+        if env.terminations[agent] or env.truncations[agent]:
+            env.step(None)
+            continue
+        if agent == HOST:
+            step = planner.act(env.world)
+            recorder.start_cycle(step)
+            action = env.encode_host_action(step.command)
+        else:
+            action = driver.action(agent)
+        cycle = env.steps
+        env.step(action)
+        if agent == HOST and cycle % every == 0:
+            # the host's command is committed now: the frame shows it with the world it acts on
+            env.show_host_step(step)
+            frames.append(env.render())
+        if env.steps != cycle:
+            planner.after_cycle(env.world, env.committed, applied_by_vehicle(env))
+            recorder.end_cycle(getattr(planner, "beliefs", None))
+    if env.world is not None:
+        frames.append(env.render())  # the final state
+    return recorder.trajectory(planner.stats), frames

@@ -1,0 +1,125 @@
+"""Frames of the renderer: not blank, the host and its plan drawn, the HUD, the options."""
+
+import numpy as np
+import pytest
+
+import stackelberg_env as se
+from stackelberg_env.scenarios import get_scenario
+from stackelberg_env.sim.world import world_from_scenario
+from stackelberg_env.viz.render import HOST_COLOUR, PLAN_COLOUR, STYLE_COLOURS, RenderOptions, render_frame, vehicle_colour
+
+
+def _count(frame, colour):
+    return int((frame == np.array(colour, dtype=np.uint8)).all(axis=-1).sum())
+
+
+@pytest.fixture(scope="module")
+def world():
+    return world_from_scenario(get_scenario("case3", {"V2": "aggressive", "V4": "normal"}))
+
+
+def _straight_plan(world, length_m=30.0, n=31):
+    x0, y0 = world.x[0], world.y[0]
+    return np.column_stack([np.full(n, 20.0), np.zeros(n), np.linspace(x0, x0 + length_m, n), np.full(n, y0)])
+
+
+def test_frame_is_not_blank_and_shows_each_vehicle_in_its_colour(world):
+    frame = render_frame(world)
+    assert frame.dtype == np.uint8 and frame.shape[2] == 3
+    assert len(np.unique(frame.reshape(-1, 3), axis=0)) > 10
+    for i, name in enumerate(world.names):
+        assert _count(frame, vehicle_colour(name, i)) > 50, name
+
+
+def test_host_area_matches_its_footprint(world):
+    # default options: 960 px for 120 m -> 8 px/m; a 4.8 m x 1.8 m car covers about 553 px
+    frame = render_frame(world, options={"hud": False, "labels": False})
+    expected = world.length[0] * world.width[0] * 8.0**2
+    assert 0.75 * expected < _count(frame, HOST_COLOUR) < 1.1 * expected
+    # half the span doubles the scale: four times the pixels
+    zoomed = render_frame(world, options={"hud": False, "labels": False, "span_m": 60.0})
+    assert 3.4 < _count(zoomed, HOST_COLOUR) / _count(frame, HOST_COLOUR) < 4.6
+
+
+def test_plan_is_drawn_only_when_given_and_spans_its_length(world):
+    assert _count(render_frame(world), PLAN_COLOUR) == 0
+    frame = render_frame(world, plan_states=_straight_plan(world))
+    cols = np.flatnonzero((frame == np.array(PLAN_COLOUR, dtype=np.uint8)).all(axis=-1).any(axis=0))
+    assert cols.size > 0
+    # 30 m of plan at 8 px/m: about 240 px of columns
+    assert 220 <= cols.max() - cols.min() <= 260
+    assert _count(render_frame(world, plan_states=_straight_plan(world), options={"plan": False}), PLAN_COLOUR) == 0
+
+
+def test_hud_band_holds_text_and_can_be_switched_off(world):
+    on = render_frame(world, decision=-1, host_a_x=0.5, plan_source="optimal")
+    off = render_frame(world, options={"hud": False})
+    assert on.shape[0] == off.shape[0] + 36
+    band = on[:36]
+    text = (band.astype(int).sum(axis=-1) > 400).sum()  # light text on the dark band
+    assert text > 200
+    # the decision text changes the band, not the scene
+    other = render_frame(world, decision=1, host_a_x=0.5, plan_source="optimal")
+    assert not np.array_equal(other[:36], band)
+    np.testing.assert_array_equal(other[36:], on[36:])
+
+
+def test_width_option_and_style_colours(world):
+    frame = render_frame(world, options={"width": 480})
+    assert frame.shape[1] == 480
+    by_style = render_frame(world, options={"colour_by": "style"})
+    assert _count(by_style, STYLE_COLOURS["aggressive"]) > 50  # V2
+    assert _count(by_style, HOST_COLOUR) > 50
+
+
+def test_field_overlay_tints_the_road(world):
+    plain = render_frame(world, options={"hud": False})
+    tinted = render_frame(world, options={"hud": False, "field": True})
+    assert plain.shape == tinted.shape
+    changed = (plain != tinted).any(axis=-1)
+    assert changed.mean() > 0.3
+
+
+@pytest.mark.parametrize(
+    "options, field",
+    [({"width": 50}, "width"), ({"span_m": -1.0}, "span_m"), ({"behind_fraction": 1.0}, "behind_fraction"),
+     ({"hud": "yes"}, "hud"), ({"colour_by": "speed"}, "colour_by"), ({"zoom": 2}, "zoom")],
+)
+def test_bad_options_are_refused_naming_the_field(options, field):
+    with pytest.raises(ValueError, match=field):
+        RenderOptions.from_mapping(options)
+    with pytest.raises(ValueError, match=field):
+        se.raw_env(render_mode="rgb_array", render_options=options)
+
+
+def test_env_takes_render_options_from_its_constructor():
+    e = se.raw_env(scenario="case1", render_mode="rgb_array", render_options={"width": 500, "hud": False})
+    e.reset(seed=0)
+    frame = e.render()
+    assert frame.shape[1] == 500
+    assert _count(frame, HOST_COLOUR) > 20
+
+
+def test_wrapper_frames_show_the_hosts_plan_and_forget_it_on_reset():
+    w = se.StackelbergWrapper(se.env(scenario="case1", styles={"V2": "normal"}, render_mode="rgb_array"))
+    w.reset(seed=0)  # the wrapper has played the host's first turn
+    frame = w.render()
+    assert _count(frame, PLAN_COLOUR) > 30
+    assert _count(frame, HOST_COLOUR) > 50
+    raw = w.unwrapped
+    raw.show_host_step(None)
+    assert _count(raw.render(), PLAN_COLOUR) == 0
+    # an explicit plan overrides
+    assert _count(raw.render(plan_states=_straight_plan(raw.world)), PLAN_COLOUR) > 30
+
+
+def test_a_plan_of_an_earlier_episode_is_not_drawn_after_a_reset():
+    w = se.StackelbergWrapper(se.env(scenario="case1", render_mode="rgb_array"))
+    w.reset(seed=0)
+    for _ in range(30):
+        agent = w.agent_selection
+        w.step(None if (w.terminations[agent] or w.truncations[agent]) else w.unwrapped.encode_follower_action(0.0))
+    raw = w.unwrapped
+    assert raw.world.t > 1.0
+    raw.reset(seed=0)  # the raw env alone: nobody told it about a new host step
+    assert _count(raw.render(), PLAN_COLOUR) == 0
