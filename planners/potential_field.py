@@ -175,9 +175,9 @@ def road_potential_gradient(y: ArrayLike, road: RoadField) -> FloatArray:
 
 
 @lru_cache(maxsize=64)
-def _shape_arrays(shapes: tuple[FieldShape, ...], ndim: int) -> tuple[tuple[FloatArray, ...], tuple[FloatArray, ...]]:
+def _shape_arrays(shapes: tuple[FieldShape, ...], ndim: int) -> tuple[tuple[FloatArray, ...], tuple]:
     """Per-vehicle columns (m, 1, ...) of (a, rho_X, rho_Y, b, c) and the derived constants of eq. (26)-(29)
-    (a, ax, ay, 2 ax, 2 ay, b, b - 1, -b), computed exactly as :func:`_field_and_gradient` does; read-only."""
+    (a, ax, ay, 2 ax, 2 ay, b, b - 1, -b, all b == 1), computed exactly as :func:`_field_and_gradient` does; read-only."""
     m = len(shapes)
     table = np.array([[f.amplitude, f.rho_x, f.rho_y, f.shape_b, f.speed_gain] for f in shapes], dtype=float).reshape(m, 5)
     amp, rho_x, rho_y, b, c = (table[:, i].reshape((m,) + (1,) * (ndim - 1)) for i in range(5))
@@ -185,7 +185,7 @@ def _shape_arrays(shapes: tuple[FieldShape, ...], ndim: int) -> tuple[tuple[Floa
     params, consts = (amp, rho_x, rho_y, b, c), (amp, ax, ay, 2.0 * ax, 2.0 * ay, b, b - 1.0, -b)
     for a in params + consts:
         a.flags.writeable = False
-    return params, consts
+    return params, consts + (bool(np.all(b == 1.0)),)
 
 
 @dataclass(frozen=True)
@@ -209,8 +209,8 @@ class VehicleFieldSource:
             object.__setattr__(self, name, arr)
         params, consts = _shape_arrays(tuple(self.shapes), self.x.ndim)
         object.__setattr__(self, "_params", params)
-        object.__setattr__(self, "_consts", consts + (params[4] * self.v,))
-        object.__setattr__(self, "_unit_b", bool(np.all(params[3] == 1.0)))
+        object.__setattr__(self, "_consts", consts[:-1] + (params[4] * self.v,))
+        object.__setattr__(self, "_unit_b", consts[-1])
 
     def field(self, x: FloatArray, y: FloatArray, want_gradient: bool = False):
         """Sum over vehicles of eq. (26) at (x, y), and optionally its gradient, in one vectorized pass.
