@@ -293,23 +293,31 @@ def _grids(config: GameConfig) -> tuple[FloatArray, FloatArray, FloatArray]:
     return out
 
 
+@lru_cache(maxsize=16)
+def _stacked_accels(config: GameConfig, n_followers: int) -> FloatArray:
+    """Column of accelerations of :func:`_predict`: the host grid, then Phi^2 once per follower; read-only."""
+    _, host_grid, follower_grid = _grids(config)
+    column = np.concatenate([host_grid] + [follower_grid] * n_followers)[:, None]
+    _frozen(column)
+    return column
+
+
 def _predict(situation: Situation, config: GameConfig) -> _Predictions:
     """All accelerated predictions of a decision (host grid and both sides' followers over Phi^2) in
     one call of eq. (23): rows are stacked, so every entry is computed as a separate call would."""
     t, host_grid, follower_grid = _grids(config)
-    sides = [a for a in (-1, 1) if _engaged_follower(situation, a, config) is not None]
-    x0 = [np.full(host_grid.size, situation.host.x)]
-    v0 = [np.full(host_grid.size, situation.host.v)]
-    accel = [host_grid]
-    for alpha in sides:
-        car = _engaged_follower(situation, alpha, config).car  # type: ignore[union-attr]
-        x0.append(np.full(follower_grid.size, car.x))
-        v0.append(np.full(follower_grid.size, car.v))
-        accel.append(follower_grid)
-    x, v = costs.predict_longitudinal(
-        np.concatenate(x0)[:, None], np.concatenate(v0)[:, None], np.concatenate(accel)[:, None], t[None, :], situation.v_max
-    )
+    cars = [situation.host]
+    sides = []
+    for alpha in (-1, 1):
+        follower = _engaged_follower(situation, alpha, config)
+        if follower is not None:
+            sides.append(alpha)
+            cars.append(follower.car)
     n_h, n_f = host_grid.size, follower_grid.size
+    counts = [n_h] + [n_f] * len(sides)
+    x0 = np.repeat([c.x for c in cars], counts)[:, None]
+    v0 = np.repeat([c.v for c in cars], counts)[:, None]
+    x, v = costs.predict_longitudinal(x0, v0, _stacked_accels(config, len(sides)), t[None, :], situation.v_max)
     followers = {a: (x[n_h + k * n_f : n_h + (k + 1) * n_f], v[n_h + k * n_f : n_h + (k + 1) * n_f]) for k, a in enumerate(sides)}
     return _Predictions(t, host_grid, follower_grid, (x[:n_h], v[:n_h]), followers)
 
