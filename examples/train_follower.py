@@ -1,28 +1,48 @@
-"""Train a follower with PPO (Stable-Baselines3) against the Stackelberg host, then compare.
+"""Train one follower with PPO (Stable-Baselines3) against the Stackelberg host, then compare.
 
     pip install torch==2.13.0 && pip install -e ".[rl]"
-    python examples/train_follower.py --style aggressive --steps 30000 --out out/follower
+    python examples/train_follower.py --style aggressive --steps 30000 --out out/follower_aggressive
+    stackelberg-sim run case1 --style V2=aggressive --follower V2=out/follower_aggressive.zip
 
-The follower (V2 of Case 1, also used on random scenes) is rewarded with the negative of
-its eq. (20) cost under the chosen style's Table II weights. After training, the model is
-saved (``OUT.zip``) and evaluated: the host's decisions and outcomes against the learned
-follower vs against the built-in style follower of the same style, on Case 1 and on
-random scenarios, printed as a table.  Load it later with
-``stackelberg-sim run case1 --follower V2=OUT.zip``.
+Training (default): follower V1 of random scenes of 2-4 lanes and 3-10 vehicles, a new scene every
+episode (V1 exists in every scene), rewarded with the negative of its eq. (20) cost under the
+chosen style's Table II weights (V1 has that style in every scene: one policy per style, since
+FollowerEnv's observation does not carry the style), plus a collision penalty (see
+``FollowerEnv(collision_penalty=...)``). ``--scene case1`` trains V2 of Case 1 instead.
+
+Outputs: the model ``OUT.zip``; SB3's CSV log ``OUT_log/progress.csv`` and the learning curve
+``OUT_log/learning_curve.png`` (mean episode return, as trained: scaled, with the penalty).
+
+Evaluation, learned vs the built-in follower of the same style, with the env's own reward (no
+penalty): Case 1 with the policy as V2 (one row), and ``--eval-seeds`` held-out random scenes with
+the policy as V1 (seeds from 2**31 - 1 upwards, which the training scenes' generator never draws).
+For those: the collision rate, V1's mean return, and the host's lane-change success rate (share of
+the episodes in which the host announced a change that end with a settled change and no collision).
+Collisions are printed "yes"/"no" as in ``stackelberg-sim reproduce``; "-" marks a quantity that
+does not exist in that run (no lane change, or the host never announced one).
 """
 
 from __future__ import annotations
 
 import argparse
+import csv
+import json
 import time
+from pathlib import Path
 
 import numpy as np
 
-from stackelberg_env.rollout.episode import run_episode
+from stackelberg_env.envs.aec import random_size
 from stackelberg_env.envs.gym_follower import FollowerEnv
-from stackelberg_env.rollout.metrics import lane_changes, min_gap_and_ttc
 from stackelberg_env.integrations.sb3 import SB3Policy
+from stackelberg_env.rollout.episode import run_episode
+from stackelberg_env.rollout.metrics import lane_changes, min_gap_and_ttc
 from stackelberg_env.scenarios import case1, random_scenario, with_styles
+
+HELD_OUT_BASE = 2**31 - 1  # the env's generator draws scene seeds in [0, 2**31 - 2]
+LANES, VEHICLES = (2, 4), (3, 10)
+COLLISION_PENALTY = -2000.0
+REWARD_SCALE = 0.01
 
 
 def make_progress_callback(total: int):
@@ -30,11 +50,13 @@ def make_progress_callback(total: int):
     from tqdm import tqdm
 
     class Progress(BaseCallback):
+        """A tqdm bar over the steps PPO really takes (whole rollouts); silent when not a terminal."""
+
         def _on_training_start(self) -> None:
-            self.bar = tqdm(total=total, desc="training PPO", unit="step")
+            self.bar = tqdm(total=total, desc="training PPO", unit="step", disable=None)
 
         def _on_step(self) -> bool:
-            self.bar.update(1)
+            self.bar.update(self.training_env.num_envs)
             return True
 
         def _on_training_end(self) -> None:
@@ -43,71 +65,149 @@ def make_progress_callback(total: int):
     return Progress()
 
 
-def scenes(style: str, n_random: int):
-    out = [("case1", with_styles(case1(), {"V2": style}))]
-    for seed in range(n_random):
-        sc = random_scenario(1000 + seed, n_lanes=2, n_vehicles=3, duration_s=15.0)
-        out.append((f"random_{1000 + seed}", with_styles(sc, {"V2": style})))
+def yes_no(flag: bool) -> str:
+    return "yes" if flag else "no"
+
+
+def fmt(value: float, spec: str, width: int) -> str:
+    return f"{'-':>{width}}" if not np.isfinite(value) else f"{value:{width}{spec}}"
+
+
+def case1_rows(policy, style: str) -> list[dict]:
+    sc = with_styles(case1(), {"V2": style})
+    rows = []
+    for label, followers in (("built-in", None), ("learned", {"V2": policy})):
+        tr = run_episode(sc, follower_policies=followers)
+        j = tr.names.index("V2")
+        ch = lane_changes(tr)
+        gap, _ = min_gap_and_ttc(tr)
+        announce = [k for k, it in enumerate(tr.intention) if it]
+        rows.append(
+            {
+                "follower": label, "host_changes": len(ch), "first_change_s": ch[0].t_start if ch else float("nan"),
+                "final_lane": int(tr.host_lane[-1]), "collision": bool(tr.collision), "min_gap_m": float(gap),
+                "return": float(np.nansum(tr.rewards[:, j])),
+                "a_when_announced": float(np.nanmean(tr.a_x[announce, j])) if announce else float("nan"),
+            }
+        )
+    return rows
+
+
+def held_out(policy, style: str, n_seeds: int) -> dict:
+    """Learned vs built-in V1 (of ``style``) on held-out random scenes."""
+    rows = {"built-in": [], "learned": []}
+    for k in range(n_seeds):
+        seed = HELD_OUT_BASE + k
+        sc = with_styles(random_scenario(seed, *random_size((LANES, VEHICLES), seed)), {"V1": style})
+        for label, followers in (("built-in", None), ("learned", {"V1": policy})):
+            tr = run_episode(sc, follower_policies=followers, seed=seed)
+            announced = bool(any(tr.intention))
+            rows[label].append(
+                {
+                    "collision": bool(tr.collision), "return": float(np.nansum(tr.rewards[:, 1])), "announced": announced,
+                    "changed": bool(any(c.settled for c in lane_changes(tr))) and not tr.collision,
+                }
+            )
+    out = {}
+    for label, rs in rows.items():
+        ann = [r for r in rs if r["announced"]]
+        out[label] = {
+            "episodes": len(rs), "collision_rate": float(np.mean([r["collision"] for r in rs])),
+            "V1_return_mean": float(np.mean([r["return"] for r in rs])), "V1_return_median": float(np.median([r["return"] for r in rs])),
+            "episodes_with_announcement": len(ann), "lane_change_success_rate": float(np.mean([r["changed"] for r in ann])) if ann else float("nan"),
+        }
     return out
 
 
-def evaluate(policy, style: str, n_random: int) -> list[dict]:
-    rows = []
-    for name, sc in scenes(style, n_random):
-        for label, followers in (("built-in", None), ("learned", {"V2": policy})):
-            tr = run_episode(sc, follower_policies=followers)
-            j = tr.names.index("V2")
-            ch = lane_changes(tr)
-            gap, _ = min_gap_and_ttc(tr)
-            announce = [k for k, it in enumerate(tr.intention) if it]
-            a_when_announced = float(np.nanmean(tr.a_x[announce, j])) if announce else float("nan")
-            rows.append(
-                {
-                    "scene": name, "V2": label, "host_changes": len(ch), "first_change_s": ch[0].t_start if ch else float("nan"),
-                    "final_lane": int(tr.host_lane[-1]), "collision": tr.collision, "min_gap_m": gap,
-                    "V2_return": float(np.nansum(tr.rewards[:, j])), "V2_a_when_announced": a_when_announced,
-                }
-            )
-    return rows
+def report(policy, style: str, n_seeds: int, out_json: Path | None = None) -> dict:
+    rows = case1_rows(policy, style)
+    head = f"{'scene':8} {'V2':9} {'host chg':>8} {'first s':>7} {'final':>5} {'coll':>4} {'gap m':>6} {'V2 return':>10} {'V2 a|announce':>13}"
+    print(head)
+    print("-" * len(head))
+    for r in rows:
+        print(
+            f"{'case1':8} {r['follower']:9} {r['host_changes']:8d} {fmt(r['first_change_s'], '.1f', 7)} {r['final_lane']:5d} {yes_no(r['collision']):>4} "
+            f"{fmt(r['min_gap_m'], '.1f', 6)} {r['return']:10.1f} {fmt(r['a_when_announced'], '.2f', 13)}"
+        )
+    print()
+    summary = held_out(policy, style, n_seeds) if n_seeds else {}
+    if summary:
+        head = f"{'held-out random scenes':24} {'episodes':>8} {'collision rate':>14} {'V1 return mean':>14} {'median':>8} {'host change ok':>14}"
+        print(head)
+        print("-" * len(head))
+        for label in ("built-in", "learned"):
+            s = summary[label]
+            ok = "-" if not np.isfinite(s["lane_change_success_rate"]) else f"{s['lane_change_success_rate']:.2f} of {s['episodes_with_announcement']}"
+            print(f"{'V1 ' + label:24} {s['episodes']:8d} {s['collision_rate']:14.2f} {s['V1_return_mean']:14.1f} {s['V1_return_median']:8.1f} {ok:>14}")
+        learned, builtin = summary["learned"], summary["built-in"]
+        reached = learned["collision_rate"] <= builtin["collision_rate"] and learned["V1_return_mean"] >= builtin["V1_return_mean"]
+        print(f"generalization target (no more collisions, at least the built-in follower's return): {'reached' if reached else 'not reached'}")
+    result = {"case1": rows, "held_out": summary}
+    if out_json is not None:
+        out_json.write_text(json.dumps(result, indent=2))
+    return result
+
+
+def plot_curve(log_dir: Path) -> Path | None:
+    """learning_curve.png from SB3's progress.csv (rollout/ep_rew_mean over time/total_timesteps)."""
+    rows = list(csv.DictReader(open(log_dir / "progress.csv")))
+    pts = [(float(r["time/total_timesteps"]), float(r["rollout/ep_rew_mean"])) for r in rows if r.get("rollout/ep_rew_mean")]
+    if not pts:
+        return None
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6, 3.5))
+    ax.plot(*zip(*pts), marker="o")
+    ax.set_xlabel("env steps")
+    ax.set_ylabel("mean episode return\n(scaled reward, with crash penalty)")
+    ax.set_title("PPO follower (Stable-Baselines3)")
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    path = log_dir / "learning_curve.png"
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
 
 
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--style", default="aggressive", choices=["aggressive", "normal", "cautious"])
-    p.add_argument("--steps", type=int, default=30000)
+    p.add_argument("--steps", type=int, default=30000, help="training budget; PPO rounds it up to whole rollouts of 1024 steps")
     p.add_argument("--out", default="out/follower_aggressive")
-    p.add_argument("--random-scenes", type=int, default=4)
+    p.add_argument("--scene", default="random", choices=["random", "case1"], help="train on mixed random scenes (V1) or on Case 1 (V2)")
+    p.add_argument("--eval-seeds", type=int, default=50)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--eval-only", metavar="MODEL_ZIP", help="skip training, evaluate a saved model")
     a = p.parse_args()
     if a.eval_only:
-        report(SB3Policy(a.eval_only), a.style, a.random_scenes)
+        report(SB3Policy(a.eval_only), a.style, a.eval_seeds)
         return
 
     from stable_baselines3 import PPO
     from stable_baselines3.common.env_util import make_vec_env
+    from stable_baselines3.common.logger import configure
 
-    env = make_vec_env(lambda: FollowerEnv("case1", "V2", reward_style=a.style, normalize_actions=True, reward_scale=0.01), n_envs=1, seed=a.seed)
+    if a.scene == "random":
+        make = lambda: FollowerEnv("random", "V1", reward_style=a.style, normalize_actions=True, reward_scale=REWARD_SCALE,
+                                   collision_penalty=COLLISION_PENALTY, random_lanes=LANES, random_vehicles=VEHICLES)  # noqa: E731
+    else:
+        make = lambda: FollowerEnv("case1", "V2", reward_style=a.style, normalize_actions=True, reward_scale=REWARD_SCALE,
+                                   collision_penalty=COLLISION_PENALTY)  # noqa: E731
+    env = make_vec_env(make, n_envs=1, seed=a.seed)
     model = PPO("MlpPolicy", env, n_steps=1024, batch_size=128, learning_rate=3e-4, gamma=0.98, seed=a.seed, verbose=0, device="cpu")
+    log_dir = Path(f"{a.out}_log")
+    model.set_logger(configure(str(log_dir), ["csv"]))
     t0 = time.perf_counter()
     total = -(-a.steps // 1024) * 1024  # PPO collects whole rollouts of n_steps
     model.learn(total_timesteps=a.steps, callback=make_progress_callback(total))
-    print(f"trained {a.steps} steps in {time.perf_counter() - t0:.0f} s")
+    print(f"trained {model.num_timesteps} env steps (asked {a.steps}; PPO takes whole rollouts of 1024) in {time.perf_counter() - t0:.0f} s", flush=True)
     model.save(a.out)
-    print(f"saved {a.out}.zip")
-
-    report(SB3Policy(f"{a.out}.zip"), a.style, a.random_scenes)
-
-
-def report(policy, style: str, n_random: int) -> None:
-    rows = evaluate(policy, style, n_random)
-    head = f"{'scene':12} {'V2':9} {'host chg':>8} {'first s':>7} {'final':>5} {'coll':>5} {'gap m':>6} {'V2 return':>10} {'V2 a|announce':>13}"
-    print(head)
-    print("-" * len(head))
-    for r in rows:
-        print(
-            f"{r['scene']:12} {r['V2']:9} {r['host_changes']:8d} {r['first_change_s']:7.1f} {r['final_lane']:5d} {str(r['collision']):>5} {r['min_gap_m']:6.1f} {r['V2_return']:10.1f} {r['V2_a_when_announced']:13.2f}"
-        )
+    curve = plot_curve(log_dir)
+    print(f"saved {a.out}.zip; log {log_dir / 'progress.csv'}" + (f", curve {curve}" if curve else ""), flush=True)
+    report(SB3Policy(f"{a.out}.zip"), a.style, a.eval_seeds, out_json=Path(f"{a.out}_eval.json"))
 
 
 if __name__ == "__main__":

@@ -7,6 +7,7 @@ policies), :mod:`stackelberg_env.scenarios` (Cases 1-3, random scenes, TOML).
 """
 
 from stackelberg_env.envs.aec import HOST, env, raw_env
+from stackelberg_env.envs.parallel import ParallelFollowerEnv, parallel_env
 from stackelberg_env.rollout.recorder import Trajectory
 from stackelberg_env.rollout.episode import run_episode
 from stackelberg_env.envs.gym_follower import FollowerEnv
@@ -23,6 +24,8 @@ __all__ = [
     "HOST",
     "env",
     "raw_env",
+    "parallel_env",
+    "ParallelFollowerEnv",
     "StackelbergWrapper",
     "run_episode",
     "Trajectory",

@@ -7,6 +7,15 @@ decision), then the others, then physics. The reward is the chosen follower's
 AEC reward: the negative of its eq. (20) cost with the weights of
 ``reward_style`` (which also becomes the vehicle's style in the scenario, so
 the host models it as that style unless told otherwise).
+
+Scene variety: ``FollowerEnv("random", "V1", random_lanes=(2, 4), random_vehicles=(3, 10))``
+draws a new scene (size, positions, speeds, the other vehicles' styles) at every reset, seeded as
+:class:`~stackelberg_env.envs.aec.raw_env` is (``reset(seed=s)`` gives scene ``s``; a reset without a
+seed continues the generator). The chosen follower must exist in *every* scene: with
+``random_vehicles=(lo, hi)`` it is one of V1 .. V{lo-1} (V1 always exists), else a ValueError.
+With ``reward_style`` the chosen follower has that style in every scene; without it, the style the
+scene drew (the reward's weights then change from episode to episode, and the observation does not
+say which: pass ``reward_style`` to train one policy per style).
 """
 
 from __future__ import annotations
@@ -26,10 +35,21 @@ from stackelberg_env.envs.host_wrapper import StackelbergWrapper
 __all__ = ["FollowerEnv"]
 
 
+def smallest_scene(env: raw_env) -> int:
+    """Number of vehicles (host included) of the smallest scene ``env`` can draw."""
+    if not env._random:
+        return len(env.scenario.vehicles)
+    vehicles = env._random_shape[1]
+    return vehicles if isinstance(vehicles, int) else int(min(vehicles))
+
+
 class FollowerEnv(gym.Env):
     """Gymnasium environment of follower ``follower`` (a paper name such as "V2").
 
-    scenario : as for :class:`raw_env` ("case1", "random", a Scenario, a TOML path)
+    scenario : as for :class:`raw_env` ("case1", "random", a Scenario, a TOML path); with "random",
+        ``random_lanes=`` / ``random_vehicles=`` (ints or inclusive ranges) go through ``env_kwargs``
+    follower : the paper name of the trained vehicle ("V2"); with ranges of scene sizes it must exist
+        in the smallest scene (see the module docstring)
     reward_style : style whose Table II weights define the reward (None: the scenario's)
     styles : {name: style} for the scenario's other vehicles
     other_policies : optional {name: policy} for the other followers
@@ -38,6 +58,10 @@ class FollowerEnv(gym.Env):
         step near a collision; RL libraries learn better on a smaller scale)
     normalize_actions : expose the action as [-1, 1] (mapped linearly onto
         [follower_accel_min, follower_accel_max]); most RL libraries prefer it
+    collision_penalty : added (before ``reward_scale``) to the reward of the step in which the
+        follower collides; <= 0, default 0 (the AEC reward unchanged). Every reward is a negative
+        cost, so without a penalty a crash, which ends the episode, also ends the stream of
+        negative rewards and can look attractive to a learner
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
@@ -55,11 +79,15 @@ class FollowerEnv(gym.Env):
         mpc_config: MPCConfig | None = None,
         normalize_actions: bool = False,
         reward_scale: float = 1.0,
+        collision_penalty: float = 0.0,
         **env_kwargs: Any,
     ) -> None:
         if not (isinstance(reward_scale, (int, float)) and np.isfinite(reward_scale) and reward_scale > 0):
             raise ValueError(f"reward_scale must be a finite number > 0, got {reward_scale!r}")
+        if isinstance(collision_penalty, bool) or not (isinstance(collision_penalty, (int, float)) and np.isfinite(collision_penalty) and collision_penalty <= 0):
+            raise ValueError(f"collision_penalty must be a finite number <= 0, got {collision_penalty!r}")
         self.reward_scale = float(reward_scale)
+        self.collision_penalty = float(collision_penalty)
         styles = dict(styles or {})
         if reward_style is not None:
             styles[follower] = reward_style
@@ -68,6 +96,11 @@ class FollowerEnv(gym.Env):
         names = [v.name for v in self._raw.scenario.vehicles]
         if follower not in names[1:]:
             raise ValueError(f"follower must be one of the scenario's followers {names[1:]}, got {follower!r}")
+        always = names[1 : smallest_scene(self._raw)]
+        if follower not in always:
+            raise ValueError(
+                f"follower must exist in every scene: with random_vehicles={self._raw._random_shape[1]!r} it is one of {always}, got {follower!r}"
+            )
         self.follower = follower
         self.agent = self._raw.possible_agents[names.index(follower)]
         self.observation_space = self._raw.observation_space(self.agent)
@@ -120,6 +153,8 @@ class FollowerEnv(gym.Env):
             term, trunc, info = True, False, {}
         if term or trunc:
             self._done = True
+        if info.get("collision"):
+            reward = float(reward) + self.collision_penalty
         return obs, float(reward) * self.reward_scale, bool(term), bool(trunc), dict(info)
 
     def render(self):

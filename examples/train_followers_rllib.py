@@ -1,0 +1,178 @@
+"""Train all followers together with multi-agent PPO on Ray RLlib, then evaluate on held-out scenes.
+
+    pip install torch==2.13.0 && pip install -e ".[rllib]"
+    python examples/train_followers_rllib.py --out out/followers_rllib
+    stackelberg-sim run random --follower V2=rllib:out/followers_rllib/checkpoint@aggressive
+
+The same script runs on a laptop or on a Ray cluster (``--address auto``, ``--env-runners N``).
+
+Training: one policy shared by every follower (parameter sharing), on random scenes of 2-4 lanes
+and 3-10 vehicles drawn anew every episode; each follower's input carries its own style's Table II
+weights and its reward is its own style-weighted eq. (20) cost (see
+:mod:`stackelberg_env.integrations.rllib` for why one conditioned policy and not one per style).
+The host is the built-in Stackelberg planner. Checkpoints go to ``OUT/checkpoint`` (RLlib's
+format plus ``stackelberg_policy.json``), the learning curve to ``OUT/progress.csv`` and
+``OUT/learning_curve.png``.
+
+Evaluation: ``--eval-seeds`` held-out scenes (seeds from 2**31 - 1 upwards, which the training
+scenes' generator never draws: it draws seeds below 2**31 - 1), each run twice with
+:func:`stackelberg_env.run_episode`: every follower played by the learned policy (as its own
+style; the host anticipates it through the policy, as it would any plugged-in follower), and
+every follower played by the built-in style model. Reported for each: the collision rate (share
+of episodes with any collision), the followers' own return (the env's reward, summed over an
+episode and averaged over followers; no training penalty), and the host's lane-change success
+rate (share of the episodes in which the host announced a change that end with a settled change
+and no collision). ``OUT/eval.json`` holds the numbers (deterministic; no timings).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import logging
+import time
+from pathlib import Path
+
+import numpy as np
+
+from stackelberg_env.envs.aec import random_size
+from stackelberg_env.rollout.episode import run_episode
+from stackelberg_env.rollout.metrics import lane_changes
+from stackelberg_env.scenarios import random_scenario
+
+HELD_OUT_BASE = 2**31 - 1  # the env's generator draws scene seeds in [0, 2**31 - 2]
+LANES, VEHICLES = (2, 4), (3, 10)
+
+
+def episode_row(tr) -> dict:
+    followers = tr.rewards[:, 1:]
+    changes = lane_changes(tr)
+    announced = bool(any(tr.intention))
+    return {
+        "n_vehicles": len(tr.names),
+        "collision": bool(tr.collision),
+        "follower_return": float(np.nanmean(np.nansum(followers, axis=0))) if followers.shape[1] else 0.0,
+        "announced": announced,
+        "changed": bool(any(c.settled for c in changes)) and not tr.collision,
+    }
+
+
+def summarize_rows(rows: list[dict]) -> dict:
+    announced = [r for r in rows if r["announced"]]
+    return {
+        "episodes": len(rows),
+        "collision_rate": float(np.mean([r["collision"] for r in rows])),
+        "follower_return_mean": float(np.mean([r["follower_return"] for r in rows])),
+        "follower_return_median": float(np.median([r["follower_return"] for r in rows])),
+        "episodes_with_announcement": len(announced),
+        "lane_change_success_rate": float(np.mean([r["changed"] for r in announced])) if announced else float("nan"),
+    }
+
+
+def evaluate(policy, n_seeds: int, progress: bool = True) -> dict:
+    """Learned vs built-in followers on ``n_seeds`` held-out random scenes."""
+    rows = {"learned": [], "built-in": []}
+    for k in range(n_seeds):
+        seed = HELD_OUT_BASE + k
+        scene = random_scenario(seed, *random_size((LANES, VEHICLES), seed))
+        plugged = {v.name: policy.with_style(v.style) for v in scene.vehicles[1:]}
+        rows["learned"].append(episode_row(run_episode(scene, follower_policies=plugged, seed=seed)))
+        rows["built-in"].append(episode_row(run_episode(scene, seed=seed)))
+        if progress and (k + 1) % 10 == 0:
+            print(f"  evaluated {k + 1}/{n_seeds} scenes", flush=True)
+    return {name: summarize_rows(r) for name, r in rows.items()} | {"per_episode": rows}
+
+
+def print_table(result: dict) -> None:
+    head = f"{'followers':10} {'episodes':>8} {'collision rate':>14} {'return mean':>12} {'return median':>13} {'host change ok':>14}"
+    print(head)
+    print("-" * len(head))
+    for name in ("learned", "built-in"):
+        r = result[name]
+        ok = "n/a" if np.isnan(r["lane_change_success_rate"]) else f"{r['lane_change_success_rate']:.2f} of {r['episodes_with_announcement']}"
+        print(f"{name:10} {r['episodes']:8d} {r['collision_rate']:14.2f} {r['follower_return_mean']:12.1f} {r['follower_return_median']:13.1f} {ok:>14}")
+
+
+def write_curve(rows: list[dict], out: Path) -> None:
+    with open(out / "progress.csv", "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6, 3.5))
+    ax.plot([r["env_steps"] for r in rows], [r["follower_return_mean"] for r in rows], marker="o")
+    ax.set_xlabel("env steps (cycles)")
+    ax.set_ylabel("mean follower episode return\n(scaled reward, with crash penalty)")
+    ax.set_title("multi-agent PPO, shared follower policy")
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(out / "learning_curve.png", dpi=120)
+    plt.close(fig)
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--out", default="out/followers_rllib")
+    p.add_argument("--env-steps", type=int, default=24000, help="training budget in env steps (cycles; every follower acts each cycle)")
+    p.add_argument("--train-batch", type=int, default=2000, help="env steps per PPO iteration")
+    p.add_argument("--eval-seeds", type=int, default=50)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--env-runners", type=int, default=0, help="0: sample in the driver (best on 2 CPUs); N: N Ray workers")
+    p.add_argument("--address", default=None, help="Ray cluster address (default: start a local Ray with --cpus)")
+    p.add_argument("--cpus", type=int, default=2)
+    p.add_argument("--eval-only", metavar="CHECKPOINT_DIR", help="skip training, evaluate a saved checkpoint")
+    a = p.parse_args()
+    out = Path(a.out)
+    out.mkdir(parents=True, exist_ok=True)
+
+    from stackelberg_env.integrations.rllib import RLlibFollowerPolicy, make_rllib_env, ppo_config, write_policy_meta
+
+    if a.eval_only:
+        checkpoint = Path(a.eval_only)
+    else:
+        import ray
+
+        logging.getLogger("ray").setLevel(logging.ERROR)
+        if a.address:
+            ray.init(address=a.address, logging_level=logging.ERROR)
+        else:
+            ray.init(num_cpus=a.cpus, include_dashboard=False, logging_level=logging.ERROR)
+        env_config = {"random_lanes": LANES, "random_vehicles": VEHICLES}
+        algo = ppo_config(env_config, seed=a.seed, train_batch=a.train_batch, env_runners=a.env_runners).build_algo()
+        iterations = max(1, -(-a.env_steps // a.train_batch))
+        print(f"training {iterations} PPO iterations of {a.train_batch} env steps", flush=True)
+        curve, t0, steps = [], time.perf_counter(), 0
+        for i in range(1, iterations + 1):
+            result = algo.train()
+            er = result.get("env_runners", {})
+            steps = int(result.get("num_env_steps_sampled_lifetime", er.get("num_env_steps_sampled_lifetime", 0)))
+            ret = er.get("module_episode_returns_mean", {}).get("follower", float("nan"))
+            curve.append({"iteration": i, "env_steps": steps, "follower_return_mean": float(ret), "episode_len_mean": float(er.get("episode_len_mean", float("nan")))})
+            print(f"iter {i:3d}/{iterations}  env steps {steps:7d}  follower return {ret:8.2f}  elapsed {time.perf_counter() - t0:5.0f} s", flush=True)
+        checkpoint = out / "checkpoint"
+        algo.save_to_path(str(checkpoint.resolve()))
+        probe = make_rllib_env(env_config).par_env
+        space = probe.env.action_space(probe.possible_agents[0])
+        write_policy_meta(checkpoint, probe.obs_scale, float(space.low[0]), float(space.high[0]), {"env_config": {k: list(v) for k, v in env_config.items()}, "env_steps": steps})
+        write_curve(curve, out)
+        algo.stop()
+        ray.shutdown()
+        print(f"trained {steps} env steps in {time.perf_counter() - t0:.0f} s; checkpoint {checkpoint}, curve {out / 'learning_curve.png'}", flush=True)
+
+    policy = RLlibFollowerPolicy(checkpoint)
+    print(f"evaluating on {a.eval_seeds} held-out random scenes (seeds {HELD_OUT_BASE}..)", flush=True)
+    result = evaluate(policy, a.eval_seeds)
+    (out / "eval.json").write_text(json.dumps(result, indent=2))
+    print_table(result)
+    learned, builtin = result["learned"], result["built-in"]
+    target = learned["collision_rate"] <= builtin["collision_rate"] and learned["follower_return_mean"] >= builtin["follower_return_mean"]
+    print(f"generalization target (no more collisions, at least the return of the built-in followers): {'reached' if target else 'not reached'}")
+
+
+if __name__ == "__main__":
+    main()
