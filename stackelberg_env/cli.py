@@ -1,7 +1,8 @@
 """``stackelberg-sim``: reproduce the paper, run one episode, show the game, benchmark the planner.
 
     stackelberg-sim reproduce --out DIR      Cases 1-3 under every style setting of Section VI
-    stackelberg-sim run case1 --style V2=aggressive [--follower V2=pkg.mod:policy | V2=model.zip] [--json FILE]
+    stackelberg-sim run case1 --style V2=aggressive [--follower V2=mypol:policy | V2=./mypol.py:policy | V2=model.zip]
+                        [--json FILE [--trajectory]] [--video out.gif]
     stackelberg-sim demo                     Table I equilibrium and a Case-1 decision per style
     stackelberg-sim bench [--json FILE]      MPC planner benchmark (see examples/benchmark_planner.py)
     stackelberg-sim sweep SPEC.toml --out DIR [--backend local|ray]   phase diagrams of outcomes
@@ -23,7 +24,7 @@ def _parse_styles(items: list[str] | None) -> dict[str, str]:
     out = {}
     for item in items or []:
         if "=" not in item:
-            raise SystemExit(f"--style expects NAME=STYLE (e.g. V2=aggressive), got {item!r}")
+            raise ValueError(f"--style expects NAME=STYLE (e.g. V2=aggressive), got {item!r}")
         k, v = item.split("=", 1)
         out[k.strip()] = v.strip()
     return out
@@ -68,6 +69,38 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     print(f"\n{len(summary['runs'])} episodes in {summary['elapsed_s']:.1f} s; wrote {out / 'summary.json'} and {len(summary['figures'])} figures to {out}/")
     return 0
 
+def _file_styles(scenario: str) -> dict[str, str]:
+    """Styles a TOML scenario file sets itself ({vehicle name: style}), for the printed table."""
+    if not scenario.endswith(".toml"):
+        return {}
+    import tomllib
+
+    with open(scenario, "rb") as fh:
+        vehicles = tomllib.load(fh).get("vehicles", [])
+    return {str(v["name"]): str(v["style"]) for v in vehicles if isinstance(v, dict) and isinstance(v.get("style"), str)}
+
+
+def _trajectory_json(tr) -> dict:
+    """The per-cycle record of a run as plain JSON (NaN -> null once a vehicle has left)."""
+    def num(value: float) -> "float | None":
+        return None if value != value else round(float(value), 6)
+
+    steps = []
+    for k in range(len(tr.t)):
+        steps.append({
+            "t": round(float(tr.t[k]), 6),
+            "vehicles": {n: {"x": num(tr.x[k, j]), "y": num(tr.y[k, j]), "v": num(tr.v[k, j]), "phi": num(tr.phi[k, j]), "a_x": num(tr.a_x[k, j])} for j, n in enumerate(tr.names)},
+            "host": {
+                "alpha": int(tr.alpha[k]), "turn_signal": int(tr.turn_signal[k]), "lane": int(tr.host_lane[k]), "intention": list(tr.intention[k]),
+                "a_y": round(float(tr.host_a_y[k]), 6), "plan_source": tr.plan_source[k], "predicted_responses": dict(tr.predicted_responses[k]),
+            },
+        })
+    return {
+        "conventions": "lane 1 = leftmost; alpha -1 = change left, 0 = keep lane, +1 = change right; intention: announced sides (-1 left, +1 right); SI units (m, m/s, rad, m/s^2); x, y, v, phi at the start of each cycle, a_x applied during it",
+        "names": list(tr.names), "styles": list(tr.styles), "dt": tr.scenario.dt, "steps": steps,
+    }
+
+
 def cmd_run(args: argparse.Namespace) -> int:
     from stackelberg_env.rollout import episode
     from stackelberg_env.rollout.metrics import summarize
@@ -75,16 +108,38 @@ def cmd_run(args: argparse.Namespace) -> int:
     from stackelberg_env.scenarios import get_scenario
 
     json_path = writable_file(args.json, "--json") if args.json else None
+    if args.trajectory and json_path is None:
+        raise ValueError("--trajectory adds the per-step record to the --json file: give --json FILE too")
+    if args.print_every <= 0:
+        raise ValueError(f"--print-every must be > 0 seconds, got {args.print_every}")
+    video_path = None
+    if args.video:
+        from stackelberg_env.viz.video import VIDEO_SUFFIXES
+
+        if Path(args.video).suffix.lower() not in VIDEO_SUFFIXES:
+            raise ValueError(f"--video {args.video} must end in one of {list(VIDEO_SUFFIXES)}")
+        video_path = writable_file(args.video, "--video")
+        if args.video_every < 1:
+            raise ValueError(f"--video-every must be an integer >= 1 (cycles per frame), got {args.video_every}")
     styles = _parse_styles(args.style)
     if args.scenario != "random":
         get_scenario(args.scenario, styles)  # a bad name, file or style fails here, before any work
     followers = parse_follower_specs(args.follower)
     host_options = {"k": args.k} if args.k is not None else {}
-    tr = episode.run_episode(
-        args.scenario, styles, follower_policies=followers, anticipate=not args.no_anticipate, seed=args.seed,
+    run_kwargs = dict(
+        follower_policies=followers, anticipate=not args.no_anticipate, seed=args.seed,
         host_model=args.host_model, host_options=host_options, follower_model=args.follower_model,
         infer_styles=args.infer_styles,
     )
+    if video_path is None:
+        tr = episode.run_episode(args.scenario, styles, **run_kwargs)
+    else:
+        from stackelberg_env.viz.video import record_episode, save_video
+
+        render_options = {"field": True} if args.video_field else None
+        tr, frames = record_episode(args.scenario, styles, every=args.video_every, render_options=render_options, **run_kwargs)
+        save_video(frames, video_path, fps=1.0 / (tr.scenario.dt * args.video_every))
+    print("lane 1 = leftmost; alpha: -1 change left, 0 keep lane, +1 change right; intent: sides the host announces (L/R)")
     every = max(1, int(round(args.print_every / tr.scenario.dt)))
     print(f"{'t [s]':>6} {'X [m]':>7} {'Y [m]':>6} {'v [m/s]':>7} {'a_x':>5} {'a_y':>5} {'alpha':>5} {'intent':>7} lane plan")
     for k in range(0, len(tr.t), every):
@@ -92,11 +147,18 @@ def cmd_run(args: argparse.Namespace) -> int:
         print(
             f"{tr.t[k]:6.1f} {tr.x[k, 0]:7.1f} {tr.y[k, 0]:6.2f} {tr.v[k, 0]:7.2f} {tr.a_x[k, 0]:5.1f} {tr.host_a_y[k]:5.2f} {int(tr.alpha[k]):5d} {intent:>7} {int(tr.host_lane[k]):4d} {tr.plan_source[k]}"
         )
-    run = summarize(tr, tr.scenario.name, styles)
+    run = summarize(tr, tr.scenario.name, {**_file_styles(args.scenario), **styles})
     if followers:
         run["followers"] = {name.strip(): spec.strip() for name, spec in (f.split("=", 1) for f in args.follower)}
     print()
     print(format_table([run]))
+    if followers:
+        how = "the host queries them for its anticipation" if not args.no_anticipate else "the host assumes their styles (--no-anticipate)"
+        print("followers plugged in: " + ", ".join(f"{n}={s}" for n, s in run["followers"].items()) + f"; {how}")
+    if video_path is not None:
+        print(f"wrote {video_path} ({len(frames)} frames)")
+    if args.trajectory:
+        run["trajectory"] = _trajectory_json(tr)
     if tr.style_posterior:
         final = tr.style_posterior[-1]
         shown = (f"{n} {max(b, key=b.get)} {max(b.values()):.2f}" if max(b.values()) > min(b.values()) else f"{n} undecided" for n, b in final.items())
@@ -115,11 +177,13 @@ def cmd_demo(args: argparse.Namespace) -> int:
     obstacle = [[6, 4], [3, 5]]
     r = solve_matrix_game(host, obstacle)
     rows, cols = ("Change Lane", "Stay"), ("Accelerate", "Decelerate")
-    print("Table I (host, obstacle) costs:")
+    print("Table I: costs (host, obstacle); rows: the host's action, columns: the obstacle vehicle's action")
+    print("  " + f"{'host / obstacle':16} " + "  ".join(f"{c:>10}" for c in cols))
     for i, row in enumerate(rows):
-        print(f"  {row:12} " + "  ".join(f"({host[i][j]}, {obstacle[i][j]})" for j in range(2)))
+        print(f"  {row:16} " + "  ".join(f"{'(%d, %d)' % (host[i][j], obstacle[i][j]):>10}" for j in range(2)))
     print(f"Stackelberg equilibrium: host {rows[r.leader_action]}, obstacle {cols[r.follower_action]}, costs ({r.leader_cost:g}, {r.follower_cost:g})\n")
     print("Case-1-like situation: host 20 m/s in lane 2, V1 40 m ahead at 15 m/s, V2 10 m behind in lane 1 at 12 m/s")
+    print("(lane 1 = leftmost; alpha -1 = change left, 0 = keep lane, +1 = change right; a_x and the response in m/s^2)")
     print(f"  {'V2 style':10} {'alpha*':>6} {'a_x*':>6} {'V2 response':>11}  option costs (alpha: cost)")
     for style in ("aggressive", "normal", "cautious"):
         s = Situation(Car(10.0, 20.0), 2, 2, 20.0, ahead=Car(50.0, 15.0), left=Side(Follower(Car(0.0, 12.0), get_style(style).weights)))
@@ -138,8 +202,15 @@ def cmd_bench(args: argparse.Namespace) -> int:
     return bench_main(argv)
 
 
+class _OneLineErrors(argparse.ArgumentParser):
+    """argparse, but a usage error is one line on stderr (exit 2), like every other user error."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        self.exit(2, f"error: {message} (see {self.prog} --help)\n")
+
+
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="stackelberg-sim", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = _OneLineErrors(prog="stackelberg-sim", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = parser.add_subparsers(dest="command", required=True)
     p = sub.add_parser("reproduce", help="run Cases 1-3 with every style setting of Section VI")
     p.add_argument("--out", default="out", help="output folder (summary.json, PNG figures)")
@@ -150,24 +221,36 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--seed", type=int, default=0, help="reset seed; for 'random' it chooses the scene (default 0)")
     p.add_argument("--style", action="append", metavar="NAME=STYLE", help="style of a vehicle, e.g. V2=aggressive (repeatable)")
     p.add_argument("--json", metavar="FILE", help="write the run in summary.json's run format")
-    p.add_argument("--follower", action="append", metavar="NAME=SPEC", help="drive a follower with module:callable or a saved SB3 model.zip (repeatable)")
+    p.add_argument("--trajectory", action="store_true", help="with --json: add the per-step record (every vehicle's state, the host's decisions and plan sources)")
+    p.add_argument("--video", metavar="FILE", help="write a top-down video of the episode with the host's plan: FILE.gif (Pillow) or FILE.mp4 (needs imageio[ffmpeg])")
+    p.add_argument("--video-every", type=int, default=1, metavar="N", help="one video frame every N cycles (default 1: real time at 10 frames/s)")
+    p.add_argument("--video-field", action="store_true", help="tint the video's road with the potential field of eq. (31)")
+    p.add_argument(
+        "--follower", action="append", metavar="NAME=SPEC",
+        help="drive a follower with your policy (repeatable): V2=mypol:policy (mypol.py in the current folder or on sys.path), "
+        "V2=./mypol.py:policy (a file), V2=model.zip (a saved Stable-Baselines3 model), or "
+        "V2=rllib:CHECKPOINT_DIR[@STYLE] (examples/train_followers_rllib.py; STYLE: the vehicle's style, default normal)",
+    )
     p.add_argument("--no-anticipate", action="store_true", help="the host keeps its style model of plugged-in followers")
     p.add_argument("--host-model", default="stackelberg", metavar="NAME", help="host decision model: stackelberg (default), nash, level-k, ...")
     p.add_argument("--k", type=int, metavar="K", help="reasoning depth of the level-k host (default 2)")
     p.add_argument("--follower-model", metavar="NAME", help="built-in model of every follower without --follower: style (default), ...")
     p.add_argument("--infer-styles", action="store_true", help="the host is not told the followers' styles and infers them online")
-    p.add_argument("--print-every", type=float, default=0.5, metavar="SECONDS")
+    p.add_argument("--print-every", type=float, default=0.5, metavar="SECONDS", help="print one row of the host's decisions every SECONDS of simulated time (default 0.5)")
     p.set_defaults(func=cmd_run)
     p = sub.add_parser("demo", help="Table I equilibrium and a Case-1 decision per style")
     p.set_defaults(func=cmd_demo)
     p = sub.add_parser("bench", help="benchmark the MPC planner against DE and SLSQP")
-    p.add_argument("--json", metavar="FILE")
-    p.add_argument("--quick", action="store_true")
+    p.add_argument("--json", metavar="FILE", help="also write the benchmark's numbers (medians, ratios) to FILE")
+    p.add_argument("--quick", action="store_true", help="fewer repetitions: a rough number in a few seconds")
     p.set_defaults(func=cmd_bench)
     from stackelberg_env.experiments.sweep import register as register_sweep
 
     register_sweep(sub)
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # --help (0), or a usage error already printed on one line (2)
+        return int(exc.code or 0)
     try:
         return int(args.func(args))
     except (ValueError, OSError) as exc:  # user errors: one line, no traceback

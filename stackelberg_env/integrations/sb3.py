@@ -67,11 +67,40 @@ def load_policy(spec: str) -> Callable[[np.ndarray], Any]:
         return SB3Policy(spec)
     if ":" not in spec:
         raise ValueError(f"follower policy must be 'module:callable' or a .zip model file, got {spec!r}")
-    module_name, attr = spec.split(":", 1)
+    # module:callable, where module is a dotted name (looked up on sys.path, then in the current
+    # folder) or a file path ending in .py (./mypol.py:policy)
+    import os
+    import sys
+
+    module_name, attr = spec.rsplit(":", 1)
     try:
-        module = importlib.import_module(module_name)
+        if module_name.endswith(".py"):
+            from importlib import util as import_util
+
+            file = Path(module_name).expanduser()
+            if not file.is_file():
+                raise ValueError(f"follower policy file {file} does not exist")
+            unique = f"_follower_policy_{abs(hash(str(file.resolve())))}"
+            mod_spec = import_util.spec_from_file_location(unique, file)
+            module = import_util.module_from_spec(mod_spec)
+            sys.modules[unique] = module  # dataclasses and pickling look their module up here
+            mod_spec.loader.exec_module(module)
+        else:
+            cwd = os.getcwd()
+            added = cwd not in sys.path
+            if added:
+                sys.path.append(cwd)
+            try:
+                module = importlib.import_module(module_name)
+            finally:
+                if added:
+                    sys.path.remove(cwd)
+    except ValueError:
+        raise
     except ImportError as exc:
-        raise ValueError(f"cannot import follower policy module {module_name!r}: {exc}") from None
+        raise ValueError(f"cannot import follower policy module {module_name!r} (searched sys.path and the current folder {os.getcwd()}): {exc}") from None
+    except Exception as exc:  # the user's module failed while it was being imported
+        raise ValueError(f"follower policy module {module_name!r} failed to import: {type(exc).__name__}: {exc}") from None
     if not hasattr(module, attr):
         raise ValueError(f"module {module_name!r} has no attribute {attr!r}")
     obj = getattr(module, attr)

@@ -1,0 +1,174 @@
+"""The CLI as a user meets it: plugged-in followers from files and the current folder, the
+per-step trajectory in the JSON, videos, the demo's table, and one-line errors for bad input."""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from stackelberg_env.cli import main as cli_main
+from stackelberg_env.scenarios import load_scenario
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples" / "scenarios"
+
+POLICY = """
+import numpy as np
+
+def policy(obs):
+    return np.array([-0.5], dtype=np.float32)
+"""
+
+
+def _run(args, capsys):
+    code = cli_main(args)
+    out = capsys.readouterr()
+    return code, out.out, out.err.strip().splitlines()
+
+
+def test_follower_from_a_file_path(tmp_path, capsys, monkeypatch):
+    (tmp_path / "h9pol_file.py").write_text(POLICY)
+    monkeypatch.chdir(tmp_path)
+    out_json = tmp_path / "run.json"
+    code, out, err = _run(["run", "case1", "--follower", "V2=./h9pol_file.py:policy", "--json", str(out_json), "--trajectory"], capsys)
+    assert code == 0, err
+    assert "followers plugged in: V2=./h9pol_file.py:policy" in out
+    run = json.loads(out_json.read_text())
+    assert run["followers"] == {"V2": "./h9pol_file.py:policy"}
+    # the plugged policy brakes at -0.5 m/s^2 every cycle (until V2 would stop)
+    j = run["trajectory"]["names"].index("V2")
+    applied = [s["vehicles"]["V2"]["a_x"] for s in run["trajectory"]["steps"]]
+    assert j == 2 and all(a == pytest.approx(-0.5) for a in applied[:20])
+
+
+def test_follower_module_from_the_current_folder(tmp_path, capsys, monkeypatch):
+    (tmp_path / "h9pol_cwd.py").write_text(POLICY)
+    monkeypatch.chdir(tmp_path)
+    code, out, err = _run(["run", "case1", "--follower", "V2=h9pol_cwd:policy", "--print-every", "5"], capsys)
+    assert code == 0, err
+    assert "followers plugged in: V2=h9pol_cwd:policy" in out
+    # the folder was only searched for this import, not left on sys.path
+    import sys
+
+    assert str(tmp_path) not in sys.path
+
+
+def test_trajectory_json_holds_every_step(tmp_path, capsys):
+    out_json = tmp_path / "run.json"
+    code, _, err = _run(["run", "case1", "--style", "V2=normal", "--json", str(out_json), "--trajectory"], capsys)
+    assert code == 0, err
+    tr = json.loads(out_json.read_text())["trajectory"]
+    assert tr["names"] == ["HV", "V1", "V2"] and tr["styles"] == ["host", "normal", "normal"]
+    steps = tr["steps"]
+    assert len(steps) == 150  # Case 1: 15 s at dt = 0.1 s
+    np.testing.assert_allclose([s["t"] for s in steps], 0.1 * np.arange(150), atol=1e-9)
+    # Case 1 starts with HV at X = 0, 20 m/s in lane 2 (Section VI.A)
+    assert steps[0]["vehicles"]["HV"]["x"] == 0.0 and steps[0]["vehicles"]["HV"]["v"] == 20.0
+    assert steps[0]["host"]["lane"] == 2
+    # the record is consistent with itself: X advances by about v dt each cycle
+    x = np.array([s["vehicles"]["V1"]["x"] for s in steps])
+    v = np.array([s["vehicles"]["V1"]["v"] for s in steps])
+    np.testing.assert_allclose(np.diff(x), v[:-1] * 0.1, atol=0.02)
+    # the normal V2 lets the host in: lane 1 at the end, after a decision alpha = -1 (left)
+    assert steps[-1]["host"]["lane"] == 1 and any(s["host"]["alpha"] == -1 for s in steps)
+    from planners.mpc import SOURCES
+
+    assert {s["host"]["plan_source"] for s in steps} <= set(SOURCES)
+    assert "lane 1 = leftmost" in tr["conventions"]
+
+
+def test_video_gif_has_many_frames(tmp_path, capsys):
+    gif = tmp_path / "v" / "case1.gif"
+    code, out, err = _run(["run", "case1", "--video", str(gif), "--video-every", "5"], capsys)
+    assert code == 0, err
+    with Image.open(gif) as im:
+        assert im.n_frames == 150 // 5 + 1  # a frame every 5 cycles and the final state
+        assert im.info["duration"] == 500  # 5 cycles of 0.1 s: real time
+    assert f"wrote {gif}" in out
+
+
+def test_toml_styles_appear_in_the_table_and_examples_load(tmp_path, capsys):
+    files = sorted(EXAMPLES.glob("*.toml"))
+    assert len(files) >= 2
+    for f in files:
+        load_scenario(f)
+    merge = EXAMPLES / "three_lane_merge.toml"
+    out_json = tmp_path / "m.json"
+    code, out, err = _run(["run", str(merge), "--style", "V3=normal", "--json", str(out_json)], capsys)
+    assert code == 0, err
+    run = json.loads(out_json.read_text())
+    assert run["case"] == "three_lane_merge"
+    assert run["styles"] == {"V2": "aggressive", "V3": "normal"}  # the file's style, and the CLI's override
+    assert "V2=aggressive, V3=normal" in out
+
+
+def test_demo_prints_labelled_table_and_ends_with_a_newline(capsys):
+    assert cli_main(["demo"]) == 0
+    out = capsys.readouterr().out
+    assert out.endswith("\n")
+    lines = out.splitlines()
+    header = next(i for i, ln in enumerate(lines) if "Accelerate" in ln and "Decelerate" in ln)
+    assert "host" in lines[header] and "obstacle" in lines[header]
+    assert lines[header + 1].split()[:2] == ["Change", "Lane"] and lines[header + 2].split()[0] == "Stay"
+    # Table I: (host, obstacle) = (1, 6) for change lane / accelerate
+    assert "(1, 6)" in lines[header + 1]
+
+
+def test_help_documents_every_option(capsys):
+    import argparse
+
+    from stackelberg_env import cli
+
+    for command in ("run", "demo", "bench", "reproduce"):
+        assert cli_main([command, "--help"]) == 0
+        text = capsys.readouterr().out
+        assert "usage" in text
+    # every option of run and bench has a help text
+    parser_holder = {}
+    original = argparse.ArgumentParser.parse_args
+
+    def capture(self, *a, **k):
+        parser_holder.setdefault("p", self)
+        return original(self, *a, **k)
+
+    argparse.ArgumentParser.parse_args = capture
+    try:
+        cli_main(["demo"])
+    finally:
+        argparse.ArgumentParser.parse_args = original
+    capsys.readouterr()
+    sub = next(a for a in parser_holder["p"]._actions if isinstance(a, argparse._SubParsersAction))
+    for name in ("run", "bench", "reproduce"):
+        for action in sub.choices[name]._actions:
+            assert action.help, (name, action.option_strings)
+    assert "random" in sub.choices["run"].format_help()
+    assert cli.__doc__ and "--video" in cli.__doc__
+
+
+def test_bad_inputs_print_one_line_and_exit_2(tmp_path, capsys, monkeypatch):
+    (tmp_path / "h9pol_broken.py").write_text("def policy(obs):\n    return (\n")
+    (tmp_path / "h9pol_ok.py").write_text(POLICY)
+    monkeypatch.chdir(tmp_path)
+    cases = [
+        ["run", "case1", "--trajectory"],
+        ["run", "case1", "--video", "out.avi"],
+        ["run", "case1", "--video", "out.gif", "--video-every", "0"],
+        ["run", "case1", "--print-every", "0"],
+        ["run", "case1", "--follower", "V2=./missing.py:policy"],
+        ["run", "case1", "--follower", "V2=./h9pol_broken.py:policy"],
+        ["run", "case1", "--follower", "V2=h9pol_ok:nope"],
+        ["run", "case1", "--follower", "V9=h9pol_ok:policy"],
+        ["run", "case1", "--follower", "V2"],
+        ["run", "case1", "--style", "V2"],
+        ["run", "case1", "--style", "V2=reckless"],
+        ["run", "case1", "--seed", "abc"],
+        ["run", "case9"],
+        ["run"],
+        ["nosuchcommand"],
+    ]
+    for args in cases:
+        code, _, err = _run(args, capsys)
+        assert code == 2, args
+        assert len(err) == 1 and err[0].startswith("error:"), (args, err)
+    assert not (tmp_path / "out.gif").exists()
