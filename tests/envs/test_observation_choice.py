@@ -10,7 +10,9 @@ import stackelberg_env as se
 from stackelberg_env.agents.host import make_host
 from stackelberg_env.agents.responses import PolicyResponseModel
 from stackelberg_env.envs.aec import raw_env
+from stackelberg_env.sim.observation import build_observation
 from stackelberg_env.envs.gym_follower import FollowerEnv
+from stackelberg_env.sim.observations import make_observer
 
 GRID = {"type": "occupancy_grid", "cells": 8, "cell_length": 6.0, "channels": ["presence", "speed", "style", "host", "road"]}
 SPECS = [
@@ -34,7 +36,7 @@ def test_raw_env_with_each_observation_passes_api_test(spec):
 @pytest.mark.parametrize("spec", SPECS, ids=str)
 def test_follower_env_with_each_observation_passes_check_env(spec):
     env = FollowerEnv("case1", "V2", max_steps=12, observation=spec)
-    assert env.observation_space.shape == (env._raw.observer.size,)
+    assert env.observation_space.shape == (make_observer(spec).size,)
     check_env(env, skip_render_check=True)
     obs, _ = env.reset(seed=1)
     assert env.observation_space.contains(obs)
@@ -46,8 +48,6 @@ def test_observe_uses_the_chosen_layout_and_keeps_the_default_bitwise():
         e.reset(seed=0)
     assert default.observation_space("vehicle_2").shape == (38,)
     assert grid.observation_space("vehicle_2").shape == (6 + 5 + 3 + 5 * 3 * 8,)
-    from stackelberg_env.sim.observation import build_observation
-
     c = default.committed
     expected = build_observation(default.world, 2, c.intention, c.a_x, c.a_y, default.game)
     assert default.observe("vehicle_2").tobytes() == expected.tobytes()
