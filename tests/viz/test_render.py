@@ -123,3 +123,14 @@ def test_a_plan_of_an_earlier_episode_is_not_drawn_after_a_reset():
     assert raw.world.t > 1.0
     raw.reset(seed=0)  # the raw env alone: nobody told it about a new host step
     assert _count(raw.render(), PLAN_COLOUR) == 0
+
+
+@pytest.mark.parametrize("side", [-1, 1])
+def test_announcement_bar_is_on_the_announced_side(world, side):
+    # +Y is left and is drawn up: a left announcement (-1) sits above the host's centre row
+    frame = render_frame(world, intention=(side,), options={"hud": False, "labels": False})
+    rows = np.flatnonzero((frame == np.array((250, 220, 40), dtype=np.uint8)).all(axis=-1).any(axis=1))
+    assert rows.size > 0
+    host_rows = np.flatnonzero((frame == np.array(HOST_COLOUR, dtype=np.uint8)).all(axis=-1).any(axis=1))
+    centre = 0.5 * (host_rows.min() + host_rows.max())
+    assert (rows.mean() < centre) == (side == -1)
