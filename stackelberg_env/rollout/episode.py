@@ -41,6 +41,7 @@ def run_episode(
     follower_model: "str | Mapping[str, str] | None" = None,
     infer_styles: bool = False,
     inference: Any = None,
+    observation: Any = "kinematics",
 ) -> Trajectory:
     """Run one episode with built-in policies (or plugged-in followers) and return its :class:`Trajectory`.
 
@@ -62,6 +63,7 @@ def run_episode(
         all or {vehicle name: model} (see :mod:`stackelberg_env.agents.followers`; default "style")
     infer_styles, inference : the host infers the followers' styles online instead of being told
         them (``Trajectory.style_posterior`` records its belief each cycle)
+    observation : as for raw_env (plugged-in policies see, and are anticipated with, that layout)
 
     With ``anticipate`` (default) the host's response model queries the plugged-in
     policies on counterfactual observations (:class:`PolicyResponseModel`); without
@@ -70,12 +72,13 @@ def run_episode(
     env = raw_env(
         scenario=scenario, styles=styles, game_config=game_config, mpc_config=mpc_config, max_steps=max_steps, follower_actions=follower_actions,
         host_model=host_model, host_options=host_options, follower_model=follower_model, infer_styles=infer_styles, inference=inference,
+        observation=observation,
     )
     plugged = resolve_followers(env, follower_policies)
     model = None
     if plugged and anticipate:
         vehicle_of = dict(zip(env.possible_agents, (v.name for v in env.scenario.vehicles)))
-        model = PolicyResponseModel({vehicle_of[a]: p for a, p in plugged.items()}, discrete=follower_actions == "discrete")
+        model = PolicyResponseModel({vehicle_of[a]: p for a, p in plugged.items()}, discrete=follower_actions == "discrete", observer=env.observer)
     planner = make_host(env.host_model, env.game, env.mpc_config, response_model=model, infer_styles=env.infer_styles, inference=env.inference, **env.host_options)
     env.reset(seed=seed)
     planner.reset()

@@ -1,6 +1,6 @@
 """Scripted follower policies for stress tests and examples (``--follower V2=stackelberg_env.agents.followers.scripted:always_brake``).
 
-Each takes an observation or a batch of them (n, 38) and returns accelerations of shape
+Each takes an observation or a batch of them (n, d), with d the env's observation size, and returns accelerations of shape
 (1,) or (n, 1) in m/s^2, i.e. actions of the continuous follower space.
 """
 
