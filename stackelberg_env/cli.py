@@ -114,10 +114,9 @@ def cmd_run(args: argparse.Namespace) -> int:
         raise ValueError(f"--print-every must be > 0 seconds, got {args.print_every}")
     video_path = None
     if args.video:
-        from stackelberg_env.viz.video import VIDEO_SUFFIXES
+        from stackelberg_env.viz.video import check_video_path
 
-        if Path(args.video).suffix.lower() not in VIDEO_SUFFIXES:
-            raise ValueError(f"--video {args.video} must end in one of {list(VIDEO_SUFFIXES)}")
+        check_video_path(args.video)
         video_path = writable_file(args.video, "--video")
         if args.video_every < 1:
             raise ValueError(f"--video-every must be an integer >= 1 (cycles per frame), got {args.video_every}")

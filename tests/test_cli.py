@@ -146,6 +146,20 @@ def test_help_documents_every_option(capsys):
     assert cli.__doc__ and "--video" in cli.__doc__
 
 
+def test_mp4_without_imageio_fails_before_the_run(tmp_path, capsys, monkeypatch):
+    import sys
+
+    import stackelberg_env.viz.video as video
+
+    monkeypatch.setitem(sys.modules, "imageio", None)
+    monkeypatch.setitem(sys.modules, "imageio.v2", None)
+    ran = []
+    monkeypatch.setattr(video, "record_episode", lambda *a, **k: ran.append(1))
+    code, _, err = _run(["run", "case1", "--video", str(tmp_path / "a.mp4")], capsys)
+    assert code == 2 and not ran
+    assert len(err) == 1 and "imageio" in err[0]
+
+
 def test_bad_inputs_print_one_line_and_exit_2(tmp_path, capsys, monkeypatch):
     (tmp_path / "h9pol_broken.py").write_text("def policy(obs):\n    return (\n")
     (tmp_path / "h9pol_ok.py").write_text(POLICY)
@@ -153,6 +167,7 @@ def test_bad_inputs_print_one_line_and_exit_2(tmp_path, capsys, monkeypatch):
     cases = [
         ["run", "case1", "--trajectory"],
         ["run", "case1", "--video", "out.avi"],
+        ["run", "case1", "--video", "out"],
         ["run", "case1", "--video", "out.gif", "--video-every", "0"],
         ["run", "case1", "--print-every", "0"],
         ["run", "case1", "--follower", "V2=./missing.py:policy"],

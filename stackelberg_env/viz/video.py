@@ -15,7 +15,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-__all__ = ["save_video", "FrameRecorder", "record_episode", "VIDEO_SUFFIXES"]
+__all__ = ["save_video", "check_video_path", "FrameRecorder", "record_episode", "VIDEO_SUFFIXES"]
 
 VIDEO_SUFFIXES = (".gif", ".mp4")
 
@@ -33,16 +33,29 @@ def _check_frames(frames: Sequence[np.ndarray]) -> list[np.ndarray]:
     return frames
 
 
+def check_video_path(path: "str | Path") -> Path:
+    """``path`` as a video file this machine can write: a known suffix, and for ``.mp4`` an
+    importable imageio (checked before an episode is run, so a long run does not fail at the end)."""
+    p = Path(path)
+    suffix = p.suffix.lower()
+    if suffix not in VIDEO_SUFFIXES:
+        raise ValueError(f"video file {p} must end in one of {list(VIDEO_SUFFIXES)}, got {suffix or 'no suffix'!r}")
+    if suffix == ".mp4":
+        try:
+            import imageio.v2  # noqa: F401
+        except ImportError:
+            raise ValueError(f"writing {p} needs imageio with ffmpeg (pip install 'imageio[ffmpeg]'); or write a .gif") from None
+    return p
+
+
 def save_video(frames: Sequence[np.ndarray], path: "str | Path", fps: float = 10.0) -> Path:
     """Write ``frames`` (uint8 (H, W, 3) arrays) to ``path`` at ``fps`` frames per second [1/s].
 
     ``.gif``: Pillow (installed with matplotlib), looping. ``.mp4``: imageio with its ffmpeg plugin,
     if importable (``pip install imageio[ffmpeg]``); otherwise a ValueError says so.
     """
-    p = Path(path)
+    p = check_video_path(path)
     suffix = p.suffix.lower()
-    if suffix not in VIDEO_SUFFIXES:
-        raise ValueError(f"video file {p} must end in one of {list(VIDEO_SUFFIXES)}, got {suffix or 'no suffix'!r}")
     if not (isinstance(fps, (int, float)) and not isinstance(fps, bool) and 0.1 <= fps <= 100):
         raise ValueError(f"fps must be a number in [0.1, 100] frames per second, got {fps!r}")
     frames = _check_frames(frames)
@@ -54,10 +67,8 @@ def save_video(frames: Sequence[np.ndarray], path: "str | Path", fps: float = 10
         # GIF frame durations are whole milliseconds
         images[0].save(p, save_all=True, append_images=images[1:], duration=int(round(1000.0 / fps)), loop=0, optimize=False)
         return p
-    try:
-        import imageio.v2 as imageio
-    except ImportError:
-        raise ValueError(f"writing {p} needs imageio with ffmpeg (pip install 'imageio[ffmpeg]'); or write a .gif") from None
+    import imageio.v2 as imageio
+
     try:
         imageio.mimwrite(p, frames, fps=fps, macro_block_size=1)
     except Exception as exc:  # imageio without its ffmpeg backend raises several kinds of errors
