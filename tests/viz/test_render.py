@@ -134,3 +134,17 @@ def test_announcement_bar_is_on_the_announced_side(world, side):
     host_rows = np.flatnonzero((frame == np.array(HOST_COLOUR, dtype=np.uint8)).all(axis=-1).any(axis=1))
     centre = 0.5 * (host_rows.min() + host_rows.max())
     assert (rows.mean() < centre) == (side == -1)
+
+
+def test_parallel_and_gymnasium_views_draw_the_plan_and_take_render_options():
+    from stackelberg_env.envs.gym_follower import FollowerEnv
+    from stackelberg_env.envs.parallel import parallel_env
+
+    par = parallel_env(scenario="case1", render_mode="rgb_array", render_options={"width": 640})
+    par.reset(seed=0)
+    frame = par.render()
+    assert frame.shape[1] == 640 and _count(frame, PLAN_COLOUR) > 20
+    gym = FollowerEnv(scenario="case1", follower="V2", render_mode="rgb_array", render_options={"width": 640})
+    gym.reset(seed=0)
+    frame = gym.render()
+    assert frame.shape[1] == 640 and _count(frame, PLAN_COLOUR) > 20
