@@ -128,7 +128,7 @@ def record_episode(
 
     The arguments are those of ``run_episode`` (``env_kwargs``: game_config, mpc_config,
     max_steps, follower_actions, host_model, host_options, follower_model, infer_styles,
-    inference) plus ``every`` and ``render_options`` (see
+    inference, observation) plus ``every`` and ``render_options`` (see
     :class:`~stackelberg_env.viz.render.RenderOptions`). The loop is the same as run_episode's, so
     the trajectory is the same (a test checks it).
     """
@@ -145,7 +145,7 @@ def record_episode(
     model = None
     if plugged and anticipate:
         vehicle_of = dict(zip(env.possible_agents, (v.name for v in env.scenario.vehicles)))
-        model = PolicyResponseModel({vehicle_of[a]: p for a, p in plugged.items()}, discrete=env.follower_actions == "discrete")
+        model = PolicyResponseModel({vehicle_of[a]: p for a, p in plugged.items()}, discrete=env.follower_actions == "discrete", observer=env.observer)
     planner = make_host(env.host_model, env.game, env.mpc_config, response_model=model, infer_styles=env.infer_styles, inference=env.inference, **env.host_options)
     env.reset(seed=seed)
     planner.reset()

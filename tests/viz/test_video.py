@@ -51,6 +51,18 @@ def test_record_episode_gives_run_episodes_trajectory_and_frames_with_the_plan()
         assert (f == np.array(PLAN_COLOUR, np.uint8)).all(axis=-1).sum() > 30
 
 
+def _brake(obs):
+    return np.full((np.asarray(obs).shape[0], 1) if np.asarray(obs).ndim == 2 else (1,), -1.0, dtype=np.float32)
+
+
+def test_record_episode_with_a_plugged_in_follower_matches_run_episode():
+    tr, _ = record_episode("case1", follower_policies={"V2": _brake}, every=50, max_steps=30)
+    ref = se.run_episode("case1", follower_policies={"V2": _brake}, max_steps=30)
+    np.testing.assert_array_equal(tr.x, ref.x)
+    np.testing.assert_array_equal(tr.a_x, ref.a_x)
+    assert tr.predicted_responses == ref.predicted_responses
+
+
 def test_frame_recorder_on_a_wrapped_loop(tmp_path):
     env = se.StackelbergWrapper(se.env(scenario="case1", render_mode="rgb_array", max_steps=6))
     env.reset(seed=0)
@@ -65,3 +77,19 @@ def test_frame_recorder_on_a_wrapped_loop(tmp_path):
         assert im.n_frames == len(rec.frames)
     with pytest.raises(ValueError, match="rgb_array"):
         FrameRecorder(se.raw_env())
+
+
+def _mean_policy(obs):
+    obs = np.asarray(obs, dtype=np.float64)
+    a = np.clip(-3.0 * np.mean(obs, axis=-1, keepdims=True), -4.0, 3.0)
+    return a.astype(np.float32) if obs.ndim == 2 else a.reshape(1).astype(np.float32)
+
+
+def test_record_episode_anticipates_with_the_envs_observation_layout():
+    # a policy whose action depends on what it sees: the host's counterfactual queries must use the
+    # env's observation layout (occupancy grid here), as run_episode does
+    kw = dict(follower_policies={"V2": _mean_policy}, max_steps=25, observation="occupancy_grid")
+    tr, _ = record_episode("case1", every=50, **kw)
+    ref = se.run_episode("case1", **kw)
+    np.testing.assert_array_equal(tr.x, ref.x)
+    assert tr.predicted_responses == ref.predicted_responses
