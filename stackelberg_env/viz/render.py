@@ -12,7 +12,8 @@ What a frame shows
 * The host's planned MPC path (``plan_states``, rows [v, phi, X, Y]): a cyan polyline with dots
   (:data:`PLAN_COLOUR`).
 * A HUD band on top: time, the host's decision (alpha -1 = change left, 0 = keep, +1 = change
-  right), its a_x and announcement and the plan's source; each vehicle's name and speed.
+  right), its a_x and announcement and the plan's source; each vehicle's name, style (abbreviated)
+  and speed.
 * A distance scale in the bottom verge.
 * Optionally the potential field of eq. (31) seen by the host (obstacle vehicles + road), as a
   magenta tint whose opacity grows with P.
@@ -279,7 +280,8 @@ def render_frame(
         draw.text((6, 3), "   ".join(parts), fill=_HUD_TEXT, font=font)
         x = 6.0
         for i in range(world.n):
-            text = f"{world.names[i]} {world.v[i]:.1f} m/s"
+            style = "" if i == 0 else f" {world.styles[i].name[:4]}."  # e.g. "aggr.": which style is which car
+            text = f"{world.names[i]}{style} {world.v[i]:.1f} m/s"
             w_text = draw.textlength(text, font=font)
             if x + w_text + 14 > width:
                 draw.text((x, 19), "...", fill=_HUD_TEXT, font=font)

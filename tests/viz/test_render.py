@@ -148,3 +148,11 @@ def test_parallel_and_gymnasium_views_draw_the_plan_and_take_render_options():
     gym.reset(seed=0)
     frame = gym.render()
     assert frame.shape[1] == 640 and _count(frame, PLAN_COLOUR) > 20
+
+
+def test_hud_names_the_styles_and_the_scene_keeps_identity_colours():
+    a = world_from_scenario(get_scenario("case1", {"V2": "aggressive"}))
+    c = world_from_scenario(get_scenario("case1", {"V2": "cautious"}))
+    fa, fc = render_frame(a), render_frame(c)
+    assert not np.array_equal(fa[:36], fc[:36])  # the HUD says which style V2 has
+    np.testing.assert_array_equal(fa[36:], fc[36:])  # the car keeps its colour whatever its style
