@@ -246,6 +246,9 @@ def main(argv: list[str] | None = None) -> int:
     from stackelberg_env.experiments.sweep import register as register_sweep
 
     register_sweep(sub)
+    from stackelberg_env.experiments.compare import register as register_compare
+
+    register_compare(sub)
     try:
         args = parser.parse_args(argv)
     except SystemExit as exc:  # --help (0), or a usage error already printed on one line (2)

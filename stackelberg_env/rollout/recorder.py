@@ -42,7 +42,18 @@ def host_info(step: HostStep, names: tuple[str, ...]) -> dict:
         "scp_iterations": int(step.plan.iterations),
         "fig7_iterations": int(step.fig7_iterations),
         **_style_map_info(step),
+        **_model_info(d),
     }
+
+
+def _model_info(decision) -> dict:
+    """``"solution"`` of a Nash host's decision ("pure_nash" | "security", the fallback) and ``"k"`` of a level-k host's, where present."""
+    out = {}
+    if isinstance(getattr(decision, "solution", None), str):
+        out["solution"] = decision.solution
+    if isinstance(getattr(decision, "k", None), int):
+        out["k"] = int(decision.k)
+    return out
 
 
 def _style_map_info(step: HostStep) -> dict:

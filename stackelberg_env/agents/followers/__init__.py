@@ -4,6 +4,10 @@
 name       model
 =========  ===========================================================================
 style      the paper's best response to the host's announced decision, eq. (12)-(20), (22)
+idm        IDM car following in its own lane; ignores announcements, sees the host only as a
+           leader once the host is in its lane (:mod:`.idm`, :func:`planners.idm.follow_leader`)
+level-k    the host's side followers best-respond to a level-(k-1) host, k = 2
+           (:mod:`.level_k`, :func:`planners.level_k.level_k_response`); the others: style
 =========  ===========================================================================
 
 ``scripted`` holds fixed-acceleration stress policies (observation -> action, for plugging in).
@@ -17,6 +21,8 @@ from typing import Callable, Mapping, Sequence
 
 from planners.params import GameConfig
 
+from stackelberg_env.agents.followers.idm import IDMFollowerPolicy
+from stackelberg_env.agents.followers.level_k import LevelKFollowerPolicy
 from stackelberg_env.agents.followers.style import StyleFollowerPolicy
 from stackelberg_env.agents.protocols import FollowerPolicy
 
@@ -66,3 +72,5 @@ def make_follower_check(name: object) -> None:
 
 
 register_follower_model("style", StyleFollowerPolicy)
+register_follower_model("idm", IDMFollowerPolicy)
+register_follower_model("level-k", LevelKFollowerPolicy)

@@ -11,6 +11,9 @@ nash           simultaneous-move pure Nash equilibrium on the same cost tables
                (:func:`planners.nash.decide_nash`), same MPC and Fig. 7 loop
 level-k        level-k reasoning on the same costs, ``k`` (default 2) from ``options``
                (:func:`planners.level_k.decide_level_k`), same MPC and Fig. 7 loop
+mobil          no game: IDM longitudinal control and the MOBIL lane-change rule
+               (:func:`planners.idm.decide_mobil`, :mod:`.mobil`), same MPC and Fig. 7 loop;
+               options ``idm``, ``mobil``, ``settle_tol``
 =============  ================================================================================
 
 Adding a model: write its module here (its solver as a pure function in ``planners/``) and one
@@ -89,6 +92,18 @@ def _level_k(game: GameConfig, mpc: MPCConfig, response_model: Any = None, k: in
 register_host_model("stackelberg", _stackelberg)
 register_host_model("nash", _nash)
 register_host_model("level-k", _level_k)
+
+
+def _mobil(game: GameConfig, mpc: MPCConfig, response_model: Any = None, **options: Any) -> HostPolicy:
+    from stackelberg_env.agents.host.mobil import MobilHost
+
+    unknown = sorted(set(options) - {"idm", "mobil", "settle_tol"})
+    if unknown:
+        raise ValueError(f"mobil host: unknown options {unknown}; allowed: idm, mobil, settle_tol")
+    return MobilHost(game=game, mpc=mpc, response_model=response_model, **options)
+
+
+register_host_model("mobil", _mobil)
 
 
 def _stackelberg_inferring(game: GameConfig, mpc: MPCConfig, response_model: Any = None, inference: Any = None) -> HostPolicy:

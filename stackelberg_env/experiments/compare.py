@@ -1,0 +1,604 @@
+"""Interaction models side by side: every host model x follower model on the same scenes.
+
+    stackelberg-sim compare --host-models stackelberg,nash,level-k,mobil [--follower-model style|idm|level-k[,...]]
+                            --scenes cases,random:50 --out DIR [--k K] [--workers N] [--quiet]
+
+Scenes: ``cases`` = the nine Section VI runs (:data:`~.reproduce.REPRODUCTION_RUNS`, reset seed 0,
+named like ``case3[V2=aggressive+V4=normal]``); ``random:N`` = ``random_scenario(s)`` (3 lanes, 6 vehicles)
+run with reset seed s, for s = 0..N-1 (named ``random[seed=s]``). Each run is the pure function
+:func:`run_compare_point` (run spec -> row), executed in a plain loop (``workers=1``) or on a local
+process pool; the rows are the same either way and hold no timings.
+
+Output in DIR:
+
+- ``compare.csv``: one row per (host model, follower model, scene), columns :data:`COLUMNS`. Rows
+  are appended (fsync'ed) as runs finish, so an interrupted comparison resumes where it stopped;
+  when all are done the file is rewritten in request order with ``differs_from_stackelberg``.
+- ``summary.csv`` and ``summary.md``: one row per (host model, follower model) (:func:`summarize`).
+- ``compare.png``: the figure (:func:`plot_compare`).
+
+Outcome definitions (per row):
+
+- lane changes: :func:`stackelberg_env.rollout.metrics.lane_changes` (start: last instant within
+  0.2 m of the origin centre line; end: first within 0.2 m of the target's).
+- ``faster_changes``: completed (settled) lane changes into a faster lane. A lane is faster when
+  its eq. (10) speed at the change's start, min(v^max, speed of the nearest vehicle ahead of the
+  host in that lane, bumpers not overlapping, within ``GameConfig.ahead_range``), exceeds the
+  origin lane's by more than ``GameConfig.desire_margin`` (1 m/s: the host's own "faster lane" of
+  its turn signal). ``faster_lane_at_start``: an adjacent lane is faster in that sense at t = 0.
+- ``host_collision``: a collision event involving the host; ``collision``: any collision event
+  (the first one ends the episode for everyone).
+- ``min_gap_m``, ``min_ttc_s``: :func:`stackelberg_env.rollout.metrics.min_gap_and_ttc` (host vs
+  the vehicles overlapping it laterally; TTC 999 s = never closing).
+- ``change_time_s``: mean t_end - t_start of the settled lane changes [s].
+- ``host_mean_speed``: the host's mean speed over the episode [m/s].
+- ``host_cost`` = -sum of the host's rewards; ``followers_cost`` = -sum of all followers' rewards
+  over the episode (each reward is minus that agent's own cost of the cycle, eq. 11 / eq. 20).
+  The host's eq. (11) reward takes alpha = its committed turn signal, so a host that signals
+  toward an occupied lane pays that lane's safety cost eq. (5) while it signals, and the
+  followers' eq. (12) costs count the host as engaging them while it announces: the costs
+  measure announcing as well as driving.
+- ``outcome``: the sequence of lane changes "2->1;1->2" ("none"), plus ";collision" if the host
+  collided and ";off_road" if it left the road. ``differs_from_stackelberg``: the outcome differs
+  from the Stackelberg host's with the same follower model on the same scene (empty when there
+  is no such row).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import math
+import os
+import sys
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Iterable, Iterator, Mapping, Sequence
+
+import numpy as np
+
+from .sweep_store import AppendLog, cell_text, csv_line, fsync_write
+
+__all__ = [
+    "COLUMNS",
+    "SUMMARY_COLUMNS",
+    "Scene",
+    "parse_scenes",
+    "compare_runs",
+    "run_compare_point",
+    "mark_differences",
+    "summarize",
+    "format_summary",
+    "plot_compare",
+    "run_compare",
+    "register",
+]
+
+REFERENCE = "stackelberg"
+
+# compare.csv columns: name -> kind
+COLUMNS: dict[str, type] = {
+    "host_model": str,
+    "follower_model": str,
+    "scene": str,
+    "seed": int,
+    "status": str,
+    "steps": int,
+    "n_lane_changes": int,
+    "lane_changes": str,
+    "final_lane": int,
+    "faster_lane_at_start": bool,
+    "faster_changes": int,
+    "n_settled_changes": int,
+    "change_time_s": float,
+    "host_collision": bool,
+    "collision": bool,
+    "off_road": bool,
+    "min_gap_m": float,
+    "min_ttc_s": float,
+    "host_mean_speed": float,
+    "host_cost": float,
+    "followers_cost": float,
+    "outcome": str,
+    "differs_from_stackelberg": bool,
+}
+
+SUMMARY_COLUMNS: tuple[str, ...] = (
+    "host_model", "follower_model", "runs", "errors",
+    "faster_change_rate", "faster_change_rate_when_available",
+    "host_collisions", "collisions",
+    "min_ttc_min_s", "min_ttc_p10_s", "min_ttc_median_s", "ttc_below_3s_rate",
+    "change_time_mean_s", "host_speed_mean", "host_cost_mean", "followers_cost_mean",
+    "differs_from_stackelberg", "differs_rate",
+)
+
+
+@dataclass(frozen=True)
+class Scene:
+    """One scene of the comparison: ``case`` with ``styles`` (a Section VI run) or a random seed."""
+
+    name: str
+    case: str | None
+    styles: tuple[tuple[str, str], ...]
+    seed: int
+
+
+def parse_scenes(text: str) -> list[Scene]:
+    """Scenes from ``"cases,random:50"`` (see the module docstring); duplicates are dropped."""
+    from .reproduce import REPRODUCTION_RUNS
+
+    out: list[Scene] = []
+    items = [s.strip() for s in str(text).split(",") if s.strip()]
+    if not items:
+        raise ValueError(f"--scenes must list 'cases' and/or 'random:N', got {text!r}")
+    for item in items:
+        if item == "cases":
+            for case, styles in REPRODUCTION_RUNS:
+                label = "+".join(f"{k}={v}" for k, v in styles.items())
+                out.append(Scene(f"{case}[{label}]", case, tuple(styles.items()), 0))
+        elif item.startswith("random:"):
+            count = item.split(":", 1)[1]
+            if not count.isdigit() or not 1 <= int(count) <= 100000:
+                raise ValueError(f"--scenes: random:N needs an integer N in [1, 100000], got {item!r}")
+            out.extend(Scene(f"random[seed={s}]", None, (), s) for s in range(int(count)))
+        else:
+            raise ValueError(f"--scenes: each item must be 'cases' or 'random:N', got {item!r}")
+    seen: set[str] = set()
+    return [s for s in out if not (s.name in seen or seen.add(s.name))]
+
+
+def _names(text: "str | Sequence[str]", option: str, allowed: Sequence[str]) -> list[str]:
+    items = [s.strip() for s in text.split(",")] if isinstance(text, str) else [str(s) for s in text]
+    items = [s for s in items if s]
+    if not items:
+        raise ValueError(f"{option} must list at least one of {', '.join(allowed)}")
+    for s in items:
+        if s not in allowed:
+            raise ValueError(f"{option}: {s!r} is not one of {', '.join(allowed)}")
+    return list(dict.fromkeys(items))
+
+
+def compare_runs(
+    host_models: "str | Sequence[str]", follower_models: "str | Sequence[str]", scenes: "str | Sequence[Scene]", k: int = 2
+) -> list[dict[str, Any]]:
+    """The run specs of a comparison, in request order (host model, then follower model, then scene)."""
+    from stackelberg_env.agents.followers import follower_model_names
+    from stackelberg_env.agents.host import host_model_names
+
+    hosts = _names(host_models, "--host-models", host_model_names())
+    followers = _names(follower_models, "--follower-model", follower_model_names())
+    scene_list = parse_scenes(scenes) if isinstance(scenes, str) else list(scenes)
+    if isinstance(k, bool) or not isinstance(k, int) or k < 1:
+        raise ValueError(f"--k must be an integer >= 1, got {k!r}")
+    return [
+        {"host_model": h, "follower_model": f, "scene": s, "host_options": {"k": k} if h == "level-k" else {}}
+        for h in hosts
+        for f in followers
+        for s in scene_list
+    ]
+
+
+def _lane_of(y: float, n_lanes: int, lane_width: float) -> int:
+    """Lane (1 = leftmost) of lateral position y [m] (Y from the right road edge)."""
+    return int(min(max(n_lanes - math.floor(y / lane_width), 1), n_lanes))
+
+
+def lane_speed(tr, i: int, lane: int, game) -> float:
+    """Eq. (10) speed [m/s] of ``lane`` for the host at cycle ``i``: min(v^max, the nearest vehicle
+    ahead of the host in that lane, bumpers clear, within ``game.ahead_range``)."""
+    sc = tr.scenario
+    v = float(sc.speed_limit)
+    hx = tr.x[i, 0]
+    best = np.inf
+    for j in range(1, len(tr.names)):
+        xj, yj = tr.x[i, j], tr.y[i, j]
+        if not np.isfinite(xj) or _lane_of(yj, sc.n_lanes, sc.lane_width) != lane:
+            continue
+        dx = xj - hx
+        clear = 0.5 * (sc.vehicles[0].length + sc.vehicles[j].length)
+        if clear < dx <= game.ahead_range and dx < best:
+            best, v = dx, min(float(sc.speed_limit), float(tr.v[i, j]))
+    return v
+
+
+def faster_lane_changes(tr, changes, game) -> int:
+    """How many settled lane changes went into a lane faster than the origin at the change's start."""
+    count = 0
+    for c in changes:
+        if not c.settled:
+            continue
+        i = int(np.argmin(np.abs(tr.t - c.t_start)))
+        if lane_speed(tr, i, c.to_lane, game) > lane_speed(tr, i, c.from_lane, game) + game.desire_margin:
+            count += 1
+    return count
+
+
+def _faster_lane_at_start(tr, game) -> bool:
+    lane = int(tr.host_lane[0])
+    here = lane_speed(tr, 0, lane, game)
+    return any(
+        1 <= lane + a <= tr.scenario.n_lanes and lane_speed(tr, 0, lane + a, game) > here + game.desire_margin for a in (-1, 1)
+    )
+
+
+def outcome_of(changes, host_collision: bool, off_road: bool) -> str:
+    text = ";".join(f"{c.from_lane}->{c.to_lane}" for c in changes) or "none"
+    return text + (";collision" if host_collision else "") + (";off_road" if off_road else "")
+
+
+def run_compare_point(run: Mapping[str, Any]) -> dict[str, Any]:
+    """Run one (host model, follower model, scene) episode and return its row (no timings).
+
+    run : {"host_model", "follower_model", "scene": Scene, "host_options": {...}}
+    A failing episode gives a row with ``status`` "error: ..." and empty outcomes.
+    """
+    from planners.params import GameConfig
+    from stackelberg_env.rollout.episode import run_episode
+    from stackelberg_env.rollout.metrics import lane_changes, min_gap_and_ttc
+    from stackelberg_env.scenarios import random_scenario
+
+    scene: Scene = run["scene"]
+    row: dict[str, Any] = {k: None for k in COLUMNS}
+    row.update(host_model=run["host_model"], follower_model=run["follower_model"], scene=scene.name, seed=scene.seed)
+    game = GameConfig()
+    try:
+        scenario = scene.case if scene.case is not None else random_scenario(scene.seed)
+        tr = run_episode(
+            scenario, dict(scene.styles) or None, seed=scene.seed, game_config=game,
+            host_model=run["host_model"], host_options=dict(run.get("host_options") or {}), follower_model=run["follower_model"],
+        )
+        changes = lane_changes(tr)
+        gap, ttc = min_gap_and_ttc(tr)
+    except Exception as exc:  # one failing run must not end the comparison
+        row["status"] = f"error: {type(exc).__name__}: {' '.join(str(exc).split())}"
+        return row
+    host = tr.names[0]
+    host_collision = any(e["kind"] == "collision" and host in e["vehicles"] for e in tr.events)
+    settled = [c for c in changes if c.settled]
+    rewards = np.asarray(tr.rewards, dtype=float)
+    host_cost = -float(np.nansum(rewards[:, 0])) if rewards.size else 0.0
+    followers_cost = -float(np.nansum(rewards[:, 1:])) if rewards.size else 0.0
+    row.update(
+        status="ok",
+        steps=int(len(tr.t)),
+        n_lane_changes=len(changes),
+        lane_changes=";".join(f"{c.from_lane}->{c.to_lane}" for c in changes),
+        final_lane=int(tr.host_lane[-1]) if len(tr.host_lane) else None,
+        faster_lane_at_start=_faster_lane_at_start(tr, game) if len(tr.t) else None,
+        faster_changes=faster_lane_changes(tr, changes, game),
+        n_settled_changes=len(settled),
+        change_time_s=float(np.mean([c.t_end - c.t_start for c in settled])) if settled else None,
+        host_collision=host_collision,
+        collision=bool(tr.collision),
+        off_road=bool(tr.off_road),
+        min_gap_m=gap,
+        min_ttc_s=ttc,
+        host_mean_speed=float(np.nanmean(tr.v[:, 0])),
+        host_cost=host_cost if math.isfinite(host_cost) else None,
+        followers_cost=followers_cost if math.isfinite(followers_cost) else None,
+        outcome=outcome_of(changes, host_collision, bool(tr.off_road)),
+    )
+    return row
+
+
+def mark_differences(rows: Iterable[dict[str, Any]], reference: str = REFERENCE) -> list[dict[str, Any]]:
+    """Copies of ``rows`` with ``differs_from_stackelberg``: outcome != the ``reference`` host's row
+    with the same follower model and scene (None when that row is missing or either failed)."""
+    rows = [dict(r) for r in rows]
+    ref = {(r["follower_model"], r["scene"]): r for r in rows if r["host_model"] == reference}
+    for r in rows:
+        base = ref.get((r["follower_model"], r["scene"]))
+        ok = base is not None and r.get("status") == "ok" and base.get("status") == "ok"
+        r["differs_from_stackelberg"] = (r["outcome"] != base["outcome"]) if ok else None
+    return rows
+
+
+def summarize(rows: Iterable[dict[str, Any]]) -> list[dict[str, Any]]:
+    """One row per (host model, follower model), in first-seen order (see :data:`SUMMARY_COLUMNS`).
+
+    Rates are over the runs that finished (status ok); ``faster_change_rate`` is the share of runs
+    with at least one completed change into a faster lane, ``..._when_available`` that share among
+    the runs that had a faster adjacent lane at t = 0; ``host_collisions`` / ``collisions`` count
+    runs; TTC quantiles are of the per-run minimum TTC [s] (999 = never closing);
+    ``change_time_mean_s`` is the mean over all settled changes; costs are means per run.
+    """
+    groups: dict[tuple[str, str], list[dict]] = {}
+    for r in rows:
+        groups.setdefault((r["host_model"], r["follower_model"]), []).append(r)
+    out = []
+    for (h, f), group in groups.items():
+        ok = [r for r in group if r.get("status") == "ok"]
+        avail = [r for r in ok if r["faster_lane_at_start"]]
+        ttc = np.array([r["min_ttc_s"] for r in ok], dtype=float)
+        n_settled = sum(r["n_settled_changes"] for r in ok)
+        change_time = sum(r["change_time_s"] * r["n_settled_changes"] for r in ok if r["n_settled_changes"])
+        diffs = [r["differs_from_stackelberg"] for r in ok if r.get("differs_from_stackelberg") is not None]
+
+        def mean(key: str) -> float | None:
+            vals = [r[key] for r in ok if r[key] is not None]
+            return float(np.mean(vals)) if vals else None
+
+        out.append({
+            "host_model": h,
+            "follower_model": f,
+            "runs": len(group),
+            "errors": len(group) - len(ok),
+            "faster_change_rate": float(np.mean([r["faster_changes"] > 0 for r in ok])) if ok else None,
+            "faster_change_rate_when_available": float(np.mean([r["faster_changes"] > 0 for r in avail])) if avail else None,
+            "host_collisions": sum(bool(r["host_collision"]) for r in ok),
+            "collisions": sum(bool(r["collision"]) for r in ok),
+            "min_ttc_min_s": float(ttc.min()) if ttc.size else None,
+            "min_ttc_p10_s": float(np.quantile(ttc, 0.1)) if ttc.size else None,
+            "min_ttc_median_s": float(np.median(ttc)) if ttc.size else None,
+            "ttc_below_3s_rate": float(np.mean(ttc < 3.0)) if ttc.size else None,
+            "change_time_mean_s": change_time / n_settled if n_settled else None,
+            "host_speed_mean": mean("host_mean_speed"),
+            "host_cost_mean": mean("host_cost"),
+            "followers_cost_mean": mean("followers_cost"),
+            "differs_from_stackelberg": sum(diffs) if diffs else (0 if h == REFERENCE else None),
+            "differs_rate": float(np.mean(diffs)) if diffs else None,
+        })
+    return out
+
+
+def _fmt(value: Any, digits: int = 2) -> str:
+    if value is None:
+        return "-"
+    if isinstance(value, float):
+        return f"{value:.{digits}f}"
+    return str(value)
+
+
+_SUMMARY_HEAD = (
+    ("host", "host_model", 11), ("followers", "follower_model", 9), ("runs", "runs", 4), ("err", "errors", 3),
+    ("faster", "faster_change_rate", 6), ("f|avail", "faster_change_rate_when_available", 7),
+    ("hostcol", "host_collisions", 7), ("allcol", "collisions", 6),
+    ("ttc min", "min_ttc_min_s", 7), ("ttc p10", "min_ttc_p10_s", 7), ("ttc med", "min_ttc_median_s", 7), ("ttc<3s", "ttc_below_3s_rate", 6),
+    ("chg s", "change_time_mean_s", 5), ("v host", "host_speed_mean", 6), ("host cost", "host_cost_mean", 9), ("foll cost", "followers_cost_mean", 9),
+    ("differs", "differs_from_stackelberg", 7), ("diff%", "differs_rate", 5),
+)
+
+
+def format_summary(summary: Sequence[Mapping[str, Any]]) -> str:
+    """The per-model summary as a fixed-width table (rates as fractions, times in s, costs per run)."""
+    head = " ".join(f"{t:>{w}}" if i > 1 else f"{t:<{w}}" for i, (t, _, w) in enumerate(_SUMMARY_HEAD))
+    lines = [head, "-" * len(head)]
+    for s in summary:
+        cells = []
+        for i, (_, key, w) in enumerate(_SUMMARY_HEAD):
+            digits = 0 if key.endswith("cost_mean") else 2
+            text = _fmt(s[key], digits)
+            cells.append(f"{text:<{w}}" if i <= 1 else f"{text:>{w}}")
+        lines.append(" ".join(cells))
+    return "\n".join(lines)
+
+
+def format_markdown(summary: Sequence[Mapping[str, Any]]) -> str:
+    heads = [t for t, _, _ in _SUMMARY_HEAD]
+    lines = ["| " + " | ".join(heads) + " |", "|" + "---|" * len(heads)]
+    for s in summary:
+        lines.append("| " + " | ".join(_fmt(s[key], 0 if key.endswith("cost_mean") else 2) for _, key, _ in _SUMMARY_HEAD) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def plot_compare(summary: Sequence[Mapping[str, Any]], rows: Sequence[Mapping[str, Any]], path: Path) -> Path:
+    """Six panels over the host models, one bar / box per follower model: faster-lane change rate,
+    runs with collisions, minimum TTC, lane-change time, mean host and followers' costs, outcome
+    differs from Stackelberg."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    hosts = list(dict.fromkeys(s["host_model"] for s in summary))
+    followers = list(dict.fromkeys(s["follower_model"] for s in summary))
+    by = {(s["host_model"], s["follower_model"]): s for s in summary}
+    colours = ["tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple"]
+    width = 0.8 / len(followers)
+    x = np.arange(len(hosts))
+    fig, axes = plt.subplots(2, 3, figsize=(15, 8.5))
+
+    def bars(ax, key: str, title: str, ylabel: str, scale: float = 1.0) -> None:
+        for i, f in enumerate(followers):
+            vals = [by.get((h, f), {}).get(key) for h in hosts]
+            vals = [np.nan if v is None else v * scale for v in vals]
+            ax.bar(x + (i - (len(followers) - 1) / 2) * width, vals, width, label=f"followers: {f}", color=colours[i % len(colours)])
+        ax.set_xticks(x, hosts)
+        ax.set_title(title)
+        ax.set_ylabel(ylabel)
+        ax.grid(axis="y", alpha=0.3)
+
+    bars(axes[0, 0], "faster_change_rate", "completed changes into a faster lane", "% of runs", 100.0)
+    axes[0, 0].legend(fontsize=8)
+    ax = axes[0, 1]
+    for i, f in enumerate(followers):
+        off = (i - (len(followers) - 1) / 2) * width
+        allc = [by.get((h, f), {}).get("collisions") or 0 for h in hosts]
+        hostc = [by.get((h, f), {}).get("host_collisions") or 0 for h in hosts]
+        ax.bar(x + off, allc, width, color=colours[i % len(colours)], alpha=0.35, label=f"all ({f})")
+        ax.bar(x + off, hostc, width * 0.6, color=colours[i % len(colours)], label=f"host ({f})")
+    ax.set_xticks(x, hosts)
+    ax.set_title("runs with a collision (light: any, dark: host)")
+    ax.set_ylabel("runs")
+    top = max([s["collisions"] or 0 for s in summary] + [0])
+    ax.set_ylim(0, max(top * 1.15, 1.0))
+    ax.yaxis.get_major_locator().set_params(integer=True)
+    if top == 0:
+        ax.text(0.5, 0.5, "no collisions", transform=ax.transAxes, ha="center", va="center", fontsize=12, color="0.4")
+    ax.grid(axis="y", alpha=0.3)
+    ax = axes[0, 2]
+    cap = 15.0
+    for i, f in enumerate(followers):
+        data = [np.minimum([r["min_ttc_s"] for r in rows if r["host_model"] == h and r["follower_model"] == f and r.get("status") == "ok"], cap) for h in hosts]
+        pos = x + (i - (len(followers) - 1) / 2) * width
+        keep = [j for j, d in enumerate(data) if len(d)]
+        if keep:
+            bp = ax.boxplot(
+                [data[j] for j in keep], positions=pos[keep], widths=width * 0.8, patch_artist=True, showfliers=True,
+                medianprops={"color": "black"}, flierprops={"markersize": 3},
+            )
+            for b in bp["boxes"]:
+                b.set_facecolor(colours[i % len(colours)])
+                b.set_alpha(0.6)
+    ax.set_xticks(x, hosts)
+    ax.set_ylim(0, cap + 0.5)
+    ax.set_title(f"minimum TTC per run (capped at {cap:.0f} s)")
+    ax.set_ylabel("s")
+    ax.grid(axis="y", alpha=0.3)
+    bars(axes[1, 0], "change_time_mean_s", "mean time to complete a lane change", "s")
+    ax = axes[1, 1]
+    w2 = 0.8 / (2 * len(followers))
+    for i, f in enumerate(followers):
+        for part, (key, hatch) in enumerate((("host_cost_mean", None), ("followers_cost_mean", "//"))):
+            vals = [by.get((h, f), {}).get(key) for h in hosts]
+            off = (2 * i + part - (2 * len(followers) - 1) / 2) * w2
+            ax.bar(x + off, [np.nan if v is None else v for v in vals], w2, color=colours[i % len(colours)],
+                   hatch=hatch, edgecolor="white" if hatch else None, alpha=0.9 if hatch is None else 0.55)
+    ax.set_xticks(x, hosts)
+    ax.set_title("mean cost per run: host (solid), followers' sum (hatched)")
+    ax.set_ylabel("cost (-sum of rewards)")
+    ax.grid(axis="y", alpha=0.3)
+    bars(axes[1, 2], "differs_rate", "outcome differs from Stackelberg's", "% of runs", 100.0)
+    n_scenes = len({r["scene"] for r in rows})
+    fig.suptitle(f"Host models x follower models on {n_scenes} scenes")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def _parse_cell(text: str, kind: type) -> Any:
+    if text == "":
+        return None
+    if kind is bool:
+        return text == "true"
+    return kind(text)
+
+
+def _row_cells(row: Mapping[str, Any]) -> list[str]:
+    return [cell_text(row.get(k)) for k in COLUMNS]
+
+
+def _load_rows(path: Path) -> list[dict[str, Any]]:
+    with open(path, encoding="utf-8", newline="") as fh:
+        lines = list(csv.reader(fh))[1:]
+    return [{k: _parse_cell(v, kind) for (k, kind), v in zip(COLUMNS.items(), line)} for line in lines]
+
+
+def _pool(todo: list[dict], workers: int) -> Iterator[dict]:
+    if workers <= 1:
+        for run in todo:
+            yield run_compare_point(run)
+        return
+    import multiprocessing as mp
+
+    ctx = mp.get_context("forkserver") if "forkserver" in mp.get_all_start_methods() else mp.get_context("spawn")
+    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
+        pending: set = set()
+        queue = iter(todo)
+        try:
+            while True:
+                for run in queue:
+                    pending.add(pool.submit(run_compare_point, run))
+                    if len(pending) >= 4 * workers:
+                        break
+                if not pending:
+                    return
+                done, pending = wait(pending, return_when=FIRST_COMPLETED)
+                for fut in done:
+                    yield fut.result()
+        except BaseException:
+            pool.shutdown(wait=False, cancel_futures=True)
+            raise
+
+
+def run_compare(
+    host_models: "str | Sequence[str]",
+    follower_models: "str | Sequence[str]",
+    scenes: "str | Sequence[Scene]",
+    out_dir: "str | Path",
+    k: int = 2,
+    workers: int | None = None,
+    progress: bool = True,
+    figure: bool = True,
+) -> list[dict[str, Any]]:
+    """Run (or resume) a comparison into ``out_dir``; return the summary rows (see the module docstring).
+
+    workers : processes (default: the CPUs this process may use; 1 = a plain loop in this process)
+    """
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
+        raise ValueError(f"workers must be an integer >= 1, got {workers!r}")
+    runs = compare_runs(host_models, follower_models, scenes, k)
+    if workers is None:
+        workers = max(1, len(os.sched_getaffinity(0))) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    path = out / "compare.csv"
+    key = lambda r: (r["host_model"], r["follower_model"], r["scene"] if isinstance(r["scene"], str) else r["scene"].name)  # noqa: E731
+    wanted = [key(r) for r in runs]
+    log = AppendLog(path, list(COLUMNS))  # cuts a partial last line, refuses a foreign header
+    try:
+        done = {key(r): r for r in _load_rows(path)}
+        foreign = sorted(set(done) - set(wanted))
+        if foreign:
+            raise ValueError(f"{path} holds runs that are not in this comparison (e.g. {foreign[0]}); use a new --out")
+        todo = [r for r in runs if key(r) not in done]
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(runs), initial=len(runs) - len(todo), desc="compare", unit="run", disable=not progress or not todo)
+        try:
+            for row in _pool(todo, workers):
+                cells = _row_cells(row)
+                log.append(cells)
+                # keep what the file holds (floats rounded to 6 decimals), so a resumed run summarizes the same numbers
+                done[key(row)] = {k_: _parse_cell(c, kind) for (k_, kind), c in zip(COLUMNS.items(), cells)}
+                bar.update(1)
+        finally:
+            bar.close()
+    finally:
+        log.close()
+    rows = mark_differences([done[k_] for k_ in wanted])
+    fsync_write(path, csv_line(list(COLUMNS)) + "".join(csv_line(_row_cells(r)) for r in rows))
+    summary = summarize(rows)
+    fsync_write(out / "summary.csv", csv_line(list(SUMMARY_COLUMNS)) + "".join(csv_line([cell_text(s[c]) for c in SUMMARY_COLUMNS]) for s in summary))
+    fsync_write(out / "summary.md", format_markdown(summary))
+    if figure:
+        plot_compare(summary, rows, out / "compare.png")
+    return summary
+
+
+def register(subparsers: Any) -> argparse.ArgumentParser:
+    """Add the ``compare`` subcommand to a ``stackelberg-sim`` subparsers object."""
+    p = subparsers.add_parser(
+        "compare",
+        help="run host models x follower models on the same scenes; compare.csv, summary, figure",
+        description="Run every host model x follower model on the scenes and write DIR/compare.csv, summary.csv, "
+        "summary.md and compare.png. Rerunning the same command resumes: only missing runs are computed.",
+    )
+    p.add_argument("--host-models", default="stackelberg,nash,level-k,mobil", metavar="A,B,...", help="host models (default: stackelberg,nash,level-k,mobil)")
+    p.add_argument("--follower-model", default="style", metavar="A[,B]", help="follower model(s): style (default), idm, level-k; a comma list compares several")
+    p.add_argument("--scenes", default="cases", metavar="SPEC", help="cases (the 9 Section VI runs) and/or random:N (seeds 0..N-1), comma separated")
+    p.add_argument("--out", required=True, metavar="DIR", help="output folder")
+    p.add_argument("--k", type=int, default=2, metavar="K", help="level of the level-k host (default 2)")
+    p.add_argument("--workers", type=int, metavar="N", help="worker processes (default: all CPUs; 1 = no pool)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar and no table")
+    p.set_defaults(func=cmd_compare)
+    return p
+
+
+def cmd_compare(args: argparse.Namespace) -> int:
+    """``stackelberg-sim compare``: a user error raises ValueError (the CLI prints it and exits with 2)."""
+    compare_runs(args.host_models, args.follower_model, args.scenes, args.k)  # bad names fail before any work
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise ValueError(f"--out {out} is a file, not a folder")
+    try:
+        summary = run_compare(args.host_models, args.follower_model, args.scenes, out, k=args.k, workers=args.workers, progress=not args.quiet)
+    except KeyboardInterrupt:
+        print(f"interrupted: finished runs are in {out / 'compare.csv'}; rerun the same command to continue", file=sys.stderr)
+        return 130
+    if not args.quiet:
+        print(format_summary(summary))
+        print(f"\nwrote {out / 'compare.csv'}, summary.csv, summary.md and compare.png to {out}/")
+    return 0
