@@ -10,7 +10,7 @@ writes the :class:`~stackelberg_env.rollout.recorder.Trajectory` from the world.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any, Callable, Mapping
 
 from planners.mpc import MPCConfig
 from planners.params import GameConfig
@@ -20,10 +20,11 @@ from stackelberg_env.agents.host import make_host
 from stackelberg_env.agents.responses import PolicyResponseModel
 from stackelberg_env.envs.aec import HOST, raw_env
 from stackelberg_env.envs.driving import FollowerDriver, applied_by_vehicle, resolve_followers
+from stackelberg_env.agents.host.stackelberg import HostStep
 from stackelberg_env.rollout.recorder import Recorder, Trajectory
 from stackelberg_env.scenarios import Scenario
 
-__all__ = ["run_episode"]
+__all__ = ["run_episode", "play_episode", "host_for"]
 
 
 def run_episode(
@@ -74,12 +75,33 @@ def run_episode(
         host_model=host_model, host_options=host_options, follower_model=follower_model, infer_styles=infer_styles, inference=inference,
         observation=observation,
     )
-    plugged = resolve_followers(env, follower_policies)
+    return play_episode(env, follower_policies, seed=seed, anticipate=anticipate)
+
+
+def host_for(env: raw_env, plugged: Mapping[str, Any], anticipate: bool = True):
+    """The host model of ``env`` (its host_model, options, inference), anticipating the plugged-in
+    followers through their policies when ``anticipate``."""
     model = None
     if plugged and anticipate:
         vehicle_of = dict(zip(env.possible_agents, (v.name for v in env.scenario.vehicles)))
-        model = PolicyResponseModel({vehicle_of[a]: p for a, p in plugged.items()}, discrete=follower_actions == "discrete", observer=env.observer)
-    planner = make_host(env.host_model, env.game, env.mpc_config, response_model=model, infer_styles=env.infer_styles, inference=env.inference, **env.host_options)
+        model = PolicyResponseModel({vehicle_of[a]: p for a, p in plugged.items()}, discrete=env.follower_actions == "discrete", observer=env.observer)
+    return make_host(env.host_model, env.game, env.mpc_config, response_model=model, infer_styles=env.infer_styles, inference=env.inference, **env.host_options)
+
+
+def play_episode(
+    env: raw_env,
+    follower_policies: Mapping[str, Any] | None = None,
+    seed: int = 0,
+    anticipate: bool = True,
+    on_host_step: "Callable[[raw_env, HostStep, int], None] | None" = None,
+) -> Trajectory:
+    """Play one episode of an existing environment to the end and record it (what run_episode does).
+
+    on_host_step : called as ``on_host_step(env, step, cycle)`` right after the host's command of
+        cycle ``cycle`` is committed (e.g. to render a frame that shows the decision and the plan)
+    """
+    plugged = resolve_followers(env, follower_policies)
+    planner = host_for(env, plugged, anticipate)
     env.reset(seed=seed)
     planner.reset()
     driver = FollowerDriver(env, plugged)
@@ -97,8 +119,9 @@ def run_episode(
             action = driver.action(agent)
         cycle = env.steps
         env.step(action)
+        if agent == HOST and on_host_step is not None:
+            on_host_step(env, step, cycle)
         if env.steps != cycle:
             planner.after_cycle(env.world, env.committed, applied_by_vehicle(env))
             recorder.end_cycle(getattr(planner, "beliefs", None))
     return recorder.trajectory(planner.stats)
-

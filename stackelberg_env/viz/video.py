@@ -129,49 +129,24 @@ def record_episode(
     The arguments are those of ``run_episode`` (``env_kwargs``: game_config, mpc_config,
     max_steps, follower_actions, host_model, host_options, follower_model, infer_styles,
     inference, observation) plus ``every`` and ``render_options`` (see
-    :class:`~stackelberg_env.viz.render.RenderOptions`). The loop is the same as run_episode's, so
-    the trajectory is the same (a test checks it).
+    :class:`~stackelberg_env.viz.render.RenderOptions`). It plays the episode with run_episode's own
+    loop (:func:`~stackelberg_env.rollout.episode.play_episode`), so the trajectory is the same.
     """
-    from stackelberg_env.agents.host import make_host
-    from stackelberg_env.agents.responses import PolicyResponseModel
-    from stackelberg_env.envs.aec import HOST, raw_env
-    from stackelberg_env.envs.driving import FollowerDriver, applied_by_vehicle, resolve_followers
-    from stackelberg_env.rollout.recorder import Recorder
+    from stackelberg_env.envs.aec import raw_env
+    from stackelberg_env.rollout.episode import play_episode
 
     if isinstance(every, bool) or not isinstance(every, int) or every < 1:
         raise ValueError(f"every must be an integer >= 1 (one frame every that many cycles), got {every!r}")
     env = raw_env(scenario=scenario, styles=styles, render_mode="rgb_array", render_options=render_options, **env_kwargs)
-    plugged = resolve_followers(env, follower_policies)
-    model = None
-    if plugged and anticipate:
-        vehicle_of = dict(zip(env.possible_agents, (v.name for v in env.scenario.vehicles)))
-        model = PolicyResponseModel({vehicle_of[a]: p for a, p in plugged.items()}, discrete=env.follower_actions == "discrete", observer=env.observer)
-    planner = make_host(env.host_model, env.game, env.mpc_config, response_model=model, infer_styles=env.infer_styles, inference=env.inference, **env.host_options)
-    env.reset(seed=seed)
-    planner.reset()
-    driver = FollowerDriver(env, plugged)
-    recorder = Recorder(env)
     frames: list[np.ndarray] = []
-    while env.agents:
-        agent = env.agent_selection
-        if env.terminations[agent] or env.truncations[agent]:
-            env.step(None)
-            continue
-        if agent == HOST:
-            step = planner.act(env.world)
-            recorder.start_cycle(step)
-            action = env.encode_host_action(step.command)
-        else:
-            action = driver.action(agent)
-        cycle = env.steps
-        env.step(action)
-        if agent == HOST and cycle % every == 0:
+
+    def frame(env, step, cycle: int) -> None:
+        if cycle % every == 0:
             # the host's command is committed now: the frame shows it with the world it acts on
             env.show_host_step(step)
             frames.append(env.render())
-        if env.steps != cycle:
-            planner.after_cycle(env.world, env.committed, applied_by_vehicle(env))
-            recorder.end_cycle(getattr(planner, "beliefs", None))
+
+    tr = play_episode(env, follower_policies, seed=seed, anticipate=anticipate, on_host_step=frame)
     if env.world is not None:
         frames.append(env.render())  # the final state
-    return recorder.trajectory(planner.stats), frames
+    return tr, frames
