@@ -89,3 +89,18 @@ def test_every_module_path_the_readme_names_imports():
 
     for name in re.findall(r"`se\.(\w+)", text):
         assert hasattr(se, name), name
+
+
+def test_readme_python_snippets_run(tmp_path, monkeypatch, capsys):
+    """Every ```python block of the README runs as printed (in a scratch folder)."""
+    import re
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    blocks = re.findall(r"```python\n(.*?)```", text, flags=re.S)
+    assert len(blocks) >= 2
+    monkeypatch.chdir(tmp_path)
+    for block in blocks:
+        exec(compile(block, "README.md", "exec"), {})
+    out = capsys.readouterr().out
+    assert "host's last decision" in out and "lane 2 -> 1" in out
