@@ -640,11 +640,6 @@ def _finish(situation: Situation, config: GameConfig, prepared: PreparedDecision
     )
 
 
-@lru_cache(maxsize=4)
-def _prepared_without_responses(situation: Situation, config: GameConfig) -> PreparedDecision:
-    return prepare_decision(situation, config)
-
-
 def decide(
     situation: Situation, config: GameConfig | None = None, responses: Mapping[int, ArrayLike] | None = None
 ) -> StackelbergDecision:
@@ -658,13 +653,9 @@ def decide(
     responses : optional ``{alpha: accelerations per host row}`` replacing the
         style best response of that side's follower (see :func:`side_cost_tables`).
 
-    Speed: the part that does not depend on the sides' ``lateral_accel`` (a
-    :class:`PreparedDecision`) is memoized for the last few situations without
-    ``responses``, so the Fig. 7 loop's re-decisions within one host step reuse it.
-    The memo is a pure function's cache (read-only arrays): it never changes a result.
-    Callers holding external responses can call :func:`prepare_decision` once per step.
+    Speed: callers that re-decide the same situation with new a_y feedback (the Fig. 7 loop)
+    call :func:`prepare_decision` once and ``PreparedDecision.decide`` per round, which gives
+    the same numbers without recomputing what the feedback does not change.
     """
     config = config or GameConfig()
-    if responses:
-        return prepare_decision(situation, config, responses).decide(situation)
-    return _prepared_without_responses(_strip_feedback(situation), config).decide(situation)
+    return prepare_decision(situation, config, responses).decide(situation)

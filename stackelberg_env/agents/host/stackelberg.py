@@ -10,7 +10,7 @@ the path planner inside it is the MPC, :class:`planners.mpc.MPCPlanner`.)
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from typing import Callable, Mapping
 
 import numpy as np
@@ -19,11 +19,11 @@ from planners import costs
 from planners.mpc import MPCConfig, MPCPlanner, PlanningProblem, PlanResult
 from planners.params import GameConfig
 from planners.potential_field import VehicleFieldSource
-from planners.stackelberg import StackelbergDecision, decide
+from planners.stackelberg import Side, Situation, StackelbergDecision, decide, prepare_decision
 
 from stackelberg_env.agents.responses import ResponseModel, StyleResponseModel
 from stackelberg_env.sim.commands import HostCommand
-from stackelberg_env.sim.perception import host_context
+from stackelberg_env.sim.perception import HostContext, host_context
 from stackelberg_env.sim.world import World
 
 __all__ = ["StackelbergPlanner", "HostStep", "PlannerStats"]
@@ -81,6 +81,8 @@ class StackelbergPlanner:
         self.fig7_iterations = fig7_iterations
         self.field_range = field_range
         self.decision_model = decision_model or decide
+        self._host_grid = self.game.host_grid()
+        self._prepared = None
         self.stats = PlannerStats()
         self.reset()
 
@@ -92,12 +94,20 @@ class StackelbergPlanner:
         """Nothing to learn: this host is told the followers' styles (see the belief host for inference)."""
 
     def _decide(self, world: World, ctx, situation, predicted: dict) -> StackelbergDecision:
-        """One decision of the Fig. 7 loop (a hook for hosts that decide differently, e.g. with beliefs)."""
-        return self.decision_model(situation, self.game, predicted)
+        """One decision of the Fig. 7 loop (a hook for hosts that decide differently, e.g. with beliefs).
+
+        The paper's decision is prepared once per host step (everything but the MPC's a_y feedback,
+        :func:`planners.stackelberg.prepare_decision`) and re-decided from it: the same numbers as
+        :func:`planners.stackelberg.decide`, without recomputing the predictions and tables."""
+        if self.decision_model is not decide:
+            return self.decision_model(situation, self.game, predicted)
+        if self._prepared is None:
+            self._prepared = prepare_decision(situation, self.game, predicted)
+        return self._prepared.decide(situation)
 
     def _obstacles(self, world: World, decision: StackelbergDecision, followers: dict[int, int]) -> VehicleFieldSource | None:
         cfg = self.mpc.config
-        idx = [j for j in range(1, world.n) if abs(world.x[j] - world.x[0]) <= self.field_range]
+        idx = (np.flatnonzero(np.abs(world.x[1:] - world.x[0]) <= self.field_range) + 1).tolist()
         if not idx:
             return None
         t = cfg.dt * np.arange(1, cfg.n_p + 1)
@@ -132,7 +142,8 @@ class StackelbergPlanner:
         weights_of = lambda j: self.response_model.weights_of(world, j)  # noqa: E731
         ctx = host_context(world, self.game, weights_of, self._lateral)
         predicted = {}
-        grid = self.game.host_grid()
+        grid = self._host_grid
+        self._prepared = None
         for side, j in ctx.followers.items():
             # counterfactual lateral acceleration of a change toward `side` (Y grows to the left)
             a_y = -side * self._lateral.get(side, self.game.nominal_lateral_accel)
@@ -146,12 +157,13 @@ class StackelbergPlanner:
             if decision.alpha != 0:
                 self._lateral[decision.alpha] = max(plan.rms_lateral_accel, 0.1)
             # only the MPC's lateral-acceleration feedback changed: update the sides, keep the perception
-            situation = replace(
-                ctx.situation,
-                left=ctx.situation.left and replace(ctx.situation.left, lateral_accel=self._lateral.get(-1)),
-                right=ctx.situation.right and replace(ctx.situation.right, lateral_accel=self._lateral.get(1)),
+            s = ctx.situation
+            situation = Situation(
+                s.host, s.lane, s.n_lanes, s.v_max, s.ahead,
+                s.left and Side(s.left.follower, s.left.ahead, self._lateral.get(-1)),
+                s.right and Side(s.right.follower, s.right.ahead, self._lateral.get(1)),
             )
-            ctx = replace(ctx, situation=situation)
+            ctx = HostContext(situation, ctx.followers)
             new = self._decide(world, ctx, situation, predicted)
             iterations += 1
             if (new.alpha, new.accel) == (decision.alpha, decision.accel):
