@@ -107,7 +107,7 @@ def write_curve(rows: list[dict], out: Path) -> None:
     fig, ax = plt.subplots(figsize=(6, 3.5))
     ax.plot([r["env_steps"] for r in rows], [r["follower_return_mean"] for r in rows], marker="o")
     ax.set_xlabel("env steps (cycles)")
-    ax.set_ylabel("mean follower episode return\n(scaled reward, with crash penalty)")
+    ax.set_ylabel("episode return per follower\n(scaled reward, with crash penalty)")
     ax.set_title("multi-agent PPO, shared follower policy")
     ax.grid(alpha=0.3)
     fig.tight_layout()
@@ -151,9 +151,11 @@ def main() -> None:
             result = algo.train()
             er = result.get("env_runners", {})
             steps = int(result.get("num_env_steps_sampled_lifetime", er.get("num_env_steps_sampled_lifetime", 0)))
-            ret = er.get("module_episode_returns_mean", {}).get("follower", float("nan"))
-            curve.append({"iteration": i, "env_steps": steps, "follower_return_mean": float(ret), "episode_len_mean": float(er.get("episode_len_mean", float("nan")))})
-            print(f"iter {i:3d}/{iterations}  env steps {steps:7d}  follower return {ret:8.2f}  elapsed {time.perf_counter() - t0:5.0f} s", flush=True)
+            per_agent = [float(v) for v in er.get("agent_episode_returns_mean", {}).values()]
+            ret = float(np.mean(per_agent)) if per_agent else float("nan")  # mean over agent ids of their mean episode return
+            summed = float(er.get("module_episode_returns_mean", {}).get("follower", float("nan")))  # all followers of an episode
+            curve.append({"iteration": i, "env_steps": steps, "follower_return_mean": ret, "episode_return_all_followers": summed, "episode_len_mean": float(er.get("episode_len_mean", float("nan")))})
+            print(f"iter {i:3d}/{iterations}  env steps {steps:7d}  return per follower {ret:8.2f}  all followers {summed:8.2f}  elapsed {time.perf_counter() - t0:5.0f} s", flush=True)
         checkpoint = out / "checkpoint"
         algo.save_to_path(str(checkpoint.resolve()))
         probe = make_rllib_env(env_config).par_env

@@ -10,8 +10,8 @@ What RLlib sees
 at once after the host's commitment (the host is the built-in planner).
 
 * **One policy shared by every follower, its style in the observation.** Each follower's
-  observation is :func:`follower_features`: the env's observation divided by its bound (so every
-  entry lies in [-1, 1]) followed by the Table II weights (safety, comfort, efficiency) of the
+  observation is :func:`follower_features`: the env's observation divided by a typical range and
+  clipped to [-1, 1] (:func:`observation_scale`) followed by the Table II weights (safety, comfort, efficiency) of the
   follower's own style. Why one conditioned policy rather than one per style: every follower's
   experience trains the same driving skill (keeping a gap, reading the host's announcement),
   which triples the data per network on a 2-CPU budget, and the weights (not a one-hot of the
@@ -42,6 +42,7 @@ from pettingzoo import ParallelEnv
 from styles import resolve_style
 
 from stackelberg_env.envs.parallel import ParallelFollowerEnv, parallel_env
+from stackelberg_env.sim.observation import OBS_HIGH, OBS_LOW, OBS_SIZE, Obs
 
 __all__ = [
     "POLICY_ID",
@@ -88,8 +89,25 @@ def follower_features(obs: np.ndarray, style: Any, obs_scale: np.ndarray) -> np.
     return np.concatenate([scaled, np.broadcast_to(w, (x.shape[0], 3))], axis=1).astype(np.float32)
 
 
+def default_layout_scale() -> np.ndarray:
+    """Typical ranges of the default 38-float layout (:mod:`stackelberg_env.sim.observation`):
+    speed 30 m/s, lateral offset 2 m, relative dX 50 m, dY 7 m, dv 10 m/s, the host's
+    accelerations 4 m/s^2; lane numbers 5; flags 1. Values beyond them are clipped to +-1: a car
+    more than 50 m away matters as little as one at 50 m, and the near range keeps its resolution
+    (with the bounds, 200 m, a 5 m gap would be 0.025)."""
+    scale = np.maximum(np.abs(OBS_LOW), np.abs(OBS_HIGH)).astype(np.float32)
+    scale[Obs.SPEED], scale[Obs.LATERAL_OFFSET] = 30.0, 2.0
+    for first in [Obs.NEIGHBOURS + 4 * k for k in range(6)] + [Obs.HOST_DX - 1]:
+        scale[first + 1 : first + 4] = (50.0, 7.0, 10.0)
+    scale[Obs.HOST_A_X], scale[Obs.HOST_A_Y] = 4.0, 4.0
+    return scale
+
+
 def observation_scale(space: spaces.Box) -> np.ndarray:
-    """max(|low|, |high|) per entry (1 where both bounds are 0)."""
+    """The divisor of :func:`follower_features`: :func:`default_layout_scale` for the default layout,
+    else max(|low|, |high|) per entry (1 where both bounds are 0)."""
+    if space.shape == (OBS_SIZE,) and np.array_equal(space.low, OBS_LOW) and np.array_equal(space.high, OBS_HIGH):
+        return default_layout_scale()
     scale = np.maximum(np.abs(space.low), np.abs(space.high)).astype(np.float32)
     return np.where(scale > 0, scale, 1.0).astype(np.float32)
 

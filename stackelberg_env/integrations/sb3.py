@@ -1,6 +1,6 @@
 """Loading user follower policies: ``module:callable`` or a saved Stable-Baselines3 model (.zip).
 
-A policy maps an observation (or a batch of them, shape (n, 38)) to an action in the
+A policy maps an observation (or a batch of them, shape (n, d), d the env's observation size) to an action in the
 follower's action space. Stable-Baselines3 models become such callables through
 ``model.predict(obs, deterministic=True)``, which handles batches, so the host's
 response model costs one forward pass per lane-change option.
@@ -62,11 +62,17 @@ class SB3Policy:
 
 def load_policy(spec: str) -> Callable[[np.ndarray], Any]:
     """``package.module:callable`` (a function, a class to instantiate without arguments, or an object)
-    or a path to a Stable-Baselines3 ``.zip``."""
+    or a path to a Stable-Baselines3 ``.zip``, or ``rllib:CHECKPOINT_DIR[@STYLE]`` (an RLlib follower
+    checkpoint, see :mod:`stackelberg_env.integrations.rllib`; STYLE is the driven vehicle's style,
+    default normal)."""
+    if spec.startswith("rllib:"):
+        from stackelberg_env.integrations.rllib import load_rllib_policy
+
+        return load_rllib_policy(spec[len("rllib:"):])
     if spec.endswith(".zip"):
         return SB3Policy(spec)
     if ":" not in spec:
-        raise ValueError(f"follower policy must be 'module:callable' or a .zip model file, got {spec!r}")
+        raise ValueError(f"follower policy must be 'module:callable', a .zip model file or 'rllib:CHECKPOINT_DIR', got {spec!r}")
     # module:callable, where module is a dotted name (looked up on sys.path, then in the current
     # folder) or a file path ending in .py (./mypol.py:policy)
     import os

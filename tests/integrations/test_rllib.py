@@ -127,3 +127,22 @@ def test_checkpoint_plugs_in_as_a_follower(checkpoint):
 def test_bad_rllib_specs_are_refused(spec, match):
     with pytest.raises(ValueError, match=match):
         load_policy(spec)
+
+
+def test_default_layout_keeps_near_gaps_resolved_and_clips_far_ones():
+    from gymnasium.spaces import Box
+    from stackelberg_env.sim.observation import Obs
+
+    scale = R.observation_scale(Box(OBS_LOW, OBS_HIGH, dtype=np.float32))
+    obs = np.zeros(38, dtype=np.float32)
+    obs[Obs.NEIGHBOURS + 1] = 5.0  # own lane ahead, 5 m
+    obs[Obs.NEIGHBOURS + 4 + 1] = -120.0  # own lane behind, 120 m
+    obs[Obs.SPEED] = 15.0
+    obs[Obs.HOST_DX] = 25.0
+    f = R.follower_features(obs, "normal", scale)
+    assert f[Obs.NEIGHBOURS + 1] == pytest.approx(5.0 / 50.0)
+    assert f[Obs.NEIGHBOURS + 5] == -1.0
+    assert f[Obs.SPEED] == pytest.approx(0.5) and f[Obs.HOST_DX] == pytest.approx(0.5)
+    # another layout falls back to its bounds
+    other = Box(-2.0 * np.ones(4, np.float32), 4.0 * np.ones(4, np.float32))
+    np.testing.assert_array_equal(R.observation_scale(other), [4.0] * 4)
