@@ -134,7 +134,7 @@ class RoadField:
     def lane_of(self, y: ArrayLike) -> NDArray[np.int64]:
         """Lane (1 = leftmost) containing lateral position ``y``, clipped to the road."""
         idx = self.n_lanes - np.floor(np.asarray(y, dtype=float) / self.lane_width).astype(int)
-        return np.clip(idx, 1, self.n_lanes)
+        return np.minimum(np.maximum(idx, 1), self.n_lanes)  # np.clip without its wrapper
 
 
 @lru_cache(maxsize=16)

@@ -36,7 +36,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from functools import lru_cache
-from typing import Mapping
+from typing import Mapping, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -61,6 +61,8 @@ __all__ = [
     "side_cost_tables",
     "stay_costs",
     "follower_cost_grid",
+    "FollowerBatch",
+    "follower_cost_batch",
     "decide",
     "PreparedDecision",
     "prepare_decision",
@@ -343,6 +345,49 @@ def stay_costs(situation: Situation, config: GameConfig) -> FloatArray:
     return _stay_from(situation, config, _predict(situation, config))
 
 
+def _follower_terms(
+    hx: FloatArray,
+    hv: FloatArray,
+    fx: FloatArray,
+    fv: FloatArray,
+    own: tuple[FloatArray, FloatArray] | None,
+    engaged: "bool | NDArray[np.bool_]",
+    accels: FloatArray,
+    v_limit: ArrayLike,
+    weights: Weights,
+    p,
+) -> tuple[FloatArray, FloatArray]:
+    """Eq. (12)-(20), element by element, on predicted host (hx, hv) and follower (fx, fv) states.
+
+    own : (X, v_x) of the follower's own vehicle ahead, or None (an infinitely far leader gives the
+        same numbers: eq. (13) is then exactly 0 and eq. (19) takes v^max); engaged : |alpha| of
+        eq. (12), a bool or a bool array broadcasting against the result (then both branches are
+        computed and each element takes its own). ``weights`` may hold arrays (one per follower).
+    """
+    own_v = np.inf if own is None else own[1]
+    comfort = costs.obstacle_comfort(accels, p)
+    # eq. (12) with |alpha| in {0, 1} and the other term 0 is the remaining term itself (both are >= 0,
+    # so obstacle_safety's 0 * x + 1 * y gives exactly y); it is taken directly
+    if engaged is True or engaged is not False and np.all(engaged):
+        lateral = costs.lateral_safety(hx, hv, fx, fv, p)
+        v_ahead = np.where(hx > fx, hv, own_v)
+        safety = lateral
+    else:
+        longitudinal = np.zeros_like(fx) if own is None else costs.host_longitudinal_safety(fx, fv, own[0], own[1], p)
+        if engaged is False or not np.any(engaged):
+            lateral = np.zeros(np.broadcast_shapes(hx.shape, fx.shape))
+            v_ahead, safety = own_v, longitudinal
+        else:
+            lateral_all = costs.lateral_safety(hx, hv, fx, fv, p)
+            safety = np.where(engaged, lateral_all, longitudinal)
+            v_ahead = np.where(engaged, np.where(hx > fx, hv, own_v), own_v)
+            lateral = np.where(engaged, lateral_all, 0.0)
+    v_bar = costs.target_speed(v_limit, v_ahead)
+    efficiency = costs.efficiency_cost(fv, v_bar)
+    total = costs.obstacle_cost(safety, comfort, efficiency, weights)
+    return np.broadcast_to(total, np.broadcast_shapes(total.shape, lateral.shape)), lateral
+
+
 def _follower_costs(
     follower: Follower,
     hx: FloatArray,
@@ -355,28 +400,63 @@ def _follower_costs(
     engaged: bool,
 ) -> tuple[FloatArray, FloatArray]:
     """Eq. (12)-(20) given the follower's predicted (X, v_x) over its grid; see :func:`follower_cost_grid`."""
-    p = config.cost
-    hx = hx[..., None, :]
-    hv = hv[..., None, :]
     fx, fv = follower_traj
     own = _const_speed(follower.ahead, t)
-    own_v = np.full_like(t, np.inf) if own is None else own[1]
-    comfort = costs.obstacle_comfort(follower_accels[:, None], p)
-    # eq. (12) with |alpha| in {0, 1} and the other term 0 is the remaining term itself (both are >= 0,
-    # so obstacle_safety's 0 * x + 1 * y gives exactly y); it is taken directly
-    if engaged:
-        lateral = costs.lateral_safety(hx, hv, fx, fv, p)
-        v_ahead = np.where(hx > fx, hv, own_v)
-        safety = lateral
-    else:
-        lateral = np.zeros(np.broadcast_shapes(hx.shape, fx.shape))
-        longitudinal = np.zeros_like(fx) if own is None else costs.host_longitudinal_safety(fx, fv, own[0], own[1], p)
-        v_ahead = own_v
-        safety = longitudinal
-    v_bar = costs.target_speed(v_limit, v_ahead)
-    efficiency = costs.efficiency_cost(fv, v_bar)
-    total = costs.obstacle_cost(safety, comfort, efficiency, follower.weights)
-    return np.broadcast_to(total, np.broadcast_shapes(total.shape, lateral.shape)), lateral
+    return _follower_terms(hx[..., None, :], hv[..., None, :], fx, fv, own, bool(engaged), follower_accels[:, None], v_limit, follower.weights, config.cost)
+
+
+class _WeightArrays(NamedTuple):
+    """Table II weights as arrays (one per follower); eq. (20) reads them as it reads a Weights."""
+
+    safety: FloatArray
+    comfort: FloatArray
+    efficiency: FloatArray
+
+
+@dataclass(frozen=True)
+class FollowerBatch:
+    """m followers as arrays of shape (m,), for :func:`follower_cost_batch`.
+
+    x, v : position [m] and speed [m/s]; safety, comfort, efficiency : Table II weights;
+    ahead_x, ahead_v : the follower's own vehicle ahead (``inf`` where there is none) [m, m/s];
+    engaged : the host announces a change into its lane and it is that side's follower (eq. 12);
+    v_limit : v^max of eq. (19) [m/s]; v_cap : speed bound of its predictions, eq. (23) [m/s].
+    """
+
+    x: FloatArray
+    v: FloatArray
+    safety: FloatArray
+    comfort: FloatArray
+    efficiency: FloatArray
+    ahead_x: FloatArray
+    ahead_v: FloatArray
+    engaged: NDArray[np.bool_]
+    v_limit: FloatArray
+    v_cap: FloatArray
+
+
+def follower_cost_batch(batch: FollowerBatch, host_x: ArrayLike, host_v: ArrayLike, t: FloatArray, accels: ArrayLike, config: GameConfig) -> FloatArray:
+    """:func:`follower_cost_grid` for m followers at once (one vectorized evaluation), shape (m, n_a, n_t).
+
+    host_x, host_v : the host's predicted trajectory at ``t``, shape (n_t,), shared by every follower;
+    accels : candidate accelerations, (n_a,) shared or (m, n_a) per follower [m/s^2].
+    Every element equals what :func:`follower_cost_grid` gives for that follower alone.
+    """
+    col = lambda a: np.asarray(a, dtype=float)[:, None, None]  # noqa: E731  (m,) -> (m, 1, 1)
+    t = np.asarray(t, dtype=float)
+    a = np.asarray(accels, dtype=float)
+    a = a[None, :, None] if a.ndim == 1 else a[:, :, None]
+    fx, fv = costs.predict_longitudinal(col(batch.x), col(batch.v), a, t[None, None, :], col(batch.v_cap))
+    has = np.isfinite(col(batch.ahead_x))
+    ahead_v = np.where(has, col(batch.ahead_v), 0.0)
+    # a missing leader is infinitely far and fast: eq. (13) is then exactly 0 and eq. (19) takes v^max
+    own_x = np.where(has, col(batch.ahead_x) + ahead_v * t[None, None, :], np.inf)
+    own = (own_x, np.where(has, ahead_v, np.inf))  # speeds (m, 1, 1): constant over the horizon
+    weights = _WeightArrays(col(batch.safety), col(batch.comfort), col(batch.efficiency))
+    hx = np.asarray(host_x, dtype=float)[None, None, :]
+    hv = np.asarray(host_v, dtype=float)[None, None, :]
+    total, _ = _follower_terms(hx, hv, fx, fv, own, col(batch.engaged).astype(bool), a, col(batch.v_limit), weights, config.cost)
+    return np.array(total)
 
 
 def follower_cost_grid(

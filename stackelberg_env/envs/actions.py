@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 from gymnasium import spaces
 
-__all__ = ["check_action", "encode_follower_action", "encode_host_action"]
+__all__ = ["check_action", "box_bounds", "encode_follower_action", "encode_host_action"]
 
 _TOLERANCE = 1e-6
 
@@ -29,8 +29,11 @@ def _check_discrete(space: spaces.Discrete, action: Any, label: str) -> int:
     return a
 
 
-def check_action(space: spaces.Space, action: Any, label: str, clip: bool) -> tuple[Any, bool]:
-    """(validated action, whether it was clipped). Discrete spaces give an int, boxes a float64 array."""
+def check_action(space: spaces.Space, action: Any, label: str, clip: bool, bounds: "tuple[np.ndarray, np.ndarray] | None" = None) -> tuple[Any, bool]:
+    """(validated action, whether it was clipped). Discrete spaces give an int, boxes a float64 array.
+
+    bounds : the box's (low, high) in float64, if the caller keeps them (saves two conversions per call)
+    """
     if isinstance(space, spaces.Discrete):
         return _check_discrete(space, action, label), False
     try:
@@ -42,14 +45,20 @@ def check_action(space: spaces.Space, action: Any, label: str, clip: bool) -> tu
     arr = raw.astype(np.float64)
     if arr.shape != space.shape:
         raise ValueError(f"action of {label} must have shape {space.shape}, got {arr.shape}")
-    if not np.all(np.isfinite(arr)):
+    if not np.isfinite(arr).all():
         raise ValueError(f"action of {label} must be finite, got {arr.tolist()}")
-    lo, hi = space.low.astype(np.float64), space.high.astype(np.float64)
-    if np.any(arr < lo - _TOLERANCE) or np.any(arr > hi + _TOLERANCE):
+    lo, hi = bounds if bounds is not None else box_bounds(space)
+    clipped = np.minimum(np.maximum(arr, lo), hi)  # np.clip without its wrapper
+    if (arr < lo - _TOLERANCE).any() or (arr > hi + _TOLERANCE).any():
         if not clip:
             raise ValueError(f"action of {label} must lie in [{lo.tolist()}, {hi.tolist()}], got {arr.tolist()} (pass clip_actions=True to clip)")
-        return np.clip(arr, lo, hi), True
-    return np.clip(arr, lo, hi), False
+        return clipped, True
+    return clipped, False
+
+
+def box_bounds(space: spaces.Box) -> tuple[np.ndarray, np.ndarray]:
+    """The box's (low, high) in float64."""
+    return space.low.astype(np.float64), space.high.astype(np.float64)
 
 
 def encode_follower_action(space: spaces.Space, grid: np.ndarray, a_x: float) -> Any:

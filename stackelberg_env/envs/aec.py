@@ -78,13 +78,13 @@ from planners.params import GameConfig
 from styles import DrivingStyle
 
 from stackelberg_env.agents.followers import resolve_follower_models
-from stackelberg_env.envs.actions import check_action, encode_follower_action, encode_host_action
+from stackelberg_env.envs.actions import box_bounds, check_action, encode_follower_action, encode_host_action
 from stackelberg_env.viz.render import RenderMixin, RenderOptions
 from stackelberg_env.envs.spaces import follower_action_space, host_action_box, observation_box
 from stackelberg_env.sim.observations import make_observer
 from stackelberg_env.sim.perception import follower_engaged
 from stackelberg_env.sim.commands import HostCommand
-from stackelberg_env.sim.rewards import step_reward
+from stackelberg_env.sim.rewards import cycle_rewards
 from stackelberg_env.scenarios import Scenario, check_seed, get_scenario, random_scenario
 from stackelberg_env.sim.world import World, advance, collisions, off_road, without_vehicle, world_from_scenario
 
@@ -248,6 +248,7 @@ class raw_env(RenderMixin, AECEnv):
         self._follower_space = follower_action_space(self.game, follower_actions)
         self._spaces = {a: (self._host_space if a == HOST else self._follower_space) for a in self.possible_agents}
         self._obs_spaces = {a: self._obs_space for a in self.possible_agents}
+        self._box_bounds: dict[int, tuple[np.ndarray, np.ndarray]] = {}
         self.world: World | None = None
         self._renderer = None
 
@@ -290,7 +291,11 @@ class raw_env(RenderMixin, AECEnv):
         return f"{agent} ({self.scenario.vehicles[j].name})"
 
     def _check_action(self, agent: str, action: Any) -> tuple[Any, bool]:
-        return check_action(self._spaces[agent], action, self.label(agent), self.clip_actions)
+        space = self._spaces[agent]
+        bounds = self._box_bounds.get(id(space))
+        if bounds is None and isinstance(space, spaces.Box):
+            bounds = self._box_bounds[id(space)] = box_bounds(space)
+        return check_action(space, action, self.label(agent), self.clip_actions, bounds)
 
     # -- AEC API -----------------------------------------------------------------
 
@@ -372,8 +377,9 @@ class raw_env(RenderMixin, AECEnv):
         crashed = {i for pair in collisions(w) for i in pair}
         host_off = off_road(w, 0)
         game_over = host_off or 0 in crashed
+        rewards = cycle_rewards(w, self._command, a_x, self.game)
         for agent, i in self._index.items():
-            self.rewards[agent] = step_reward(w, i, self._command, a_x[i], self.game)
+            self.rewards[agent] = float(rewards[i])
             self.terminations[agent] = bool(game_over or i in crashed)
             self.truncations[agent] = self.steps >= self.max_steps
             self.infos[agent] = self._base_info(agent, collision=i in crashed, off=host_off and agent == HOST)

@@ -20,7 +20,7 @@ from planners.stackelberg import Car, Follower, Side, Situation
 
 from stackelberg_env.sim.world import World
 
-__all__ = ["nearest_ahead", "nearest_behind", "side_follower", "HostContext", "host_context", "follower_engaged"]
+__all__ = ["nearest_ahead", "nearest_behind", "side_follower", "HostContext", "host_context", "follower_engaged", "engaged_followers", "own_leaders"]
 
 
 def nearest_ahead(world: World, lane: int, x: float, exclude: tuple[int, ...] = (), min_dx: float = 0.0) -> int | None:
@@ -117,6 +117,33 @@ def host_context(
         right=sides[1],
     )
     return HostContext(situation, followers)
+
+
+def engaged_followers(world: World, intention: "tuple[int, ...]", config: GameConfig, host: int = 0) -> frozenset[int]:
+    """Every vehicle :func:`follower_engaged` is true for (the announced sides' followers)."""
+    lane = int(world.lanes()[host])
+    out = set()
+    for side in intention:
+        target = lane + int(side)
+        if side != 0 and 1 <= target <= world.road.n_lanes:
+            j = side_follower(world, host, target, config)
+            if j is not None:
+                out.add(j)
+    return frozenset(out)
+
+
+def own_leaders(world: World, indices: np.ndarray, skip_host: np.ndarray) -> np.ndarray:
+    """For each vehicle of ``indices``, the nearest vehicle strictly ahead in its own lane (index, or
+    -1 for none), the host left out where ``skip_host``: :func:`nearest_ahead` with
+    ``exclude=(i, 0)`` or ``(i,)``, for all of them in one vectorized pass (ties to the lower index)."""
+    lanes = world.lanes()
+    dx = world.x[None, :] - world.x[indices][:, None]
+    ok = (lanes[None, :] == lanes[indices][:, None]) & (dx > 0.0)
+    ok[np.arange(indices.size), indices] = False
+    ok[:, 0] &= ~np.asarray(skip_host, dtype=bool)
+    masked = np.where(ok, dx, np.inf)
+    best = np.argmin(masked, axis=1)
+    return np.where(np.isfinite(masked[np.arange(indices.size), best]), best, -1)
 
 
 def follower_engaged(world: World, index: int, intention: "tuple[int, ...]", config: GameConfig, host: int = 0) -> bool:

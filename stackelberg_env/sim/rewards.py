@@ -13,15 +13,15 @@ import numpy as np
 
 from planners import costs
 from planners.params import GameConfig
-from planners.stackelberg import Car, Follower, follower_cost_grid
+from planners.stackelberg import FollowerBatch, follower_cost_batch
 
 from styles import Weights
 
 from stackelberg_env.sim.commands import HostCommand
-from stackelberg_env.sim.perception import follower_engaged, host_context, nearest_ahead
+from stackelberg_env.sim.perception import engaged_followers, host_context, own_leaders
 from stackelberg_env.sim.world import World
 
-__all__ = ["host_step_cost", "follower_step_cost", "follower_cost_table", "cruise_limit", "step_reward", "NONFINITE_REWARD"]
+__all__ = ["host_step_cost", "follower_step_cost", "follower_cost_table", "cruise_limit", "step_reward", "NONFINITE_REWARD", "follower_cost_tables", "follower_step_costs", "cycle_rewards"]
 
 # Reward given instead of -cost when a cost is not finite (it cannot be with clipped gaps and
 # upsilon > 0; the guard keeps a reward a number whatever a user's custom parameters do).
@@ -58,6 +58,45 @@ def cruise_limit(world: World, index: int, engaged: bool) -> float:
     return float(max(min(max(world.v[index], world.cruise_speed[index]), world.speed_limit), 1e-6))
 
 
+def follower_cost_tables(
+    world: World,
+    indices: "np.ndarray | list[int]",
+    intention: tuple[int, ...],
+    host_x: np.ndarray,
+    host_v: np.ndarray,
+    t: np.ndarray,
+    accels: np.ndarray,
+    game: GameConfig,
+    weights: "list[Weights] | None" = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """The cost eq. (12)-(20) of each follower of ``indices`` for each candidate acceleration at each
+    instant, in one vectorized evaluation (:func:`planners.stackelberg.follower_cost_batch`).
+
+    The one place where a follower's cost is set up from the world: the style policy minimizes it
+    (averaged over the decision horizon) and the reward is its value at the applied acceleration.
+    host_x, host_v : the host's predicted position [m] and speed [m/s] at the instants ``t`` [s]
+    accels : candidate accelerations [m/s^2], (n_a,) for all or (m, n_a) per follower;
+    weights : Table II weights per follower (default: their styles')
+    Returns (cost of shape (m, n_a, n_t), engaged flags (m,): the host announces a change into that
+    follower's lane and it is that side's follower, |alpha| = 1 in eq. (12)).
+    """
+    idx = np.asarray(indices, dtype=int)
+    engaged_set = engaged_followers(world, intention, game)
+    engaged = np.array([int(i) in engaged_set for i in idx], dtype=bool)
+    leaders = own_leaders(world, idx, engaged)
+    has = leaders >= 0
+    w = [world.styles[int(i)].weights for i in idx] if weights is None else list(weights)
+    limit = float(world.speed_limit)
+    cruise = np.maximum(np.minimum(np.maximum(world.v[idx], world.cruise_speed[idx]), limit), 1e-6)
+    batch = FollowerBatch(
+        x=world.x[idx], v=world.v[idx],
+        safety=np.array([q.safety for q in w]), comfort=np.array([q.comfort for q in w]), efficiency=np.array([q.efficiency for q in w]),
+        ahead_x=np.where(has, world.x[leaders], np.inf), ahead_v=np.where(has, world.v[leaders], np.inf),
+        engaged=engaged, v_limit=np.where(engaged, limit, cruise), v_cap=np.full(idx.size, limit),
+    )
+    return follower_cost_batch(batch, host_x, host_v, t, accels, game), engaged
+
+
 def follower_cost_table(
     world: World,
     index: int,
@@ -69,32 +108,32 @@ def follower_cost_table(
     game: GameConfig,
     weights: Weights | None = None,
 ) -> tuple[np.ndarray, bool]:
-    """Follower ``index``'s cost eq. (12)-(20) for each candidate acceleration at each instant.
+    """:func:`follower_cost_tables` for one follower: (cost (n_a, n_t), engaged)."""
+    total, engaged = follower_cost_tables(world, [index], intention, host_x, host_v, t, accels, game, None if weights is None else [weights])
+    return total[0], bool(engaged[0])
 
-    The one place where a follower's cost is set up from the world: its style policy minimizes it
-    (averaged over the decision horizon) and its reward is its value at the applied acceleration.
-    host_x, host_v : the host's predicted position [m] and speed [m/s] at the instants ``t`` [s]
-    accels : candidate accelerations [m/s^2]; weights : Table II weights (default: its style's)
-    Returns (cost of shape (len(accels), len(t)), whether the follower is engaged by the host's
-    announcement, i.e. |alpha| = 1 in eq. (12)).
-    """
-    weights = world.styles[index].weights if weights is None else weights
-    engaged = follower_engaged(world, index, intention, game)
-    lane = int(world.lanes()[index])
-    exclude = (index, 0) if engaged else (index,)
-    ahead = nearest_ahead(world, lane, float(world.x[index]), exclude=exclude)
-    ahead_car = None if ahead is None else Car(float(world.x[ahead]), float(world.v[ahead]))
-    me = Follower(Car(float(world.x[index]), float(world.v[index])), weights, ahead=ahead_car)
-    total, _ = follower_cost_grid(
-        me, host_x, host_v, t, accels, cruise_limit(world, index, engaged), game, engaged, v_cap=float(world.speed_limit)
-    )
-    return total, engaged
+
+def follower_step_costs(world: World, indices: "np.ndarray | list[int]", intention: tuple[int, ...], a_x: np.ndarray, game: GameConfig) -> np.ndarray:
+    """Eq. (12)-(20) at the current state for each follower of ``indices`` having applied its ``a_x``."""
+    a = np.asarray(a_x, dtype=float).reshape(-1, 1)
+    total, _ = follower_cost_tables(world, indices, intention, np.array([world.x[0]]), np.array([world.v[0]]), np.zeros(1), a, game)
+    return total[:, 0, 0]
 
 
 def follower_step_cost(world: World, index: int, intention: tuple[int, ...], a_x: float, game: GameConfig) -> float:
     """Eq. (12)-(20) at the current state for vehicle ``index`` having applied ``a_x``."""
-    total, _ = follower_cost_table(world, index, intention, np.array([world.x[0]]), np.array([world.v[0]]), np.zeros(1), np.array([a_x]), game)
-    return float(total.ravel()[0])
+    return float(follower_step_costs(world, [index], intention, np.array([a_x]), game)[0])
+
+
+def cycle_rewards(world: World, command: HostCommand, a_x: np.ndarray, game: GameConfig) -> np.ndarray:
+    """Every vehicle's reward for the step just taken (row order of ``world``): -eq. (11) for the host,
+    -eq. (20) for each follower (one vectorized evaluation); :data:`NONFINITE_REWARD` for a cost
+    that is not finite."""
+    cost = np.empty(world.n)
+    cost[0] = host_step_cost(world, command.signal, command.a_x, command.a_y, game)
+    if world.n > 1:
+        cost[1:] = follower_step_costs(world, np.arange(1, world.n), command.intention, np.asarray(a_x, dtype=float)[1:], game)
+    return np.where(np.isfinite(cost), -cost, NONFINITE_REWARD)
 
 
 def step_reward(world: World, index: int, command: HostCommand, a_x: float, game: GameConfig) -> float:

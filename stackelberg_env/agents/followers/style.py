@@ -18,7 +18,7 @@ from planners.params import GameConfig
 from styles import Weights
 
 from stackelberg_env.sim.commands import HostCommand
-from stackelberg_env.sim.rewards import follower_cost_table
+from stackelberg_env.sim.rewards import follower_cost_table, follower_cost_tables
 from stackelberg_env.sim.world import World
 
 __all__ = ["StyleFollowerPolicy", "smallest_best_response"]
@@ -36,12 +36,18 @@ def smallest_best_response(cost: np.ndarray, grid: np.ndarray, tie_tolerance: fl
 
 
 class StyleFollowerPolicy:
-    """Acceleration of an obstacle vehicle from its style-weighted cost, eq. (12)-(20)."""
+    """Acceleration of an obstacle vehicle from its style-weighted cost, eq. (12)-(20).
+
+    All followers respond to the same committed command, so the first ``act`` of a cycle computes
+    every reactive follower's best response in one vectorized evaluation
+    (:func:`~stackelberg_env.sim.rewards.follower_cost_tables`) and the others read it.
+    """
 
     def __init__(self, game: GameConfig | None = None) -> None:
         self.game = game or GameConfig()
         self._grid = self.game.follower_grid()
         self._t = self.game.sample_times()
+        self._memo: tuple | None = None  # (world, command, {index: a_x}) of the current cycle
 
     def cost_grid(self, world: World, index: int, command: HostCommand, weights: Weights | None = None) -> tuple[np.ndarray, bool]:
         """Horizon-averaged cost of every candidate acceleration, and whether the follower is engaged."""
@@ -49,10 +55,23 @@ class StyleFollowerPolicy:
         total, engaged = follower_cost_table(world, index, command.intention, hx, hv, self._t, self._grid, self.game, weights)
         return total.mean(axis=-1), engaged
 
+    def responses(self, world: World, command: HostCommand) -> dict[int, float]:
+        """Best response [m/s^2] of every follower of ``world`` (0 for non-reactive ones)."""
+        out = {j: 0.0 for j in range(1, world.n) if not world.reactive[j]}
+        reactive = [j for j in range(1, world.n) if world.reactive[j]]
+        if reactive:
+            hx, hv = costs.predict_longitudinal(world.x[0], world.v[0], command.a_x, self._t, world.speed_limit)
+            total, _ = follower_cost_tables(world, reactive, command.intention, hx, hv, self._t, self._grid, self.game)
+            mean = total.mean(axis=-1)
+            for row, j in enumerate(reactive):
+                out[j] = smallest_best_response(mean[row], self._grid, self.game.tie_tolerance)
+        return out
+
     def act(self, world: World, index: int, command: HostCommand) -> float:
         """Best response [m/s^2]; ties go to the smallest |a|."""
         if not world.reactive[index]:
             return 0.0
-        cost, _ = self.cost_grid(world, index, command)
-        return smallest_best_response(cost, self._grid, self.game.tie_tolerance)
-
+        memo = self._memo
+        if memo is None or memo[0] is not world or memo[1] != command:
+            memo = self._memo = (world, command, self.responses(world, command))
+        return memo[2][index]
