@@ -53,7 +53,8 @@ class FollowerEnv(gym.Env):
     reward_style : style whose Table II weights define the reward (None: the scenario's)
     styles : {name: style} for the scenario's other vehicles
     other_policies : optional {name: policy} for the other followers
-    max_steps, render_mode, game_config, mpc_config : as for :class:`raw_env`
+    max_steps, render_mode, game_config, mpc_config : as for :class:`raw_env`; other raw_env keywords
+        (``observation=``, ``random_lanes=``, ...) go through ``env_kwargs``
     reward_scale : factor applied to the reward (costs of eq. (20) reach hundreds per
         step near a collision; RL libraries learn better on a smaller scale)
     normalize_actions : expose the action as [-1, 1] (mapped linearly onto
@@ -133,6 +134,7 @@ class FollowerEnv(gym.Env):
         self._drive_others()
         obs, _, _, _, info = self._env.last()
         self._done = False
+        self._last_obs = obs
         return obs, dict(info)
 
     def step(self, action):
@@ -148,8 +150,9 @@ class FollowerEnv(gym.Env):
         alive = self._drive_others()
         if alive and env.agent_selection == self.agent:
             obs, reward, term, trunc, info = env.last()
-        else:
-            obs = np.zeros(self.observation_space.shape, dtype=np.float32)
+            self._last_obs = obs
+        else:  # our vehicle is gone (the episode ended for everyone): its last observation, inside the space
+            obs = self._last_obs
             term, trunc, info = True, False, {}
         if term or trunc:
             self._done = True

@@ -70,3 +70,22 @@ def test_collision_penalty_is_added_on_the_crash_step_only():
 def test_bad_collision_penalty_is_refused(bad):
     with pytest.raises(ValueError, match="collision_penalty"):
         FollowerEnv("case1", "V2", collision_penalty=bad)
+
+
+def test_final_observation_after_the_vehicle_is_gone_lies_in_the_space():
+    """When the trained vehicle is removed (it crashed), the last step returns its last observation."""
+    import numpy as np
+
+    from stackelberg_env import FollowerEnv
+    from stackelberg_env.scenarios import Scenario, VehicleSpec
+
+    # V1 starts right behind a stopped V2 in its lane and cannot avoid it at full speed
+    sc = Scenario("crash", 2, (VehicleSpec("HV", 2, 0.0, 15.0), VehicleSpec("V1", 1, 0.0, 20.0), VehicleSpec("V2", 1, 9.0, 0.0, reactive=False)), duration_s=5.0)
+    env = FollowerEnv(sc, "V1")
+    obs, _ = env.reset(seed=0)
+    for _ in range(50):
+        obs, r, term, trunc, info = env.step(np.array([3.0], dtype=np.float32))
+        assert env.observation_space.contains(obs)
+        if term or trunc:
+            break
+    assert term
