@@ -37,6 +37,7 @@ __all__ = [
     "efficiency_cost",
     "target_speed",
     "lane_speed_deficit",
+    "gap_bounded_leader_speed",
     "host_cost",
     "obstacle_safety",
     "obstacle_comfort",
@@ -130,6 +131,27 @@ def host_comfort(alpha: ArrayLike, a_x: ArrayLike, a_y: ArrayLike, params: CostP
 def target_speed(v_limit: ArrayLike, v_ahead: ArrayLike) -> FloatArray:
     """Desired speed, eq. (10) and (19): min(v^max, v^ahead). Pass ``inf`` for "no vehicle ahead"."""
     return np.minimum(np.asarray(v_limit, dtype=float), np.asarray(v_ahead, dtype=float))
+
+
+def gap_bounded_leader_speed(
+    gap: ArrayLike, v_leader: ArrayLike, v_host: ArrayLike, min_gap: float, time_gap: float
+) -> FloatArray:
+    """The leader's speed where it bounds eq. (10), ``inf`` where it does not: our gap-aware eq. (10).
+
+    Eq. (10) sets v_bar = min(v^max, v^ahead) for any vehicle ahead, however far. Taken literally a
+    host that has just pulled out behind a slow car 50 m away already "wants" that car's speed and
+    brakes, although at 20 m/s it would need several seconds to come close (Case 2: the host braked
+    behind V3 while passing V1, and returned at X = 447 m instead of the paper's ~320 m). Here the
+    leader bounds v_bar only while the gap is below the desired gap ``min_gap + time_gap * v_host``
+    (the s0 + v T of car-following models): where it returns ``v_leader``, elsewhere ``inf``
+    (pass the result to :func:`target_speed`). ``time_gap = inf`` gives eq. (10) exactly.
+
+    gap : front X minus rear X minus l_v [m]; v_leader, v_host [m/s]; min_gap [m]; time_gap [s]
+    """
+    gap, v_leader, v_host = (np.asarray(q, dtype=float) for q in (gap, v_leader, v_host))
+    if np.isinf(time_gap):
+        return np.broadcast_to(v_leader, np.broadcast_shapes(gap.shape, v_leader.shape, v_host.shape)).copy()
+    return np.where(gap < min_gap + time_gap * v_host, v_leader, np.inf)
 
 
 def efficiency_cost(v: ArrayLike, v_target: ArrayLike) -> FloatArray:

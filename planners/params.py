@@ -79,6 +79,10 @@ class GameConfig:
         False gives eq. (1) exactly
     lane_exit_time : time a lane change takes to cross into the target lane; with
         ``keep_longitudinal_safety`` the current lane's leader counts before it, the target lane's after [s]
+    target_gap_min, target_gap_time : gap-aware eq. (10): a vehicle ahead bounds the host's v_bar
+        only at prediction instants where its gap (at the host's current speed) is below
+        ``target_gap_min + target_gap_time * v_host`` [m, s]; ``target_gap_time = inf`` gives
+        eq. (10) exactly (see ``planners.costs.gap_bounded_leader_speed``)
     lane_speed_weight : weight of the host's lane-speed deficit (v^max - v_bar)^2 added to
         eq. (9); 0 gives eq. (9) exactly (see ``planners.costs.lane_speed_deficit``)
     host_weights : varpi^hv of eq. (11)
@@ -99,6 +103,8 @@ class GameConfig:
     nominal_lateral_accel: float = 0.8
     tie_tolerance: float = 1e-9
     lane_speed_weight: float = 0.5
+    target_gap_min: float = 2.0
+    target_gap_time: float = 1.5
     keep_longitudinal_safety: bool = True
     lane_exit_time: float = 1.5
     host_weights: Weights = DEFAULT_HOST_WEIGHTS
@@ -123,6 +129,9 @@ class GameConfig:
         _finite("GameConfig", "desire_margin", self.desire_margin, 0.0)
         _finite("GameConfig", "lane_speed_weight", self.lane_speed_weight, 0.0)
         _finite("GameConfig", "lane_exit_time", self.lane_exit_time, 0.0)
+        _finite("GameConfig", "target_gap_min", self.target_gap_min, 0.0)
+        if isinstance(self.target_gap_time, bool) or not isinstance(self.target_gap_time, (int, float)) or math.isnan(self.target_gap_time) or self.target_gap_time < 0:
+            raise ValueError(f"GameConfig.target_gap_time must be a number >= 0 (inf: eq. (10) exactly), got {self.target_gap_time!r}")
         if not isinstance(self.host_weights, Weights):
             raise ValueError("GameConfig.host_weights must be a styles.Weights")
         if not isinstance(self.cost, CostParams):

@@ -20,6 +20,14 @@ eq. (5) plus eq. (2) against the vehicle ahead in the current lane at the
 prediction instants before ``lane_exit_time`` and against the target lane's
 vehicle ahead after it.
 
+Gap-aware eq. (10). Eq. (10) lets any vehicle ahead bound the host's desired speed v_bar, however
+far. With ``GameConfig.target_gap_time`` (default 1.5 s, ``target_gap_min`` 2 m) a leader in the
+current or the target lane bounds v_bar only at the prediction instants where its gap to the host
+(holding its current speed) is below ``target_gap_min + target_gap_time * v_host``; the turn signal's
+lane speeds use the lowest v_bar within the horizon. ``target_gap_time = inf`` gives eq. (10)
+exactly. Without it, Case 2's host braked to V3's speed as soon as V3 came within ``ahead_range``
+(48 m ahead, at t = 13 s), while it was passing V1, and returned at X = 447 m (paper: ~320 m).
+
 Lane-change intention. Section III.A describes the interaction as: the host
 signals, the obstacle vehicle reacts, the host continues or stays. We model the
 announcement explicitly: the host's ``intention`` holds every adjacent lane
@@ -257,6 +265,19 @@ def _const_speed(car: Car | None, t: FloatArray) -> tuple[FloatArray, FloatArray
     return car.x + car.v * t, np.full_like(t, car.v)
 
 
+def _lane_leader_speed(leader: tuple[FloatArray, FloatArray] | None, host: Car, config: GameConfig, t: FloatArray) -> FloatArray:
+    """v^ahead of eq. (10) per prediction instant, ``inf`` where the leader does not bound v_bar.
+
+    Gap-aware eq. (10) (``GameConfig.target_gap_time``, :func:`~planners.costs.gap_bounded_leader_speed`):
+    the gap is the leader's constant-speed prediction against the host holding its current speed, so
+    the bound is a property of the lane at each instant, the same for every host acceleration.
+    """
+    if leader is None:
+        return np.full_like(t, np.inf)
+    gap = leader[0] - (host.x + host.v * t) - config.cost.l_v
+    return costs.gap_bounded_leader_speed(gap, leader[1], host.v, config.target_gap_min, config.target_gap_time)
+
+
 def _frozen(*arrays: FloatArray) -> None:
     for a in arrays:
         a.flags.writeable = False
@@ -323,7 +344,7 @@ def _stay_from(situation: Situation, config: GameConfig, pred: _Predictions) -> 
         v_bar = np.full_like(vh, situation.v_max)
     else:
         longitudinal = costs.host_longitudinal_safety(xh, vh, ahead[0], ahead[1], p)
-        v_bar = costs.target_speed(situation.v_max, ahead[1])
+        v_bar = np.broadcast_to(costs.target_speed(situation.v_max, _lane_leader_speed(ahead, situation.host, config, pred.t)), vh.shape)
     safety = costs.host_safety(0, longitudinal, 0.0)
     comfort = costs.host_comfort(0, pred.host_grid[:, None], 0.0, p)
     efficiency = costs.efficiency_cost(vh, v_bar) + config.lane_speed_weight * costs.lane_speed_deficit(situation.v_max, v_bar)
@@ -440,7 +461,7 @@ def _side_parts(situation: Situation, alpha: int, config: GameConfig, pred: _Pre
     p, t = config.cost, pred.t
     xh, vh = pred.host
     ahead = _const_speed(_within(side.ahead, situation.host, config.ahead_range), t)
-    v_ahead_lane = np.full_like(t, np.inf) if ahead is None else ahead[1]
+    v_ahead_lane = _lane_leader_speed(ahead, situation.host, config, t)
     longitudinal = _host_longitudinal(situation, side, config, pred)
     follower = _engaged_follower(situation, alpha, config)
     if follower is None:
@@ -503,16 +524,18 @@ def side_cost_tables(situation: Situation, alpha: int, config: GameConfig, respo
 
 
 def _lane_target_speed(situation: Situation, alpha: int, config: GameConfig) -> float:
-    """eq. (10) at the current instant for lane delta + alpha (used for the turn signal)."""
+    """eq. (10) for lane delta + alpha (used for the turn signal): the lowest v_bar the lane's vehicle
+    ahead imposes within the decision horizon (gap-aware, see :func:`_lane_leader_speed`; with
+    ``target_gap_time = inf`` that is eq. (10) at the current instant)."""
     v = situation.v_max
+    t = _grids(config)[0]
     if alpha == 0:
-        ahead = _within(situation.ahead, situation.host, config.ahead_range)
-        return min(v, ahead.v) if ahead is not None else v
+        ahead = _const_speed(_within(situation.ahead, situation.host, config.ahead_range), t)
+        return min(v, float(_lane_leader_speed(ahead, situation.host, config, t).min()))
     side = situation.side(alpha)
     assert side is not None
-    ahead = _within(side.ahead, situation.host, config.ahead_range)
-    if ahead is not None:
-        v = min(v, ahead.v)
+    ahead = _const_speed(_within(side.ahead, situation.host, config.ahead_range), t)
+    v = min(v, float(_lane_leader_speed(ahead, situation.host, config, t).min()))
     f = side.follower
     if f is not None and f.car.x - situation.host.x >= config.cost.l_v and f.car.x - situation.host.x <= config.ahead_range:
         v = min(v, f.car.v)

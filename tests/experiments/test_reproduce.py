@@ -55,6 +55,12 @@ def test_case2_normal_double_change_and_cautious_completes_sooner(runs):
     assert cautious["lane_changes"][1]["x_end"] < normal["lane_changes"][1]["x_end"]
 
 
+def test_case2_normal_returns_near_the_papers_320_m(runs):
+    """Section VI.B reports the return lane change ending at about X = 320 m; we ask for 15 %."""
+    _, normal = get(runs, "case2", V1="normal")
+    assert 272.0 <= normal["lane_changes"][1]["x_end"] <= 368.0, normal["lane_changes"]
+
+
 def test_case3_outcomes(runs):
     _, aa = get(runs, "case3", V2="aggressive", V4="aggressive")
     _, an = get(runs, "case3", V2="aggressive", V4="normal")

@@ -33,6 +33,16 @@ def _ref_const(car, t, v_max):
     return None if car is None else costs.predict_longitudinal(car.x, car.v, 0.0, t, max(v_max, car.v))
 
 
+def _ref_lane_v(ahead, s, config, t):
+    """Gap-aware eq. (10): the leader's speed where its gap to the host holding speed is below s0 + T v."""
+    if ahead is None:
+        return np.full_like(t, np.inf)
+    gap = ahead[0] - (s.host.x + s.host.v * t) - config.cost.l_v
+    if np.isinf(config.target_gap_time):
+        return ahead[1]
+    return np.where(gap < config.target_gap_min + config.target_gap_time * s.host.v, ahead[1], np.inf)
+
+
 def _reference_stay(s, config):
     p, t, grid = config.cost, config.sample_times(), config.host_grid()
     xh, vh = costs.predict_longitudinal(s.host.x, s.host.v, grid[:, None], t[None, :], s.v_max)
@@ -41,7 +51,7 @@ def _reference_stay(s, config):
         longitudinal, v_bar = np.zeros_like(xh), np.full_like(vh, s.v_max)
     else:
         longitudinal = costs.host_longitudinal_safety(xh, vh, ahead[0], ahead[1], p)
-        v_bar = costs.target_speed(s.v_max, ahead[1])
+        v_bar = costs.target_speed(s.v_max, _ref_lane_v(ahead, s, config, t))
     eff = costs.efficiency_cost(vh, v_bar) + config.lane_speed_weight * costs.lane_speed_deficit(s.v_max, v_bar)
     total = costs.host_cost(costs.host_safety(0, longitudinal, 0.0), costs.host_comfort(0, grid[:, None], 0.0, p), eff, config.host_weights)
     return total.mean(axis=-1)
@@ -74,7 +84,7 @@ def _reference_side(s, alpha, config, responses=None):
     a_y = config.nominal_lateral_accel if side.lateral_accel is None else side.lateral_accel
     comfort = costs.host_comfort(alpha, grid[:, None, None], a_y, p)
     ahead = _ref_const(_within(side.ahead, s.host, config.ahead_range), t, s.v_max)
-    v_lane = np.full_like(t, np.inf) if ahead is None else ahead[1]
+    v_lane = _ref_lane_v(ahead, s, config, t)
     longitudinal = np.zeros_like(xh)
     if config.keep_longitudinal_safety:
         current = _ref_const(_within(s.ahead, s.host, config.ahead_range), t, s.v_max)
@@ -144,10 +154,12 @@ def situations(draw):
     return Situation(host, lane, n_lanes, draw(st.floats(10, 40)), draw(maybe_car), left, right)
 
 
+CONFIGS = (GameConfig(), GameConfig(target_gap_time=float("inf")), GameConfig(target_gap_time=0.5, target_gap_min=10.0))
+
+
 @settings(max_examples=150, deadline=None)
-@given(situations())
-def test_stay_and_side_tables_equal_reference_exactly(s):
-    config = GameConfig()
+@given(situations(), st.sampled_from(CONFIGS))
+def test_stay_and_side_tables_equal_reference_exactly(s, config):
     np.testing.assert_array_equal(stay_costs(s, config), _reference_stay(s, config))
     for alpha in (-1, 1):
         if s.side(alpha) is None:

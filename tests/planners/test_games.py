@@ -300,12 +300,13 @@ def test_decide_nash_is_an_equilibrium_of_its_tables(style):
 
 
 def test_decide_nash_falls_back_on_a_real_situation_without_equilibrium():
-    # slow host (6 m/s) 20 m behind an aggressive 16 m/s follower in the left lane. If the host
+    # slow host (6 m/s) 20 m behind an aggressive 16 m/s follower in the left lane, 8 m behind its own
+    # 8 m/s leader (close enough to bound the gap-aware eq. (10) speed). If the host
     # stays, the follower keeps its speed, and against that the host prefers to go left; if the
     # host goes left, the engaged follower accelerates (eq. 19 at the lane's limit), raising the
     # host's eq. (10) speed of that lane, and the host prefers to stay: a cycle, no pure NE.
     cfg = GameConfig()
-    s = Situation(Car(-20.0, 6.0), 2, 2, 22.0, ahead=Car(10.0, 8.0), left=Side(Follower(Car(0.0, 16.0), get_style("aggressive").weights)))
+    s = Situation(Car(-20.0, 6.0), 2, 2, 22.0, ahead=Car(-12.0, 8.0), left=Side(Follower(Car(0.0, 16.0), get_style("aggressive").weights)))
     game = lane_game(s, cfg)
     side = game.sides[-1]
     n_h, n_f = game.host_accels.size, side.follower_accels.size

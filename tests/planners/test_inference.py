@@ -307,7 +307,7 @@ def _hypothesis_tables(situation: Situation, styles, alpha: int = -1):
 def test_expected_and_worst_modes_differ_where_the_types_disagree():
     # Case-1-like gap where an aggressive V2 (fast, 20 m/s) makes the change too costly for the
     # host but a cautious one lets it in: the decisions under each known style disagree.
-    situation = _case1_like("normal", gap=14.0, v_follower=20.0)
+    situation = _case1_like("normal", gap=15.0, v_follower=20.0)
     belief = {"aggressive": 0.5, "cautious": 0.5}
     tables = _hypothesis_tables(situation, belief)
     stay = stay_costs(situation, GameConfig()).min()
