@@ -14,6 +14,17 @@ integrated field of eq. (31) and u_{-1} the a_y applied in the previous step.
 Eq. (40) writes u^T R u but calls R the "control input variation weighting
 matrix"; we weight both the input and its variation.
 
+Field output relative to the lane (``MPCConfig.field_relative_to_lane``, default on; our
+departure from eq. (40)): y = P^c(X, Y) - P^r(Y_ref), the combined field minus the road field of
+eq. (30) at the target lane's centre line. The gradient is eq. (31)'s; only the level moves. At
+``q_field = 1`` the obstacle vehicles' field was a median 1 % of the plan cost and moved the path
+by millimetres; the default ``q_field = 100`` lets it shape the path near a vehicle (see
+``planners.field_clearance``). With y = P^c as written, the road edge's field at an outer lane's
+centre (about 0.16 at the default road) is not zero, and that weight would also push the host off
+the centre of every outer lane (0.22 m already at q_field = 30). Relative to the lane, the road
+field is zero at the centre line and still rises toward the marks and edges; ``False`` gives
+eq. (40) exactly.
+
 Convexification (our departure from the paper's evolutionary solver, see
 DESIGN.md): sequential convex programming. Around the current control guess
 the trajectory is linearized (exact in phi, first order in sin/cos phi) and the
@@ -48,7 +59,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .qp import ClarabelQP, CvxpyQP, QPSolution
-from .potential_field import RoadField, VehicleFieldSource, combined_potential, combined_potential_and_gradient
+from .potential_field import RoadField, VehicleFieldSource, combined_potential, combined_potential_and_gradient, road_potential
 
 FloatArray = NDArray[np.float64]
 
@@ -64,6 +75,7 @@ class MPCConfig:
     dt : sampling time Delta T of eq. (35) [s]
     n_p, n_c : prediction and control horizons, eq. (37)-(39), n_p > n_c >= 1
     q_field, q_lateral, r_control : Q1, Q2, R of eq. (40) (scalar times identity)
+    field_relative_to_lane : field output y = P^c - P^r(Y_ref) instead of P^c (module docstring)
     r_rate : weight of the control variation (u_j - u_{j-1})^2, see the module docstring
     a_y_max : |u| bound of eq. (41) [m/s^2]
     trust_radius : initial trust-region half-width on the control increment [m/s^2]
@@ -76,7 +88,7 @@ class MPCConfig:
     dt: float = 0.1
     n_p: int = 30
     n_c: int = 20
-    q_field: float = 1.0
+    q_field: float = 100.0
     q_lateral: float = 2.0
     r_control: float = 1.5
     r_rate: float = 30.0
@@ -86,8 +98,11 @@ class MPCConfig:
     tolerance: float = 2e-3
     v_min: float = 1.0
     brake_decel: float = 3.0
+    field_relative_to_lane: bool = True
 
     def __post_init__(self) -> None:
+        if not isinstance(self.field_relative_to_lane, bool):
+            raise ValueError(f"MPCConfig.field_relative_to_lane must be True or False, got {self.field_relative_to_lane!r}")
         for name in ("n_p", "n_c", "max_iterations"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or v < 1:
@@ -235,7 +250,7 @@ def _stage_terms(
     """Eq. (40) on a rolled-out trajectory (``field_values`` at steps 1..n_p if already known)."""
     pos_x, pos_y = states[1:, 2], states[1:, 3]
     if field_values is None:
-        field_values = combined_potential(pos_x, pos_y, problem.obstacles, problem.road)
+        field_values = combined_potential(pos_x, pos_y, problem.obstacles, problem.road) - _field_level(problem, config)
     lateral = pos_y - problem.target_y
     rate = _variation(controls, problem.u_prev)
     # (x * x).sum() is np.sum(x**2) without the wrappers (same numbers)
@@ -245,6 +260,13 @@ def _stage_terms(
         + config.r_control * (controls * controls).sum()
         + config.r_rate * float((rate * rate).sum())
     )
+
+
+def _field_level(problem: PlanningProblem, config: MPCConfig) -> float:
+    """What the field output subtracts: P^r at the target lane's centre line, or 0 (eq. (40) exactly)."""
+    if not config.field_relative_to_lane:
+        return 0.0
+    return float(road_potential(np.asarray(problem.target_y, dtype=float), problem.road))
 
 
 def true_cost(problem: PlanningProblem, controls: ArrayLike, config: MPCConfig) -> float:
@@ -351,6 +373,7 @@ class MPCPlanner:
         states = self._rollout(problem, controls, speed)
         px, py = states[1:, 2], states[1:, 3]
         values, gx, gy = combined_potential_and_gradient(px, py, problem.obstacles, problem.road)
+        values = values - _field_level(problem, c)
         return _stage_terms(problem, states, controls, c, values), (states, values, gx, gy)
 
     def _linearize(self, problem: PlanningProblem, controls: FloatArray, cached: tuple | None = None, speed: _SpeedProfile | None = None) -> _Linearization:

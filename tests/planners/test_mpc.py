@@ -3,7 +3,7 @@ import pytest
 
 from planners import mpc as mpc_module
 from planners.mpc import MPCConfig, MPCPlanner, PlanningProblem, PlanResult, rollout, true_cost
-from planners.potential_field import RoadField, VehicleFieldSource, combined_potential, combined_potential_gradient
+from planners.potential_field import RoadField, VehicleFieldSource, combined_potential, combined_potential_gradient, road_potential
 from styles import get_style
 
 ROAD = RoadField(2)
@@ -78,7 +78,10 @@ def test_linearized_field_matches_value_and_gradient(planner):
     u0 = np.linspace(0.5, -0.3, c.n_c)
     lin = planner._linearize(prob, u0)
     states = rollout(prob.state, prob.a_x, u0, c)
-    np.testing.assert_allclose(lin.field, combined_potential(states[1:, 2], states[1:, 3], obst, ROAD))
+    # the field output is P^c less the road field at the target lane's centre (MPCConfig.field_relative_to_lane)
+    level = float(road_potential(prob.target_y, ROAD)) if c.field_relative_to_lane else 0.0
+    assert level > 0.0
+    np.testing.assert_allclose(lin.field, combined_potential(states[1:, 2], states[1:, 3], obst, ROAD) - level)
     # directional derivative of the exact composite map equals the linearization's Jacobian
     h = 1e-6
     direction = np.random.default_rng(3).normal(size=c.n_c)
