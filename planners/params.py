@@ -4,6 +4,10 @@ The paper gives the structure of the costs, eq. (1)-(20), but not the values of
 kappa, upsilon, l_v, the host's weights or the decision horizon. The defaults
 below are physically sensible and were calibrated once, for all scenarios
 together, so that the closed loop reproduces Section VI (see README "Defaults").
+With the gap-aware eq. (10) (``target_gap_time`` 1.8 s) the calibration holds all
+nine outcomes with every one of ahead_range (65 m), lane_exit_time (1.5 s),
+lane_speed_weight (0.4), target_gap_time, target_gap_min (2 m), desire_margin and
+interaction_range moved by 20 % either way (``examples/calibration_map.py``).
 """
 
 from __future__ import annotations
@@ -98,13 +102,13 @@ class GameConfig:
     follower_accel_max: float = 3.0
     follower_accel_step: float = 0.5
     interaction_range: float = 60.0
-    ahead_range: float = 50.0
+    ahead_range: float = 65.0
     desire_margin: float = 1.0
     nominal_lateral_accel: float = 0.8
     tie_tolerance: float = 1e-9
-    lane_speed_weight: float = 0.5
+    lane_speed_weight: float = 0.4
     target_gap_min: float = 2.0
-    target_gap_time: float = 1.5
+    target_gap_time: float = 1.8
     keep_longitudinal_safety: bool = True
     lane_exit_time: float = 1.5
     host_weights: Weights = DEFAULT_HOST_WEIGHTS

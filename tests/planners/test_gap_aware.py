@@ -1,6 +1,7 @@
 """Gap-aware eq. (10) (GameConfig.target_gap_min / target_gap_time): a leader bounds v_bar only when close."""
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -8,6 +9,8 @@ import pytest
 from planners import costs
 from planners.params import GameConfig
 from planners.stackelberg import Car, Situation, decide, stay_costs
+
+CFG = GameConfig(target_gap_min=2.0, target_gap_time=1.5, lane_speed_weight=0.5)  # the values the numbers below are written for
 
 
 def test_leader_bounds_only_below_the_desired_gap():
@@ -30,7 +33,7 @@ def test_stay_cost_counts_the_bound_only_at_close_instants():
     # 40.75, 38.5, 36.25, 34, 31.75, 29.5 m against a desired 2 + 1.5 * 19.5 = 31.25 m, so only the
     # last instant is bounded. Hold-speed row: eq. (9) + lane deficit (19.5 - 15)^2 (1 + 0.5) at one of
     # six instants, plus eq. (2) against the leader: closing (dv = -4.5 m/s), so both of its terms count.
-    cfg = GameConfig()
+    cfg = CFG
     s = _alone_behind(48.0)
     row = int(np.flatnonzero(cfg.host_grid() == 0.0)[0])
     t = cfg.sample_times()
@@ -45,11 +48,11 @@ def test_stay_cost_counts_the_bound_only_at_close_instants():
 
 def test_a_far_slow_leader_no_longer_makes_the_host_brake():
     s = _alone_behind(48.0)
-    literal = decide(s, GameConfig(target_gap_time=math.inf))
-    aware = decide(s, GameConfig())
+    literal = decide(s, replace(CFG, target_gap_time=math.inf))
+    aware = decide(s, CFG)
     assert literal.accel < 0.0  # eq. (10) as written: brake toward 15 m/s at once
     assert aware.accel > literal.accel
-    close = decide(_alone_behind(25.0), GameConfig())  # inside the desired gap: the bound holds
+    close = decide(_alone_behind(25.0), CFG)  # inside the desired gap: the bound holds
     assert close.accel < 0.0
 
 

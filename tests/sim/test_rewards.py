@@ -15,7 +15,7 @@ from stackelberg_env.sim.rewards import cruise_limit, follower_cost_table, follo
 
 from tests.sim.worlds import SPEED_LIMIT, car, make_world
 
-GAME = GameConfig()
+GAME = GameConfig(ahead_range=50.0, lane_speed_weight=0.5)  # the values the numbers below are written for
 P = GAME.cost
 W = GAME.host_weights
 

@@ -1,0 +1,110 @@
+"""How many of the nine Section VI outcomes hold as the calibrated parameters move.
+
+    python examples/calibration_map.py [--json map.json] [--workers 2]
+
+For each parameter setting (one axis at a time, or the ahead_range x lane_exit_time grid) it runs
+the nine episodes of ``stackelberg-sim reproduce`` and checks each run's qualitative outcome as
+``tests/experiments/test_reproduce.py`` does: the lane changes (from -> to) and the final lane, the
+order relations (Case 1: cautious starts its change before normal; Case 2: cautious ends its
+return before normal), the slow-down behind the slow leader where the host stays or does not
+return, and no collision or road departure. It also reports Case 2 normal's return X_end (the
+paper: ~320 m). Deterministic: no timings in the output.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import replace
+
+from planners.mpc import MPCConfig
+from planners.params import GameConfig
+
+RUNS = (
+    ("case1", {"V2": "aggressive"}, [], 2),
+    ("case1", {"V2": "normal"}, [(2, 1)], 1),
+    ("case1", {"V2": "cautious"}, [(2, 1)], 1),
+    ("case2", {"V1": "aggressive"}, [(2, 1)], 1),
+    ("case2", {"V1": "normal"}, [(2, 1), (1, 2)], 2),
+    ("case2", {"V1": "cautious"}, [(2, 1), (1, 2)], 2),
+    ("case3", {"V2": "aggressive", "V4": "aggressive"}, [], 2),
+    ("case3", {"V2": "aggressive", "V4": "normal"}, [(2, 3)], 3),
+    ("case3", {"V2": "normal", "V4": "normal"}, [(2, 1)], 1),
+)
+
+
+def _run(args: tuple) -> dict:
+    from stackelberg_env.rollout.episode import run_episode
+    from stackelberg_env.rollout.metrics import summarize
+
+    index, game_kw, mpc_kw = args
+    case, styles, _, _ = RUNS[index]
+    tr = run_episode(case, styles, game_config=replace(GameConfig(), **game_kw), mpc_config=replace(MPCConfig(), **mpc_kw))
+    s = summarize(tr, case, styles)
+    s["v_end_host"] = float(tr.v[-1, 0])
+    return s
+
+
+def outcomes(summaries: list[dict]) -> list[bool]:
+    """Per run (RUNS order): does its Section VI outcome hold?"""
+    ok = []
+    for (case, _, changes, final), s in zip(RUNS, summaries):
+        good = [(c["from_lane"], c["to_lane"]) for c in s["lane_changes"]] == changes and s["final_lane"] == final
+        good = good and not s["collision"] and not s["off_road"] and all(c["settled"] for c in s["lane_changes"])
+        ok.append(bool(good))
+    # slowing behind the slow leader where the host stays (Case 1 aggressive) or does not return (Case 2 aggressive)
+    ok[0] = ok[0] and summaries[0]["v_end_host"] < 16.0
+    ok[3] = ok[3] and summaries[3]["v_end_host"] < 16.0
+    if ok[1] and ok[2]:
+        ok[2] = summaries[2]["lane_changes"][0]["t_start"] < summaries[1]["lane_changes"][0]["t_start"]
+    if ok[4] and ok[5]:
+        ok[5] = summaries[5]["lane_changes"][1]["x_end"] < summaries[4]["lane_changes"][1]["x_end"]
+    return ok
+
+
+def settings() -> list[tuple[str, dict, dict]]:
+    """The defaults; ahead_range x lane_exit_time at 0.8, 1 and 1.2 times their defaults; every other
+    calibrated parameter at 0.8 and 1.2 times its default; lane_speed_weight 0, 0.25, 1; eq. (10) exactly."""
+    g, m = GameConfig(), MPCConfig()
+    out = [("defaults", {}, {})]
+    for fa in (0.8, 1.0, 1.2):
+        for fe in (0.8, 1.0, 1.2):
+            if fa == fe == 1.0:
+                continue
+            kw = {"ahead_range": round(fa * g.ahead_range, 6), "lane_exit_time": round(fe * g.lane_exit_time, 6)}
+            out.append((f"ahead_range={kw['ahead_range']:g}, lane_exit_time={kw['lane_exit_time']:g}", kw, {}))
+    for name in ("lane_speed_weight", "target_gap_time", "target_gap_min", "desire_margin", "interaction_range"):
+        for f in (0.8, 1.2):
+            v = round(f * getattr(g, name), 6)
+            out.append((f"{name}={v:g}", {name: v}, {}))
+    for f in (0.8, 1.2):
+        out.append((f"mpc.q_field={f * m.q_field:g}", {}, {"q_field": f * m.q_field}))
+    for w in (0.0, 0.25, 1.0):
+        out.append((f"lane_speed_weight={w:g}", {"lane_speed_weight": w}, {}))
+    out.append(("target_gap_time=inf (eq. 10 exactly)", {"target_gap_time": float("inf")}, {}))
+    return out
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--json")
+    p.add_argument("--workers", type=int, default=2)
+    a = p.parse_args()
+    rows = []
+    with ProcessPoolExecutor(a.workers) as pool:
+        for label, game_kw, mpc_kw in settings():
+            summaries = list(pool.map(_run, [(i, game_kw, mpc_kw) for i in range(len(RUNS))]))
+            ok = outcomes(summaries)
+            x_end = summaries[4]["lane_changes"][1]["x_end"] if len(summaries[4]["lane_changes"]) > 1 else None
+            row = {"setting": label, "holds": sum(ok), "per_run": ok, "case2_normal_return_x_end": x_end}
+            rows.append(row)
+            xs = "-" if x_end is None else f"{x_end:.0f}"
+            print(f"{label:42} {sum(ok)}/9  {''.join('x' if o else '.' for o in ok)}  case2 normal return X_end {xs} m", flush=True)
+    if a.json:
+        with open(a.json, "w") as fh:
+            json.dump(rows, fh, indent=2)
+
+
+if __name__ == "__main__":
+    main()
