@@ -9,8 +9,11 @@ Clarabel's self-reported ``solve_time``), SCP iterations and the exact
 nonlinear cost reached (numpy twin); the same plan solved by
 ``scipy.optimize.differential_evolution`` (default settings) over the control
 sequence and by ``scipy.optimize.minimize(method="SLSQP")`` on the exact
-problem; and the warm-started per-plan time along a simulated Case 1 lane
-change.
+problem from six starts (best kept); the share of the field term in our plan's
+cost; the best of two SCP starts (the lane-keeping seed, zeros, and
+:func:`lane_change_seed`) with its cost and time; and the warm-started per-plan
+time along a simulated Case 1 lane change. :func:`field_heavy_instances` are
+the ones where the obstacle vehicles' field is a large part of the cost.
 
 Closed loop and environment (:func:`closed_loop_benchmark`,
 :func:`env_cycle_benchmark`; they import ``stackelberg_env`` lazily, inside the
@@ -39,7 +42,7 @@ from styles import get_style
 from .mpc import MPCConfig, MPCPlanner, PlanningProblem, rollout, true_cost
 from .potential_field import RoadField, VehicleFieldSource
 
-__all__ = ["instances", "run_benchmark", "closed_loop_benchmark", "env_cycle_benchmark", "main"]
+__all__ = ["instances", "field_heavy_instances", "field_share", "lane_change_seed", "run_benchmark", "closed_loop_benchmark", "env_cycle_benchmark", "main"]
 
 
 def _vehicles(cfg: MPCConfig, specs: list[tuple[float, float, float, str]]) -> VehicleFieldSource | None:
@@ -70,7 +73,64 @@ def instances(cfg: MPCConfig) -> list[tuple[str, PlanningProblem]]:
             ),
         ),
     ]
-    return out
+    return out + field_heavy_instances(cfg)
+
+
+def field_heavy_instances(cfg: MPCConfig) -> list[tuple[str, PlanningProblem]]:
+    """Instances where the obstacle vehicles' field is a large part of the plan cost.
+
+    Four lanes with both neighbours alongside at 24 m/s (keeping the lane, and changing into a
+    neighbour's lane), the clearance instance of ``planners.field_clearance`` (a neighbour 8 m
+    behind, drifted 0.7 m toward the host) and a lane change just ahead of a faster aggressive
+    follower.
+    """
+    from .field_clearance import clearance_problem
+
+    r2, r4 = RoadField(2), RoadField(4)
+    c2 = [float(r2.lane_center(k)) for k in (1, 2)]
+    c4 = [float(r4.lane_center(k)) for k in (1, 2, 3, 4)]
+    boxed = [(-1.0, c4[0], 24.0, "aggressive"), (1.0, c4[2], 24.0, "aggressive")]
+    return [
+        ("four_lane_boxed_keep", PlanningProblem(np.array([20.0, 0.0, 0.0, c4[1]]), 0.0, c4[1], r4, _vehicles(cfg, boxed))),
+        ("four_lane_boxed_change", PlanningProblem(np.array([20.0, 0.0, 0.0, c4[1]]), 0.0, c4[2], r4, _vehicles(cfg, boxed))),
+        ("drifting_neighbour", clearance_problem("aggressive", cfg)[0]),
+        ("change_ahead_of_fast_rear", PlanningProblem(np.array([20.0, 0.0, 0.0, c2[1]]), 0.0, c2[0], r2, _vehicles(cfg, [(-6.0, c2[0], 22.0, "aggressive")]))),
+    ]
+
+
+def field_share(cfg: MPCConfig, prob: PlanningProblem, controls: np.ndarray) -> float:
+    """Part of the exact eq. (40) cost that is the field term q_field * sum y^2 (numpy twin)."""
+    total = true_cost(prob, controls, cfg)
+    without = true_cost(prob, controls, replace(cfg, q_field=0.0))
+    return (total - without) / total if total > 0 else 0.0
+
+
+def lane_change_seed(cfg: MPCConfig, prob: PlanningProblem) -> np.ndarray:
+    """A start for the SCP that steers toward the target lane: the control horizon of a lateral PD
+    law a_y = 0.8 (Y_ref - Y) - 1.6 v_x sin(phi) (the brake fallback's gains), clipped to a_y_max,
+    on the model of eq. (35) [m/s^2]. Zero when the host is on its target lane's centre, heading straight."""
+    v, phi, _, y = (float(q) for q in prob.state)
+    seed = np.zeros(cfg.n_c)
+    for k in range(cfg.n_c):
+        seed[k] = float(np.clip(0.8 * (prob.target_y - y) - 1.6 * v * np.sin(phi), -cfg.a_y_max, cfg.a_y_max))
+        y += cfg.dt * v * np.sin(phi)
+        phi += cfg.dt * seed[k] / max(v, cfg.v_min)
+        v = min(max(v + cfg.dt * prob.a_x, 0.0), max(prob.v_max, float(prob.state[0])))
+    return seed
+
+
+def _multi_start(cfg: MPCConfig, prob: PlanningProblem, repeats: int) -> dict:
+    """Best of the SCP from the lane-keeping seed (zeros) and from :func:`lane_change_seed`: cost and wall time."""
+    planner = MPCPlanner(cfg)
+    seeds = [np.zeros(cfg.n_c), lane_change_seed(cfg, prob)]
+    planner.plan(prob)
+    walls, best = [], None
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        plans = [planner.plan(prob, warm_start=seed) for seed in seeds]
+        walls.append(time.perf_counter() - t0)
+        best = min(plans, key=lambda r: r.cost)
+    return {"wall": walls, "cost": best.cost}
 
 
 def _time_ours(cfg: MPCConfig, prob: PlanningProblem, repeats: int) -> dict:
@@ -84,7 +144,7 @@ def _time_ours(cfg: MPCConfig, prob: PlanningProblem, repeats: int) -> dict:
         walls.append(time.perf_counter() - t0)
         clar.append(res.solver_time_s)
         its.append(res.iterations)
-    return {"wall": walls, "clarabel": clar, "iterations": its, "cost": res.cost, "source": res.source}
+    return {"wall": walls, "clarabel": clar, "iterations": its, "cost": res.cost, "source": res.source, "controls": res.controls}
 
 
 def _de(cfg: MPCConfig, prob: PlanningProblem, seed: int) -> tuple[float, float]:
@@ -95,10 +155,16 @@ def _de(cfg: MPCConfig, prob: PlanningProblem, seed: int) -> tuple[float, float]
 
 
 def _slsqp(cfg: MPCConfig, prob: PlanningProblem) -> tuple[float, float]:
+    """Multi-start SLSQP on the exact problem: from zeros, the lane-change seed and +-0.5, +-1 m/s^2
+    constants; (total wall time [s], best cost)."""
     bounds = [(-cfg.a_y_max, cfg.a_y_max)] * cfg.n_c
+    starts = [np.zeros(cfg.n_c), lane_change_seed(cfg, prob)] + [np.full(cfg.n_c, a) for a in (-1.0, -0.5, 0.5, 1.0)]
     t0 = time.perf_counter()
-    r = minimize(lambda u: true_cost(prob, u, cfg), np.zeros(cfg.n_c), method="SLSQP", bounds=bounds)
-    return time.perf_counter() - t0, float(true_cost(prob, np.clip(r.x, -cfg.a_y_max, cfg.a_y_max), cfg))
+    best = np.inf
+    for start in starts:
+        r = minimize(lambda u: true_cost(prob, u, cfg), start, method="SLSQP", bounds=bounds)
+        best = min(best, float(true_cost(prob, np.clip(r.x, -cfg.a_y_max, cfg.a_y_max), cfg)))
+    return time.perf_counter() - t0, best
 
 
 def _closed_loop(cfg: MPCConfig, steps: int = 60) -> list[float]:
@@ -124,6 +190,7 @@ def run_benchmark(cfg: MPCConfig | None = None, repeats: int = 15, seed: int = 0
     rows, all_wall, all_clar, all_its = [], [], [], []
     for name, prob in instances(cfg):
         ours = _time_ours(cfg, prob, repeats)
+        multi = _multi_start(cfg, prob, repeats)
         de_t, de_c = _de(cfg, prob, seed)
         sl_t, sl_c = _slsqp(cfg, prob)
         all_wall += ours["wall"]
@@ -135,6 +202,10 @@ def run_benchmark(cfg: MPCConfig | None = None, repeats: int = 15, seed: int = 0
                 "scp_iterations": int(np.median(ours["iterations"])), "cost_ours": ours["cost"], "source": ours["source"],
                 "de_ms": 1e3 * de_t, "cost_de": de_c, "slsqp_ms": 1e3 * sl_t, "cost_slsqp": sl_c,
                 "ratio": ours["cost"] / min(de_c, sl_c),
+                "field_share": field_share(cfg, prob, ours["controls"]),
+                "multi_start_ms": 1e3 * float(np.median(multi["wall"])), "cost_multi_start": multi["cost"],
+                "ratio_multi_start": multi["cost"] / min(de_c, sl_c),
+                "multi_over_single_time": float(np.median(multi["wall"])) / float(np.median(ours["wall"])),
             }
         )
     loop = _closed_loop(cfg)
@@ -151,6 +222,9 @@ def run_benchmark(cfg: MPCConfig | None = None, repeats: int = 15, seed: int = 0
         "de_ms_median": float(np.median([r["de_ms"] for r in rows])),
         "slsqp_ms_median": float(np.median([r["slsqp_ms"] for r in rows])),
         "cost_ratio_worst": float(max(r["ratio"] for r in rows)),
+        "cost_ratio_multi_start_worst": float(max(r["ratio_multi_start"] for r in rows)),
+        "field_share_median": float(np.median([r["field_share"] for r in rows])),
+        "multi_over_single_time_median": float(np.median([r["multi_over_single_time"] for r in rows])),
         "instances": rows,
     }
 
@@ -243,12 +317,12 @@ def env_cycle_benchmark(cycles: int = 100) -> dict:
 def _print(result: dict) -> None:
     c = result["config"]
     print(f"MPC benchmark (N_p={c['n_p']}, N_c={c['n_c']}, dt={c['dt']} s)")
-    print(f"{'instance':24} {'ours ms':>8} {'clar ms':>8} {'iters':>5} {'cost ours':>10} {'DE ms':>8} {'cost DE':>10} {'SLSQP ms':>9} {'cost SLSQP':>10} {'ratio':>6}")
+    print(f"{'instance':26} {'ours ms':>8} {'clar ms':>8} {'iters':>5} {'cost ours':>10} {'field':>6} {'DE ms':>8} {'cost DE':>10} {'SLSQP ms':>9} {'cost SLSQP':>10} {'ratio':>6} {'2-start ms':>10} {'ratio2':>6}")
     for r in result["instances"]:
         print(
-            f"{r['instance']:24} {r['ours_ms']:8.2f} {r['clarabel_ms']:8.2f} {r['scp_iterations']:5d} {r['cost_ours']:10.3f} {r['de_ms']:8.1f} {r['cost_de']:10.3f} {r['slsqp_ms']:9.1f} {r['cost_slsqp']:10.3f} {r['ratio']:6.3f}"
+            f"{r['instance']:26} {r['ours_ms']:8.2f} {r['clarabel_ms']:8.2f} {r['scp_iterations']:5d} {r['cost_ours']:10.3f} {r['field_share']:6.1%} {r['de_ms']:8.1f} {r['cost_de']:10.3f} {r['slsqp_ms']:9.1f} {r['cost_slsqp']:10.3f} {r['ratio']:6.4f} {r['multi_start_ms']:10.2f} {r['ratio_multi_start']:6.4f}"
         )
-    keys = ["plan_ms_median", "plan_ms_p90", "closed_loop_plan_ms_median", "clarabel_ms_median", "scp_iterations_median", "de_ms_median", "slsqp_ms_median", "cost_ratio_worst"]
+    keys = ["plan_ms_median", "plan_ms_p90", "closed_loop_plan_ms_median", "clarabel_ms_median", "scp_iterations_median", "de_ms_median", "slsqp_ms_median", "cost_ratio_worst", "cost_ratio_multi_start_worst", "field_share_median", "multi_over_single_time_median"]
     print("  " + "  ".join(f"{k}={result[k]:.3f}" for k in keys))
     print(f"  speed-up vs DE (median plan): {result['de_ms_median'] / result['plan_ms_median']:.0f}x; total/Clarabel: {result['plan_ms_median'] / max(result['clarabel_ms_median'], 1e-9):.2f}x")
 
