@@ -28,8 +28,21 @@ __all__ = ["host_step_cost", "follower_step_cost", "follower_cost_table", "cruis
 NONFINITE_REWARD = -1e6
 
 
+def _v_bar(v_max: float, host, lead, game: GameConfig) -> float:
+    """Eq. (10) with the gap-aware bound of the decision game."""
+    if lead is None:
+        return float(v_max)
+    bound = costs.gap_bounded_leader_speed(lead.x - host.x - game.cost.l_v, lead.v, host.v, game.target_gap_min, game.target_gap_time)
+    return float(costs.target_speed(v_max, bound))
+
+
 def host_step_cost(world: World, signal: int, a_x: float, a_y: float, game: GameConfig) -> float:
-    """Eq. (1)-(11) at the current state, with alpha = the host's committed signal."""
+    """Eq. (1)-(11) at the current state, with alpha = the host's committed signal.
+
+    v_bar of eq. (10) is the decision game's gap-aware one: a vehicle ahead bounds it only while its
+    gap is below ``GameConfig.target_gap_min + target_gap_time * v`` (see
+    :func:`planners.costs.gap_bounded_leader_speed`), so the reward and the cost the host decides on agree.
+    """
     ctx = host_context(world, game, lambda j: world.styles[j].weights)
     s = ctx.situation
     p = game.cost
@@ -39,12 +52,12 @@ def host_step_cost(world: World, signal: int, a_x: float, a_y: float, game: Game
     if alpha == 0:
         lead = s.ahead if s.ahead is not None and s.ahead.x - host.x <= game.ahead_range else None
         safety = 0.0 if lead is None else float(costs.host_longitudinal_safety(host.x, host.v, lead.x, lead.v, p))
-        v_bar = s.v_max if lead is None else min(s.v_max, lead.v)
+        v_bar = _v_bar(s.v_max, host, lead, game)
     else:
         f = side.follower
         safety = 0.0 if f is None else float(costs.lateral_safety(host.x, host.v, f.car.x, f.car.v, p))
         lead = side.ahead if side.ahead is not None and side.ahead.x - host.x <= game.ahead_range else None
-        v_bar = s.v_max if lead is None else min(s.v_max, lead.v)
+        v_bar = _v_bar(s.v_max, host, lead, game)
     comfort = float(costs.host_comfort(alpha, a_x, a_y, p))
     efficiency = float(costs.efficiency_cost(host.v, v_bar) + game.lane_speed_weight * costs.lane_speed_deficit(s.v_max, v_bar))
     return float(costs.host_cost(safety, comfort, efficiency, game.host_weights))
