@@ -101,6 +101,23 @@ def _trajectory_json(tr) -> dict:
     }
 
 
+def _print_host_steps(tr, print_every: float) -> None:
+    """The host's state and decision every ``print_every`` seconds."""
+    print("lane 1 = leftmost; alpha: -1 change left, 0 keep lane, +1 change right; intent: sides the host announces (L/R)")
+    every = max(1, int(round(print_every / tr.scenario.dt)))
+    print(f"{'t [s]':>6} {'X [m]':>7} {'Y [m]':>6} {'v [m/s]':>7} {'a_x':>5} {'a_y':>5} {'alpha':>5} {'intent':>7} lane plan")
+    for k in range(0, len(tr.t), every):
+        intent = ",".join({-1: "L", 1: "R"}[s] for s in tr.intention[k]) or "-"
+        print(
+            f"{tr.t[k]:6.1f} {tr.x[k, 0]:7.1f} {tr.y[k, 0]:6.2f} {tr.v[k, 0]:7.2f} {tr.a_x[k, 0]:5.1f} {tr.host_a_y[k]:5.2f} {int(tr.alpha[k]):5d} {intent:>7} {int(tr.host_lane[k]):4d} {tr.plan_source[k]}"
+        )
+
+
+def _print_final_beliefs(final: dict) -> None:
+    shown = (f"{n} {max(b, key=b.get)} {max(b.values()):.2f}" if max(b.values()) > min(b.values()) else f"{n} undecided" for n, b in final.items())
+    print("inferred styles at the end (MAP, probability): " + ", ".join(shown))
+
+
 def cmd_run(args: argparse.Namespace) -> int:
     from stackelberg_env.rollout import episode
     from stackelberg_env.rollout.metrics import summarize
@@ -138,14 +155,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         render_options = {"field": True} if args.video_field else None
         tr, frames = record_episode(args.scenario, styles, every=args.video_every, render_options=render_options, **run_kwargs)
         save_video(frames, video_path, fps=1.0 / (tr.scenario.dt * args.video_every))
-    print("lane 1 = leftmost; alpha: -1 change left, 0 keep lane, +1 change right; intent: sides the host announces (L/R)")
-    every = max(1, int(round(args.print_every / tr.scenario.dt)))
-    print(f"{'t [s]':>6} {'X [m]':>7} {'Y [m]':>6} {'v [m/s]':>7} {'a_x':>5} {'a_y':>5} {'alpha':>5} {'intent':>7} lane plan")
-    for k in range(0, len(tr.t), every):
-        intent = ",".join({-1: "L", 1: "R"}[s] for s in tr.intention[k]) or "-"
-        print(
-            f"{tr.t[k]:6.1f} {tr.x[k, 0]:7.1f} {tr.y[k, 0]:6.2f} {tr.v[k, 0]:7.2f} {tr.a_x[k, 0]:5.1f} {tr.host_a_y[k]:5.2f} {int(tr.alpha[k]):5d} {intent:>7} {int(tr.host_lane[k]):4d} {tr.plan_source[k]}"
-        )
+    _print_host_steps(tr, args.print_every)
     run = summarize(tr, tr.scenario.name, {**_file_styles(args.scenario), **styles})
     if followers:
         run["followers"] = {name.strip(): spec.strip() for name, spec in (f.split("=", 1) for f in args.follower)}
@@ -159,9 +169,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     if args.trajectory:
         run["trajectory"] = _trajectory_json(tr)
     if tr.style_posterior:
-        final = tr.style_posterior[-1]
-        shown = (f"{n} {max(b, key=b.get)} {max(b.values()):.2f}" if max(b.values()) > min(b.values()) else f"{n} undecided" for n, b in final.items())
-        print("inferred styles at the end (MAP, probability): " + ", ".join(shown))
+        _print_final_beliefs(tr.style_posterior[-1])
     if json_path is not None:
         json_path.write_text(json.dumps(run, indent=2))
         print(f"wrote {json_path}")

@@ -154,7 +154,65 @@ def agent_info(world: World, i: int, command: HostCommand, a_x: float, clipped: 
     return info
 
 
-class raw_env(RenderMixin, AECEnv):
+class AgentSpacesMixin:
+    """Spaces, action encoding and checks, and agent bookkeeping of :class:`raw_env`."""
+
+    def _make_spaces(self, observer, follower_actions: str) -> None:
+        self.observer = observer
+        self._obs_space = observation_box(observer)
+        self._host_space = host_action_box(self.game, self.mpc_config)
+        self._follower_grid = self.game.follower_grid()
+        self._follower_space = follower_action_space(self.game, follower_actions)
+        self._spaces = {a: (self._host_space if a == HOST else self._follower_space) for a in self.possible_agents}
+        self._obs_spaces = {a: self._obs_space for a in self.possible_agents}
+        self._box_bounds: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+
+    def observation_space(self, agent: str) -> spaces.Space:
+        return self._obs_spaces[agent]
+
+    def action_space(self, agent: str) -> spaces.Space:
+        return self._spaces[agent]
+
+    @property
+    def max_steps(self) -> int:
+        return self._max_steps_arg if self._max_steps_arg is not None else self.scenario.n_steps
+
+    # -- helpers -----------------------------------------------------------------
+
+    def index_of(self, agent: str) -> int:
+        """Row of ``agent`` in the current :attr:`world` arrays."""
+        if agent not in self._index:
+            raise ValueError(f"agent {agent!r} is not in the environment (alive: {list(self._index)})")
+        return self._index[agent]
+
+    @property
+    def committed(self) -> HostCommand:
+        """The host's decision committed in the current cycle (or the last one)."""
+        return self._command
+
+    def encode_follower_action(self, a_x: float) -> Any:
+        """The action in a follower's space that applies acceleration ``a_x`` (the nearest grid index if discrete)."""
+        return encode_follower_action(self._follower_space, self._follower_grid, a_x)
+
+    def encode_host_action(self, command: HostCommand) -> np.ndarray:
+        """The host action [a_x, a_y, left, right] of ``command``, clipped to the space."""
+        return encode_host_action(self._host_space, command)
+
+    def label(self, agent: str) -> str:
+        """``vehicle_2 (V2)``: the agent name and the scenario's vehicle name."""
+        j = self.possible_agents.index(agent)
+        return f"{agent} ({self.scenario.vehicles[j].name})"
+
+    def _check_action(self, agent: str, action: Any) -> tuple[Any, bool]:
+        space = self._spaces[agent]
+        bounds = self._box_bounds.get(id(space))
+        if bounds is None and isinstance(space, spaces.Box):
+            bounds = self._box_bounds[id(space)] = box_bounds(space)
+        return check_action(space, action, self.label(agent), self.clip_actions, bounds)
+
+
+
+class raw_env(AgentSpacesMixin, RenderMixin, AECEnv):
     """Stackelberg highway AEC environment (see the module docstring for the full contract).
 
     Parameters
@@ -241,61 +299,11 @@ class raw_env(RenderMixin, AECEnv):
         self._max_steps_arg = max_steps
         n = len(self.scenario.vehicles)
         self.possible_agents = [HOST] + [f"vehicle_{i}" for i in range(1, n)]
-        self.observer = make_observer(observation)
-        self._obs_space = observation_box(self.observer)
-        self._host_space = host_action_box(self.game, self.mpc_config)
-        self._follower_grid = self.game.follower_grid()
-        self._follower_space = follower_action_space(self.game, follower_actions)
-        self._spaces = {a: (self._host_space if a == HOST else self._follower_space) for a in self.possible_agents}
-        self._obs_spaces = {a: self._obs_space for a in self.possible_agents}
-        self._box_bounds: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+        self._make_spaces(make_observer(observation), follower_actions)
         self.world: World | None = None
         self._renderer = None
 
     # -- spaces ----------------------------------------------------------------
-
-    def observation_space(self, agent: str) -> spaces.Space:
-        return self._obs_spaces[agent]
-
-    def action_space(self, agent: str) -> spaces.Space:
-        return self._spaces[agent]
-
-    @property
-    def max_steps(self) -> int:
-        return self._max_steps_arg if self._max_steps_arg is not None else self.scenario.n_steps
-
-    # -- helpers -----------------------------------------------------------------
-
-    def index_of(self, agent: str) -> int:
-        """Row of ``agent`` in the current :attr:`world` arrays."""
-        if agent not in self._index:
-            raise ValueError(f"agent {agent!r} is not in the environment (alive: {list(self._index)})")
-        return self._index[agent]
-
-    @property
-    def committed(self) -> HostCommand:
-        """The host's decision committed in the current cycle (or the last one)."""
-        return self._command
-
-    def encode_follower_action(self, a_x: float) -> Any:
-        """The action in a follower's space that applies acceleration ``a_x`` (the nearest grid index if discrete)."""
-        return encode_follower_action(self._follower_space, self._follower_grid, a_x)
-
-    def encode_host_action(self, command: HostCommand) -> np.ndarray:
-        """The host action [a_x, a_y, left, right] of ``command``, clipped to the space."""
-        return encode_host_action(self._host_space, command)
-
-    def label(self, agent: str) -> str:
-        """``vehicle_2 (V2)``: the agent name and the scenario's vehicle name."""
-        j = self.possible_agents.index(agent)
-        return f"{agent} ({self.scenario.vehicles[j].name})"
-
-    def _check_action(self, agent: str, action: Any) -> tuple[Any, bool]:
-        space = self._spaces[agent]
-        bounds = self._box_bounds.get(id(space))
-        if bounds is None and isinstance(space, spaces.Box):
-            bounds = self._box_bounds[id(space)] = box_bounds(space)
-        return check_action(space, action, self.label(agent), self.clip_actions, bounds)
 
     # -- AEC API -----------------------------------------------------------------
 
