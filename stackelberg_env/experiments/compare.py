@@ -382,6 +382,79 @@ def format_markdown(summary: Sequence[Mapping[str, Any]]) -> str:
     return "\n".join(lines) + "\n"
 
 
+_COLOURS = ["tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple"]
+
+
+@dataclass(frozen=True)
+class _Panels:
+    """What every panel of the comparison figure shares: models, positions and the summary rows."""
+
+    hosts: list
+    followers: list
+    by: dict  # (host model, follower model) -> summary row
+    x: np.ndarray
+    width: float
+
+    def offset(self, i: int) -> float:
+        return (i - (len(self.followers) - 1) / 2) * self.width
+
+    def finish(self, ax, title: str, ylabel: str) -> None:
+        ax.set_xticks(self.x, self.hosts)
+        ax.set_title(title)
+        ax.set_ylabel(ylabel)
+        ax.grid(axis="y", alpha=0.3)
+
+
+def _bars(ax, pn: _Panels, key: str, title: str, ylabel: str, scale: float = 1.0) -> None:
+    for i, f in enumerate(pn.followers):
+        vals = [pn.by.get((h, f), {}).get(key) for h in pn.hosts]
+        vals = [np.nan if v is None else v * scale for v in vals]
+        ax.bar(pn.x + pn.offset(i), vals, pn.width, label=f"followers: {f}", color=_COLOURS[i % len(_COLOURS)])
+    pn.finish(ax, title, ylabel)
+
+
+def _collision_panel(ax, pn: _Panels, summary) -> None:
+    for i, f in enumerate(pn.followers):
+        allc = [pn.by.get((h, f), {}).get("collisions") or 0 for h in pn.hosts]
+        hostc = [pn.by.get((h, f), {}).get("host_collisions") or 0 for h in pn.hosts]
+        ax.bar(pn.x + pn.offset(i), allc, pn.width, color=_COLOURS[i % len(_COLOURS)], alpha=0.35, label=f"all ({f})")
+        ax.bar(pn.x + pn.offset(i), hostc, pn.width * 0.6, color=_COLOURS[i % len(_COLOURS)], label=f"host ({f})")
+    pn.finish(ax, "runs with a collision (light: any, dark: host)", "runs")
+    top = max([s["collisions"] or 0 for s in summary] + [0])
+    ax.set_ylim(0, max(top * 1.15, 1.0))
+    ax.yaxis.get_major_locator().set_params(integer=True)
+    if top == 0:
+        ax.text(0.5, 0.5, "no collisions", transform=ax.transAxes, ha="center", va="center", fontsize=12, color="0.4")
+
+
+def _ttc_panel(ax, pn: _Panels, rows, cap: float = 15.0) -> None:
+    for i, f in enumerate(pn.followers):
+        data = [np.minimum([r["min_ttc_s"] for r in rows if r["host_model"] == h and r["follower_model"] == f and r.get("status") == "ok"], cap) for h in pn.hosts]
+        pos = pn.x + pn.offset(i)
+        keep = [j for j, d in enumerate(data) if len(d)]
+        if keep:
+            bp = ax.boxplot(
+                [data[j] for j in keep], positions=pos[keep], widths=pn.width * 0.8, patch_artist=True, showfliers=True,
+                medianprops={"color": "black"}, flierprops={"markersize": 3},
+            )
+            for box in bp["boxes"]:
+                box.set_facecolor(_COLOURS[i % len(_COLOURS)])
+                box.set_alpha(0.6)
+    pn.finish(ax, f"minimum TTC per run (capped at {cap:.0f} s)", "s")
+    ax.set_ylim(0, cap + 0.5)
+
+
+def _cost_panel(ax, pn: _Panels) -> None:
+    w2 = 0.8 / (2 * len(pn.followers))
+    for i, f in enumerate(pn.followers):
+        for part, (key, hatch) in enumerate((("host_cost_mean", None), ("followers_cost_mean", "//"))):
+            vals = [pn.by.get((h, f), {}).get(key) for h in pn.hosts]
+            off = (2 * i + part - (2 * len(pn.followers) - 1) / 2) * w2
+            ax.bar(pn.x + off, [np.nan if v is None else v for v in vals], w2, color=_COLOURS[i % len(_COLOURS)],
+                   hatch=hatch, edgecolor="white" if hatch else None, alpha=0.9 if hatch is None else 0.55)
+    pn.finish(ax, "mean cost per run: host (solid), followers' sum (hatched)", "cost (-sum of rewards)")
+
+
 def plot_compare(summary: Sequence[Mapping[str, Any]], rows: Sequence[Mapping[str, Any]], path: Path) -> Path:
     """Six panels over the host models, one bar / box per follower model: faster-lane change rate,
     runs with collisions, minimum TTC, lane-change time, mean host and followers' costs, outcome
@@ -394,72 +467,15 @@ def plot_compare(summary: Sequence[Mapping[str, Any]], rows: Sequence[Mapping[st
     hosts = list(dict.fromkeys(s["host_model"] for s in summary))
     followers = list(dict.fromkeys(s["follower_model"] for s in summary))
     by = {(s["host_model"], s["follower_model"]): s for s in summary}
-    colours = ["tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple"]
-    width = 0.8 / len(followers)
-    x = np.arange(len(hosts))
+    pn = _Panels(hosts, followers, by, np.arange(len(hosts)), 0.8 / len(followers))
     fig, axes = plt.subplots(2, 3, figsize=(15, 8.5))
-
-    def bars(ax, key: str, title: str, ylabel: str, scale: float = 1.0) -> None:
-        for i, f in enumerate(followers):
-            vals = [by.get((h, f), {}).get(key) for h in hosts]
-            vals = [np.nan if v is None else v * scale for v in vals]
-            ax.bar(x + (i - (len(followers) - 1) / 2) * width, vals, width, label=f"followers: {f}", color=colours[i % len(colours)])
-        ax.set_xticks(x, hosts)
-        ax.set_title(title)
-        ax.set_ylabel(ylabel)
-        ax.grid(axis="y", alpha=0.3)
-
-    bars(axes[0, 0], "faster_change_rate", "completed changes into a faster lane", "% of runs", 100.0)
+    _bars(axes[0, 0], pn, "faster_change_rate", "completed changes into a faster lane", "% of runs", 100.0)
     axes[0, 0].legend(fontsize=8)
-    ax = axes[0, 1]
-    for i, f in enumerate(followers):
-        off = (i - (len(followers) - 1) / 2) * width
-        allc = [by.get((h, f), {}).get("collisions") or 0 for h in hosts]
-        hostc = [by.get((h, f), {}).get("host_collisions") or 0 for h in hosts]
-        ax.bar(x + off, allc, width, color=colours[i % len(colours)], alpha=0.35, label=f"all ({f})")
-        ax.bar(x + off, hostc, width * 0.6, color=colours[i % len(colours)], label=f"host ({f})")
-    ax.set_xticks(x, hosts)
-    ax.set_title("runs with a collision (light: any, dark: host)")
-    ax.set_ylabel("runs")
-    top = max([s["collisions"] or 0 for s in summary] + [0])
-    ax.set_ylim(0, max(top * 1.15, 1.0))
-    ax.yaxis.get_major_locator().set_params(integer=True)
-    if top == 0:
-        ax.text(0.5, 0.5, "no collisions", transform=ax.transAxes, ha="center", va="center", fontsize=12, color="0.4")
-    ax.grid(axis="y", alpha=0.3)
-    ax = axes[0, 2]
-    cap = 15.0
-    for i, f in enumerate(followers):
-        data = [np.minimum([r["min_ttc_s"] for r in rows if r["host_model"] == h and r["follower_model"] == f and r.get("status") == "ok"], cap) for h in hosts]
-        pos = x + (i - (len(followers) - 1) / 2) * width
-        keep = [j for j, d in enumerate(data) if len(d)]
-        if keep:
-            bp = ax.boxplot(
-                [data[j] for j in keep], positions=pos[keep], widths=width * 0.8, patch_artist=True, showfliers=True,
-                medianprops={"color": "black"}, flierprops={"markersize": 3},
-            )
-            for b in bp["boxes"]:
-                b.set_facecolor(colours[i % len(colours)])
-                b.set_alpha(0.6)
-    ax.set_xticks(x, hosts)
-    ax.set_ylim(0, cap + 0.5)
-    ax.set_title(f"minimum TTC per run (capped at {cap:.0f} s)")
-    ax.set_ylabel("s")
-    ax.grid(axis="y", alpha=0.3)
-    bars(axes[1, 0], "change_time_mean_s", "mean time to complete a lane change", "s")
-    ax = axes[1, 1]
-    w2 = 0.8 / (2 * len(followers))
-    for i, f in enumerate(followers):
-        for part, (key, hatch) in enumerate((("host_cost_mean", None), ("followers_cost_mean", "//"))):
-            vals = [by.get((h, f), {}).get(key) for h in hosts]
-            off = (2 * i + part - (2 * len(followers) - 1) / 2) * w2
-            ax.bar(x + off, [np.nan if v is None else v for v in vals], w2, color=colours[i % len(colours)],
-                   hatch=hatch, edgecolor="white" if hatch else None, alpha=0.9 if hatch is None else 0.55)
-    ax.set_xticks(x, hosts)
-    ax.set_title("mean cost per run: host (solid), followers' sum (hatched)")
-    ax.set_ylabel("cost (-sum of rewards)")
-    ax.grid(axis="y", alpha=0.3)
-    bars(axes[1, 2], "differs_rate", "outcome differs from Stackelberg's", "% of runs", 100.0)
+    _collision_panel(axes[0, 1], pn, summary)
+    _ttc_panel(axes[0, 2], pn, rows)
+    _bars(axes[1, 0], pn, "change_time_mean_s", "mean time to complete a lane change", "s")
+    _cost_panel(axes[1, 1], pn)
+    _bars(axes[1, 2], pn, "differs_rate", "outcome differs from Stackelberg's", "% of runs", 100.0)
     n_scenes = len({r["scene"] for r in rows})
     fig.suptitle(f"Host models x follower models on {n_scenes} scenes")
     fig.tight_layout()

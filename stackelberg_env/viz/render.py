@@ -176,6 +176,105 @@ def _field_tint(world: World, x_left: float, scale: float, top_px: int, height: 
     return np.repeat(np.repeat(alpha, step, axis=0), step, axis=1)[:height, :width]
 
 
+@dataclass(frozen=True)
+class _Canvas:
+    """One frame being drawn: the Pillow drawer and the world-to-pixel map."""
+
+    draw: Any
+    opt: "RenderOptions"
+    width: int
+    height: int
+    hud_h: int
+    scale: float  # px per m
+    x_left: float  # X [m] at the left edge
+    road_top_m: float  # Y [m] at the top row of the scene
+    small: Any
+
+    def to_px(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        return np.stack([(np.asarray(x) - self.x_left) * self.scale, self.hud_h + (self.road_top_m - np.asarray(y)) * self.scale], axis=-1)
+
+
+def _draw_lanes(cv: _Canvas, world: World) -> None:
+    for k in range(world.road.n_lanes + 1):
+        row = cv.hud_h + (cv.road_top_m - k * world.road.lane_width) * cv.scale
+        if k in (0, world.road.n_lanes):
+            cv.draw.line([(0, row), (cv.width, row)], fill=_MARK, width=2)
+        else:
+            start = np.floor(cv.x_left / 12.0) * 12.0
+            for x0 in np.arange(start, cv.x_left + cv.opt.span_m + 12.0, 12.0):
+                p = cv.to_px(np.array([x0, x0 + 6.0]), np.array([0.0, 0.0]))
+                cv.draw.line([(p[0, 0], row), (p[1, 0], row)], fill=_MARK, width=1)
+
+
+def _draw_vehicles(cv: _Canvas, world: World, intention: tuple[int, ...]) -> None:
+    for i in range(world.n):
+        c, s = np.cos(world.phi[i]), np.sin(world.phi[i])
+        hl, hw = 0.5 * world.length[i], 0.5 * world.width[i]
+        local = np.array([[hl, hw], [hl, -hw], [-hl, -hw], [-hl, hw]])
+        corners = local @ np.array([[c, -s], [s, c]]).T + np.array([world.x[i], world.y[i]])
+        if cv.opt.colour_by == "style" and i > 0:
+            colour = STYLE_COLOURS.get(world.styles[i].name, (150, 150, 150))
+        else:
+            colour = vehicle_colour(world.names[i], i)
+        poly = cv.to_px(corners[:, 0], corners[:, 1])
+        cv.draw.polygon([tuple(p) for p in poly], fill=colour, outline=(15, 15, 15))
+        if cv.opt.labels:
+            cx, cy = poly[:, 0].mean(), poly[:, 1].min()
+            if -20 < cx < cv.width + 20:
+                cv.draw.text((cx, cy - 1), world.names[i], fill=_HUD_TEXT, font=cv.small, anchor="md")
+    for side in intention:
+        bar_y = world.y[0] - side * 0.5 * world.width[0]
+        px = cv.to_px(np.array([world.x[0] - 1.0, world.x[0] + 1.0]), np.array([bar_y, bar_y]))
+        cv.draw.line([tuple(px[0]), tuple(px[1])], fill=_SIGNAL, width=3)
+
+
+def _draw_plan(cv: _Canvas, plan_states: np.ndarray) -> None:
+    states = np.asarray(plan_states, dtype=float)
+    ok = np.isfinite(states[:, 2]) & np.isfinite(states[:, 3])
+    pts = [tuple(p) for p in cv.to_px(states[ok, 2], states[ok, 3])]
+    if len(pts) > 1:
+        cv.draw.line(pts, fill=PLAN_COLOUR, width=2)
+    for p in pts[:: max(1, len(pts) // 10)]:
+        cv.draw.ellipse([p[0] - 2, p[1] - 2, p[0] + 2, p[1] + 2], fill=PLAN_COLOUR)
+
+
+def _draw_scale_bar(cv: _Canvas) -> None:
+    length_m = _nice_length(cv.opt.span_m / 6.0)
+    x0, y0 = 10, cv.height - max(4, int(cv.opt.margin_m * cv.scale * 0.35))
+    cv.draw.line([(x0, y0), (x0 + length_m * cv.scale, y0)], fill=_MARK, width=2)
+    for xe in (x0, x0 + length_m * cv.scale):
+        cv.draw.line([(xe, y0 - 4), (xe, y0 + 1)], fill=_MARK, width=2)
+    cv.draw.text((x0 + length_m * cv.scale + 6, y0), f"{length_m:g} m", fill=_MARK, font=cv.small, anchor="lm")
+
+
+def _draw_hud(cv: _Canvas, world: World, intention: tuple[int, ...], decision, host_a_x, plan_source) -> None:
+    draw = cv.draw
+    draw.rectangle([0, 0, cv.width, cv.hud_h - 1], fill=_HUD_BG)
+    parts = [f"t = {world.t:5.1f} s"]
+    if decision is not None:
+        parts.append(f"host decision: alpha {int(decision):+d} ({_DECISIONS.get(int(decision), '?')})")
+    if host_a_x is not None:
+        parts.append(f"a_x {host_a_x:+.1f} m/s^2")
+    sides = ", ".join({-1: "left", 1: "right"}[s] for s in intention) or "none"
+    parts.append(f"announces: {sides}")
+    if plan_source is not None:
+        parts.append(f"plan: {plan_source}")
+    font = _font(12)
+    draw.text((6, 3), "   ".join(parts), fill=_HUD_TEXT, font=font)
+    x = 6.0
+    for i in range(world.n):
+        style = "" if i == 0 else f" {world.styles[i].name[:4]}."  # e.g. "aggr.": which style is which car
+        text = f"{world.names[i]}{style} {world.v[i]:.1f} m/s"
+        w_text = draw.textlength(text, font=font)
+        if x + w_text + 14 > cv.width:
+            draw.text((x, 19), "...", fill=_HUD_TEXT, font=font)
+            break
+        draw.rectangle([x, 22, x + 8, 30], fill=vehicle_colour(world.names[i], i))
+        draw.text((x + 11, 19), text, fill=_HUD_TEXT, font=font)
+        x += w_text + 24
+    draw.text((cv.width - 6, 3), "lane 1 = top (leftmost)", fill=(170, 170, 170), font=cv.small, anchor="ra")
+
+
 def render_frame(
     world: World,
     plan_states: np.ndarray | None = None,
@@ -200,11 +299,7 @@ def render_frame(
     scene_h = int(np.ceil((road_w + 2 * opt.margin_m) * scale))
     height, width = hud_h + scene_h, opt.width
     x_left = float(world.x[0]) - opt.span_m * opt.behind_fraction
-    road_top_m = road_w + opt.margin_m  # Y [m] at the top row of the scene
-
-    def to_px(x: np.ndarray, y: np.ndarray) -> np.ndarray:
-        return np.stack([(np.asarray(x) - x_left) * scale, hud_h + (road_top_m - np.asarray(y)) * scale], axis=-1)
-
+    road_top_m = road_w + opt.margin_m
     base = np.empty((height, width, 3), dtype=np.uint8)
     base[:] = _GRASS
     top, bottom = hud_h + int(round(opt.margin_m * scale)), hud_h + int(round((opt.margin_m + road_w) * scale))
@@ -214,83 +309,15 @@ def render_frame(
         road = base[top:bottom].astype(float)  # the verges stay green: the tint shows the field on the road
         base[top:bottom] = np.round(road * (1.0 - a) + _FIELD_TINT * a).astype(np.uint8)
     img = Image.fromarray(base)
-    draw = ImageDraw.Draw(img)
-
-    for k in range(world.road.n_lanes + 1):
-        row = hud_h + (road_top_m - k * world.road.lane_width) * scale
-        if k in (0, world.road.n_lanes):
-            draw.line([(0, row), (width, row)], fill=_MARK, width=2)
-        else:
-            start = np.floor(x_left / 12.0) * 12.0
-            for x0 in np.arange(start, x_left + opt.span_m + 12.0, 12.0):
-                p = to_px(np.array([x0, x0 + 6.0]), np.array([0.0, 0.0]))
-                draw.line([(p[0, 0], row), (p[1, 0], row)], fill=_MARK, width=1)
-
-    small = _font(11)
-    for i in range(world.n):
-        c, s = np.cos(world.phi[i]), np.sin(world.phi[i])
-        hl, hw = 0.5 * world.length[i], 0.5 * world.width[i]
-        local = np.array([[hl, hw], [hl, -hw], [-hl, -hw], [-hl, hw]])
-        corners = local @ np.array([[c, -s], [s, c]]).T + np.array([world.x[i], world.y[i]])
-        if opt.colour_by == "style" and i > 0:
-            colour = STYLE_COLOURS.get(world.styles[i].name, (150, 150, 150))
-        else:
-            colour = vehicle_colour(world.names[i], i)
-        poly = to_px(corners[:, 0], corners[:, 1])
-        draw.polygon([tuple(p) for p in poly], fill=colour, outline=(15, 15, 15))
-        if opt.labels:
-            cx, cy = poly[:, 0].mean(), poly[:, 1].min()
-            if -20 < cx < width + 20:
-                draw.text((cx, cy - 1), world.names[i], fill=_HUD_TEXT, font=small, anchor="md")
-
-    for side in intention:
-        bar_y = world.y[0] - side * 0.5 * world.width[0]
-        px = to_px(np.array([world.x[0] - 1.0, world.x[0] + 1.0]), np.array([bar_y, bar_y]))
-        draw.line([tuple(px[0]), tuple(px[1])], fill=_SIGNAL, width=3)
-
+    cv = _Canvas(ImageDraw.Draw(img), opt, width, height, hud_h, scale, x_left, road_top_m, _font(11))
+    _draw_lanes(cv, world)
+    _draw_vehicles(cv, world, intention)
     if opt.plan and plan_states is not None and len(plan_states):
-        states = np.asarray(plan_states, dtype=float)
-        ok = np.isfinite(states[:, 2]) & np.isfinite(states[:, 3])
-        pts = [tuple(p) for p in to_px(states[ok, 2], states[ok, 3])]
-        if len(pts) > 1:
-            draw.line(pts, fill=PLAN_COLOUR, width=2)
-        for p in pts[:: max(1, len(pts) // 10)]:
-            draw.ellipse([p[0] - 2, p[1] - 2, p[0] + 2, p[1] + 2], fill=PLAN_COLOUR)
-
+        _draw_plan(cv, plan_states)
     if opt.scale_bar and opt.margin_m * scale >= 8:
-        length_m = _nice_length(opt.span_m / 6.0)
-        x0, y0 = 10, height - max(4, int(opt.margin_m * scale * 0.35))
-        draw.line([(x0, y0), (x0 + length_m * scale, y0)], fill=_MARK, width=2)
-        for xe in (x0, x0 + length_m * scale):
-            draw.line([(xe, y0 - 4), (xe, y0 + 1)], fill=_MARK, width=2)
-        draw.text((x0 + length_m * scale + 6, y0), f"{length_m:g} m", fill=_MARK, font=small, anchor="lm")
-
+        _draw_scale_bar(cv)
     if opt.hud:
-        draw.rectangle([0, 0, width, hud_h - 1], fill=_HUD_BG)
-        parts = [f"t = {world.t:5.1f} s"]
-        if decision is not None:
-            parts.append(f"host decision: alpha {int(decision):+d} ({_DECISIONS.get(int(decision), '?')})")
-        if host_a_x is not None:
-            parts.append(f"a_x {host_a_x:+.1f} m/s^2")
-        sides = ", ".join({-1: "left", 1: "right"}[s] for s in intention) or "none"
-        parts.append(f"announces: {sides}")
-        if plan_source is not None:
-            parts.append(f"plan: {plan_source}")
-        font = _font(12)
-        draw.text((6, 3), "   ".join(parts), fill=_HUD_TEXT, font=font)
-        x = 6.0
-        for i in range(world.n):
-            style = "" if i == 0 else f" {world.styles[i].name[:4]}."  # e.g. "aggr.": which style is which car
-            text = f"{world.names[i]}{style} {world.v[i]:.1f} m/s"
-            w_text = draw.textlength(text, font=font)
-            if x + w_text + 14 > width:
-                draw.text((x, 19), "...", fill=_HUD_TEXT, font=font)
-                break
-            draw.rectangle([x, 22, x + 8, 30], fill=vehicle_colour(world.names[i], i))
-            draw.text((x + 11, 19), text, fill=_HUD_TEXT, font=font)
-            x += w_text + 24
-        legend = "lane 1 = top (leftmost)"
-        draw.text((width - 6, 3), legend, fill=(170, 170, 170), font=small, anchor="ra")
+        _draw_hud(cv, world, intention, decision, host_a_x, plan_source)
     return np.asarray(img, dtype=np.uint8).copy()
 
 
