@@ -410,6 +410,60 @@ def _response_at(table: CostTable, row: int) -> float | None:
     return None
 
 
+def _checked_beliefs(situation: Situation, beliefs: object) -> dict[int, dict[str, float]]:
+    """``beliefs`` validated: sides that exist, distributions over style names."""
+    if not isinstance(beliefs, Mapping):
+        raise ValueError(f"beliefs must be a mapping {{alpha: {{style: probability}}}}, got {beliefs!r}")
+    checked: dict[int, dict[str, float]] = {}
+    for alpha, belief in beliefs.items():
+        if alpha not in (-1, 1) or isinstance(alpha, bool):
+            raise ValueError(f"beliefs keys must be sides -1 (left) or +1 (right), got {alpha!r}")
+        if situation.side(alpha) is None:
+            raise ValueError(f"beliefs[{alpha}]: alpha={alpha} leads off the road from lane {situation.lane} of {situation.n_lanes}")
+        p = _as_distribution(f"beliefs[{alpha}]", belief)
+        for name in p:
+            _style_key(name, f"beliefs[{alpha}]")
+        checked[alpha] = p
+    return checked
+
+
+def _belief_rows(
+    situation: Situation, alpha: int, p: Mapping[str, float], top: str, config: GameConfig, inference: InferenceConfig
+) -> tuple[dict[str, CostTable], FloatArray]:
+    """Per-hypothesis tables of side ``alpha`` and the row costs under the belief ``p``:
+    the expectation of eq. (21)'s worst case over the hypotheses, or its max over the plausible ones."""
+    side = situation.side(alpha)
+    if inference.mode == "expected":
+        used = [k for k in p if p[k] > 0.0]
+    else:
+        used = list(plausible_styles(p, inference.plausibility_threshold))
+    if side.follower is None:  # no follower: every hypothesis gives the same table
+        hyp = {top: sb.side_cost_tables(situation, alpha, config)}
+        return hyp, hyp[top].worst_case
+    hyp = {k: sb.side_cost_tables(_with_follower_weights(situation, alpha, k), alpha, config) for k in dict.fromkeys([*used, top])}
+    if inference.mode == "expected":
+        cost = p[used[0]] * hyp[used[0]].worst_case
+        for k in used[1:]:
+            cost = cost + p[k] * hyp[k].worst_case
+    else:
+        cost = np.max(np.stack([hyp[k].worst_case for k in used]), axis=0)
+    return hyp, cost
+
+
+def _responses_at(tables: Mapping[int, CostTable], per_hypothesis: Mapping[int, Mapping[str, CostTable]], best_row: Mapping[int, int]):
+    """(the MAP hypothesis' predicted response per side, every hypothesis' response per side) at the chosen rows."""
+    predicted: dict[int, float] = {}
+    hypothesis_responses: dict[int, dict[str, float]] = {}
+    for alpha, table in tables.items():
+        row = best_row[alpha]
+        response = _response_at(table, row)
+        if response is not None:
+            predicted[alpha] = response
+        if alpha in per_hypothesis:
+            hypothesis_responses[alpha] = {k: r for k, t in per_hypothesis[alpha].items() if (r := _response_at(t, row)) is not None}
+    return predicted, hypothesis_responses
+
+
 def decide_with_belief(
     situation: Situation,
     beliefs: Mapping[int, Mapping[str, float]],
@@ -432,18 +486,7 @@ def decide_with_belief(
     """
     config = config or GameConfig()
     inference = inference or InferenceConfig()
-    if not isinstance(beliefs, Mapping):
-        raise ValueError(f"beliefs must be a mapping {{alpha: {{style: probability}}}}, got {beliefs!r}")
-    checked: dict[int, dict[str, float]] = {}
-    for alpha, belief in beliefs.items():
-        if alpha not in (-1, 1) or isinstance(alpha, bool):
-            raise ValueError(f"beliefs keys must be sides -1 (left) or +1 (right), got {alpha!r}")
-        if situation.side(alpha) is None:
-            raise ValueError(f"beliefs[{alpha}]: alpha={alpha} leads off the road from lane {situation.lane} of {situation.n_lanes}")
-        p = _as_distribution(f"beliefs[{alpha}]", belief)
-        for name in p:
-            _style_key(name, f"beliefs[{alpha}]")
-        checked[alpha] = p
+    checked = _checked_beliefs(situation, beliefs)
 
     stay = sb.stay_costs(situation, config)
     tables: dict[int, CostTable] = {}
@@ -458,42 +501,15 @@ def decide_with_belief(
             tables[alpha] = sb.side_cost_tables(situation, alpha, config)
             row_costs[alpha] = tables[alpha].worst_case
             continue
-        p = checked[alpha]
-        top, top_p = map_style(p)
+        top, top_p = map_style(checked[alpha])
         map_styles[alpha] = (top, top_p)
-        if inference.mode == "expected":
-            used = [k for k in p if p[k] > 0.0]
-        else:
-            used = list(plausible_styles(p, inference.plausibility_threshold))
-        if side.follower is None:
-            # no follower: every hypothesis gives the same table
-            hyp = {k: sb.side_cost_tables(situation, alpha, config) for k in dict.fromkeys([top])}
-        else:
-            hyp = {k: sb.side_cost_tables(_with_follower_weights(situation, alpha, k), alpha, config) for k in dict.fromkeys([*used, top])}
+        hyp, cost = _belief_rows(situation, alpha, checked[alpha], top, config, inference)
         per_hypothesis[alpha] = hyp
-        if side.follower is None:
-            cost = hyp[top].worst_case
-        elif inference.mode == "expected":
-            cost = p[used[0]] * hyp[used[0]].worst_case
-            for k in used[1:]:
-                cost = cost + p[k] * hyp[k].worst_case
-        else:
-            cost = np.max(np.stack([hyp[k].worst_case for k in used]), axis=0)
         row_costs[alpha] = cost
         tables[alpha] = replace(hyp[top], worst_case=cost)
 
     sel = _select_option(situation, config, stay, row_costs)
-    predicted: dict[int, float] = {}
-    hypothesis_responses: dict[int, dict[str, float]] = {}
-    for alpha, table in tables.items():
-        row = sel.best_row[alpha]
-        response = _response_at(table, row)
-        if response is not None:
-            predicted[alpha] = response
-        if alpha in per_hypothesis:
-            hypothesis_responses[alpha] = {
-                k: r for k, t in per_hypothesis[alpha].items() if (r := _response_at(t, row)) is not None
-            }
+    predicted, hypothesis_responses = _responses_at(tables, per_hypothesis, sel.best_row)
     return BeliefDecision(
         alpha=sel.alpha,
         accel=sel.accel,
