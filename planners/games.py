@@ -64,7 +64,7 @@ from .stackelberg import (
     CostTable,
     Situation,
     StackelbergDecision,
-    _lane_target_speed,
+    announce,
     best_response_set,
     follower_cost_grid,
     side_cost_tables,
@@ -274,22 +274,6 @@ class LaneProfile:
 
 def _profile_key(game: LaneGame, p: LaneProfile) -> tuple:
     return (p.host_cost, _ALPHA_ORDER[p.alpha], p.row, tuple(p.cols[s] for s in sorted(game.sides)))
-
-
-def announce(situation: Situation, config: GameConfig, alpha: int, option_costs: Mapping[int, float]) -> tuple[int, tuple[int, ...]]:
-    """(turn_signal, intention) exactly as ``planners.stackelberg.decide`` derives them.
-
-    A chosen change is signalled and intended alone; while keeping the lane, the host intends
-    every available side whose eq. (10) speed beats the current lane's by ``desire_margin``
-    and signals the cheapest of those (ties to the left).
-    """
-    if alpha != 0:
-        return alpha, (alpha,)
-    current = _lane_target_speed(situation, 0, config)
-    wanted = [a for a in (-1, 1) if a in option_costs and _lane_target_speed(situation, a, config) > current + config.desire_margin]
-    if not wanted:
-        return 0, ()
-    return min(wanted, key=lambda a: (option_costs[a], a)), tuple(wanted)
 
 
 def decision_fields(situation: Situation, config: GameConfig, game: LaneGame, profile: LaneProfile, option_costs: dict[int, float]) -> dict:

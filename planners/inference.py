@@ -369,10 +369,8 @@ class _Selection:
 def _select_option(situation: Situation, config: GameConfig, stay: FloatArray, row_costs: Mapping[int, FloatArray]) -> _Selection:
     """Choice of alpha, a_x, intention and turn signal from per-row leader costs.
 
-    Stand-in for the selection inside :func:`planners.stackelberg.decide` (same rules: the
-    lowest row per block, keeping the lane wins exact ties, then left over right; the host
-    announces every faster adjacent lane while staying). To be replaced by a public
-    ``planners.stackelberg`` function once it exists; ``test_inference`` checks that the two agree.
+    The selection of :func:`planners.stackelberg.decide` on these row costs: the lowest row per
+    block, then :func:`planners.stackelberg.choose_alpha` and :func:`planners.stackelberg.announce`.
     """
     grid = config.host_grid()
     best_row = {0: int(np.argmin(stay))}
@@ -381,18 +379,8 @@ def _select_option(situation: Situation, config: GameConfig, stay: FloatArray, r
         if alpha in row_costs:
             best_row[alpha] = int(np.argmin(row_costs[alpha]))
             option_costs[alpha] = float(row_costs[alpha][best_row[alpha]])
-    alpha_star = 0
-    for alpha in (-1, 1):
-        if alpha in option_costs and option_costs[alpha] < option_costs[alpha_star]:
-            alpha_star = alpha
-    signal = alpha_star
-    intention: tuple[int, ...] = (alpha_star,) if alpha_star != 0 else ()
-    if alpha_star == 0:
-        current = sb._lane_target_speed(situation, 0, config)
-        wanted = [a for a in (-1, 1) if a in option_costs and sb._lane_target_speed(situation, a, config) > current + config.desire_margin]
-        if wanted:
-            signal = min(wanted, key=lambda a: (option_costs[a], a))
-            intention = tuple(wanted)
+    alpha_star = sb.choose_alpha(option_costs)
+    signal, intention = sb.announce(situation, config, alpha_star, option_costs)
     return _Selection(alpha_star, float(grid[best_row[alpha_star]]), signal, intention, option_costs, best_row)
 
 

@@ -171,7 +171,7 @@ def decide_nash(
     * ``responses[s]``: side s's follower action in that profile (for the side the host does not
       choose, its best response to the host staying out of its lane);
     * ``leader_cost``: the host's cost in the profile (fallback: its security value);
-    * ``turn_signal`` and ``intention``: as ``decide`` (:func:`~planners.games.announce`).
+    * ``turn_signal`` and ``intention``: as ``decide`` (:func:`~planners.stackelberg.announce`).
     """
     config = config or GameConfig()
     game = lane_game(situation, config, responses)

@@ -69,6 +69,8 @@ __all__ = [
     "side_cost_tables",
     "stay_costs",
     "follower_cost_grid",
+    "choose_alpha",
+    "announce",
     "FollowerBatch",
     "follower_cost_batch",
     "decide",
@@ -700,6 +702,31 @@ def prepare_decision(situation: Situation, config: GameConfig | None = None, res
     return PreparedDecision(situation, config, pred.host_grid, stay, sides, frozenset(a for a in responses if a in sides))
 
 
+def choose_alpha(option_costs: Mapping[int, float]) -> int:
+    """The lane-change option with the lowest cost, eq. (21); exact ties keep the lane, then go left."""
+    alpha_star = 0
+    for alpha in (-1, 1):
+        if alpha in option_costs and option_costs[alpha] < option_costs[alpha_star]:
+            alpha_star = alpha
+    return alpha_star
+
+
+def announce(situation: Situation, config: GameConfig, alpha: int, option_costs: Mapping[int, float]) -> tuple[int, tuple[int, ...]]:
+    """(turn_signal, intention) of a decision (the lane-change intention, see the module docstring).
+
+    A chosen change is signalled and intended alone; while keeping the lane, the host intends every
+    available side whose eq. (10) speed beats the current lane's by ``desire_margin`` and signals
+    the cheapest of those (ties to the left).
+    """
+    if alpha != 0:
+        return alpha, (alpha,)
+    current = _lane_target_speed(situation, 0, config)
+    wanted = [a for a in (-1, 1) if a in option_costs and _lane_target_speed(situation, a, config) > current + config.desire_margin]
+    if not wanted:
+        return 0, ()
+    return min(wanted, key=lambda a: (option_costs[a], a)), tuple(wanted)
+
+
 def _finish(situation: Situation, config: GameConfig, prepared: PreparedDecision) -> StackelbergDecision:
     grid = prepared.host_grid
     stay = prepared.stay
@@ -719,18 +746,8 @@ def _finish(situation: Situation, config: GameConfig, prepared: PreparedDecision
             predicted[alpha] = float(table.follower_accels[row])
         elif table.follower_accels.size > 1:
             predicted[alpha] = float(table.follower_accels[table.response_index[row]])
-    alpha_star = 0
-    for alpha in (-1, 1):
-        if alpha in option_costs and option_costs[alpha] < option_costs[alpha_star]:
-            alpha_star = alpha
-    signal = alpha_star
-    intention: tuple[int, ...] = (alpha_star,) if alpha_star != 0 else ()
-    if alpha_star == 0:
-        current = _lane_target_speed(situation, 0, config)
-        wanted = [a for a in (-1, 1) if a in option_costs and _lane_target_speed(situation, a, config) > current + config.desire_margin]
-        if wanted:
-            signal = min(wanted, key=lambda a: (option_costs[a], a))
-            intention = tuple(wanted)
+    alpha_star = choose_alpha(option_costs)
+    signal, intention = announce(situation, config, alpha_star, option_costs)
     return StackelbergDecision(
         alpha=alpha_star,
         accel=float(grid[best_row[alpha_star]]),
