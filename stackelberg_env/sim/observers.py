@@ -25,6 +25,8 @@ from dataclasses import dataclass
 from types import MappingProxyType
 from typing import Mapping
 
+from abc import ABC, abstractmethod
+
 import numpy as np
 
 from planners.params import GameConfig
@@ -188,7 +190,7 @@ def commitment_block(world: World, index: int, intention: tuple[int, ...], a_x: 
     )
 
 
-class Observer:
+class Observer(ABC):
     """Base of the built-in layouts: blocks of named entries with raw bounds.
 
     Subclasses call :meth:`_add_block` in order while setting up, then implement
@@ -230,8 +232,9 @@ class Observer:
         """Length of the observation vector."""
         return self._size
 
+    @abstractmethod
     def _raw(self, world: World, index: int, intention: tuple[int, ...], a_x: float, a_y: float, game: GameConfig) -> np.ndarray:
-        raise NotImplementedError
+        """The observation of vehicle ``index`` before clipping, float64 in raw units."""
 
     def finish_raw(self, raw: np.ndarray) -> np.ndarray:
         """Clip a raw vector to the bounds and (with ``normalize``) map it onto [-1, 1]; float32."""
