@@ -21,11 +21,10 @@ unbounded, such as gaps, are clipped there: see each layout's table), then, with
 
 from __future__ import annotations
 
+from abc import ABC, abstractmethod
 from dataclasses import dataclass
 from types import MappingProxyType
 from typing import Mapping
-
-from abc import ABC, abstractmethod
 
 import numpy as np
 
