@@ -51,13 +51,13 @@ import csv
 import math
 import os
 import sys
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Iterable, Iterator, Mapping, Sequence
 
 import numpy as np
 
+from .sweep import process_pool
 from .sweep_store import AppendLog, cell_text, csv_line, fsync_write
 
 __all__ = [
@@ -507,26 +507,7 @@ def _pool(todo: list[dict], workers: int) -> Iterator[dict]:
         for run in todo:
             yield run_compare_point(run)
         return
-    import multiprocessing as mp
-
-    ctx = mp.get_context("forkserver") if "forkserver" in mp.get_all_start_methods() else mp.get_context("spawn")
-    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
-        pending: set = set()
-        queue = iter(todo)
-        try:
-            while True:
-                for run in queue:
-                    pending.add(pool.submit(run_compare_point, run))
-                    if len(pending) >= 4 * workers:
-                        break
-                if not pending:
-                    return
-                done, pending = wait(pending, return_when=FIRST_COMPLETED)
-                for fut in done:
-                    yield fut.result()
-        except BaseException:
-            pool.shutdown(wait=False, cancel_futures=True)
-            raise
+    yield from process_pool(run_compare_point, todo, workers)
 
 
 def run_compare(

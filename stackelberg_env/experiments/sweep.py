@@ -34,7 +34,7 @@ import sys
 import time
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from pathlib import Path
-from typing import Any, Iterator, Mapping, Sequence
+from typing import Any, Callable, Iterator, Mapping, Sequence
 
 import numpy as np
 
@@ -109,6 +109,15 @@ def _run_timed(spec_point: Mapping[str, Any]) -> tuple[dict[str, Any], float, st
 
 
 def _local_backend(todo: list[dict], workers: int) -> Iterator[tuple]:
+    return process_pool(_run_timed, todo, workers)
+
+
+def process_pool(fn: Callable[[Any], Any], todo: "list[Any]", workers: int) -> Iterator[Any]:
+    """``fn(item)`` for every item on a local pool of ``workers`` processes, yielded as each finishes.
+
+    At most ``4 * workers`` items are in flight, so results stream out while the rest wait; an
+    interrupt cancels what has not started. ``fn`` must be importable at module top level.
+    """
     import multiprocessing as mp
 
     if "forkserver" in mp.get_all_start_methods():
@@ -124,7 +133,7 @@ def _local_backend(todo: list[dict], workers: int) -> Iterator[tuple]:
         try:
             while True:
                 for p in queue:
-                    pending.add(pool.submit(_run_timed, p))
+                    pending.add(pool.submit(fn, p))
                     if len(pending) >= window:
                         break
                 if not pending:
