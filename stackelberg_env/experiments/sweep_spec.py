@@ -357,14 +357,10 @@ def parse_spec(raw: Mapping[str, Any], root: Path | None = None) -> SweepSpec:
 
 def load_spec(path: str | Path) -> SweepSpec:
     """Read and check a spec TOML file; a relative ``base`` path is read from the spec's folder."""
+    from stackelberg_env.scenarios.loading import read_toml
+
     p = Path(path)
-    if not p.is_file():
-        raise ValueError(f"spec file {str(p)!r} does not exist")
-    try:
-        with p.open("rb") as fh:
-            raw = tomllib.load(fh)
-    except tomllib.TOMLDecodeError as exc:
-        raise ValueError(f"{p}: not valid TOML: {exc}") from None
+    raw = read_toml(p, "spec file")
     try:
         return parse_spec(raw, root=p.parent)
     except ValueError as exc:

@@ -12,7 +12,18 @@ from stackelberg_env.scenarios.cases import CASES
 from stackelberg_env.scenarios.random import random_scenario
 from stackelberg_env.scenarios.spec import Scenario, with_styles
 
-__all__ = ["load_scenario", "get_scenario"]
+__all__ = ["load_scenario", "get_scenario", "read_toml"]
+
+
+def read_toml(path: Path, what: str) -> dict:
+    """The table of a TOML file; a missing file or a syntax error is a ValueError naming the file."""
+    if not path.is_file():
+        raise ValueError(f"{what} {path} does not exist")
+    try:
+        with path.open("rb") as fh:
+            return tomllib.load(fh)
+    except tomllib.TOMLDecodeError as exc:
+        raise ValueError(f"{path}: TOML syntax error: {exc}") from None
 
 
 def load_scenario(path: str | Path) -> Scenario:
@@ -22,13 +33,7 @@ def load_scenario(path: str | Path) -> Scenario:
     unknown or missing fields, invalid values.
     """
     p = Path(path)
-    if not p.is_file():
-        raise ValueError(f"scenario file {p} does not exist")
-    try:
-        with p.open("rb") as fh:
-            raw = tomllib.load(fh)
-    except tomllib.TOMLDecodeError as exc:
-        raise ValueError(f"{p}: TOML syntax error: {exc}") from None
+    raw = read_toml(p, "scenario file")
     if "vehicles" not in raw or not isinstance(raw["vehicles"], list):
         raise ValueError(f"{p}: needs a [[vehicles]] array, host first")
     vehicles = raw.pop("vehicles")
