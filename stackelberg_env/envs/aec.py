@@ -82,7 +82,7 @@ from stackelberg_env.envs.actions import box_bounds, check_action, encode_follow
 from stackelberg_env.viz.render import RenderMixin, RenderOptions
 from stackelberg_env.envs.spaces import follower_action_space, host_action_box, observation_box
 from stackelberg_env.sim.observations import make_observer
-from stackelberg_env.sim.perception import follower_engaged
+from stackelberg_env.sim.perception import engaged_followers
 from stackelberg_env.sim.commands import HostCommand
 from stackelberg_env.sim.rewards import cycle_rewards
 from stackelberg_env.scenarios import Scenario, check_seed, get_scenario, random_scenario
@@ -328,14 +328,17 @@ class raw_env(AgentSpacesMixin, RenderMixin, AECEnv):
         self._clipped: dict[str, bool] = {}
         self.steps = 0
         self.applied_a_x: dict[str, float] = {}
-        self.infos = {a: self._base_info(a) for a in self.agents}
+        engaged = engaged_followers(self.world, self._command.intention, self.game)
+        self.infos = {a: self._base_info(a, engaged_set=engaged) for a in self.agents}
         self._agent_selector = AgentSelector(self.agents)
         self.agent_selection = self._agent_selector.next()
 
-    def _base_info(self, agent: str, collision: bool = False, off: bool = False) -> dict:
+    def _base_info(self, agent: str, collision: bool = False, off: bool = False, engaged_set: "frozenset[int] | None" = None) -> dict:
         i = self._index[agent]
+        if engaged_set is None:
+            engaged_set = engaged_followers(self.world, self._command.intention, self.game)
         applied = self._command.a_x if agent == HOST else self._pending.get(agent, 0.0)
-        engaged = agent != HOST and follower_engaged(self.world, i, self._command.intention, self.game)
+        engaged = agent != HOST and i in engaged_set
         return agent_info(self.world, i, self._command, applied, self._clipped.get(agent, False), collision, off, engaged)
 
     def observe(self, agent: str) -> np.ndarray:
@@ -386,11 +389,12 @@ class raw_env(AgentSpacesMixin, RenderMixin, AECEnv):
         host_off = off_road(w, 0)
         game_over = host_off or 0 in crashed
         rewards = cycle_rewards(w, self._command, a_x, self.game)
+        engaged = engaged_followers(w, self._command.intention, self.game)
         for agent, i in self._index.items():
             self.rewards[agent] = float(rewards[i])
             self.terminations[agent] = bool(game_over or i in crashed)
             self.truncations[agent] = self.steps >= self.max_steps
-            self.infos[agent] = self._base_info(agent, collision=i in crashed, off=host_off and agent == HOST)
+            self.infos[agent] = self._base_info(agent, collision=i in crashed, off=host_off and agent == HOST, engaged_set=engaged)
         live = [a for a in self.agents if not (self.terminations[a] or self.truncations[a])]
         self._agent_selector.reinit(live if live else self.agents)
         self._pending = {}
