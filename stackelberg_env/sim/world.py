@@ -7,6 +7,7 @@ n-lane road has its centre at Y = (n - delta + 0.5) * lane_width.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, fields, replace
 from functools import cached_property
 
@@ -129,18 +130,27 @@ def _overlap(a: FloatArray, b: FloatArray) -> bool:
     return True
 
 
+# Margin [m] added to the broad phases below, so that rounding in the bounds can only let more
+# pairs through to the exact test, never fewer.
+_BROAD_MARGIN = 1e-9
+
+
 def collisions(world: World) -> list[tuple[int, int]]:
     """Pairs (i < j) of vehicles whose rectangular footprints overlap (touching counts).
 
-    Broad phase: only pairs whose bounding circles (radius half the footprint's diagonal, which
-    covers every heading) meet along X and Y go to the separating-axis test.
+    Broad phase: only pairs whose axis-aligned bounding boxes (half extents
+    ``l/2 |cos phi| + w/2 |sin phi|`` along X and ``l/2 |sin phi| + w/2 |cos phi|`` along Y, which
+    contain the footprint at any heading) meet go to the separating-axis test. Cars side by side in
+    adjacent lanes never reach it.
     """
     n = world.n
     if n < 2:
         return []
-    radius = 0.5 * np.hypot(world.length, world.width)
-    reach = radius[:, None] + radius[None, :]
-    near = (np.abs(world.x[:, None] - world.x[None, :]) <= reach) & (np.abs(world.y[:, None] - world.y[None, :]) <= reach)
+    c, s = np.abs(np.cos(world.phi)), np.abs(np.sin(world.phi))
+    hl, hw = 0.5 * world.length, 0.5 * world.width
+    ex = hl * c + hw * s + _BROAD_MARGIN
+    ey = hl * s + hw * c + _BROAD_MARGIN
+    near = (np.abs(world.x[:, None] - world.x[None, :]) <= ex[:, None] + ex[None, :]) & (np.abs(world.y[:, None] - world.y[None, :]) <= ey[:, None] + ey[None, :])
     pairs = []
     for i, j in zip(*np.nonzero(np.triu(near, k=1))):
         if _overlap(_corners(world, int(i)), _corners(world, int(j))):
@@ -149,6 +159,15 @@ def collisions(world: World) -> list[tuple[int, int]]:
 
 
 def off_road(world: World, i: int) -> bool:
-    """True when any corner of vehicle i lies outside [0, road width] laterally."""
+    """True when any corner of vehicle i lies outside [0, road width] laterally.
+
+    A vehicle whose bounding box (the Y half extent of :func:`collisions`) lies inside the road is
+    on it without computing its corners.
+    """
+    phi = float(world.phi[i])
+    extent = 0.5 * float(world.length[i]) * abs(math.sin(phi)) + 0.5 * float(world.width[i]) * abs(math.cos(phi)) + _BROAD_MARGIN
+    y = float(world.y[i])
+    if y - extent > 0.0 and y + extent < world.road.width:
+        return False
     ys = _corners(world, i)[:, 1]
     return bool(ys.min() < 0.0 or ys.max() > world.road.width)

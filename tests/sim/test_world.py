@@ -212,3 +212,45 @@ def test_world_from_scenario_places_vehicles_on_lane_centres():
     np.testing.assert_array_equal(w.cruise_speed, [15.0, 14.0])
     np.testing.assert_array_equal(w.length, [4.8, 5.0])
     assert w.names == ("HV", "V1") and w.styles[1].name == "cautious" and w.t == 0.0 and w.speed_limit == 20.0
+
+
+# --- the broad phases only skip work: same answers as the exact test on every pair -----------
+
+
+def _all_pairs_sat(w: World) -> list[tuple[int, int]]:
+    from stackelberg_env.sim.world import _corners, _overlap
+
+    return [(i, j) for i in range(w.n) for j in range(i + 1, w.n) if _overlap(_corners(w, i), _corners(w, j))]
+
+
+def test_collisions_broad_phase_never_drops_a_pair_the_exact_test_finds():
+    rng = np.random.default_rng(3)
+    found = 0
+    for _ in range(300):
+        n = int(rng.integers(2, 9))
+        # a crowded patch with random headings, so that many pairs touch or nearly touch
+        cars = [car(float(rng.uniform(0, 12)), y=float(rng.uniform(1, 11)), phi=float(rng.uniform(-np.pi, np.pi))) for _ in range(n)]
+        w = make_world(cars)
+        expected = _all_pairs_sat(w)
+        found += len(expected)
+        assert collisions(w) == expected
+    assert found > 100  # the sample does exercise the exact test
+
+
+def test_collisions_broad_phase_keeps_exact_touches_at_any_heading():
+    # two aligned cars touching bumper to bumper, rotated together about a common point: the pair
+    # stays touching (up to rounding, which the broad margin covers) and the exact test decides
+    for phi in np.linspace(-np.pi, np.pi, 37):
+        d = np.array([np.cos(phi), np.sin(phi)]) * 4.0
+        w = make_world([car(10.0, y=6.0, phi=float(phi)), car(10.0 + float(d[0]), y=6.0 + float(d[1]), phi=float(phi))])
+        assert collisions(w) == _all_pairs_sat(w)
+
+
+def test_off_road_shortcut_agrees_with_the_corners():
+    from stackelberg_env.sim.world import _corners
+
+    rng = np.random.default_rng(4)
+    for _ in range(500):
+        w = make_world([car(0.0, y=float(rng.uniform(-1.0, 13.0)), phi=float(rng.uniform(-0.6, 0.6)))])
+        ys = _corners(w, 0)[:, 1]
+        assert off_road(w, 0) is bool(ys.min() < 0.0 or ys.max() > w.road.width)
