@@ -53,7 +53,7 @@ import numpy as np
 
 from planners.params import GameConfig
 
-from stackelberg_env.sim.observation import NEIGHBOUR_SLOTS, build_observation
+from stackelberg_env.sim.observation import NEIGHBOUR_SLOTS, build_observation, build_observations
 from stackelberg_env.sim.observers import (
     COMMITMENT_HIGH,
     COMMITMENT_LOW,
@@ -178,3 +178,9 @@ class KinematicsObserver(Observer):
         if self._legacy:  # the default: today's 38 floats, from the function that defines them
             return build_observation(world, index, intention, a_x, a_y, game)
         return super().build(world, index, intention, a_x, a_y, game)
+
+    def build_all(self, world: World, intention: tuple[int, ...], a_x: float, a_y: float, game: GameConfig) -> np.ndarray:
+        """Every vehicle's observation, (world.n, size) float32, row i bit for bit ``build(world, i, ...)``."""
+        if self._legacy:
+            return build_observations(world, intention, a_x, a_y, game)
+        return super().build_all(world, intention, a_x, a_y, game)

@@ -36,10 +36,10 @@ import numpy as np
 
 from planners.params import GameConfig
 
-from stackelberg_env.sim.perception import follower_engaged, nearest_ahead, nearest_behind
+from stackelberg_env.sim.perception import engaged_followers, follower_engaged, lane_neighbours, nearest_ahead, nearest_behind
 from stackelberg_env.sim.world import World
 
-__all__ = ["OBS_SIZE", "Obs", "NEIGHBOUR_SLOTS", "neighbour_slot", "build_observation", "OBS_LOW", "OBS_HIGH"]
+__all__ = ["OBS_SIZE", "Obs", "NEIGHBOUR_SLOTS", "neighbour_slot", "build_observation", "build_observations", "OBS_LOW", "OBS_HIGH"]
 
 
 class Obs(IntEnum):
@@ -109,3 +109,27 @@ def build_observation(world: World, index: int, intention: tuple[int, ...], a_x:
     if index != 0:
         obs[Obs.HOST_DX : Obs.HOST_DV + 1] = (world.x[0] - x, world.y[0] - world.y[index], world.v[0] - world.v[index])
     return np.clip(obs, OBS_LOW, OBS_HIGH).astype(np.float32)
+
+
+def build_observations(world: World, intention: tuple[int, ...], a_x: float, a_y: float, game: GameConfig) -> np.ndarray:
+    """Every vehicle's observation at once, (world.n, OBS_SIZE) float32: row i is bit for bit
+    ``build_observation(world, i, intention, a_x, a_y, game)``, from (n, n) arrays instead of n calls."""
+    n = world.n
+    lanes = world.lanes()
+    own = np.zeros((n, Obs.NEIGHBOURS))
+    own[:, : Obs.LANE] = np.array((world.v, world.phi, world.y - world.road.lane_center(lanes))).T
+    own[:, Obs.LANE] = lanes
+    own[:, Obs.N_LANES] = world.road.n_lanes
+    own[:1, Obs.IS_HOST] = 1.0
+    state = np.array((world.x, world.y, world.v)).T  # (n, 3): X, Y, v
+    nearest = lane_neighbours(world, NEIGHBOUR_SLOTS)  # (n, 6), -1: empty slot
+    found = nearest[:, :, None] >= 0
+    relative = np.where(found, state[nearest] - state[:, None, :], 0.0)  # (n, 6, 3): dX, dY, dv
+    slots = np.concatenate((found, relative), axis=2).reshape(n, 4 * len(NEIGHBOUR_SLOTS))  # [present, dX, dY, dv] x 6
+    tail = np.zeros((n, OBS_SIZE - Obs.HOST_LEFT))  # rows 30-37
+    tail[:, : Obs.ENGAGED - Obs.HOST_LEFT] = (1.0 if -1 in intention else 0.0, 1.0 if 1 in intention else 0.0, a_x, a_y)
+    for j in engaged_followers(world, intention, game):  # never the host, as follower_engaged
+        tail[j, Obs.ENGAGED - Obs.HOST_LEFT] = 1.0
+    tail[1:, Obs.HOST_DX - Obs.HOST_LEFT :] = state[0] - state[1:]
+    obs = np.concatenate((own, slots, tail), axis=1)
+    return obs.clip(OBS_LOW, OBS_HIGH).astype(np.float32)

@@ -7,7 +7,10 @@ An *observer* turns the world into one agent's observation vector. It has
 * ``slices`` : name -> slice of the vector (``"own"``, ``"commitment"``, ``"host"``, ...);
 * ``build(world, index, intention, a_x, a_y, game)`` : the float32 observation of vehicle
   ``index`` given the host's committed decision (pure: the host's response model calls it with
-  counterfactual decisions).
+  counterfactual decisions);
+* ``build_all(world, intention, a_x, a_y, game)`` : every vehicle's observation, (world.n, size)
+  float32, row i bit for bit ``build(world, i, ...)``. :class:`Observer` stacks ``build`` rows;
+  the built-in layouts override it with one vectorized pass over the (n, n) vehicle pairs.
 
 Every layout carries the host's commitment, the block ``"commitment"`` =
 [host_left, host_right, host_a_x, host_a_y, engaged] (rows 30-34 of the default table in
@@ -250,3 +253,13 @@ class Observer(ABC):
     def build(self, world: World, index: int, intention: tuple[int, ...], a_x: float, a_y: float, game: GameConfig) -> np.ndarray:
         """Observation of vehicle ``index`` given the host's committed (intention, a_x [m/s^2], a_y [m/s^2])."""
         return self.finish_raw(self._raw(world, index, intention, a_x, a_y, game))
+
+    def build_all(self, world: World, intention: tuple[int, ...], a_x: float, a_y: float, game: GameConfig) -> np.ndarray:
+        """Every vehicle's observation, (world.n, size) float32: row i is ``build(world, i, ...)``.
+
+        This default stacks the :meth:`build` rows, so a subclass that only writes ``_raw`` (or
+        ``build``) gets a correct ``build_all``; the built-in layouts override it with a vectorized
+        version that gives the same bits.
+        """
+        rows = [self.build(world, i, intention, a_x, a_y, game) for i in range(world.n)]
+        return np.stack(rows) if rows else np.zeros((0, self.size), dtype=np.float32)

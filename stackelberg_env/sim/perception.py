@@ -12,6 +12,7 @@ yield; it is the host's "vehicle ahead" in that lane (the nearest at least
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
@@ -20,7 +21,7 @@ from planners.stackelberg import Car, Follower, Side, Situation
 
 from stackelberg_env.sim.world import World
 
-__all__ = ["nearest_ahead", "nearest_behind", "side_follower", "HostContext", "host_context", "follower_engaged", "engaged_followers", "own_leaders"]
+__all__ = ["nearest_ahead", "nearest_behind", "lane_neighbours", "side_follower", "HostContext", "host_context", "follower_engaged", "engaged_followers", "own_leaders"]
 
 
 def nearest_ahead(world: World, lane: int, x: float, exclude: tuple[int, ...] = (), min_dx: float = 0.0) -> int | None:
@@ -46,6 +47,43 @@ def nearest_behind(world: World, lane: int, x: float, exclude: tuple[int, ...] =
             best, best_dx = j, dx
     return best
 
+
+def lane_neighbours(world: World, slots: "tuple[tuple[int, str], ...]") -> np.ndarray:
+    """Index of every vehicle's neighbour in each slot (lane offset, "ahead" | "behind"), or -1.
+
+    Entry [i, k] is :func:`nearest_ahead` (or :func:`nearest_behind`) of lane ``lanes[i] + offset``
+    at ``world.x[i]`` with ``exclude=(i,)``, None read as -1, for all vehicles and slots in one
+    vectorized pass over the (n, n) pairs: the same distances (ahead: X_j - X_i > 0; behind:
+    X_i - X_j >= 0, so a vehicle alongside is behind) and the same tie rule (the lowest index
+    among equal distances). A lane off the road holds nobody: ``world.lanes()`` are on the road.
+    """
+    n = world.n
+    offsets, ahead = _slot_arrays(tuple(slots))
+    if n == 0:
+        return np.zeros((0, len(slots)), dtype=np.int64)
+    lanes = world.lanes()
+    dx = world.x[None, :] - world.x[:, None]  # X_j - X_i
+    dx.flat[:: n + 1] = np.nan  # a vehicle is not its own neighbour: NaN fails both tests below
+    # distance along the slot's side: X_j - X_i ahead, X_i - X_j behind (negation is exact)
+    dist = np.where(ahead, dx, -dx)
+    ok = np.where(ahead, dx > 0.0, dx <= 0.0) & ((lanes[None, :] - lanes[:, None]) == offsets)
+    # an infinite distance never beats the scalar search's initial best (inf): "not found" both ways
+    masked = np.where(ok, dist, np.inf)
+    best = masked.argmin(axis=2)
+    return np.where(masked.min(axis=2) < np.inf, best, -1).T
+
+
+@lru_cache(maxsize=8)
+def _slot_arrays(slots: "tuple[tuple[int, str], ...]") -> tuple[np.ndarray, np.ndarray]:
+    """(lane offsets, is "ahead") of ``slots``, shaped (slot, 1, 1) to broadcast over (i, j); read-only."""
+    for _, where in slots:
+        if where not in ("ahead", "behind"):
+            raise ValueError(f"lane_neighbours: a slot's side must be 'ahead' or 'behind', got {where!r}")
+    offsets = np.array([int(offset) for offset, _ in slots], dtype=np.int64).reshape(-1, 1, 1)
+    ahead = np.array([where == "ahead" for _, where in slots], dtype=bool).reshape(-1, 1, 1)
+    offsets.flags.writeable = False
+    ahead.flags.writeable = False
+    return offsets, ahead
 
 def side_follower(world: World, host: int, lane: int, config: GameConfig) -> int | None:
     """The follower of the host's game for lane ``lane``: nearest by |dX| among vehicles behind or
