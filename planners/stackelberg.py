@@ -73,6 +73,7 @@ __all__ = [
     "announce",
     "FollowerBatch",
     "follower_cost_batch",
+    "follower_cost_now",
     "decide",
     "PreparedDecision",
     "prepare_decision",
@@ -368,6 +369,14 @@ def stay_costs(situation: Situation, config: GameConfig) -> FloatArray:
     return _stay_from(situation, config, _predict(situation, config))
 
 
+def _engaged_case(engaged: "bool | NDArray[np.bool_]") -> "bool | None":
+    """True / False when ``engaged`` is (or is all) one value, None when it is mixed."""
+    if engaged is True or engaged is False:
+        return engaged
+    e = np.asarray(engaged, dtype=bool)
+    return True if e.all() else (False if not e.any() else None)
+
+
 def _follower_terms(
     hx: FloatArray,
     hv: FloatArray,
@@ -379,26 +388,29 @@ def _follower_terms(
     v_limit: ArrayLike,
     weights: Weights,
     p,
-) -> tuple[FloatArray, FloatArray]:
+    lateral_wanted: bool = True,
+) -> tuple[FloatArray, "FloatArray | None"]:
     """Eq. (12)-(20), element by element, on predicted host (hx, hv) and follower (fx, fv) states.
 
     own : (X, v_x) of the follower's own vehicle ahead, or None (an infinitely far leader gives the
         same numbers: eq. (13) is then exactly 0 and eq. (19) takes v^max); engaged : |alpha| of
         eq. (12), a bool or a bool array broadcasting against the result (then both branches are
         computed and each element takes its own). ``weights`` may hold arrays (one per follower).
+    lateral_wanted : also return the lateral term eq. (16) (else None is returned in its place).
     """
     own_v = np.inf if own is None else own[1]
     comfort = costs.obstacle_comfort(accels, p)
+    case = _engaged_case(engaged)
+    lateral = None
     # eq. (12) with |alpha| in {0, 1} and the other term 0 is the remaining term itself (both are >= 0,
     # so obstacle_safety's 0 * x + 1 * y gives exactly y); it is taken directly
-    if engaged is True or engaged is not False and np.all(engaged):
+    if case is True:
         lateral = costs.lateral_safety(hx, hv, fx, fv, p)
         v_ahead = np.where(hx > fx, hv, own_v)
         safety = lateral
     else:
         longitudinal = np.zeros_like(fx) if own is None else costs.host_longitudinal_safety(fx, fv, own[0], own[1], p)
-        if engaged is False or not np.any(engaged):
-            lateral = np.zeros(np.broadcast_shapes(hx.shape, fx.shape))
+        if case is False:
             v_ahead, safety = own_v, longitudinal
         else:
             lateral_all = costs.lateral_safety(hx, hv, fx, fv, p)
@@ -408,7 +420,11 @@ def _follower_terms(
     v_bar = costs.target_speed(v_limit, v_ahead)
     efficiency = costs.efficiency_cost(fv, v_bar)
     total = costs.obstacle_cost(safety, comfort, efficiency, weights)
-    return np.broadcast_to(total, np.broadcast_shapes(total.shape, lateral.shape)), lateral
+    if not lateral_wanted:
+        return total, None
+    shape = np.broadcast_shapes(hx.shape, fx.shape, total.shape)
+    lateral = np.zeros(shape) if lateral is None else lateral
+    return (total if total.shape == shape else np.broadcast_to(total, shape)), lateral
 
 
 def _follower_costs(
@@ -458,6 +474,24 @@ class FollowerBatch:
     v_cap: FloatArray
 
 
+def _column(a: ArrayLike) -> FloatArray:
+    """(m,) -> (m, 1, 1): one value per follower, broadcast over its grid and horizon."""
+    return np.asarray(a, dtype=float)[:, None, None]
+
+
+def _own_leader(batch: FollowerBatch, t: ArrayLike) -> tuple[FloatArray, FloatArray]:
+    """The follower's own vehicle ahead at constant speed: (X at ``t``, v_x), broadcasting with ``t``.
+
+    A missing leader (``ahead_x = inf``) is infinitely far and fast: eq. (13) is then exactly 0 and
+    eq. (19) takes v^max.
+    """
+    has = np.isfinite(batch.ahead_x)
+    ahead_v = np.where(has, batch.ahead_v, 0.0)
+    shape = (-1,) + (1,) * (np.ndim(t) - 1) if np.ndim(t) > 1 else (-1,)
+    own_x = np.where(has.reshape(shape), np.asarray(batch.ahead_x, dtype=float).reshape(shape) + ahead_v.reshape(shape) * t, np.inf)
+    return own_x, np.where(has, ahead_v, np.inf).reshape(shape)
+
+
 def follower_cost_batch(batch: FollowerBatch, host_x: ArrayLike, host_v: ArrayLike, t: FloatArray, accels: ArrayLike, config: GameConfig) -> FloatArray:
     """:func:`follower_cost_grid` for m followers at once (one vectorized evaluation), shape (m, n_a, n_t).
 
@@ -465,21 +499,32 @@ def follower_cost_batch(batch: FollowerBatch, host_x: ArrayLike, host_v: ArrayLi
     accels : candidate accelerations, (n_a,) shared or (m, n_a) per follower [m/s^2].
     Every element equals what :func:`follower_cost_grid` gives for that follower alone.
     """
-    col = lambda a: np.asarray(a, dtype=float)[:, None, None]  # noqa: E731  (m,) -> (m, 1, 1)
-    t = np.asarray(t, dtype=float)
+    t = np.asarray(t, dtype=float)[None, None, :]
     a = np.asarray(accels, dtype=float)
     a = a[None, :, None] if a.ndim == 1 else a[:, :, None]
-    fx, fv = costs.predict_longitudinal(col(batch.x), col(batch.v), a, t[None, None, :], col(batch.v_cap))
-    has = np.isfinite(col(batch.ahead_x))
-    ahead_v = np.where(has, col(batch.ahead_v), 0.0)
-    # a missing leader is infinitely far and fast: eq. (13) is then exactly 0 and eq. (19) takes v^max
-    own_x = np.where(has, col(batch.ahead_x) + ahead_v * t[None, None, :], np.inf)
-    own = (own_x, np.where(has, ahead_v, np.inf))  # speeds (m, 1, 1): constant over the horizon
-    weights = _WeightArrays(col(batch.safety), col(batch.comfort), col(batch.efficiency))
+    fx, fv = costs.predict_longitudinal(_column(batch.x), _column(batch.v), a, t, _column(batch.v_cap))
+    weights = _WeightArrays(_column(batch.safety), _column(batch.comfort), _column(batch.efficiency))
     hx = np.asarray(host_x, dtype=float)[None, None, :]
     hv = np.asarray(host_v, dtype=float)[None, None, :]
-    total, _ = _follower_terms(hx, hv, fx, fv, own, col(batch.engaged).astype(bool), a, col(batch.v_limit), weights, config.cost)
-    return np.array(total)
+    engaged = np.asarray(batch.engaged, dtype=bool)[:, None, None]
+    total, _ = _follower_terms(hx, hv, fx, fv, _own_leader(batch, t), engaged, a, _column(batch.v_limit), weights, config.cost, lateral_wanted=False)
+    return total if total.shape == fx.shape else np.array(np.broadcast_to(total, fx.shape))
+
+
+def follower_cost_now(batch: FollowerBatch, host_x: float, host_v: float, accels: ArrayLike, config: GameConfig) -> FloatArray:
+    """Eq. (12)-(20) of each follower at its current state having applied ``accels`` (m,), shape (m,).
+
+    No prediction: every element equals :func:`follower_cost_batch` with the single instant t = 0
+    (where eq. (23) gives back the current state exactly) and one candidate per follower.
+    host_x [m], host_v [m/s] : the host's current state.
+    """
+    a = np.asarray(accels, dtype=float)
+    weights = _WeightArrays(np.asarray(batch.safety, dtype=float), np.asarray(batch.comfort, dtype=float), np.asarray(batch.efficiency, dtype=float))
+    hx, hv = np.full(a.shape, float(host_x)), np.full(a.shape, float(host_v))
+    fx, fv = np.asarray(batch.x, dtype=float), np.asarray(batch.v, dtype=float)
+    own = _own_leader(batch, 0.0)
+    total, _ = _follower_terms(hx, hv, fx, fv, own, np.asarray(batch.engaged, dtype=bool), a, np.asarray(batch.v_limit, dtype=float), weights, config.cost, lateral_wanted=False)
+    return np.array(total, dtype=float).reshape(a.shape)
 
 
 def follower_cost_grid(

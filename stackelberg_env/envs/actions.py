@@ -7,7 +7,7 @@ converted), is not finite, or lies outside the space (unless clipping is asked f
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 from gymnasium import spaces
@@ -29,31 +29,41 @@ def _check_discrete(space: spaces.Discrete, action: Any, label: str) -> int:
     return a
 
 
-def check_action(space: spaces.Space, action: Any, label: str, clip: bool, bounds: "tuple[np.ndarray, np.ndarray] | None" = None) -> tuple[Any, bool]:
+def check_action(space: spaces.Space, action: Any, label: "str | Callable[[], str]", clip: bool, bounds: "tuple[np.ndarray, np.ndarray] | None" = None) -> tuple[Any, bool]:
     """(validated action, whether it was clipped). Discrete spaces give an int, boxes a float64 array.
 
+    label : the agent's name for error messages, or a callable giving it (only called on an error)
     bounds : the box's (low, high) in float64, if the caller keeps them (saves two conversions per call)
     """
     if isinstance(space, spaces.Discrete):
-        return _check_discrete(space, action, label), False
+        return _check_discrete(space, action, _name(label)), False
     try:
         raw = np.asarray(action)
     except (TypeError, ValueError):
-        raise ValueError(f"action of {label} must be an array of shape {space.shape}, got {action!r}") from None
+        raise ValueError(f"action of {_name(label)} must be an array of shape {space.shape}, got {action!r}") from None
     if raw.dtype.kind not in "iuf":
-        raise ValueError(f"action of {label} must be real numbers (int or float) of shape {space.shape}, got dtype {raw.dtype} in {action!r}")
+        raise ValueError(f"action of {_name(label)} must be real numbers (int or float) of shape {space.shape}, got dtype {raw.dtype} in {action!r}")
     arr = raw.astype(np.float64)
     if arr.shape != space.shape:
-        raise ValueError(f"action of {label} must have shape {space.shape}, got {arr.shape}")
-    if not np.isfinite(arr).all():
-        raise ValueError(f"action of {label} must be finite, got {arr.tolist()}")
+        raise ValueError(f"action of {_name(label)} must have shape {space.shape}, got {arr.shape}")
     lo, hi = bounds if bounds is not None else box_bounds(space)
+    if arr.ndim == 1 and arr.size <= 8:
+        # the common case, in plain floats: every entry inside [low, high] (NaN fails the comparison,
+        # so it goes on to the checks below); the clipped action is then the action itself
+        if all(l <= a <= h for a, l, h in zip(arr.tolist(), lo.tolist(), hi.tolist())):
+            return arr, False
+    if not np.isfinite(arr).all():
+        raise ValueError(f"action of {_name(label)} must be finite, got {arr.tolist()}")
     clipped = np.minimum(np.maximum(arr, lo), hi)  # np.clip without its wrapper
     if (arr < lo - _TOLERANCE).any() or (arr > hi + _TOLERANCE).any():
         if not clip:
-            raise ValueError(f"action of {label} must lie in [{lo.tolist()}, {hi.tolist()}], got {arr.tolist()} (pass clip_actions=True to clip)")
+            raise ValueError(f"action of {_name(label)} must lie in [{lo.tolist()}, {hi.tolist()}], got {arr.tolist()} (pass clip_actions=True to clip)")
         return clipped, True
     return clipped, False
+
+
+def _name(label: "str | Callable[[], str]") -> str:
+    return label if isinstance(label, str) else label()
 
 
 def box_bounds(space: spaces.Box) -> tuple[np.ndarray, np.ndarray]:

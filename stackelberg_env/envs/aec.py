@@ -136,22 +136,27 @@ def next_scene_seed(rng: np.random.Generator | None, seed: object) -> tuple[np.r
     return rng, int(rng.integers(0, 2**31 - 1))
 
 
-def agent_info(world: World, i: int, command: HostCommand, a_x: float, clipped: bool, collision: bool, off: bool, engaged: bool) -> dict:
-    """The ``infos`` entry of the vehicle in row ``i`` (keys listed in the module docstring)."""
-    info = {
-        "t": round(float(world.t), 9),
-        "lane": int(world.lanes()[i]),
-        "intention": list(command.intention),
-        "collision": bool(collision),
-        "action_clipped": bool(clipped),
-        "a_x": float(a_x),
-    }
-    if i == 0:
-        info["a_y"] = float(command.a_y)
-        info["off_road"] = bool(off)
-    else:
-        info["engaged"] = bool(engaged)
-    return info
+def cycle_infos(
+    world: World, rows: "Mapping[Any, int]", command: HostCommand, a_x: "Mapping[Any, float]", clipped: "Mapping[Any, bool]",
+    crashed: "set[int] | frozenset[int]", host_off: bool, engaged: "set[int] | frozenset[int]",
+) -> dict:
+    """The ``infos`` of every agent of ``rows`` (agent -> row of ``world``) after a step, in one pass.
+
+    a_x, clipped : per agent; crashed, engaged : sets of rows; host_off : the host left the road.
+    """
+    t = round(float(world.t), 9)
+    lanes = world.lanes().tolist()
+    intention = list(command.intention)
+    out = {}
+    for agent, i in rows.items():
+        info = {"t": t, "lane": lanes[i], "intention": list(intention), "collision": i in crashed, "action_clipped": bool(clipped.get(agent, False)), "a_x": float(a_x[agent])}
+        if i == 0:
+            info["a_y"] = float(command.a_y)
+            info["off_road"] = bool(host_off)
+        else:
+            info["engaged"] = i in engaged
+        out[agent] = info
+    return out
 
 
 class AgentSpacesMixin:
@@ -208,7 +213,7 @@ class AgentSpacesMixin:
         bounds = self._box_bounds.get(id(space))
         if bounds is None and isinstance(space, spaces.Box):
             bounds = self._box_bounds[id(space)] = box_bounds(space)
-        return check_action(space, action, self.label(agent), self.clip_actions, bounds)
+        return check_action(space, action, lambda: self.label(agent), self.clip_actions, bounds)
 
 
 
@@ -328,18 +333,16 @@ class raw_env(AgentSpacesMixin, RenderMixin, AECEnv):
         self._clipped: dict[str, bool] = {}
         self.steps = 0
         self.applied_a_x: dict[str, float] = {}
-        engaged = engaged_followers(self.world, self._command.intention, self.game)
-        self.infos = {a: self._base_info(a, engaged_set=engaged) for a in self.agents}
+        self._rewards_set = False  # rewards hold a step's values (else they are all 0)
+        self._any_done = False  # some agent in self.agents is terminated or truncated
+        self.infos = self._infos()
         self._agent_selector = AgentSelector(self.agents)
         self.agent_selection = self._agent_selector.next()
 
-    def _base_info(self, agent: str, collision: bool = False, off: bool = False, engaged_set: "frozenset[int] | None" = None) -> dict:
-        i = self._index[agent]
-        if engaged_set is None:
-            engaged_set = engaged_followers(self.world, self._command.intention, self.game)
-        applied = self._command.a_x if agent == HOST else self._pending.get(agent, 0.0)
-        engaged = agent != HOST and i in engaged_set
-        return agent_info(self.world, i, self._command, applied, self._clipped.get(agent, False), collision, off, engaged)
+    def _infos(self, crashed: "set[int]" = frozenset(), host_off: bool = False) -> dict:
+        applied = {a: (self._command.a_x if a == HOST else self._pending.get(a, 0.0)) for a in self._index}
+        engaged = engaged_followers(self.world, self._command.intention, self.game)
+        return cycle_infos(self.world, self._index, self._command, applied, self._clipped, crashed, host_off, engaged)
 
     def observe(self, agent: str) -> np.ndarray:
         if self.world is None:
@@ -384,20 +387,36 @@ class raw_env(AgentSpacesMixin, RenderMixin, AECEnv):
             a_x[i] = self._command.a_x if agent == HOST else self._pending.get(agent, 0.0)
         self.world = w = advance(w, a_x, self._command.a_y, self.scenario.dt)
         self.steps += 1
-        self.applied_a_x = {agent: float(a_x[i]) for agent, i in self._index.items()}
+        self.applied_a_x = dict(zip(self._index, a_x[list(self._index.values())].tolist()))
         crashed = {i for pair in collisions(w) for i in pair}
         host_off = off_road(w, 0)
         game_over = host_off or 0 in crashed
-        rewards = cycle_rewards(w, self._command, a_x, self.game)
-        engaged = engaged_followers(w, self._command.intention, self.game)
+        rewards = cycle_rewards(w, self._command, a_x, self.game).tolist()
+        truncated = self.steps >= self.max_steps
         for agent, i in self._index.items():
-            self.rewards[agent] = float(rewards[i])
+            self.rewards[agent] = rewards[i]
             self.terminations[agent] = bool(game_over or i in crashed)
-            self.truncations[agent] = self.steps >= self.max_steps
-            self.infos[agent] = self._base_info(agent, collision=i in crashed, off=host_off and agent == HOST, engaged_set=engaged)
+            self.truncations[agent] = truncated
+        self.infos.update(self._infos(crashed, host_off))
+        self._rewards_set = True
         live = [a for a in self.agents if not (self.terminations[a] or self.truncations[a])]
+        self._any_done = len(live) < len(self.agents)
         self._agent_selector.reinit(live if live else self.agents)
         self._pending = {}
+
+    # PettingZoo's reward and dead-agent bookkeeping without its scan of every agent at every step:
+    # rewards are non-zero only right after a cycle's physics step, and agents die only there
+    def _clear_rewards(self) -> None:
+        if self._rewards_set:
+            super()._clear_rewards()
+            self._rewards_set = False
+
+    def _accumulate_rewards(self) -> None:
+        if self._rewards_set:
+            super()._accumulate_rewards()
+
+    def _deads_step_first(self) -> str:
+        return super()._deads_step_first() if self._any_done else self.agent_selection
 
     def _was_dead_step(self, action: Any) -> None:
         agent = self.agent_selection

@@ -8,12 +8,13 @@ reward is what happened).
 from __future__ import annotations
 
 import math
+from dataclasses import fields
 
 import numpy as np
 
 from planners import costs
 from planners.params import GameConfig
-from planners.stackelberg import FollowerBatch, follower_cost_batch
+from planners.stackelberg import FollowerBatch, follower_cost_batch, follower_cost_now
 
 from styles import Weights
 
@@ -21,7 +22,7 @@ from stackelberg_env.sim.commands import HostCommand
 from stackelberg_env.sim.perception import engaged_followers, host_context, own_leaders
 from stackelberg_env.sim.world import World
 
-__all__ = ["host_step_cost", "follower_step_cost", "follower_cost_table", "cruise_limit", "step_reward", "NONFINITE_REWARD", "follower_cost_tables", "follower_step_costs", "cycle_rewards"]
+__all__ = ["host_step_cost", "follower_step_cost", "follower_cost_table", "cruise_limit", "step_reward", "NONFINITE_REWARD", "follower_cost_tables", "follower_step_costs", "cycle_rewards", "follower_batch"]
 
 # Reward given instead of -cost when a cost is not finite (it cannot be with clipped gaps and
 # upsilon > 0; the guard keeps a reward a number whatever a user's custom parameters do).
@@ -71,6 +72,46 @@ def cruise_limit(world: World, index: int, engaged: bool) -> float:
     return float(max(min(max(world.v[index], world.cruise_speed[index]), world.speed_limit), 1e-6))
 
 
+def _batch_of(world: World, idx: np.ndarray, intention: tuple[int, ...], game: GameConfig, weights: "list[Weights] | None") -> FollowerBatch:
+    engaged_set = engaged_followers(world, intention, game)
+    engaged = np.array([int(i) in engaged_set for i in idx], dtype=bool)
+    leaders = own_leaders(world, idx, engaged)
+    has = leaders >= 0
+    if weights is None:
+        table = world.weight_table()[idx]
+        safety, comfort, efficiency = table[:, 0], table[:, 1], table[:, 2]
+    else:
+        w = list(weights)
+        safety, comfort, efficiency = (np.array([getattr(q, k) for q in w], dtype=float) for k in ("safety", "comfort", "efficiency"))
+    limit = float(world.speed_limit)
+    cruise = np.maximum(np.minimum(np.maximum(world.v[idx], world.cruise_speed[idx]), limit), 1e-6)
+    return FollowerBatch(
+        x=world.x[idx], v=world.v[idx], safety=safety, comfort=comfort, efficiency=efficiency,
+        ahead_x=np.where(has, world.x[leaders], np.inf), ahead_v=np.where(has, world.v[leaders], np.inf),
+        engaged=engaged, v_limit=np.where(engaged, limit, cruise), v_cap=np.full(idx.size, limit),
+    )
+
+
+def follower_batch(world: World, indices: "np.ndarray | list[int]", intention: tuple[int, ...], game: GameConfig, weights: "list[Weights] | None" = None) -> FollowerBatch:
+    """The vehicles of ``indices`` as a :class:`~planners.stackelberg.FollowerBatch`: their states,
+    own vehicles ahead, engagement (eq. 12), v^max of eq. (19) and Table II weights (default: their
+    styles').
+
+    With the styles' weights, the set-up of every vehicle of the snapshot is kept with it
+    (:attr:`World.derived`, per config and intention) and rows are taken from it: the reward of a
+    step and the next cycle's responses, both on the same snapshot, set up once.
+    """
+    idx = np.asarray(indices, dtype=int)
+    if weights is not None:
+        return _batch_of(world, idx, intention, game, weights)
+    key = ("follower_batch", id(game), tuple(intention))
+    kept = world.derived.get(key)
+    if kept is None or kept[0] is not game:
+        kept = world.derived[key] = (game, _batch_of(world, np.arange(world.n), intention, game, None))  # the config is kept: its id cannot be reused
+    full = kept[1]
+    return FollowerBatch(**{f.name: getattr(full, f.name)[idx] for f in fields(FollowerBatch)})
+
+
 def follower_cost_tables(
     world: World,
     indices: "np.ndarray | list[int]",
@@ -85,29 +126,17 @@ def follower_cost_tables(
     """The cost eq. (12)-(20) of each follower of ``indices`` for each candidate acceleration at each
     instant, in one vectorized evaluation (:func:`planners.stackelberg.follower_cost_batch`).
 
-    The one place where a follower's cost is set up from the world: the style policy minimizes it
-    (averaged over the decision horizon) and the reward is its value at the applied acceleration.
+    The one place where a follower's cost is set up from the world (:func:`follower_batch`): the
+    style policy minimizes it (averaged over the decision horizon) and the reward is its value at
+    the applied acceleration.
     host_x, host_v : the host's predicted position [m] and speed [m/s] at the instants ``t`` [s]
     accels : candidate accelerations [m/s^2], (n_a,) for all or (m, n_a) per follower;
     weights : Table II weights per follower (default: their styles')
     Returns (cost of shape (m, n_a, n_t), engaged flags (m,): the host announces a change into that
     follower's lane and it is that side's follower, |alpha| = 1 in eq. (12)).
     """
-    idx = np.asarray(indices, dtype=int)
-    engaged_set = engaged_followers(world, intention, game)
-    engaged = np.array([int(i) in engaged_set for i in idx], dtype=bool)
-    leaders = own_leaders(world, idx, engaged)
-    has = leaders >= 0
-    w = [world.styles[int(i)].weights for i in idx] if weights is None else list(weights)
-    limit = float(world.speed_limit)
-    cruise = np.maximum(np.minimum(np.maximum(world.v[idx], world.cruise_speed[idx]), limit), 1e-6)
-    batch = FollowerBatch(
-        x=world.x[idx], v=world.v[idx],
-        safety=np.array([q.safety for q in w]), comfort=np.array([q.comfort for q in w]), efficiency=np.array([q.efficiency for q in w]),
-        ahead_x=np.where(has, world.x[leaders], np.inf), ahead_v=np.where(has, world.v[leaders], np.inf),
-        engaged=engaged, v_limit=np.where(engaged, limit, cruise), v_cap=np.full(idx.size, limit),
-    )
-    return follower_cost_batch(batch, host_x, host_v, t, accels, game), engaged
+    batch = follower_batch(world, indices, intention, game, weights)
+    return follower_cost_batch(batch, host_x, host_v, t, accels, game), batch.engaged
 
 
 def follower_cost_table(
@@ -127,10 +156,10 @@ def follower_cost_table(
 
 
 def follower_step_costs(world: World, indices: "np.ndarray | list[int]", intention: tuple[int, ...], a_x: np.ndarray, game: GameConfig) -> np.ndarray:
-    """Eq. (12)-(20) at the current state for each follower of ``indices`` having applied its ``a_x``."""
-    a = np.asarray(a_x, dtype=float).reshape(-1, 1)
-    total, _ = follower_cost_tables(world, indices, intention, np.array([world.x[0]]), np.array([world.v[0]]), np.zeros(1), a, game)
-    return total[:, 0, 0]
+    """Eq. (12)-(20) at the current state for each follower of ``indices`` having applied its ``a_x``
+    (:func:`planners.stackelberg.follower_cost_now`: the t = 0 instant of :func:`follower_cost_tables`)."""
+    batch = follower_batch(world, indices, intention, game)
+    return follower_cost_now(batch, float(world.x[0]), float(world.v[0]), np.asarray(a_x, dtype=float).reshape(-1), game)
 
 
 def follower_step_cost(world: World, index: int, intention: tuple[int, ...], a_x: float, game: GameConfig) -> float:

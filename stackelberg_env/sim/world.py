@@ -54,6 +54,24 @@ class World:
     def _lanes(self) -> NDArray[np.int64]:
         return self.road.lane_of(self.y)
 
+    @cached_property
+    def derived(self) -> dict:
+        """Quantities derived from this snapshot, computed once and kept with it (key -> value).
+
+        A snapshot is never mutated and every step makes a new one, so nothing here goes stale;
+        several consumers of one cycle (rewards, the followers' policy, infos) share the work.
+        """
+        return {}
+
+    def weight_table(self) -> FloatArray:
+        """Table II weights of every vehicle's style as rows [safety, comfort, efficiency] (read-only)."""
+        table = self.derived.get("weights")
+        if table is None:
+            table = np.array([[s.weights.safety, s.weights.comfort, s.weights.efficiency] for s in self.styles], dtype=float).reshape(-1, 3)
+            table.flags.writeable = False
+            self.derived["weights"] = table
+        return table
+
 
 def without_vehicle(world: World, i: int) -> World:
     """The world without vehicle ``i``: every per-vehicle field (an array or tuple of length n) loses row i.

@@ -6,7 +6,7 @@ from hypothesis import strategies as st
 
 from planners import costs
 from planners.params import GameConfig
-from planners.stackelberg import Car, Follower, FollowerBatch, follower_cost_batch, follower_cost_grid
+from planners.stackelberg import Car, Follower, FollowerBatch, follower_cost_batch, follower_cost_grid, follower_cost_now
 from styles import get_style
 
 follower = st.tuples(
@@ -15,13 +15,8 @@ follower = st.tuples(
 )
 
 
-@given(followers=st.lists(follower, min_size=1, max_size=6), host=st.tuples(st.floats(-20, 20), st.floats(0, 20), st.floats(-4, 2)), zero_t=st.booleans())
-def test_batch_rows_equal_single_follower_costs(followers, host, zero_t):
-    game = GameConfig()
-    t = np.zeros(1) if zero_t else game.sample_times()
-    grid = game.follower_grid()
-    hx, hv = costs.predict_longitudinal(host[0], host[1], host[2], t, 20.0)
-    batch = FollowerBatch(
+def _batch(followers) -> FollowerBatch:
+    return FollowerBatch(
         x=np.array([f[0] for f in followers]), v=np.array([f[1] for f in followers]),
         safety=np.array([get_style(f[2]).weights.safety for f in followers]),
         comfort=np.array([get_style(f[2]).weights.comfort for f in followers]),
@@ -30,8 +25,42 @@ def test_batch_rows_equal_single_follower_costs(followers, host, zero_t):
         ahead_v=np.array([np.inf if f[3] is None else f[3][1] for f in followers]),
         engaged=np.array([f[4] for f in followers]), v_limit=np.array([20.0 if f[4] else f[5] for f in followers]), v_cap=np.full(len(followers), 20.0),
     )
+
+
+@given(followers=st.lists(follower, min_size=1, max_size=6), host=st.tuples(st.floats(-20, 20), st.floats(0, 20), st.floats(-4, 2)), zero_t=st.booleans())
+def test_batch_rows_equal_single_follower_costs(followers, host, zero_t):
+    game = GameConfig()
+    t = np.zeros(1) if zero_t else game.sample_times()
+    grid = game.follower_grid()
+    hx, hv = costs.predict_longitudinal(host[0], host[1], host[2], t, 20.0)
+    batch = _batch(followers)
     total = follower_cost_batch(batch, hx, hv, t, grid, game)
     for i, (x, v, style, ahead, engaged, cruise) in enumerate(followers):
         me = Follower(Car(x, v), get_style(style).weights, ahead=None if ahead is None else Car(x + ahead[0], ahead[1]))
         single, _ = follower_cost_grid(me, hx, hv, t, grid, 20.0 if engaged else cruise, game, engaged, v_cap=20.0)
         np.testing.assert_array_equal(total[i], single)
+
+
+@given(followers=st.lists(follower, min_size=1, max_size=6), host=st.tuples(st.floats(-20, 20), st.floats(0, 20)), accels=st.lists(st.floats(-6, 3), min_size=6, max_size=6))
+def test_cost_now_equals_the_t0_instant_of_the_batch(followers, host, accels):
+    # the reward's path (no prediction) against the prediction path at t = 0, one candidate each
+    game = GameConfig()
+    batch = _batch(followers)
+    a = np.array(accels[: len(followers)])
+    reference = follower_cost_batch(batch, np.array([host[0]]), np.array([host[1]]), np.zeros(1), a[:, None], game)[:, 0, 0]
+    now = follower_cost_now(batch, host[0], host[1], a, game)
+    assert now.shape == (len(followers),)
+    np.testing.assert_array_equal(now, reference)
+
+
+@given(rows=st.lists(st.lists(st.integers(0, 3), min_size=15, max_size=15), min_size=1, max_size=8))
+def test_vectorized_tie_rule_equals_the_row_rule(rows):
+    from stackelberg_env.agents.followers.style import smallest_best_response, smallest_best_responses
+
+    grid = GameConfig().follower_grid()
+    assert grid.size == 15
+    cost = np.array(rows, dtype=float) * 0.5
+    best = smallest_best_responses(cost, grid, 1e-9)
+    for row, a in zip(cost, best):
+        minimizers = grid[row == row.min()]
+        assert a == minimizers[np.argmin(np.abs(minimizers))] == smallest_best_response(row, grid, 1e-9)

@@ -21,18 +21,27 @@ from stackelberg_env.sim.commands import HostCommand
 from stackelberg_env.sim.rewards import follower_cost_table, follower_cost_tables
 from stackelberg_env.sim.world import World
 
-__all__ = ["StyleFollowerPolicy", "smallest_best_response"]
+__all__ = ["StyleFollowerPolicy", "smallest_best_response", "smallest_best_responses"]
+
+
+def smallest_best_responses(cost: np.ndarray, grid: np.ndarray, tie_tolerance: float) -> np.ndarray:
+    """Row by row, the acceleration of ``grid`` [m/s^2] with the lowest ``cost`` (m, n_a); near-ties
+    (within ``tie_tolerance * (1 + |min cost|)``) go to the smallest |a|, then to the first on the grid.
+
+    The follower's tie rule, shared with the hosts that predict it (style inference). A row without a
+    finite minimum is refused (it cannot happen with the paper's costs: gaps are clipped, upsilon > 0).
+    """
+    cost = np.asarray(cost, dtype=float).reshape(-1, grid.size)
+    best = cost.min(axis=1, keepdims=True)
+    ties = cost <= best + tie_tolerance * (1.0 + np.abs(best))
+    if not ties.any(axis=1).all():
+        raise ValueError(f"follower cost has no finite minimum on the grid: row minima {best.ravel().tolist()}")
+    return grid[np.argmin(np.where(ties, np.abs(grid), np.inf), axis=1)]
 
 
 def smallest_best_response(cost: np.ndarray, grid: np.ndarray, tie_tolerance: float) -> float:
-    """The acceleration of ``grid`` [m/s^2] with the lowest ``cost``; near-ties (within
-    ``tie_tolerance * (1 + |min cost|)``) go to the smallest |a|, then to the first on the grid.
-
-    The follower's tie rule, shared with the hosts that predict it (style inference).
-    """
-    best = cost.min()
-    ties = np.flatnonzero(cost <= best + tie_tolerance * (1.0 + abs(best)))
-    return float(grid[ties[np.argmin(np.abs(grid[ties]))]])
+    """:func:`smallest_best_responses` of one cost row (n_a,)."""
+    return float(smallest_best_responses(cost, grid, tie_tolerance)[0])
 
 
 class StyleFollowerPolicy:
@@ -62,9 +71,8 @@ class StyleFollowerPolicy:
         if reactive:
             hx, hv = costs.predict_longitudinal(world.x[0], world.v[0], command.a_x, self._t, world.speed_limit)
             total, _ = follower_cost_tables(world, reactive, command.intention, hx, hv, self._t, self._grid, self.game)
-            mean = total.mean(axis=-1)
-            for row, j in enumerate(reactive):
-                out[j] = smallest_best_response(mean[row], self._grid, self.game.tie_tolerance)
+            best = smallest_best_responses(total.mean(axis=-1), self._grid, self.game.tie_tolerance)
+            out.update(zip(reactive, best.tolist()))
         return out
 
     def act(self, world: World, index: int, command: HostCommand) -> float:
