@@ -107,9 +107,15 @@ def follower_batch(world: World, indices: "np.ndarray | list[int]", intention: t
     key = ("follower_batch", id(game), tuple(intention))
     kept = world.derived.get(key)
     if kept is None or kept[0] is not game:
-        kept = world.derived[key] = (game, _batch_of(world, np.arange(world.n), intention, game, None))  # the config is kept: its id cannot be reused
+        # every follower (rows 1..n-1); the config is kept with it, so its id cannot be reused
+        kept = world.derived[key] = (game, _batch_of(world, np.arange(1, world.n), intention, game, None))
     full = kept[1]
-    return FollowerBatch(**{f.name: getattr(full, f.name)[idx] for f in fields(FollowerBatch)})
+    if idx.size == world.n - 1 and (idx.size == 0 or (idx[0] == 1 and (np.diff(idx) == 1).all())):
+        return full  # all the followers, in row order
+    rows = idx - 1
+    if (rows < 0).any():
+        return _batch_of(world, idx, intention, game, None)  # the host's own row was asked for
+    return FollowerBatch(**{f.name: getattr(full, f.name)[rows] for f in fields(FollowerBatch)})
 
 
 def follower_cost_tables(

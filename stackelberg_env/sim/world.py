@@ -125,7 +125,10 @@ def advance(world: World, a_x: FloatArray, host_a_y: float, dt: float, v_min: fl
     y = world.y + dt * v * np.sin(phi)
     phi = phi + dt * heading_rate
     v_next = np.clip(v + dt * np.asarray(a_x, dtype=float), 0.0, world.speed_limit)
-    return replace(world, t=world.t + dt, x=x, y=y, v=v_next, phi=phi)
+    nxt = replace(world, t=world.t + dt, x=x, y=y, v=v_next, phi=phi)
+    if "weights" in world.derived:
+        nxt.derived["weights"] = world.derived["weights"]  # the styles are the same
+    return nxt
 
 
 def _corners(world: World, i: int) -> FloatArray:

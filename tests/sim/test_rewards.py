@@ -249,7 +249,7 @@ def test_follower_batch_is_kept_per_snapshot_and_per_config(monkeypatch):
     kept = rewards.follower_batch(w, [1, 2], (-1,), near)
     assert kept.engaged.tolist() == [True, False]
     assert rewards.follower_batch(w, [2], (-1,), near).x.tolist() == [130.0]  # rows of the kept set-up
-    assert made == [[0, 1, 2]]  # the snapshot's vehicles were set up once, for both calls
+    assert made == [[1, 2]]  # the snapshot's followers were set up once, for both calls
     assert rewards.follower_batch(w, [1, 2], (-1,), far_only).engaged.tolist() == [False, False]  # another config
     assert rewards.follower_batch(w, [1, 2], (), near).engaged.tolist() == [False, False]  # another intention
     assert len(made) == 3

@@ -65,14 +65,17 @@ class StyleFollowerPolicy:
         return total.mean(axis=-1), engaged
 
     def responses(self, world: World, command: HostCommand) -> dict[int, float]:
-        """Best response [m/s^2] of every follower of ``world`` (0 for non-reactive ones)."""
+        """Best response [m/s^2] of every follower of ``world`` (0 for non-reactive ones).
+
+        Every follower's row is evaluated in the one batch (the set-up kept with the snapshot covers
+        them all); a non-reactive follower's row is not read.
+        """
         out = {j: 0.0 for j in range(1, world.n) if not world.reactive[j]}
-        reactive = [j for j in range(1, world.n) if world.reactive[j]]
-        if reactive:
+        if len(out) < world.n - 1:
             hx, hv = costs.predict_longitudinal(world.x[0], world.v[0], command.a_x, self._t, world.speed_limit)
-            total, _ = follower_cost_tables(world, reactive, command.intention, hx, hv, self._t, self._grid, self.game)
-            best = smallest_best_responses(total.mean(axis=-1), self._grid, self.game.tie_tolerance)
-            out.update(zip(reactive, best.tolist()))
+            total, _ = follower_cost_tables(world, np.arange(1, world.n), command.intention, hx, hv, self._t, self._grid, self.game)
+            best = smallest_best_responses(total.mean(axis=-1), self._grid, self.game.tie_tolerance).tolist()
+            out.update((j, best[j - 1]) for j in range(1, world.n) if world.reactive[j])
         return out
 
     def act(self, world: World, index: int, command: HostCommand) -> float:
