@@ -92,6 +92,11 @@ __all__ = ["raw_env", "env", "HOST"]
 
 HOST = "host_0"
 
+# From this many vehicles on, the followers' observations of a cycle are built in one vectorized pass
+# (Observer.build_all) instead of one by one: measured by examples/bench_observations.py, the pass
+# costs about as much as 2-3 single observations whatever the scene's size.
+_BATCH_OBSERVATIONS_FROM = 4
+
 
 def check_dt(scenario: Scenario, mpc: MPCConfig) -> None:
     """The host plans with the simulation's sampling time, or the run is refused."""
@@ -333,6 +338,7 @@ class raw_env(AgentSpacesMixin, RenderMixin, AECEnv):
         self._clipped: dict[str, bool] = {}
         self.steps = 0
         self.applied_a_x: dict[str, float] = {}
+        self._obs_rows: tuple | None = None  # (world, command, build_all rows) of the followers' turn
         self._rewards_set = False  # rewards hold a step's values (else they are all 0)
         self._any_done = False  # some agent in self.agents is terminated or truncated
         self.infos = self._infos()
@@ -347,8 +353,15 @@ class raw_env(AgentSpacesMixin, RenderMixin, AECEnv):
     def observe(self, agent: str) -> np.ndarray:
         if self.world is None:
             raise RuntimeError("call reset() before observe()")
-        c = self._command
-        return self.observer.build(self.world, self.index_of(agent), c.intention, c.a_x, c.a_y, self.game)
+        c, w, i = self._command, self.world, self.index_of(agent)
+        if agent == HOST or w.n < _BATCH_OBSERVATIONS_FROM:
+            return self.observer.build(w, i, c.intention, c.a_x, c.a_y, self.game)
+        # the followers all observe one snapshot under one commitment: every row at once, kept until
+        # either changes (both are replaced, never mutated)
+        kept = self._obs_rows
+        if kept is None or kept[0] is not w or kept[1] is not c:
+            kept = self._obs_rows = (w, c, self.observer.build_all(w, c.intention, c.a_x, c.a_y, self.game))
+        return kept[2][i].copy()
 
     def step(self, action: Any) -> None:
         if self.world is None:

@@ -141,3 +141,27 @@ def test_rgb_array_render():
     frame = e.render()
     assert frame.dtype == np.uint8 and frame.ndim == 3 and frame.shape[2] == 3
     assert (frame == np.array([40, 110, 230], dtype=np.uint8)).all(axis=-1).any()  # the host is drawn
+
+
+@pytest.mark.parametrize("observation", ["kinematics", {"type": "kinematics", "vehicles_count": 4, "absolute": True}, "occupancy_grid"])
+def test_observe_is_the_observer_build_of_that_agent_at_every_turn(observation):
+    # followers' observations come from one build_all per cycle in scenes of 4+ vehicles: each must
+    # still be exactly the agent's own build() under the commitment it sees, and a copy it may modify
+    env = raw_env(scenario="random", random_vehicles=12, observation=observation, max_steps=30)
+    env.reset(seed=5)
+    checked = 0
+    for agent in env.agent_iter():
+        obs, _, terminated, truncated, _ = env.last()
+        c = env.committed
+        expected = env.observer.build(env.world, env.index_of(agent), c.intention, c.a_x, c.a_y, env.game)
+        np.testing.assert_array_equal(obs, expected)
+        obs[:] = 123.0  # the caller's copy: the next observe is unaffected
+        np.testing.assert_array_equal(env.observe(agent), expected)
+        checked += 1
+        if terminated or truncated:
+            env.step(None)
+        elif agent == HOST:
+            env.step(np.array([0.0, 0.0, float(env.steps % 7 == 2), 0.0], dtype=np.float32))
+        else:
+            env.step(env.action_space(agent).sample())
+    assert checked > 100
