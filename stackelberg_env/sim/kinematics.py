@@ -48,6 +48,7 @@ distance of the centres, nearest first (ties: scenario order). The default spec 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
@@ -63,10 +64,13 @@ from stackelberg_env.sim.observers import (
     Observer,
     check_flag,
     commitment_block,
+    commitment_blocks,
+    feature_table,
     feature_values,
     own_block,
+    own_blocks,
 )
-from stackelberg_env.sim.perception import nearest_ahead, nearest_behind
+from stackelberg_env.sim.perception import lane_neighbours, nearest_ahead, nearest_behind
 from stackelberg_env.sim.world import World
 
 __all__ = ["KinematicsObservation", "KinematicsObserver", "DEFAULT_FEATURES", "MAX_VEHICLES_COUNT"]
@@ -112,6 +116,15 @@ class KinematicsObservation:
     @property
     def is_default(self) -> bool:
         return self == KinematicsObservation()
+
+
+@lru_cache(maxsize=128)
+def _others(n: int) -> np.ndarray:
+    """(n, n - 1) indices: row i lists every vehicle but i, ascending; read-only."""
+    step = np.arange(n - 1)
+    out = step[None, :] + (step[None, :] >= np.arange(n)[:, None])
+    out.flags.writeable = False
+    return out
 
 
 class KinematicsObserver(Observer):
@@ -179,8 +192,47 @@ class KinematicsObserver(Observer):
             return build_observation(world, index, intention, a_x, a_y, game)
         return super().build(world, index, intention, a_x, a_y, game)
 
+    def all_neighbour_rows(self, world: World) -> np.ndarray:
+        """:meth:`neighbour_rows` of every vehicle, (n, rows) vehicle indices, -1 for an empty row."""
+        n = world.n
+        if self.spec.vehicles_count is None:
+            return lane_neighbours(world, NEIGHBOUR_SLOTS)
+        out = np.full((n, self.rows), -1, dtype=np.int64)
+        if n < 2:
+            return out
+        others = _others(n)  # row i: every j != i, ascending
+        dx = world.x[others] - world.x[:, None]
+        dy = world.y[others] - world.y[:, None]
+        d2 = dx * dx + dy * dy
+        order = d2.argsort(axis=1, kind="stable")  # ties: the lower index, as the reference's sort
+        rows = np.arange(n)[:, None]
+        kept = min(self.rows, n - 1)
+        out[:, :kept] = others[rows, order[:, :kept]]
+        # The reference squares with ``**`` on numpy scalars (libm pow), which can differ from x * x
+        # in the last bit; ranks whose squared distances lie within 1e-12 (relative) of each other
+        # could then swap, so those vehicles' rows are ranked by the reference itself.
+        head = d2[rows, order[:, : min(kept + 1, n - 1)]]
+        clear = (head[:, 1:] > head[:, :-1] * (1.0 + 1e-12) + 1e-300).all(axis=1) & (head[:, -1] < 1e300)
+        if not clear.all():
+            for i in np.flatnonzero(~clear):
+                out[i] = [-1 if j is None else j for j in self.neighbour_rows(world, int(i))]
+        return out
+
     def build_all(self, world: World, intention: tuple[int, ...], a_x: float, a_y: float, game: GameConfig) -> np.ndarray:
         """Every vehicle's observation, (world.n, size) float32, row i bit for bit ``build(world, i, ...)``."""
         if self._legacy:
             return build_observations(world, intention, a_x, a_y, game)
-        return super().build_all(world, intention, a_x, a_y, game)
+        n = world.n
+        absolute = self.spec.absolute
+        everyone = np.arange(n)
+        columns: dict[str, np.ndarray] = {}
+        parts = [own_blocks(world)]
+        if absolute:
+            parts.append(np.array((world.x, world.y), dtype=np.float64).T)
+        table = feature_table(world, everyone, self.all_neighbour_rows(world), self.features, absolute, columns)
+        parts.append(table.reshape(n, -1))
+        parts.append(commitment_blocks(world, intention, a_x, a_y, game))
+        host = feature_table(world, everyone, np.zeros((n, 1), dtype=np.int64), self.host_features, absolute, columns).reshape(n, -1)
+        host[:1] = 0.0  # the host's own view of itself: zeros
+        parts.append(host)
+        return self.finish_raw(np.concatenate(parts, axis=1))

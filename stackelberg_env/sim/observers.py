@@ -34,7 +34,7 @@ import numpy as np
 from planners.params import GameConfig
 
 from stackelberg_env.sim.observation import OBS_HIGH, OBS_LOW, Obs
-from stackelberg_env.sim.perception import follower_engaged
+from stackelberg_env.sim.perception import engaged_followers, follower_engaged
 from stackelberg_env.sim.world import World
 
 __all__ = [
@@ -46,6 +46,9 @@ __all__ = [
     "own_block",
     "commitment_block",
     "feature_values",
+    "feature_table",
+    "own_blocks",
+    "commitment_blocks",
     "OWN_LOW",
     "OWN_HIGH",
     "COMMITMENT_LOW",
@@ -190,6 +193,79 @@ def commitment_block(world: World, index: int, intention: tuple[int, ...], a_x: 
         ],
         dtype=np.float64,
     )
+
+
+def _column(world: World, name: str) -> np.ndarray:
+    """Feature ``name`` of every vehicle, (n,) float64, as :func:`feature_values` reads it."""
+    if name == "presence":
+        return np.ones(world.n)
+    if name == "style":
+        return np.array([aggressiveness(world, j) for j in range(world.n)], dtype=np.float64)
+    if name == "vy":
+        # np.sin of each scalar, as feature_values calls it: an array np.sin may take a SIMD path
+        # that differs in the last bit on some machines
+        return world.v * np.array([np.sin(phi) for phi in world.phi], dtype=np.float64)
+    if name == "lane":
+        return world.lanes().astype(np.float64)
+    attribute = {"x": "x", "y": "y", "vx": "v", "heading": "phi", "length": "length", "width": "width"}.get(name)
+    if attribute is None:  # pragma: no cover - names are validated by the specs
+        raise ValueError(f"unknown feature {name!r}")
+    return np.asarray(getattr(world, attribute), dtype=np.float64)
+
+
+def feature_table(
+    world: World,
+    index: np.ndarray,
+    others: np.ndarray,
+    features: tuple[str, ...],
+    absolute: bool,
+    columns: "dict[str, np.ndarray] | None" = None,
+) -> np.ndarray:
+    """:func:`feature_values` for many pairs at once: (m, R, F) raw values of ``features`` of vehicle
+    ``others[k, r]`` seen by vehicle ``index[k]``; a row with ``others[k, r] == -1`` is all zeros.
+
+    columns : optional cache of per-vehicle feature columns, shared between calls on one world
+    """
+    index = np.asarray(index, dtype=np.int64)
+    others = np.asarray(others, dtype=np.int64)
+    columns = {} if columns is None else columns
+    present = others >= 0
+    everyone_present = bool(present.all())
+    j = others if everyone_present else np.where(present, others, 0)
+    out = np.empty(others.shape + (len(features),))
+    for k, name in enumerate(features):
+        if name not in columns:
+            columns[name] = _column(world, name)
+        column = columns[name]
+        theirs = column[j]
+        if absolute or FEATURES[name].always_absolute:
+            value = theirs
+        elif name == "heading":
+            value = (theirs - column[index][:, None] + np.pi) % (2.0 * np.pi) - np.pi  # _wrap, elementwise
+        else:
+            value = theirs - column[index][:, None]
+        out[..., k] = value if everyone_present else np.where(present, value, 0.0)
+    return out
+
+
+def own_blocks(world: World) -> np.ndarray:
+    """:func:`own_block` of every vehicle, (n, 6) raw."""
+    lanes = world.lanes()
+    out = np.zeros((world.n, 6))
+    out[:, :3] = np.array((world.v, world.phi, world.y - world.road.lane_center(lanes))).T
+    out[:, 3] = lanes
+    out[:, 4] = world.road.n_lanes
+    out[:1, 5] = 1.0
+    return out
+
+
+def commitment_blocks(world: World, intention: tuple[int, ...], a_x: float, a_y: float, game: GameConfig) -> np.ndarray:
+    """:func:`commitment_block` of every vehicle, (n, 5) raw."""
+    out = np.zeros((world.n, 5))
+    out[:, :4] = (1.0 if -1 in intention else 0.0, 1.0 if 1 in intention else 0.0, a_x, a_y)
+    for j in engaged_followers(world, intention, game):  # never the host, as follower_engaged
+        out[j, 4] = 1.0
+    return out
 
 
 class Observer(ABC):

@@ -104,6 +104,11 @@ def _edge_worlds() -> dict[str, World]:
         # headings whose differences land on +-pi, a host mid-lane-change on a lane mark
         "headings": make_world([car(0.0, y=8.0, phi=np.pi / 2), car(3.0, 1, phi=-np.pi / 2), car(-4.0, 2, phi=np.pi), car(6.0, 3, phi=-np.pi),
                                 car(9.0, y=4.0, phi=3 * np.pi), car(-8.0, y=7.99, phi=-0.1)]),
+        # squared distances that ``**`` (libm pow, the reference) and x * x order differently: from
+        # the host, 49.041038933431246^2 < 49.000239791967545^2 + 2^2 by pow and equal by x * x; and
+        # 49.04103893343125^2 equal by pow but larger by x * x
+        "pow_tie_a": make_world([car(0.0, y=6.0), car(49.000239791967545, y=8.0), car(49.041038933431246, y=6.0)]),
+        "pow_tie_b": make_world([car(0.0, y=6.0), car(49.04103893343125, y=6.0), car(49.000239791967545, y=8.0)]),
         "alone": make_world([car(0.0, 2, v=12.0, phi=0.05)]),
         "alone_off_road": make_world([car(0.0, y=-1.0)], n_lanes=2),
         "two": make_world([car(0.0, 1), car(0.0, 1)], n_lanes=1),
