@@ -25,7 +25,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
 from matplotlib.patches import Patch, Rectangle  # noqa: E402
-from matplotlib.transforms import blended_transform_factory  # noqa: E402
+from matplotlib.transforms import Bbox, blended_transform_factory  # noqa: E402
 
 from planners.potential_field import RoadField, VehicleFieldSource, combined_potential, road_potential, vehicle_potential  # noqa: E402
 from styles import get_style  # noqa: E402
@@ -77,9 +77,41 @@ def plot_paths(case: str, runs: list[tuple[dict, Trajectory]], path: Path, mark_
 
 
 def _save(fig: plt.Figure, path: Path) -> Path:
-    fig.savefig(path, dpi=_DPI, bbox_inches="tight")
+    """Write ``fig`` to ``path`` as ``savefig(path, dpi=_DPI, bbox_inches="tight")`` does, byte for
+    byte, and close it.
+
+    ``bbox_inches="tight"`` draws the whole figure once (without rasterising) only to find its
+    bounding box, then again for the picture. Here the layout engine runs once and the box is
+    measured directly at the saving dpi, so the figure is drawn once. 3-D axes place their tick
+    labels at draw time, so figures with them take matplotlib's own route.
+    """
+    box = _tight_box(fig)
+    fig.savefig(path, dpi=_DPI, bbox_inches="tight" if box is None else box)
     plt.close(fig)
     return path
+
+
+def _tight_box(fig: plt.Figure) -> "Bbox | None":
+    """The padded tight bounding box [in] that ``savefig(bbox_inches="tight")`` would crop ``fig``
+    to at ``_DPI``, with the layout done and the layout engine removed; None where that shortcut
+    does not apply (3-D axes, a canvas without an Agg renderer, an rcParams layout default)."""
+    get_renderer = getattr(fig.canvas, "get_renderer", None)
+    if get_renderer is None or any(ax.name == "3d" for ax in fig.axes):
+        return None
+    dpi = fig.dpi
+    fig.dpi = _DPI  # savefig measures at the saving dpi too
+    try:
+        engine = fig.get_layout_engine()
+        if engine is not None:
+            engine.execute(fig)  # constrained layout; a no-op after fig.tight_layout()
+        fig.set_layout_engine(None)  # done: savefig must not lay it out (and pre-draw) again
+        if fig.get_layout_engine() is not None:
+            return None
+        box = fig.get_tightbbox(get_renderer())
+    finally:
+        fig.dpi = dpi
+    pad = plt.rcParams["savefig.pad_inches"]
+    return box.padded(pad, pad)
 
 
 def paths_figure(case: str, runs: list[tuple[dict, Trajectory]], mark_every_s: float = 2.0) -> plt.Figure:
@@ -199,9 +231,7 @@ def plot_fields(out: Path, speed: float = 15.0, names: Sequence[str] = ("aggress
     ax.plot_surface(xs, ys, vehicle_potential(xs, ys, 0.0, 0.0, speed, normal), cmap="viridis", linewidth=0)
     ax.set_xlabel("X - X_ov [m]"), ax.set_ylabel("Y - Y_ov [m]"), ax.set_zlabel("$P^{ov}$ [-]")
     ax.set_title(f"Fig. 3: obstacle vehicle field, eq. (26)-(29) (normal style, {speed:g} m/s)", fontsize=10)
-    paths.append(out / "fig3_vehicle_field.png")
-    fig.savefig(paths[-1], dpi=_DPI, bbox_inches="tight")
-    plt.close(fig)
+    paths.append(_save(fig, out / "fig3_vehicle_field.png"))
 
     road = RoadField(3)
     x = np.linspace(0, 60, 121)
@@ -212,9 +242,7 @@ def plot_fields(out: Path, speed: float = 15.0, names: Sequence[str] = ("aggress
     ax.plot_surface(X, Y, road_potential(Y, road), cmap="viridis", linewidth=0)
     ax.set_xlabel("X [m]"), ax.set_ylabel("Y [m] (lane 1 at the top)"), ax.set_zlabel("$P^{r}$ [-]")
     ax.set_title("Fig. 4: road field, eq. (30), three lanes", fontsize=10)
-    paths.append(out / "fig4_road_field.png")
-    fig.savefig(paths[-1], dpi=_DPI, bbox_inches="tight")
-    plt.close(fig)
+    paths.append(_save(fig, out / "fig4_road_field.png"))
 
     cars = ((15.0, 1, 15.0, "aggressive"), (35.0, 2, 12.0, "normal"), (50.0, 3, 18.0, "cautious"))
     src = VehicleFieldSource(
@@ -235,9 +263,7 @@ def plot_fields(out: Path, speed: float = 15.0, names: Sequence[str] = ("aggress
         ax.annotate(f"{style}, {v:g} m/s", (x0, float(road.lane_center(lane))), xytext=(0, 19), textcoords="offset points", ha="center", va="bottom", fontsize=8, color="white", fontweight="bold")
     ax.set_xlabel("X [m]"), ax.set_ylabel("Y [m]")
     ax.set_title("Fig. 5: three vehicles on a three-lane road (outlines: the vehicles)", fontsize=10)
-    paths.append(out / "fig5_combined_field.png")
-    fig.savefig(paths[-1], dpi=_DPI, bbox_inches="tight")
-    plt.close(fig)
+    paths.append(_save(fig, out / "fig5_combined_field.png"))
 
     paths.append(_save(style_fields_figure(speed, names), out / "fig6_styles.png"))
     return paths

@@ -3,6 +3,7 @@
 import matplotlib
 
 matplotlib.use("Agg")
+import matplotlib.figure  # noqa: E402
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
@@ -13,6 +14,7 @@ from planners.potential_field import vehicle_potential  # noqa: E402
 from styles import get_style  # noqa: E402
 from stackelberg_env import run_episode  # noqa: E402
 from stackelberg_env.rollout.metrics import lane_changes  # noqa: E402
+from stackelberg_env.viz import figures  # noqa: E402
 from stackelberg_env.viz.figures import (  # noqa: E402
     colour_of, paths_figure, plot_fields, plot_paths, plot_time_series, style_fields_figure, time_series_figure,
 )
@@ -117,3 +119,40 @@ def test_plot_functions_write_pngs(tmp_path, case3_runs):
             arr = np.asarray(im.convert("RGB"))
         assert arr.shape[0] > 200 and arr.std() > 10
     assert not plt.get_fignums()  # every figure closed
+
+
+def _write_all(folder, runs):
+    folder.mkdir()
+    plot_paths("case3", runs, folder / "p.png")
+    plot_time_series("case3", runs, "V4", folder / "t.png")
+    plot_fields(folder)
+    return {p.name: p.read_bytes() for p in sorted(folder.glob("*.png"))}
+
+
+def test_saving_writes_what_bbox_tight_writes_byte_for_byte(tmp_path, case3_runs, monkeypatch):
+    """_save crops to the tight box without matplotlib's extra measuring draw; the files must not change."""
+    shortcut = _write_all(tmp_path / "shortcut", case3_runs)
+    monkeypatch.setattr(figures, "_tight_box", lambda fig: None)  # savefig(bbox_inches="tight") itself
+    tight = _write_all(tmp_path / "tight", case3_runs)
+    assert list(shortcut) == list(tight) and len(tight) == 6
+    for name in tight:
+        assert shortcut[name] == tight[name], name
+
+
+def test_saving_a_2d_figure_draws_it_once(tmp_path, case3_runs, monkeypatch):
+    draws = []
+    original = matplotlib.figure.Figure.draw
+    monkeypatch.setattr(matplotlib.figure.Figure, "draw", lambda self, renderer: draws.append(1) or original(self, renderer))
+    plot_time_series("case3", case3_runs, "V4", tmp_path / "t.png")
+    assert len(draws) == 1
+    draws.clear()
+    monkeypatch.setattr(figures, "_tight_box", lambda fig: None)
+    plot_time_series("case3", case3_runs, "V4", tmp_path / "t2.png")
+    assert len(draws) == 2  # what the shortcut saves: bbox_inches="tight" draws once more to measure
+
+
+def test_3d_figures_take_matplotlibs_route():
+    fig = plt.figure()
+    fig.add_subplot(projection="3d")
+    assert figures._tight_box(fig) is None
+    plt.close(fig)
