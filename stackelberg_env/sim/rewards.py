@@ -110,7 +110,7 @@ def follower_batch(world: World, indices: "np.ndarray | list[int]", intention: t
         # every follower (rows 1..n-1); the config is kept with it, so its id cannot be reused
         kept = world.derived[key] = (game, _batch_of(world, np.arange(1, world.n), intention, game, None))
     full = kept[1]
-    if idx.size == world.n - 1 and (idx.size == 0 or (idx[0] == 1 and (np.diff(idx) == 1).all())):
+    if idx.tolist() == list(range(1, world.n)):
         return full  # all the followers, in row order
     rows = idx - 1
     if (rows < 0).any():

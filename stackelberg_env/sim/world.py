@@ -118,13 +118,11 @@ def advance(world: World, a_x: FloatArray, host_a_y: float, dt: float, v_min: fl
     [0, speed_limit] (eq. 23).
     """
     v = world.v
+    x = world.x + dt * v * np.cos(world.phi)
+    y = world.y + dt * v * np.sin(world.phi)
     phi = world.phi.copy()
-    heading_rate = np.zeros_like(v)
-    heading_rate[0] = host_a_y / max(v[0], v_min)
-    x = world.x + dt * v * np.cos(phi)
-    y = world.y + dt * v * np.sin(phi)
-    phi = phi + dt * heading_rate
-    v_next = np.clip(v + dt * np.asarray(a_x, dtype=float), 0.0, world.speed_limit)
+    phi[0] = phi[0] + dt * (host_a_y / max(v[0], v_min))
+    v_next = np.minimum(np.maximum(v + dt * np.asarray(a_x, dtype=float), 0.0), world.speed_limit)  # np.clip without its wrapper
     nxt = replace(world, t=world.t + dt, x=x, y=y, v=v_next, phi=phi)
     if "weights" in world.derived:
         nxt.derived["weights"] = world.derived["weights"]  # the styles are the same
@@ -161,21 +159,30 @@ def collisions(world: World) -> list[tuple[int, int]]:
 
     Broad phase: only pairs whose axis-aligned bounding boxes (half extents
     ``l/2 |cos phi| + w/2 |sin phi|`` along X and ``l/2 |sin phi| + w/2 |cos phi|`` along Y, which
-    contain the footprint at any heading) meet go to the separating-axis test. Cars side by side in
-    adjacent lanes never reach it.
+    contain the footprint at any heading) meet go to the separating-axis test; they are found by
+    sweeping the boxes in X order (sort and sweep), so cars side by side in adjacent lanes, or far
+    apart, never reach it.
     """
     n = world.n
     if n < 2:
         return []
-    c, s = np.abs(np.cos(world.phi)), np.abs(np.sin(world.phi))
-    hl, hw = 0.5 * world.length, 0.5 * world.width
-    ex = hl * c + hw * s + _BROAD_MARGIN
-    ey = hl * s + hw * c + _BROAD_MARGIN
-    near = (np.abs(world.x[:, None] - world.x[None, :]) <= ex[:, None] + ex[None, :]) & (np.abs(world.y[:, None] - world.y[None, :]) <= ey[:, None] + ey[None, :])
-    pairs = []
-    for i, j in zip(*np.nonzero(np.triu(near, k=1))):
-        if _overlap(_corners(world, int(i)), _corners(world, int(j))):
-            pairs.append((int(i), int(j)))
+    x, y = world.x.tolist(), world.y.tolist()
+    half_l, half_w = (0.5 * world.length).tolist(), (0.5 * world.width).tolist()
+    ex, ey = [], []
+    for phi, hl, hw in zip(world.phi.tolist(), half_l, half_w):
+        c, s = abs(math.cos(phi)), abs(math.sin(phi))
+        ex.append(hl * c + hw * s + _BROAD_MARGIN)
+        ey.append(hl * s + hw * c + _BROAD_MARGIN)
+    order = sorted(range(n), key=lambda k: x[k] - ex[k])  # by the rear edge of the box
+    candidates = []
+    for a, i in enumerate(order):
+        front = x[i] + ex[i]
+        for j in order[a + 1 :]:
+            if x[j] - ex[j] > front:
+                break  # this box and every later one start beyond i's front edge
+            if abs(y[i] - y[j]) <= ey[i] + ey[j] and abs(x[i] - x[j]) <= ex[i] + ex[j]:
+                candidates.append((min(i, j), max(i, j)))
+    pairs = [(i, j) for i, j in sorted(candidates) if _overlap(_corners(world, i), _corners(world, j))]
     return pairs
 
 

@@ -226,10 +226,10 @@ def _all_pairs_sat(w: World) -> list[tuple[int, int]]:
 def test_collisions_broad_phase_never_drops_a_pair_the_exact_test_finds():
     rng = np.random.default_rng(3)
     found = 0
-    for _ in range(300):
-        n = int(rng.integers(2, 9))
+    for k in range(300):
+        n = int(rng.integers(2, 9)) if k % 3 else int(rng.integers(9, 41))
         # a crowded patch with random headings, so that many pairs touch or nearly touch
-        cars = [car(float(rng.uniform(0, 12)), y=float(rng.uniform(1, 11)), phi=float(rng.uniform(-np.pi, np.pi))) for _ in range(n)]
+        cars = [car(float(rng.uniform(0, 1.5 * n)), y=float(rng.uniform(1, 11)), phi=float(rng.uniform(-np.pi, np.pi))) for _ in range(n)]
         w = make_world(cars)
         expected = _all_pairs_sat(w)
         found += len(expected)
