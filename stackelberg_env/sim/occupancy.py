@@ -51,7 +51,19 @@ import numpy as np
 
 from planners.params import GameConfig
 
-from stackelberg_env.sim.observers import COMMITMENT_HIGH, COMMITMENT_LOW, OWN_HIGH, OWN_LOW, Observer, aggressiveness, check_flag, commitment_block, own_block
+from stackelberg_env.sim.observers import (
+    COMMITMENT_HIGH,
+    COMMITMENT_LOW,
+    OWN_HIGH,
+    OWN_LOW,
+    Observer,
+    aggressiveness,
+    check_flag,
+    commitment_block,
+    commitment_blocks,
+    own_block,
+    own_blocks,
+)
 from stackelberg_env.sim.observation import OBS_HIGH, OBS_LOW, Obs
 from stackelberg_env.sim.world import World
 
@@ -191,3 +203,50 @@ class OccupancyGridObserver(Observer):
         if index != 0:
             host[:] = (world.x[0] - world.x[index], world.y[0] - world.y[index], world.v[0] - world.v[index])
         return np.concatenate([own_block(world, index), commitment_block(world, index, intention, a_x, a_y, game), host, grid.reshape(-1)])
+
+    def build_all(self, world: World, intention: tuple[int, ...], a_x: float, a_y: float, game: GameConfig) -> np.ndarray:
+        """Every vehicle's observation, (world.n, size) float32, row i bit for bit ``build(world, i, ...)``.
+
+        One pass over the (n, n) pairs: the cell of every other vehicle in every agent's grid, then
+        the winner of each occupied cell, the nearest in |dX| (ties: the lower index), as in ``_raw``.
+        (Where ``build`` raises on a non-finite gap, math.floor's error, this leaves the vehicle out.)
+        """
+        s = self.spec
+        n = world.n
+        _, rows, cells = self.grid_shape
+        ch = {c: k for k, c in enumerate(s.channels)}
+        lanes = world.lanes()
+        grid = np.zeros((n,) + self.grid_shape)
+        dx = world.x[None, :] - world.x[:, None]  # [i, j]: X_j - X_i
+        cell = np.floor(dx / s.cell_length) + s.cells_behind
+        row = lanes[None, :] - lanes[:, None] + s.lanes_around
+        inside = (row >= 0) & (row < rows) & (cell >= 0) & (cell < cells)
+        inside.flat[:: n + 1] = False  # the agent itself is not drawn
+        agent, other = np.nonzero(inside)  # pairs in (agent, other) order
+        pair_row = row[agent, other]
+        pair_cell = cell[agent, other].astype(np.int64)
+        if "host" in ch:
+            hosts = other == 0
+            grid[agent[hosts], ch["host"], pair_row[hosts], pair_cell[hosts]] = 1.0
+        key = (agent * rows + pair_row) * cells + pair_cell
+        order = np.lexsort((other, np.abs(dx[agent, other]), key))  # by cell, then |dX|, then index
+        first = np.ones(order.size, dtype=bool)
+        first[1:] = key[order[1:]] != key[order[:-1]]
+        win = order[first]
+        i, j, r, c = agent[win], other[win], pair_row[win], pair_cell[win]
+        if "presence" in ch:
+            grid[i, ch["presence"], r, c] = 1.0
+        if "speed" in ch:
+            grid[i, ch["speed"], r, c] = world.v[j] if s.absolute else world.v[j] - world.v[i]
+        if "style" in ch:
+            style = np.array([aggressiveness(world, k) for k in range(n)], dtype=np.float64)
+            grid[i, ch["style"], r, c] = style[j]
+        if "lateral" in ch:
+            grid[i, ch["lateral"], r, c] = (world.y - world.road.lane_center(lanes))[j]
+        if "road" in ch:
+            shown = lanes[:, None] + np.arange(rows)[None, :] - s.lanes_around  # (agent, row): its lane
+            grid[:, ch["road"]] = ((shown >= 1) & (shown <= world.road.n_lanes))[:, :, None]
+        host = np.zeros((n, 3))
+        host[1:] = np.array((world.x[0] - world.x[1:], world.y[0] - world.y[1:], world.v[0] - world.v[1:])).T
+        raw = np.concatenate([own_blocks(world), commitment_blocks(world, intention, a_x, a_y, game), host, grid.reshape(n, -1)], axis=1)
+        return self.finish_raw(raw)

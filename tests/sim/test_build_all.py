@@ -46,6 +46,7 @@ SPECS = {
     "grid_all_channels": {"type": "occupancy_grid", "cells": 7, "cell_length": 4.0, "cells_behind": 2, "lanes_around": 2, "channels": ALL_CHANNELS},
     "grid_absolute_normalize": {"type": "occupancy_grid", "channels": ALL_CHANNELS, "absolute": True, "normalize": True},
     "grid_wide": {"type": "occupancy_grid", "cells": 40, "cell_length": 2.5, "cells_behind": 0, "lanes_around": 4, "channels": ["host", "lateral", "speed"]},
+    "grid_all_behind": {"type": "occupancy_grid", "cells": 6, "cells_behind": 6, "channels": ["presence", "speed", "host"]},
     "grid_one_cell": {"type": "occupancy_grid", "cells": 1, "cell_length": 30.0, "lanes_around": 0, "channels": ["presence", "road", "style"]},
 }
 OBSERVERS = {name: make_observer(spec) for name, spec in SPECS.items()}
@@ -273,8 +274,8 @@ def test_default_build_all_of_an_empty_world_has_no_rows():
 
 
 def test_the_built_in_observers_have_their_own_build_all():
-    for observer in (OBSERVERS["default"],):
-        assert type(observer).build_all is not Observer.build_all, type(observer).__name__
+    for name, observer in OBSERVERS.items():
+        assert type(observer).build_all is not Observer.build_all, name
 
 
 def test_a_wrong_row_is_caught():
