@@ -13,7 +13,8 @@ or {"type":        grid around the agent with channels such as presence, speed a
 ...}
 a spec object      :class:`KinematicsObservation` or :class:`OccupancyGridObservation`
 an observer        any object with ``build``, ``space_low``, ``space_high`` and ``slices``
-                   (with a ``"commitment"`` block): used as it is
+                   (with a ``"commitment"`` block): used as it is; ``build_all`` is optional
+                   (:func:`observe_all` stacks ``build`` rows without it)
 =================  ===========================================================================
 
 Whatever the type, every observation holds the host's commitment (``observer.slices
@@ -32,7 +33,7 @@ import numpy as np
 from stackelberg_env.sim.kinematics import KinematicsObservation, KinematicsObserver
 from stackelberg_env.sim.occupancy import OccupancyGridObservation, OccupancyGridObserver
 
-__all__ = ["OBSERVATION_TYPES", "make_observer", "observation_spec", "KinematicsObservation", "OccupancyGridObservation"]
+__all__ = ["OBSERVATION_TYPES", "make_observer", "observation_spec", "observe_all", "KinematicsObservation", "OccupancyGridObservation"]
 
 # type name -> (spec class, observer class)
 OBSERVATION_TYPES: Mapping[str, tuple[type, type]] = MappingProxyType(
@@ -82,3 +83,16 @@ def make_observer(spec: Any = "kinematics") -> Any:
     resolved = observation_spec(spec)
     observer_cls = OBSERVATION_TYPES["kinematics" if isinstance(resolved, KinematicsObservation) else "occupancy_grid"][1]
     return observer_cls(resolved)
+
+
+def observe_all(observer: Any, world: Any, intention: tuple[int, ...], a_x: float, a_y: float, game: Any) -> np.ndarray:
+    """Every vehicle's observation, (world.n, size) float32, row i ``observer.build(world, i, ...)``.
+
+    The observer's own ``build_all`` when it has one (every :class:`~stackelberg_env.sim.observers.Observer`
+    does); else, for an observer object that only has ``build``, the stack of its rows.
+    """
+    build_all = getattr(observer, "build_all", None)
+    if callable(build_all):
+        return build_all(world, intention, a_x, a_y, game)
+    rows = [np.asarray(observer.build(world, i, intention, a_x, a_y, game)) for i in range(world.n)]
+    return np.stack(rows) if rows else np.zeros((0, np.asarray(observer.space_low).size), dtype=np.float32)

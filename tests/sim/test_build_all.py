@@ -23,7 +23,7 @@ from stackelberg_env import run_episode
 from stackelberg_env.scenarios import random_scenario
 from stackelberg_env.scenarios.cases import case1, case2, case3
 from stackelberg_env.sim.observation import NEIGHBOUR_SLOTS, build_observation, build_observations
-from stackelberg_env.sim.observations import make_observer
+from stackelberg_env.sim.observations import make_observer, observe_all
 from stackelberg_env.sim.observers import Observer
 from stackelberg_env.sim.perception import lane_neighbours, nearest_ahead, nearest_behind
 from stackelberg_env.sim.world import World, world_from_scenario, without_vehicle
@@ -264,6 +264,25 @@ def test_default_build_all_of_a_user_observer_stacks_its_rows(world):
         assert "build_all" not in type(observer).__dict__
         assert_rows_are_build(observer, world, (-1,), 2.0, 0.0)
         assert make_observer(observer) is observer
+
+
+class _Duck:
+    """An observer object that is no Observer and has no build_all (allowed by make_observer)."""
+
+    def __init__(self) -> None:
+        inner = make_observer({"type": "kinematics", "vehicles_count": 2})
+        self.inner, self.space_low, self.space_high, self.slices = inner, inner.space_low, inner.space_high, inner.slices
+
+    def build(self, world, index, intention, a_x, a_y, game):
+        return self.inner.build(world, index, intention, a_x, a_y, game)
+
+
+@pytest.mark.parametrize("observer", [_Duck(), _Gaps(12), OBSERVERS["default"], OBSERVERS["grid_all_channels"]], ids=["duck", "user", "default", "grid"])
+def test_observe_all_is_build_row_by_row_for_any_observer(observer):
+    w = EDGE_WORLDS["followers"]
+    out = observe_all(make_observer(observer), w, (-1, 1), 1.0, 0.2, GAME)
+    ref = np.stack([observer.build(w, i, (-1, 1), 1.0, 0.2, GAME) for i in range(w.n)])
+    assert out.dtype == np.float32 and out.shape == ref.shape and out.tobytes() == ref.tobytes()
 
 
 def test_default_build_all_of_an_empty_world_has_no_rows():
