@@ -43,7 +43,7 @@ intended one).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from functools import lru_cache
+from functools import cached_property, lru_cache
 from typing import Mapping, NamedTuple
 
 import numpy as np
@@ -460,6 +460,7 @@ class FollowerBatch:
     ahead_x, ahead_v : the follower's own vehicle ahead (``inf`` where there is none) [m, m/s];
     engaged : the host announces a change into its lane and it is that side's follower (eq. 12);
     v_limit : v^max of eq. (19) [m/s]; v_cap : speed bound of its predictions, eq. (23) [m/s].
+    The arrays are read, never written (what is derived from them is kept with the batch).
     """
 
     x: FloatArray
@@ -473,23 +474,48 @@ class FollowerBatch:
     v_limit: FloatArray
     v_cap: FloatArray
 
+    @cached_property
+    def parts(self) -> "_BatchParts":
+        """What every evaluation of this batch derives from it, computed once."""
+        return _BatchParts.of(self)
+
+
+class _BatchParts(NamedTuple):
+    """A batch's arrays as they enter eq. (12)-(20): (m,) and (m, 1, 1) columns, the own leader."""
+
+    weights: "_WeightArrays"  # (m,)
+    columns: "_WeightArrays"  # (m, 1, 1)
+    x: FloatArray  # (m, 1, 1) ...
+    v: FloatArray
+    v_cap: FloatArray
+    v_limit: FloatArray
+    engaged: "bool | NDArray[np.bool_]"  # True / False when all alike, else the (m, 1, 1) flags
+    engaged_now: "bool | NDArray[np.bool_]"  # the same, (m,)
+    has_leader: NDArray[np.bool_]  # (m,)
+    leader_x: FloatArray  # (m,), inf where there is none
+    leader_v0: FloatArray  # (m,) its speed, 0 where there is none
+    leader_v: FloatArray  # (m,) its speed, inf where there is none
+
+    @classmethod
+    def of(cls, batch: FollowerBatch) -> "_BatchParts":
+        # a missing leader (ahead_x = inf) is infinitely far and fast: eq. (13) is then exactly 0 and
+        # eq. (19) takes v^max
+        has = np.isfinite(batch.ahead_x)
+        v0 = np.where(has, batch.ahead_v, 0.0)
+        engaged = np.asarray(batch.engaged, dtype=bool)
+        case = _engaged_case(engaged)
+        weights = _WeightArrays(*(np.asarray(w, dtype=float) for w in (batch.safety, batch.comfort, batch.efficiency)))
+        return cls(
+            weights=weights, columns=_WeightArrays(*(_column(w) for w in weights)),
+            x=_column(batch.x), v=_column(batch.v), v_cap=_column(batch.v_cap), v_limit=_column(batch.v_limit),
+            engaged=engaged[:, None, None] if case is None else case, engaged_now=engaged if case is None else case,
+            has_leader=has, leader_x=np.asarray(batch.ahead_x, dtype=float), leader_v0=v0, leader_v=np.where(has, v0, np.inf),
+        )
+
 
 def _column(a: ArrayLike) -> FloatArray:
     """(m,) -> (m, 1, 1): one value per follower, broadcast over its grid and horizon."""
     return np.asarray(a, dtype=float)[:, None, None]
-
-
-def _own_leader(batch: FollowerBatch, t: ArrayLike) -> tuple[FloatArray, FloatArray]:
-    """The follower's own vehicle ahead at constant speed: (X at ``t``, v_x), broadcasting with ``t``.
-
-    A missing leader (``ahead_x = inf``) is infinitely far and fast: eq. (13) is then exactly 0 and
-    eq. (19) takes v^max.
-    """
-    has = np.isfinite(batch.ahead_x)
-    ahead_v = np.where(has, batch.ahead_v, 0.0)
-    shape = (-1,) + (1,) * (np.ndim(t) - 1) if np.ndim(t) > 1 else (-1,)
-    own_x = np.where(has.reshape(shape), np.asarray(batch.ahead_x, dtype=float).reshape(shape) + ahead_v.reshape(shape) * t, np.inf)
-    return own_x, np.where(has, ahead_v, np.inf).reshape(shape)
 
 
 def follower_cost_batch(batch: FollowerBatch, host_x: ArrayLike, host_v: ArrayLike, t: FloatArray, accels: ArrayLike, config: GameConfig) -> FloatArray:
@@ -499,15 +525,16 @@ def follower_cost_batch(batch: FollowerBatch, host_x: ArrayLike, host_v: ArrayLi
     accels : candidate accelerations, (n_a,) shared or (m, n_a) per follower [m/s^2].
     Every element equals what :func:`follower_cost_grid` gives for that follower alone.
     """
+    q = batch.parts
     t = np.asarray(t, dtype=float)[None, None, :]
     a = np.asarray(accels, dtype=float)
     a = a[None, :, None] if a.ndim == 1 else a[:, :, None]
-    fx, fv = costs.predict_longitudinal(_column(batch.x), _column(batch.v), a, t, _column(batch.v_cap))
-    weights = _WeightArrays(_column(batch.safety), _column(batch.comfort), _column(batch.efficiency))
+    fx, fv = costs.predict_longitudinal(q.x, q.v, a, t, q.v_cap)
     hx = np.asarray(host_x, dtype=float)[None, None, :]
     hv = np.asarray(host_v, dtype=float)[None, None, :]
-    engaged = np.asarray(batch.engaged, dtype=bool)[:, None, None]
-    total, _ = _follower_terms(hx, hv, fx, fv, _own_leader(batch, t), engaged, a, _column(batch.v_limit), weights, config.cost, lateral_wanted=False)
+    # the own leader at constant speed over the horizon
+    own = (np.where(q.has_leader[:, None, None], q.leader_x[:, None, None] + q.leader_v0[:, None, None] * t, np.inf), q.leader_v[:, None, None])
+    total, _ = _follower_terms(hx, hv, fx, fv, own, q.engaged, a, q.v_limit, q.columns, config.cost, lateral_wanted=False)
     return total if total.shape == fx.shape else np.array(np.broadcast_to(total, fx.shape))
 
 
@@ -515,15 +542,15 @@ def follower_cost_now(batch: FollowerBatch, host_x: float, host_v: float, accels
     """Eq. (12)-(20) of each follower at its current state having applied ``accels`` (m,), shape (m,).
 
     No prediction: every element equals :func:`follower_cost_batch` with the single instant t = 0
-    (where eq. (23) gives back the current state exactly) and one candidate per follower.
-    host_x [m], host_v [m/s] : the host's current state.
+    (where eq. (23) gives back the current state exactly, and the own leader is where it is) and
+    one candidate per follower. host_x [m], host_v [m/s] : the host's current state.
     """
+    q = batch.parts
     a = np.asarray(accels, dtype=float)
-    weights = _WeightArrays(np.asarray(batch.safety, dtype=float), np.asarray(batch.comfort, dtype=float), np.asarray(batch.efficiency, dtype=float))
     hx, hv = np.full(a.shape, float(host_x)), np.full(a.shape, float(host_v))
     fx, fv = np.asarray(batch.x, dtype=float), np.asarray(batch.v, dtype=float)
-    own = _own_leader(batch, 0.0)
-    total, _ = _follower_terms(hx, hv, fx, fv, own, np.asarray(batch.engaged, dtype=bool), a, np.asarray(batch.v_limit, dtype=float), weights, config.cost, lateral_wanted=False)
+    own = (np.where(q.has_leader, q.leader_x + q.leader_v0 * 0.0, np.inf), q.leader_v)
+    total, _ = _follower_terms(hx, hv, fx, fv, own, q.engaged_now, a, np.asarray(batch.v_limit, dtype=float), q.weights, config.cost, lateral_wanted=False)
     return np.array(total, dtype=float).reshape(a.shape)
 
 

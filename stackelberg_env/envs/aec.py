@@ -81,7 +81,7 @@ from stackelberg_env.agents.followers import resolve_follower_models
 from stackelberg_env.envs.actions import box_bounds, check_action, encode_follower_action, encode_host_action
 from stackelberg_env.viz.render import RenderMixin, RenderOptions
 from stackelberg_env.envs.spaces import follower_action_space, host_action_box, observation_box
-from stackelberg_env.sim.observations import make_observer
+from stackelberg_env.sim.observations import make_observer, observe_all
 from stackelberg_env.sim.perception import engaged_followers
 from stackelberg_env.sim.commands import HostCommand
 from stackelberg_env.sim.rewards import cycle_rewards
@@ -360,7 +360,7 @@ class raw_env(AgentSpacesMixin, RenderMixin, AECEnv):
         # either changes (both are replaced, never mutated)
         kept = self._obs_rows
         if kept is None or kept[0] is not w or kept[1] is not c:
-            kept = self._obs_rows = (w, c, self.observer.build_all(w, c.intention, c.a_x, c.a_y, self.game))
+            kept = self._obs_rows = (w, c, observe_all(self.observer, w, c.intention, c.a_x, c.a_y, self.game))
         return kept[2][i].copy()
 
     def step(self, action: Any) -> None:

@@ -165,3 +165,25 @@ def test_observe_is_the_observer_build_of_that_agent_at_every_turn(observation):
         else:
             env.step(env.action_space(agent).sample())
     assert checked > 100
+
+
+def test_an_observer_object_with_only_build_works_in_scenes_of_many_vehicles():
+    # make_observer accepts any object with build, space_low, space_high and slices; the followers'
+    # batched observations must not need a build_all method (found by a review of the batching)
+    from stackelberg_env.sim.observations import make_observer
+
+    class OnlyBuild:
+        def __init__(self):
+            inner = make_observer("kinematics")
+            self.build, self.space_low, self.space_high, self.slices = inner.build, inner.space_low, inner.space_high, inner.slices
+
+    env = raw_env(scenario="random", random_vehicles=6, observation=OnlyBuild(), max_steps=5)
+    env.reset(seed=0)
+    turns = 0
+    for agent in env.agent_iter():
+        obs, _, terminated, truncated, _ = env.last()
+        c = env.committed
+        np.testing.assert_array_equal(obs, env.observer.build(env.world, env.index_of(agent), c.intention, c.a_x, c.a_y, env.game))
+        env.step(None if terminated or truncated else (np.zeros(4, dtype=np.float32) if agent == HOST else np.zeros(1, dtype=np.float32)))
+        turns += 1
+    assert turns >= 6 * 5
