@@ -64,7 +64,7 @@ def writable_dir(path: str, option: str) -> Path:
 
 def cmd_reproduce(args: argparse.Namespace) -> int:
     out = writable_dir(args.out, "--out")
-    summary = reproduce(out, quiet=args.quiet)
+    summary = reproduce(out, quiet=args.quiet, workers=args.workers)
     print(format_table(summary["runs"]))
     print(f"\n{len(summary['runs'])} episodes in {summary['elapsed_s']:.1f} s; wrote {out / 'summary.json'} and {len(summary['figures'])} figures to {out}/")
     return 0
@@ -222,6 +222,7 @@ def main(argv: list[str] | None = None) -> int:
     p = sub.add_parser("reproduce", help="run Cases 1-3 with every style setting of Section VI")
     p.add_argument("--out", default="out", help="output folder (summary.json, PNG figures)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--workers", type=int, metavar="N", help="processes to use: this one runs the episodes, the other N-1 draw the figures meanwhile (default: all CPUs; 1 = no pool); the outputs do not depend on it")
     p.set_defaults(func=cmd_reproduce)
     p = sub.add_parser("run", help="run one closed-loop episode and print the host's decisions")
     p.add_argument("scenario", help="case1 | case2 | case3 | random | path to a .toml scenario")

@@ -1,14 +1,20 @@
 """Reproduction of the paper's Section VI: Cases 1-3 under every style setting.
 
 :func:`reproduce` runs the nine episodes, writes ``summary.json`` and the figures, and returns the
-summary; ``stackelberg-sim reproduce --out DIR`` calls it.
+summary; ``stackelberg-sim reproduce --out DIR`` calls it. On more than one CPU the figures are
+drawn by a pool of worker processes (:func:`~.sweep.process_pool`) while the episodes run; the files
+are the same either way.
 """
 
 from __future__ import annotations
 
+import itertools
 import json
+import os
 import time
+from collections import Counter
 from pathlib import Path
+from typing import Iterator
 
 __all__ = ["REPRODUCTION_RUNS", "OBSTACLE_OF_CASE", "format_table", "reproduce"]
 
@@ -42,26 +48,90 @@ def format_table(runs: list[dict]) -> str:
 
 
 
-def reproduce(out: Path, quiet: bool = False) -> dict:
-    """Run the nine Section VI episodes; write ``out/summary.json`` and the PNG figures; return the summary."""
+def _render(task: tuple) -> tuple[str, str | None, list[Path]]:
+    """Draw one figure task ``(kind, case, runs, path)`` and write its PNG(s); returns (kind, case,
+    paths). Module-level, so that a pool worker can run it."""
+    from stackelberg_env.viz.figures import plot_fields, plot_paths, plot_time_series
+
+    kind, case, items, path = task
+    if kind == "fields":
+        return kind, case, plot_fields(path)
+    if kind == "paths":
+        return kind, case, [plot_paths(case, items, path / f"{case}_paths.png")]
+    return kind, case, [plot_time_series(case, items, OBSTACLE_OF_CASE[case], path / f"{case}_time_series.png")]
+
+
+def _render_on_pool(tasks: Iterator[tuple], workers: int) -> list[tuple]:
+    """:func:`_render` of every task on :func:`~.sweep.process_pool`, fed from a thread.
+
+    ``tasks`` runs the episodes in this (main) thread; the thread only hands their figure tasks
+    to the pool, so that starting the pool's processes (which waits for their imports) and the
+    pickling overlap the episodes.
+    """
+    import queue
+    from concurrent.futures import ThreadPoolExecutor
+
+    from .sweep import process_pool
+
+    todo: queue.SimpleQueue = queue.SimpleQueue()
+    with ThreadPoolExecutor(max_workers=1) as feeder:
+        drawn = feeder.submit(lambda: list(process_pool(_render, iter(todo.get, None), workers)))
+        try:
+            for task in tasks:
+                todo.put(task)
+        finally:
+            todo.put(None)  # the pool drains what it has, then the thread ends
+        return drawn.result()
+
+
+def reproduce(out: Path, quiet: bool = False, workers: int | None = None) -> dict:
+    """Run the nine Section VI episodes; write ``out/summary.json`` and the PNG figures; return the summary.
+
+    workers : processes to use, this one included (default: the CPUs this process may use). This
+        process runs the episodes; with ``workers`` > 1 a pool of ``workers - 1`` processes draws the
+        figures meanwhile, each case's as soon as its runs are done; 1 = everything here, one after
+        the other. The outputs do not depend on it: the episodes always run here, in the same
+        order, and each figure is drawn by the same code from the same trajectories. A script that
+        calls this with ``workers`` > 1 needs multiprocessing's ``if __name__ == "__main__":`` guard.
+    """
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
+        raise ValueError(f"workers must be an integer >= 1, got {workers!r}")
+    if workers is None:
+        workers = max(1, len(os.sched_getaffinity(0))) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
     from tqdm import tqdm
 
     from stackelberg_env.rollout import episode
     from stackelberg_env.rollout.metrics import summarize
-    from stackelberg_env.viz.figures import plot_fields, plot_paths, plot_time_series
 
-    start = time.perf_counter()
-    runs, by_case = [], {}
-    for case, styles in tqdm(REPRODUCTION_RUNS, desc="reproducing Section VI", unit="run", disable=quiet or None):
-        tr = episode.run_episode(case, styles)
-        runs.append(summarize(tr, case, styles))
-        by_case.setdefault(case, []).append((styles, tr))
-    elapsed = time.perf_counter() - start
-    figures = []
-    for case, items in by_case.items():
-        figures.append(plot_paths(case, items, out / f"{case}_paths.png"))
-        figures.append(plot_time_series(case, items, OBSTACLE_OF_CASE[case], out / f"{case}_time_series.png"))
-    figures.extend(plot_fields(out))
-    summary = {"runs": runs, "elapsed_s": round(elapsed, 2), "figures": [p.name for p in figures]}
+    runs: list[dict] = []
+    elapsed = 0.0  # the episodes only, not the figures drawn in between
+    cases = list(dict.fromkeys(case for case, _ in REPRODUCTION_RUNS))
+    fields = ("fields", None, None, out)  # Figs. 3-6 need no episode
+
+    def case_tasks() -> Iterator[tuple]:
+        """Run the episodes; yield each case's figure tasks as soon as its last run is done."""
+        nonlocal elapsed
+        left = Counter(case for case, _ in REPRODUCTION_RUNS)
+        by_case: dict[str, list] = {}
+        for case, styles in tqdm(REPRODUCTION_RUNS, desc="reproducing Section VI", unit="run", disable=quiet or None):
+            start = time.perf_counter()
+            tr = episode.run_episode(case, styles)
+            runs.append(summarize(tr, case, styles))
+            by_case.setdefault(case, []).append((styles, tr))
+            elapsed += time.perf_counter() - start
+            left[case] -= 1
+            if not left[case]:
+                yield ("paths", case, by_case[case], out)
+                yield ("time_series", case, by_case[case], out)
+
+    if workers == 1:
+        written = [_render(task) for task in case_tasks()] + [_render(fields)]
+    else:  # the fields first: a worker can start on them at once
+        written = _render_on_pool(itertools.chain([fields], case_tasks()), workers - 1)
+    # the summary lists the figures in one fixed order, whatever order the workers finished in
+    paths = {(kind, case): names for kind, case, names in written}
+    figures = [p.name for case in cases for kind in ("paths", "time_series") for p in paths[kind, case]]
+    figures += [p.name for p in paths["fields", None]]
+    summary = {"runs": runs, "elapsed_s": round(elapsed, 2), "figures": figures}
     (out / "summary.json").write_text(json.dumps(summary, indent=2))
     return summary

@@ -1,0 +1,57 @@
+"""reproduce() writes the same files whether the figures are drawn here or on a pool of workers."""
+
+import json
+
+import pytest
+
+from stackelberg_env.experiments import reproduce as reproduce_module
+from stackelberg_env.experiments.reproduce import reproduce
+
+# a shortened Section VI: two cases, one with two runs, so that the pool gets figure tasks of both
+SHORT_RUNS = (
+    ("case1", {"V2": "normal"}),
+    ("case1", {"V2": "cautious"}),
+    ("case3", {"V2": "normal", "V4": "normal"}),
+)
+EXPECTED_FIGURES = [
+    "case1_paths.png", "case1_time_series.png", "case3_paths.png", "case3_time_series.png",
+    "fig3_vehicle_field.png", "fig4_road_field.png", "fig5_combined_field.png", "fig6_styles.png",
+]
+
+
+def _without_timings(summary: dict) -> str:
+    """summary.json's content without the wall-clock fields, key order kept."""
+    runs = [{k: v for k, v in r.items() if k != "planner_ms_median"} for r in summary["runs"]]
+    return json.dumps({"runs": runs, "figures": summary["figures"]}, indent=2)
+
+
+def test_one_and_two_workers_write_the_same_files(tmp_path, monkeypatch):
+    monkeypatch.setattr(reproduce_module, "REPRODUCTION_RUNS", SHORT_RUNS)
+    outputs = {}
+    for workers in (1, 2, 3):  # no pool, a pool of one, a pool of two (out-of-order finishes)
+        out = tmp_path / f"w{workers}"
+        out.mkdir()
+        summary = reproduce(out, quiet=True, workers=workers)
+        assert summary["figures"] == EXPECTED_FIGURES
+        assert json.loads((out / "summary.json").read_text()) == summary
+        assert sorted(p.name for p in out.glob("*.png")) == sorted(EXPECTED_FIGURES)
+        outputs[workers] = (_without_timings(summary), {name: (out / name).read_bytes() for name in EXPECTED_FIGURES})
+    assert [(r["case"], r["styles"]) for r in json.loads(outputs[1][0])["runs"]] == [(c, s) for c, s in SHORT_RUNS]
+    for workers in (2, 3):
+        assert outputs[workers][0] == outputs[1][0], workers
+        for name in EXPECTED_FIGURES:
+            assert outputs[workers][1][name] == outputs[1][1][name], (workers, name)
+
+
+@pytest.mark.parametrize("workers", [0, -1, 1.5, True, "2"])
+def test_workers_must_be_a_positive_integer(tmp_path, workers):
+    with pytest.raises(ValueError, match="workers must be an integer >= 1"):
+        reproduce(tmp_path, quiet=True, workers=workers)
+
+
+def test_cli_rejects_a_bad_worker_count_in_one_line(tmp_path, capsys):
+    from stackelberg_env.cli import main
+
+    assert main(["reproduce", "--out", str(tmp_path / "out"), "--quiet", "--workers", "0"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == ["error: workers must be an integer >= 1, got 0"]
