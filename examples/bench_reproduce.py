@@ -9,14 +9,17 @@ shared machine falls on both; the medians and their ratio are printed::
     python examples/bench_reproduce.py --baseline /work/venv-base/bin/python -- --workers 1
 
 The candidate is the interpreter running this script unless ``--candidate`` names another one.
-Options after ``--`` go to the candidate's ``reproduce`` (e.g. ``--workers 1``). Only wall time is
-reported: the CPU time of pool workers is not charged to the process that waits for them.
+Options after ``--`` go to the candidate's ``reproduce`` (e.g. ``--workers 1``). Next to the wall
+time, the CPU time (user + system) of each run's whole process tree is printed where the OS lets
+this script adopt the pool's orphaned processes (Linux), a steadier number on a busy machine.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
+import resource
 import statistics
 import subprocess
 import sys
@@ -27,15 +30,36 @@ from pathlib import Path
 _MAIN = "import sys; from stackelberg_env.cli import main; sys.exit(main())"
 
 
-def run_once(python: str, out: Path, extra: list[str]) -> float:
-    """Wall seconds of one ``reproduce --out out --quiet`` process of ``python``; raises if it fails."""
+def adopt_orphans() -> bool:
+    """Make this process a child subreaper (Linux ``prctl``), so that the processes a run leaves
+    behind (a pool's server and workers) become our children and their CPU time is counted."""
+    try:
+        import ctypes
+
+        libc = ctypes.CDLL(None, use_errno=True)
+        return libc.prctl(36, 1, 0, 0, 0) == 0  # PR_SET_CHILD_SUBREAPER
+    except (OSError, AttributeError):
+        return False
+
+
+def run_once(python: str, out: Path, extra: list[str]) -> tuple[float, float]:
+    """(wall, CPU) seconds of one ``reproduce --out out --quiet`` process of ``python``; the wall
+    time ends when that process exits, the CPU time is that of every process it started, once
+    they are gone. Raises if the run fails."""
     cmd = [python, "-c", _MAIN, "reproduce", "--out", str(out), "--quiet", *extra]
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
     done = subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     elapsed = time.perf_counter() - start
+    while True:  # reap what the run left behind (adopted by adopt_orphans)
+        try:
+            os.waitpid(-1, 0)
+        except ChildProcessError:
+            break
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
     if done.returncode:
         raise RuntimeError(f"{' '.join(cmd)} failed ({done.returncode}):\n{done.stderr}")
-    return elapsed
+    return elapsed, (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -51,21 +75,31 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(f"--runs must be >= 1 and --warmup >= 0, got {args.runs} and {args.warmup}")
 
     pythons = {"baseline": args.baseline, "candidate": args.candidate}
-    times: dict[str, list[float]] = {who: [] for who in pythons}
+    whole_tree = adopt_orphans()
+    wall: dict[str, list[float]] = {who: [] for who in pythons}
+    cpu: dict[str, list[float]] = {who: [] for who in pythons}
     with tempfile.TemporaryDirectory() as tmp:
         for i in range(args.warmup + args.runs):
             for who, python in pythons.items():
-                t = run_once(python, Path(tmp) / who, args.extra if who == "candidate" else [])
+                t, c = run_once(python, Path(tmp) / who, args.extra if who == "candidate" else [])
                 if i >= args.warmup:
-                    times[who].append(t)
-                    print(f"run {i - args.warmup + 1:2d} {who:9s} {t:6.2f} s", flush=True)
-    medians = {who: statistics.median(ts) for who, ts in times.items()}
+                    wall[who].append(t)
+                    cpu[who].append(c)
+                    print(f"run {i - args.warmup + 1:2d} {who:9s} {t:6.2f} s wall" + (f"  {c:6.2f} s CPU" if whole_tree else ""), flush=True)
+    medians = {who: statistics.median(ts) for who, ts in wall.items()}
+    cpu_medians = {who: statistics.median(cs) for who, cs in cpu.items()} if whole_tree else None
     ratio = medians["candidate"] / medians["baseline"]
-    print(f"median baseline  {medians['baseline']:.2f} s  ({args.baseline})")
-    print(f"median candidate {medians['candidate']:.2f} s  ({args.candidate} {' '.join(args.extra)})".rstrip())
-    print(f"ratio candidate / baseline {ratio:.3f}")
+    for who in pythons:
+        extra = " ".join(args.extra) if who == "candidate" else ""
+        cpu_text = f"  {cpu_medians[who]:6.2f} s CPU" if cpu_medians else ""
+        print(f"median {who:9s} {medians[who]:6.2f} s wall{cpu_text}  ({pythons[who]} {extra})".rstrip())
+    print(f"ratio candidate / baseline (wall) {ratio:.3f}" + (f", (CPU) {cpu_medians['candidate'] / cpu_medians['baseline']:.3f}" if cpu_medians else ""))
     if args.json:
-        record = {"pythons": pythons, "candidate_options": args.extra, "runs": args.runs, "wall_s": times, "median_s": medians, "ratio": ratio}
+        record = {
+            "pythons": pythons, "candidate_options": args.extra, "runs": args.runs, "load_average": os.getloadavg(),
+            "wall_s": wall, "median_wall_s": medians, "ratio_wall": ratio,
+            "cpu_s": cpu if whole_tree else None, "median_cpu_s": cpu_medians,
+        }
         Path(args.json).write_text(json.dumps(record, indent=2))
     return 0
 

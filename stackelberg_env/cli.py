@@ -1,6 +1,6 @@
 """``stackelberg-sim``: reproduce the paper, run one episode, show the game, benchmark the planner.
 
-    stackelberg-sim reproduce --out DIR      Cases 1-3 under every style setting of Section VI
+    stackelberg-sim reproduce --out DIR [--workers N]   Cases 1-3 under every style setting of Section VI
     stackelberg-sim run case1 --style V2=aggressive [--follower V2=mypol:policy | V2=./mypol.py:policy | V2=model.zip]
                         [--json FILE [--trajectory]] [--video out.gif]
     stackelberg-sim demo                     Table I equilibrium and a Case-1 decision per style

@@ -98,11 +98,6 @@ def reproduce(out: Path, quiet: bool = False, workers: int | None = None) -> dic
         raise ValueError(f"workers must be an integer >= 1, got {workers!r}")
     if workers is None:
         workers = max(1, len(os.sched_getaffinity(0))) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
-    from tqdm import tqdm
-
-    from stackelberg_env.rollout import episode
-    from stackelberg_env.rollout.metrics import summarize
-
     runs: list[dict] = []
     elapsed = 0.0  # the episodes only, not the figures drawn in between
     cases = list(dict.fromkeys(case for case, _ in REPRODUCTION_RUNS))
@@ -110,6 +105,12 @@ def reproduce(out: Path, quiet: bool = False, workers: int | None = None) -> dic
 
     def case_tasks() -> Iterator[tuple]:
         """Run the episodes; yield each case's figure tasks as soon as its last run is done."""
+        # imported here, after the pool has been handed its first task: its processes start meanwhile
+        from tqdm import tqdm
+
+        from stackelberg_env.rollout import episode
+        from stackelberg_env.rollout.metrics import summarize
+
         nonlocal elapsed
         left = Counter(case for case, _ in REPRODUCTION_RUNS)
         by_case: dict[str, list] = {}

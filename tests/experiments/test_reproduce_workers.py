@@ -55,3 +55,27 @@ def test_cli_rejects_a_bad_worker_count_in_one_line(tmp_path, capsys):
     assert main(["reproduce", "--out", str(tmp_path / "out"), "--quiet", "--workers", "0"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert err == ["error: workers must be an integer >= 1, got 0"]
+
+
+def test_the_cli_imports_light_so_the_pool_starts_first():
+    """reproduce hands the pool its first task before the env stack is imported; that needs a light
+    ``import stackelberg_env.cli`` (the package's names load on first use)."""
+    import subprocess
+    import sys
+
+    code = "import sys, stackelberg_env.cli; print(sorted({'gymnasium', 'pettingzoo', 'matplotlib', 'planners.mpc'} & set(sys.modules)))"
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert done.stdout.strip() == "[]"
+
+
+def test_every_public_name_of_the_package_is_the_defining_modules_object():
+    import importlib
+
+    import stackelberg_env
+
+    assert len(stackelberg_env.__all__) == 22
+    for name in stackelberg_env.__all__:
+        assert getattr(stackelberg_env, name) is getattr(importlib.import_module(stackelberg_env._SOURCES[name]), name), name
+    assert stackelberg_env.rollout.metrics.summarize is stackelberg_env.summarize  # subpackages as attributes, as before
+    with pytest.raises(AttributeError, match="no attribute 'nope'"):
+        stackelberg_env.nope
