@@ -74,13 +74,22 @@ def _render_on_pool(tasks: Iterator[tuple], workers: int) -> list[tuple]:
     from .sweep import process_pool
 
     todo: queue.SimpleQueue = queue.SimpleQueue()
+
+    def handed() -> Iterator[tuple]:
+        while (task := todo.get()) is not None:
+            if isinstance(task, BaseException):
+                raise task  # process_pool cancels what has not started
+            yield task
+
     with ThreadPoolExecutor(max_workers=1) as feeder:
-        drawn = feeder.submit(lambda: list(process_pool(_render, iter(todo.get, None), workers)))
+        drawn = feeder.submit(lambda: list(process_pool(_render, handed(), workers)))
         try:
             for task in tasks:
                 todo.put(task)
-        finally:
-            todo.put(None)  # the pool drains what it has, then the thread ends
+        except BaseException:
+            todo.put(RuntimeError("an episode failed; figures cancelled"))
+            raise
+        todo.put(None)  # the pool draws what it has, then the thread ends
         return drawn.result()
 
 

@@ -79,3 +79,22 @@ def test_every_public_name_of_the_package_is_the_defining_modules_object():
     assert stackelberg_env.rollout.metrics.summarize is stackelberg_env.summarize  # subpackages as attributes, as before
     with pytest.raises(AttributeError, match="no attribute 'nope'"):
         stackelberg_env.nope
+
+
+def test_a_failing_episode_raises_its_error_with_the_pool_running(tmp_path, monkeypatch):
+    from stackelberg_env.rollout import episode
+
+    monkeypatch.setattr(reproduce_module, "REPRODUCTION_RUNS", SHORT_RUNS)
+    real = episode.run_episode
+    calls = []
+
+    def third_fails(case, styles, *args, **kwargs):
+        calls.append(case)
+        if len(calls) == 3:
+            raise RuntimeError("solver exploded")
+        return real(case, styles, *args, **kwargs)
+
+    monkeypatch.setattr(episode, "run_episode", third_fails)
+    with pytest.raises(RuntimeError, match="solver exploded"):
+        reproduce(tmp_path, quiet=True, workers=2)
+    assert not (tmp_path / "summary.json").exists()
