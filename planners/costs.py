@@ -1,7 +1,9 @@
 """Decision-making costs of the host and obstacle vehicles, Section III.B-C, eq. (1)-(20).
 
 Every function is vectorized: arguments broadcast, so a whole grid of candidate
-accelerations (and prediction instants) is evaluated in one call.
+accelerations (and prediction instants) is evaluated in one call. Called with plain numbers only,
+the cost functions (not the prediction) compute in Python floats and return a float, with the
+same bits as the array path.
 
 Departures from the paper, each forced by a degenerate case the paper does not
 discuss:
@@ -17,6 +19,8 @@ discuss:
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -25,6 +29,27 @@ from styles import Weights
 from .params import CostParams
 
 FloatArray = NDArray[np.float64]
+
+
+def _real(q: ArrayLike) -> "float | FloatArray":
+    """A number stays a Python float, anything else becomes a float64 array.
+
+    The costs below are written once for both: one host's reward is plain-float arithmetic (a
+    fraction of the cost of 0-d arrays), a grid of candidates is numpy. The same IEEE operations
+    run either way, squares are written ``x * x`` (what numpy's ``x**2`` computes for arrays; a
+    float's ``**`` would call the C library's ``pow``), and the min/max rules follow numpy's, so
+    a float gives the bits of the array element.
+    """
+    if isinstance(q, (float, int)):  # numpy's float64 is a float; bool is an int
+        return float(q)
+    return np.asarray(q, dtype=float)
+
+
+def _clip_below_zero(q: "float | FloatArray") -> "float | FloatArray":
+    """max(q, 0) by np.maximum's rule: NaN stays NaN, and a zero of either sign gives 0.0."""
+    if isinstance(q, float):
+        return q if (q > 0.0 or q != q) else 0.0
+    return np.maximum(q, 0.0)
 
 __all__ = [
     "predict_longitudinal",
@@ -72,7 +97,10 @@ def predict_longitudinal(
 
 def closing_indicator(delta_v: ArrayLike) -> FloatArray:
     """lambda of eq. (4), (7), (15): 1 where Delta v < 0 (the gap is closing), else 0."""
-    return (np.asarray(delta_v, dtype=float) < 0.0).astype(float)
+    dv = _real(delta_v)
+    if isinstance(dv, float):
+        return 1.0 if dv < 0.0 else 0.0
+    return (dv < 0.0).astype(float)
 
 
 def proximity_cost(
@@ -86,17 +114,17 @@ def proximity_cost(
     delta_v : speed of the front vehicle minus that of the rear one [m/s]
     delta_s : gap, front X minus rear X minus l_v [m]
     """
-    dv = np.asarray(delta_v, dtype=float)
-    ds = np.maximum(np.asarray(delta_s, dtype=float), 0.0)
-    return kappa_v * closing_indicator(dv) / (dv**2 + upsilon) + kappa_s / (ds**2 + upsilon)
+    dv = _real(delta_v)
+    ds = _clip_below_zero(_real(delta_s))
+    return kappa_v * closing_indicator(dv) / (dv * dv + upsilon) + kappa_s / (ds * ds + upsilon)
 
 
 def host_longitudinal_safety(
     x_host: ArrayLike, v_host: ArrayLike, x_ahead: ArrayLike, v_ahead: ArrayLike, params: CostParams
 ) -> FloatArray:
     """Longitudinal safety cost of the host, eq. (2)-(4), against the vehicle ahead in lane delta."""
-    delta_v = np.asarray(v_ahead, dtype=float) - np.asarray(v_host, dtype=float)
-    delta_s = np.asarray(x_ahead, dtype=float) - np.asarray(x_host, dtype=float) - params.l_v
+    delta_v = _real(v_ahead) - _real(v_host)
+    delta_s = _real(x_ahead) - _real(x_host) - params.l_v
     return proximity_cost(delta_v, delta_s, params.kappa_v_log, params.kappa_s_log, params.upsilon)
 
 
@@ -109,28 +137,32 @@ def lateral_safety(
     Delta v = v^hv - v^ov, Delta s = X^hv - X^ov - l_v. With the obstacle
     vehicle in front, front and rear swap (module docstring).
     """
-    xh, vh, xo, vo = (np.asarray(q, dtype=float) for q in (x_host, v_host, x_obstacle, v_obstacle))
+    xh, vh, xo, vo = _real(x_host), _real(v_host), _real(x_obstacle), _real(v_obstacle)
     host_in_front = xh >= xo
-    delta_v = np.where(host_in_front, vh - vo, vo - vh)
-    delta_s = np.abs(xh - xo) - params.l_v
+    delta_v = (vh - vo if host_in_front else vo - vh) if isinstance(host_in_front, bool) else np.where(host_in_front, vh - vo, vo - vh)
+    delta_s = abs(xh - xo) - params.l_v
     return proximity_cost(delta_v, delta_s, params.kappa_v_lat, params.kappa_s_lat, params.upsilon)
 
 
 def host_safety(alpha: ArrayLike, longitudinal: ArrayLike, lateral: ArrayLike) -> FloatArray:
     """Driving-safety cost of the host, eq. (1): ||alpha|-1| * longitudinal + |alpha| * lateral."""
-    m = np.abs(np.asarray(alpha, dtype=float))
-    return np.abs(m - 1.0) * np.asarray(longitudinal, dtype=float) + m * np.asarray(lateral, dtype=float)
+    m = abs(_real(alpha))
+    return abs(m - 1.0) * _real(longitudinal) + m * _real(lateral)
 
 
 def host_comfort(alpha: ArrayLike, a_x: ArrayLike, a_y: ArrayLike, params: CostParams) -> FloatArray:
     """Ride-comfort cost of the host, eq. (8): kappa_ax a_x^2 + |alpha| kappa_ay a_y^2."""
-    m = np.abs(np.asarray(alpha, dtype=float))
-    return params.kappa_ax * np.asarray(a_x, dtype=float) ** 2 + m * params.kappa_ay * np.asarray(a_y, dtype=float) ** 2
+    m = abs(_real(alpha))
+    ax, ay = _real(a_x), _real(a_y)
+    return params.kappa_ax * (ax * ax) + m * params.kappa_ay * (ay * ay)
 
 
 def target_speed(v_limit: ArrayLike, v_ahead: ArrayLike) -> FloatArray:
     """Desired speed, eq. (10) and (19): min(v^max, v^ahead). Pass ``inf`` for "no vehicle ahead"."""
-    return np.minimum(np.asarray(v_limit, dtype=float), np.asarray(v_ahead, dtype=float))
+    a, b = _real(v_limit), _real(v_ahead)
+    if isinstance(a, float) and isinstance(b, float):
+        return a if (a != a or (b == b and a <= b)) else b  # np.minimum's rule: a NaN on either side wins
+    return np.minimum(a, b)
 
 
 def gap_bounded_leader_speed(
@@ -148,15 +180,19 @@ def gap_bounded_leader_speed(
 
     gap : front X minus rear X minus l_v [m]; v_leader, v_host [m/s]; min_gap [m]; time_gap [s]
     """
-    gap, v_leader, v_host = (np.asarray(q, dtype=float) for q in (gap, v_leader, v_host))
+    gap, v_leader, v_host = _real(gap), _real(v_leader), _real(v_host)
+    scalar = isinstance(gap, float) and isinstance(v_leader, float) and isinstance(v_host, float)
     if np.isinf(time_gap):
-        return np.broadcast_to(v_leader, np.broadcast_shapes(gap.shape, v_leader.shape, v_host.shape)).copy()
+        return v_leader if scalar else np.broadcast_to(v_leader, np.broadcast_shapes(np.shape(gap), np.shape(v_leader), np.shape(v_host))).copy()
+    if scalar:
+        return v_leader if gap < min_gap + time_gap * v_host else math.inf
     return np.where(gap < min_gap + time_gap * v_host, v_leader, np.inf)
 
 
 def efficiency_cost(v: ArrayLike, v_target: ArrayLike) -> FloatArray:
     """Travel-efficiency cost, eq. (9) and (18): (v_x - v_bar)^2."""
-    return (np.asarray(v, dtype=float) - np.asarray(v_target, dtype=float)) ** 2
+    d = _real(v) - _real(v_target)
+    return d * d
 
 
 def lane_speed_deficit(v_limit: ArrayLike, v_target: ArrayLike) -> FloatArray:
@@ -172,16 +208,13 @@ def lane_speed_deficit(v_limit: ArrayLike, v_target: ArrayLike) -> FloatArray:
     acceleration, only on the lane chosen; ``GameConfig.lane_speed_weight = 0``
     removes it.
     """
-    return (np.asarray(v_limit, dtype=float) - np.asarray(v_target, dtype=float)) ** 2
+    d = _real(v_limit) - _real(v_target)
+    return d * d
 
 
 def host_cost(safety: ArrayLike, comfort: ArrayLike, efficiency: ArrayLike, weights: Weights) -> FloatArray:
     """Total host cost, eq. (11)."""
-    return (
-        weights.safety * np.asarray(safety, dtype=float)
-        + weights.comfort * np.asarray(comfort, dtype=float)
-        + weights.efficiency * np.asarray(efficiency, dtype=float)
-    )
+    return weights.safety * _real(safety) + weights.comfort * _real(comfort) + weights.efficiency * _real(efficiency)
 
 
 def obstacle_safety(alpha: ArrayLike, longitudinal: ArrayLike, lateral: ArrayLike) -> FloatArray:
@@ -193,7 +226,8 @@ def obstacle_safety(alpha: ArrayLike, longitudinal: ArrayLike, lateral: ArrayLik
 
 def obstacle_comfort(a_x: ArrayLike, params: CostParams) -> FloatArray:
     """Ride-comfort cost of the obstacle vehicle, eq. (17): kappa_ax^ov a_x^2."""
-    return params.kappa_ax_ov * np.asarray(a_x, dtype=float) ** 2
+    a = _real(a_x)
+    return params.kappa_ax_ov * (a * a)
 
 
 def obstacle_cost(safety: ArrayLike, comfort: ArrayLike, efficiency: ArrayLike, weights: Weights) -> FloatArray:

@@ -11,6 +11,7 @@ yield; it is the host's "vehicle ahead" in that lane (the nearest at least
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -25,24 +26,26 @@ __all__ = ["nearest_ahead", "nearest_behind", "lane_neighbours", "side_follower"
 
 
 def nearest_ahead(world: World, lane: int, x: float, exclude: tuple[int, ...] = (), min_dx: float = 0.0) -> int | None:
-    lanes = world.lanes()
-    best, best_dx = None, np.inf
-    for j in range(world.n):
-        if j in exclude or lanes[j] != lane:
+    """The vehicle of ``lane`` nearest ahead of X = ``x`` (0 < dX, dX >= ``min_dx``), lowest index on ties."""
+    xs, _, lanes = world.as_lists()
+    best, best_dx = None, math.inf
+    for j in range(len(xs)):
+        if lanes[j] != lane or j in exclude:
             continue
-        dx = world.x[j] - x
+        dx = xs[j] - x
         if dx > 0.0 and dx >= min_dx and dx < best_dx:
             best, best_dx = j, dx
     return best
 
 
 def nearest_behind(world: World, lane: int, x: float, exclude: tuple[int, ...] = ()) -> int | None:
-    lanes = world.lanes()
-    best, best_dx = None, np.inf
-    for j in range(world.n):
-        if j in exclude or lanes[j] != lane:
+    """The vehicle of ``lane`` nearest behind or alongside X = ``x`` (dX <= 0), lowest index on ties."""
+    xs, _, lanes = world.as_lists()
+    best, best_dx = None, math.inf
+    for j in range(len(xs)):
+        if lanes[j] != lane or j in exclude:
             continue
-        dx = x - world.x[j]
+        dx = x - xs[j]
         if dx >= 0.0 and dx < best_dx:
             best, best_dx = j, dx
     return best
@@ -88,21 +91,25 @@ def _slot_arrays(slots: "tuple[tuple[int, str], ...]") -> tuple[np.ndarray, np.n
 def side_follower(world: World, host: int, lane: int, config: GameConfig) -> int | None:
     """The follower of the host's game for lane ``lane``: nearest by |dX| among vehicles behind or
     alongside the host (dX < l_v) within the interaction range."""
-    lanes = world.lanes()
-    best, best_d = None, np.inf
-    for j in range(world.n):
+    xs, _, lanes = world.as_lists()
+    xh, l_v, reach = xs[host], config.cost.l_v, config.interaction_range
+    best, best_d = None, math.inf
+    for j in range(len(xs)):
         if j == host or lanes[j] != lane:
             continue
-        if world.x[j] - world.x[host] >= config.cost.l_v:
+        if xs[j] - xh >= l_v:
             continue
-        d = abs(world.x[j] - world.x[host])
-        if d <= config.interaction_range and d < best_d:
+        d = abs(xs[j] - xh)
+        if d <= reach and d < best_d:
             best, best_d = j, d
     return best
 
 
 def _car(world: World, j: int | None) -> Car | None:
-    return None if j is None else Car(float(world.x[j]), float(world.v[j]))
+    if j is None:
+        return None
+    xs, vs, _ = world.as_lists()
+    return Car(xs[j], vs[j])
 
 
 @dataclass(frozen=True)
@@ -125,10 +132,10 @@ def host_context(
     weights_of : vehicle index -> Weights (the response model's view of that driver)
     lateral_accel : alpha -> |a_y| fed back by the MPC (Fig. 7)
     """
-    lanes = world.lanes()
-    lane = int(lanes[host])
+    xs, _, lanes = world.as_lists()
+    lane = lanes[host]
     n_lanes = world.road.n_lanes
-    hx = float(world.x[host])
+    hx = xs[host]
     ahead = nearest_ahead(world, lane, hx, exclude=(host,))
     sides: dict[int, Side | None] = {-1: None, 1: None}
     followers: dict[int, int] = {}
@@ -140,7 +147,7 @@ def host_context(
         follower = None
         if f is not None:
             followers[alpha] = f
-            f_ahead = nearest_ahead(world, target, float(world.x[f]), exclude=(host, f))
+            f_ahead = nearest_ahead(world, target, xs[f], exclude=(host, f))
             follower = Follower(_car(world, f), weights_of(f), ahead=_car(world, f_ahead), name=world.names[f])
         s_ahead = nearest_ahead(world, target, hx, exclude=(host,) + ((f,) if f is not None else ()), min_dx=config.cost.l_v)
         a_y = None if lateral_accel is None else lateral_accel.get(alpha)
@@ -159,7 +166,7 @@ def host_context(
 
 def engaged_followers(world: World, intention: "tuple[int, ...]", config: GameConfig, host: int = 0) -> frozenset[int]:
     """Every vehicle :func:`follower_engaged` is true for (the announced sides' followers)."""
-    lane = int(world.lanes()[host])
+    lane = world.as_lists()[2][host]
     out = set()
     for side in intention:
         target = lane + int(side)
@@ -170,15 +177,26 @@ def engaged_followers(world: World, intention: "tuple[int, ...]", config: GameCo
     return frozenset(out)
 
 
+# Up to this many vehicles own_leaders asks nearest_ahead for each one (a few list items each); from
+# there on one vectorized pass over the (m, n) pairs is cheaper.
+_SCALAR_LEADERS_UP_TO = 12
+
+
 def own_leaders(world: World, indices: np.ndarray, skip_host: np.ndarray) -> np.ndarray:
     """For each vehicle of ``indices``, the nearest vehicle strictly ahead in its own lane (index, or
     -1 for none), the host left out where ``skip_host``: :func:`nearest_ahead` with
-    ``exclude=(i, 0)`` or ``(i,)``, for all of them in one vectorized pass (ties to the lower index)."""
+    ``exclude=(i, 0)`` or ``(i,)`` (ties to the lower index), in one vectorized pass in larger scenes."""
+    indices = np.asarray(indices, dtype=int)
+    skip = np.asarray(skip_host, dtype=bool)
+    if world.n <= _SCALAR_LEADERS_UP_TO:
+        xs, _, lanes = world.as_lists()
+        found = [nearest_ahead(world, lanes[i], xs[i], exclude=(i, 0) if s else (i,)) for i, s in zip(indices.tolist(), skip.tolist())]
+        return np.array([-1 if j is None else j for j in found], dtype=np.int64)
     lanes = world.lanes()
     dx = world.x[None, :] - world.x[indices][:, None]
     ok = (lanes[None, :] == lanes[indices][:, None]) & (dx > 0.0)
     ok[np.arange(indices.size), indices] = False
-    ok[:, 0] &= ~np.asarray(skip_host, dtype=bool)
+    ok[:, 0] &= ~skip
     masked = np.where(ok, dx, np.inf)
     best = np.argmin(masked, axis=1)
     return np.where(np.isfinite(masked[np.arange(indices.size), best]), best, -1)
@@ -188,8 +206,9 @@ def follower_engaged(world: World, index: int, intention: "tuple[int, ...]", con
     """True when the host announces a change into ``index``'s lane and ``index`` is that side's follower."""
     if index == host:
         return False
+    lane = world.as_lists()[2][host]
     for side in intention:
-        target = int(world.lanes()[host]) + int(side)
+        target = lane + int(side)
         if side != 0 and 1 <= target <= world.road.n_lanes and side_follower(world, host, target, config) == index:
             return True
     return False

@@ -63,6 +63,14 @@ class World:
         """
         return {}
 
+    def as_lists(self) -> tuple[list[float], list[float], list[int]]:
+        """X [m], v_x [m/s] and lane of every vehicle as Python lists, kept with the snapshot: what
+        the perception loops read (a list item costs a fraction of a numpy scalar)."""
+        kept = self.derived.get("lists")
+        if kept is None:
+            kept = self.derived["lists"] = (self.x.tolist(), self.v.tolist(), self.lanes().tolist())
+        return kept
+
     def weight_table(self) -> FloatArray:
         """Table II weights of every vehicle's style as rows [safety, comfort, efficiency] (read-only)."""
         table = self.derived.get("weights")

@@ -206,3 +206,24 @@ def test_follower_engaged_only_for_the_announced_sides_follower():
         assert not follower_engaged(w, j, (-1, 1), GAME)
     assert not follower_engaged(w, 0, (-1, 1), GAME)  # the host never
     assert not follower_engaged(w, 3, (), GAME)
+
+
+# --- own_leaders: nearest_ahead for many vehicles at once ----------------------------------
+
+
+@pytest.mark.parametrize("n", [2, 5, 12, 13, 40])  # both sides of the scalar / vectorized switch
+def test_own_leaders_is_nearest_ahead_of_each_vehicle(n):
+    import numpy as np
+
+    from stackelberg_env.sim.perception import own_leaders
+
+    rng = np.random.default_rng(n)
+    for _ in range(30):
+        # positions on a coarse grid, so that vehicles at equal X (ties) are common
+        cars = [car(float(rng.integers(0, 2 * n)) * 2.5, int(rng.integers(1, 4))) for _ in range(n)]
+        w = make_world(cars)
+        idx = np.arange(n)
+        skip = rng.random(n) < 0.5
+        got = own_leaders(w, idx, skip)
+        expected = [nearest_ahead(w, int(w.lanes()[i]), float(w.x[i]), exclude=(i, 0) if s else (i,)) for i, s in zip(idx, skip)]
+        assert got.tolist() == [-1 if j is None else j for j in expected]
