@@ -85,30 +85,25 @@ def build_observation(world: World, index: int, intention: tuple[int, ...], a_x:
     Pure function of its inputs: the leader can build the observation a
     follower *would* see under a counterfactual decision.
     """
-    lanes = world.lanes()
-    lane = int(lanes[index])
-    obs = np.zeros(OBS_SIZE, dtype=np.float64)
-    obs[Obs.SPEED] = world.v[index]
-    obs[Obs.HEADING] = world.phi[index]
-    obs[Obs.LATERAL_OFFSET] = world.y[index] - float(world.road.lane_center(lane))
-    obs[Obs.LANE] = lane
-    obs[Obs.N_LANES] = world.road.n_lanes
-    obs[Obs.IS_HOST] = 1.0 if index == 0 else 0.0
-    x = float(world.x[index])
-    for k, (offset, where) in enumerate(NEIGHBOUR_SLOTS):
+    xs, vs, lanes = world.as_lists()
+    ys, phis, centres = world.lateral_lists()
+    n_lanes = world.road.n_lanes
+    lane = lanes[index]
+    x, y, v = xs[index], ys[index], vs[index]
+    # rows in Obs order, as Python floats; clipped and cast once at the end
+    obs = [v, phis[index], y - centres[lane - 1], float(lane), float(n_lanes), 1.0 if index == 0 else 0.0]
+    for offset, where in NEIGHBOUR_SLOTS:
         target = lane + offset
         finder = nearest_ahead if where == "ahead" else nearest_behind
-        j = finder(world, target, x, exclude=(index,)) if 1 <= target <= world.road.n_lanes else None
-        if j is not None:
-            obs[neighbour_slot(k)] = (1.0, world.x[j] - x, world.y[j] - world.y[index], world.v[j] - world.v[index])
-    obs[Obs.HOST_LEFT] = 1.0 if -1 in intention else 0.0
-    obs[Obs.HOST_RIGHT] = 1.0 if 1 in intention else 0.0
-    obs[Obs.HOST_A_X] = a_x
-    obs[Obs.HOST_A_Y] = a_y
-    obs[Obs.ENGAGED] = 1.0 if follower_engaged(world, index, intention, game) else 0.0
-    if index != 0:
-        obs[Obs.HOST_DX : Obs.HOST_DV + 1] = (world.x[0] - x, world.y[0] - world.y[index], world.v[0] - world.v[index])
-    return np.clip(obs, OBS_LOW, OBS_HIGH).astype(np.float32)
+        j = finder(world, target, x, exclude=(index,)) if 1 <= target <= n_lanes else None
+        obs.extend(_EMPTY_SLOT if j is None else (1.0, xs[j] - x, ys[j] - y, vs[j] - v))
+    obs.extend((1.0 if -1 in intention else 0.0, 1.0 if 1 in intention else 0.0, float(a_x), float(a_y)))
+    obs.append(1.0 if follower_engaged(world, index, intention, game) else 0.0)
+    obs.extend((0.0, 0.0, 0.0) if index == 0 else (xs[0] - x, ys[0] - y, vs[0] - v))
+    return np.minimum(np.maximum(np.array(obs), OBS_LOW), OBS_HIGH).astype(np.float32)  # np.clip without its wrapper
+
+
+_EMPTY_SLOT = (0.0, 0.0, 0.0, 0.0)
 
 
 def build_observations(world: World, intention: tuple[int, ...], a_x: float, a_y: float, game: GameConfig) -> np.ndarray:

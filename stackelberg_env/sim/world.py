@@ -71,6 +71,15 @@ class World:
             kept = self.derived["lists"] = (self.x.tolist(), self.v.tolist(), self.lanes().tolist())
         return kept
 
+    def lateral_lists(self) -> tuple[list[float], list[float], list[float]]:
+        """Y [m] and heading [rad] of every vehicle, and the road's lane centres Y [m] (lane 1
+        first), as Python lists kept with the snapshot (for the one-vehicle observation)."""
+        kept = self.derived.get("lateral_lists")
+        if kept is None:
+            centres = [float(self.road.lane_center(lane)) for lane in range(1, self.road.n_lanes + 1)]
+            kept = self.derived["lateral_lists"] = (self.y.tolist(), self.phi.tolist(), centres)
+        return kept
+
     def weight_table(self) -> FloatArray:
         """Table II weights of every vehicle's style as rows [safety, comfort, efficiency] (read-only)."""
         table = self.derived.get("weights")
