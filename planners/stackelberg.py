@@ -42,6 +42,7 @@ intended one).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from functools import cached_property, lru_cache
 from typing import Mapping, NamedTuple
@@ -478,6 +479,30 @@ class FollowerBatch:
     def parts(self) -> "_BatchParts":
         """What every evaluation of this batch derives from it, computed once."""
         return _BatchParts.of(self)
+
+    @classmethod
+    def from_rows(cls, rows: "list[tuple[float, ...]]", engaged: "list[bool]") -> "FollowerBatch":
+        """A batch from one tuple per follower, (x, v, safety, comfort, efficiency, ahead_x, ahead_v,
+        v_limit, v_cap) in the units of the fields, and its engaged flags: every field is a row of
+        one array, and :attr:`parts` is derived in plain floats on the way (same values as
+        :meth:`_BatchParts.of`)."""
+        full = []
+        for r in rows:
+            has = math.isfinite(r[5])
+            v0 = r[6] if has else 0.0
+            full.append((*r, v0, v0 if has else math.inf))
+        table = np.array(full, dtype=float).reshape(-1, 11).T
+        flags = np.array(engaged, dtype=bool).reshape(-1)
+        batch = cls(x=table[0], v=table[1], safety=table[2], comfort=table[3], efficiency=table[4], ahead_x=table[5], ahead_v=table[6], engaged=flags, v_limit=table[7], v_cap=table[8])
+        case = True if all(engaged) else (False if not any(engaged) else None)
+        weights = _WeightArrays(table[2], table[3], table[4])
+        batch.__dict__["parts"] = _BatchParts(  # the cached_property's own slot
+            weights=weights, columns=_WeightArrays(*(w[:, None, None] for w in weights)),
+            x=table[0][:, None, None], v=table[1][:, None, None], v_cap=table[8][:, None, None], v_limit=table[7][:, None, None],
+            engaged=flags[:, None, None] if case is None else case, engaged_now=flags if case is None else case,
+            has_leader=np.isfinite(table[5]), leader_x=table[5], leader_v0=table[9], leader_v=table[10],
+        )
+        return batch
 
 
 class _BatchParts(NamedTuple):

@@ -22,7 +22,7 @@ from planners.stackelberg import Car, Follower, Side, Situation
 
 from stackelberg_env.sim.world import World
 
-__all__ = ["nearest_ahead", "nearest_behind", "lane_neighbours", "side_follower", "HostContext", "host_context", "follower_engaged", "engaged_followers", "own_leaders"]
+__all__ = ["nearest_ahead", "nearest_behind", "lane_neighbours", "side_follower", "HostContext", "host_context", "HostNeighbours", "host_neighbours", "follower_engaged", "engaged_followers", "own_leaders"]
 
 
 def nearest_ahead(world: World, lane: int, x: float, exclude: tuple[int, ...] = (), min_dx: float = 0.0) -> int | None:
@@ -120,6 +120,41 @@ class HostContext:
     followers: dict[int, int]  # alpha -> vehicle index
 
 
+@dataclass(frozen=True)
+class HostNeighbours:
+    """Who is who around the host, as vehicle indices (None: nobody).
+
+    ahead : its vehicle ahead in its own lane; sides : alpha -> (follower, the follower's own vehicle
+    ahead, the host's vehicle ahead in that lane other than the follower) for each adjacent lane
+    that exists (Section III.D, the module docstring).
+    """
+
+    ahead: int | None
+    sides: dict[int, tuple[int | None, int | None, int | None]]
+
+
+def host_neighbours(world: World, config: GameConfig, host: int = 0) -> HostNeighbours:
+    """:class:`HostNeighbours` of the host, kept with the world snapshot (per config)."""
+    key = ("host_neighbours", id(config), host)
+    kept = world.derived.get(key)
+    if kept is not None and kept[0] is config:
+        return kept[1]
+    xs, _, lanes = world.as_lists()
+    lane, hx = lanes[host], xs[host]
+    sides = {}
+    for alpha in (-1, 1):
+        target = lane + alpha
+        if not 1 <= target <= world.road.n_lanes:
+            continue
+        f = side_follower(world, host, target, config)
+        f_ahead = None if f is None else nearest_ahead(world, target, xs[f], exclude=(host, f))
+        s_ahead = nearest_ahead(world, target, hx, exclude=(host,) + ((f,) if f is not None else ()), min_dx=config.cost.l_v)
+        sides[alpha] = (f, f_ahead, s_ahead)
+    found = HostNeighbours(nearest_ahead(world, lane, hx, exclude=(host,)), sides)
+    world.derived[key] = (config, found)  # the config is kept, so its id cannot be reused
+    return found
+
+
 def host_context(
     world: World,
     config: GameConfig,
@@ -132,32 +167,23 @@ def host_context(
     weights_of : vehicle index -> Weights (the response model's view of that driver)
     lateral_accel : alpha -> |a_y| fed back by the MPC (Fig. 7)
     """
-    xs, _, lanes = world.as_lists()
-    lane = lanes[host]
-    n_lanes = world.road.n_lanes
-    hx = xs[host]
-    ahead = nearest_ahead(world, lane, hx, exclude=(host,))
+    nb = host_neighbours(world, config, host)
+    lane = world.as_lists()[2][host]
     sides: dict[int, Side | None] = {-1: None, 1: None}
     followers: dict[int, int] = {}
-    for alpha in (-1, 1):
-        target = lane + alpha
-        if not 1 <= target <= n_lanes:
-            continue
-        f = side_follower(world, host, target, config)
+    for alpha, (f, f_ahead, s_ahead) in nb.sides.items():
         follower = None
         if f is not None:
             followers[alpha] = f
-            f_ahead = nearest_ahead(world, target, xs[f], exclude=(host, f))
             follower = Follower(_car(world, f), weights_of(f), ahead=_car(world, f_ahead), name=world.names[f])
-        s_ahead = nearest_ahead(world, target, hx, exclude=(host,) + ((f,) if f is not None else ()), min_dx=config.cost.l_v)
         a_y = None if lateral_accel is None else lateral_accel.get(alpha)
         sides[alpha] = Side(follower=follower, ahead=_car(world, s_ahead), lateral_accel=a_y)
     situation = Situation(
         host=_car(world, host),
         lane=lane,
-        n_lanes=n_lanes,
+        n_lanes=world.road.n_lanes,
         v_max=float(world.speed_limit),
-        ahead=_car(world, ahead),
+        ahead=_car(world, nb.ahead),
         left=sides[-1],
         right=sides[1],
     )

@@ -19,7 +19,7 @@ from planners.stackelberg import FollowerBatch, follower_cost_batch, follower_co
 from styles import Weights
 
 from stackelberg_env.sim.commands import HostCommand
-from stackelberg_env.sim.perception import engaged_followers, host_context, own_leaders
+from stackelberg_env.sim.perception import engaged_followers, host_neighbours, own_leaders
 from stackelberg_env.sim.world import World
 
 __all__ = ["host_step_cost", "follower_step_cost", "follower_cost_table", "cruise_limit", "step_reward", "NONFINITE_REWARD", "follower_cost_tables", "follower_step_costs", "cycle_rewards", "follower_batch"]
@@ -29,38 +29,42 @@ __all__ = ["host_step_cost", "follower_step_cost", "follower_cost_table", "cruis
 NONFINITE_REWARD = -1e6
 
 
-def _v_bar(v_max: float, host, lead, game: GameConfig) -> float:
-    """Eq. (10) with the gap-aware bound of the decision game."""
+def _v_bar(v_max: float, host_x: float, host_v: float, lead: "tuple[float, float] | None", game: GameConfig) -> float:
+    """Eq. (10) with the gap-aware bound of the decision game; lead : (X, v_x) of the vehicle ahead."""
     if lead is None:
         return float(v_max)
-    bound = costs.gap_bounded_leader_speed(lead.x - host.x - game.cost.l_v, lead.v, host.v, game.target_gap_min, game.target_gap_time)
+    bound = costs.gap_bounded_leader_speed(lead[0] - host_x - game.cost.l_v, lead[1], host_v, game.target_gap_min, game.target_gap_time)
     return float(costs.target_speed(v_max, bound))
 
 
 def host_step_cost(world: World, signal: int, a_x: float, a_y: float, game: GameConfig) -> float:
     """Eq. (1)-(11) at the current state, with alpha = the host's committed signal.
 
-    v_bar of eq. (10) is the decision game's gap-aware one: a vehicle ahead bounds it only while its
-    gap is below ``GameConfig.target_gap_min + target_gap_time * v`` (see
+    The vehicles are those of the host's game (:func:`~stackelberg_env.sim.perception.host_neighbours`,
+    what :func:`~stackelberg_env.sim.perception.host_context` builds the Situation from). v_bar of
+    eq. (10) is the decision game's gap-aware one: a vehicle ahead bounds it only while its gap is
+    below ``GameConfig.target_gap_min + target_gap_time * v`` (see
     :func:`planners.costs.gap_bounded_leader_speed`), so the reward and the cost the host decides on agree.
     """
-    ctx = host_context(world, game, lambda j: world.styles[j].weights)
-    s = ctx.situation
+    nb = host_neighbours(world, game)
+    xs, vs, _ = world.as_lists()
     p = game.cost
-    side = s.side(signal) if signal != 0 else None
+    hx, hv = xs[0], vs[0]
+    v_max = float(world.speed_limit)
+    side = nb.sides.get(signal) if signal != 0 else None
     alpha = signal if side is not None else 0
-    host = s.host
     if alpha == 0:
-        lead = s.ahead if s.ahead is not None and s.ahead.x - host.x <= game.ahead_range else None
-        safety = 0.0 if lead is None else float(costs.host_longitudinal_safety(host.x, host.v, lead.x, lead.v, p))
-        v_bar = _v_bar(s.v_max, host, lead, game)
+        ahead = nb.ahead
+        safety = 0.0
     else:
-        f = side.follower
-        safety = 0.0 if f is None else float(costs.lateral_safety(host.x, host.v, f.car.x, f.car.v, p))
-        lead = side.ahead if side.ahead is not None and side.ahead.x - host.x <= game.ahead_range else None
-        v_bar = _v_bar(s.v_max, host, lead, game)
+        f, _, ahead = side
+        safety = 0.0 if f is None else float(costs.lateral_safety(hx, hv, xs[f], vs[f], p))
+    lead = (xs[ahead], vs[ahead]) if ahead is not None and xs[ahead] - hx <= game.ahead_range else None
+    if alpha == 0 and lead is not None:
+        safety = float(costs.host_longitudinal_safety(hx, hv, lead[0], lead[1], p))
+    v_bar = _v_bar(v_max, hx, hv, lead, game)
     comfort = float(costs.host_comfort(alpha, a_x, a_y, p))
-    efficiency = float(costs.efficiency_cost(host.v, v_bar) + game.lane_speed_weight * costs.lane_speed_deficit(s.v_max, v_bar))
+    efficiency = float(costs.efficiency_cost(hv, v_bar) + game.lane_speed_weight * costs.lane_speed_deficit(v_max, v_bar))
     return float(costs.host_cost(safety, comfort, efficiency, game.host_weights))
 
 
@@ -73,23 +77,31 @@ def cruise_limit(world: World, index: int, engaged: bool) -> float:
 
 
 def _batch_of(world: World, idx: np.ndarray, intention: tuple[int, ...], game: GameConfig, weights: "list[Weights] | None") -> FollowerBatch:
+    xs, vs, _ = world.as_lists()
+    cruise_speed = world.cruise_speed.tolist()
+    ids = idx.tolist()
     engaged_set = engaged_followers(world, intention, game)
-    engaged = np.array([int(i) in engaged_set for i in idx], dtype=bool)
-    leaders = own_leaders(world, idx, engaged)
-    has = leaders >= 0
-    if weights is None:
-        table = world.weight_table()[idx]
-        safety, comfort, efficiency = table[:, 0], table[:, 1], table[:, 2]
-    else:
-        w = list(weights)
-        safety, comfort, efficiency = (np.array([getattr(q, k) for q in w], dtype=float) for k in ("safety", "comfort", "efficiency"))
+    engaged = [i in engaged_set for i in ids]
+    leaders = own_leaders(world, idx, np.array(engaged, dtype=bool)).tolist()
+    w = [world.styles[i].weights for i in ids] if weights is None else list(weights)
     limit = float(world.speed_limit)
-    cruise = np.maximum(np.minimum(np.maximum(world.v[idx], world.cruise_speed[idx]), limit), 1e-6)
-    return FollowerBatch(
-        x=world.x[idx], v=world.v[idx], safety=safety, comfort=comfort, efficiency=efficiency,
-        ahead_x=np.where(has, world.x[leaders], np.inf), ahead_v=np.where(has, world.v[leaders], np.inf),
-        engaged=engaged, v_limit=np.where(engaged, limit, cruise), v_cap=np.full(idx.size, limit),
-    )
+    rows = []
+    for i, q, j, e in zip(ids, w, leaders, engaged):
+        # v^max of eq. (19): the limit while engaged, else the cruise speed (cruise_limit, with numpy's max/min rules)
+        v_limit = limit if e else _maximum(_minimum(_maximum(vs[i], cruise_speed[i]), limit), 1e-6)
+        ahead = (xs[j], vs[j]) if j >= 0 else (math.inf, math.inf)
+        rows.append((xs[i], vs[i], q.safety, q.comfort, q.efficiency, ahead[0], ahead[1], v_limit, limit))
+    return FollowerBatch.from_rows(rows, engaged)
+
+
+def _maximum(a: float, b: float) -> float:
+    """np.maximum of two floats: a NaN on either side wins, else the larger (a on a tie)."""
+    return a if (a != a or (b == b and a >= b)) else b
+
+
+def _minimum(a: float, b: float) -> float:
+    """np.minimum of two floats: a NaN on either side wins, else the smaller (a on a tie)."""
+    return a if (a != a or (b == b and a <= b)) else b
 
 
 def follower_batch(world: World, indices: "np.ndarray | list[int]", intention: tuple[int, ...], game: GameConfig, weights: "list[Weights] | None" = None) -> FollowerBatch:

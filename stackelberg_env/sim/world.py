@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, fields, replace
-from functools import cached_property
+from functools import cached_property, lru_cache
 
 import numpy as np
 from numpy.typing import NDArray
@@ -71,13 +71,12 @@ class World:
             kept = self.derived["lists"] = (self.x.tolist(), self.v.tolist(), self.lanes().tolist())
         return kept
 
-    def lateral_lists(self) -> tuple[list[float], list[float], list[float]]:
+    def lateral_lists(self) -> tuple[list[float], list[float], tuple[float, ...]]:
         """Y [m] and heading [rad] of every vehicle, and the road's lane centres Y [m] (lane 1
         first), as Python lists kept with the snapshot (for the one-vehicle observation)."""
         kept = self.derived.get("lateral_lists")
         if kept is None:
-            centres = [float(self.road.lane_center(lane)) for lane in range(1, self.road.n_lanes + 1)]
-            kept = self.derived["lateral_lists"] = (self.y.tolist(), self.phi.tolist(), centres)
+            kept = self.derived["lateral_lists"] = (self.y.tolist(), self.phi.tolist(), _lane_centres(self.road))
         return kept
 
     def weight_table(self) -> FloatArray:
@@ -88,6 +87,12 @@ class World:
             table.flags.writeable = False
             self.derived["weights"] = table
         return table
+
+
+@lru_cache(maxsize=16)
+def _lane_centres(road: RoadField) -> tuple[float, ...]:
+    """Y [m] of each lane's centre line, lane 1 first (read-only: a road's geometry does not change)."""
+    return tuple(float(road.lane_center(lane)) for lane in range(1, road.n_lanes + 1))
 
 
 def without_vehicle(world: World, i: int) -> World:
