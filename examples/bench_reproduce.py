@@ -90,9 +90,9 @@ def main(argv: list[str] | None = None) -> int:
     cpu_medians = {who: statistics.median(cs) for who, cs in cpu.items()} if whole_tree else None
     ratio = medians["candidate"] / medians["baseline"]
     for who in pythons:
-        extra = " ".join(args.extra) if who == "candidate" else ""
+        command = " ".join([pythons[who], *(args.extra if who == "candidate" else [])])
         cpu_text = f"  {cpu_medians[who]:6.2f} s CPU" if cpu_medians else ""
-        print(f"median {who:9s} {medians[who]:6.2f} s wall{cpu_text}  ({pythons[who]} {extra})".rstrip())
+        print(f"median {who:9s} {medians[who]:6.2f} s wall{cpu_text}  ({command})")
     print(f"ratio candidate / baseline (wall) {ratio:.3f}" + (f", (CPU) {cpu_medians['candidate'] / cpu_medians['baseline']:.3f}" if cpu_medians else ""))
     if args.json:
         record = {
