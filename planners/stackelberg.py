@@ -74,6 +74,7 @@ __all__ = [
     "announce",
     "FollowerBatch",
     "follower_cost_batch",
+    "follower_cost_batch_after",
     "follower_cost_now",
     "decide",
     "PreparedDecision",
@@ -557,6 +558,34 @@ def follower_cost_batch(batch: FollowerBatch, host_x: ArrayLike, host_v: ArrayLi
     fx, fv = costs.predict_longitudinal(q.x, q.v, a, t, q.v_cap)
     hx = np.asarray(host_x, dtype=float)[None, None, :]
     hv = np.asarray(host_v, dtype=float)[None, None, :]
+    return _batch_terms(q, fx, fv, hx, hv, t, a, config)
+
+
+def follower_cost_batch_after(
+    batch: FollowerBatch, host: "tuple[float, float, float, float]", t: FloatArray, accels: ArrayLike, config: GameConfig
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """:func:`follower_cost_batch` after a host committing to constant acceleration: the host's
+    track is predicted in the same eq. (23) evaluation as the followers' grids (one call for all).
+
+    host : (X [m], v_x [m/s], a_x [m/s^2], speed bound [m/s]) of the host now.
+    Returns (cost (m, n_a, n_t), host X (n_t,), host v_x (n_t,)); every element equals
+    :func:`follower_cost_batch` given the host's own ``predict_longitudinal``.
+    """
+    q = batch.parts
+    m = batch.x.size
+    t = np.asarray(t, dtype=float)[None, None, :]
+    grid = np.asarray(accels, dtype=float)
+    a = np.empty((m + 1, grid.shape[-1], 1))
+    a[:m, :, 0] = grid
+    a[m] = host[2]
+    rows = np.array([*batch.x.tolist(), host[0], *batch.v.tolist(), host[1], *batch.v_cap.tolist(), host[3]]).reshape(3, m + 1, 1, 1)
+    x, v = costs.predict_longitudinal(rows[0], rows[1], a, t, rows[2])
+    hx, hv = x[m:, :1, :], v[m:, :1, :]
+    return _batch_terms(q, x[:m], v[:m], hx, hv, t, a[:m], config), hx[0, 0], hv[0, 0]
+
+
+def _batch_terms(q: "_BatchParts", fx: FloatArray, fv: FloatArray, hx: FloatArray, hv: FloatArray, t: FloatArray, a: FloatArray, config: GameConfig) -> FloatArray:
+    """Eq. (12)-(20) of a batch on its predicted grids (m, n_a, n_t), the host's track (1, 1, n_t)."""
     # the own leader at constant speed over the horizon
     own = (np.where(q.has_leader[:, None, None], q.leader_x[:, None, None] + q.leader_v0[:, None, None] * t, np.inf), q.leader_v[:, None, None])
     total, _ = _follower_terms(hx, hv, fx, fv, own, q.engaged, a, q.v_limit, q.columns, config.cost, lateral_wanted=False)

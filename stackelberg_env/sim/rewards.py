@@ -14,7 +14,7 @@ import numpy as np
 
 from planners import costs
 from planners.params import GameConfig
-from planners.stackelberg import FollowerBatch, follower_cost_batch, follower_cost_now
+from planners.stackelberg import FollowerBatch, follower_cost_batch, follower_cost_batch_after, follower_cost_now
 
 from styles import Weights
 
@@ -22,7 +22,7 @@ from stackelberg_env.sim.commands import HostCommand
 from stackelberg_env.sim.perception import engaged_followers, host_neighbours, own_leaders
 from stackelberg_env.sim.world import World
 
-__all__ = ["host_step_cost", "follower_step_cost", "follower_cost_table", "cruise_limit", "step_reward", "NONFINITE_REWARD", "follower_cost_tables", "follower_step_costs", "cycle_rewards", "follower_batch"]
+__all__ = ["host_step_cost", "follower_step_cost", "follower_cost_table", "cruise_limit", "step_reward", "NONFINITE_REWARD", "follower_cost_tables", "follower_step_costs", "cycle_rewards", "follower_batch", "follower_cost_tables_after"]
 
 # Reward given instead of -cost when a cost is not finite (it cannot be with clipped gaps and
 # upsilon > 0; the guard keeps a reward a number whatever a user's custom parameters do).
@@ -155,6 +155,16 @@ def follower_cost_tables(
     """
     batch = follower_batch(world, indices, intention, game, weights)
     return follower_cost_batch(batch, host_x, host_v, t, accels, game), batch.engaged
+
+
+def follower_cost_tables_after(world: World, intention: tuple[int, ...], host_a_x: float, t: np.ndarray, accels: np.ndarray, game: GameConfig) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`follower_cost_tables` of every follower (rows 1..n-1) after the host committed to
+    ``host_a_x`` [m/s^2]: its track over ``t`` is predicted with theirs in one evaluation
+    (:func:`planners.stackelberg.follower_cost_batch_after`). Returns (cost (n-1, n_a, n_t), engaged)."""
+    batch = follower_batch(world, np.arange(1, world.n), intention, game)
+    xs, vs, _ = world.as_lists()
+    total, _, _ = follower_cost_batch_after(batch, (xs[0], vs[0], float(host_a_x), float(world.speed_limit)), t, accels, game)
+    return total, batch.engaged
 
 
 def follower_cost_table(

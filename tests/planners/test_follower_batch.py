@@ -6,7 +6,7 @@ from hypothesis import strategies as st
 
 from planners import costs
 from planners.params import GameConfig
-from planners.stackelberg import Car, Follower, FollowerBatch, follower_cost_batch, follower_cost_grid, follower_cost_now
+from planners.stackelberg import Car, Follower, FollowerBatch, follower_cost_batch, follower_cost_batch_after, follower_cost_grid, follower_cost_now
 from styles import get_style
 
 follower = st.tuples(
@@ -64,3 +64,36 @@ def test_vectorized_tie_rule_equals_the_row_rule(rows):
     for row, a in zip(cost, best):
         minimizers = grid[row == row.min()]
         assert a == minimizers[np.argmin(np.abs(minimizers))] == smallest_best_response(row, grid, 1e-9)
+
+
+@given(followers=st.lists(follower, min_size=1, max_size=6), host=st.tuples(st.floats(-20, 20), st.floats(0, 25), st.floats(-6, 3), st.floats(5, 25)))
+def test_joint_host_prediction_equals_the_host_predicted_alone(followers, host):
+    # the responses' path predicts the host's track with the followers' grids in one eq. (23) call
+    game = GameConfig()
+    t, grid = game.sample_times(), game.follower_grid()
+    batch = _batch(followers)
+    hx, hv = costs.predict_longitudinal(host[0], host[1], host[2], t, host[3])
+    total, jx, jv = follower_cost_batch_after(batch, host, t, grid, game)
+    np.testing.assert_array_equal(jx, hx)
+    np.testing.assert_array_equal(jv, hv)
+    np.testing.assert_array_equal(total, follower_cost_batch(batch, hx, hv, t, grid, game))
+
+
+def test_batch_from_rows_equals_the_batch_of_its_fields():
+    rows = [(10.0, 12.0, 0.5, 0.3, 0.2, 40.0, 11.0, 14.0, 20.0), (-5.0, 15.0, 0.2, 0.3, 0.5, np.inf, np.inf, 20.0, 20.0)]
+    made = FollowerBatch.from_rows(rows, [False, True])
+    cols = list(zip(*rows))
+    plain = FollowerBatch(
+        x=np.array(cols[0]), v=np.array(cols[1]), safety=np.array(cols[2]), comfort=np.array(cols[3]), efficiency=np.array(cols[4]),
+        ahead_x=np.array(cols[5]), ahead_v=np.array(cols[6]), engaged=np.array([False, True]), v_limit=np.array(cols[7]), v_cap=np.array(cols[8]),
+    )
+    for field, a in made.parts._asdict().items():
+        b = plain.parts._asdict()[field]
+        if isinstance(a, tuple):
+            for u, w in zip(a, b):
+                np.testing.assert_array_equal(u, w)
+        else:
+            np.testing.assert_array_equal(a, b)
+    game = GameConfig()
+    hx, hv = costs.predict_longitudinal(0.0, 15.0, 0.5, game.sample_times(), 20.0)
+    np.testing.assert_array_equal(follower_cost_batch(made, hx, hv, game.sample_times(), game.follower_grid(), game), follower_cost_batch(plain, hx, hv, game.sample_times(), game.follower_grid(), game))

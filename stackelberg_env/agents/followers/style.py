@@ -18,7 +18,7 @@ from planners.params import GameConfig
 from styles import Weights
 
 from stackelberg_env.sim.commands import HostCommand
-from stackelberg_env.sim.rewards import follower_cost_table, follower_cost_tables
+from stackelberg_env.sim.rewards import follower_cost_table, follower_cost_tables_after
 from stackelberg_env.sim.world import World
 
 __all__ = ["StyleFollowerPolicy", "smallest_best_response", "smallest_best_responses"]
@@ -49,7 +49,7 @@ class StyleFollowerPolicy:
 
     All followers respond to the same committed command, so the first ``act`` of a cycle computes
     every reactive follower's best response in one vectorized evaluation
-    (:func:`~stackelberg_env.sim.rewards.follower_cost_tables`) and the others read it.
+    (:func:`~stackelberg_env.sim.rewards.follower_cost_tables_after`) and the others read it.
     """
 
     def __init__(self, game: GameConfig | None = None) -> None:
@@ -72,8 +72,7 @@ class StyleFollowerPolicy:
         """
         out = {j: 0.0 for j in range(1, world.n) if not world.reactive[j]}
         if len(out) < world.n - 1:
-            hx, hv = costs.predict_longitudinal(world.x[0], world.v[0], command.a_x, self._t, world.speed_limit)
-            total, _ = follower_cost_tables(world, np.arange(1, world.n), command.intention, hx, hv, self._t, self._grid, self.game)
+            total, _ = follower_cost_tables_after(world, command.intention, command.a_x, self._t, self._grid, self.game)
             best = smallest_best_responses(total.mean(axis=-1), self._grid, self.game.tie_tolerance).tolist()
             out.update((j, best[j - 1]) for j in range(1, world.n) if world.reactive[j])
         return out
