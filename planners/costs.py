@@ -40,9 +40,17 @@ def _real(q: ArrayLike) -> "float | FloatArray":
     float's ``**`` would call the C library's ``pow``), and the min/max rules follow numpy's, so
     a float gives the bits of the array element.
     """
+    kind = type(q)
+    if kind is np.ndarray and q.dtype is _FLOAT64:  # the common case first: as it is
+        return q
+    if kind is float:
+        return q
     if isinstance(q, (float, int)):  # numpy's float64 is a float; bool is an int
         return float(q)
     return np.asarray(q, dtype=float)
+
+
+_FLOAT64 = np.dtype(np.float64)
 
 
 def _clip_below_zero(q: "float | FloatArray") -> "float | FloatArray":

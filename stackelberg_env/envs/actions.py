@@ -50,7 +50,10 @@ def check_action(space: spaces.Space, action: Any, label: "str | Callable[[], st
     if arr.ndim == 1 and arr.size <= 8:
         # the common case, in plain floats: every entry inside [low, high] (NaN fails the comparison,
         # so it goes on to the checks below); the clipped action is then the action itself
-        if all(l <= a <= h for a, l, h in zip(arr.tolist(), lo.tolist(), hi.tolist())):
+        for a, l, h in zip(arr.tolist(), lo.tolist(), hi.tolist()):
+            if not l <= a <= h:
+                break
+        else:
             return arr, False
     if not np.isfinite(arr).all():
         raise ValueError(f"action of {_name(label)} must be finite, got {arr.tolist()}")

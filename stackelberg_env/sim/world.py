@@ -145,7 +145,10 @@ def advance(world: World, a_x: FloatArray, host_a_y: float, dt: float, v_min: fl
     phi = world.phi.copy()
     phi[0] = phi[0] + dt * (host_a_y / max(v[0], v_min))
     v_next = np.minimum(np.maximum(v + dt * np.asarray(a_x, dtype=float), 0.0), world.speed_limit)  # np.clip without its wrapper
-    nxt = replace(world, t=world.t + dt, x=x, y=y, v=v_next, phi=phi)
+    nxt = World(
+        t=world.t + dt, x=x, y=y, v=v_next, phi=phi, length=world.length, width=world.width, names=world.names,
+        styles=world.styles, reactive=world.reactive, cruise_speed=world.cruise_speed, road=world.road, speed_limit=world.speed_limit,
+    )
     if "weights" in world.derived:
         nxt.derived["weights"] = world.derived["weights"]  # the styles are the same
     return nxt

@@ -254,3 +254,14 @@ def test_off_road_shortcut_agrees_with_the_corners():
         w = make_world([car(0.0, y=float(rng.uniform(-1.0, 13.0)), phi=float(rng.uniform(-0.6, 0.6)))])
         ys = _corners(w, 0)[:, 1]
         assert off_road(w, 0) is bool(ys.min() < 0.0 or ys.max() > w.road.width)
+
+
+def test_advance_carries_every_other_field_over_unchanged():
+    # advance builds the next World field by field (cheaper than dataclasses.replace): a field added
+    # to World later must be carried over too, not silently reset to its default
+    w = make_world([car(0.0, 2, v=10.0), car(30.0, 1, v=15.0)])
+    nxt = advance(w, np.zeros(2), 0.0, DT)
+    moved = {"t", "x", "y", "v", "phi"}
+    for f in fields(World):
+        if f.name not in moved:
+            assert getattr(nxt, f.name) is getattr(w, f.name), f.name
