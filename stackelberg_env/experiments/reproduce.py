@@ -93,15 +93,17 @@ def _render_on_pool(tasks: Iterator[tuple], workers: int) -> list[tuple]:
         return drawn.result()
 
 
-def reproduce(out: Path, quiet: bool = False, workers: int | None = None) -> dict:
+def reproduce(out: Path, quiet: bool = False, workers: int | None = 1) -> dict:
     """Run the nine Section VI episodes; write ``out/summary.json`` and the PNG figures; return the summary.
 
-    workers : processes to use, this one included (default: the CPUs this process may use). This
-        process runs the episodes; with ``workers`` > 1 a pool of ``workers - 1`` processes draws the
-        figures meanwhile, each case's as soon as its runs are done; 1 = everything here, one after
-        the other. The outputs do not depend on it: the episodes always run here, in the same
-        order, and each figure is drawn by the same code from the same trajectories. A script that
-        calls this with ``workers`` > 1 needs multiprocessing's ``if __name__ == "__main__":`` guard.
+    workers : processes to use, this one included (None: the CPUs this process may use; the
+        ``stackelberg-sim reproduce`` command's default). This process runs the episodes; with
+        ``workers`` > 1 a pool of ``workers - 1`` processes draws the figures meanwhile, each case's
+        as soon as its runs are done; 1 (the default here) = everything in this process, one after
+        the other, so calling this from a script starts no process. The outputs do not depend on
+        it: the episodes always run here, in the same order, and each figure is drawn by the same
+        code from the same trajectories. A script that calls this with ``workers`` > 1 needs
+        multiprocessing's ``if __name__ == "__main__":`` guard.
     """
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
         raise ValueError(f"workers must be an integer >= 1, got {workers!r}")
