@@ -77,6 +77,8 @@ def neighbour_slot(k: int) -> slice:
 OBS_HIGH = np.array([60.0, np.pi, 5.0, 5.0, 5.0, 1.0] + list(_SLOT_HIGH) * 6 + [1.0, 1.0, 10.0, 10.0, 1.0, 200.0, 20.0, 60.0], dtype=np.float32)
 OBS_LOW = np.array([0.0, -np.pi, -5.0, 1.0, 1.0, 0.0] + list(_SLOT_LOW) * 6 + [0.0, 0.0, -10.0, -10.0, 0.0, -200.0, -20.0, -60.0], dtype=np.float32)
 OBS_SIZE = OBS_HIGH.size
+# the bounds as float64 (the float32 values exactly): the clip then needs no cast
+_LOW64, _HIGH64 = OBS_LOW.astype(np.float64), OBS_HIGH.astype(np.float64)
 
 
 def build_observation(world: World, index: int, intention: tuple[int, ...], a_x: float, a_y: float, game: GameConfig) -> np.ndarray:
@@ -100,7 +102,7 @@ def build_observation(world: World, index: int, intention: tuple[int, ...], a_x:
     obs.extend((1.0 if -1 in intention else 0.0, 1.0 if 1 in intention else 0.0, float(a_x), float(a_y)))
     obs.append(1.0 if follower_engaged(world, index, intention, game) else 0.0)
     obs.extend((0.0, 0.0, 0.0) if index == 0 else (xs[0] - x, ys[0] - y, vs[0] - v))
-    return np.minimum(np.maximum(np.array(obs), OBS_LOW), OBS_HIGH).astype(np.float32)  # np.clip without its wrapper
+    return np.minimum(np.maximum(np.array(obs), _LOW64), _HIGH64).astype(np.float32)  # np.clip without its wrapper
 
 
 _EMPTY_SLOT = (0.0, 0.0, 0.0, 0.0)

@@ -73,7 +73,8 @@ class StyleFollowerPolicy:
         out = {j: 0.0 for j in range(1, world.n) if not world.reactive[j]}
         if len(out) < world.n - 1:
             total, _ = follower_cost_tables_after(world, command.intention, command.a_x, self._t, self._grid, self.game)
-            best = smallest_best_responses(total.mean(axis=-1), self._grid, self.game.tie_tolerance).tolist()
+            # the horizon average of eq. (22): numpy's mean is this sum over n_t, without its wrapper
+            best = smallest_best_responses(total.sum(axis=-1) / total.shape[-1], self._grid, self.game.tie_tolerance).tolist()
             out.update((j, best[j - 1]) for j in range(1, world.n) if world.reactive[j])
         return out
 
