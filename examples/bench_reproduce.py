@@ -46,10 +46,12 @@ def run_once(python: str, out: Path, extra: list[str]) -> tuple[float, float]:
     """(wall, CPU) seconds of one ``reproduce --out out --quiet`` process of ``python``; the wall
     time ends when that process exits, the CPU time is that of every process it started, once
     they are gone. Raises if the run fails."""
-    cmd = [python, "-c", _MAIN, "reproduce", "--out", str(out), "--quiet", *extra]
+    # -P: the working directory is not put on sys.path, so a run from a checkout measures each
+    # interpreter's own install, not the checkout (found measuring from the repository's root)
+    cmd = [python, "-P", "-c", _MAIN, "reproduce", "--out", str(out.resolve()), "--quiet", *extra]
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
-    done = subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    done = subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, cwd=tempfile.gettempdir())
     elapsed = time.perf_counter() - start
     while True:  # reap what the run left behind (adopted by adopt_orphans)
         try:
