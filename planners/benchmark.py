@@ -269,28 +269,34 @@ def closed_loop_benchmark(max_episodes: int | None = None) -> dict:
 
 
 def _env_cycles(scenario, cycles: int) -> tuple[list[float], int]:
-    """Wall time [s] of each AEC cycle (host turn to next host turn) with a scripted host, and the agent count."""
+    """Wall time [s] of ``cycles`` AEC cycles (host turn to next host turn) with a scripted host, and
+    the agent count. A scene whose episode ends sooner (the scripted host may run into a car) is
+    replayed from its start until that many cycles are timed."""
     import stackelberg_env as se
 
     env = se.raw_env(scenario=scenario, max_steps=cycles + 1)
-    env.reset(seed=0)
     follower = se.StyleFollowerPolicy(env.game)
     hold = np.zeros(4)  # scripted host: a_x = a_y = 0, no announcement
-    times, start = [], None
-    for agent in env.agent_iter():
-        _, _, terminated, truncated, _ = env.last()
-        if terminated or truncated:
-            env.step(None)
-            continue
-        if agent == se.HOST:
-            now = time.perf_counter()
-            if start is not None:
-                times.append(now - start)
-            start = now
-            env.step(hold)
-        else:
-            env.step(env.encode_follower_action(follower.act(env.world, env.index_of(agent), env.committed)))
-    return times, len(env.possible_agents)
+    times: list[float] = []
+    while len(times) < cycles:
+        env.reset(seed=0)
+        start, before = None, len(times)
+        for agent in env.agent_iter():
+            _, _, terminated, truncated, _ = env.last()
+            if terminated or truncated:
+                env.step(None)
+                continue
+            if agent == se.HOST:
+                now = time.perf_counter()
+                if start is not None:
+                    times.append(now - start)
+                start = now
+                env.step(hold)
+            else:
+                env.step(env.encode_follower_action(follower.act(env.world, env.index_of(agent), env.committed)))
+        if len(times) == before:  # an episode of a single cycle: nothing to time
+            break
+    return times[:cycles], len(env.possible_agents)
 
 
 def env_cycle_benchmark(cycles: int = 100) -> dict:
