@@ -415,20 +415,58 @@ def _checked_beliefs(situation: Situation, beliefs: object) -> dict[int, dict[st
     return checked
 
 
+class _Tables:
+    """The side tables of one decision: :func:`planners.stackelberg.side_cost_tables` of the situation
+    (or of it with a hypothesis' weights for a side's follower), and its stay costs.
+
+    With a ``memo`` kept by the caller for one host step, the predictions eq. (23), the stay costs
+    and each (side, hypothesis)'s a_y-independent parts are computed once; a Fig. 7 re-decision,
+    whose situation differs only in the sides' ``lateral_accel``, then only redoes eq. (8) (the
+    same numbers as without the memo: the predictions do not depend on the followers' weights).
+    """
+
+    def __init__(self, situation: Situation, config: GameConfig, memo: "dict | None") -> None:
+        self.situation, self.config, self.memo = situation, config, memo
+
+    def stay(self) -> FloatArray:
+        if self.memo is None:
+            return sb.stay_costs(self.situation, self.config)
+        if "stay" not in self.memo:
+            self.memo["stay"] = sb._stay_from(self.situation, self.config, self._pred())
+        return self.memo["stay"]
+
+    def side(self, alpha: int, style: "str | None" = None) -> CostTable:
+        """Side ``alpha``'s table, its follower weighted by ``style``'s Table II weights (None: as given)."""
+        situation = self.situation if style is None else _with_follower_weights(self.situation, alpha, style)
+        if self.memo is None:
+            return sb.side_cost_tables(situation, alpha, self.config)
+        key = ("side", alpha, style)
+        parts = self.memo.get(key)
+        if parts is None:
+            parts = self.memo[key] = sb._side_parts(situation, alpha, self.config, self._pred(), None)
+        pred = self._pred()
+        return sb._side_table(parts, self.situation.side(alpha).lateral_accel, self.config, pred.host_grid)
+
+    def _pred(self):
+        if "pred" not in self.memo:
+            self.memo["pred"] = sb._predict(self.situation, self.config)
+        return self.memo["pred"]
+
+
 def _belief_rows(
-    situation: Situation, alpha: int, p: Mapping[str, float], top: str, config: GameConfig, inference: InferenceConfig
+    tables: _Tables, alpha: int, p: Mapping[str, float], top: str, inference: InferenceConfig
 ) -> tuple[dict[str, CostTable], FloatArray]:
     """Per-hypothesis tables of side ``alpha`` and the row costs under the belief ``p``:
     the expectation of eq. (21)'s worst case over the hypotheses, or its max over the plausible ones."""
-    side = situation.side(alpha)
+    side = tables.situation.side(alpha)
     if inference.mode == "expected":
         used = [k for k in p if p[k] > 0.0]
     else:
         used = list(plausible_styles(p, inference.plausibility_threshold))
     if side.follower is None:  # no follower: every hypothesis gives the same table
-        hyp = {top: sb.side_cost_tables(situation, alpha, config)}
+        hyp = {top: tables.side(alpha)}
         return hyp, hyp[top].worst_case
-    hyp = {k: sb.side_cost_tables(_with_follower_weights(situation, alpha, k), alpha, config) for k in dict.fromkeys([*used, top])}
+    hyp = {k: tables.side(alpha, k) for k in dict.fromkeys([*used, top])}
     if inference.mode == "expected":
         cost = p[used[0]] * hyp[used[0]].worst_case
         for k in used[1:]:
@@ -457,6 +495,7 @@ def decide_with_belief(
     beliefs: Mapping[int, Mapping[str, float]],
     config: GameConfig | None = None,
     inference: InferenceConfig | None = None,
+    memo: "dict | None" = None,
 ) -> BeliefDecision:
     """The host's decision (alpha*, a_x*) under style beliefs: eq. (21)-(25) as a Bayesian
     Stackelberg game (see the module docstring for the row cost of each mode).
@@ -469,14 +508,19 @@ def decide_with_belief(
     inference : mode and plausibility threshold (default ``InferenceConfig()``); sigma, floor
         and prior play no part here
 
+    memo : an empty dict the caller keeps for one host step and passes to every decision of its
+        Fig. 7 loop (situations that differ only in the sides' ``lateral_accel``): what does not
+        depend on that feedback is then computed once (the same numbers as without it)
+
     Hypotheses with probability 0 are skipped in ``"expected"`` mode (they contribute nothing).
     A belief with probability 1 on the follower's true style gives ``decide(situation, config)``.
     """
     config = config or GameConfig()
     inference = inference or InferenceConfig()
     checked = _checked_beliefs(situation, beliefs)
+    side_tables = _Tables(situation, config, memo)
 
-    stay = sb.stay_costs(situation, config)
+    stay = side_tables.stay()
     tables: dict[int, CostTable] = {}
     row_costs: dict[int, FloatArray] = {}
     per_hypothesis: dict[int, dict[str, CostTable]] = {}
@@ -486,12 +530,12 @@ def decide_with_belief(
         if side is None:
             continue
         if alpha not in checked:
-            tables[alpha] = sb.side_cost_tables(situation, alpha, config)
+            tables[alpha] = side_tables.side(alpha)
             row_costs[alpha] = tables[alpha].worst_case
             continue
         top, top_p = map_style(checked[alpha])
         map_styles[alpha] = (top, top_p)
-        hyp, cost = _belief_rows(situation, alpha, checked[alpha], top, config, inference)
+        hyp, cost = _belief_rows(side_tables, alpha, checked[alpha], top, inference)
         per_hypothesis[alpha] = hyp
         row_costs[alpha] = cost
         tables[alpha] = replace(hyp[top], worst_case=cost)

@@ -446,3 +446,22 @@ def test_every_config_field_is_documented_and_unknown_keywords_are_rejected():
         assert f"{f.name} :" in doc, f.name
     with pytest.raises(TypeError):
         InferenceConfig(sigmaa=0.5)  # type: ignore[call-arg]
+
+
+@pytest.mark.parametrize("mode", ["expected", "worst"])
+def test_memo_across_a_fig7_loop_gives_the_decisions_without_it(mode):
+    # the belief host passes one memo per host step; its Fig. 7 re-decisions change only the sides'
+    # lateral_accel, and each must equal a decision made from scratch
+    from dataclasses import replace
+
+    inference = InferenceConfig(mode=mode)
+    beliefs = {-1: {"aggressive": 0.5, "normal": 0.3, "cautious": 0.2}, 1: {"normal": 0.6, "cautious": 0.4}}
+    for base in (_three_lane("normal", "normal"), _three_lane("cautious", "aggressive")):
+        memo: dict = {}
+        for a_y in (None, 0.8, 1.6, 0.8, None):
+            situation = replace(base, left=replace(base.left, lateral_accel=a_y), right=replace(base.right, lateral_accel=None if a_y is None else 2 * a_y))
+            fresh = decide_with_belief(situation, beliefs, inference=inference)
+            kept = decide_with_belief(situation, beliefs, inference=inference, memo=memo)
+            _assert_same_decision(kept, fresh)
+            assert kept.hypothesis_responses == fresh.hypothesis_responses
+        assert "pred" in memo and ("side", -1, "aggressive") in memo  # the memo was used

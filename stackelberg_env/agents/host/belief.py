@@ -167,7 +167,9 @@ class BeliefStackelbergPlanner(StackelbergPlanner):
     def _decide(self, world: World, ctx, situation, predicted: dict) -> StackelbergDecision:
         """Eq. (21)-(25) under the beliefs of the sides' followers (:func:`decide_with_belief`)."""
         beliefs = {alpha: self.beliefs[world.names[j]] for alpha, j in ctx.followers.items()}
-        return decide_with_belief(situation, beliefs, self.game, self.inference)
+        if self._prepared is None:  # reset by act() at every host step: one memo per Fig. 7 loop
+            self._prepared = {}
+        return decide_with_belief(situation, beliefs, self.game, self.inference, memo=self._prepared)
 
     # -- learning from what the followers did -------------------------------------
 
