@@ -124,7 +124,9 @@ def proximity_cost(
     """
     dv = _real(delta_v)
     ds = _clip_below_zero(_real(delta_s))
-    return kappa_v * closing_indicator(dv) / (dv * dv + upsilon) + kappa_s / (ds * ds + upsilon)
+    # lambda of eq. (4): for arrays the comparison itself (kappa_v * True is kappa_v * 1.0)
+    closing = closing_indicator(dv) if isinstance(dv, float) else (dv < 0.0)
+    return kappa_v * closing / (dv * dv + upsilon) + kappa_s / (ds * ds + upsilon)
 
 
 def host_longitudinal_safety(

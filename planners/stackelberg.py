@@ -601,11 +601,12 @@ def follower_cost_now(batch: FollowerBatch, host_x: float, host_v: float, accels
     """
     q = batch.parts
     a = np.asarray(accels, dtype=float)
-    hx, hv = np.full(a.shape, float(host_x)), np.full(a.shape, float(host_v))
     fx, fv = np.asarray(batch.x, dtype=float), np.asarray(batch.v, dtype=float)
-    own = (np.where(q.has_leader, q.leader_x + q.leader_v0 * 0.0, np.inf), q.leader_v)
-    total, _ = _follower_terms(hx, hv, fx, fv, own, q.engaged_now, a, np.asarray(batch.v_limit, dtype=float), q.weights, config.cost, lateral_wanted=False)
-    return np.array(total, dtype=float).reshape(a.shape)
+    # at t = 0 the own leader is where it is (X + v * 0 gives X back; its sign of zero cannot matter:
+    # only X - X_follower - l_v enters eq. (13))
+    own = (np.where(q.has_leader, q.leader_x, np.inf), q.leader_v)
+    total, _ = _follower_terms(float(host_x), float(host_v), fx, fv, own, q.engaged_now, a, np.asarray(batch.v_limit, dtype=float), q.weights, config.cost, lateral_wanted=False)
+    return total if total.shape == a.shape else np.array(np.broadcast_to(total, a.shape))
 
 
 def follower_cost_grid(
