@@ -171,7 +171,7 @@ def target_speed(v_limit: ArrayLike, v_ahead: ArrayLike) -> FloatArray:
     """Desired speed, eq. (10) and (19): min(v^max, v^ahead). Pass ``inf`` for "no vehicle ahead"."""
     a, b = _real(v_limit), _real(v_ahead)
     if isinstance(a, float) and isinstance(b, float):
-        return a if (a != a or (b == b and a <= b)) else b  # np.minimum's rule: a NaN on either side wins
+        return a if (a != a or (b == b and a < b)) else b  # np.minimum's rule: a NaN on either side wins, b on a tie
     return np.minimum(a, b)
 
 

@@ -44,7 +44,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from functools import cached_property, lru_cache
+from functools import lru_cache
 from typing import Mapping, NamedTuple
 
 import numpy as np
@@ -476,17 +476,20 @@ class FollowerBatch:
     v_limit: FloatArray
     v_cap: FloatArray
 
-    @cached_property
+    @property
     def parts(self) -> "_BatchParts":
-        """What every evaluation of this batch derives from it, computed once."""
-        return _BatchParts.of(self)
+        """What every evaluation of this batch derives from it: kept by a batch made with
+        :meth:`from_rows` (whose arrays are read-only), derived afresh for any other (whose arrays
+        its owner may change between uses)."""
+        kept = self.__dict__.get("_parts")
+        return kept if kept is not None else _BatchParts.of(self)
 
     @classmethod
     def from_rows(cls, rows: "list[tuple[float, ...]]", engaged: "list[bool]") -> "FollowerBatch":
         """A batch from one tuple per follower, (x, v, safety, comfort, efficiency, ahead_x, ahead_v,
         v_limit, v_cap) in the units of the fields, and its engaged flags: every field is a row of
         one array, and :attr:`parts` is derived in plain floats on the way (same values as
-        :meth:`_BatchParts.of`)."""
+        :meth:`_BatchParts.of`). The arrays are read-only."""
         full = []
         for r in rows:
             has = math.isfinite(r[5])
@@ -494,10 +497,12 @@ class FollowerBatch:
             full.append((*r, v0, v0 if has else math.inf))
         table = np.array(full, dtype=float).reshape(-1, 11).T
         flags = np.array(engaged, dtype=bool).reshape(-1)
+        table.flags.writeable = False  # the batch keeps what it derives from them: they must not change
+        flags.flags.writeable = False
         batch = cls(x=table[0], v=table[1], safety=table[2], comfort=table[3], efficiency=table[4], ahead_x=table[5], ahead_v=table[6], engaged=flags, v_limit=table[7], v_cap=table[8])
         case = True if all(engaged) else (False if not any(engaged) else None)
         weights = _WeightArrays(table[2], table[3], table[4])
-        batch.__dict__["parts"] = _BatchParts(  # the cached_property's own slot
+        batch.__dict__["_parts"] = _BatchParts(  # kept with the batch (frozen: no attribute to set)
             weights=weights, columns=_WeightArrays(*(w[:, None, None] for w in weights)),
             x=table[0][:, None, None], v=table[1][:, None, None], v_cap=table[8][:, None, None], v_limit=table[7][:, None, None],
             engaged=flags[:, None, None] if case is None else case, engaged_now=flags if case is None else case,

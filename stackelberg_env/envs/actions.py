@@ -7,6 +7,7 @@ converted), is not finite, or lies outside the space (unless clipping is asked f
 
 from __future__ import annotations
 
+import math
 from typing import Any, Callable
 
 import numpy as np
@@ -48,10 +49,11 @@ def check_action(space: spaces.Space, action: Any, label: "str | Callable[[], st
         raise ValueError(f"action of {_name(label)} must have shape {space.shape}, got {arr.shape}")
     lo, hi = bounds if bounds is not None else box_bounds(space)
     if arr.ndim == 1 and arr.size <= 8:
-        # the common case, in plain floats: every entry inside [low, high] (NaN fails the comparison,
-        # so it goes on to the checks below); the clipped action is then the action itself
+        # the common case, in plain floats: every entry finite and strictly inside (low, high) (NaN
+        # fails the comparison; an entry on a bound takes the clip below, which returns the bound as
+        # numpy's max/min do); the clipped action is then the action itself
         for a, l, h in zip(arr.tolist(), lo.tolist(), hi.tolist()):
-            if not l <= a <= h:
+            if not (l < a < h and -math.inf < a < math.inf):
                 break
         else:
             return arr, False

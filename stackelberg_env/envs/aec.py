@@ -338,7 +338,7 @@ class raw_env(AgentSpacesMixin, RenderMixin, AECEnv):
         self._clipped: dict[str, bool] = {}
         self.steps = 0
         self.applied_a_x: dict[str, float] = {}
-        self._obs_rows: tuple | None = None  # (world, command, build_all rows) of the followers' turn
+        self._obs_rows: tuple | None = None  # (world, command, observer, game, build_all rows) of the followers' turn
         self._rewards_set = False  # rewards hold a step's values (else they are all 0)
         self._any_done = False  # some agent in self.agents is terminated or truncated
         self.infos = self._infos()
@@ -359,9 +359,9 @@ class raw_env(AgentSpacesMixin, RenderMixin, AECEnv):
         # the followers all observe one snapshot under one commitment: every row at once, kept until
         # either changes (both are replaced, never mutated)
         kept = self._obs_rows
-        if kept is None or kept[0] is not w or kept[1] is not c:
-            kept = self._obs_rows = (w, c, observe_all(self.observer, w, c.intention, c.a_x, c.a_y, self.game))
-        return kept[2][i].copy()
+        if kept is None or kept[0] is not w or kept[1] is not c or kept[2] is not self.observer or kept[3] is not self.game:
+            kept = self._obs_rows = (w, c, self.observer, self.game, observe_all(self.observer, w, c.intention, c.a_x, c.a_y, self.game))
+        return kept[4][i].copy()
 
     def step(self, action: Any) -> None:
         if self.world is None:

@@ -95,13 +95,13 @@ def _batch_of(world: World, idx: np.ndarray, intention: tuple[int, ...], game: G
 
 
 def _maximum(a: float, b: float) -> float:
-    """np.maximum of two floats: a NaN on either side wins, else the larger (a on a tie)."""
-    return a if (a != a or (b == b and a >= b)) else b
+    """np.maximum of two floats: a NaN on either side wins, else the larger (b on a tie, as numpy)."""
+    return a if (a != a or (b == b and a > b)) else b
 
 
 def _minimum(a: float, b: float) -> float:
-    """np.minimum of two floats: a NaN on either side wins, else the smaller (a on a tie)."""
-    return a if (a != a or (b == b and a <= b)) else b
+    """np.minimum of two floats: a NaN on either side wins, else the smaller (b on a tie, as numpy)."""
+    return a if (a != a or (b == b and a < b)) else b
 
 
 def follower_batch(world: World, indices: "np.ndarray | list[int]", intention: tuple[int, ...], game: GameConfig, weights: "list[Weights] | None" = None) -> FollowerBatch:

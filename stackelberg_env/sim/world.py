@@ -79,14 +79,10 @@ class World:
             kept = self.derived["lateral_lists"] = (self.y.tolist(), self.phi.tolist(), _lane_centres(self.road))
         return kept
 
-    def weight_table(self) -> FloatArray:
-        """Table II weights of every vehicle's style as rows [safety, comfort, efficiency] (read-only)."""
-        table = self.derived.get("weights")
-        if table is None:
-            table = np.array([[s.weights.safety, s.weights.comfort, s.weights.efficiency] for s in self.styles], dtype=float).reshape(-1, 3)
-            table.flags.writeable = False
-            self.derived["weights"] = table
-        return table
+    def __getstate__(self) -> dict:
+        """Pickles and copies hold the fields only: what is derived is recomputed where it is needed
+        (smaller to send to a worker, and a copy never shares the original's :attr:`derived`)."""
+        return {k: v for k, v in self.__dict__.items() if k not in ("derived", "_lanes")}
 
 
 @lru_cache(maxsize=16)
@@ -109,13 +105,24 @@ def without_vehicle(world: World, i: int) -> World:
             changes[f.name] = value[keep]
         elif isinstance(value, tuple) and len(value) == n:
             changes[f.name] = tuple(value[j] for j in keep)
-    return replace(world, **changes)
+    out = replace(world, **changes)
+    _freeze(out)
+    return out
+
+
+def _freeze(world: World) -> None:
+    """Make the per-vehicle arrays of a snapshot the simulation made read-only: it is never changed,
+    so what it derives (:attr:`World.derived`) stays true. Worlds built by hand are left as given."""
+    for f in fields(world):
+        value = getattr(world, f.name)
+        if isinstance(value, np.ndarray):
+            value.flags.writeable = False
 
 
 def world_from_scenario(scenario: Scenario) -> World:
     road = RoadField(scenario.n_lanes, lane_width=scenario.lane_width, vehicle_width=scenario.host.width)
     vs = scenario.vehicles
-    return World(
+    world = World(
         t=0.0,
         x=np.array([v.x for v in vs], dtype=float),
         y=np.array([float(road.lane_center(v.lane)) for v in vs]),
@@ -130,6 +137,8 @@ def world_from_scenario(scenario: Scenario) -> World:
         road=road,
         speed_limit=scenario.speed_limit,
     )
+    _freeze(world)
+    return world
 
 
 def advance(world: World, a_x: FloatArray, host_a_y: float, dt: float, v_min: float = 1.0) -> World:
@@ -142,15 +151,15 @@ def advance(world: World, a_x: FloatArray, host_a_y: float, dt: float, v_min: fl
     v = world.v
     x = world.x + dt * v * np.cos(world.phi)
     y = world.y + dt * v * np.sin(world.phi)
-    phi = world.phi.copy()
-    phi[0] = phi[0] + dt * (host_a_y / max(v[0], v_min))
+    phi = world.phi + 0.0  # a new array; followers keep their heading (+ 0, as a zero heading rate gives)
+    phi[0] = world.phi[0] + dt * (host_a_y / max(v[0], v_min))
     v_next = np.minimum(np.maximum(v + dt * np.asarray(a_x, dtype=float), 0.0), world.speed_limit)  # np.clip without its wrapper
+    for a in (x, y, v_next, phi):
+        a.flags.writeable = False  # a snapshot is never changed: what it derives (World.derived) stays true
     nxt = World(
         t=world.t + dt, x=x, y=y, v=v_next, phi=phi, length=world.length, width=world.width, names=world.names,
         styles=world.styles, reactive=world.reactive, cruise_speed=world.cruise_speed, road=world.road, speed_limit=world.speed_limit,
     )
-    if "weights" in world.derived:
-        nxt.derived["weights"] = world.derived["weights"]  # the styles are the same
     return nxt
 
 
@@ -195,18 +204,26 @@ def collisions(world: World) -> list[tuple[int, int]]:
     half_l, half_w = (0.5 * world.length).tolist(), (0.5 * world.width).tolist()
     ex, ey = [], []
     for phi, hl, hw in zip(world.phi.tolist(), half_l, half_w):
+        if not math.isfinite(phi):  # no box: the exact test decides (it did before there was one)
+            ex.append(math.inf), ey.append(math.inf)
+            continue
         c, s = abs(math.cos(phi)), abs(math.sin(phi))
         ex.append(hl * c + hw * s + _BROAD_MARGIN)
         ey.append(hl * s + hw * c + _BROAD_MARGIN)
-    order = sorted(range(n), key=lambda k: x[k] - ex[k])  # by the rear edge of the box
-    candidates = []
-    for a, i in enumerate(order):
-        front = x[i] + ex[i]
-        for j in order[a + 1 :]:
-            if x[j] - ex[j] > front:
-                break  # this box and every later one start beyond i's front edge
-            if abs(y[i] - y[j]) <= ey[i] + ey[j] and abs(x[i] - x[j]) <= ex[i] + ex[j]:
-                candidates.append((min(i, j), max(i, j)))
+    near = lambda i, j: abs(y[i] - y[j]) <= ey[i] + ey[j] and abs(x[i] - x[j]) <= ex[i] + ex[j]  # noqa: E731
+    rear = [xi - e for xi, e in zip(x, ex)]
+    if any(r != r for r in rear):  # a NaN position cannot be sorted: every pair (NaN never meets)
+        candidates = [(i, j) for i in range(n) for j in range(i + 1, n) if near(i, j)]
+    else:
+        order = sorted(range(n), key=rear.__getitem__)  # by the rear edge of the box
+        candidates = []
+        for a, i in enumerate(order):
+            front = x[i] + ex[i]
+            for j in order[a + 1 :]:
+                if rear[j] > front:
+                    break  # this box and every later one start beyond i's front edge
+                if near(i, j):
+                    candidates.append((min(i, j), max(i, j)))
     pairs = [(i, j) for i, j in sorted(candidates) if _overlap(_corners(world, i), _corners(world, j))]
     return pairs
 
@@ -217,10 +234,10 @@ def off_road(world: World, i: int) -> bool:
     A vehicle whose bounding box (the Y half extent of :func:`collisions`) lies inside the road is
     on it without computing its corners.
     """
-    phi = float(world.phi[i])
-    extent = 0.5 * float(world.length[i]) * abs(math.sin(phi)) + 0.5 * float(world.width[i]) * abs(math.cos(phi)) + _BROAD_MARGIN
-    y = float(world.y[i])
-    if y - extent > 0.0 and y + extent < world.road.width:
-        return False
+    phi, y = float(world.phi[i]), float(world.y[i])
+    if math.isfinite(phi):
+        extent = 0.5 * float(world.length[i]) * abs(math.sin(phi)) + 0.5 * float(world.width[i]) * abs(math.cos(phi)) + _BROAD_MARGIN
+        if y - extent > 0.0 and y + extent < world.road.width:
+            return False
     ys = _corners(world, i)[:, 1]
     return bool(ys.min() < 0.0 or ys.max() > world.road.width)

@@ -187,3 +187,30 @@ def test_an_observer_object_with_only_build_works_in_scenes_of_many_vehicles():
         env.step(None if terminated or truncated else (np.zeros(4, dtype=np.float32) if agent == HOST else np.zeros(1, dtype=np.float32)))
         turns += 1
     assert turns >= 6 * 5
+
+
+def test_swapping_the_observer_mid_cycle_is_seen_at_the_next_observe():
+    from stackelberg_env.sim.observations import make_observer
+
+    env = raw_env(scenario="random", random_vehicles=6, max_steps=5)
+    env.reset(seed=1)
+    env.step(np.zeros(4, dtype=np.float32))  # the host commits; the followers' turn begins
+    first = env.agent_selection
+    assert env.observe(first).shape == (38,)
+    env.observer = make_observer({"type": "kinematics", "vehicles_count": 3})
+    c = env.committed
+    np.testing.assert_array_equal(env.observe(first), env.observer.build(env.world, env.index_of(first), c.intention, c.a_x, c.a_y, env.game))
+
+
+def test_action_checks_at_and_beyond_the_bounds_are_as_before():
+    from gymnasium import spaces
+
+    from stackelberg_env.envs.actions import check_action
+
+    box = spaces.Box(low=np.array([0.0, -1.0]), high=np.array([1.0, np.inf]), dtype=np.float64)
+    with pytest.raises(ValueError, match="finite"):
+        check_action(box, np.array([0.5, np.inf]), "v", clip=False)
+    out, clipped = check_action(box, np.array([-0.0, 0.0]), "v", clip=False)
+    assert not clipped and not np.signbit(out[0])  # on the bound 0: the bound itself, as np.clip gives
+    out, clipped = check_action(box, np.array([1.0, 3.0]), "v", clip=False)
+    assert out.tolist() == [1.0, 3.0] and not clipped

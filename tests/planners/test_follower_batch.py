@@ -1,6 +1,7 @@
 """The batched follower cost equals the single-follower eq. (12)-(20) element by element."""
 
 import numpy as np
+import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
@@ -97,3 +98,27 @@ def test_batch_from_rows_equals_the_batch_of_its_fields():
     game = GameConfig()
     hx, hv = costs.predict_longitudinal(0.0, 15.0, 0.5, game.sample_times(), 20.0)
     np.testing.assert_array_equal(follower_cost_batch(made, hx, hv, game.sample_times(), game.follower_grid(), game), follower_cost_batch(plain, hx, hv, game.sample_times(), game.follower_grid(), game))
+
+
+def test_a_batch_its_owner_edits_in_place_is_evaluated_as_it_now_is():
+    # only batches made by from_rows keep what they derive, and their arrays are read-only
+    game = GameConfig()
+    t, grid = game.sample_times(), game.follower_grid()
+    hx, hv = costs.predict_longitudinal(0.0, 15.0, 0.0, t, 20.0)
+    rows = [(10.0, 12.0, 0.5, 0.3, 0.2, 40.0, 11.0, 14.0, 20.0), (-5.0, 15.0, 0.2, 0.3, 0.5, np.inf, np.inf, 20.0, 20.0)]
+    cols = list(zip(*rows))
+    mine = FollowerBatch(
+        x=np.array(cols[0]), v=np.array(cols[1]), safety=np.array(cols[2]), comfort=np.array(cols[3]), efficiency=np.array(cols[4]),
+        ahead_x=np.array(cols[5]), ahead_v=np.array(cols[6]), engaged=np.array([False, False]), v_limit=np.array(cols[7]), v_cap=np.array(cols[8]),
+    )
+    before = follower_cost_batch(mine, hx, hv, t, grid, game)
+    mine.x[0] = -8.0
+    mine.engaged[0] = True
+    after = follower_cost_batch(mine, hx, hv, t, grid, game)
+    from dataclasses import replace
+
+    np.testing.assert_array_equal(after, follower_cost_batch(replace(mine), hx, hv, t, grid, game))
+    assert not np.array_equal(after, before)
+    kept = FollowerBatch.from_rows(rows, [False, False])
+    with pytest.raises(ValueError):
+        kept.x[0] = 1.0

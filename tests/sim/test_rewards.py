@@ -258,3 +258,27 @@ def test_follower_batch_is_kept_per_snapshot_and_per_config(monkeypatch):
     assert len(made) == 4
     for name in ("x", "v", "safety", "ahead_x", "ahead_v", "engaged", "v_limit"):
         np.testing.assert_array_equal(getattr(fresh, name), getattr(kept, name))
+
+
+def test_kept_follower_set_up_cannot_be_changed_by_a_caller():
+    from stackelberg_env.sim.rewards import follower_cost_tables
+
+    w = make_world([car(100.0, 2), car(70.0, 1), car(130.0, 1)])
+    t, grid = GAME.sample_times(), GAME.follower_grid()
+    hx, hv = costs.predict_longitudinal(100.0, 15.0, 0.0, t, SPEED_LIMIT)
+    _, engaged = follower_cost_tables(w, [1, 2], (-1,), hx, hv, t, grid, GAME)
+    with pytest.raises(ValueError):
+        engaged[:] = ~engaged  # read-only: it is what later rewards on this snapshot are computed from
+
+
+def test_responses_ignore_a_non_reactive_follower_whose_row_has_no_minimum():
+    import dataclasses
+
+    from stackelberg_env.agents.followers.style import StyleFollowerPolicy
+    from stackelberg_env.sim.commands import HostCommand
+
+    w = make_world([car(100.0, 2), car(70.0, 2), car(150.0, 1)])
+    w = dataclasses.replace(w, v=np.array([15.0, 12.0, np.nan]), reactive=(True, True, False))
+    with np.errstate(invalid="ignore"):
+        out = StyleFollowerPolicy(GAME).responses(w, HostCommand())
+    assert out[2] == 0.0 and np.isfinite(out[1])

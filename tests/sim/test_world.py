@@ -265,3 +265,46 @@ def test_advance_carries_every_other_field_over_unchanged():
     for f in fields(World):
         if f.name not in moved:
             assert getattr(nxt, f.name) is getattr(w, f.name), f.name
+
+
+# --- found by review: non-finite states and snapshots that cannot change --------------------
+
+
+def test_collisions_with_a_nan_position_keep_the_other_pairs():
+    rng = np.random.default_rng(9)
+    for _ in range(200):
+        xs = rng.uniform(0.0, 30.0, 5)
+        xs[int(rng.integers(0, 5))] = np.nan  # one broken vehicle must not hide the others' collisions
+        w = make_world([car(float(x), 2) for x in xs])
+        assert collisions(w) == [p for p in _all_pairs_sat(w) if not (np.isnan(w.x[p[0]]) or np.isnan(w.x[p[1]]))]
+
+
+def test_an_infinite_heading_goes_to_the_exact_tests_instead_of_raising():
+    from stackelberg_env.sim.world import _corners
+
+    w = make_world([car(0.0, y=5.0), car(1.0, y=5.0, phi=np.inf)])
+    with np.errstate(invalid="ignore"):  # numpy's cos(inf) warns, as it always did here
+        assert collisions(w) == _all_pairs_sat(w) == [(0, 1)]  # NaN corners: never separated
+        ys = _corners(w, 1)[:, 1]
+        assert off_road(w, 1) is bool(ys.min() < 0.0 or ys.max() > w.road.width)
+
+
+def test_stepped_and_scenario_worlds_are_read_only_and_pickle_without_their_derived_cache():
+    import copy
+    import pickle
+
+    w = world_from_scenario(Scenario("s", 2, (VehicleSpec("HV", 1, 0.0, 10.0), VehicleSpec("V1", 2, 20.0, 12.0))))
+    nxt = advance(w, np.zeros(2), 0.0, DT)
+    for world in (w, nxt, without_vehicle(nxt, 1)):
+        with pytest.raises(ValueError):
+            world.x[0] = 1.0
+    nxt.as_lists()
+    assert nxt.derived
+    assert "derived" not in pickle.loads(pickle.dumps(nxt)).__dict__ and pickle.loads(pickle.dumps(nxt)).derived == {}
+    assert copy.copy(nxt).derived is not nxt.derived
+    np.testing.assert_array_equal(pickle.loads(pickle.dumps(nxt)).x, nxt.x)
+
+
+def test_advance_turns_a_negative_zero_follower_heading_into_zero_as_before():
+    w = make_world([car(0.0, 2, v=10.0), car(30.0, 1, v=15.0, phi=-0.0)])
+    assert np.signbit(advance(w, np.zeros(2), 0.0, DT).phi[1]) == False  # noqa: E712

@@ -68,14 +68,16 @@ class StyleFollowerPolicy:
         """Best response [m/s^2] of every follower of ``world`` (0 for non-reactive ones).
 
         Every follower's row is evaluated in the one batch (the set-up kept with the snapshot covers
-        them all); a non-reactive follower's row is not read.
+        them all); only the reactive followers' rows are minimized.
         """
         out = {j: 0.0 for j in range(1, world.n) if not world.reactive[j]}
         if len(out) < world.n - 1:
             total, _ = follower_cost_tables_after(world, command.intention, command.a_x, self._t, self._grid, self.game)
+            reactive = [j for j in range(1, world.n) if world.reactive[j]]
+            rows = total if len(reactive) == world.n - 1 else total[[j - 1 for j in reactive]]
             # the horizon average of eq. (22): numpy's mean is this sum over n_t, without its wrapper
-            best = smallest_best_responses(total.sum(axis=-1) / total.shape[-1], self._grid, self.game.tie_tolerance).tolist()
-            out.update((j, best[j - 1]) for j in range(1, world.n) if world.reactive[j])
+            best = smallest_best_responses(rows.sum(axis=-1) / rows.shape[-1], self._grid, self.game.tie_tolerance).tolist()
+            out.update(zip(reactive, best))
         return out
 
     def act(self, world: World, index: int, command: HostCommand) -> float:
