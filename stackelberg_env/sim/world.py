@@ -212,17 +212,18 @@ def collisions(world: World) -> list[tuple[int, int]]:
         ey.append(hl * s + hw * c + _BROAD_MARGIN)
     near = lambda i, j: abs(y[i] - y[j]) <= ey[i] + ey[j] and abs(x[i] - x[j]) <= ex[i] + ex[j]  # noqa: E731
     rear = [xi - e for xi, e in zip(x, ex)]
-    if any(r != r for r in rear):  # a NaN position cannot be sorted: every pair (NaN never meets)
+    total = sum(rear)
+    if total != total:  # a NaN rear edge cannot be sorted: every pair (a NaN box never meets)
         candidates = [(i, j) for i in range(n) for j in range(i + 1, n) if near(i, j)]
     else:
         order = sorted(range(n), key=rear.__getitem__)  # by the rear edge of the box
         candidates = []
         for a, i in enumerate(order):
-            front = x[i] + ex[i]
+            front, xi, yi, exi, eyi = x[i] + ex[i], x[i], y[i], ex[i], ey[i]
             for j in order[a + 1 :]:
                 if rear[j] > front:
                     break  # this box and every later one start beyond i's front edge
-                if near(i, j):
+                if abs(yi - y[j]) <= eyi + ey[j] and abs(xi - x[j]) <= exi + ex[j]:
                     candidates.append((min(i, j), max(i, j)))
     pairs = [(i, j) for i, j in sorted(candidates) if _overlap(_corners(world, i), _corners(world, j))]
     return pairs
