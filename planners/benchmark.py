@@ -247,7 +247,7 @@ def closed_loop_benchmark(max_episodes: int | None = None) -> dict:
     """
     import stackelberg_env as se
 
-    steps, mpc, clarabel, iterations = [], [], [], 0
+    steps, mpc, clarabel = [], [], []
     runs = _reproduction_runs()[:max_episodes]
     for case, styles in runs:
         tr = se.run_episode(case, styles)

@@ -53,11 +53,19 @@ def _real(q: ArrayLike) -> "float | FloatArray":
 _FLOAT64 = np.dtype(np.float64)
 
 
+def _maximum(a: float, b: float) -> float:
+    """np.maximum of two floats: a NaN on either side wins, else the larger (b on a tie, as numpy)."""
+    return a if (a != a or (b == b and a > b)) else b
+
+
+def _minimum(a: float, b: float) -> float:
+    """np.minimum of two floats: a NaN on either side wins, else the smaller (b on a tie, as numpy)."""
+    return a if (a != a or (b == b and a < b)) else b
+
+
 def _clip_below_zero(q: "float | FloatArray") -> "float | FloatArray":
     """max(q, 0) by np.maximum's rule: NaN stays NaN, and a zero of either sign gives 0.0."""
-    if isinstance(q, float):
-        return q if (q > 0.0 or q != q) else 0.0
-    return np.maximum(q, 0.0)
+    return _maximum(q, 0.0) if isinstance(q, float) else np.maximum(q, 0.0)
 
 __all__ = [
     "predict_longitudinal",
@@ -171,7 +179,7 @@ def target_speed(v_limit: ArrayLike, v_ahead: ArrayLike) -> FloatArray:
     """Desired speed, eq. (10) and (19): min(v^max, v^ahead). Pass ``inf`` for "no vehicle ahead"."""
     a, b = _real(v_limit), _real(v_ahead)
     if isinstance(a, float) and isinstance(b, float):
-        return a if (a != a or (b == b and a < b)) else b  # np.minimum's rule: a NaN on either side wins, b on a tie
+        return _minimum(a, b)
     return np.minimum(a, b)
 
 

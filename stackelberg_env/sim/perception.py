@@ -190,17 +190,21 @@ def host_context(
     return HostContext(situation, followers)
 
 
+def _announced_follower(world: World, side: int, config: GameConfig, host: int) -> int | None:
+    """The follower of the host's game for the announced ``side`` (-1 left, +1 right): the one
+    :func:`host_neighbours` keeps with the snapshot; None for no side or a lane off the road."""
+    side = int(side)
+    if side in (-1, 1):
+        entry = host_neighbours(world, config, host).sides.get(side)
+        return None if entry is None else entry[0]
+    target = world.as_lists()[2][host] + side
+    return side_follower(world, host, target, config) if side != 0 and 1 <= target <= world.road.n_lanes else None
+
+
 def engaged_followers(world: World, intention: "tuple[int, ...]", config: GameConfig, host: int = 0) -> frozenset[int]:
     """Every vehicle :func:`follower_engaged` is true for (the announced sides' followers)."""
-    lane = world.as_lists()[2][host]
-    out = set()
-    for side in intention:
-        target = lane + int(side)
-        if side != 0 and 1 <= target <= world.road.n_lanes:
-            j = side_follower(world, host, target, config)
-            if j is not None:
-                out.add(j)
-    return frozenset(out)
+    found = (_announced_follower(world, side, config, host) for side in intention)
+    return frozenset(j for j in found if j is not None)
 
 
 # Up to this many vehicles own_leaders asks nearest_ahead for each one (a few list items each); from
@@ -230,12 +234,4 @@ def own_leaders(world: World, indices: np.ndarray, skip_host: np.ndarray) -> np.
 
 def follower_engaged(world: World, index: int, intention: "tuple[int, ...]", config: GameConfig, host: int = 0) -> bool:
     """True when the host announces a change into ``index``'s lane and ``index`` is that side's follower."""
-    if index == host:
-        return False
-    lane = world.as_lists()[2][host]
-    for side in intention:
-        target = lane + int(side)
-        if side != 0 and 1 <= target <= world.road.n_lanes and side_follower(world, host, target, config) == index:
-            return True
-    return False
-
+    return index != host and any(_announced_follower(world, side, config, host) == index for side in intention)

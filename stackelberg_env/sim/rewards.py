@@ -71,9 +71,14 @@ def host_step_cost(world: World, signal: int, a_x: float, a_y: float, game: Game
 def cruise_limit(world: World, index: int, engaged: bool) -> float:
     """v^max of eq. (19) for a follower: the lane's speed limit while engaged; otherwise the speed it
     cruises at, max(current speed, its desired speed), capped by the limit (it keeps its speed)."""
-    if engaged:
-        return float(world.speed_limit)
-    return float(max(min(max(world.v[index], world.cruise_speed[index]), world.speed_limit), 1e-6))
+    limit = float(world.speed_limit)
+    return limit if engaged else _cruise_bound(float(world.v[index]), float(world.cruise_speed[index]), limit)
+
+
+def _cruise_bound(v: float, desired: float, limit: float) -> float:
+    """v^max of eq. (19) off engagement: max(v, desired) capped by the limit, at least 1e-6 m/s
+    (numpy's max/min rules, as the vectorized set-up had them)."""
+    return costs._maximum(costs._minimum(costs._maximum(v, desired), limit), 1e-6)
 
 
 def _batch_of(world: World, idx: np.ndarray, intention: tuple[int, ...], game: GameConfig, weights: "list[Weights] | None") -> FollowerBatch:
@@ -87,21 +92,10 @@ def _batch_of(world: World, idx: np.ndarray, intention: tuple[int, ...], game: G
     limit = float(world.speed_limit)
     rows = []
     for i, q, j, e in zip(ids, w, leaders, engaged):
-        # v^max of eq. (19): the limit while engaged, else the cruise speed (cruise_limit, with numpy's max/min rules)
-        v_limit = limit if e else _maximum(_minimum(_maximum(vs[i], cruise_speed[i]), limit), 1e-6)
+        v_limit = limit if e else _cruise_bound(vs[i], cruise_speed[i], limit)  # eq. (19), as cruise_limit
         ahead = (xs[j], vs[j]) if j >= 0 else (math.inf, math.inf)
         rows.append((xs[i], vs[i], q.safety, q.comfort, q.efficiency, ahead[0], ahead[1], v_limit, limit))
     return FollowerBatch.from_rows(rows, engaged)
-
-
-def _maximum(a: float, b: float) -> float:
-    """np.maximum of two floats: a NaN on either side wins, else the larger (b on a tie, as numpy)."""
-    return a if (a != a or (b == b and a > b)) else b
-
-
-def _minimum(a: float, b: float) -> float:
-    """np.minimum of two floats: a NaN on either side wins, else the smaller (b on a tie, as numpy)."""
-    return a if (a != a or (b == b and a < b)) else b
 
 
 def follower_batch(world: World, indices: "np.ndarray | list[int]", intention: tuple[int, ...], game: GameConfig, weights: "list[Weights] | None" = None) -> FollowerBatch:
