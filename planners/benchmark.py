@@ -304,6 +304,8 @@ def env_cycle_benchmark(cycles: int = 100) -> dict:
 
     Scenes: ``case1``; ``random`` with 6, 12 and 50 vehicles (``random_scenario(0, 3, n)``); built-in
     style followers, a scripted host (holds speed and lane), so this is the environment's own cost.
+    ``kernels`` names the backend of the followers' costs (:mod:`planners.kernels`, chosen with
+    ``STACKELBERG_KERNELS``).
     """
     import stackelberg_env as se
 
@@ -317,7 +319,9 @@ def env_cycle_benchmark(cycles: int = 100) -> dict:
         per_agent_us[name] = 1e3 * cycle_ms[name] / n_agents
         agents[name] = n_agents
         counted[name] = len(times)
-    return {"env_cycle_ms": cycle_ms, "env_agent_step_us": per_agent_us, "env_agents": agents, "env_cycles_timed": counted}
+    from planners import kernels
+
+    return {"env_cycle_ms": cycle_ms, "env_agent_step_us": per_agent_us, "env_agents": agents, "env_cycles_timed": counted, "kernels": kernels.backend()}
 
 
 def _print(result: dict) -> None:
@@ -337,7 +341,7 @@ def _print_loop(loop: dict, env: dict) -> None:
     print(f"Closed loop, {loop['episodes']} Section VI episodes, {loop['host_steps']} host steps:")
     keys = ["closed_loop_step_ms_median", "closed_loop_step_ms_p90", "closed_loop_step_ms_mean", "clarabel_wall_ms_per_step", "mpc_ms_per_step", "plans_per_step"]
     print("  " + "  ".join(f"{k}={loop[k]:.3f}" for k in keys))
-    print("Environment cycle (built-in followers, scripted host):")
+    print(f"Environment cycle (built-in followers, scripted host; follower kernels: {env['kernels']}):")
     for name, ms in env["env_cycle_ms"].items():
         print(f"  {name:10} {env['env_agents'][name]:3d} agents  {ms:7.3f} ms/cycle  {env['env_agent_step_us'][name]:7.1f} us/agent step  ({env['env_cycles_timed'][name]} cycles)")
 

@@ -52,7 +52,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from styles import Weights
 
-from . import costs
+from . import costs, kernels
 from .params import GameConfig, _finite
 
 FloatArray = NDArray[np.float64]
@@ -495,9 +495,11 @@ class FollowerBatch:
             has = math.isfinite(r[5])
             v0 = r[6] if has else 0.0
             full.append((*r, v0, v0 if has else math.inf))
-        table = np.array(full, dtype=float).reshape(-1, 11).T
+        by_row = np.array(full, dtype=float).reshape(-1, 11)
+        table = by_row.T
         flags = np.array(engaged, dtype=bool).reshape(-1)
-        table.flags.writeable = False  # the batch keeps what it derives from them: they must not change
+        by_row.flags.writeable = False  # the batch keeps what it derives from them: they must not change
+        table.flags.writeable = False
         flags.flags.writeable = False
         batch = cls(x=table[0], v=table[1], safety=table[2], comfort=table[3], efficiency=table[4], ahead_x=table[5], ahead_v=table[6], engaged=flags, v_limit=table[7], v_cap=table[8])
         case = True if all(engaged) else (False if not any(engaged) else None)
@@ -507,6 +509,7 @@ class FollowerBatch:
             x=table[0][:, None, None], v=table[1][:, None, None], v_cap=table[8][:, None, None], v_limit=table[7][:, None, None],
             engaged=flags[:, None, None] if case is None else case, engaged_now=flags if case is None else case,
             has_leader=np.isfinite(table[5]), leader_x=table[5], leader_v0=table[9], leader_v=table[10],
+            rows=by_row, flags=flags,
         )
         return batch
 
@@ -526,6 +529,8 @@ class _BatchParts(NamedTuple):
     leader_x: FloatArray  # (m,), inf where there is none
     leader_v0: FloatArray  # (m,) its speed, 0 where there is none
     leader_v: FloatArray  # (m,) its speed, inf where there is none
+    rows: FloatArray  # (m, 11) C-ordered, the compiled kernels' input (planners._numba_kernels)
+    flags: NDArray[np.bool_]  # (m,) engaged, C-ordered
 
     @classmethod
     def of(cls, batch: FollowerBatch) -> "_BatchParts":
@@ -541,6 +546,8 @@ class _BatchParts(NamedTuple):
             x=_column(batch.x), v=_column(batch.v), v_cap=_column(batch.v_cap), v_limit=_column(batch.v_limit),
             engaged=engaged[:, None, None] if case is None else case, engaged_now=engaged if case is None else case,
             has_leader=has, leader_x=np.asarray(batch.ahead_x, dtype=float), leader_v0=v0, leader_v=np.where(has, v0, np.inf),
+            rows=kernels.read_only(np.stack([batch.x, batch.v, *weights, batch.ahead_x, batch.ahead_v, batch.v_limit, batch.v_cap, v0, np.where(has, v0, np.inf)], axis=1).astype(float)),
+            flags=kernels.read_only(engaged.reshape(-1)),
         )
 
 
@@ -603,9 +610,13 @@ def follower_cost_now(batch: FollowerBatch, host_x: float, host_v: float, accels
     No prediction: every element equals :func:`follower_cost_batch` with the single instant t = 0
     (where eq. (23) gives back the current state exactly, and the own leader is where it is) and
     one candidate per follower. host_x [m], host_v [m/s] : the host's current state.
+    With the compiled kernels (:mod:`planners.kernels`) the same numbers come from one call.
     """
     q = batch.parts
     a = np.asarray(accels, dtype=float)
+    fast = kernels.costs_now(batch, host_x, host_v, a, config)
+    if fast is not None:
+        return fast
     fx, fv = np.asarray(batch.x, dtype=float), np.asarray(batch.v, dtype=float)
     # at t = 0 the own leader is where it is (X + v * 0 gives X back; its sign of zero cannot matter:
     # only X - X_follower - l_v enters eq. (13))

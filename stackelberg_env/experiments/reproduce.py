@@ -104,6 +104,9 @@ def reproduce(out: Path, quiet: bool = False, workers: int | None = 1) -> dict:
         it: the episodes always run here, in the same order, and each figure is drawn by the same
         code from the same trajectories. A script that calls this with ``workers`` > 1 needs
         multiprocessing's ``if __name__ == "__main__":`` guard.
+
+    The followers' costs are evaluated by numpy here unless a backend was chosen
+    (:func:`planners.kernels.preferring`): this job is too short to earn back numba's start-up.
     """
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
         raise ValueError(f"workers must be an integer >= 1, got {workers!r}")
@@ -136,10 +139,16 @@ def reproduce(out: Path, quiet: bool = False, workers: int | None = 1) -> dict:
                 yield ("paths", case, by_case[case], out)
                 yield ("time_series", case, by_case[case], out)
 
-    if workers == 1:
-        written = [_render(task) for task in case_tasks()] + [_render(fields)]
-    else:  # the fields first: a worker can start on them at once
-        written = _render_on_pool(itertools.chain([fields], case_tasks()), workers - 1)
+    from planners import kernels
+
+    # the nine episodes are about 1,650 follower cycles: numba's start-up (about 0.45 s a process
+    # with its cache, 2 s more the first time) costs more than its kernels save here, so numpy runs
+    # them unless STACKELBERG_KERNELS names a backend (the numbers are the same bits either way)
+    with kernels.preferring("numpy"):
+        if workers == 1:
+            written = [_render(task) for task in case_tasks()] + [_render(fields)]
+        else:  # the fields first: a worker can start on them at once
+            written = _render_on_pool(itertools.chain([fields], case_tasks()), workers - 1)
     # the summary lists the figures in one fixed order, whatever order the workers finished in
     paths = {(kind, case): names for kind, case, names in written}
     figures = [p.name for case in cases for kind in ("paths", "time_series") for p in paths[kind, case]]

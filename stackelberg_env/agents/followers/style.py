@@ -13,12 +13,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from planners import costs
+from planners import costs, kernels
 from planners.params import GameConfig
 from styles import Weights
 
 from stackelberg_env.sim.commands import HostCommand
-from stackelberg_env.sim.rewards import follower_cost_table, follower_cost_tables_after
+from stackelberg_env.sim.rewards import follower_batch, follower_cost_table, follower_cost_tables_after
 from stackelberg_env.sim.world import World
 
 __all__ = ["StyleFollowerPolicy", "smallest_best_response", "smallest_best_responses"]
@@ -54,8 +54,9 @@ class StyleFollowerPolicy:
 
     def __init__(self, game: GameConfig | None = None) -> None:
         self.game = game or GameConfig()
-        self._grid = self.game.follower_grid()
-        self._t = self.game.sample_times()
+        # read-only, as the compiled kernels take them (planners.kernels.read_only)
+        self._grid = kernels.read_only(self.game.follower_grid())
+        self._t = kernels.read_only(self.game.sample_times())
         self._memo: tuple | None = None  # (world, command, {index: a_x}) of the current cycle
 
     def cost_grid(self, world: World, index: int, command: HostCommand, weights: Weights | None = None) -> tuple[np.ndarray, bool]:
@@ -72,13 +73,29 @@ class StyleFollowerPolicy:
         """
         out = {j: 0.0 for j in range(1, world.n) if not world.reactive[j]}
         if len(out) < world.n - 1:
-            total, _ = follower_cost_tables_after(world, command.intention, command.a_x, self._t, self._grid, self.game)
             reactive = [j for j in range(1, world.n) if world.reactive[j]]
+            best = self._compiled_responses(world, command, reactive)
+            if best is not None:
+                out.update(zip(reactive, best))
+                return out
+            total, _ = follower_cost_tables_after(world, command.intention, command.a_x, self._t, self._grid, self.game)
             rows = total if len(reactive) == world.n - 1 else total[[j - 1 for j in reactive]]
             # the horizon average of eq. (22): numpy's mean is this sum over n_t, without its wrapper
             best = smallest_best_responses(rows.sum(axis=-1) / rows.shape[-1], self._grid, self.game.tie_tolerance).tolist()
             out.update(zip(reactive, best))
         return out
+
+    def _compiled_responses(self, world: World, command: HostCommand, reactive: list[int]) -> "list[float] | None":
+        """The reactive followers' responses from the compiled kernel (:mod:`planners.kernels`), the
+        same numbers as the numpy path below; None when numpy is in use, or when a row has no finite
+        minimum (the numpy path then raises its error)."""
+        xs, vs, _ = world.as_lists()
+        batch = follower_batch(world, range(1, world.n), command.intention, self.game)
+        best = kernels.best_responses_after(batch, (xs[0], vs[0], float(command.a_x), float(world.speed_limit)), self._t, self._grid, self.game)
+        if best is None:
+            return None
+        picked = best.tolist() if len(reactive) == world.n - 1 else best[[j - 1 for j in reactive]].tolist()
+        return None if any(b != b for b in picked) else picked
 
     def act(self, world: World, index: int, command: HostCommand) -> float:
         """Best response [m/s^2]; ties go to the smallest |a|."""

@@ -1,0 +1,172 @@
+"""The numba-compiled follower kernels behind :mod:`planners.kernels` (imported only by it).
+
+Each function evaluates, element by element, the IEEE operations of the numpy reference in the
+same order: eq. (23) as :func:`planners.costs.predict_longitudinal`, eq. (12)-(20) as
+:func:`planners.stackelberg._follower_terms`, numpy's min/max rules for ties and NaN, and the horizon
+sum in numpy's own (pairwise) order. No fast-math (so no reassociation and no fused multiply-add)
+and numpy's error model (a division gives inf/NaN as numpy does, it does not raise).
+
+A batch enters as its rows table (m, 11): x, v, Table II weights (safety, comfort, efficiency),
+own leader X (inf for none) and v_x, v^max of eq. (19), the eq. (23) speed bound, the leader's
+speed with 0 for none, and with inf for none (the columns of ``FollowerBatch.from_rows``).
+The cost parameters enter as (kappa_v_log, kappa_s_log, kappa_v_lat, kappa_s_lat, kappa_ax_ov,
+upsilon, l_v).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+_JIT = dict(cache=True, error_model="numpy", nogil=True)
+
+
+@njit(inline="always", **_JIT)
+def _maximum(a, b):
+    # np.maximum: a NaN on either side wins, else the larger (b on a tie)
+    return a if (a != a or (b == b and a > b)) else b
+
+
+@njit(inline="always", **_JIT)
+def _minimum(a, b):
+    # np.minimum: a NaN on either side wins, else the smaller (b on a tie)
+    return a if (a != a or (b == b and a < b)) else b
+
+
+@njit(inline="always", **_JIT)
+def _predict(x0, v0, a, t, v_max):
+    """Eq. (23), as planners.costs.predict_longitudinal for one element: (X, v_x)."""
+    v_max = _maximum(v_max, v0)
+    bound = v_max if a >= 0.0 else 0.0
+    t_sat = (bound - v0) / a if a != 0.0 else math.inf
+    t_move = _minimum(t, _maximum(t_sat, 0.0))
+    v = _minimum(_maximum(v0 + a * t_move, 0.0), v_max)
+    x = x0 + v0 * t_move + 0.5 * a * (t_move * t_move) + v * _maximum(t - t_move, 0.0)
+    return x, v
+
+
+@njit(inline="always", **_JIT)
+def _proximity(dv, ds, kappa_v, kappa_s, upsilon):
+    """The common form of eq. (2), (5), (13), as planners.costs.proximity_cost."""
+    ds = _maximum(ds, 0.0)
+    closing = 1.0 if dv < 0.0 else 0.0
+    return kappa_v * closing / (dv * dv + upsilon) + kappa_s / (ds * ds + upsilon)
+
+
+@njit(inline="always", **_JIT)
+def _follower_cost(hx, hv, fx, fv, a, own_x, own_v, engaged, v_limit, w_s, w_c, w_e, p):
+    """Eq. (12)-(20) of one follower at one instant, as planners.stackelberg._follower_terms."""
+    comfort = p[4] * (a * a)
+    if engaged:  # eq. (16), the lateral cost eq. (5)-(7)
+        dv = hv - fv if hx >= fx else fv - hv
+        safety = _proximity(dv, abs(hx - fx) - p[6], p[2], p[3], p[5])
+        v_ahead = hv if hx > fx else own_v
+    else:  # eq. (13) against its own leader
+        safety = _proximity(own_v - fv, own_x - fx - p[6], p[0], p[1], p[5])
+        v_ahead = own_v
+    d = fv - _minimum(v_limit, v_ahead)
+    return w_s * safety + w_c * comfort + w_e * (d * d)
+
+
+# numpy sums up to 128 numbers in one block (8 accumulators) and halves longer runs recursively; the
+# kernels take horizons up to this length (a recursive kernel does not load back from numba's cache)
+MAX_SAMPLES = 128
+
+
+@njit(**_JIT)
+def _pairwise_sum(buf, n):
+    """numpy's sum of buf[:n] for n <= MAX_SAMPLES, in its pairwise order (8 accumulators)."""
+    if n < 8:
+        res = 0.0
+        for i in range(n):
+            res += buf[i]
+        return res
+    r0, r1, r2, r3 = buf[0], buf[1], buf[2], buf[3]
+    r4, r5, r6, r7 = buf[4], buf[5], buf[6], buf[7]
+    i = 8
+    while i < n - n % 8:
+        r0 += buf[i]
+        r1 += buf[i + 1]
+        r2 += buf[i + 2]
+        r3 += buf[i + 3]
+        r4 += buf[i + 4]
+        r5 += buf[i + 5]
+        r6 += buf[i + 6]
+        r7 += buf[i + 7]
+        i += 8
+    res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
+    while i < n:
+        res += buf[i]
+        i += 1
+    return res
+
+
+@njit(**_JIT)
+def mean_costs_after(rows, engaged, host_x, host_v, host_a, host_cap, grid, t, p):
+    """Horizon-averaged eq. (12)-(20) of every follower (m, n_a) after the host commits to
+    ``host_a``: the numpy reference is ``follower_cost_batch_after(...)[0]``, summed over the
+    horizon and divided by n_t. The horizon has at most MAX_SAMPLES instants (the caller checks)."""
+    m, n_a, n_t = rows.shape[0], grid.size, t.size
+    hx = np.empty(n_t)
+    hv = np.empty(n_t)
+    for i in range(n_t):
+        hx[i], hv[i] = _predict(host_x, host_v, host_a, t[i], host_cap)
+    out = np.empty((m, n_a))
+    buf = np.empty(n_t)
+    for j in range(m):
+        x0, v0, w_s, w_c, w_e = rows[j, 0], rows[j, 1], rows[j, 2], rows[j, 3], rows[j, 4]
+        leader_x, v_limit, v_cap, leader_v0, leader_v = rows[j, 5], rows[j, 7], rows[j, 8], rows[j, 9], rows[j, 10]
+        has_leader = math.isfinite(leader_x)
+        e = engaged[j]
+        for k in range(n_a):
+            a = grid[k]
+            for i in range(n_t):
+                fx, fv = _predict(x0, v0, a, t[i], v_cap)
+                own_x = leader_x + leader_v0 * t[i] if has_leader else math.inf
+                buf[i] = _follower_cost(hx[i], hv[i], fx, fv, a, own_x, leader_v, e, v_limit, w_s, w_c, w_e, p)
+            out[j, k] = _pairwise_sum(buf, n_t) / n_t
+    return out
+
+
+@njit(**_JIT)
+def best_responses(cost, grid, tie_tolerance):
+    """The follower's tie rule row by row (smallest_best_responses): the acceleration of ``grid``
+    with the lowest cost, near-ties to the smallest |a| and then the first; NaN for a row without a
+    finite minimum (the caller raises as the reference does)."""
+    m, n_a = cost.shape
+    out = np.empty(m)
+    for j in range(m):
+        best = cost[j, 0]
+        for k in range(1, n_a):
+            best = _minimum(best, cost[j, k])
+        bound = best + tie_tolerance * (1.0 + abs(best))
+        pick = -1
+        smallest = math.inf
+        for k in range(n_a):
+            if cost[j, k] <= bound:
+                g = abs(grid[k])
+                if pick < 0 or g < smallest:
+                    pick, smallest = k, g
+        out[j] = grid[pick] if pick >= 0 else math.nan
+    return out
+
+
+@njit(**_JIT)
+def best_responses_after(rows, engaged, host_x, host_v, host_a, host_cap, grid, t, p, tie_tolerance):
+    """:func:`best_responses` of :func:`mean_costs_after`, in one call."""
+    return best_responses(mean_costs_after(rows, engaged, host_x, host_v, host_a, host_cap, grid, t, p), grid, tie_tolerance)
+
+
+@njit(**_JIT)
+def costs_now(rows, engaged, host_x, host_v, accels, p):
+    """Eq. (12)-(20) of each follower at its current state having applied ``accels`` (m,): the
+    numpy reference is ``follower_cost_now``."""
+    m = rows.shape[0]
+    out = np.empty(m)
+    for j in range(m):
+        leader_x = rows[j, 5]
+        own_x = leader_x if math.isfinite(leader_x) else math.inf  # at t = 0 the leader is where it is
+        out[j] = _follower_cost(host_x, host_v, rows[j, 0], rows[j, 1], accels[j], own_x, rows[j, 10], engaged[j], rows[j, 7], rows[j, 2], rows[j, 3], rows[j, 4], p)
+    return out

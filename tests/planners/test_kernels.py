@@ -1,0 +1,227 @@
+"""The compiled follower kernels give the numpy reference's bits (planners.kernels)."""
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from planners import kernels
+from planners.params import GameConfig
+from planners.stackelberg import FollowerBatch, follower_cost_batch_after, follower_cost_now
+
+numba_kernels = kernels.compiled()
+
+speed = st.one_of(st.floats(0, 40), st.sampled_from([0.0, 20.0, 1e-9]))
+accel = st.one_of(st.floats(-8, 4), st.sampled_from([0.0, -0.0, 5e-324, -1e-300, 2.0]))
+follower = st.tuples(
+    st.floats(-120, 120), speed, st.floats(0, 1), st.floats(0, 1), st.floats(0, 1),
+    st.one_of(st.none(), st.tuples(st.floats(-10, 80), speed)), st.booleans(), st.floats(1e-6, 30), st.floats(1, 30),
+)
+
+
+def _batch(followers) -> FollowerBatch:
+    rows = [(x, v, s, c, e, np.inf if lead is None else x + lead[0], np.inf if lead is None else lead[1], lim, cap) for x, v, s, c, e, lead, _, lim, cap in followers]
+    return FollowerBatch.from_rows(rows, [f[6] for f in followers])
+
+
+def _user_batch(followers) -> FollowerBatch:
+    """The same batch built from its fields (its parts derived at each use, not kept)."""
+    b = _batch(followers)
+    return FollowerBatch(**{name: np.array(getattr(b, name)) for name in FollowerBatch.__dataclass_fields__})
+
+
+def _same_bits(a, b) -> bool:
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    return a.shape == b.shape and np.array_equal(a.view(np.int64), b.view(np.int64))
+
+
+def test_numba_is_the_default_backend():
+    # numba is a dependency: with it installed, "auto" must really run the kernels
+    assert kernels.backend() == "numba"
+    assert numba_kernels is not None
+
+
+@settings(max_examples=150, deadline=None)
+@given(
+    followers=st.lists(follower, min_size=1, max_size=7),
+    host=st.tuples(st.floats(-120, 120), speed, accel, st.floats(1, 30)),
+    n_samples=st.sampled_from([1, 2, 6, 7, 8, 9, 15, 16, 17, 40, 127, 128]),
+    horizon=st.floats(0.1, 8),
+    user_built=st.booleans(),
+)
+def test_mean_costs_and_responses_equal_the_numpy_reference(followers, host, n_samples, horizon, user_built):
+    game = GameConfig(n_samples=n_samples, horizon_s=horizon)
+    t, grid = game.sample_times(), game.follower_grid()
+    batch = (_user_batch if user_built else _batch)(followers)
+    total, _, _ = follower_cost_batch_after(batch, host, t, grid, game)
+    reference = total.sum(axis=-1) / total.shape[-1]
+    q = batch.parts
+    got = numba_kernels.mean_costs_after(q.rows, q.flags, *host, grid, t, kernels.cost_vector(game.cost))
+    assert _same_bits(got, reference)
+    from stackelberg_env.agents.followers.style import smallest_best_responses
+
+    assert _same_bits(kernels.best_responses_after(batch, host, t, grid, game), smallest_best_responses(reference, grid, game.tie_tolerance))
+
+
+@settings(max_examples=150, deadline=None)
+@given(followers=st.lists(follower, min_size=1, max_size=7), host=st.tuples(st.floats(-120, 120), speed), accels=st.lists(accel, min_size=7, max_size=7))
+def test_costs_now_equal_the_numpy_reference(followers, host, accels):
+    game = GameConfig()
+    batch = _batch(followers)
+    a = np.array(accels[: len(followers)])
+    with kernels.using("numpy"):
+        reference = follower_cost_now(batch, host[0], host[1], a, game)
+    assert kernels.backend() == "numba"
+    assert _same_bits(follower_cost_now(batch, host[0], host[1], a, game), reference)
+
+
+@pytest.mark.parametrize("n", list(range(0, 129)))
+def test_horizon_sum_is_numpys_pairwise_sum(n):
+    rng = np.random.default_rng(n)
+    buf = rng.random(max(n, 1)) * rng.choice([1.0, 1e8, 1e-8], max(n, 1))
+    buf[rng.random(buf.size) < 0.2] = -0.0
+    assert _same_bits(numba_kernels._pairwise_sum(buf, n), buf[None, :n].sum(axis=-1)[0])
+
+
+@given(rows=st.lists(st.lists(st.sampled_from([0.0, 0.5, 1.0, 1.0 + 1e-12, np.inf, np.nan]), min_size=15, max_size=15), min_size=1, max_size=6))
+def test_tie_rule_equals_the_numpy_rule_row_by_row(rows):
+    from stackelberg_env.agents.followers.style import smallest_best_responses
+
+    grid = GameConfig().follower_grid()
+    cost = np.array(rows)
+    got = numba_kernels.best_responses(cost, grid, 1e-9)
+    for row, a in zip(cost, got):
+        try:
+            expected = smallest_best_responses(row, grid, 1e-9)[0]
+        except ValueError:  # no finite minimum: the kernel marks the row, the caller raises
+            assert np.isnan(a)
+        else:
+            assert a == expected
+
+
+
+@pytest.mark.parametrize("row", ["at_the_bound", "all_inf", "nan_first"])
+def test_tie_rule_edges(row):
+    from stackelberg_env.agents.followers.style import smallest_best_responses
+
+    grid = GameConfig().follower_grid()
+    cost = np.full(15, 5.0)
+    if row == "at_the_bound":  # a = 0 lies exactly on the near-tie bound of the minimum at a = -4
+        cost[0], cost[8] = 1.0, 1.0 + 1e-9 * (1.0 + 1.0)
+    elif row == "all_inf":
+        cost[:] = np.inf
+    else:
+        cost[0] = np.nan
+    got = numba_kernels.best_responses(cost[None, :], grid, 1e-9)[0]
+    if row == "nan_first":
+        assert np.isnan(got)
+        with pytest.raises(ValueError, match="no finite minimum"):
+            smallest_best_responses(cost, grid, 1e-9)
+    else:
+        assert got == smallest_best_responses(cost, grid, 1e-9)[0] == 0.0
+
+
+def _cycles(scenario, n_cycles):
+    """Actions, rewards and observations of a scripted host with built-in followers."""
+    import stackelberg_env as se
+
+    env = se.raw_env(scenario=scenario, max_steps=n_cycles)
+    env.reset(seed=3)
+    policy = se.StyleFollowerPolicy(env.game)
+    out = []
+    for k, agent in enumerate(env.agent_iter()):
+        obs, reward, term, trunc, info = env.last()
+        out.append((agent, np.array(obs, dtype=float), reward))
+        if term or trunc:
+            env.step(None)
+        elif agent == se.HOST:
+            env.step(np.array([0.6, 0.0, 0.0, 0.0]) if k % 9 else np.array([-1.0, 1.0, 1.0, 0.0]))
+        else:
+            a = policy.act(env.world, env.index_of(agent), env.committed)
+            out.append(("act", np.array([a]), 0.0))
+            env.step(env.encode_follower_action(a))
+    return out
+
+
+@pytest.mark.parametrize("scene", ["case1", "case3", "random12"])
+def test_episodes_are_identical_on_both_backends(scene):
+    import stackelberg_env as se
+
+    scenario = se.random_scenario(5, 3, 12) if scene == "random12" else scene
+    compiled = _cycles(scenario, 60)
+    with kernels.using("numpy"):
+        reference = _cycles(scenario, 60)
+    assert len(compiled) == len(reference) > 100
+    for (a1, o1, r1), (a2, o2, r2) in zip(compiled, reference):
+        assert a1 == a2 and _same_bits(o1, o2) and _same_bits(r1, r2)
+
+
+def test_closed_loop_episode_is_identical_on_both_backends():
+    from stackelberg_env import run_episode
+
+    compiled = run_episode("case2", styles={"V1": "aggressive"})
+    with kernels.using("numpy"):
+        reference = run_episode("case2", styles={"V1": "aggressive"})
+    for name in ("x", "y", "v", "a_x", "rewards", "alpha"):
+        assert _same_bits(getattr(compiled, name), getattr(reference, name)), name
+
+
+def test_long_horizons_fall_back_to_numpy():
+    # the kernels sum at most 128 instants; a longer horizon takes the reference path
+    game = GameConfig(n_samples=129)
+    batch = _batch([(0.0, 10.0, 0.4, 0.3, 0.3, None, True, 20.0, 20.0)])
+    assert kernels.best_responses_after(batch, (5.0, 12.0, 0.0, 20.0), game.sample_times(), game.follower_grid(), game) is None
+
+
+def test_backend_choice_is_checked_and_restored():
+    with pytest.raises(ValueError, match="backend must be one of auto, numba, numpy; got 'cuda'"):
+        kernels.set_backend("cuda")
+    with kernels.using("numpy") as name:
+        assert name == "numpy" == kernels.backend()
+        assert kernels.compiled() is None
+    assert kernels.backend() == "numba"
+
+
+def test_bad_environment_variable_names_it():
+    code = "import planners.kernels"
+    run = subprocess.run([sys.executable, "-c", code], env={"STACKELBERG_KERNELS": "fast", "PATH": ""}, capture_output=True, text=True)
+    assert run.returncode != 0
+    assert "STACKELBERG_KERNELS must be one of auto, numba, numpy; got 'fast'" in run.stderr
+
+
+def test_missing_numba_falls_back_under_auto_and_raises_when_asked(monkeypatch):
+    monkeypatch.setitem(sys.modules, "planners._numba_kernels", None)  # what an absent numba looks like to the import
+    with kernels.using("auto"):
+        assert kernels.backend() == "numpy"
+    with pytest.raises(ImportError, match="STACKELBERG_KERNELS=numba"):
+        with kernels.using("numba"):
+            pass
+    assert kernels.backend() == "numba"
+
+
+def test_preferring_yields_to_a_users_choice(monkeypatch):
+    monkeypatch.setattr(kernels, "_chosen", False)
+    with kernels.preferring("numpy") as name:
+        assert name == "numpy" == kernels.backend()
+    assert kernels.backend() == "numba"
+    with kernels.using("numba"):  # a choice made in code stands
+        with kernels.preferring("numpy") as name:
+            assert name == "numba"
+    code = "from planners import kernels\nwith kernels.preferring('numpy') as name: print(name)"
+    run = subprocess.run([sys.executable, "-c", code], env={"STACKELBERG_KERNELS": "numba", "PATH": ""}, capture_output=True, text=True, check=True)
+    assert run.stdout.strip() == "numba"
+
+
+def test_reproduce_runs_on_numpy_unless_told(monkeypatch, tmp_path):
+    from stackelberg_env.experiments import reproduce as rep
+
+    seen = []
+    monkeypatch.setattr(kernels, "_chosen", False)
+    monkeypatch.setattr(rep, "REPRODUCTION_RUNS", rep.REPRODUCTION_RUNS[:1])
+    monkeypatch.setattr(rep, "_render", lambda task: seen.append(kernels.backend()) or (task[0], task[1], []))
+    rep.reproduce(tmp_path, quiet=True)
+    assert seen and set(seen) == {"numpy"}
+    assert kernels.backend() == "numba"
