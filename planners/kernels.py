@@ -146,9 +146,9 @@ def best_responses_after(batch, host: "tuple[float, float, float, float]", t: np
     mod = compiled()
     if mod is None or grid.ndim != 1 or grid.dtype != np.float64 or t.dtype != np.float64 or t.ndim != 1 or t.size > mod.MAX_SAMPLES:
         return None
-    q = batch.parts
+    rows, flags = batch.kernel_arrays
     return mod.best_responses_after(
-        q.rows, q.flags, float(host[0]), float(host[1]), float(host[2]), float(host[3]),
+        rows, flags, float(host[0]), float(host[1]), float(host[2]), float(host[3]),
         read_only(grid), read_only(t), cost_vector(config.cost), float(config.tie_tolerance),
     )
 
@@ -157,10 +157,12 @@ def costs_now(batch, host_x: float, host_v: float, accels: np.ndarray, config) -
     """``follower_cost_now`` from the compiled kernel; None when numpy is in use or ``accels`` is
     not one float per follower (the caller then runs the reference)."""
     mod = compiled()
-    q = batch.parts
-    if mod is None or accels.shape != q.flags.shape or accels.dtype != np.float64:
+    if mod is None:
         return None
-    return mod.costs_now(q.rows, q.flags, float(host_x), float(host_v), read_only(accels), cost_vector(config.cost))
+    rows, flags = batch.kernel_arrays
+    if accels.shape != flags.shape or accels.dtype != np.float64:
+        return None
+    return mod.costs_now(rows, flags, float(host_x), float(host_v), read_only(accels), cost_vector(config.cost))
 
 
 def read_only(a: np.ndarray) -> np.ndarray:

@@ -479,39 +479,58 @@ class FollowerBatch:
     @property
     def parts(self) -> "_BatchParts":
         """What every evaluation of this batch derives from it: kept by a batch made with
-        :meth:`from_rows` (whose arrays are read-only), derived afresh for any other (whose arrays
-        its owner may change between uses)."""
+        :meth:`from_rows` (whose arrays are read-only; derived on first use), derived afresh for
+        any other (whose arrays its owner may change between uses)."""
         kept = self.__dict__.get("_parts")
-        return kept if kept is not None else _BatchParts.of(self)
+        if kept is not None:
+            return kept
+        made = self.__dict__.get("_table")
+        if made is None:
+            return _BatchParts.of(self)
+        kept = self.__dict__["_parts"] = _BatchParts.of_table(*made)  # frozen: no attribute to set
+        return kept
+
+    @property
+    def kernel_arrays(self) -> "tuple[FloatArray, NDArray[np.bool_]]":
+        """(rows (m, 11), engaged (m,)), C-ordered and read-only, as the compiled kernels take them
+        (:mod:`planners._numba_kernels`): kept by a batch made with :meth:`from_rows`, derived
+        afresh for any other."""
+        kept = self.__dict__.get("_kernel_arrays")
+        return kept if kept is not None else _kernel_arrays_of(self)
 
     @classmethod
     def from_rows(cls, rows: "list[tuple[float, ...]]", engaged: "list[bool]") -> "FollowerBatch":
         """A batch from one tuple per follower, (x, v, safety, comfort, efficiency, ahead_x, ahead_v,
         v_limit, v_cap) in the units of the fields, and its engaged flags: every field is a row of
-        one array, and :attr:`parts` is derived in plain floats on the way (same values as
-        :meth:`_BatchParts.of`). The arrays are read-only."""
+        one array, and the leader's columns of :attr:`parts` are derived in plain floats on the way
+        (same values as :meth:`_BatchParts.of`). The arrays are read-only."""
         full = []
         for r in rows:
             has = math.isfinite(r[5])
             v0 = r[6] if has else 0.0
             full.append((*r, v0, v0 if has else math.inf))
         by_row = np.array(full, dtype=float).reshape(-1, 11)
+        by_row.flags.writeable = False  # the batch keeps what it derives from them: they must not change
         table = by_row.T
         flags = np.array(engaged, dtype=bool).reshape(-1)
-        by_row.flags.writeable = False  # the batch keeps what it derives from them: they must not change
-        table.flags.writeable = False
         flags.flags.writeable = False
         batch = cls(x=table[0], v=table[1], safety=table[2], comfort=table[3], efficiency=table[4], ahead_x=table[5], ahead_v=table[6], engaged=flags, v_limit=table[7], v_cap=table[8])
         case = True if all(engaged) else (False if not any(engaged) else None)
-        weights = _WeightArrays(table[2], table[3], table[4])
-        batch.__dict__["_parts"] = _BatchParts(  # kept with the batch (frozen: no attribute to set)
-            weights=weights, columns=_WeightArrays(*(w[:, None, None] for w in weights)),
-            x=table[0][:, None, None], v=table[1][:, None, None], v_cap=table[8][:, None, None], v_limit=table[7][:, None, None],
-            engaged=flags[:, None, None] if case is None else case, engaged_now=flags if case is None else case,
-            has_leader=np.isfinite(table[5]), leader_x=table[5], leader_v0=table[9], leader_v=table[10],
-            rows=by_row, flags=flags,
-        )
+        batch.__dict__["_table"] = (table, flags, case)  # kept with the batch (frozen: no attribute to set)
+        batch.__dict__["_kernel_arrays"] = (by_row, flags)
         return batch
+
+
+def _kernel_arrays_of(batch: FollowerBatch) -> "tuple[FloatArray, NDArray[np.bool_]]":
+    has = np.isfinite(np.asarray(batch.ahead_x, dtype=float))
+    v0 = np.where(has, batch.ahead_v, 0.0)
+    weights = (batch.safety, batch.comfort, batch.efficiency)
+    columns = [batch.x, batch.v, *weights, batch.ahead_x, batch.ahead_v, batch.v_limit, batch.v_cap, v0, np.where(has, v0, np.inf)]
+    rows = np.stack([np.asarray(c, dtype=float).reshape(-1) for c in columns], axis=1)
+    flags = np.array(batch.engaged, dtype=bool).reshape(-1)
+    rows.flags.writeable = False
+    flags.flags.writeable = False
+    return rows, flags
 
 
 class _BatchParts(NamedTuple):
@@ -529,8 +548,17 @@ class _BatchParts(NamedTuple):
     leader_x: FloatArray  # (m,), inf where there is none
     leader_v0: FloatArray  # (m,) its speed, 0 where there is none
     leader_v: FloatArray  # (m,) its speed, inf where there is none
-    rows: FloatArray  # (m, 11) C-ordered, the compiled kernels' input (planners._numba_kernels)
-    flags: NDArray[np.bool_]  # (m,) engaged, C-ordered
+
+    @classmethod
+    def of_table(cls, table: FloatArray, flags: NDArray[np.bool_], case: "bool | None") -> "_BatchParts":
+        """The parts of a batch made by :meth:`FollowerBatch.from_rows` from its (11, m) table."""
+        weights = _WeightArrays(table[2], table[3], table[4])
+        return cls(
+            weights=weights, columns=_WeightArrays(*(w[:, None, None] for w in weights)),
+            x=table[0][:, None, None], v=table[1][:, None, None], v_cap=table[8][:, None, None], v_limit=table[7][:, None, None],
+            engaged=flags[:, None, None] if case is None else case, engaged_now=flags if case is None else case,
+            has_leader=np.isfinite(table[5]), leader_x=table[5], leader_v0=table[9], leader_v=table[10],
+        )
 
     @classmethod
     def of(cls, batch: FollowerBatch) -> "_BatchParts":
@@ -546,8 +574,6 @@ class _BatchParts(NamedTuple):
             x=_column(batch.x), v=_column(batch.v), v_cap=_column(batch.v_cap), v_limit=_column(batch.v_limit),
             engaged=engaged[:, None, None] if case is None else case, engaged_now=engaged if case is None else case,
             has_leader=has, leader_x=np.asarray(batch.ahead_x, dtype=float), leader_v0=v0, leader_v=np.where(has, v0, np.inf),
-            rows=kernels.read_only(np.stack([batch.x, batch.v, *weights, batch.ahead_x, batch.ahead_v, batch.v_limit, batch.v_cap, v0, np.where(has, v0, np.inf)], axis=1).astype(float)),
-            flags=kernels.read_only(engaged.reshape(-1)),
         )
 
 

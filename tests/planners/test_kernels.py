@@ -58,8 +58,8 @@ def test_mean_costs_and_responses_equal_the_numpy_reference(followers, host, n_s
     batch = (_user_batch if user_built else _batch)(followers)
     total, _, _ = follower_cost_batch_after(batch, host, t, grid, game)
     reference = total.sum(axis=-1) / total.shape[-1]
-    q = batch.parts
-    got = numba_kernels.mean_costs_after(q.rows, q.flags, *host, grid, t, kernels.cost_vector(game.cost))
+    rows, flags = batch.kernel_arrays
+    got = numba_kernels.mean_costs_after(rows, flags, *host, grid, t, kernels.cost_vector(game.cost))
     assert _same_bits(got, reference)
     from stackelberg_env.agents.followers.style import smallest_best_responses
 
@@ -225,3 +225,21 @@ def test_reproduce_runs_on_numpy_unless_told(monkeypatch, tmp_path):
     rep.reproduce(tmp_path, quiet=True)
     assert seen and set(seen) == {"numpy"}
     assert kernels.backend() == "numba"
+
+
+def test_a_user_batch_edited_in_place_is_read_as_it_now_is():
+    # only from_rows batches keep their kernel arrays; a batch built from its fields is re-read
+    game = GameConfig()
+    followers = [(10.0, 12.0, 0.5, 0.3, 0.2, (30.0, 11.0), False, 14.0, 20.0), (-5.0, 15.0, 0.2, 0.3, 0.5, None, False, 20.0, 20.0)]
+    mine = _user_batch(followers)
+    a = np.array([0.5, -1.0])
+    before = follower_cost_now(mine, 0.0, 14.0, a, game)
+    mine.x[0] = -3.0
+    mine.engaged[0] = True
+    after = follower_cost_now(mine, 0.0, 14.0, a, game)
+    with kernels.using("numpy"):
+        assert _same_bits(after, follower_cost_now(mine, 0.0, 14.0, a, game))
+    assert not np.array_equal(after, before)
+    kept = _batch(followers)
+    rows, flags = kept.kernel_arrays
+    assert rows is kept.kernel_arrays[0] and not rows.flags.writeable and not flags.flags.writeable

@@ -33,7 +33,8 @@ def test_nearest_ahead_is_the_smallest_positive_dx_in_that_lane(lane_2_queue):
     w = lane_2_queue
     assert nearest_ahead(w, 2, 0.0, exclude=(0,)) == 5  # dX = 3 beats 10 and 30
     assert nearest_ahead(w, 2, 0.0, exclude=(0, 5)) == 1
-    assert nearest_ahead(w, 2, 0.0, exclude=(0,), min_dx=3.01) == 1  # (dX = min_dx exactly: see pending_bugs.py)
+    assert nearest_ahead(w, 2, 0.0, exclude=(0,), min_dx=3.01) == 1
+    assert nearest_ahead(w, 2, 0.0, exclude=(0,), min_dx=3.0) == 5  # dX = min_dx exactly counts (dX >= min_dx, as documented)
     assert nearest_ahead(w, 2, 0.0, exclude=(0,), min_dx=2.99) == 5
     assert nearest_ahead(w, 2, 0.0, exclude=(0,), min_dx=25.0) == 2
     assert nearest_ahead(w, 2, 30.0, exclude=(0,)) is None  # nothing beyond the last car
