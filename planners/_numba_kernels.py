@@ -4,7 +4,9 @@ Each function evaluates, element by element, the IEEE operations of the numpy re
 same order: eq. (23) as :func:`planners.costs.predict_longitudinal`, eq. (12)-(20) as
 :func:`planners.stackelberg._follower_terms`, numpy's min/max rules for ties and NaN, and the horizon
 sum in numpy's own (pairwise) order. No fast-math (so no reassociation and no fused multiply-add)
-and numpy's error model (a division gives inf/NaN as numpy does, it does not raise).
+and numpy's error model (a division gives inf/NaN as numpy does, it does not raise). Finite
+results and infinities have numpy's bits; a NaN may carry the other sign bit, and no
+floating-point warning is raised (planners.kernels).
 
 A batch enters as its rows table (m, 11): x, v, Table II weights (safety, comfort, efficiency),
 own leader X (inf for none) and v_x, v^max of eq. (19), the eq. (23) speed bound, the leader's
@@ -77,7 +79,7 @@ MAX_SAMPLES = 128
 
 @njit(**_JIT)
 def _pairwise_sum(buf, n):
-    """numpy's sum of buf[:n] for n <= MAX_SAMPLES, in its pairwise order (8 accumulators)."""
+    """numpy's sum of buf[:n] for n <= MAX_SAMPLES, in its pairwise order (8 accumulators from 8 on)."""
     if n < 8:
         res = 0.0
         for i in range(n):
@@ -100,7 +102,7 @@ def _pairwise_sum(buf, n):
     while i < n:
         res += buf[i]
         i += 1
-    return res
+    return 0.0 + res  # numpy adds the block's sum to its identity: -0.0 comes out as 0.0
 
 
 @njit(**_JIT)
@@ -133,8 +135,8 @@ def mean_costs_after(rows, engaged, host_x, host_v, host_a, host_cap, grid, t, p
 @njit(**_JIT)
 def best_responses(cost, grid, tie_tolerance):
     """The follower's tie rule row by row (smallest_best_responses): the acceleration of ``grid``
-    with the lowest cost, near-ties to the smallest |a| and then the first; NaN for a row without a
-    finite minimum (the caller raises as the reference does)."""
+    with the lowest cost, near-ties to the smallest |a| and then the first; NaN for a row with no
+    cost within the tie bound (a NaN minimum; the reference raises there, and so does the caller)."""
     m, n_a = cost.shape
     out = np.empty(m)
     for j in range(m):

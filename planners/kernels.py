@@ -8,17 +8,27 @@ Two hot paths of an environment cycle have a compiled kernel:
 * the followers' step costs that become their rewards (:func:`planners.stackelberg.follower_cost_now`).
 
 The numpy functions stay the reference. A kernel runs the same IEEE operations in the same order
-(numpy's min/max rules, its pairwise horizon sum, no fast-math), so both give the same bits; the
-tests compare them element by element. What is kept is what the paper's costs are, not a faster
-approximation of them.
+(numpy's min/max rules, its pairwise horizon sum, no fast-math), so every finite result, and every
+infinity, has the same bits; the tests compare them element by element. Two differences remain,
+both outside finite arithmetic: a NaN may come out with the other sign bit (such a reward becomes
+``NONFINITE_REWARD`` and such a response falls back to the reference, which raises), and the kernels
+raise no floating-point warnings, whatever ``np.errstate`` says. The kernels take only what the
+reference is documented to take: a batch whose fields are all float arrays of one shape (m,), one
+shared 1-D grid and at most 128 horizon instants. Anything else runs on numpy.
 
-Choosing: the environment variable ``STACKELBERG_KERNELS`` (``auto``, the default, ``numba`` or
-``numpy``) at start-up, or :func:`set_backend` / :func:`using` in code. ``auto`` takes numba when
-it can be imported and otherwise numpy; ``numba`` insists (an ImportError names what is missing).
-The kernels compile on first use and are cached on disk (numba's ``cache=True``), so only the first
-run on a machine pays the compilation; importing numba costs about 0.15 s once per process.
-A cache directory that cannot be written is numba's own business (``NUMBA_CACHE_DIR``); if the
-kernels cannot be loaded at all under ``auto``, numpy is used and a RuntimeWarning says why.
+Choosing: the environment variable ``STACKELBERG_KERNELS`` (``auto``, the default when it is unset
+or empty, ``numba`` or ``numpy``; another value makes the import fail naming it), or
+:func:`set_backend` / :func:`using` in code. ``auto`` takes numba when it can be imported and
+otherwise numpy; ``numba`` insists (an ImportError names what is missing). The choice is one
+setting per process: threads share it, and processes started by a pool or Ray read the environment
+variable, not a choice made in code. The numbers are the same either way.
+
+Cost: the kernels compile on first use and are cached on disk (numba's ``cache=True``, in
+``__pycache__`` or ``NUMBA_CACHE_DIR``), about 2-3 s once per machine and version. After that a
+process pays about 0.5 s once (importing numba, 0.15-0.25 s, and loading the kernels), which the
+kernels earn back after a few thousand environment cycles; short jobs (``reproduce``) prefer numpy
+(:func:`preferring`). If numba is present but the kernels cannot be loaded under ``auto``, numpy is
+used and a RuntimeWarning says why.
 """
 
 from __future__ import annotations
@@ -44,16 +54,17 @@ _active: "ModuleType | None | object" = _UNRESOLVED  # the kernel module, None f
 
 
 def _check(name: object, source: str) -> str:
-    if not isinstance(name, str) or name.lower() not in BACKENDS:
+    if not isinstance(name, str) or name.strip().lower() not in BACKENDS:
         raise ValueError(f"{source} must be one of {', '.join(BACKENDS)}; got {name!r}")
-    return name.lower()
+    return name.strip().lower()
 
 
 def set_backend(name: str | None) -> None:
     """Use ``name`` (``auto``, ``numba`` or ``numpy``) from now on; None goes back to ``STACKELBERG_KERNELS``."""
     global _requested, _active, _chosen
     if name is None:
-        _requested, _chosen = _check(os.environ.get(ENV_VAR, "auto"), ENV_VAR), ENV_VAR in os.environ
+        from_env = os.environ.get(ENV_VAR, "").strip()
+        _requested, _chosen = _check(from_env or "auto", ENV_VAR), bool(from_env)
     else:
         _requested, _chosen = _check(name, "backend"), True
     _active = _UNRESOLVED
@@ -81,16 +92,17 @@ def preferring(name: str) -> Iterator[str]:
     """Like :func:`using`, unless a backend was chosen (``STACKELBERG_KERNELS`` set, or
     :func:`set_backend` called): then that choice stands. For a job that knows which pays for it,
     e.g. ``reproduce``, too short to earn back numba's start-up."""
-    global _requested, _active
+    global _requested, _active, _chosen
+    preferred = _check(name, "backend")
     if _chosen:
         yield backend()
         return
-    before = _requested, _active
-    _requested, _active = _check(name, "backend"), _UNRESOLVED
+    before = _requested, _active, _chosen
+    _requested, _active = preferred, _UNRESOLVED
     try:
         yield backend()
-    finally:
-        _requested, _active = before
+    finally:  # a set_backend inside the block ends with it, as with using()
+        _requested, _active, _chosen = before
 
 
 def compiled() -> "ModuleType | None":
@@ -140,13 +152,17 @@ set_backend(None)
 def best_responses_after(batch, host: "tuple[float, float, float, float]", t: np.ndarray, grid: np.ndarray, config) -> "np.ndarray | None":
     """Every follower's best response eq. (22) [m/s^2] of ``batch`` after the host commits, from the
     compiled kernel: the tie rule of ``smallest_best_responses`` applied to the horizon average of
-    ``follower_cost_batch_after``, with NaN for a row without a finite minimum (where the reference
-    raises). None when numpy is in use, ``grid`` is not one shared 1-D grid or the horizon has more
-    than 128 instants (the caller then runs the reference). host : (X, v_x, a_x, speed bound) of the host now; t, grid : float arrays."""
+    ``follower_cost_batch_after``, with NaN for a row with no cost within the tie bound of its
+    minimum (a NaN minimum; the reference raises there). None when numpy is in use, when the batch
+    or ``grid`` / ``t`` are not what the kernels take (module docstring): the caller then runs the
+    reference. host : (X, v_x, a_x, speed bound) of the host now."""
     mod = compiled()
-    if mod is None or grid.ndim != 1 or grid.dtype != np.float64 or t.dtype != np.float64 or t.ndim != 1 or t.size > mod.MAX_SAMPLES:
+    if mod is None or not _float_vector(grid) or not _float_vector(t) or t.size > mod.MAX_SAMPLES:
         return None
-    rows, flags = batch.kernel_arrays
+    arrays = batch.kernel_arrays
+    if arrays is None:
+        return None
+    rows, flags = arrays
     return mod.best_responses_after(
         rows, flags, float(host[0]), float(host[1]), float(host[2]), float(host[3]),
         read_only(grid), read_only(t), cost_vector(config.cost), float(config.tie_tolerance),
@@ -154,23 +170,27 @@ def best_responses_after(batch, host: "tuple[float, float, float, float]", t: np
 
 
 def costs_now(batch, host_x: float, host_v: float, accels: np.ndarray, config) -> "np.ndarray | None":
-    """``follower_cost_now`` from the compiled kernel; None when numpy is in use or ``accels`` is
-    not one float per follower (the caller then runs the reference)."""
+    """``follower_cost_now`` from the compiled kernel; None when numpy is in use, the batch is not
+    what the kernels take or ``accels`` is not one float per follower (the caller then runs the
+    reference)."""
     mod = compiled()
-    if mod is None:
+    if mod is None or not _float_vector(accels):
         return None
-    rows, flags = batch.kernel_arrays
-    if accels.shape != flags.shape or accels.dtype != np.float64:
+    arrays = batch.kernel_arrays
+    if arrays is None or accels.shape != arrays[1].shape:
         return None
-    return mod.costs_now(rows, flags, float(host_x), float(host_v), read_only(accels), cost_vector(config.cost))
+    return mod.costs_now(arrays[0], arrays[1], float(host_x), float(host_v), read_only(accels), cost_vector(config.cost))
+
+
+def _float_vector(a: object) -> bool:
+    return isinstance(a, np.ndarray) and a.ndim == 1 and a.dtype == np.float64
 
 
 def read_only(a: np.ndarray) -> np.ndarray:
     """``a`` C-ordered and read-only (a read-only view when it is writable): the kernels are
-    compiled once for read-only arrays, whose numba type differs from writable ones'."""
+    compiled for read-only arrays, whose numba type differs from writable ones'."""
     a = np.ascontiguousarray(a)
     if a.flags.writeable:
         a = a.view()
         a.flags.writeable = False
     return a
-

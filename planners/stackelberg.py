@@ -491,12 +491,18 @@ class FollowerBatch:
         return kept
 
     @property
-    def kernel_arrays(self) -> "tuple[FloatArray, NDArray[np.bool_]]":
+    def kernel_arrays(self) -> "tuple[FloatArray, NDArray[np.bool_]] | None":
         """(rows (m, 11), engaged (m,)), C-ordered and read-only, as the compiled kernels take them
         (:mod:`planners._numba_kernels`): kept by a batch made with :meth:`from_rows`, derived
-        afresh for any other."""
+        afresh for any other; None when the fields are not all arrays of one shape (m,) (float,
+        and bool for ``engaged``), which only the numpy path takes."""
         kept = self.__dict__.get("_kernel_arrays")
         return kept if kept is not None else _kernel_arrays_of(self)
+
+    def __getstate__(self) -> dict:
+        # a pickled or copied batch travels without what it keeps: its arrays come back writable,
+        # so it derives its parts at each use, as a batch built from its fields does
+        return {k: v for k, v in self.__dict__.items() if k not in ("_parts", "_table", "_kernel_arrays")}
 
     @classmethod
     def from_rows(cls, rows: "list[tuple[float, ...]]", engaged: "list[bool]") -> "FollowerBatch":
@@ -521,13 +527,17 @@ class FollowerBatch:
         return batch
 
 
-def _kernel_arrays_of(batch: FollowerBatch) -> "tuple[FloatArray, NDArray[np.bool_]]":
-    has = np.isfinite(np.asarray(batch.ahead_x, dtype=float))
+def _kernel_arrays_of(batch: FollowerBatch) -> "tuple[FloatArray, NDArray[np.bool_]] | None":
+    fields_in = (batch.x, batch.v, batch.safety, batch.comfort, batch.efficiency, batch.ahead_x, batch.ahead_v, batch.v_limit, batch.v_cap)
+    shape = np.shape(batch.x)
+    if len(shape) != 1 or not all(isinstance(c, np.ndarray) and c.dtype == np.float64 and c.shape == shape for c in fields_in):
+        return None
+    if not (isinstance(batch.engaged, np.ndarray) and batch.engaged.dtype == np.bool_ and batch.engaged.shape == shape):
+        return None
+    has = np.isfinite(batch.ahead_x)
     v0 = np.where(has, batch.ahead_v, 0.0)
-    weights = (batch.safety, batch.comfort, batch.efficiency)
-    columns = [batch.x, batch.v, *weights, batch.ahead_x, batch.ahead_v, batch.v_limit, batch.v_cap, v0, np.where(has, v0, np.inf)]
-    rows = np.stack([np.asarray(c, dtype=float).reshape(-1) for c in columns], axis=1)
-    flags = np.array(batch.engaged, dtype=bool).reshape(-1)
+    rows = np.stack([*fields_in, v0, np.where(has, v0, np.inf)], axis=1)
+    flags = batch.engaged.copy()
     rows.flags.writeable = False
     flags.flags.writeable = False
     return rows, flags
@@ -638,11 +648,11 @@ def follower_cost_now(batch: FollowerBatch, host_x: float, host_v: float, accels
     one candidate per follower. host_x [m], host_v [m/s] : the host's current state.
     With the compiled kernels (:mod:`planners.kernels`) the same numbers come from one call.
     """
-    q = batch.parts
     a = np.asarray(accels, dtype=float)
     fast = kernels.costs_now(batch, host_x, host_v, a, config)
     if fast is not None:
         return fast
+    q = batch.parts
     fx, fv = np.asarray(batch.x, dtype=float), np.asarray(batch.v, dtype=float)
     # at t = 0 the own leader is where it is (X + v * 0 gives X back; its sign of zero cannot matter:
     # only X - X_follower - l_v enters eq. (13))

@@ -30,6 +30,8 @@ cycle; for the host they are its own previous command.
 
 from __future__ import annotations
 
+import math
+
 from enum import IntEnum
 
 import numpy as np
@@ -94,10 +96,7 @@ def build_observation(world: World, index: int, intention: tuple[int, ...], a_x:
     x, y, v = xs[index], ys[index], vs[index]
     # rows in Obs order, as Python floats; clipped and cast once at the end
     obs = [v, phis[index], y - centres[lane - 1], float(lane), float(n_lanes), 1.0 if index == 0 else 0.0]
-    for offset, where in NEIGHBOUR_SLOTS:
-        target = lane + offset
-        finder = nearest_ahead if where == "ahead" else nearest_behind
-        j = finder(world, target, x, exclude=(index,)) if 1 <= target <= n_lanes else None
+    for j in _slot_neighbours(xs, lanes, index, n_lanes):
         obs.extend(_EMPTY_SLOT if j is None else (1.0, xs[j] - x, ys[j] - y, vs[j] - v))
     obs.extend((1.0 if -1 in intention else 0.0, 1.0 if 1 in intention else 0.0, float(a_x), float(a_y)))
     obs.append(1.0 if follower_engaged(world, index, intention, game) else 0.0)
@@ -106,6 +105,34 @@ def build_observation(world: World, index: int, intention: tuple[int, ...], a_x:
 
 
 _EMPTY_SLOT = (0.0, 0.0, 0.0, 0.0)
+
+
+def _slot_neighbours(xs: list[float], lanes: list[int], index: int, n_lanes: int) -> list["int | None"]:
+    """The vehicle in each of NEIGHBOUR_SLOTS of vehicle ``index`` (None where empty), in one pass:
+    slot by slot what :func:`nearest_ahead` / :func:`nearest_behind` of lane ``lane + offset`` at its
+    X with ``exclude=(index,)`` give (ahead: dX > 0, behind or alongside: dX <= 0, nearest first,
+    the lowest index on ties), and None for a lane off the road."""
+    lane, x = lanes[index], xs[index]
+    inf = math.inf
+    best = [None] * 6  # slots in NEIGHBOUR_SLOTS order: (0, ahead), (0, behind), (-1, ...), (+1, ...)
+    gap = [inf] * 6
+    for j, lj in enumerate(lanes):
+        offset = lj - lane
+        if j == index or offset < -1 or offset > 1:
+            continue
+        k = 0 if offset == 0 else (2 if offset == -1 else 4)
+        dx = xs[j] - x
+        if dx > 0.0:
+            if dx < gap[k]:
+                best[k], gap[k] = j, dx
+        else:
+            back = x - xs[j]
+            if back >= 0.0 and back < gap[k + 1]:
+                best[k + 1], gap[k + 1] = j, back
+    for k, offset in ((0, 0), (2, -1), (4, 1)):
+        if not 1 <= lane + offset <= n_lanes:
+            best[k] = best[k + 1] = None
+    return best
 
 
 def build_observations(world: World, intention: tuple[int, ...], a_x: float, a_y: float, game: GameConfig) -> np.ndarray:

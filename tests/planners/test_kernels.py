@@ -1,5 +1,8 @@
 """The compiled follower kernels give the numpy reference's bits (planners.kernels)."""
 
+import importlib
+import os
+import pickle
 import subprocess
 import sys
 
@@ -12,7 +15,20 @@ from planners import kernels
 from planners.params import GameConfig
 from planners.stackelberg import FollowerBatch, follower_cost_batch_after, follower_cost_now
 
-numba_kernels = kernels.compiled()
+numba_kernels = importlib.import_module("planners._numba_kernels")  # the kernels, whatever backend is chosen
+
+
+def _env(**changes):
+    """This process's environment with STACKELBERG_KERNELS changed (None: removed)."""
+    env = dict(os.environ)
+    for k, v in changes.items():
+        env.pop(k, None) if v is None else env.__setitem__(k, v)
+    return env
+
+
+def _backend_in_fresh_process(**changes) -> str:
+    code = "from planners import kernels; print(kernels.backend())"
+    return subprocess.run([sys.executable, "-c", code], env=_env(**changes), capture_output=True, text=True, check=True).stdout.strip()
 
 speed = st.one_of(st.floats(0, 40), st.sampled_from([0.0, 20.0, 1e-9]))
 accel = st.one_of(st.floats(-8, 4), st.sampled_from([0.0, -0.0, 5e-324, -1e-300, 2.0]))
@@ -39,9 +55,12 @@ def _same_bits(a, b) -> bool:
 
 
 def test_numba_is_the_default_backend():
-    # numba is a dependency: with it installed, "auto" must really run the kernels
-    assert kernels.backend() == "numba"
-    assert numba_kernels is not None
+    # numba is a dependency: with it installed, "auto" (unset or empty variable) runs the kernels
+    assert _backend_in_fresh_process(STACKELBERG_KERNELS=None) == "numba"
+    assert _backend_in_fresh_process(STACKELBERG_KERNELS="") == "numba"
+    assert _backend_in_fresh_process(STACKELBERG_KERNELS=" NumPy ") == "numpy"
+    with kernels.using("auto"):
+        assert kernels.backend() == "numba"
 
 
 @settings(max_examples=150, deadline=None)
@@ -63,7 +82,8 @@ def test_mean_costs_and_responses_equal_the_numpy_reference(followers, host, n_s
     assert _same_bits(got, reference)
     from stackelberg_env.agents.followers.style import smallest_best_responses
 
-    assert _same_bits(kernels.best_responses_after(batch, host, t, grid, game), smallest_best_responses(reference, grid, game.tie_tolerance))
+    with kernels.using("numba"):
+        assert _same_bits(kernels.best_responses_after(batch, host, t, grid, game), smallest_best_responses(reference, grid, game.tie_tolerance))
 
 
 @settings(max_examples=150, deadline=None)
@@ -74,8 +94,8 @@ def test_costs_now_equal_the_numpy_reference(followers, host, accels):
     a = np.array(accels[: len(followers)])
     with kernels.using("numpy"):
         reference = follower_cost_now(batch, host[0], host[1], a, game)
-    assert kernels.backend() == "numba"
-    assert _same_bits(follower_cost_now(batch, host[0], host[1], a, game), reference)
+    with kernels.using("numba"):
+        assert _same_bits(follower_cost_now(batch, host[0], host[1], a, game), reference)
 
 
 @pytest.mark.parametrize("n", list(range(0, 129)))
@@ -84,6 +104,8 @@ def test_horizon_sum_is_numpys_pairwise_sum(n):
     buf = rng.random(max(n, 1)) * rng.choice([1.0, 1e8, 1e-8], max(n, 1))
     buf[rng.random(buf.size) < 0.2] = -0.0
     assert _same_bits(numba_kernels._pairwise_sum(buf, n), buf[None, :n].sum(axis=-1)[0])
+    zeros = np.full(max(n, 1), -0.0)  # numpy's sum of negative zeros is +0.0
+    assert _same_bits(numba_kernels._pairwise_sum(zeros, n), zeros[None, :n].sum(axis=-1)[0])
 
 
 @given(rows=st.lists(st.lists(st.sampled_from([0.0, 0.5, 1.0, 1.0 + 1e-12, np.inf, np.nan]), min_size=15, max_size=15), min_size=1, max_size=6))
@@ -151,7 +173,8 @@ def test_episodes_are_identical_on_both_backends(scene):
     import stackelberg_env as se
 
     scenario = se.random_scenario(5, 3, 12) if scene == "random12" else scene
-    compiled = _cycles(scenario, 60)
+    with kernels.using("numba"):
+        compiled = _cycles(scenario, 60)
     with kernels.using("numpy"):
         reference = _cycles(scenario, 60)
     assert len(compiled) == len(reference) > 100
@@ -162,7 +185,8 @@ def test_episodes_are_identical_on_both_backends(scene):
 def test_closed_loop_episode_is_identical_on_both_backends():
     from stackelberg_env import run_episode
 
-    compiled = run_episode("case2", styles={"V1": "aggressive"})
+    with kernels.using("numba"):
+        compiled = run_episode("case2", styles={"V1": "aggressive"})
     with kernels.using("numpy"):
         reference = run_episode("case2", styles={"V1": "aggressive"})
     for name in ("x", "y", "v", "a_x", "rewards", "alpha"):
@@ -173,45 +197,57 @@ def test_long_horizons_fall_back_to_numpy():
     # the kernels sum at most 128 instants; a longer horizon takes the reference path
     game = GameConfig(n_samples=129)
     batch = _batch([(0.0, 10.0, 0.4, 0.3, 0.3, None, True, 20.0, 20.0)])
-    assert kernels.best_responses_after(batch, (5.0, 12.0, 0.0, 20.0), game.sample_times(), game.follower_grid(), game) is None
+    with kernels.using("numba"):
+        assert kernels.best_responses_after(batch, (5.0, 12.0, 0.0, 20.0), game.sample_times(), game.follower_grid(), game) is None
 
 
 def test_backend_choice_is_checked_and_restored():
+    before = kernels.backend()
     with pytest.raises(ValueError, match="backend must be one of auto, numba, numpy; got 'cuda'"):
         kernels.set_backend("cuda")
     with kernels.using("numpy") as name:
         assert name == "numpy" == kernels.backend()
         assert kernels.compiled() is None
-    assert kernels.backend() == "numba"
+    assert kernels.backend() == before
 
 
 def test_bad_environment_variable_names_it():
     code = "import planners.kernels"
-    run = subprocess.run([sys.executable, "-c", code], env={"STACKELBERG_KERNELS": "fast", "PATH": ""}, capture_output=True, text=True)
+    run = subprocess.run([sys.executable, "-c", code], env=_env(STACKELBERG_KERNELS="fast"), capture_output=True, text=True)
     assert run.returncode != 0
     assert "STACKELBERG_KERNELS must be one of auto, numba, numpy; got 'fast'" in run.stderr
 
 
 def test_missing_numba_falls_back_under_auto_and_raises_when_asked(monkeypatch):
+    before = kernels.backend()
     monkeypatch.setitem(sys.modules, "planners._numba_kernels", None)  # what an absent numba looks like to the import
     with kernels.using("auto"):
         assert kernels.backend() == "numpy"
     with pytest.raises(ImportError, match="STACKELBERG_KERNELS=numba"):
         with kernels.using("numba"):
             pass
-    assert kernels.backend() == "numba"
+    monkeypatch.undo()
+    assert kernels.backend() == before
 
 
 def test_preferring_yields_to_a_users_choice(monkeypatch):
     monkeypatch.setattr(kernels, "_chosen", False)
+    monkeypatch.setattr(kernels, "_requested", "auto")
+    monkeypatch.setattr(kernels, "_active", kernels._UNRESOLVED)
     with kernels.preferring("numpy") as name:
         assert name == "numpy" == kernels.backend()
-    assert kernels.backend() == "numba"
+        kernels.set_backend("numba")  # ends with the block, as in using()
+    assert kernels.backend() == "numba" and not kernels._chosen
+    with kernels.preferring("numpy") as name:
+        assert name == "numpy"
     with kernels.using("numba"):  # a choice made in code stands
         with kernels.preferring("numpy") as name:
             assert name == "numba"
+        with pytest.raises(ValueError, match="got 'cuda'"):  # and the preference is still checked
+            with kernels.preferring("cuda"):
+                pass
     code = "from planners import kernels\nwith kernels.preferring('numpy') as name: print(name)"
-    run = subprocess.run([sys.executable, "-c", code], env={"STACKELBERG_KERNELS": "numba", "PATH": ""}, capture_output=True, text=True, check=True)
+    run = subprocess.run([sys.executable, "-c", code], env=_env(STACKELBERG_KERNELS="numba"), capture_output=True, text=True, check=True)
     assert run.stdout.strip() == "numba"
 
 
@@ -220,6 +256,8 @@ def test_reproduce_runs_on_numpy_unless_told(monkeypatch, tmp_path):
 
     seen = []
     monkeypatch.setattr(kernels, "_chosen", False)
+    monkeypatch.setattr(kernels, "_requested", "auto")
+    monkeypatch.setattr(kernels, "_active", kernels._UNRESOLVED)
     monkeypatch.setattr(rep, "REPRODUCTION_RUNS", rep.REPRODUCTION_RUNS[:1])
     monkeypatch.setattr(rep, "_render", lambda task: seen.append(kernels.backend()) or (task[0], task[1], []))
     rep.reproduce(tmp_path, quiet=True)
@@ -233,13 +271,79 @@ def test_a_user_batch_edited_in_place_is_read_as_it_now_is():
     followers = [(10.0, 12.0, 0.5, 0.3, 0.2, (30.0, 11.0), False, 14.0, 20.0), (-5.0, 15.0, 0.2, 0.3, 0.5, None, False, 20.0, 20.0)]
     mine = _user_batch(followers)
     a = np.array([0.5, -1.0])
-    before = follower_cost_now(mine, 0.0, 14.0, a, game)
-    mine.x[0] = -3.0
-    mine.engaged[0] = True
-    after = follower_cost_now(mine, 0.0, 14.0, a, game)
+    with kernels.using("numba"):
+        before = follower_cost_now(mine, 0.0, 14.0, a, game)
+        mine.x[0] = -3.0
+        mine.engaged[0] = True
+        after = follower_cost_now(mine, 0.0, 14.0, a, game)
     with kernels.using("numpy"):
         assert _same_bits(after, follower_cost_now(mine, 0.0, 14.0, a, game))
     assert not np.array_equal(after, before)
+    assert mine.kernel_arrays is not None  # this one did run on the kernels
     kept = _batch(followers)
     rows, flags = kept.kernel_arrays
     assert rows is kept.kernel_arrays[0] and not rows.flags.writeable and not flags.flags.writeable
+
+
+
+def _both(fn):
+    """fn() on numba and on numpy: (value or exception type, ...) of each."""
+    out = []
+    for name in ("numba", "numpy"):
+        with kernels.using(name):
+            try:
+                out.append(fn())
+            except Exception as exc:  # the reference's error must be the kernel path's too
+                out.append(type(exc))
+    return out
+
+
+def _plain(**fields):
+    base = dict(x=np.array([0.0, 30.0, -20.0]), v=np.array([10.0, 12.0, 15.0]), safety=np.full(3, 0.4), comfort=np.full(3, 0.3), efficiency=np.full(3, 0.3),
+                ahead_x=np.array([25.0, np.inf, 10.0]), ahead_v=np.array([9.0, np.inf, 14.0]), engaged=np.array([False, True, False]), v_limit=np.full(3, 20.0), v_cap=np.full(3, 25.0))
+    base.update(fields)
+    return FollowerBatch(**base)
+
+
+@pytest.mark.parametrize("fields", [
+    dict(engaged=False), dict(engaged=np.array(True)), dict(engaged=np.array([False])),  # broadcast flags
+    dict(safety=np.array([0.4])), dict(v_limit=20.0),  # broadcast values
+    dict(x=[0.0, 30.0, -20.0]),  # a list where an array is documented
+    dict(engaged=np.array([False, True, False, True])),  # longer than the batch
+])
+def test_batches_the_kernels_do_not_take_run_on_numpy(fields):
+    # the kernels read (m,) arrays only; anything else gives the reference's answer or its error
+    game = GameConfig()
+    batch = _plain(**fields)
+    assert batch.kernel_arrays is None
+    t, grid = game.sample_times(), game.follower_grid()
+    responses = _both(lambda: kernels.best_responses_after(batch, (5.0, 14.0, 0.5, 25.0), t, grid, game))
+    assert responses[0] is None  # no kernel answer: the caller runs the reference
+    costs = _both(lambda: follower_cost_now(batch, 5.0, 14.0, np.array([0.5, -1.0, 0.0]), game))
+    assert costs[0] is costs[1] if isinstance(costs[1], type) else _same_bits(costs[0], costs[1])
+
+
+def test_accelerations_of_the_wrong_length_get_the_reference_error():
+    game = GameConfig()
+    batch = _plain()
+    got = _both(lambda: follower_cost_now(batch, 5.0, 14.0, np.array([0.5, -1.0]), game))
+    assert got == [ValueError, ValueError]
+
+
+def test_a_pickled_or_copied_batch_forgets_what_it_kept():
+    import copy
+
+    game = GameConfig()
+    made = _batch([(10.0, 12.0, 0.5, 0.3, 0.2, (20.0, 11.0), False, 14.0, 20.0), (-5.0, 15.0, 0.2, 0.3, 0.5, None, False, 20.0, 20.0)])
+    t, grid = game.sample_times(), game.follower_grid()
+    for clone in (pickle.loads(pickle.dumps(made)), copy.deepcopy(made)):
+        clone.x[0] = -3.0  # writable again: it must be read as it now is, on both backends
+        costs = _both(lambda: follower_cost_now(clone, 0.0, 14.0, np.array([0.5, -1.0]), game))
+        assert _same_bits(costs[0], costs[1])
+        with kernels.using("numba"):
+            fast = kernels.best_responses_after(clone, (0.0, 14.0, 0.0, 20.0), t, grid, game)
+        total, _, _ = follower_cost_batch_after(clone, (0.0, 14.0, 0.0, 20.0), t, grid, game)
+        from stackelberg_env.agents.followers.style import smallest_best_responses
+
+        assert _same_bits(fast, smallest_best_responses(total.sum(axis=-1) / t.size, grid, game.tie_tolerance))
+        assert not clone.kernel_arrays[0].flags.writeable

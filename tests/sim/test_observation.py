@@ -138,3 +138,38 @@ def test_counterfactual_intention_changes_slots_30_to_34_only(index):
         )
         engaged = index == 3 and -1 in intention  # 3 is the only side follower in range
         assert obs[Obs.ENGAGED] == float(engaged)
+
+
+def test_one_pass_slots_equal_the_six_searches():
+    # build_observation finds its six neighbours in one pass; slot by slot it must be what
+    # nearest_ahead / nearest_behind of that lane give (ties, alongside, signed zeros, inf, NaN,
+    # vehicles in lanes off the road)
+    from hypothesis import given, settings
+    from hypothesis import strategies as st
+
+    from stackelberg_env.sim.observation import _slot_neighbours
+    from stackelberg_env.sim.perception import nearest_ahead, nearest_behind
+
+    class Lists:
+        def __init__(self, xs, lanes):
+            self.xs, self.lanes = xs, lanes
+
+        def as_lists(self):
+            return self.xs, [0.0] * len(self.xs), self.lanes
+
+    position = st.sampled_from([0.0, -0.0, 1.0, -1.0, 2.5, 5.0, np.inf, -np.inf, np.nan]) | st.floats(-50, 50)
+
+    @settings(max_examples=400, deadline=None)
+    @given(cars=st.lists(st.tuples(position, st.integers(0, 5)), min_size=1, max_size=9), n_lanes=st.integers(1, 4))
+    def check(cars, n_lanes):
+        xs, lanes = [c[0] for c in cars], [c[1] for c in cars]
+        world = Lists(xs, lanes)
+        for i in range(len(xs)):
+            expected = []
+            for offset, where in NEIGHBOUR_SLOTS:
+                target = lanes[i] + offset
+                finder = nearest_ahead if where == "ahead" else nearest_behind
+                expected.append(finder(world, target, xs[i], exclude=(i,)) if 1 <= target <= n_lanes else None)
+            assert _slot_neighbours(xs, lanes, i, n_lanes) == expected
+
+    check()

@@ -28,8 +28,10 @@ def smallest_best_responses(cost: np.ndarray, grid: np.ndarray, tie_tolerance: f
     """Row by row, the acceleration of ``grid`` [m/s^2] with the lowest ``cost`` (m, n_a); near-ties
     (within ``tie_tolerance * (1 + |min cost|)``) go to the smallest |a|, then to the first on the grid.
 
-    The follower's tie rule, shared with the hosts that predict it (style inference). A row without a
-    finite minimum is refused (it cannot happen with the paper's costs: gaps are clipped, upsilon > 0).
+    The follower's tie rule, shared with the hosts that predict it (style inference). A row with no
+    cost within that bound of its minimum (a NaN in the row, or a minimum of -inf) is refused; an
+    all-inf row is not (every entry ties). Neither happens with the paper's costs (gaps are clipped,
+    upsilon > 0) short of degenerate parameters such as a subnormal upsilon.
     """
     cost = np.asarray(cost, dtype=float).reshape(-1, grid.size)
     best = cost.min(axis=1, keepdims=True)
