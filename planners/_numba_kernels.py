@@ -172,3 +172,16 @@ def costs_now(rows, engaged, host_x, host_v, accels, p):
         own_x = leader_x if math.isfinite(leader_x) else math.inf  # at t = 0 the leader is where it is
         out[j] = _follower_cost(host_x, host_v, rows[j, 0], rows[j, 1], accels[j], own_x, rows[j, 10], engaged[j], rows[j, 7], rows[j, 2], rows[j, 3], rows[j, 4], p)
     return out
+
+
+@njit(**_JIT)
+def predict_rows(x0, v0, accels, t, v_max):
+    """Eq. (23) for row i = (x0[i], v0[i], accels[i]) at every instant of ``t``, one speed bound:
+    (X, v_x) of shape (n, n_t), as planners.costs.predict_longitudinal on (n, 1) columns and (1, n_t)."""
+    n, n_t = x0.size, t.size
+    x = np.empty((n, n_t))
+    v = np.empty((n, n_t))
+    for i in range(n):
+        for k in range(n_t):
+            x[i, k], v[i, k] = _predict(x0[i], v0[i], accels[i], t[k], v_max)
+    return x, v

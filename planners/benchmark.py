@@ -243,10 +243,14 @@ def closed_loop_benchmark(max_episodes: int | None = None) -> dict:
 
     Returns, in ms: ``closed_loop_step_ms_median`` / ``_p90`` / ``_mean`` over every host step of
     the episodes, ``clarabel_wall_ms_per_step`` (perf_counter around Clarabel's ``solve()``, summed
-    over the step's QPs) and ``mpc_ms_per_step``; also ``qp_solves_per_step`` and the step count.
+    over the step's QPs) and ``mpc_ms_per_step``; also ``plans_per_step`` (MPC plans a step) and the step count.
+    ``kernels`` names the backend of :mod:`planners.kernels`, and ``kernel_startup_s`` is the time
+    its one-time load took before the episodes (0 on numpy), which the step times leave out.
     """
     import stackelberg_env as se
+    from planners import kernels
 
+    startup = kernels.warm_up()  # numba's one-time load, kept out of the first step timed
     steps, mpc, clarabel = [], [], []
     runs = _reproduction_runs()[:max_episodes]
     for case, styles in runs:
@@ -265,6 +269,8 @@ def closed_loop_benchmark(max_episodes: int | None = None) -> dict:
         "clarabel_wall_ms_per_step": 1e3 * float(np.sum(clarabel)) / n,
         "mpc_ms_per_step": 1e3 * float(np.sum(mpc)) / n,
         "plans_per_step": len(mpc) / n,
+        "kernels": kernels.backend(),
+        "kernel_startup_s": startup,
     }
 
 
@@ -308,7 +314,9 @@ def env_cycle_benchmark(cycles: int = 100) -> dict:
     ``STACKELBERG_KERNELS``).
     """
     import stackelberg_env as se
+    from planners import kernels
 
+    kernels.warm_up()  # the one-time load, kept out of the cycles timed (closed_loop_benchmark reports it)
     scenes = {"case1": "case1"}
     for n in (6, 12, 50):
         scenes[f"random_{n}"] = se.random_scenario(0, 3, n)
@@ -319,8 +327,6 @@ def env_cycle_benchmark(cycles: int = 100) -> dict:
         per_agent_us[name] = 1e3 * cycle_ms[name] / n_agents
         agents[name] = n_agents
         counted[name] = len(times)
-    from planners import kernels
-
     return {"env_cycle_ms": cycle_ms, "env_agent_step_us": per_agent_us, "env_agents": agents, "env_cycles_timed": counted, "kernels": kernels.backend()}
 
 
@@ -341,6 +347,7 @@ def _print_loop(loop: dict, env: dict) -> None:
     print(f"Closed loop, {loop['episodes']} Section VI episodes, {loop['host_steps']} host steps:")
     keys = ["closed_loop_step_ms_median", "closed_loop_step_ms_p90", "closed_loop_step_ms_mean", "clarabel_wall_ms_per_step", "mpc_ms_per_step", "plans_per_step"]
     print("  " + "  ".join(f"{k}={loop[k]:.3f}" for k in keys))
+    print(f"  kernels: {loop['kernels']} (one-time start-up {loop['kernel_startup_s']:.2f} s, before the steps timed)")
     print(f"Environment cycle (built-in followers, scripted host; follower kernels: {env['kernels']}):")
     for name, ms in env["env_cycle_ms"].items():
         print(f"  {name:10} {env['env_agents'][name]:3d} agents  {ms:7.3f} ms/cycle  {env['env_agent_step_us'][name]:7.1f} us/agent step  ({env['env_cycles_timed'][name]} cycles)")

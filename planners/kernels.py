@@ -5,7 +5,9 @@ Two hot paths of an environment cycle have a compiled kernel:
 * every built-in follower's best response, eq. (22) on eq. (12)-(20) and (23): the horizon-averaged
   cost of each candidate acceleration and the tie rule
   (:meth:`stackelberg_env.agents.followers.style.StyleFollowerPolicy.responses`);
-* the followers' step costs that become their rewards (:func:`planners.stackelberg.follower_cost_now`).
+* the followers' step costs that become their rewards (:func:`planners.stackelberg.follower_cost_now`);
+* the decision game's stacked eq. (23) predictions (host grid and the followers' Phi^2, one call a
+  decision: ``planners.stackelberg._predict``).
 
 The numpy functions stay the reference. A kernel runs the same IEEE operations in the same order
 (numpy's min/max rules, its pairwise horizon sum, no fast-math), so every finite result, and every
@@ -194,3 +196,34 @@ def read_only(a: np.ndarray) -> np.ndarray:
         a = a.view()
         a.flags.writeable = False
     return a
+
+
+def predict_rows(x0: np.ndarray, v0: np.ndarray, accels: np.ndarray, t: np.ndarray, v_max: float) -> "tuple[np.ndarray, np.ndarray] | None":
+    """Eq. (23) of ``predict_longitudinal(x0[:, None], v0[:, None], accels[:, None], t[None, :], v_max)``
+    from the compiled kernel, (X, v_x) of shape (n, n_t); None when numpy is in use or the inputs
+    are not float vectors (x0, v0, accels of one length) and a number (the caller runs the reference)."""
+    mod = compiled()
+    if mod is None or not (_float_vector(x0) and _float_vector(v0) and _float_vector(accels) and _float_vector(t)):
+        return None
+    if not (x0.shape == v0.shape == accels.shape):
+        return None
+    return mod.predict_rows(read_only(x0), read_only(v0), read_only(accels), read_only(t), float(v_max))
+
+
+def warm_up() -> float:
+    """Load (or, the first time on a machine, compile) every kernel now rather than at its first use;
+    returns the seconds it took (``time.perf_counter``), 0.0 on numpy. Benchmarks call it first, so
+    that the one-time start-up is reported on its own instead of inside the first step timed."""
+    import time
+
+    start = time.perf_counter()
+    mod = compiled()
+    if mod is None:
+        return 0.0
+    rows = read_only(np.zeros((1, 11)))
+    flags = read_only(np.zeros(1, dtype=bool))
+    one, p = read_only(np.zeros(1)), read_only(np.ones(7))
+    mod.costs_now(rows, flags, 0.0, 0.0, one, p)
+    mod.best_responses_after(rows, flags, 0.0, 0.0, 0.0, 1.0, one, read_only(np.ones(1)), p, 0.0)
+    mod.predict_rows(one, one, one, one, 1.0)
+    return time.perf_counter() - start

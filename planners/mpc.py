@@ -292,7 +292,8 @@ class _Linearization:
 @dataclass(frozen=True)
 class _SpeedProfile:
     """Per-plan constants: control index per step (eq. 37), v_x (n_p+1,), max(v_x, v_min) and dt v_x
-    at steps 0..n_p-1, dt v_x and -dt v_x at 0..n_p, and d phi / d u (n_p+1, n_c)."""
+    at steps 0..n_p-1, dt v_x and -dt v_x at 0..n_p, d phi / d u (n_p+1, n_c), and the field level
+    the output subtracts (:func:`_field_level`, which depends on the problem only)."""
 
     hold_index: NDArray[np.int64]
     v: FloatArray
@@ -301,6 +302,7 @@ class _SpeedProfile:
     dt_v: FloatArray
     minus_dt_v: FloatArray
     dphi_u: FloatArray
+    field_level: float
 
 
 @dataclass
@@ -357,7 +359,7 @@ class MPCPlanner:
         floor = np.maximum(v[:-1], c.v_min)
         # phi_j = phi_0 + sum_{l<j} dt u_l / v_l  ->  d phi / d u_free  (n_p+1, n_c)
         dphi_u = (self._strict_lower[:, :-1] * (c.dt / floor)[None, :]) @ self._hold
-        return _SpeedProfile(hold_index, v, floor, c.dt * v[:-1], c.dt * v, -c.dt * v, dphi_u)
+        return _SpeedProfile(hold_index, v, floor, c.dt * v[:-1], c.dt * v, -c.dt * v, dphi_u, _field_level(problem, c))
 
     def _rollout(self, problem: PlanningProblem, controls: FloatArray, speed: _SpeedProfile) -> FloatArray:
         """:func:`rollout` with the plan's speed profile precomputed (the same operations, the same numbers)."""
@@ -378,7 +380,7 @@ class MPCPlanner:
         states = self._rollout(problem, controls, speed)
         px, py = states[1:, 2], states[1:, 3]
         values, gx, gy = combined_potential_and_gradient(px, py, problem.obstacles, problem.road)
-        values = values - _field_level(problem, c)
+        values = values - speed.field_level
         return _stage_terms(problem, states, controls, c, values), (states, values, gx, gy)
 
     def _linearize(self, problem: PlanningProblem, controls: FloatArray, cached: tuple | None = None, speed: _SpeedProfile | None = None) -> _Linearization:

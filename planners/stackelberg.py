@@ -343,9 +343,11 @@ def _predict(situation: Situation, config: GameConfig) -> _Predictions:
             cars.append(follower.car)
     n_h, n_f = host_grid.size, follower_grid.size
     counts = [n_h] + [n_f] * len(sides)
-    x0 = np.repeat([c.x for c in cars], counts)[:, None]
-    v0 = np.repeat([c.v for c in cars], counts)[:, None]
-    x, v = costs.predict_longitudinal(x0, v0, _stacked_accels(config, len(sides)), t[None, :], situation.v_max)
+    x0 = np.repeat([float(c.x) for c in cars], counts)
+    v0 = np.repeat([float(c.v) for c in cars], counts)
+    accels = _stacked_accels(config, len(sides))
+    fast = kernels.predict_rows(x0, v0, accels[:, 0], t, situation.v_max)  # the same numbers, one call
+    x, v = fast if fast is not None else costs.predict_longitudinal(x0[:, None], v0[:, None], accels, t[None, :], situation.v_max)
     followers = {a: (x[n_h + k * n_f : n_h + (k + 1) * n_f], v[n_h + k * n_f : n_h + (k + 1) * n_f]) for k, a in enumerate(sides)}
     return _Predictions(t, host_grid, follower_grid, (x[:n_h], v[:n_h]), followers)
 

@@ -347,3 +347,75 @@ def test_a_pickled_or_copied_batch_forgets_what_it_kept():
 
         assert _same_bits(fast, smallest_best_responses(total.sum(axis=-1) / t.size, grid, game.tie_tolerance))
         assert not clone.kernel_arrays[0].flags.writeable
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    cars=st.lists(st.tuples(st.floats(-500, 500), speed, accel), min_size=1, max_size=40),
+    v_max=st.one_of(st.floats(0.5, 40), st.sampled_from([20.0, 1e-6])),
+    n_samples=st.integers(1, 12),
+)
+def test_stacked_predictions_equal_predict_longitudinal(cars, v_max, n_samples):
+    from planners.costs import predict_longitudinal
+
+    t = GameConfig(n_samples=n_samples).sample_times()
+    x0, v0, a = (np.array(col, dtype=float) for col in zip(*cars))
+    rx, rv = predict_longitudinal(x0[:, None], v0[:, None], a[:, None], t[None, :], v_max)
+    with kernels.using("numba"):
+        fx, fv = kernels.predict_rows(x0, v0, a, t, v_max)
+    assert _same_bits(fx, rx) and _same_bits(fv, rv)
+
+
+def test_decisions_are_identical_on_both_backends():
+    # the decision game's predictions come from the kernel: every table it builds is the same
+    import dataclasses
+
+    import stackelberg_env as se
+    from planners.stackelberg import prepare_decision
+    from stackelberg_env.sim.perception import host_context
+
+    game = GameConfig()
+    compared = 0
+    for seed in range(16):
+        env = se.raw_env(scenario=se.random_scenario(seed, 3, 2 + seed), max_steps=5)
+        env.reset(seed=seed)
+        situation = host_context(env.world, game, lambda j: env.world.styles[j].weights).situation
+        fast, reference = _both(lambda: prepare_decision(situation, game))
+        assert _same_bits(fast.stay, reference.stay) and fast.sides.keys() == reference.sides.keys()
+        for alpha, part in fast.sides.items():
+            for f in dataclasses.fields(part):
+                mine, theirs = getattr(part, f.name), getattr(reference.sides[alpha], f.name)
+                assert (mine == theirs) if isinstance(mine, int) else _same_bits(mine, theirs), f.name
+                compared += 1
+    assert compared > 20
+
+
+def test_warm_up_loads_what_the_environment_calls():
+    # warm_up must use the argument types of the real calls, or the first real call would compile
+    # (or load) another specialization inside whatever is being timed: checked in a fresh process
+    with kernels.using("numpy"):
+        assert kernels.warm_up() == 0.0
+    code = """
+import numpy as np
+import stackelberg_env as se
+from planners import kernels, _numba_kernels as k
+kernels.warm_up()
+used = (k.costs_now, k.best_responses_after, k.predict_rows)
+before = [len(f.signatures) for f in used]
+se.run_episode("case1", styles={"V2": "aggressive"})
+env = se.raw_env(scenario=se.random_scenario(2, 3, 8), max_steps=10)
+env.reset(seed=0)
+policy = se.StyleFollowerPolicy(env.game)
+for agent in env.agent_iter():
+    obs, reward, term, trunc, info = env.last()
+    if term or trunc:
+        env.step(None)
+    elif agent == se.HOST:
+        env.step(np.array([0.5, 0.3, 1.0, 0.0]))
+    else:
+        env.step(env.encode_follower_action(policy.act(env.world, env.index_of(agent), env.committed)))
+print(before, [len(f.signatures) for f in used])
+"""
+    run = subprocess.run([sys.executable, "-c", code], env=_env(STACKELBERG_KERNELS="numba"), capture_output=True, text=True, check=True)
+    before, after = run.stdout.strip().split("] [")
+    assert before + "]" == "[" + after and before == "[1, 1, 1"
