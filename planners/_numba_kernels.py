@@ -185,3 +185,98 @@ def predict_rows(x0, v0, accels, t, v_max):
         for k in range(n_t):
             x[i, k], v[i, k] = _predict(x0[i], v0[i], accels[i], t[k], v_max)
     return x, v
+
+
+# --- the potential field, eq. (26)-(31), around numpy's exp ------------------------------------
+# numpy's exp may be a SIMD implementation whose last bit differs from the C library's, so the
+# kernels compute everything but the exponentials, and numpy exponentiates between two calls.
+
+
+@njit(**_JIT)
+def road_exponents(y, marks, width, threshold, half_width):
+    """Exponent -d + d^r + 0.5 W of eq. (30) per point and line (T, n_marks + 2): the lane marks
+    (|Y - mark|), then the two edges (signed: Y, width - Y), as potential_field._road_terms orders them."""
+    n, n_marks = y.size, marks.size
+    out = np.empty((n, n_marks + 2))
+    for i in range(n):
+        for j in range(n_marks):
+            out[i, j] = -abs(y[i] - marks[j]) + threshold + half_width
+        out[i, n_marks] = -y[i] + threshold + half_width
+        out[i, n_marks + 1] = -(width - y[i]) + threshold + half_width
+    return out
+
+
+@njit(**_JIT)
+def vehicle_exponents(x, y, vx, vy, ax, ay, cv, eps):
+    """Exponent of eq. (26) for m vehicles at T instants, (m, T), as VehicleFieldSource.field's fast
+    path (every b = 1): -s + c v (k a_x dX^2 / sqrt(s)); ok is False when a point sits within
+    s <= eps of a vehicle's centre (the reference then masks that singular point)."""
+    m, n = vx.shape
+    out = np.empty((m, n))
+    ok = True
+    for i in range(m):
+        for k in range(n):
+            dx = x[k] - vx[i, k]
+            dy = y[k] - vy[i, k]
+            sx = dx * dx * ax[i]
+            s = dy * dy * ay[i] + sx
+            if not s > eps:
+                ok = False
+            sign = -1.0 if dx < 0.0 else 1.0
+            out[i, k] = sign * sx / math.sqrt(s) * cv[i, k] - s
+    return out, ok
+
+
+@njit(**_JIT)
+def field_sums(x, y, road_exp, road_amp, marks, vx, vy, veh_exp, amp, ax, ay, cv, has_vehicles):
+    """Value and gradient of eq. (31) at T points from the exponentials: the road lines' eq. (30)
+    and, with ``has_vehicles``, the vehicles' eq. (26)-(29) (fast path, b = 1), summed as
+    combined_potential_and_gradient sums them (lines in numpy's pairwise order, vehicles one after
+    the other from 0.0). Returns (value, dP/dX, dP/dY), each (T,)."""
+    n, n_lines = y.size, road_amp.size
+    n_marks = marks.size
+    value = np.empty(n)
+    g_x = np.empty(n)
+    g_y = np.empty(n)
+    e_line = np.empty(n_lines)
+    g_line = np.empty(n_lines)
+    m = vx.shape[0]
+    for k in range(n):
+        for j in range(n_lines):
+            e = road_amp[j] * road_exp[k, j]
+            if j < n_marks:
+                off = y[k] - marks[j]
+                dd = 1.0 if off > 0.0 else (-1.0 if off < 0.0 else (0.0 if off == 0.0 else off))  # np.sign
+            else:
+                dd = 1.0 if j == n_marks else -1.0
+            e_line[j] = e
+            g_line[j] = -dd * e
+        road_value = _pairwise_sum(e_line, n_lines)
+        road_gy = _pairwise_sum(g_line, n_lines)
+        if not has_vehicles:
+            value[k], g_x[k], g_y[k] = road_value, 0.0, road_gy
+            continue
+        p_sum, gx_sum, gy_sum = 0.0, 0.0, 0.0
+        for i in range(m):
+            dx = x[k] - vx[i, k]
+            dy = y[k] - vy[i, k]
+            sx = dx * dx * ax[i]
+            s = dy * dy * ay[i] + sx
+            sign = -1.0 if dx < 0.0 else 1.0
+            root = math.sqrt(s)
+            p = veh_exp[i, k] * amp[i]
+            ds_dx = dx * (2.0 * ax[i])
+            ds_dy = dy * (2.0 * ay[i])
+            half_sx = sx * 0.5
+            s_root = s * root
+            dxi_dx = (ds_dx / root - half_sx * ds_dx / s_root) * sign
+            minus_dxi_dy = half_sx * ds_dy / s_root * sign
+            gx = (ds_dx * -1.0 + dxi_dx * cv[i, k]) * p
+            gy = (ds_dy * -1.0 - minus_dxi_dy * cv[i, k]) * p
+            p_sum += p
+            gx_sum += gx
+            gy_sum += gy
+        value[k] = road_value + p_sum
+        g_x[k] = 0.0 + gx_sum
+        g_y[k] = road_gy + gy_sum
+    return value, g_x, g_y

@@ -7,7 +7,10 @@ Two hot paths of an environment cycle have a compiled kernel:
   (:meth:`stackelberg_env.agents.followers.style.StyleFollowerPolicy.responses`);
 * the followers' step costs that become their rewards (:func:`planners.stackelberg.follower_cost_now`);
 * the decision game's stacked eq. (23) predictions (host grid and the followers' Phi^2, one call a
-  decision: ``planners.stackelberg._predict``).
+  decision: ``planners.stackelberg._predict``) and the obstacles' predicted tracks of the MPC;
+* the MPC's field and gradient, eq. (26)-(31) (:func:`planners.potential_field.combined_potential_and_gradient`),
+  with numpy still computing the exponentials (its exp may differ from the C library's in the last
+  bit, so it stays numpy's).
 
 The numpy functions stay the reference. A kernel runs the same IEEE operations in the same order
 (numpy's min/max rules, its pairwise horizon sum, no fast-math), so every finite result, and every
@@ -226,4 +229,41 @@ def warm_up() -> float:
     mod.costs_now(rows, flags, 0.0, 0.0, one, p)
     mod.best_responses_after(rows, flags, 0.0, 0.0, 0.0, 1.0, one, read_only(np.ones(1)), p, 0.0)
     mod.predict_rows(one, one, one, one, 1.0)
+    grid = read_only(np.ones((1, 1)))
+    exps, _ = mod.vehicle_exponents(one, one, grid, grid, one, one, grid, 1e-12)
+    mod.field_sums(one, one, mod.road_exponents(one, one, 1.0, 0.0, 0.0), one, one, grid, grid, exps, one, one, one, grid, True)
     return time.perf_counter() - start
+
+
+def field_and_gradient(x: np.ndarray, y: np.ndarray, vehicles, road) -> "tuple[np.ndarray, np.ndarray, np.ndarray] | None":
+    """``combined_potential_and_gradient`` (eq. 26-31) of T points from the compiled kernels, with
+    numpy computing the exponentials; None when numpy is in use or the case is not the one the
+    kernels take: points (T,), vehicles absent or (m, T) with every field shape b = 1, and no point
+    within the singular radius of a vehicle (the caller then runs the reference)."""
+    mod = compiled()
+    if mod is None or not (_float_vector(x) and _float_vector(y)) or x.shape != y.shape:
+        return None
+    from planners.potential_field import _S_EPS, _road_lines
+
+    has_vehicles = vehicles is not None and bool(vehicles.shapes)
+    if has_vehicles and (vehicles.x.ndim != 2 or vehicles.x.shape[1] != x.size or not vehicles._unit_b):
+        return None
+    x, y = read_only(x), read_only(y)
+    marks, amp = _road_lines(road)
+    road_exp = mod.road_exponents(y, read_only(marks), float(road.width), float(road.safety_threshold), 0.5 * road.vehicle_width)
+    np.exp(road_exp, out=road_exp)
+    if has_vehicles:
+        v_amp, ax, ay = (read_only(c.reshape(-1)) for c in vehicles._consts[:3])
+        vx, vy, cv = read_only(vehicles.x), read_only(vehicles.y), read_only(vehicles._consts[-1])
+        veh_exp, ok = mod.vehicle_exponents(x, y, vx, vy, ax, ay, cv, _S_EPS)
+        if not ok:
+            return None
+        np.exp(veh_exp, out=veh_exp)
+    else:
+        v_amp = ax = ay = _EMPTY
+        vx = vy = cv = veh_exp = _EMPTY_2D
+    return mod.field_sums(x, y, road_exp, read_only(amp), read_only(marks), vx, vy, veh_exp, v_amp, ax, ay, cv, has_vehicles)
+
+
+_EMPTY = read_only(np.zeros(0))
+_EMPTY_2D = np.zeros((0, 0))  # writable, as the vehicles' exponentials are (one compiled type)

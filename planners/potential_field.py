@@ -20,6 +20,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from styles import FieldShape
 
+from . import kernels
+
 FloatArray = NDArray[np.float64]
 
 __all__ = [
@@ -297,6 +299,9 @@ def combined_potential_and_gradient(x: ArrayLike, y: ArrayLike, vehicles: Vehicl
     """Value and gradient of eq. (31) in one pass (what the MPC's linearization needs)."""
     x = np.asarray(x, dtype=float)
     y = np.asarray(y, dtype=float)
+    fast = kernels.field_and_gradient(x, y, vehicles, road)  # the same numbers, compiled (planners.kernels)
+    if fast is not None:
+        return fast
     amp, dist, dd = _road_terms(y, road)
     e = amp * np.exp(-dist + road.safety_threshold + 0.5 * road.vehicle_width)
     value = e.sum(axis=-1)

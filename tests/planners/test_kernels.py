@@ -400,7 +400,7 @@ import numpy as np
 import stackelberg_env as se
 from planners import kernels, _numba_kernels as k
 kernels.warm_up()
-used = (k.costs_now, k.best_responses_after, k.predict_rows)
+used = (k.costs_now, k.best_responses_after, k.predict_rows, k.road_exponents, k.vehicle_exponents, k.field_sums)
 before = [len(f.signatures) for f in used]
 se.run_episode("case1", styles={"V2": "aggressive"})
 env = se.raw_env(scenario=se.random_scenario(2, 3, 8), max_steps=10)
@@ -418,4 +418,61 @@ print(before, [len(f.signatures) for f in used])
 """
     run = subprocess.run([sys.executable, "-c", code], env=_env(STACKELBERG_KERNELS="numba"), capture_output=True, text=True, check=True)
     before, after = run.stdout.strip().split("] [")
-    assert before + "]" == "[" + after and before == "[1, 1, 1"
+    assert before + "]" == "[" + after and before == "[1, 1, 1, 1, 1, 1"
+
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    n_lanes=st.integers(1, 8),
+    n_points=st.integers(1, 35),
+    styles=st.lists(st.sampled_from(["aggressive", "normal", "cautious"]), max_size=5),
+    seed=st.integers(0, 2**31),
+    on_marks=st.booleans(),
+    singular=st.booleans(),
+)
+def test_field_and_gradient_equal_the_numpy_reference(n_lanes, n_points, styles, seed, on_marks, singular):
+    from planners.potential_field import RoadField, VehicleFieldSource, combined_potential_and_gradient
+    from styles import get_style
+
+    rng = np.random.default_rng(seed)
+    road = RoadField(n_lanes=n_lanes)
+    x = rng.uniform(-60, 60, n_points)
+    y = rng.uniform(-2, road.width + 2, n_points)
+    if on_marks:  # exactly on lane marks and edges (np.sign(0) in the gradient)
+        y[::2] = road.lane_width * rng.integers(0, n_lanes + 1, y[::2].size)
+    vehicles = None
+    if styles:
+        m = len(styles)
+        vx, vy = rng.uniform(-60, 60, (m, n_points)), rng.uniform(0, road.width, (m, n_points))
+        if singular:  # a point on a vehicle's centre: the reference masks it, the kernels step aside
+            vx[0, 0], vy[0, 0] = x[0], y[0]
+        vehicles = VehicleFieldSource(vx, vy, rng.uniform(0, 30, (m, n_points)), tuple(get_style(s).field for s in styles))
+    with kernels.using("numpy"):
+        reference = combined_potential_and_gradient(x, y, vehicles, road)
+    with kernels.using("numba"):
+        fast = combined_potential_and_gradient(x, y, vehicles, road)
+        taken = kernels.field_and_gradient(x, y, vehicles, road) is not None
+    assert taken == (not (styles and singular))
+    for a, b in zip(fast, reference):
+        assert _same_bits(a, b)
+
+
+def test_field_cases_the_kernels_do_not_take_run_on_numpy():
+    from dataclasses import replace
+
+    from planners.potential_field import RoadField, VehicleFieldSource
+    from styles import get_style
+
+    road = RoadField(n_lanes=3)
+    x, y = np.array([1.0, 2.0]), np.array([1.5, 5.0])
+    shape = get_style("normal").field
+    with kernels.using("numba"):
+        assert kernels.field_and_gradient(x, y, None, road) is not None
+        per_instant = VehicleFieldSource(np.array([[5.0, 6.0]]), np.array([[1.0, 1.0]]), np.array([[10.0, 10.0]]), (shape,))
+        assert kernels.field_and_gradient(x, y, per_instant, road) is not None
+        fixed = VehicleFieldSource(np.array([5.0]), np.array([1.0]), np.array([10.0]), (shape,))  # (m,) against any points
+        assert kernels.field_and_gradient(x, y, fixed, road) is None
+        curved = VehicleFieldSource(np.array([[5.0, 6.0]]), np.array([[1.0, 1.0]]), np.array([[10.0, 10.0]]), (replace(shape, shape_b=1.5),))
+        assert kernels.field_and_gradient(x, y, curved, road) is None  # b != 1 takes s**b: numpy's
+        assert kernels.field_and_gradient(x[:, None], y[:, None], None, road) is None

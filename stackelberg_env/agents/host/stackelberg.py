@@ -15,7 +15,7 @@ from typing import Callable, Mapping
 
 import numpy as np
 
-from planners import costs
+from planners import costs, kernels
 from planners.mpc import MPCConfig, MPCPlanner, PlanningProblem, PlanResult
 from planners.params import GameConfig
 from planners.potential_field import VehicleFieldSource
@@ -116,7 +116,9 @@ class StackelbergPlanner:
         for side in sides:
             if side in followers and side in decision.responses and followers[side] in idx:
                 accel[idx.index(followers[side])] = decision.responses[side]
-        xs, _ = costs.predict_longitudinal(world.x[idx][:, None], world.v[idx][:, None], accel[:, None], t[None, :], world.speed_limit)
+        x0, v0 = world.x[idx], world.v[idx]
+        fast = kernels.predict_rows(x0, v0, accel, t, float(world.speed_limit))  # the same numbers, compiled
+        xs = fast[0] if fast is not None else costs.predict_longitudinal(x0[:, None], v0[:, None], accel[:, None], t[None, :], world.speed_limit)[0]
         ys = np.repeat(world.y[idx][:, None], cfg.n_p, axis=1)
         vs = np.repeat(world.v[idx][:, None], cfg.n_p, axis=1)
         return VehicleFieldSource(xs, ys, vs, tuple(world.styles[j].field for j in idx))
