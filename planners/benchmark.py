@@ -347,7 +347,7 @@ def _print_loop(loop: dict, env: dict) -> None:
     print(f"Closed loop, {loop['episodes']} Section VI episodes, {loop['host_steps']} host steps:")
     keys = ["closed_loop_step_ms_median", "closed_loop_step_ms_p90", "closed_loop_step_ms_mean", "clarabel_wall_ms_per_step", "mpc_ms_per_step", "plans_per_step"]
     print("  " + "  ".join(f"{k}={loop[k]:.3f}" for k in keys))
-    print(f"  kernels: {loop['kernels']} (one-time start-up {loop['kernel_startup_s']:.2f} s, before the steps timed)")
+    print(f"  kernels: {loop['kernels']} (warm-up before the steps were timed: {loop['kernel_startup_s']:.2f} s)")
     print(f"Environment cycle (built-in followers, scripted host; follower kernels: {env['kernels']}):")
     for name, ms in env["env_cycle_ms"].items():
         print(f"  {name:10} {env['env_agents'][name]:3d} agents  {ms:7.3f} ms/cycle  {env['env_agent_step_us'][name]:7.1f} us/agent step  ({env['env_cycles_timed'][name]} cycles)")
