@@ -239,17 +239,26 @@ def field_and_gradient(x: np.ndarray, y: np.ndarray, vehicles, road) -> "tuple[n
     """``combined_potential_and_gradient`` (eq. 26-31) of T points from the compiled kernels, with
     numpy computing the exponentials; None when numpy is in use or the case is not the one the
     kernels take: points (T,), vehicles absent or (m, T) with every field shape b = 1, and no point
-    within the singular radius of a vehicle (the caller then runs the reference)."""
+    within the singular radius of a vehicle; at least 2 points, at most 128 road lines, and the
+    vehicles' X, Y, v as C-ordered (m, T) arrays (numpy sums other layouts in another order). The
+    caller then runs the reference."""
     mod = compiled()
     if mod is None or not (_float_vector(x) and _float_vector(y)) or x.shape != y.shape:
         return None
     from planners.potential_field import _S_EPS, _road_lines
 
     has_vehicles = vehicles is not None and bool(vehicles.shapes)
-    if has_vehicles and (vehicles.x.ndim != 2 or vehicles.x.shape[1] != x.size or not vehicles._unit_b):
-        return None
-    x, y = read_only(x), read_only(y)
     marks, amp = _road_lines(road)
+    if x.size < 2 or amp.size > mod.MAX_SAMPLES:
+        return None  # numpy sums one instant's vehicles, or more than 128 lines, in another order
+    if has_vehicles:
+        m = len(vehicles.shapes)
+        arrays = (vehicles.x, vehicles.y, vehicles.v, vehicles._consts[-1])
+        # numpy's sum over the vehicles follows the arrays' memory order: only C-ordered (m, T)
+        # arrays are summed one vehicle after the other, as the kernel does
+        if not vehicles._unit_b or any(a.shape != (m, x.size) or not a.flags.c_contiguous for a in arrays):
+            return None
+    x, y = read_only(x), read_only(y)
     road_exp = mod.road_exponents(y, read_only(marks), float(road.width), float(road.safety_threshold), 0.5 * road.vehicle_width)
     np.exp(road_exp, out=road_exp)
     if has_vehicles:

@@ -453,7 +453,7 @@ def test_field_and_gradient_equal_the_numpy_reference(n_lanes, n_points, styles,
     with kernels.using("numba"):
         fast = combined_potential_and_gradient(x, y, vehicles, road)
         taken = kernels.field_and_gradient(x, y, vehicles, road) is not None
-    assert taken == (not (styles and singular))
+    assert taken == (n_points >= 2 and not (styles and singular))
     for a, b in zip(fast, reference):
         assert _same_bits(a, b)
 
@@ -476,3 +476,38 @@ def test_field_cases_the_kernels_do_not_take_run_on_numpy():
         curved = VehicleFieldSource(np.array([[5.0, 6.0]]), np.array([[1.0, 1.0]]), np.array([[10.0, 10.0]]), (replace(shape, shape_b=1.5),))
         assert kernels.field_and_gradient(x, y, curved, road) is None  # b != 1 takes s**b: numpy's
         assert kernels.field_and_gradient(x[:, None], y[:, None], None, road) is None
+        # shapes numpy broadcasts (or refuses), layouts it sums in another order, one instant, a
+        # road of more than 128 lines: all the reference's
+        rows = np.array([[5.0, 6.0], [-3.0, -2.0]])
+        column = VehicleFieldSource(rows, np.array([[1.0], [5.0]]), np.array([[10.0], [12.0]]), (shape, shape))
+        assert kernels.field_and_gradient(x, y, column, road) is None
+        wide = VehicleFieldSource(rows, np.ones((2, 5)), np.ones((2, 5)), (shape, shape))
+        assert kernels.field_and_gradient(x, y, wide, road) is None
+        fortran = VehicleFieldSource(np.asfortranarray(np.tile(rows, (5, 1))), np.ones((10, 2)), np.ones((10, 2)), (shape,) * 10)
+        assert not fortran.x.flags.c_contiguous and kernels.field_and_gradient(x, y, fortran, road) is None
+        single = VehicleFieldSource(rows[:, :1], np.ones((2, 1)), np.ones((2, 1)), (shape, shape))
+        assert kernels.field_and_gradient(x[:1], y[:1], single, road) is None
+        assert kernels.field_and_gradient(x, y, None, RoadField(n_lanes=128)) is None
+        assert kernels.field_and_gradient(x, y, None, RoadField(n_lanes=126)) is not None
+
+
+def test_field_layouts_and_sizes_numpy_sums_differently_give_the_reference_bits():
+    from planners.potential_field import RoadField, VehicleFieldSource, combined_potential_and_gradient
+    from styles import get_style
+
+    rng = np.random.default_rng(12)
+    shape = get_style("normal").field
+    road = RoadField(n_lanes=3)
+    cases = []
+    m, t = 9, 10
+    vx, vy, vv = rng.uniform(-20, 20, (m, t)), rng.uniform(0, road.width, (m, t)), rng.uniform(5, 25, (m, t))
+    cases.append((rng.uniform(-10, 10, t), rng.uniform(0, road.width, t), VehicleFieldSource(np.asfortranarray(vx), np.asfortranarray(vy), vv, (shape,) * m), road))
+    cases.append((np.array([0.0]), np.array([5.25]), VehicleFieldSource(vx[:, :1].copy(), np.full((m, 1), 5.25), np.full((m, 1), 20.0), (shape,) * m), road))
+    cases.append((np.array([0.0, 1.0]), np.array([220.36, 3.0]), None, RoadField(n_lanes=130)))
+    for x, y, vehicles, r in cases:
+        with kernels.using("numpy"):
+            reference = combined_potential_and_gradient(x, y, vehicles, r)
+        with kernels.using("numba"):
+            fast = combined_potential_and_gradient(x, y, vehicles, r)
+        for a, b in zip(fast, reference):
+            assert _same_bits(a, b)
