@@ -1,6 +1,6 @@
-"""Which implementation evaluates the followers' costs: compiled kernels (numba) or numpy.
+"""Which implementation evaluates the hot numeric paths: compiled kernels (numba) or numpy.
 
-Two hot paths of an environment cycle have a compiled kernel:
+These paths of an environment cycle and of the host's step have a compiled kernel:
 
 * every built-in follower's best response, eq. (22) on eq. (12)-(20) and (23): the horizon-averaged
   cost of each candidate acceleration and the tie rule
@@ -130,7 +130,7 @@ def _resolve(requested: str) -> "ModuleType | None":
     except Exception as exc:  # numba present but the kernels cannot be set up (e.g. no cache locator)
         if requested == "numba":
             raise
-        warnings.warn(f"compiled follower kernels unavailable ({type(exc).__name__}: {exc}); using numpy", RuntimeWarning, stacklevel=3)
+        warnings.warn(f"compiled kernels unavailable ({type(exc).__name__}: {exc}); using numpy", RuntimeWarning, stacklevel=3)
         return None
     return kernels_module
 
@@ -150,8 +150,6 @@ def cost_vector(p) -> np.ndarray:
         kept = _COST_VECTORS[id(p)] = (p, vec)
     return kept[1]
 
-
-set_backend(None)
 
 
 def best_responses_after(batch, host: "tuple[float, float, float, float]", t: np.ndarray, grid: np.ndarray, config) -> "np.ndarray | None":
@@ -276,3 +274,5 @@ def field_and_gradient(x: np.ndarray, y: np.ndarray, vehicles, road) -> "tuple[n
 
 _EMPTY = read_only(np.zeros(0))
 _EMPTY_2D = np.zeros((0, 0))  # writable, as the vehicles' exponentials are (one compiled type)
+
+set_backend(None)  # the choice of STACKELBERG_KERNELS, checked at import

@@ -141,8 +141,8 @@ def reproduce(out: Path, quiet: bool = False, workers: int | None = 1) -> dict:
 
     from planners import kernels
 
-    # the nine episodes are about 1,650 follower cycles: numba's start-up (about 0.45 s a process
-    # with its cache, 2 s more the first time) costs more than its kernels save here, so numpy runs
+    # the nine episodes are about 1,650 follower cycles: numba's start-up (about 0.5 s a process
+    # with its cache, 2-3 s more the first time) costs more than its kernels save here, so numpy runs
     # them unless STACKELBERG_KERNELS names a backend (the numbers are the same bits either way)
     with kernels.preferring("numpy"):
         if workers == 1:

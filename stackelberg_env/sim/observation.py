@@ -38,7 +38,7 @@ import numpy as np
 
 from planners.params import GameConfig
 
-from stackelberg_env.sim.perception import engaged_followers, follower_engaged, lane_neighbours, nearest_ahead, nearest_behind
+from stackelberg_env.sim.perception import engaged_followers, follower_engaged, lane_neighbours
 from stackelberg_env.sim.world import World
 
 __all__ = ["OBS_SIZE", "Obs", "NEIGHBOUR_SLOTS", "neighbour_slot", "build_observation", "build_observations", "OBS_LOW", "OBS_HIGH"]
@@ -109,7 +109,7 @@ _EMPTY_SLOT = (0.0, 0.0, 0.0, 0.0)
 
 def _slot_neighbours(xs: list[float], lanes: list[int], index: int, n_lanes: int) -> list["int | None"]:
     """The vehicle in each of NEIGHBOUR_SLOTS of vehicle ``index`` (None where empty), in one pass:
-    slot by slot what :func:`nearest_ahead` / :func:`nearest_behind` of lane ``lane + offset`` at its
+    slot by slot what :func:`~stackelberg_env.sim.perception.nearest_ahead` / ``nearest_behind`` of lane ``lane + offset`` at its
     X with ``exclude=(index,)`` give (ahead: dX > 0, behind or alongside: dX <= 0, nearest first,
     the lowest index on ties), and None for a lane off the road."""
     lane, x = lanes[index], xs[index]
