@@ -66,7 +66,8 @@ wall-clock times (see ``StackelbergPlanner.stats``).
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any, Mapping
+import math
+from typing import Any, Callable, Mapping
 
 import numpy as np
 from gymnasium import spaces
@@ -86,6 +87,7 @@ from stackelberg_env.sim.perception import engaged_followers
 from stackelberg_env.sim.commands import HostCommand
 from stackelberg_env.sim.rewards import cycle_rewards
 from stackelberg_env.scenarios import Scenario, check_seed, get_scenario, random_scenario
+from stackelberg_env.scenarios.random import LANES_RANGE, VEHICLES_RANGE
 from stackelberg_env.sim.world import World, advance, collisions, off_road, without_vehicle, world_from_scenario
 
 __all__ = ["raw_env", "env", "HOST"]
@@ -107,21 +109,54 @@ def check_dt(scenario: Scenario, mpc: MPCConfig) -> None:
         )
 
 
+def check_random_size(name: str, value: object, allowed: tuple[int, int]) -> None:
+    """``random_lanes`` / ``random_vehicles``: an int in ``allowed`` (inclusive), or an inclusive
+    range (lo, hi) of such ints with lo <= hi; else a ValueError naming the keyword and the range."""
+    is_int = lambda v: isinstance(v, int) and not isinstance(v, bool)  # noqa: E731
+    inside = lambda v: is_int(v) and allowed[0] <= v <= allowed[1]  # noqa: E731
+    if is_int(value):
+        ok = inside(value)
+    else:
+        ok = isinstance(value, (tuple, list)) and len(value) == 2 and all(map(inside, value)) and value[0] <= value[1]
+    if not ok:
+        raise ValueError(
+            f"{name} must be an int in [{allowed[0]}, {allowed[1]}] or an inclusive range (lo, hi) of such ints "
+            f"with lo <= hi, got {value!r}"
+        )
+
+
 def random_size(shape: tuple, scene_seed: int) -> tuple[int, int]:
     """(n_lanes, n_vehicles) of a random scene: fixed ints, or drawn from inclusive (lo, hi) ranges
-    with a generator seeded by the scene's seed (so a seed always gives the same scene)."""
+    with a generator seeded by the scene's seed (so a seed always gives the same scene).
+    ``random_lanes`` lies in :data:`~stackelberg_env.scenarios.random.LANES_RANGE` ([2, 5]),
+    ``random_vehicles`` (host included) in ``VEHICLES_RANGE`` ([2, 100])."""
     rng = None
     out = []
-    for name, value in zip(("random_lanes", "random_vehicles"), shape):
-        if isinstance(value, int) and not isinstance(value, bool):
+    for name, value, allowed in zip(("random_lanes", "random_vehicles"), shape, (LANES_RANGE, VEHICLES_RANGE)):
+        check_random_size(name, value, allowed)
+        if isinstance(value, int):
             out.append(value)
             continue
-        ok = isinstance(value, (tuple, list)) and len(value) == 2 and all(isinstance(v, int) and not isinstance(v, bool) for v in value)
-        if not ok or value[0] > value[1]:
-            raise ValueError(f"{name} must be an int or an inclusive range (lo, hi) of ints with lo <= hi, got {value!r}")
         rng = rng if rng is not None else np.random.default_rng([scene_seed, 7])
         out.append(int(rng.integers(value[0], value[1] + 1)))
     return out[0], out[1]
+
+
+def check_number(name: str, value: object, allowed: str, ok: "Callable[[float], bool]") -> float:
+    """``value`` of keyword ``name`` as a float: a real number (bools refused: True is not 1.0),
+    finite, with ``ok(value)``; else a ValueError naming ``name`` and ``allowed``."""
+    real = isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, (bool, np.bool_))
+    if not (real and math.isfinite(value) and ok(float(value))):
+        raise ValueError(f"{name} must be {allowed}, got {value!r}")
+    return float(value)
+
+
+def check_flag(name: str, value: object) -> bool:
+    """``value`` of a yes/no keyword: True or False (numpy bools too); ``clip_actions="no"`` or 0 is
+    refused rather than read by its truth value."""
+    if not isinstance(value, (bool, np.bool_)):
+        raise ValueError(f"{name} must be True or False, got {value!r}")
+    return bool(value)
 
 
 def check_options(render_mode: str | None, render_modes: list[str], max_steps: int | None) -> None:
@@ -287,14 +322,12 @@ class raw_env(AgentSpacesMixin, RenderMixin, AECEnv):
         self.render_mode = render_mode
         self.render_options = RenderOptions.from_mapping(render_options)
         self.follower_actions = follower_actions
-        self.clip_actions = bool(clip_actions)
+        self.clip_actions = check_flag("clip_actions", clip_actions)
         self._random = isinstance(scenario, str) and scenario == "random"
         self._random_shape = (random_lanes, random_vehicles)
         self.host_model = host_model
         self.host_options = dict(host_options or {})
-        if not isinstance(infer_styles, (bool, np.bool_)):
-            raise ValueError(f"infer_styles must be True or False, got {infer_styles!r}")
-        self.infer_styles = bool(infer_styles)
+        self.infer_styles = check_flag("infer_styles", infer_styles)
         self.inference = inference
         self._styles = dict(styles) if styles else None
         self._rng: np.random.Generator | None = None

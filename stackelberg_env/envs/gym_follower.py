@@ -28,7 +28,8 @@ import numpy as np
 from planners.mpc import MPCConfig
 from planners.params import GameConfig
 
-from stackelberg_env.envs.aec import HOST, raw_env
+from stackelberg_env.envs.actions import box_bounds, check_action
+from stackelberg_env.envs.aec import HOST, check_flag, check_number, raw_env
 from stackelberg_env.envs.driving import FollowerDriver, resolve_followers
 from stackelberg_env.envs.host_wrapper import StackelbergWrapper
 
@@ -52,13 +53,17 @@ class FollowerEnv(gym.Env):
         in the smallest scene (see the module docstring)
     reward_style : style whose Table II weights define the reward (None: the scenario's)
     styles : {name: style} for the scenario's other vehicles
-    other_policies : optional {name: policy} for the other followers
+    other_policies : optional {name: policy} for the other followers (not the trained vehicle:
+        an entry for it is refused)
     max_steps, render_mode, game_config, mpc_config : as for :class:`raw_env`; other raw_env keywords
         (``observation=``, ``random_lanes=``, ...) go through ``env_kwargs``
     reward_scale : factor applied to the reward (costs of eq. (20) reach hundreds per
         step near a collision; RL libraries learn better on a smaller scale)
     normalize_actions : expose the action as [-1, 1] (mapped linearly onto
-        [follower_accel_min, follower_accel_max]); most RL libraries prefer it
+        [follower_accel_min, follower_accel_max]); most RL libraries prefer it. A normalized
+        action follows the env's action rules (:mod:`stackelberg_env.envs.actions`) against
+        [-1, 1]: finite real numbers of shape (1,), no bools or complex numbers, inside [-1, 1]
+        (clipped instead, with ``info["action_clipped"]``, only with ``clip_actions=True``)
     collision_penalty : added (before ``reward_scale``) to the reward of the step in which the
         follower collides; <= 0, default 0 (the AEC reward unchanged). Every reward is a negative
         cost, so without a penalty a crash, which ends the episode, also ends the stream of
@@ -83,12 +88,9 @@ class FollowerEnv(gym.Env):
         collision_penalty: float = 0.0,
         **env_kwargs: Any,
     ) -> None:
-        if not (isinstance(reward_scale, (int, float)) and np.isfinite(reward_scale) and reward_scale > 0):
-            raise ValueError(f"reward_scale must be a finite number > 0, got {reward_scale!r}")
-        if isinstance(collision_penalty, bool) or not (isinstance(collision_penalty, (int, float)) and np.isfinite(collision_penalty) and collision_penalty <= 0):
-            raise ValueError(f"collision_penalty must be a finite number <= 0, got {collision_penalty!r}")
-        self.reward_scale = float(reward_scale)
-        self.collision_penalty = float(collision_penalty)
+        self.reward_scale = check_number("reward_scale", reward_scale, "a finite number > 0", lambda x: x > 0)
+        self.collision_penalty = check_number("collision_penalty", collision_penalty, "a finite number <= 0", lambda x: x <= 0)
+        normalize_actions = check_flag("normalize_actions", normalize_actions)
         styles = dict(styles or {})
         if reward_style is not None:
             styles[follower] = reward_style
@@ -98,7 +100,7 @@ class FollowerEnv(gym.Env):
         if follower not in names[1:]:
             raise ValueError(f"follower must be one of the scenario's followers {names[1:]}, got {follower!r}")
         always = names[1 : smallest_scene(self._raw)]
-        if follower not in always:
+        if follower not in always:  # random_vehicles itself is checked by raw_env (see random_size)
             raise ValueError(
                 f"follower must exist in every scene: with random_vehicles={self._raw._random_shape[1]!r} it is one of {always}, got {follower!r}"
             )
@@ -111,11 +113,20 @@ class FollowerEnv(gym.Env):
             if not isinstance(self._raw_space, gym.spaces.Box):
                 raise ValueError("normalize_actions needs continuous follower actions")
             self.action_space = gym.spaces.Box(-1.0, 1.0, shape=self._raw_space.shape, dtype=np.float32)
+            self._unit_bounds = box_bounds(self.action_space)
+            self._raw_bounds = box_bounds(self._raw_space)
         else:
             self.action_space = self._raw_space
         self.render_mode = render_mode
-        self._driver = FollowerDriver(self._raw, resolve_followers(self._raw, other_policies, "other_policies"))
+        plugged = resolve_followers(self._raw, other_policies, "other_policies")
+        if self.agent in plugged:
+            raise ValueError(
+                f"other_policies: {follower!r} ({self.agent}) is the trained vehicle; its actions come from step(), "
+                f"so it cannot also have a policy (other_policies are for the other followers {[n for n in names[1:] if n != follower]})"
+            )
+        self._driver = FollowerDriver(self._raw, plugged)
         self._env = StackelbergWrapper(self._raw)
+        self._done: bool | None = None  # None until the first reset
 
     def _drive_others(self) -> bool:
         """Step other followers until it is our agent's turn; False when our agent is gone."""
@@ -137,14 +148,23 @@ class FollowerEnv(gym.Env):
         self._last_obs = obs
         return obs, dict(info)
 
+    def _denormalize(self, action: Any) -> tuple[np.ndarray, bool]:
+        """The follower-box action of a normalized one, checked by the env's action rules against
+        [-1, 1] (clipped only with ``clip_actions=True``), and whether it was clipped."""
+        label = lambda: f"{self.follower} ({self.agent}) with normalize_actions=True (action space [-1, 1])"  # noqa: E731
+        a, clipped = check_action(self.action_space, action, label, self._raw.clip_actions, self._unit_bounds)
+        lo, hi = self._raw_bounds
+        return (lo + 0.5 * (a + 1.0) * (hi - lo)).astype(np.float32), clipped
+
     def step(self, action):
+        if self._done is None:
+            raise RuntimeError("call reset() before step()")
         if self._done:
             raise RuntimeError("step() after the episode ended: call reset()")
         env = self._env
+        clipped = False
         if self.normalize_actions:
-            a = np.clip(np.asarray(action, dtype=np.float64), -1.0, 1.0)
-            lo, hi = self._raw_space.low.astype(np.float64), self._raw_space.high.astype(np.float64)
-            action = (lo + 0.5 * (a + 1.0) * (hi - lo)).astype(np.float32)
+            action, clipped = self._denormalize(action)
         env.step(action)
         reward = 0.0
         alive = self._drive_others()
@@ -156,9 +176,12 @@ class FollowerEnv(gym.Env):
             term, trunc, info = True, False, {}
         if term or trunc:
             self._done = True
+        info = dict(info)
+        if clipped:
+            info["action_clipped"] = True
         if info.get("collision"):
             reward = float(reward) + self.collision_penalty
-        return obs, float(reward) * self.reward_scale, bool(term), bool(trunc), dict(info)
+        return obs, float(reward) * self.reward_scale, bool(term), bool(trunc), info
 
     def render(self):
         return self._raw.render() if self.render_mode == "rgb_array" else None

@@ -15,6 +15,10 @@ One ``step(actions)`` is one cycle of the AEC environment (one sampling period `
 3. physics advances, then the host commits its next decision and the new observations are
    returned.
 
+The whole ``actions`` dict is checked (one action per live agent, each valid in its space, see
+:mod:`stackelberg_env.envs.actions`) before any of it is applied: a refused call raises
+``ValueError`` and leaves the environment exactly as it was.
+
 These are exactly the AEC semantics: followers respond only to the leader, never to each
 other within a cycle, so acting "at once" loses nothing. (PettingZoo's ``aec_to_parallel`` of
 the *raw* AEC env instead asks the host and the followers for their actions together, so the
@@ -102,6 +106,9 @@ class ParallelFollowerEnv(ParallelEnv):
         extra = [a for a in actions if a not in self.agents]
         if missing or extra:
             raise ValueError(f"actions must hold exactly one action per live agent {self.agents}; missing {missing}, not live {extra}")
+        # every action against its space before any is applied: a refused call changes nothing
+        for agent in self.agents:
+            self._raw._check_action(agent, actions[agent])
 
     def step(self, actions: Mapping[str, Any]) -> tuple[dict, dict, dict, dict, dict]:
         if self._raw.world is None:

@@ -6,7 +6,11 @@ import numpy as np
 
 from stackelberg_env.scenarios.spec import BRAKING_BOUND, Scenario, VehicleSpec, check_seed
 
-__all__ = ["random_scenario"]
+__all__ = ["random_scenario", "LANES_RANGE", "VEHICLES_RANGE"]
+
+# Inclusive ranges of a random scene's size: lanes, and vehicles with the host
+LANES_RANGE = (2, 5)
+VEHICLES_RANGE = (2, 100)
 
 
 def _avoidable(rear_x: float, rear_v: float, front_x: float, front_v: float, length: float, headway: float) -> bool:
@@ -34,10 +38,9 @@ def random_scenario(seed: int, n_lanes: int = 3, n_vehicles: int = 6, duration_s
     n_vehicles : 2..100, host included
     """
     seed = check_seed(seed, "random_scenario: seed", allow_none=False)
-    if isinstance(n_lanes, bool) or not isinstance(n_lanes, int) or not 2 <= n_lanes <= 5:
-        raise ValueError(f"random_scenario: n_lanes must be an integer in [2, 5], got {n_lanes!r}")
-    if isinstance(n_vehicles, bool) or not isinstance(n_vehicles, int) or not 2 <= n_vehicles <= 100:
-        raise ValueError(f"random_scenario: n_vehicles must be an integer in [2, 100], got {n_vehicles!r}")
+    for name, value, (lo, hi) in (("n_lanes", n_lanes, LANES_RANGE), ("n_vehicles", n_vehicles, VEHICLES_RANGE)):
+        if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi:
+            raise ValueError(f"random_scenario: {name} must be an integer in [{lo}, {hi}], got {value!r}")
     rng = np.random.default_rng(seed)
     styles = ("aggressive", "normal", "cautious")
     length, headway = 4.8, 2.0
