@@ -20,12 +20,17 @@ import numpy as np
 
 from styles import DrivingStyle, resolve_style
 
-__all__ = ["VehicleSpec", "Scenario", "with_styles", "check_seed", "BRAKING_BOUND"]
+__all__ = ["VehicleSpec", "Scenario", "with_styles", "check_seed", "BRAKING_BOUND", "MAX_DURATION_S"]
 
 
 # Deceleration every vehicle can apply [m/s^2]: the magnitude of the lower bound of the host's and
 # the followers' acceleration grids (GameConfig.host_accel_min = follower_accel_min = -4).
 BRAKING_BOUND = 4.0
+
+# Longest episode a scenario may ask for [s]: one hour of simulated driving (36 000 cycles at the
+# default dt = 0.1 s), far beyond any manoeuvre of the paper (its cases last 10-30 s); a longer one
+# (e.g. duration_s=1e9 by mistake) would make a run effectively endless.
+MAX_DURATION_S = 3600.0
 
 
 def check_seed(seed: object, owner: str = "seed", allow_none: bool = True) -> int | None:
@@ -128,11 +133,15 @@ class Scenario:
     name : label used in reports
     vehicles : VehicleSpec tuple, host first
     n_lanes : number of lanes (1..5)
-    duration_s : episode length before truncation [s]
+    duration_s : episode length before truncation [s], in [dt, MAX_DURATION_S = 3600 s]: at least
+        one sampling period (the episode has ``n_steps = round(duration_s / dt)`` >= 1 cycles), at
+        most one hour
     dt : sampling time Delta T [s]
     lane_width : [m]
     speed_limit : v^max of eq. (10), (19), (23) for every lane [m/s]
-    min_headway : smallest bumper-to-bumper gap between two vehicles in one lane [m]
+    min_headway : smallest bumper-to-bumper gap between two vehicles in one lane at t = 0 [m], > 0:
+        footprints that touch already count as a collision (see ``sim.world.collisions``), so two
+        vehicles of one lane must start strictly apart
     """
 
     name: str
@@ -160,11 +169,20 @@ class Scenario:
                 "not a driving style, and it always reacts: remove its style/reactive fields, or pass "
                 "game_config=GameConfig(host_weights=Weights(...))"
             )
-        _num(owner, "duration_s", self.duration_s, 0.0, strict=True)
         _num(owner, "dt", self.dt, 0.0, strict=True)
+        _num(owner, "duration_s", self.duration_s)
+        if not self.dt <= self.duration_s <= MAX_DURATION_S:
+            raise ValueError(
+                f"{owner}: duration_s must lie in [dt, {MAX_DURATION_S:g}] s = [{self.dt:g}, {MAX_DURATION_S:g}] s "
+                f"(at least one sampling period, at most an hour), got {self.duration_s!r}"
+            )
         _num(owner, "lane_width", self.lane_width, 0.0, strict=True)
         _num(owner, "speed_limit", self.speed_limit, 0.0, strict=True)
-        _num(owner, "min_headway", self.min_headway, 0.0)
+        if isinstance(self.min_headway, bool) or not isinstance(self.min_headway, (int, float)) or not (math.isfinite(self.min_headway) and self.min_headway > 0):
+            raise ValueError(
+                f"{owner}: min_headway must be a finite number > 0 [m] (vehicles sharing a lane must not touch at t = 0: "
+                f"touching footprints count as a collision), got {self.min_headway!r}"
+            )
         names = [v.name for v in self.vehicles]
         if len(set(names)) != len(names):
             raise ValueError(f"{owner}: vehicle names must be unique, got {names}")
