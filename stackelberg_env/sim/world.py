@@ -21,7 +21,14 @@ from stackelberg_env.scenarios import Scenario
 
 FloatArray = NDArray[np.float64]
 
-__all__ = ["World", "world_from_scenario", "advance", "collisions", "off_road", "without_vehicle"]
+__all__ = ["World", "world_from_scenario", "advance", "collisions", "off_road", "without_vehicle", "MIN_TURN_RADIUS", "KAPPA_MAX"]
+
+# Smallest radius of the path a vehicle can drive [m] (a passenger car's turning circle, about 5 m),
+# and the largest path curvature it gives [1/m]: the heading rate of :func:`advance` is at most
+# |v_x| * KAPPA_MAX, so a vehicle at rest cannot turn. With |a_y| <= a_y_max = 2 m/s^2 (the host's
+# action bound) the limit only binds below sqrt(a_y_max * MIN_TURN_RADIUS) = 3.2 m/s.
+MIN_TURN_RADIUS = 5.0
+KAPPA_MAX = 1.0 / MIN_TURN_RADIUS
 
 
 @dataclass(frozen=True)
@@ -141,18 +148,27 @@ def world_from_scenario(scenario: Scenario) -> World:
     return world
 
 
-def advance(world: World, a_x: FloatArray, host_a_y: float, dt: float, v_min: float = 1.0) -> World:
+def advance(world: World, a_x: FloatArray, host_a_y: float, dt: float, v_min: float = 1.0, kappa_max: float = KAPPA_MAX) -> World:
     """One forward-Euler step of eq. (35) for everyone.
 
     The host follows eq. (32) with (a_x[0], host_a_y); obstacle vehicles keep
     their lane (assumption c of Section II) and heading 0. Speeds stay in
     [0, speed_limit] (eq. 23).
+
+    Heading rate (an addition to the paper's model): eq. (32)'s a_y / v_x, with v_x floored at
+    ``v_min`` so it stays defined, and limited to |v_x| * ``kappa_max`` (:data:`KAPPA_MAX`, a
+    :data:`MIN_TURN_RADIUS` of 5 m): a real vehicle turns by driving along a curve, so at rest it
+    cannot turn, where the paper's rate would pivot it on the spot (and off the road). At the host's
+    |a_y| <= 2 m/s^2 the limit binds only below 3.2 m/s, so the paper's cases are unchanged. The
+    planner's prediction model (:mod:`planners.mpc`) keeps the paper's rate.
     """
     v = world.v
     x = world.x + dt * v * np.cos(world.phi)
     y = world.y + dt * v * np.sin(world.phi)
     phi = world.phi + 0.0  # a new array; followers keep their heading (+ 0, as a zero heading rate gives)
-    phi[0] = world.phi[0] + dt * (host_a_y / max(v[0], v_min))
+    v0 = float(v[0])
+    limit = abs(v0) * kappa_max
+    phi[0] = world.phi[0] + dt * min(max(host_a_y / max(v0, v_min), -limit), limit)
     v_next = np.minimum(np.maximum(v + dt * np.asarray(a_x, dtype=float), 0.0), world.speed_limit)  # np.clip without its wrapper
     for a in (x, y, v_next, phi):
         a.flags.writeable = False  # a snapshot is never changed: what it derives (World.derived) stays true

@@ -51,9 +51,10 @@ def test_advance_clips_speed_to_zero_and_the_speed_limit():
 
 def test_advance_heading_rate_uses_v_min_below_it():
     # a_y / max(v_x, v_min): at 0.5 m/s with v_min = 1 m/s the rate is a_y / 1, not a_y / 0.5
+    # (without the turning-radius limit, which binds at this speed: tests/sim/test_turning_at_rest.py)
     w = make_world([car(0.0, 2, v=0.5)])
-    assert advance(w, np.array([0.0]), 0.6, DT).phi[0] == pytest.approx(DT * 0.6 / 1.0)
-    assert advance(w, np.array([0.0]), 0.6, DT, v_min=0.25).phi[0] == pytest.approx(DT * 0.6 / 0.5)
+    assert advance(w, np.array([0.0]), 0.6, DT, kappa_max=np.inf).phi[0] == pytest.approx(DT * 0.6 / 1.0)
+    assert advance(w, np.array([0.0]), 0.6, DT, v_min=0.25, kappa_max=np.inf).phi[0] == pytest.approx(DT * 0.6 / 0.5)
 
 
 def test_advance_does_not_touch_the_input_world():
