@@ -43,7 +43,9 @@ for every agent. Default "kinematics": the 38 floats of :mod:`stackelberg_env.si
 options of that type (features, number of nearest vehicles, relative or absolute, normalized)
 in :mod:`stackelberg_env.sim.kinematics`; "occupancy_grid" (lanes x cells around the agent,
 channels such as presence, speed, style) in :mod:`stackelberg_env.sim.occupancy`. Each type
-holds the host's commitment (``env.observer.slices["commitment"]``) and its Box is exact.
+holds the host's commitment (``env.observer.slices["commitment"]``) and its Box is exact. A custom
+observer's output is checked at reset and at every ``observe`` (float32, its Box's shape, finite,
+inside the Box): a ValueError names the observer and what was wrong.
 
 Scenes of varying size (``scenario="random"`` with ranges): ``possible_agents`` are those of the
 largest scene; ``agents`` after a reset are only the ones with a vehicle in the drawn scene
@@ -82,7 +84,7 @@ from stackelberg_env.agents.followers import resolve_follower_models
 from stackelberg_env.envs.actions import box_bounds, check_action, encode_follower_action, encode_host_action
 from stackelberg_env.viz.render import RenderMixin, RenderOptions
 from stackelberg_env.envs.spaces import follower_action_space, host_action_box, observation_box
-from stackelberg_env.sim.observations import make_observer, observe_all
+from stackelberg_env.sim.observations import OutputCheck, is_builtin, make_observer, observe_all
 from stackelberg_env.sim.perception import engaged_followers
 from stackelberg_env.sim.commands import HostCommand
 from stackelberg_env.sim.rewards import cycle_rewards
@@ -345,6 +347,7 @@ class raw_env(AgentSpacesMixin, RenderMixin, AECEnv):
         self._make_spaces(make_observer(observation), follower_actions)
         self.world: World | None = None
         self._renderer = None
+        self._checker: OutputCheck | None = None
 
     # -- spaces ----------------------------------------------------------------
 
@@ -377,6 +380,8 @@ class raw_env(AgentSpacesMixin, RenderMixin, AECEnv):
         self.infos = self._infos()
         self._agent_selector = AgentSelector(self.agents)
         self.agent_selection = self._agent_selector.next()
+        if not is_builtin(self.observer):
+            self.observe(HOST)  # a broken custom observer fails here, naming itself, not in a learner
 
     def _infos(self, crashed: "set[int]" = frozenset(), host_off: bool = False) -> dict:
         applied = {a: (self._command.a_x if a == HOST else self._pending.get(a, 0.0)) for a in self._index}
@@ -384,17 +389,33 @@ class raw_env(AgentSpacesMixin, RenderMixin, AECEnv):
         return cycle_infos(self.world, self._index, self._command, applied, self._clipped, crashed, host_off, engaged)
 
     def observe(self, agent: str) -> np.ndarray:
+        """``agent``'s observation; a custom observer's output is checked (see :meth:`_output_check`)."""
         if self.world is None:
             raise RuntimeError("call reset() before observe()")
         c, w, i = self._command, self.world, self.index_of(agent)
-        if agent == HOST or w.n < _BATCH_OBSERVATIONS_FROM:
-            return self.observer.build(w, i, c.intention, c.a_x, c.a_y, self.game)
+        check = None if is_builtin(self.observer) else self._output_check()
+        # a custom observer without its own build_all is asked one row at a time (each one checked)
+        one_by_one = check is not None and not callable(getattr(self.observer, "build_all", None))
+        if agent == HOST or w.n < _BATCH_OBSERVATIONS_FROM or one_by_one:
+            out = self.observer.build(w, i, c.intention, c.a_x, c.a_y, self.game)
+            return out if check is None else check(out, f"{agent} at t = {w.t:g} s")
         # the followers all observe one snapshot under one commitment: every row at once, kept until
         # either changes (both are replaced, never mutated)
         kept = self._obs_rows
         if kept is None or kept[0] is not w or kept[1] is not c or kept[2] is not self.observer or kept[3] is not self.game:
-            kept = self._obs_rows = (w, c, self.observer, self.game, observe_all(self.observer, w, c.intention, c.a_x, c.a_y, self.game))
+            rows = observe_all(self.observer, w, c.intention, c.a_x, c.a_y, self.game)
+            if check is not None:
+                check(rows, f"build_all at t = {w.t:g} s ({w.n} rows, one per vehicle, host first)", rows=w.n)
+            kept = self._obs_rows = (w, c, self.observer, self.game, rows)
         return kept[4][i].copy()
+
+    def _output_check(self) -> OutputCheck:
+        """The :class:`OutputCheck` of the current custom observer (made once per observer: the
+        observer may be replaced between calls)."""
+        check = self._checker
+        if check is None or check.observer is not self.observer:
+            check = self._checker = OutputCheck(self.observer)
+        return check
 
     def step(self, action: Any) -> None:
         if self.world is None:

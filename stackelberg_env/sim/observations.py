@@ -17,6 +17,10 @@ an observer        any object with ``build``, ``space_low``, ``space_high`` and 
                    (:func:`observe_all` stacks ``build`` rows without it)
 =================  ===========================================================================
 
+A custom observer's output is checked by the environment at every observation (and once at
+``reset``) with :class:`OutputCheck`: a float32 array of its Box's shape, finite, inside
+[space_low, space_high]; anything else is a ValueError naming the observer and what was wrong.
+
 Whatever the type, every observation holds the host's commitment (``observer.slices
 ["commitment"]``: wants left, wants right, a_x [m/s^2], a_y [m/s^2], engaged), the same cycle's
 decision for a follower: that is what makes the game a Stackelberg game.
@@ -33,12 +37,17 @@ import numpy as np
 from stackelberg_env.sim.kinematics import KinematicsObservation, KinematicsObserver
 from stackelberg_env.sim.occupancy import OccupancyGridObservation, OccupancyGridObserver
 
-__all__ = ["OBSERVATION_TYPES", "make_observer", "observation_spec", "observe_all", "KinematicsObservation", "OccupancyGridObservation"]
+__all__ = [
+    "OBSERVATION_TYPES", "make_observer", "observation_spec", "observe_all", "is_builtin", "OutputCheck",
+    "KinematicsObservation", "OccupancyGridObservation",
+]
 
 # type name -> (spec class, observer class)
 OBSERVATION_TYPES: Mapping[str, tuple[type, type]] = MappingProxyType(
     {"kinematics": (KinematicsObservation, KinematicsObserver), "occupancy_grid": (OccupancyGridObservation, OccupancyGridObserver)}
 )
+_FLOAT32 = np.dtype(np.float32)
+_BUILTIN_OBSERVERS = tuple(observer for _, observer in OBSERVATION_TYPES.values())
 
 
 def observation_spec(spec: Any) -> "KinematicsObservation | OccupancyGridObservation":
@@ -65,6 +74,54 @@ def observation_spec(spec: Any) -> "KinematicsObservation | OccupancyGridObserva
     raise ValueError(
         f"observation must be {list(OBSERVATION_TYPES)}, a dict with 'type', a spec object or an observer, got {type(spec).__name__}"
     )
+
+
+def is_builtin(observer: Any) -> bool:
+    """True for the observers of :data:`OBSERVATION_TYPES` (exactly those classes, not subclasses):
+    their output is exact by construction (tested), so the env does not check it at every call."""
+    return type(observer) in _BUILTIN_OBSERVERS
+
+
+class OutputCheck:
+    """Checks what a custom observer returns: a float32 numpy array of its Box's shape, finite,
+    inside [space_low, space_high]; else a ValueError naming the observer and what was wrong.
+
+    Made once per observer (its bounds as float32, the Box's dtype); a call costs a few
+    microseconds, so the env applies it to custom observers only (see :func:`is_builtin`).
+    """
+
+    def __init__(self, observer: Any) -> None:
+        self.observer = observer
+        self.low = np.asarray(observer.space_low, dtype=np.float32)
+        self.high = np.asarray(observer.space_high, dtype=np.float32)
+        self.name = type(observer).__name__
+        self._finite_box = bool(np.isfinite(self.low).all() and np.isfinite(self.high).all())
+
+    def __call__(self, obs: Any, what: str, rows: int | None = None) -> Any:
+        """``obs`` unchanged if it is valid: one observation, or ``rows`` of them (an (n, size)
+        batch of ``observe_all``); ``what`` says whose observation it is, for the message."""
+        problem = self._problem(obs, rows)
+        if problem:
+            raise ValueError(f"observation: the custom observer {self.name} returned {problem} for {what}")
+        return obs
+
+    def _problem(self, obs: Any, rows: int | None) -> str:
+        if not isinstance(obs, np.ndarray):
+            return f"a {type(obs).__name__}, not a numpy array"
+        shape = self.low.shape if rows is None else (rows,) + self.low.shape
+        if obs.shape != shape:
+            return f"shape {obs.shape}, not {shape} (its space_low/space_high)"
+        if obs.dtype is not _FLOAT32 and obs.dtype != _FLOAT32:
+            return f"dtype {obs.dtype}, not float32 (the Box's dtype)"
+        inside = bool(np.logical_and(obs >= self.low, obs <= self.high).all())
+        if inside and (self._finite_box or np.isfinite(obs).all()):
+            return ""  # NaN fails both comparisons, so inside a finite Box is finite too
+        bad = ~np.isfinite(obs)
+        if bad.any():
+            return f"non-finite values at {np.argwhere(bad)[:5].tolist()}"
+        at = tuple(np.argwhere((obs < self.low) | (obs > self.high))[0])
+        k = at[-1]
+        return f"{float(obs[at])!r} at {list(map(int, at))}, outside its Box [{float(self.low[k])!r}, {float(self.high[k])!r}]"
 
 
 def _is_observer(obj: Any) -> bool:
