@@ -417,6 +417,11 @@ class raw_env(AgentSpacesMixin, RenderMixin, AECEnv):
             check = self._checker = OutputCheck(self.observer)
         return check
 
+    def last(self, observe: bool = True):
+        if self.world is None:
+            raise RuntimeError("call reset() before last()")
+        return super().last(observe)
+
     def step(self, action: Any) -> None:
         if self.world is None:
             raise RuntimeError("call reset() before step()")

@@ -144,7 +144,8 @@ class StackelbergWrapper(BaseWrapper):
         self._play_host()
 
     def last(self, observe: bool = True):
-        agent = self.env.agent_selection
+        if self._raw.world is None:
+            raise RuntimeError("call reset() before last()")
         obs, rew, term, trunc, info = self.env.last(observe)
         return obs, rew, term, trunc, {**info, "host": self._host_info}
 

@@ -103,3 +103,12 @@ def test_parallel_and_raw_step_before_reset_say_to_reset():
     # PettingZoo's order-enforcing wrapper of env() has its own message
     with pytest.raises(Exception, match="reset"):
         aec_env(scenario="case1").step(np.zeros(4, dtype=np.float32))
+
+
+def test_last_before_reset_says_to_reset():
+    from stackelberg_env import StackelbergWrapper
+
+    with pytest.raises(RuntimeError, match=r"call reset\(\) before last\(\)"):
+        raw_env(scenario="case1").last()
+    with pytest.raises(RuntimeError, match=r"call reset\(\) before last\(\)"):
+        StackelbergWrapper(raw_env(scenario="case1")).last()
