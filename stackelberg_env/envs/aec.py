@@ -67,8 +67,8 @@ wall-clock times (see ``StackelbergPlanner.stats``).
 
 from __future__ import annotations
 
-from pathlib import Path
 import math
+from pathlib import Path
 from typing import Any, Callable, Mapping
 
 import numpy as np

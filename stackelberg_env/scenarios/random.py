@@ -36,6 +36,8 @@ def random_scenario(seed: int, n_lanes: int = 3, n_vehicles: int = 6, duration_s
     seed : non-negative integer
     n_lanes : 2..5
     n_vehicles : 2..100, host included
+    duration_s : the scene's episode length [s], in [dt, MAX_DURATION_S] = [0.1, 3600] s (see
+        :class:`~stackelberg_env.scenarios.spec.Scenario`)
     """
     seed = check_seed(seed, "random_scenario: seed", allow_none=False)
     for name, value, (lo, hi) in (("n_lanes", n_lanes, LANES_RANGE), ("n_vehicles", n_vehicles, VEHICLES_RANGE)):
