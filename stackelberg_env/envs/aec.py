@@ -43,7 +43,9 @@ for every agent. Default "kinematics": the 38 floats of :mod:`stackelberg_env.si
 options of that type (features, number of nearest vehicles, relative or absolute, normalized)
 in :mod:`stackelberg_env.sim.kinematics`; "occupancy_grid" (lanes x cells around the agent,
 channels such as presence, speed, style) in :mod:`stackelberg_env.sim.occupancy`. Each type
-holds the host's commitment (``env.observer.slices["commitment"]``) and its Box is exact.
+holds the host's commitment (``env.observer.slices["commitment"]``) and its Box is exact. A custom
+observer's output is checked at reset and at every ``observe`` (float32, its Box's shape, finite,
+inside the Box): a ValueError names the observer and what was wrong.
 
 Scenes of varying size (``scenario="random"`` with ranges): ``possible_agents`` are those of the
 largest scene; ``agents`` after a reset are only the ones with a vehicle in the drawn scene
@@ -65,8 +67,9 @@ wall-clock times (see ``StackelbergPlanner.stats``).
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any, Callable, Mapping
 
 import numpy as np
 from gymnasium import spaces
@@ -81,11 +84,12 @@ from stackelberg_env.agents.followers import resolve_follower_models
 from stackelberg_env.envs.actions import box_bounds, check_action, encode_follower_action, encode_host_action
 from stackelberg_env.viz.render import RenderMixin, RenderOptions
 from stackelberg_env.envs.spaces import follower_action_space, host_action_box, observation_box
-from stackelberg_env.sim.observations import make_observer, observe_all
+from stackelberg_env.sim.observations import OutputCheck, is_builtin, make_observer, observe_all
 from stackelberg_env.sim.perception import engaged_followers
 from stackelberg_env.sim.commands import HostCommand
 from stackelberg_env.sim.rewards import cycle_rewards
 from stackelberg_env.scenarios import Scenario, check_seed, get_scenario, random_scenario
+from stackelberg_env.scenarios.random import LANES_RANGE, VEHICLES_RANGE
 from stackelberg_env.sim.world import World, advance, collisions, off_road, without_vehicle, world_from_scenario
 
 __all__ = ["raw_env", "env", "HOST"]
@@ -107,21 +111,54 @@ def check_dt(scenario: Scenario, mpc: MPCConfig) -> None:
         )
 
 
+def check_random_size(name: str, value: object, allowed: tuple[int, int]) -> None:
+    """``random_lanes`` / ``random_vehicles``: an int in ``allowed`` (inclusive), or an inclusive
+    range (lo, hi) of such ints with lo <= hi; else a ValueError naming the keyword and the range."""
+    is_int = lambda v: isinstance(v, int) and not isinstance(v, bool)  # noqa: E731
+    inside = lambda v: is_int(v) and allowed[0] <= v <= allowed[1]  # noqa: E731
+    if is_int(value):
+        ok = inside(value)
+    else:
+        ok = isinstance(value, (tuple, list)) and len(value) == 2 and all(map(inside, value)) and value[0] <= value[1]
+    if not ok:
+        raise ValueError(
+            f"{name} must be an int in [{allowed[0]}, {allowed[1]}] or an inclusive range (lo, hi) of such ints "
+            f"with lo <= hi, got {value!r}"
+        )
+
+
 def random_size(shape: tuple, scene_seed: int) -> tuple[int, int]:
     """(n_lanes, n_vehicles) of a random scene: fixed ints, or drawn from inclusive (lo, hi) ranges
-    with a generator seeded by the scene's seed (so a seed always gives the same scene)."""
+    with a generator seeded by the scene's seed (so a seed always gives the same scene).
+    ``random_lanes`` lies in :data:`~stackelberg_env.scenarios.random.LANES_RANGE` ([2, 5]),
+    ``random_vehicles`` (host included) in ``VEHICLES_RANGE`` ([2, 100])."""
     rng = None
     out = []
-    for name, value in zip(("random_lanes", "random_vehicles"), shape):
-        if isinstance(value, int) and not isinstance(value, bool):
+    for name, value, allowed in zip(("random_lanes", "random_vehicles"), shape, (LANES_RANGE, VEHICLES_RANGE)):
+        check_random_size(name, value, allowed)
+        if isinstance(value, int):
             out.append(value)
             continue
-        ok = isinstance(value, (tuple, list)) and len(value) == 2 and all(isinstance(v, int) and not isinstance(v, bool) for v in value)
-        if not ok or value[0] > value[1]:
-            raise ValueError(f"{name} must be an int or an inclusive range (lo, hi) of ints with lo <= hi, got {value!r}")
         rng = rng if rng is not None else np.random.default_rng([scene_seed, 7])
         out.append(int(rng.integers(value[0], value[1] + 1)))
     return out[0], out[1]
+
+
+def check_number(name: str, value: object, allowed: str, ok: "Callable[[float], bool]") -> float:
+    """``value`` of keyword ``name`` as a float: a real number (bools refused: True is not 1.0),
+    finite, with ``ok(value)``; else a ValueError naming ``name`` and ``allowed``."""
+    real = isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, (bool, np.bool_))
+    if not (real and math.isfinite(value) and ok(float(value))):
+        raise ValueError(f"{name} must be {allowed}, got {value!r}")
+    return float(value)
+
+
+def check_flag(name: str, value: object) -> bool:
+    """``value`` of a yes/no keyword: True or False (numpy bools too); ``clip_actions="no"`` or 0 is
+    refused rather than read by its truth value."""
+    if not isinstance(value, (bool, np.bool_)):
+        raise ValueError(f"{name} must be True or False, got {value!r}")
+    return bool(value)
 
 
 def check_options(render_mode: str | None, render_modes: list[str], max_steps: int | None) -> None:
@@ -287,14 +324,12 @@ class raw_env(AgentSpacesMixin, RenderMixin, AECEnv):
         self.render_mode = render_mode
         self.render_options = RenderOptions.from_mapping(render_options)
         self.follower_actions = follower_actions
-        self.clip_actions = bool(clip_actions)
+        self.clip_actions = check_flag("clip_actions", clip_actions)
         self._random = isinstance(scenario, str) and scenario == "random"
         self._random_shape = (random_lanes, random_vehicles)
         self.host_model = host_model
         self.host_options = dict(host_options or {})
-        if not isinstance(infer_styles, (bool, np.bool_)):
-            raise ValueError(f"infer_styles must be True or False, got {infer_styles!r}")
-        self.infer_styles = bool(infer_styles)
+        self.infer_styles = check_flag("infer_styles", infer_styles)
         self.inference = inference
         self._styles = dict(styles) if styles else None
         self._rng: np.random.Generator | None = None
@@ -312,6 +347,7 @@ class raw_env(AgentSpacesMixin, RenderMixin, AECEnv):
         self._make_spaces(make_observer(observation), follower_actions)
         self.world: World | None = None
         self._renderer = None
+        self._checker: OutputCheck | None = None
 
     # -- spaces ----------------------------------------------------------------
 
@@ -344,6 +380,8 @@ class raw_env(AgentSpacesMixin, RenderMixin, AECEnv):
         self.infos = self._infos()
         self._agent_selector = AgentSelector(self.agents)
         self.agent_selection = self._agent_selector.next()
+        if not is_builtin(self.observer):
+            self.observe(HOST)  # a broken custom observer fails here, naming itself, not in a learner
 
     def _infos(self, crashed: "set[int]" = frozenset(), host_off: bool = False) -> dict:
         applied = {a: (self._command.a_x if a == HOST else self._pending.get(a, 0.0)) for a in self._index}
@@ -351,17 +389,38 @@ class raw_env(AgentSpacesMixin, RenderMixin, AECEnv):
         return cycle_infos(self.world, self._index, self._command, applied, self._clipped, crashed, host_off, engaged)
 
     def observe(self, agent: str) -> np.ndarray:
+        """``agent``'s observation; a custom observer's output is checked (see :meth:`_output_check`)."""
         if self.world is None:
             raise RuntimeError("call reset() before observe()")
         c, w, i = self._command, self.world, self.index_of(agent)
-        if agent == HOST or w.n < _BATCH_OBSERVATIONS_FROM:
-            return self.observer.build(w, i, c.intention, c.a_x, c.a_y, self.game)
+        check = None if is_builtin(self.observer) else self._output_check()
+        # a custom observer without its own build_all is asked one row at a time (each one checked)
+        one_by_one = check is not None and not callable(getattr(self.observer, "build_all", None))
+        if agent == HOST or w.n < _BATCH_OBSERVATIONS_FROM or one_by_one:
+            out = self.observer.build(w, i, c.intention, c.a_x, c.a_y, self.game)
+            return out if check is None else check(out, f"{agent} at t = {w.t:g} s")
         # the followers all observe one snapshot under one commitment: every row at once, kept until
         # either changes (both are replaced, never mutated)
         kept = self._obs_rows
         if kept is None or kept[0] is not w or kept[1] is not c or kept[2] is not self.observer or kept[3] is not self.game:
-            kept = self._obs_rows = (w, c, self.observer, self.game, observe_all(self.observer, w, c.intention, c.a_x, c.a_y, self.game))
+            rows = observe_all(self.observer, w, c.intention, c.a_x, c.a_y, self.game)
+            if check is not None:
+                check(rows, f"build_all at t = {w.t:g} s ({w.n} rows, one per vehicle, host first)", rows=w.n)
+            kept = self._obs_rows = (w, c, self.observer, self.game, rows)
         return kept[4][i].copy()
+
+    def _output_check(self) -> OutputCheck:
+        """The :class:`OutputCheck` of the current custom observer (made once per observer: the
+        observer may be replaced between calls)."""
+        check = self._checker
+        if check is None or check.observer is not self.observer:
+            check = self._checker = OutputCheck(self.observer)
+        return check
+
+    def last(self, observe: bool = True):
+        if self.world is None:
+            raise RuntimeError("call reset() before last()")
+        return super().last(observe)
 
     def step(self, action: Any) -> None:
         if self.world is None:
