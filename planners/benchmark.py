@@ -9,11 +9,13 @@ Clarabel's self-reported ``solve_time``), SCP iterations and the exact
 nonlinear cost reached (numpy twin); the same plan solved by
 ``scipy.optimize.differential_evolution`` (default settings) over the control
 sequence and by ``scipy.optimize.minimize(method="SLSQP")`` on the exact
-problem from six starts (best kept); the share of the field term in our plan's
-cost; the best of two SCP starts (the lane-keeping seed, zeros, and
-:func:`lane_change_seed`) with its cost and time; and the warm-started per-plan
-time along a simulated Case 1 lane change. :func:`field_heavy_instances` are
-the ones where the obstacle vehicles' field is a large part of the cost.
+problem from twelve starts (best kept); the share of the field term in our plan's
+cost; the same plan with a single SCP start (``MPCConfig.extra_starts=False``),
+which prices the planner's extra starts; and the warm-started per-plan time along
+a simulated Case 1 lane change. :func:`field_heavy_instances` are instances where
+the obstacle vehicles' field is a large part of the cost, and
+:func:`field_heavy_classes` the classes where a single start can stop in the
+wrong basin (the worst ratio over them is reported on its own).
 
 Closed loop and environment (:func:`closed_loop_benchmark`,
 :func:`env_cycle_benchmark`; they import ``stackelberg_env`` lazily, inside the
@@ -39,10 +41,10 @@ from scipy.optimize import differential_evolution, minimize
 
 from styles import get_style
 
-from .mpc import MPCConfig, MPCPlanner, PlanningProblem, rollout, true_cost
+from .mpc import MPCConfig, MPCPlanner, PlanningProblem, rollout, steering_seed, true_cost
 from .potential_field import RoadField, VehicleFieldSource
 
-__all__ = ["instances", "field_heavy_instances", "field_share", "lane_change_seed", "run_benchmark", "closed_loop_benchmark", "env_cycle_benchmark", "main"]
+__all__ = ["instances", "field_heavy_instances", "field_heavy_classes", "field_share", "lane_change_seed", "run_benchmark", "closed_loop_benchmark", "env_cycle_benchmark", "main"]
 
 
 def _vehicles(cfg: MPCConfig, specs: list[tuple[float, float, float, str]]) -> VehicleFieldSource | None:
@@ -106,31 +108,41 @@ def field_share(cfg: MPCConfig, prob: PlanningProblem, controls: np.ndarray) -> 
 
 
 def lane_change_seed(cfg: MPCConfig, prob: PlanningProblem) -> np.ndarray:
-    """A start for the SCP that steers toward the target lane: the control horizon of a lateral PD
-    law a_y = 0.8 (Y_ref - Y) - 1.6 v_x sin(phi) (the brake fallback's gains), clipped to a_y_max,
-    on the model of eq. (35) [m/s^2]. Zero when the host is on its target lane's centre, heading straight."""
-    v, phi, _, y = (float(q) for q in prob.state)
-    seed = np.zeros(cfg.n_c)
-    for k in range(cfg.n_c):
-        seed[k] = float(np.clip(0.8 * (prob.target_y - y) - 1.6 * v * np.sin(phi), -cfg.a_y_max, cfg.a_y_max))
-        y += cfg.dt * v * np.sin(phi)
-        phi += cfg.dt * seed[k] / max(v, cfg.v_min)
-        v = min(max(v + cfg.dt * prob.a_x, 0.0), max(prob.v_max, float(prob.state[0])))
-    return seed
+    """The planner's steering seed toward the target lane (:func:`planners.mpc.steering_seed`)."""
+    return steering_seed(prob, cfg)
 
 
-def _multi_start(cfg: MPCConfig, prob: PlanningProblem, repeats: int) -> dict:
-    """Best of the SCP from the lane-keeping seed (zeros) and from :func:`lane_change_seed`: cost and wall time."""
-    planner = MPCPlanner(cfg)
-    seeds = [np.zeros(cfg.n_c), lane_change_seed(cfg, prob)]
-    planner.plan(prob)
-    walls, best = [], None
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        plans = [planner.plan(prob, warm_start=seed) for seed in seeds]
-        walls.append(time.perf_counter() - t0)
-        best = min(plans, key=lambda r: r.cost)
-    return {"wall": walls, "cost": best.cost}
+def field_heavy_classes(cfg: MPCConfig) -> list[tuple[str, str, PlanningProblem]]:
+    """(class, name, problem): the field-heavy classes where a single SCP start can stop in the
+    wrong basin (the cost is non-convex near other vehicles):
+
+    * ``dead_ahead``: a slow leader close ahead in the host's lane, the neighbouring lanes
+      symmetric (empty, or a vehicle alongside on each side); u = 0 is the symmetric saddle;
+    * ``boxed_drifted``: four lanes, a neighbour on each side alongside, drifted toward the host;
+    * ``mid_change``: the host mid-way into its target lane, a leader in that lane close ahead
+      and a faster vehicle behind in the lane it leaves;
+    * ``four_obstacles``: keeping the middle lane of three with a vehicle ahead and behind in it
+      and one in each neighbouring lane.
+    """
+    r2, r3, r4 = RoadField(2), RoadField(3), RoadField(4)
+    c2 = [float(r2.lane_center(k)) for k in (1, 2)]
+    c3 = [float(r3.lane_center(k)) for k in (1, 2, 3)]
+    c4 = [float(r4.lane_center(k)) for k in (1, 2, 3, 4)]
+    out = []
+    for v, gap, lead, a_x in [(20.0, 9.0, 12.0, 0.0), (15.0, 9.0, 10.0, -1.0), (25.0, 12.0, 15.0, -2.0), (10.0, 7.0, 6.0, 0.0)]:
+        out.append(("dead_ahead", f"dead_ahead_v{v:.0f}", PlanningProblem(np.array([v, 0.0, 0.0, c3[1]]), a_x, c3[1], r3, _vehicles(cfg, [(gap + 4.8, c3[1], lead, "normal")]))))
+    side = [(-3.0, c3[0], 20.0, "normal"), (-3.0, c3[2], 20.0, "normal")]
+    out.append(("dead_ahead", "dead_ahead_boxed_v20", PlanningProblem(np.array([20.0, 0.0, 0.0, c3[1]]), -1.0, c3[1], r3, _vehicles(cfg, [(13.8, c3[1], 14.0, "aggressive")] + side))))
+    for v, left, right, dx in [(20.0, 0.6, 0.3, -1.0), (24.0, 0.8, 0.8, 2.0), (12.0, 0.5, 0.0, 0.0)]:
+        boxed = [(dx, c4[0] - left, v + 1.0, "aggressive"), (-dx, c4[2] + right, v + 2.0, "normal")]
+        out.append(("boxed_drifted", f"boxed_drifted_v{v:.0f}", PlanningProblem(np.array([v, 0.0, 0.0, c4[1]]), 0.0, c4[1], r4, _vehicles(cfg, boxed))))
+    for v, y, phi, gap, lead in [(17.0, 3.0, 0.04, 10.0, 12.0), (20.0, 2.6, 0.05, 14.0, 15.0), (22.0, 3.4, 0.02, 12.0, 18.0), (12.0, 2.2, 0.06, 8.0, 9.0)]:
+        traffic = [(gap, c2[0], lead, "normal"), (-8.0, c2[1], v, "aggressive")]
+        out.append(("mid_change", f"mid_change_v{v:.0f}", PlanningProblem(np.array([v, phi, 0.0, y]), 0.0, c2[0], r2, _vehicles(cfg, traffic))))
+    for v in (14.0, 20.0, 24.0):
+        four = [(-5.0, c3[0], v + 2.0, "aggressive"), (4.0, c3[2], v - 1.0, "normal"), (14.0, c3[1], v - 5.0, "cautious"), (-12.0, c3[1], v + 3.0, "aggressive")]
+        out.append(("four_obstacles", f"four_obstacles_v{v:.0f}", PlanningProblem(np.array([v, 0.0, 0.0, c3[1]]), 0.0, c3[1], r3, _vehicles(cfg, four))))
+    return out
 
 
 def _time_ours(cfg: MPCConfig, prob: PlanningProblem, repeats: int) -> dict:
@@ -144,7 +156,7 @@ def _time_ours(cfg: MPCConfig, prob: PlanningProblem, repeats: int) -> dict:
         walls.append(time.perf_counter() - t0)
         clar.append(res.solver_time_s)
         its.append(res.iterations)
-    return {"wall": walls, "clarabel": clar, "iterations": its, "cost": res.cost, "source": res.source, "controls": res.controls}
+    return {"wall": walls, "clarabel": clar, "iterations": its, "cost": res.cost, "source": res.source, "controls": res.controls, "starts": res.starts}
 
 
 def _de(cfg: MPCConfig, prob: PlanningProblem, seed: int) -> tuple[float, float]:
@@ -154,11 +166,20 @@ def _de(cfg: MPCConfig, prob: PlanningProblem, seed: int) -> tuple[float, float]
     return time.perf_counter() - t0, float(true_cost(prob, np.clip(r.x, -cfg.a_y_max, cfg.a_y_max), cfg))
 
 
+def _slsqp_starts(cfg: MPCConfig, prob: PlanningProblem) -> list[np.ndarray]:
+    """The twelve SLSQP starts: zeros, the steering seed toward the target, steering seeds toward
+    half a lane to each side of it, constants +-0.5, +-1, +-1.5 m/s^2, and two seeded random ones."""
+    half = 0.5 * prob.road.lane_width
+    sides = [steering_seed(prob, cfg, min(max(prob.target_y + d, 0.0), prob.road.width)) for d in (half, -half)]
+    rng = np.random.default_rng(12)
+    constants = [np.full(cfg.n_c, a) for a in (-1.5, -1.0, -0.5, 0.5, 1.0, 1.5)]
+    return [np.zeros(cfg.n_c), steering_seed(prob, cfg), *sides, *constants] + [rng.uniform(-1.0, 1.0, cfg.n_c) for _ in range(2)]
+
+
 def _slsqp(cfg: MPCConfig, prob: PlanningProblem) -> tuple[float, float]:
-    """Multi-start SLSQP on the exact problem: from zeros, the lane-change seed and +-0.5, +-1 m/s^2
-    constants; (total wall time [s], best cost)."""
+    """Twelve-start SLSQP on the exact problem (:func:`_slsqp_starts`); (total wall time [s], best cost)."""
     bounds = [(-cfg.a_y_max, cfg.a_y_max)] * cfg.n_c
-    starts = [np.zeros(cfg.n_c), lane_change_seed(cfg, prob)] + [np.full(cfg.n_c, a) for a in (-1.0, -0.5, 0.5, 1.0)]
+    starts = _slsqp_starts(cfg, prob)
     t0 = time.perf_counter()
     best = np.inf
     for start in starts:
@@ -185,46 +206,52 @@ def _closed_loop(cfg: MPCConfig, steps: int = 60) -> list[float]:
     return times[1:]
 
 
+def _instance_row(cfg: MPCConfig, kind: str, name: str, prob: PlanningProblem, repeats: int, seed: int) -> dict:
+    ours = _time_ours(cfg, prob, repeats)
+    single = _time_ours(replace(cfg, extra_starts=False), prob, repeats)
+    de_t, de_c = _de(cfg, prob, seed)
+    sl_t, sl_c = _slsqp(cfg, prob)
+    best = min(de_c, sl_c)
+    return {
+        "instance": name, "class": kind, "ours_ms": 1e3 * float(np.median(ours["wall"])), "ours_ms_max": 1e3 * float(np.max(ours["wall"])),
+        "clarabel_ms": 1e3 * float(np.median(ours["clarabel"])), "scp_iterations": int(np.median(ours["iterations"])),
+        "starts": ours["starts"], "cost_ours": ours["cost"], "source": ours["source"],
+        "de_ms": 1e3 * de_t, "cost_de": de_c, "slsqp_ms": 1e3 * sl_t, "cost_slsqp": sl_c, "ratio": ours["cost"] / best,
+        "field_share": field_share(cfg, prob, ours["controls"]),
+        "single_start_ms": 1e3 * float(np.median(single["wall"])), "cost_single_start": single["cost"], "ratio_single_start": single["cost"] / best,
+        "time_over_single_start": float(np.median(ours["wall"])) / float(np.median(single["wall"])),
+        "_wall": ours["wall"], "_clarabel": ours["clarabel"], "_iterations": ours["iterations"],
+    }
+
+
 def run_benchmark(cfg: MPCConfig | None = None, repeats: int = 15, seed: int = 0) -> dict:
+    """The planner part: every instance of :func:`instances` (class ``lane_change`` or ``field_heavy``)
+    and of :func:`field_heavy_classes`, our plan against DE and twelve-start SLSQP, and the same
+    plan with a single SCP start (``extra_starts=False``), which prices the extra starts."""
     cfg = cfg or MPCConfig(n_p=30, n_c=10, dt=0.1)
-    rows, all_wall, all_clar, all_its = [], [], [], []
-    for name, prob in instances(cfg):
-        ours = _time_ours(cfg, prob, repeats)
-        multi = _multi_start(cfg, prob, repeats)
-        de_t, de_c = _de(cfg, prob, seed)
-        sl_t, sl_c = _slsqp(cfg, prob)
-        all_wall += ours["wall"]
-        all_clar += ours["clarabel"]
-        all_its += ours["iterations"]
-        rows.append(
-            {
-                "instance": name, "ours_ms": 1e3 * float(np.median(ours["wall"])), "clarabel_ms": 1e3 * float(np.median(ours["clarabel"])),
-                "scp_iterations": int(np.median(ours["iterations"])), "cost_ours": ours["cost"], "source": ours["source"],
-                "de_ms": 1e3 * de_t, "cost_de": de_c, "slsqp_ms": 1e3 * sl_t, "cost_slsqp": sl_c,
-                "ratio": ours["cost"] / min(de_c, sl_c),
-                "field_share": field_share(cfg, prob, ours["controls"]),
-                "multi_start_ms": 1e3 * float(np.median(multi["wall"])), "cost_multi_start": multi["cost"],
-                "ratio_multi_start": multi["cost"] / min(de_c, sl_c),
-                "multi_over_single_time": float(np.median(multi["wall"])) / float(np.median(ours["wall"])),
-            }
-        )
+    cases = [("lane_change" if k < 6 else "field_heavy", name, prob) for k, (name, prob) in enumerate(instances(cfg))]
+    rows = [_instance_row(cfg, kind, name, prob, repeats, seed) for kind, name, prob in cases + field_heavy_classes(cfg)]
+    all_wall = [w for r in rows for w in r.pop("_wall")]
+    all_clar = [w for r in rows for w in r.pop("_clarabel")]
+    all_its = [w for r in rows for w in r.pop("_iterations")]
+    heavy = [r for r in rows if r["class"] not in ("lane_change", "field_heavy")]
     loop = _closed_loop(cfg)
     return {
         "config": {"n_p": cfg.n_p, "n_c": cfg.n_c, "dt": cfg.dt},
         "plan_ms_median": 1e3 * float(np.median(all_wall)),
         "plan_ms_p90": 1e3 * float(np.percentile(all_wall, 90)),
+        "plan_ms_max": 1e3 * float(np.max(all_wall)),
         "closed_loop_plan_ms_median": 1e3 * float(np.median(loop)),
         "clarabel_ms_median": 1e3 * float(np.median(all_clar)),
         "scp_iterations_median": float(np.median(all_its)),
-        "cost_ours": float(sum(r["cost_ours"] for r in rows)),
-        "cost_de": float(sum(r["cost_de"] for r in rows)),
-        "cost_slsqp": float(sum(r["cost_slsqp"] for r in rows)),
         "de_ms_median": float(np.median([r["de_ms"] for r in rows])),
         "slsqp_ms_median": float(np.median([r["slsqp_ms"] for r in rows])),
         "cost_ratio_worst": float(max(r["ratio"] for r in rows)),
-        "cost_ratio_multi_start_worst": float(max(r["ratio_multi_start"] for r in rows)),
+        "cost_ratio_worst_field_heavy_classes": float(max(r["ratio"] for r in heavy)),
+        "cost_ratio_single_start_worst": float(max(r["ratio_single_start"] for r in rows)),
         "field_share_median": float(np.median([r["field_share"] for r in rows])),
-        "multi_over_single_time_median": float(np.median([r["multi_over_single_time"] for r in rows])),
+        "time_over_single_start_median": float(np.median([r["time_over_single_start"] for r in rows])),
+        "time_over_single_start_field_heavy_classes_median": float(np.median([r["time_over_single_start"] for r in heavy])),
         "instances": rows,
     }
 
@@ -332,13 +359,16 @@ def env_cycle_benchmark(cycles: int = 100) -> dict:
 
 def _print(result: dict) -> None:
     c = result["config"]
-    print(f"MPC benchmark (N_p={c['n_p']}, N_c={c['n_c']}, dt={c['dt']} s)")
-    print(f"{'instance':26} {'ours ms':>8} {'clar ms':>8} {'iters':>5} {'cost ours':>10} {'field':>6} {'DE ms':>8} {'cost DE':>10} {'SLSQP ms':>9} {'cost SLSQP':>10} {'ratio':>6} {'2-start ms':>10} {'ratio2':>6}")
+    print(f"MPC benchmark (N_p={c['n_p']}, N_c={c['n_c']}, dt={c['dt']} s); ratio = our cost / best of DE and 12-start SLSQP")
+    print(f"{'instance':26} {'class':14} {'ours ms':>8} {'max ms':>7} {'iters':>5} {'starts':>6} {'cost ours':>10} {'field':>6} {'DE ms':>8} {'cost DE':>10} {'SLSQP ms':>9} {'cost SLSQP':>10} {'ratio':>6} {'1-start':>7} {'ratio1':>7}")
     for r in result["instances"]:
         print(
-            f"{r['instance']:26} {r['ours_ms']:8.2f} {r['clarabel_ms']:8.2f} {r['scp_iterations']:5d} {r['cost_ours']:10.3f} {r['field_share']:6.1%} {r['de_ms']:8.1f} {r['cost_de']:10.3f} {r['slsqp_ms']:9.1f} {r['cost_slsqp']:10.3f} {r['ratio']:6.4f} {r['multi_start_ms']:10.2f} {r['ratio_multi_start']:6.4f}"
+            f"{r['instance']:26} {r['class']:14} {r['ours_ms']:8.2f} {r['ours_ms_max']:7.1f} {r['scp_iterations']:5d} {r['starts']:6d} {r['cost_ours']:10.3f} {r['field_share']:6.1%} "
+            f"{r['de_ms']:8.1f} {r['cost_de']:10.3f} {r['slsqp_ms']:9.1f} {r['cost_slsqp']:10.3f} {r['ratio']:6.4f} {r['single_start_ms']:7.2f} {r['ratio_single_start']:7.4f}"
         )
-    keys = ["plan_ms_median", "plan_ms_p90", "closed_loop_plan_ms_median", "clarabel_ms_median", "scp_iterations_median", "de_ms_median", "slsqp_ms_median", "cost_ratio_worst", "cost_ratio_multi_start_worst", "field_share_median", "multi_over_single_time_median"]
+    keys = ["plan_ms_median", "plan_ms_p90", "plan_ms_max", "closed_loop_plan_ms_median", "clarabel_ms_median", "scp_iterations_median", "de_ms_median", "slsqp_ms_median",
+            "cost_ratio_worst", "cost_ratio_worst_field_heavy_classes", "cost_ratio_single_start_worst", "field_share_median", "time_over_single_start_median",
+            "time_over_single_start_field_heavy_classes_median"]
     print("  " + "  ".join(f"{k}={result[k]:.3f}" for k in keys))
     print(f"  speed-up vs DE (median plan): {result['de_ms_median'] / result['plan_ms_median']:.0f}x; total/Clarabel: {result['plan_ms_median'] / max(result['clarabel_ms_median'], 1e-9):.2f}x")
 

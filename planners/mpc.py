@@ -68,7 +68,10 @@ from .potential_field import RoadField, VehicleFieldSource, combined_potential, 
 
 FloatArray = NDArray[np.float64]
 
-__all__ = ["MPCConfig", "PlanningProblem", "PlanResult", "rollout", "true_cost", "MPCPlanner", "SOURCES"]
+__all__ = [
+    "MPCConfig", "PlanningProblem", "PlanResult", "rollout", "true_cost", "MPCPlanner", "SOURCES",
+    "steering_seed", "needs_more_starts", "extra_seeds", "obstacle_ahead_in_path", "swerve_lowers_cost",
+]
 
 SOURCES = ("optimal", "inaccurate", "shifted", "brake")
 
@@ -84,7 +87,16 @@ class MPCConfig:
     r_rate : weight of the control variation (u_j - u_{j-1})^2, see the module docstring
     a_y_max : |u| bound of eq. (41) [m/s^2]
     trust_radius : initial trust-region half-width on the control increment [m/s^2]
-    max_iterations : SCP iteration cap
+    max_iterations : SCP iteration cap, per start
+    extra_starts : run the SCP from more starts when :func:`needs_more_starts` says the field
+        shapes the plan (lane keeping, the steering seed toward the target lane, and a swerve to
+        each side of an obstacle ahead in the path; the cheapest plan is kept). False: one start
+    field_share_for_starts : the field term's share of the first start's cost above which the
+        extra starts run (see :func:`needs_more_starts`)
+    polish_iterations : when the extra starts ran and the cheapest plan stopped at
+        ``max_iterations`` without converging, the SCP goes on from it for at most this many more
+        iterations (0: no polish)
+    qp_max_iterations : Clarabel's interior-point iteration cap per QP (bounds a plan's work)
     tolerance : stop when the accepted increment's max-norm is below this [m/s^2]
     v_min : speed floor in the heading rate a_y / v_x [m/s]
     brake_decel : deceleration of the ``brake`` fallback [m/s^2] (> 0)
@@ -100,18 +112,28 @@ class MPCConfig:
     a_y_max: float = 2.0
     trust_radius: float = 1.0
     max_iterations: int = 8
+    extra_starts: bool = True
+    field_share_for_starts: float = 0.05
+    polish_iterations: int = 24
+    qp_max_iterations: int = 50
     tolerance: float = 2e-3
     v_min: float = 1.0
     brake_decel: float = 3.0
     field_relative_to_lane: bool = True
 
     def __post_init__(self) -> None:
-        if not isinstance(self.field_relative_to_lane, bool):
-            raise ValueError(f"MPCConfig.field_relative_to_lane must be True or False, got {self.field_relative_to_lane!r}")
-        for name in ("n_p", "n_c", "max_iterations"):
+        for name in ("field_relative_to_lane", "extra_starts"):
+            if not isinstance(getattr(self, name), bool):
+                raise ValueError(f"MPCConfig.{name} must be True or False, got {getattr(self, name)!r}")
+        share = self.field_share_for_starts
+        if isinstance(share, bool) or not isinstance(share, (int, float)) or not 0.0 <= share <= 1.0:
+            raise ValueError(f"MPCConfig.field_share_for_starts must be a number in [0, 1], got {share!r}")
+        if isinstance(self.polish_iterations, bool) or not isinstance(self.polish_iterations, int) or not 0 <= self.polish_iterations <= 1000:
+            raise ValueError(f"MPCConfig.polish_iterations must be an integer in [0, 1000], got {self.polish_iterations!r}")
+        for name in ("n_p", "n_c", "max_iterations", "qp_max_iterations"):
             v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
-                raise ValueError(f"MPCConfig.{name} must be an integer >= 1, got {v!r}")
+            if isinstance(v, bool) or not isinstance(v, int) or not 1 <= v <= 1000:
+                raise ValueError(f"MPCConfig.{name} must be an integer in [1, 1000], got {v!r}")
         if self.n_c >= self.n_p:
             raise ValueError(f"MPCConfig.n_c must be < n_p (eq. 39), got n_c={self.n_c}, n_p={self.n_p}")
         for name in ("dt", "a_y_max", "trust_radius", "tolerance", "v_min", "brake_decel", "r_control"):
@@ -177,6 +199,7 @@ class PlanResult:
     solver_time_s : wall time of the QP solver calls (``time.perf_counter`` around Clarabel's
         ``solve()``), summed over iterations [s]
     wall_time_s : time of the whole plan [s]
+    starts : SCP starts that ran (1, or more when :func:`needs_more_starts` asked for them)
     """
 
     controls: FloatArray
@@ -188,6 +211,7 @@ class PlanResult:
     cost: float
     solver_time_s: float = 0.0
     wall_time_s: float = 0.0
+    starts: int = 1
 
     @property
     def a_y(self) -> float:
@@ -281,6 +305,86 @@ def true_cost(problem: PlanningProblem, controls: ArrayLike, config: MPCConfig) 
     return _stage_terms(problem, states, u, config)
 
 
+def steering_seed(problem: PlanningProblem, config: MPCConfig, target_y: float | None = None) -> FloatArray:
+    """A start for the SCP that steers toward ``target_y`` (default: the target lane's centre line):
+    the control horizon of the lateral PD law a_y = 0.8 (Y_ref - Y) - 1.6 v_x sin(phi) (the brake
+    fallback's gains: toward the centre line, damped by the heading), clipped to a_y_max, on the
+    model of eq. (35) [m/s^2]. Zero when the host is on ``target_y``, heading straight."""
+    v, phi, _, y = (float(q) for q in problem.state)
+    goal = problem.target_y if target_y is None else float(target_y)
+    seed = np.zeros(config.n_c)
+    for k in range(config.n_c):
+        seed[k] = min(max(0.8 * (goal - y) - 1.6 * v * math.sin(phi), -config.a_y_max), config.a_y_max)
+        y += config.dt * v * math.sin(phi)
+        phi += config.dt * seed[k] / max(v, config.v_min)
+        v = min(max(v + config.dt * problem.a_x, 0.0), max(problem.v_max, float(problem.state[0])))
+    return seed
+
+
+def needs_more_starts(problem: PlanningProblem, config: MPCConfig, first: "_SCPOutcome", fresh: bool) -> bool:
+    """The cheap test for extra SCP starts.
+
+    Extra starts can pay only where the cost has several basins, i.e. where obstacle vehicles'
+    fields are a large part of it: at least ``config.field_share_for_starts`` of the first
+    start's exact eq. (40) cost. Then they run when
+
+    * the plan is ``fresh``: no usable previous plan, or a new target lane since the last plan
+      (a warm start continues the previous plan's basin, which was itself chosen among starts), or
+    * the first start stopped where it began (at most one SCP iteration) with an obstacle close
+      ahead in its path (:func:`obstacle_ahead_in_path`) and a small swerve to one side lowers the
+      exact cost (:func:`swerve_lowers_cost`): the plan is a stationary point that is not a
+      minimum, such as the symmetric saddle behind a slow leader, which the SCP (its Gauss-Newton
+      model is convex) cannot leave.
+    """
+    if problem.obstacles is None or not np.isfinite(first.cost) or first.cost <= 0.0:
+        return False
+    values = first.cache[1]
+    if config.q_field * float((values * values).sum()) < config.field_share_for_starts * first.cost:
+        return False
+    if fresh:
+        return True
+    return first.iterations <= 1 and obstacle_ahead_in_path(problem, config, first.cache[0]) and swerve_lowers_cost(problem, config, first)
+
+
+def swerve_lowers_cost(problem: PlanningProblem, config: MPCConfig, first: "_SCPOutcome", size: float = 0.05) -> bool:
+    """True when adding a constant lateral acceleration of ``size`` m/s^2 to one side or the
+    other (within the bounds) to the plan lowers its exact eq. (40) cost: a direction of descent,
+    or of negative curvature at a stationary point, that the plan missed. Two cost evaluations."""
+    for sign in (1.0, -1.0):
+        probe = np.minimum(np.maximum(first.controls + sign * size, -config.a_y_max), config.a_y_max)
+        if true_cost(problem, probe, config) < first.cost - 1e-9 * (1.0 + abs(first.cost)):
+            return True
+    return False
+
+
+def obstacle_ahead_in_path(problem: PlanningProblem, config: MPCConfig, states: FloatArray, reach: float = 2.5) -> bool:
+    """True when some obstacle vehicle, at some step of the horizon, is ahead of the planned
+    position by less than ``reach`` times its field's rho_x (eq. 27: its field has decayed to
+    about exp(-reach^2 / 2) beyond) and less than a lane width from it laterally: it blocks the path."""
+    obs = problem.obstacles
+    if obs is None or obs.x.ndim != 2 or obs.x.shape[1] != config.n_p:
+        return False
+    dx = obs.x - states[None, 1:, 2]
+    dy = np.abs(obs.y - states[None, 1:, 3])
+    limit = reach * np.array([shape.rho_x for shape in obs.shapes])[:, None]
+    return bool(((dx > 0.0) & (dx < limit) & (dy < problem.road.lane_width)).any())
+
+
+def extra_seeds(problem: PlanningProblem, config: MPCConfig, first_states: FloatArray) -> list[FloatArray]:
+    """The further starts, in a fixed order: lane keeping (u = 0), the steering seed toward the
+    target lane's centre (:func:`steering_seed`), and, when an obstacle is ahead in the path
+    (:func:`obstacle_ahead_in_path`), a swerve to each side (the steering seed toward half a lane
+    left, then right, of the target centre, where that stays on the road). The swerves break a
+    symmetric problem's saddle at u = 0 deterministically."""
+    seeds = [np.zeros(config.n_c), steering_seed(problem, config)]
+    if obstacle_ahead_in_path(problem, config, first_states):
+        half = 0.5 * problem.road.lane_width
+        for goal in (problem.target_y + half, problem.target_y - half):  # Y grows to the left
+            if 0.0 < goal < problem.road.width:
+                seeds.append(steering_seed(problem, config, goal))
+    return seeds
+
+
 @dataclass
 class _Linearization:
     states: FloatArray
@@ -318,6 +422,7 @@ class _SCPOutcome:
     accepted_any: bool = False
     inaccurate: bool = False
     failed: bool = False
+    capped: bool = False
 
 
 class MPCPlanner:
@@ -342,8 +447,9 @@ class MPCPlanner:
         self._strict_lower = (j[:, None] > j[None, :]).astype(float)  # [i, j] = 1 for j < i
         self._diff = np.eye(c.n_c) - np.eye(c.n_c, k=-1)  # (u_j - u_{j-1}) as a matrix on u
         self._h_const = c.r_control * np.eye(c.n_c) + c.r_rate * (self._diff.T @ self._diff)
-        self._qp: ClarabelQP | CvxpyQP = ClarabelQP(c.n_c) if backend == "fast" else CvxpyQP(c.n_c)
+        self._qp: ClarabelQP | CvxpyQP = (ClarabelQP if backend == "fast" else CvxpyQP)(c.n_c, max_iter=c.qp_max_iterations)
         self._qp_data: tuple[FloatArray, FloatArray, FloatArray, FloatArray] | None = None
+        self._last_target_y: float | None = None  # the previous plan's target (a new one makes a plan fresh)
 
     def _solve_qp(self) -> tuple[FloatArray | None, str, float]:
         """Solve the QP last set by ``_set_qp``: (increment or None, status, solver wall seconds)."""
@@ -441,13 +547,17 @@ class MPCPlanner:
         # NaN -> 0, then into the bounds (np.clip(np.nan_to_num(...)) without the wrappers)
         return np.minimum(np.maximum(np.where(np.isnan(guess), 0.0, guess), -c.a_y_max), c.a_y_max)
 
-    def _scp(self, problem: PlanningProblem, controls: FloatArray) -> _SCPOutcome:
-        """Trust-region SCP from ``controls`` (module docstring): linearize, solve the QP, accept on descent."""
+    def _scp(self, problem: PlanningProblem, controls: FloatArray, cap: int | None = None) -> _SCPOutcome:
+        """Trust-region SCP from ``controls`` (module docstring): linearize, solve the QP, accept on
+        descent; at most ``cap`` iterations (default ``max_iterations``). ``capped`` says it stopped
+        at the cap rather than converged."""
         c = self.config
+        cap = c.max_iterations if cap is None else cap
         speed = self._speed_profile(problem)
         out = _SCPOutcome(controls, *self._evaluate(problem, controls, speed))
         radius = c.trust_radius
-        while out.iterations < c.max_iterations:
+        out.capped = True
+        while out.iterations < cap:
             self._set_qp(problem, self._linearize(problem, out.controls, out.cache, speed), out.controls, radius)
             out.iterations += 1
             try:
@@ -468,19 +578,62 @@ class MPCPlanner:
                 out.inaccurate = out.inaccurate or out.status == "optimal_inaccurate"
                 radius = min(2.0 * radius, 2.0 * c.a_y_max) if step > 0.5 * radius else radius
                 if step < c.tolerance or improvement <= 1e-6 * (1.0 + abs(out.cost)):
+                    out.capped = False
                     break
             else:
                 radius *= 0.4
                 if radius < c.tolerance:
+                    out.capped = False
                     break
+        out.capped = out.capped and not out.failed
         return out
 
+    def _best_of_starts(self, problem: PlanningProblem, guess: FloatArray, first: _SCPOutcome, fresh: bool) -> tuple[_SCPOutcome, int]:
+        """The cheapest SCP outcome over ``first`` (the SCP from ``guess``) and, when
+        :func:`needs_more_starts` asks for them, the :func:`extra_seeds` that differ from the
+        starts before them (ties keep the earlier start); and how many starts ran."""
+        if not (self.config.extra_starts and needs_more_starts(problem, self.config, first, fresh)):
+            return first, 1
+        best, runs, tried = first, 1, [guess]
+        for seed in extra_seeds(problem, self.config, first.cache[0]):
+            if any(np.array_equal(seed, other) for other in tried):  # the same start gives the same plan
+                continue
+            tried.append(seed)
+            out = self._scp(problem, seed)
+            runs += 1
+            if out.accepted_any and not out.failed and np.isfinite(out.cost) and out.cost < best.cost - 1e-9 * (1.0 + abs(best.cost)):
+                iterations, solver_time = best.iterations, best.solver_time
+                best = out
+                best.iterations, best.solver_time = best.iterations + iterations, best.solver_time + solver_time
+            else:
+                best.iterations += out.iterations
+                best.solver_time += out.solver_time
+        if best.capped and self.config.polish_iterations > 0:  # the kept plan had not converged: go on from it
+            more = self._scp(problem, best.controls, self.config.polish_iterations)
+            iterations, solver_time = best.iterations + more.iterations, best.solver_time + more.solver_time
+            if more.accepted_any and not more.failed and np.isfinite(more.cost) and more.cost <= best.cost:
+                more.inaccurate = more.inaccurate or best.inaccurate
+                best = more
+            best.iterations, best.solver_time = iterations, solver_time
+        return best, runs
+
     def plan(self, problem: PlanningProblem, warm_start: PlanResult | ArrayLike | None = None) -> PlanResult:
-        """Plan the path for ``problem``; ``warm_start`` is the previous plan (shifted here) or a control guess."""
+        """Plan the path for ``problem``; ``warm_start`` is the previous plan (shifted here) or a control guess.
+
+        The SCP runs from the warm start first; when the field shapes that plan
+        (:func:`needs_more_starts`) it runs again from :func:`extra_seeds` and keeps the cheapest.
+        ``iterations`` and ``solver_time_s`` count every start; ``starts`` says how many ran.
+        """
         start = time.perf_counter()
         c = self.config
         previous = warm_start if isinstance(warm_start, PlanResult) else None
-        out = self._scp(problem, self._initial_guess(warm_start))
+        fresh = not (isinstance(warm_start, PlanResult) and warm_start.source in ("optimal", "inaccurate", "shifted"))
+        fresh = fresh or self._last_target_y != problem.target_y
+        self._last_target_y = problem.target_y
+        guess = self._initial_guess(warm_start)
+        out, starts = self._scp(problem, guess), 1
+        if not out.failed or out.accepted_any:
+            out, starts = self._best_of_starts(problem, guess, out, fresh)
         if out.failed and not out.accepted_any:
             if previous is not None and previous.source != "brake" and self._valid(self.shifted(previous)):
                 u = self.shifted(previous)
@@ -494,4 +647,4 @@ class MPCPlanner:
             return self._brake_plan(problem, start, out.status, out.iterations, out.solver_time)
         source = "inaccurate" if out.inaccurate else "optimal"
         status = f"{out.status} (after {out.iterations - 1} accepted iterations)" if out.failed else out.status
-        return PlanResult(out.controls, states, problem.a_x, source, status, out.iterations, out.cost, out.solver_time, time.perf_counter() - start)
+        return PlanResult(out.controls, states, problem.a_x, source, status, out.iterations, out.cost, out.solver_time, time.perf_counter() - start, starts)

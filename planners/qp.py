@@ -160,9 +160,11 @@ class ClarabelQP:
     """Persistent Clarabel solver of the condensed QP; only numeric data changes between solves.
 
     n : number of variables (N_c)
+    max_iter : Clarabel's interior-point iteration cap (its ``max_iter`` setting); a solve that
+        reaches it ends with status ``user_limit``, which the SCP treats as a failed step
     """
 
-    def __init__(self, n: int) -> None:
+    def __init__(self, n: int, max_iter: int = 50) -> None:
         if isinstance(n, bool) or not isinstance(n, int) or n < 1:
             raise ValueError(f"ClarabelQP.n must be an integer >= 1, got {n!r}")
         self.n = n
@@ -173,6 +175,7 @@ class ClarabelQP:
         settings.presolve_enable = False  # keeps the 2n rows, so updates keep their layout
         settings.input_sparse_dropzeros = False
         settings.chordal_decomposition_enable = False
+        settings.max_iter = max_iter
         self._settings = settings
         self._cones = [clarabel.NonnegativeConeT(2 * n)]
         self._solver: Any = None
@@ -203,13 +206,14 @@ class CvxpyQP:
     ``linear``, ``lower``, ``upper`` (the Parameters) are attributes.
     """
 
-    def __init__(self, n: int) -> None:
+    def __init__(self, n: int, max_iter: int = 50) -> None:
         import cvxpy as cp  # only the reference backend needs cvxpy (its import takes ~0.6 s)
 
         if isinstance(n, bool) or not isinstance(n, int) or n < 1:
             raise ValueError(f"CvxpyQP.n must be an integer >= 1, got {n!r}")
         self.n = n
         self._cp = cp
+        self._max_iter = max_iter
         self.increment = cp.Variable(n, name="delta")
         self.hessian = cp.Parameter((n, n), PSD=True, name="hessian")
         self.linear = cp.Parameter(n, name="linear")
@@ -229,7 +233,7 @@ class CvxpyQP:
     def solve(self, hessian: FloatArray, linear: FloatArray, lower: FloatArray, upper: FloatArray) -> QPSolution:
         self.set(hessian, linear, lower, upper)
         start = time.perf_counter()
-        self.problem.solve(solver=self._cp.CLARABEL)
+        self.problem.solve(solver=self._cp.CLARABEL, max_iter=self._max_iter)
         elapsed = time.perf_counter() - start
         value = self.increment.value
         stats = self.problem.solver_stats
