@@ -17,7 +17,6 @@ this script adopt the pool's orphaned processes (Linux), a steadier number on a 
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import resource
 import statistics
@@ -26,6 +25,8 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+
+from stackelberg_env.strict_json import write_json
 
 _MAIN = "import sys; from stackelberg_env.cli import main; sys.exit(main())"
 
@@ -102,7 +103,7 @@ def main(argv: list[str] | None = None) -> int:
             "wall_s": wall, "median_wall_s": medians, "ratio_wall": ratio,
             "cpu_s": cpu if whole_tree else None, "median_cpu_s": cpu_medians,
         }
-        Path(args.json).write_text(json.dumps(record, indent=2))
+        write_json(args.json, record, producer="examples/bench_reproduce.py")
     return 0
 
 

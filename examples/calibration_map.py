@@ -8,18 +8,19 @@ the nine episodes of ``stackelberg-sim reproduce`` and checks each run's qualita
 order relations (Case 1: cautious starts its change before normal; Case 2: cautious ends its
 return before normal), the slow-down behind the slow leader where the host stays or does not
 return, and no collision or road departure. It also reports Case 2 normal's return X_end (the
-paper: ~320 m). Deterministic: no timings in the output.
+paper: ~320 m). Deterministic: no timings in the output. ``--json FILE`` writes strict JSON:
+``{"produced_by": ..., "rows": [one object per setting]}``.
 """
 
 from __future__ import annotations
 
 import argparse
-import json
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import replace
 
 from planners.mpc import MPCConfig
 from planners.params import GameConfig
+from stackelberg_env.strict_json import write_json
 
 RUNS = (
     ("case1", {"V2": "aggressive"}, [], 2),
@@ -102,8 +103,7 @@ def main() -> None:
             xs = "-" if x_end is None else f"{x_end:.0f}"
             print(f"{label:42} {sum(ok)}/9  {''.join('x' if o else '.' for o in ok)}  case2 normal return X_end {xs} m", flush=True)
     if a.json:
-        with open(a.json, "w") as fh:
-            json.dump(rows, fh, indent=2)
+        write_json(a.json, {"rows": rows}, producer="examples/calibration_map.py")
 
 
 if __name__ == "__main__":

@@ -23,7 +23,6 @@ Wall-clock time is printed at the end only (it is not a research output).
 from __future__ import annotations
 
 import argparse
-import json
 import shutil
 import sys
 import time
@@ -32,6 +31,8 @@ from functools import partial
 from pathlib import Path
 
 import numpy as np
+
+from stackelberg_env.strict_json import write_json
 
 STYLES = ("aggressive", "normal", "cautious")
 HOSTS = ("oracle", "inferring", "assume normal", "assume aggressive")
@@ -313,7 +314,7 @@ def main(argv: list[str] | None = None) -> int:
         "settings": {**_inference_settings(), "engaged_cycles": ENGAGED_CYCLES},
         "figures": [f.name for f in figures],
     }
-    (out / "inference_study.json").write_text(json.dumps(result, indent=2))
+    write_json(out / "inference_study.json", result, producer="examples/inference_study.py")
     if scene_rows:
         ms = {k: float(np.median([r["ms"][k] for r in scene_rows])) for k in scene_rows[0]["ms"]}
         print("  median host planner time per step on the random scenes [ms]: " + ", ".join(f"{k} {v:.1f}" for k, v in ms.items()))

@@ -26,11 +26,12 @@ from __future__ import annotations
 
 import argparse
 import csv
-import json
 import time
 from pathlib import Path
 
 import numpy as np
+
+from stackelberg_env.strict_json import write_json
 
 from stackelberg_env.envs.aec import random_size
 from stackelberg_env.envs.gym_follower import FollowerEnv
@@ -144,7 +145,7 @@ def report(policy, style: str, n_seeds: int, out_json: Path | None = None) -> di
         print(f"generalization target (no more collisions, at least the built-in follower's return): {'reached' if reached else 'not reached'}")
     result = {"case1": rows, "held_out": summary}
     if out_json is not None:
-        out_json.write_text(json.dumps(result, indent=2))
+        write_json(out_json, result, producer="examples/train_follower.py")
     return result
 
 

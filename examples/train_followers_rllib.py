@@ -29,12 +29,13 @@ from __future__ import annotations
 
 import argparse
 import csv
-import json
 import logging
 import time
 from pathlib import Path
 
 import numpy as np
+
+from stackelberg_env.strict_json import write_json
 
 from stackelberg_env.envs.aec import random_size
 from stackelberg_env.rollout.episode import run_episode
@@ -169,7 +170,7 @@ def main() -> None:
     policy = RLlibFollowerPolicy(checkpoint)
     print(f"evaluating on {a.eval_seeds} held-out random scenes (seeds {HELD_OUT_BASE}..)", flush=True)
     result = evaluate(policy, a.eval_seeds)
-    (out / "eval.json").write_text(json.dumps(result, indent=2))
+    write_json(out / "eval.json", result, producer="examples/train_followers_rllib.py")
     print_table(result)
     learned, builtin = result["learned"], result["built-in"]
     target = learned["collision_rate"] <= builtin["collision_rate"] and learned["follower_return_mean"] >= builtin["follower_return_mean"]

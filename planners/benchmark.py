@@ -30,7 +30,6 @@ assertions anywhere, and nothing here feeds research outputs.
 from __future__ import annotations
 
 import argparse
-import json
 import time
 from dataclasses import replace
 
@@ -371,7 +370,8 @@ def main(argv: list[str] | None = None) -> int:
         result.update(env)
         _print_loop(loop, env)
     if a.json:
-        with open(a.json, "w") as fh:
-            json.dump(result, fh, indent=2)
+        from stackelberg_env.strict_json import write_json  # strict JSON: a non-finite timing is written as null
+
+        write_json(a.json, result, producer="stackelberg-sim bench")
         print(f"wrote {a.json}")
     return 0

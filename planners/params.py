@@ -61,6 +61,8 @@ class CostParams:
         _finite("CostParams", "l_v", self.l_v, 0.0)
 
 
+MAX_N_SAMPLES = 1000  # upper bound of GameConfig.n_samples (see there)
+
 DEFAULT_HOST_WEIGHTS = Weights(safety=0.4, comfort=0.2, efficiency=0.4)
 
 
@@ -69,7 +71,9 @@ class GameConfig:
     """How the decision game of eq. (21)-(25) is set up.
 
     horizon_s : decision horizon over which costs are evaluated on predicted states [s]
-    n_samples : number of evenly spaced prediction instants in (0, horizon_s]
+    n_samples : number of evenly spaced prediction instants in (0, horizon_s], an integer in
+        [1, MAX_N_SAMPLES] (1000: one instant every 3 ms of the default 3 s horizon; a run's time
+        grows linearly with it, about 5 s for a 15 s episode at 1000, so 100000 would not end)
     host_accel_min, host_accel_max, host_accel_step : host grid of a_x, eq. (23) [m/s^2]
     follower_accel_min, follower_accel_max, follower_accel_step : Phi^2, eq. (22) [m/s^2]
     interaction_range : a target-lane vehicle farther than this (|dX|) is not a follower [m]
@@ -116,8 +120,8 @@ class GameConfig:
 
     def __post_init__(self) -> None:
         _finite("GameConfig", "horizon_s", self.horizon_s, 0.0, strict=True)
-        if isinstance(self.n_samples, bool) or not isinstance(self.n_samples, int) or self.n_samples < 1:
-            raise ValueError(f"GameConfig.n_samples must be an integer >= 1, got {self.n_samples!r}")
+        if isinstance(self.n_samples, bool) or not isinstance(self.n_samples, int) or not 1 <= self.n_samples <= MAX_N_SAMPLES:
+            raise ValueError(f"GameConfig.n_samples must be an integer in [1, {MAX_N_SAMPLES}], got {self.n_samples!r}")
         for prefix in ("host", "follower"):
             lo, hi, step = (getattr(self, f"{prefix}_accel_{k}") for k in ("min", "max", "step"))
             for k, v in (("min", lo), ("max", hi), ("step", step)):

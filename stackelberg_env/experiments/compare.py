@@ -14,6 +14,10 @@ Output in DIR:
 - ``compare.csv``: one row per (host model, follower model, scene), columns :data:`COLUMNS`. Rows
   are appended (fsync'ed) as runs finish, so an interrupted comparison resumes where it stopped;
   when all are done the file is rewritten in request order with ``differs_from_stackelberg``.
+- ``spec.json``: what was compared (host models, follower models, scene names, the level-k host's
+  k) and its fingerprint; a different comparison pointed at the same DIR is refused, naming what
+  differs. While a comparison runs it holds DIR's lock (:func:`~.sweep_store.lock_dir`, the
+  sweep's): a second sweep or comparison into DIR is refused.
 - ``summary.csv`` and ``summary.md``: one row per (host model, follower model) (:func:`summarize`).
 - ``compare.png``: the figure (:func:`plot_compare`).
 
@@ -47,7 +51,7 @@ Outcome definitions (per row):
 from __future__ import annotations
 
 import argparse
-import csv
+import hashlib
 import math
 import os
 import sys
@@ -57,8 +61,10 @@ from typing import Any, Iterable, Iterator, Mapping, Sequence
 
 import numpy as np
 
-from .sweep import process_pool
-from .sweep_store import AppendLog, cell_text, csv_line, fsync_write
+from stackelberg_env.strict_json import dumps, produced_by
+
+from .sweep import WorkerDied, process_pool
+from .sweep_store import AppendLog, cell_text, csv_line, fsync_write, lock_dir, out_folder, parse_cell, read_meta
 
 __all__ = [
     "COLUMNS",
@@ -484,22 +490,53 @@ def plot_compare(summary: Sequence[Mapping[str, Any]], rows: Sequence[Mapping[st
     return path
 
 
-def _parse_cell(text: str, kind: type) -> Any:
-    if text == "":
-        return None
-    if kind is bool:
-        return text == "true"
-    return kind(text)
-
-
 def _row_cells(row: Mapping[str, Any]) -> list[str]:
     return [cell_text(row.get(k)) for k in COLUMNS]
 
 
-def _load_rows(path: Path) -> list[dict[str, Any]]:
-    with open(path, encoding="utf-8", newline="") as fh:
-        lines = list(csv.reader(fh))[1:]
-    return [{k: _parse_cell(v, kind) for (k, kind), v in zip(COLUMNS.items(), line)} for line in lines]
+def _load_rows(log: AppendLog) -> list[dict[str, Any]]:
+    """compare.csv's rows, typed; a short row or a bad cell names the file, line (and column)."""
+    return [dict(zip(COLUMNS, cells)) for cells in log.typed_rows(list(COLUMNS.values()))]
+
+
+_META_LABELS = {"host_models": "host models", "follower_models": "follower models", "scenes": "scenes", "k": "k"}
+
+
+def _what(runs: Sequence[Mapping[str, Any]], k: int) -> dict[str, Any]:
+    """What a comparison compares (spec.json without its fingerprint); k only matters to a level-k host."""
+    hosts = list(dict.fromkeys(r["host_model"] for r in runs))
+    return {
+        "host_models": hosts,
+        "follower_models": list(dict.fromkeys(r["follower_model"] for r in runs)),
+        "scenes": list(dict.fromkeys(r["scene"].name for r in runs)),
+        "k": k if "level-k" in hosts else None,
+    }
+
+
+def _listed(value: Any) -> str:
+    if not isinstance(value, list):
+        return str(value)
+    shown = value if len(value) <= 6 else value[:3] + ["..."] + value[-2:]
+    return ",".join(map(str, shown)) + (f" ({len(value)})" if len(value) > 6 else "")
+
+
+def _check_same_comparison(out: Path, what: Mapping[str, Any]) -> None:
+    """Write DIR/spec.json, or refuse a DIR that holds another comparison, naming what differs."""
+    path = out / "spec.json"
+    fingerprint = hashlib.sha256(dumps(what, sort_keys=True).encode()).hexdigest()
+    if not path.exists():
+        if (out / "compare.csv").exists():
+            raise ValueError(f"{out} has a compare.csv but no spec.json; use a new --out DIR")
+        fsync_write(path, dumps({"produced_by": produced_by("stackelberg-sim compare"), "fingerprint": fingerprint, **what}, indent=2) + "\n")
+        return
+    meta = read_meta(path, {"fingerprint": str, "host_models": list, "follower_models": list, "scenes": list})
+    if meta["fingerprint"] == fingerprint:
+        return
+    diffs = [f"{label} {_listed(meta.get(key))} != {_listed(what[key])}" for key, label in _META_LABELS.items() if meta.get(key) != what[key]]
+    raise ValueError(
+        f"{out} holds a different comparison: {'; '.join(diffs) or 'fingerprint ' + meta['fingerprint'][:12]}; "
+        "use a new --out DIR, or delete the old one to start over"
+    )
 
 
 def _pool(todo: list[dict], workers: int) -> Iterator[dict]:
@@ -522,6 +559,7 @@ def run_compare(
 ) -> list[dict[str, Any]]:
     """Run (or resume) a comparison into ``out_dir``; return the summary rows (see the module docstring).
 
+    out_dir : the folder (created); not empty (that would be the current folder), not a file or under one
     workers : processes (default: the CPUs this process may use; 1 = a plain loop in this process)
     """
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
@@ -529,27 +567,44 @@ def run_compare(
     runs = compare_runs(host_models, follower_models, scenes, k)
     if workers is None:
         workers = max(1, len(os.sched_getaffinity(0))) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    path = out / "compare.csv"
-    key = lambda r: (r["host_model"], r["follower_model"], r["scene"] if isinstance(r["scene"], str) else r["scene"].name)  # noqa: E731
-    wanted = [key(r) for r in runs]
+    out = out_folder(out_dir, "out_dir")
+    lock = lock_dir(out)
+    try:
+        _check_same_comparison(out, _what(runs, k))
+        rows = _run_into(out / "compare.csv", runs, workers, progress)
+    finally:
+        os.close(lock)
+    summary = summarize(rows)
+    fsync_write(out / "summary.csv", csv_line(list(SUMMARY_COLUMNS)) + "".join(csv_line([cell_text(s[c]) for c in SUMMARY_COLUMNS]) for s in summary))
+    fsync_write(out / "summary.md", format_markdown(summary))
+    if figure:
+        plot_compare(summary, rows, out / "compare.png")
+    return summary
+
+
+def _key(r: Mapping[str, Any]) -> tuple[str, str, str]:
+    return (r["host_model"], r["follower_model"], r["scene"] if isinstance(r["scene"], str) else r["scene"].name)
+
+
+def _run_into(path: Path, runs: list[dict], workers: int, progress: bool) -> list[dict[str, Any]]:
+    """Run what compare.csv does not hold yet, appending each row; rewrite it in request order, marked."""
+    from tqdm import tqdm
+
+    wanted = [_key(r) for r in runs]
     log = AppendLog(path, list(COLUMNS))  # cuts a partial last line, refuses a foreign header
     try:
-        done = {key(r): r for r in _load_rows(path)}
+        done = {_key(r): r for r in _load_rows(log)}
         foreign = sorted(set(done) - set(wanted))
         if foreign:
             raise ValueError(f"{path} holds runs that are not in this comparison (e.g. {foreign[0]}); use a new --out")
-        todo = [r for r in runs if key(r) not in done]
-        from tqdm import tqdm
-
+        todo = [r for r in runs if _key(r) not in done]
         bar = tqdm(total=len(runs), initial=len(runs) - len(todo), desc="compare", unit="run", disable=not progress or not todo)
         try:
             for row in _pool(todo, workers):
                 cells = _row_cells(row)
                 log.append(cells)
                 # keep what the file holds (floats rounded to 6 decimals), so a resumed run summarizes the same numbers
-                done[key(row)] = {k_: _parse_cell(c, kind) for (k_, kind), c in zip(COLUMNS.items(), cells)}
+                done[_key(row)] = {k_: parse_cell(c, kind) for (k_, kind), c in zip(COLUMNS.items(), cells)}
                 bar.update(1)
         finally:
             bar.close()
@@ -557,12 +612,7 @@ def run_compare(
         log.close()
     rows = mark_differences([done[k_] for k_ in wanted])
     fsync_write(path, csv_line(list(COLUMNS)) + "".join(csv_line(_row_cells(r)) for r in rows))
-    summary = summarize(rows)
-    fsync_write(out / "summary.csv", csv_line(list(SUMMARY_COLUMNS)) + "".join(csv_line([cell_text(s[c]) for c in SUMMARY_COLUMNS]) for s in summary))
-    fsync_write(out / "summary.md", format_markdown(summary))
-    if figure:
-        plot_compare(summary, rows, out / "compare.png")
-    return summary
+    return rows
 
 
 def register(subparsers: Any) -> argparse.ArgumentParser:
@@ -586,15 +636,16 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
 
 def cmd_compare(args: argparse.Namespace) -> int:
     """``stackelberg-sim compare``: a user error raises ValueError (the CLI prints it and exits with 2)."""
+    out = out_folder(args.out, "--out", create=False)
     compare_runs(args.host_models, args.follower_model, args.scenes, args.k)  # bad names fail before any work
-    out = Path(args.out)
-    if out.exists() and not out.is_dir():
-        raise ValueError(f"--out {out} is a file, not a folder")
     try:
         summary = run_compare(args.host_models, args.follower_model, args.scenes, out, k=args.k, workers=args.workers, progress=not args.quiet)
     except KeyboardInterrupt:
         print(f"interrupted: finished runs are in {out / 'compare.csv'}; rerun the same command to continue", file=sys.stderr)
         return 130
+    except WorkerDied as exc:
+        print(f"error: {' '.join(str(exc).split())}", file=sys.stderr)
+        return 1
     if not args.quiet:
         print(format_summary(summary))
         print(f"\nwrote {out / 'compare.csv'}, summary.csv, summary.md and compare.png to {out}/")

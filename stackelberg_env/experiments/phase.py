@@ -12,7 +12,6 @@ column per value). Grey cells: only invalid or failed runs; "-": no value
 from __future__ import annotations
 
 import math
-import re
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Sequence
@@ -278,9 +277,13 @@ def plot_phase(spec: SweepSpec, rows: list[dict], request: Request, path: str | 
 
 
 def plot_file_name(request: Request) -> str:
+    """``phase_<outcome>__<x>[__<y>][__by_<facet>].png``, made safe and short by
+    :func:`~stackelberg_env.viz.figures.safe_file_name` (a long vehicle name is cut and hashed)."""
+    from stackelberg_env.viz.figures import safe_file_name
+
     x, y, f, outcome = request
     parts = [outcome, x] + ([y] if y else []) + ([f"by_{f}"] if f else [])
-    return "phase_" + "__".join(re.sub(r"[^A-Za-z0-9_.-]", "-", p) for p in parts) + ".png"
+    return safe_file_name("phase_" + "__".join(parts), ".png")
 
 
 def write_phase_plots(out_dir: Path, spec: SweepSpec, requests: list[Request], rows: list[dict]) -> list[Path]:

@@ -9,7 +9,6 @@ are the same either way.
 from __future__ import annotations
 
 import itertools
-import json
 import os
 import time
 from collections import Counter
@@ -154,5 +153,7 @@ def reproduce(out: Path, quiet: bool = False, workers: int | None = 1) -> dict:
     figures = [p.name for case in cases for kind in ("paths", "time_series") for p in paths[kind, case]]
     figures += [p.name for p in paths["fields", None]]
     summary = {"runs": runs, "elapsed_s": round(elapsed, 2), "figures": figures}
-    (out / "summary.json").write_text(json.dumps(summary, indent=2))
+    from stackelberg_env.strict_json import write_json
+
+    write_json(out / "summary.json", summary, producer="stackelberg-sim reproduce")  # strict: a non-finite number is null
     return summary

@@ -1,6 +1,6 @@
 """Parameter sweeps: phase diagrams of interaction outcomes, on a local process pool or on Ray.
 
-    stackelberg-sim sweep SPEC.toml --out DIR [--backend local|ray] [--workers N] [--address ADDR]
+    stackelberg-sim sweep SPEC.toml --out DIR [--backend local|ray] [--workers N] [--address ADDR [--ray-timeout S]]
                                              [--plot X,Y[,FACET]:OUTCOME ...] [--quiet]
 
 A sweep is a list of independent points (see :mod:`.sweep_spec` for the spec);
@@ -12,7 +12,9 @@ Output in DIR:
 - ``results.csv``: one row per point: the axis columns, then the outcomes
   (:data:`OUTCOME_COLUMNS`), then ``seed`` (the reset seed used) and ``point``
   (its index in the expansion). Empty cell = no value (no lane change, or the
-  point is invalid). Booleans are ``true``/``false``; floats are rounded to 6
+  point is invalid). Booleans are ``true``/``false``; the axis columns hold the
+  value the point ran with, in full (``repr``: two grid values that differ only
+  past the 6th decimal stay two values); outcome floats are rounded to 6
   decimals and written with ``repr``, so the same spec gives byte-identical rows
   on every backend. No timings: those go to ``timings.csv``.
 - ``spec.json``: the normalized spec and its fingerprint; a different spec
@@ -21,29 +23,43 @@ Output in DIR:
 
 Durability: each finished row is appended as one write of a complete line and
 fsync'ed. A rerun truncates a trailing partial line, skips the points already
-on disk and computes only the missing ones. When every point is done, the file
-is rewritten sorted by ``point`` (atomically: temporary file + rename).
+on disk and computes only the missing ones. A row on disk that is not one of the
+spec's points (its ``point`` is out of range, or its axis values are not that
+point's) is refused, naming the file and line: it would be plotted as if it were.
+When every point is done, the file is rewritten sorted by ``point`` (atomically:
+temporary file + rename).
+
+Pool processes die with the sweep (:mod:`._pool_guard`); a worker that dies (killed,
+out of memory) ends the sweep with :class:`WorkerDied`, one ``error:`` line on the
+command line, and the finished rows stay on disk for a rerun.
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import socket
 import sys
 import time
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 from typing import Any, Callable, Iterator, Mapping, Sequence
 
 import numpy as np
 
 from .sweep_spec import SweepSpec, build_point, load_spec, parse_spec, point_seed
-from .sweep_store import OUTCOME_COLUMNS, cell_text, csv_line, fsync_write, load_results, lock_dir, open_dir
+from .sweep_store import OUTCOME_COLUMNS, cell_text, csv_line, exact_text, fsync_write, load_results, lock_dir, open_dir, out_folder, parse_cell
 
 BACKENDS = ("local", "ray")
+RAY_TIMEOUT_S = 30.0
 
-__all__ = ["run_point", "run_sweep", "load_results", "register", "cmd_sweep", "OUTCOME_COLUMNS", "BACKENDS"]
+__all__ = ["run_point", "run_sweep", "load_results", "register", "cmd_sweep", "OUTCOME_COLUMNS", "BACKENDS", "RAY_TIMEOUT_S", "WorkerDied"]
+
+
+class WorkerDied(RuntimeError):
+    """A pool process ended abruptly (killed, out of memory); the rows finished before are on disk."""
 
 def _one_line(text: str) -> str:
     return " ".join(str(text).split())
@@ -120,14 +136,17 @@ def process_pool(fn: Callable[[Any], Any], todo: "list[Any]", workers: int) -> I
     """
     import multiprocessing as mp
 
+    from ._pool_guard import OWNER_ENV, worker_guard
+
     if "forkserver" in mp.get_all_start_methods():
         ctx = mp.get_context("forkserver")
-        # workers fork from a server that has imported the planners once
-        ctx.set_forkserver_preload(["stackelberg_env.experiments.sweep"])
+        # workers fork from a server that has imported the planners once; the guard makes it die with us
+        os.environ[OWNER_ENV] = str(os.getpid())
+        ctx.set_forkserver_preload(["stackelberg_env.experiments._pool_guard", "stackelberg_env.experiments.sweep"])
     else:  # pragma: no cover - Windows
         ctx = mp.get_context("spawn")
     window = 4 * workers
-    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
+    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=worker_guard) as pool:
         pending: set = set()
         queue = iter(todo)
         try:
@@ -140,13 +159,41 @@ def process_pool(fn: Callable[[Any], Any], todo: "list[Any]", workers: int) -> I
                     return
                 done, pending = wait(pending, return_when=FIRST_COMPLETED)
                 for f in done:
-                    yield f.result()
+                    try:
+                        result = f.result()
+                    except BrokenProcessPool as exc:
+                        raise WorkerDied(f"a worker process died ({_one_line(exc)}); the runs finished before are kept, rerun the same command to continue") from None
+                    yield result
         except BaseException:
             pool.shutdown(wait=False, cancel_futures=True)
             raise
 
 
-def _ray_backend(todo: list[dict], workers: int, address: str | None) -> Iterator[tuple]:
+def wait_for_address(address: str, timeout_s: float) -> None:
+    """Wait until something accepts TCP connections at a Ray ``HOST:PORT`` (or ``ray://HOST:PORT``);
+    ValueError naming the address after ``timeout_s`` seconds. ``ray.init`` itself would retry for
+    ever. ``auto`` (Ray finds the local cluster) is left to Ray."""
+    if address == "auto":
+        return
+    host, sep, port = address.removeprefix("ray://").rpartition(":")
+    if not sep or not host or not port.isdigit() or not 0 < int(port) < 65536:
+        raise ValueError(f"--address must be HOST:PORT (e.g. 127.0.0.1:6379), ray://HOST:PORT or auto, got {address!r}")
+    deadline = time.monotonic() + timeout_s
+    while True:
+        try:
+            with socket.create_connection((host.strip("[]"), int(port)), timeout=max(0.1, min(2.0, deadline - time.monotonic()))):
+                return
+        except OSError as exc:
+            reason = exc.strerror or type(exc).__name__
+        if time.monotonic() >= deadline:
+            raise ValueError(
+                f"no Ray cluster answered at {address} within {timeout_s:g} s ({reason}); start one there "
+                "(ray start --head, see the README) or fix --address; --ray-timeout S waits longer"
+            )
+        time.sleep(0.25)
+
+
+def _ray_backend(todo: list[dict], workers: int, address: str | None, timeout_s: float = RAY_TIMEOUT_S) -> Iterator[tuple]:
     """Start (or join) Ray now, so that its start-up is not in the progress bar's ETA; yield results as they finish."""
     try:
         import ray
@@ -154,6 +201,7 @@ def _ray_backend(todo: list[dict], workers: int, address: str | None) -> Iterato
         raise ValueError('backend "ray" needs Ray: pip install "stackelberg-highway[ray]" (or pip install "ray>=2.9")') from None
     started = not ray.is_initialized()
     if started and address:
+        wait_for_address(address, timeout_s)
         ray.init(address=address)
     elif started:
         ray.init(num_cpus=workers, include_dashboard=False)
@@ -194,15 +242,18 @@ def run_sweep(
     address: str | None = None,
     plots: Sequence[str] | None = None,
     progress: bool = True,
+    ray_timeout_s: float = RAY_TIMEOUT_S,
 ) -> Path:
     """Run (or resume) a sweep into ``out_dir`` and return the path of its results.csv.
 
     spec : TOML path, spec dict (relative base paths from the working folder) or SweepSpec
+    out_dir : the folder (created); not empty (that would be the current folder), not a file or under one
     backend : "local" (process pool) or "ray" (``ray.init()`` here, or ``address`` of a cluster,
         which must have this package installed; an already initialized Ray is used as is)
     workers : processes / Ray CPUs (default: the CPUs this process may use); with ``address``, the cluster's size is used
     plots : phase plots "X,Y[,FACET]:OUTCOME" (default: the spec's ``plot`` list, else a guess; [] = none)
     progress : tqdm bar with ETA and a one-line summary on stderr / stdout
+    ray_timeout_s : how long to wait for ``address`` to accept a connection [s] (ValueError naming it after)
     """
     from .phase import check_plot_requests
 
@@ -216,15 +267,21 @@ def run_sweep(
         raise ValueError(f"backend must be one of {', '.join(BACKENDS)}, got {backend!r}")
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
         raise ValueError(f"workers must be an integer >= 1, got {workers!r}")
+    _check_timeout(ray_timeout_s, "ray_timeout_s")
     workers = workers or _usable_cpus()
     requests = check_plot_requests(checked, list(plots) if plots is not None else (list(checked.plots) or None))
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    out = out_folder(out_dir, "out_dir")
     lock = lock_dir(out)
     try:
-        return _run_locked(checked, out, backend, workers, address, requests, progress)
+        how = {"backend": backend, "workers": workers, "address": address, "ray_timeout_s": float(ray_timeout_s)}
+        return _run_locked(checked, out, how, requests, progress)
     finally:
         os.close(lock)
+
+
+def _check_timeout(value: Any, name: str) -> None:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
+        raise ValueError(f"{name} must be a number of seconds > 0, got {value!r}")
 
 
 def _usable_cpus() -> int:
@@ -234,40 +291,53 @@ def _usable_cpus() -> int:
     return os.cpu_count() or 1  # pragma: no cover - macOS / Windows
 
 
-def _run_locked(checked: SweepSpec, out: Path, backend: str, workers: int, address: str | None, requests: list, progress: bool) -> Path:
-    from tqdm import tqdm
+def _points_on_disk(results: Any, columns: Mapping[str, type], checked: SweepSpec, points: list[dict]) -> set[int]:
+    """The points results.csv already holds; a row that is not one of the spec's points is refused
+    (file, line and why), and so is a cell that is not of its column's kind."""
+    names = list(columns)
+    axes = [a.key for a in checked.axes]
+    done: set[int] = set()
+    for line, cells in enumerate(results.typed_rows(list(columns.values())), start=2):
+        p = cells[names.index("point")]
+        if p is None or not 0 <= p < checked.n_points:
+            raise ValueError(
+                f"{results.path}: line {line}: point {p} is not in this sweep (points 0..{checked.n_points - 1}); "
+                "the file was edited or comes from another sweep: delete that line or use a new --out"
+            )
+        for key in axes:
+            got, want = exact_text(cells[names.index(key)]), exact_text(points[p][key])
+            if got != want:
+                raise ValueError(
+                    f"{results.path}: line {line}: point {p} has {key} = {got}, the spec's point {p} has {want}; "
+                    "the file was edited or comes from another sweep: delete that line or use a new --out"
+                )
+        done.add(p)
+    return done
 
+
+def _backend_run(todo: list[dict], how: Mapping[str, Any]) -> Iterator[tuple]:
+    if not todo:
+        return iter(())
+    if how["backend"] == "local":
+        return _local_backend(todo, how["workers"])
+    return _ray_backend(todo, how["workers"], how["address"], how["ray_timeout_s"])
+
+
+def _run_locked(checked: SweepSpec, out: Path, how: Mapping[str, Any], requests: list, progress: bool) -> Path:
     from .phase import write_phase_plots
 
     results, timings, columns = open_dir(checked, out)
     start = time.perf_counter()
+    points = checked.points()
     try:
-        done_ids = {int(r[list(columns).index("point")]) for r in results.rows()}
+        done_ids = _points_on_disk(results, columns, checked, points)
         todo = [
             {"point": i, "base": checked.base, "values": values, "seed": point_seed(values)}
-            for i, values in enumerate(checked.points())
+            for i, values in enumerate(points)
             if i not in done_ids
         ]
         already = checked.n_points - len(todo)
-        if not todo:
-            run: Iterator[tuple] = iter(())
-        elif backend == "local":
-            run = _local_backend(todo, workers)
-        else:
-            run = _ray_backend(todo, workers, address)
-        bar = tqdm(total=checked.n_points, initial=already, desc="sweep", unit="run", disable=not progress or not todo)
-        try:
-            for row, wall, host, pid in run:
-                results.append([cell_text(row.get(k)) for k in columns])
-                timings.append([str(row["point"]), cell_text(wall), backend, host, str(pid)])
-                bar.update(1)
-        except KeyboardInterrupt:
-            bar.close()
-            n_disk = len(results.rows())
-            print(f"interrupted: {n_disk} of {checked.n_points} runs are on disk in {out}; rerun the same command to continue", file=sys.stderr)
-            raise
-        finally:
-            bar.close()
+        _record(_backend_run(todo, how), results, timings, columns, {a.key for a in checked.axes}, how["backend"], checked.n_points, already, progress, out)
         rows = results.rows()
     finally:
         results.close()
@@ -282,10 +352,30 @@ def _run_locked(checked: SweepSpec, out: Path, backend: str, workers: int, addre
         counts = ", ".join(f"{status.count(s)} {s}" for s in ("ok", "invalid", "error") if status.count(s))
         print(
             f"sweep: {checked.n_points} points ({counts}); computed {len(todo)} now, {already} were on disk; "
-            f"{time.perf_counter() - start:.1f} s on {backend} x{workers}; wrote {out / 'results.csv'}"
+            f"{time.perf_counter() - start:.1f} s on {how['backend']} x{how['workers']}; wrote {out / 'results.csv'}"
             + (f" and {len(written)} phase plot(s)" if written else "")
         )
     return out / "results.csv"
+
+
+def _record(run: Iterator[tuple], results: Any, timings: Any, columns: Mapping[str, type], axes: set, backend: str,
+            n_points: int, already: int, progress: bool, out: Path) -> None:
+    """Append each finished row (axis values in full, see :func:`~.sweep_store.exact_text`) and its timing."""
+    from tqdm import tqdm
+
+    bar = tqdm(total=n_points, initial=already, desc="sweep", unit="run", disable=not progress or already == n_points)
+    try:
+        for row, wall, host, pid in run:
+            results.append([exact_text(row.get(k)) if k in axes else cell_text(row.get(k)) for k in columns])
+            timings.append([str(row["point"]), cell_text(wall), backend, host, str(pid)])
+            bar.update(1)
+    except KeyboardInterrupt:
+        bar.close()
+        n_disk = len(results.rows())
+        print(f"interrupted: {n_disk} of {n_points} runs are on disk in {out}; rerun the same command to continue", file=sys.stderr)
+        raise
+    finally:
+        bar.close()
 
 
 def register(subparsers: Any) -> argparse.ArgumentParser:
@@ -300,7 +390,11 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("--out", required=True, metavar="DIR", help="output folder (results.csv, timings.csv, spec.json, phase_*.png)")
     p.add_argument("--backend", choices=BACKENDS, default="local", help="local process pool (default) or Ray tasks")
     p.add_argument("--workers", type=int, metavar="N", help="worker processes / Ray CPUs (default: all CPUs)")
-    p.add_argument("--address", metavar="ADDR", help="address of an existing Ray cluster (with --backend ray)")
+    p.add_argument("--address", metavar="ADDR", help="address of an existing Ray cluster, HOST:PORT (with --backend ray)")
+    p.add_argument(
+        "--ray-timeout", type=float, default=RAY_TIMEOUT_S, metavar="S",
+        help=f"with --address: seconds to wait for the cluster to answer before giving up (default {RAY_TIMEOUT_S:g})",
+    )
     p.add_argument(
         "--plot", action="append", metavar="X,Y[,FACET]:OUTCOME", help="a phase plot to draw, e.g. V1.x,V2.x,V2.style:n_lane_changes (repeatable)"
     )
@@ -313,10 +407,18 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     """``stackelberg-sim sweep``: a user error raises ValueError (the CLI prints it and exits with 2)."""
     if args.address and args.backend != "ray":
         raise ValueError("--address needs --backend ray")
+    _check_timeout(args.ray_timeout, "--ray-timeout")
+    out = out_folder(args.out, "--out", create=False)  # before the spec is read or anything runs
     try:
-        run_sweep(args.spec, args.out, backend=args.backend, workers=args.workers, address=args.address, plots=args.plot, progress=not args.quiet)
+        run_sweep(
+            args.spec, out, backend=args.backend, workers=args.workers, address=args.address, plots=args.plot,
+            progress=not args.quiet, ray_timeout_s=args.ray_timeout,
+        )
     except KeyboardInterrupt:
         return 130
+    except WorkerDied as exc:
+        print(f"error: {_one_line(exc)}", file=sys.stderr)
+        return 1
     return 0
 
 
@@ -327,6 +429,6 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(["sweep", *(sys.argv[1:] if argv is None else argv)])
     try:
         return args.func(args)
-    except ValueError as exc:
-        print(f"error: {exc}", file=sys.stderr)
+    except (ValueError, OSError) as exc:
+        print(f"error: {_one_line(exc)}", file=sys.stderr)
         return 2

@@ -29,15 +29,15 @@ With both tables, every grid point is combined with every sampled draw
 Checked before any run: every key, every value's type, finiteness, style names,
 each vehicle value on its own (VehicleSpec's checks), and each game/mpc value
 against the defaults when it is the only axis of that config. What depends on
-a combination (vehicles overlapping, a speed above the speed limit, n_c >= n_p)
-is checked per point by :func:`build_point` and reported in that point's row.
+a combination (vehicles overlapping, a speed above the speed limit, n_c >= n_p,
+a scenario ``dt`` the planner's ``mpc.dt`` does not sample at) is checked per
+point by :func:`build_point` and reported in that point's row as ``invalid:``.
 """
 
 from __future__ import annotations
 
 import hashlib
 import itertools
-import json
 import math
 import tomllib
 import typing
@@ -49,6 +49,7 @@ import numpy as np
 
 from planners.mpc import MPCConfig
 from planners.params import GameConfig
+from stackelberg_env.strict_json import dumps
 
 __all__ = ["Axis", "SweepSpec", "load_spec", "parse_spec", "build_point", "point_seed", "VEHICLE_FIELDS", "SCENARIO_FIELDS", "MAX_POINTS"]
 
@@ -160,7 +161,7 @@ class SweepSpec:
 
     def fingerprint(self) -> str:
         """sha256 of the normalized spec: two specs with the same fingerprint have the same points."""
-        text = json.dumps(self.normalized(), sort_keys=True, separators=(",", ":"))
+        text = dumps(self.normalized(), sort_keys=True, separators=(",", ":"))
         return hashlib.sha256(text.encode()).hexdigest()
 
     def points(self) -> list[dict[str, Any]]:
@@ -369,7 +370,7 @@ def load_spec(path: str | Path) -> SweepSpec:
 
 def point_seed(values: Mapping[str, Any]) -> int:
     """Reset seed of a point without a ``seed`` axis: a hash of its values, in [0, 2**31)."""
-    text = json.dumps({k: values[k] for k in sorted(values)}, sort_keys=True)
+    text = dumps({k: values[k] for k in sorted(values)}, sort_keys=True)
     return int(hashlib.sha256(text.encode()).hexdigest()[:8], 16) & 0x7FFFFFFF
 
 
@@ -408,4 +409,6 @@ def build_point(base: Any, values: Mapping[str, Any]) -> tuple[Any, GameConfig, 
     built = replace(base, vehicles=vehicles, **scenario)
     game = _with_path(GameConfig(), config["game"])
     mpc = _with_path(MPCConfig(), config["mpc"])
+    if built.dt != mpc.dt:  # the episode would refuse it: an input error of this point, not a failure
+        raise ValueError(f"the scenario's dt {built.dt:g} s differs from the planner's mpc.dt {mpc.dt:g} s; sweep mpc.dt with dt (same values)")
     return built, game, mpc, seed

@@ -15,6 +15,8 @@ Conventions shared by every figure:
 
 from __future__ import annotations
 
+import hashlib
+import re
 from pathlib import Path
 from typing import Sequence
 
@@ -34,11 +36,27 @@ from stackelberg_env.rollout.metrics import lane_changes  # noqa: E402
 from stackelberg_env.rollout.recorder import Trajectory  # noqa: E402
 from stackelberg_env.viz.render import vehicle_colour  # noqa: E402
 
-__all__ = ["plot_paths", "plot_time_series", "plot_fields", "paths_figure", "time_series_figure", "style_fields_figure", "colour_of", "STYLE_LINESTYLES", "RUN_LINESTYLES"]
+__all__ = ["safe_file_name", "MAX_FILE_NAME", "plot_paths", "plot_time_series", "plot_fields", "paths_figure", "time_series_figure", "style_fields_figure", "colour_of", "STYLE_LINESTYLES", "RUN_LINESTYLES"]
 
 STYLE_LINESTYLES = {"host": "-", "aggressive": "-", "normal": "--", "cautious": ":"}
 RUN_LINESTYLES = ("-", "--", ":", "-.")
 _DPI = 120
+MAX_FILE_NAME = 120  # characters of a figure's file name, suffix included (file systems allow 255 bytes)
+
+
+def safe_file_name(stem: str, suffix: str = ".png", max_len: int = MAX_FILE_NAME) -> str:
+    """A file name made of ``stem`` and ``suffix`` that every file system can save.
+
+    Characters other than ASCII letters, digits, ``_``, ``.`` and ``-`` become ``-``. A name longer
+    than ``max_len`` keeps its readable start, cut so that ``-`` and the first 8 hex digits of the
+    sha256 of the whole ``stem`` fit: two long stems that differ anywhere get different names.
+    """
+    clean = re.sub(r"[^A-Za-z0-9_.-]", "-", stem)
+    if len(clean) + len(suffix) <= max_len:
+        return clean + suffix
+    digest = hashlib.sha256(stem.encode("utf-8")).hexdigest()[:8]
+    keep = max(1, max_len - len(suffix) - len(digest) - 1)
+    return f"{clean[:keep]}-{digest}{suffix}"
 
 
 def colour_of(name: str, index: int) -> tuple[float, float, float]:

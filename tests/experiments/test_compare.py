@@ -90,7 +90,7 @@ def test_a_rerun_resumes_without_recomputing(tiny, monkeypatch):
     monkeypatch.setattr(cmp, "run_compare_point", boom)
     again = run_compare(["stackelberg", "mobil"], "style", SCENES, out, workers=1, progress=False, figure=False)
     assert again == summary and (out / "compare.csv").read_bytes() == before
-    with pytest.raises(ValueError, match="not in this comparison"):
+    with pytest.raises(ValueError, match="holds a different comparison: host models stackelberg,mobil != stackelberg"):
         run_compare(["stackelberg"], "style", SCENES, out, workers=1, progress=False, figure=False)
 
 

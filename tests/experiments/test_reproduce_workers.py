@@ -6,6 +6,7 @@ import pytest
 
 from stackelberg_env.experiments import reproduce as reproduce_module
 from stackelberg_env.experiments.reproduce import reproduce
+from stackelberg_env.strict_json import loads_strict
 
 # a shortened Section VI: two cases, one with two runs, so that the pool gets figure tasks of both
 SHORT_RUNS = (
@@ -33,7 +34,8 @@ def test_one_and_two_workers_write_the_same_files(tmp_path, monkeypatch):
         out.mkdir()
         summary = reproduce(out, quiet=True, workers=workers)
         assert summary["figures"] == EXPECTED_FIGURES
-        assert json.loads((out / "summary.json").read_text()) == summary
+        written = loads_strict((out / "summary.json").read_text())
+        assert written.pop("produced_by").endswith("stackelberg-sim reproduce") and written == summary
         assert sorted(p.name for p in out.glob("*.png")) == sorted(EXPECTED_FIGURES)
         outputs[workers] = (_without_timings(summary), {name: (out / name).read_bytes() for name in EXPECTED_FIGURES})
     assert [(r["case"], r["styles"]) for r in json.loads(outputs[1][0])["runs"]] == [(c, s) for c, s in SHORT_RUNS]

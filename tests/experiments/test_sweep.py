@@ -241,7 +241,7 @@ def test_changed_spec_is_refused(tiny_copy):
 def test_second_writer_is_refused(tiny_copy):
     lock = lock_dir(tiny_copy)
     try:
-        with pytest.raises(ValueError, match="another sweep is writing"):
+        with pytest.raises(ValueError, match="another sweep or comparison is writing"):
             run_sweep(TINY, tiny_copy, progress=False)
     finally:
         os.close(lock)
@@ -342,7 +342,7 @@ def test_every_cli_option_has_help():
     parser = argparse.ArgumentParser()
     p = engine.register(parser.add_subparsers())
     options = [a for a in p._actions if not isinstance(a, argparse._HelpAction)]
-    assert {a.dest for a in options} == {"spec", "out", "backend", "workers", "address", "plot", "quiet"}
+    assert {a.dest for a in options} == {"spec", "out", "backend", "workers", "address", "ray_timeout", "plot", "quiet"}
     assert all(a.help for a in options)
 
 
