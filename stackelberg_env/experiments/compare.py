@@ -569,16 +569,16 @@ def run_compare(
         workers = max(1, len(os.sched_getaffinity(0))) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
     out = out_folder(out_dir, "out_dir")
     lock = lock_dir(out)
-    try:
+    try:  # the lock is held until the last file is written
         _check_same_comparison(out, _what(runs, k))
         rows = _run_into(out / "compare.csv", runs, workers, progress)
+        summary = summarize(rows)
+        fsync_write(out / "summary.csv", csv_line(list(SUMMARY_COLUMNS)) + "".join(csv_line([cell_text(s[c]) for c in SUMMARY_COLUMNS]) for s in summary))
+        fsync_write(out / "summary.md", format_markdown(summary))
+        if figure:
+            plot_compare(summary, rows, out / "compare.png")
     finally:
         os.close(lock)
-    summary = summarize(rows)
-    fsync_write(out / "summary.csv", csv_line(list(SUMMARY_COLUMNS)) + "".join(csv_line([cell_text(s[c]) for c in SUMMARY_COLUMNS]) for s in summary))
-    fsync_write(out / "summary.md", format_markdown(summary))
-    if figure:
-        plot_compare(summary, rows, out / "compare.png")
     return summary
 
 
