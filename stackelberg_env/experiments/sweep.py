@@ -37,6 +37,7 @@ command line, and the finished rows stay on disk for a rerun.
 from __future__ import annotations
 
 import argparse
+import logging
 import math
 import os
 import socket
@@ -193,6 +194,52 @@ def wait_for_address(address: str, timeout_s: float) -> None:
         time.sleep(0.25)
 
 
+class _DropMessage(logging.Filter):
+    """A logging filter that drops the records whose message contains ``text``."""
+
+    def __init__(self, text: str) -> None:
+        super().__init__()
+        self.text = text
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        return self.text not in record.getMessage()
+
+
+def _join_ray(ray: Any, address: str, wait_s: float, timeout_s: float) -> None:
+    """``ray.init(address=...)`` in a helper thread, given ``wait_s`` seconds: something that accepts
+    connections but is not a Ray cluster's GCS would keep ``ray.init`` waiting for ever. Its error
+    (a wrong token, say) is raised here."""
+    import threading
+
+    outcome: list[BaseException | None] = []
+
+    def connect() -> None:
+        try:
+            ray.init(address=address)
+            outcome.append(None)
+        except BaseException as exc:  # handed to the caller's thread
+            outcome.append(exc)
+
+    # Ray only notes that it cannot set its SIGTERM handler (sys.exit) off the main thread: without
+    # it a SIGTERM ends this process at once, and the cluster drops its tasks as for any dead driver
+    quiet = _DropMessage("SIGTERM handler is not set")
+    ray_log = logging.getLogger("ray._private.worker")
+    ray_log.addFilter(quiet)
+    worker = threading.Thread(target=connect, name="ray-connect", daemon=True)
+    try:
+        worker.start()
+        worker.join(wait_s)
+    finally:
+        ray_log.removeFilter(quiet)
+    if not outcome:
+        raise ValueError(
+            f"no Ray cluster answered at {address} within {timeout_s:g} s (something accepts connections there, "
+            "but it is not a Ray head, or Ray connects to another address of this machine); check --address, --ray-timeout S waits longer"
+        )
+    if outcome[0] is not None:
+        raise outcome[0]
+
+
 def _ray_backend(todo: list[dict], workers: int, address: str | None, timeout_s: float = RAY_TIMEOUT_S) -> Iterator[tuple]:
     """Start (or join) Ray now, so that its start-up is not in the progress bar's ETA; yield results as they finish."""
     try:
@@ -201,8 +248,9 @@ def _ray_backend(todo: list[dict], workers: int, address: str | None, timeout_s:
         raise ValueError('backend "ray" needs Ray: pip install "stackelberg-highway[ray]" (or pip install "ray>=2.9")') from None
     started = not ray.is_initialized()
     if started and address:
+        deadline = time.monotonic() + timeout_s
         wait_for_address(address, timeout_s)
-        ray.init(address=address)
+        _join_ray(ray, address, max(1.0, deadline - time.monotonic()), timeout_s)
     elif started:
         ray.init(num_cpus=workers, include_dashboard=False)
 
