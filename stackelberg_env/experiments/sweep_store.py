@@ -142,10 +142,23 @@ def _write_all(fd: int, data: bytes) -> None:
         view = view[os.write(fd, view):]
 
 
+def _csv_lines(path: Path, complete_only: bool = False) -> list[list[str]]:
+    """Every line of a CSV file as cells (header included); a file that is not UTF-8 text or not CSV
+    (a NUL byte, say) is a ValueError naming it. ``complete_only``: leave out a trailing partial line."""
+    try:
+        text = path.read_text(encoding="utf-8")
+        if complete_only:
+            text = text[: text.rfind("\n") + 1]
+        return list(csv.reader(io.StringIO(text, newline="")))
+    except UnicodeDecodeError as exc:
+        raise ValueError(f"{path}: byte {exc.start} is not UTF-8 text; the file is damaged (use a new --out)") from None
+    except csv.Error as exc:
+        raise ValueError(f"{path}: not readable as CSV ({exc}); the file is damaged (use a new --out)") from None
+
+
 def read_rows(path: Path, n_columns: int) -> list[list[str]]:
     """The data rows of a CSV file; a row with another number of fields names the file and its line."""
-    with open(path, encoding="utf-8", newline="") as fh:
-        rows = list(csv.reader(fh))[1:]
+    rows = _csv_lines(path)[1:]
     for i, r in enumerate(rows, start=2):
         if len(r) != n_columns:
             raise ValueError(f"{path}: line {i} has {len(r)} fields, expected {n_columns}; the file was edited by hand")
@@ -308,9 +321,7 @@ def load_results(out_dir: str | Path) -> list[dict[str, Any]]:
         raise ValueError(f"{out} is not a sweep folder (no spec.json)")
     kinds = _column_kinds(read_meta(meta_path, _META_KEYS), meta_path)
     path = out / "results.csv"
-    text = path.read_text(encoding="utf-8")
-    text = text[: text.rfind("\n") + 1]
-    lines = list(csv.reader(io.StringIO(text, newline="")))
+    lines = _csv_lines(path, complete_only=True)
     if not lines or lines[0] != list(kinds):
         raise ValueError(f"{path}: its header is not {','.join(kinds)} (the columns of {meta_path}); use a new --out")
     rows = []

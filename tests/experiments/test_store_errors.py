@@ -137,3 +137,20 @@ def test_one_cell_parser_for_both_files():
     assert sweep_store.parse_cell("", int, "f", 2, "c") is None and sweep_store.parse_cell("true", bool, "f", 2, "c") is True
     with pytest.raises(ValueError, match="f: line 2, column c: 'yes' is not true or false"):
         sweep_store.parse_cell("yes", bool, "f", 2, "c")
+
+
+def test_results_file_that_is_not_text_is_one_line(sweep_dir, capsys):
+    spec, out = sweep_dir
+    raw = (out / "results.csv").read_bytes()
+    (out / "results.csv").write_bytes(raw[:-5] + b"\xff\xfe" + raw[-5:])
+    err = _sweep_again(spec, out, capsys)
+    assert f"results.csv: byte {len(raw) - 5} is not UTF-8 text; the file is damaged" in err
+
+
+def test_tampered_compare_spec_json(tmp_path, monkeypatch, capsys):
+    monkeypatch.setattr(cmp, "run_compare_point", fake_compare_row)
+    argv = ["compare", "--host-models", "stackelberg", "--scenes", "random:1", "--out", str(tmp_path), "--workers", "1", "--quiet"]
+    assert main(argv) == 0
+    (tmp_path / "spec.json").write_text('{"fingerprint": "x", "host_models": "stackelberg"}')
+    assert main(argv) == 2
+    assert "spec.json: 'host_models' must be a list" in _one_error_line(capsys)
