@@ -29,6 +29,14 @@ point's) is refused, naming the file and line: it would be plotted as if it were
 When every point is done, the file is rewritten sorted by ``point`` (atomically:
 temporary file + rename).
 
+Ray: ``--backend ray`` alone starts a private Ray on this machine (``ray.init``). ``--address
+HOST:PORT`` joins a running cluster, which must have this package installed on every node; the
+sweep waits at most ``--ray-timeout`` seconds (default 30) for it to answer, then stops with one
+line naming the address (``ray.init`` alone would wait for ever). Ray 2.61 has token
+authentication on by default: ``ray get-auth-token --generate`` once on the head before
+``ray start --head``, and the same ``~/.ray/auth_token`` (or ``RAY_AUTH_TOKEN_PATH``) on every
+node and on the machine that runs the sweep; a missing or wrong token is one ``error:`` line too.
+
 Pool processes die with the sweep (:mod:`._pool_guard`); a worker that dies (killed,
 out of memory) ends the sweep with :class:`WorkerDied`, one ``error:`` line on the
 command line, and the finished rows stay on disk for a rerun.
