@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import argparse
 import csv
-import json
 import os
 import statistics
 import subprocess
@@ -30,6 +29,7 @@ from pathlib import Path
 
 import stackelberg_env as se
 from stackelberg_env.experiments.sweep_spec import build_point, parse_spec, point_seed
+from stackelberg_env.strict_json import write_json
 from stackelberg_env.sweep import run_sweep
 
 SPEC = {
@@ -121,7 +121,7 @@ def main(argv: list[str] | None = None) -> int:
         f"{result['plain_processes_median_s']:.2f} s, speed-up {result['speedup_of_plain_processes']:.2f}x (load average {result['load_average_1min_after']})"
     )
     if args.json:
-        Path(args.json).write_text(json.dumps(result, indent=2) + "\n")
+        write_json(args.json, result, producer="examples/sweeps/bench_overhead.py")
     return 0
 
 

@@ -80,7 +80,7 @@ def _json_dump_calls(path: Path) -> list[str]:
     ]
 
 
-WRITERS = sorted(ROOT.glob("examples/*.py")) + sorted(ROOT.glob("stackelberg_env/experiments/*.py")) + [
+WRITERS = sorted(ROOT.glob("examples/**/*.py")) + sorted(ROOT.glob("stackelberg_env/experiments/*.py")) + [
     ROOT / "planners" / "benchmark.py", ROOT / "stackelberg_env" / "viz" / "figures.py",
 ]
 
@@ -91,6 +91,6 @@ def test_no_plain_json_writer_is_left(path):
     assert _json_dump_calls(path) == []
 
 
-@pytest.mark.parametrize("name", ["bench_reproduce.py", "calibration_map.py", "inference_study.py", "train_follower.py", "train_followers_rllib.py"])
+@pytest.mark.parametrize("name", ["bench_reproduce.py", "calibration_map.py", "inference_study.py", "train_follower.py", "train_followers_rllib.py", "sweeps/bench_overhead.py"])
 def test_examples_that_write_json_use_the_strict_writer(name):
     assert "write_json(" in (ROOT / "examples" / name).read_text()
