@@ -142,6 +142,8 @@ def process_pool(fn: Callable[[Any], Any], todo: "list[Any]", workers: int) -> I
 
     At most ``4 * workers`` items are in flight, so results stream out while the rest wait; an
     interrupt cancels what has not started. ``fn`` must be importable at module top level.
+    On Linux the pool's processes die with this one (:mod:`._pool_guard`, also after a ``kill -9``);
+    a worker that dies raises :class:`WorkerDied` here (what was yielded before stays valid).
     """
     import multiprocessing as mp
 
