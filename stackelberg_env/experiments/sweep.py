@@ -67,8 +67,11 @@ RAY_TIMEOUT_S = 30.0
 __all__ = ["run_point", "run_sweep", "load_results", "register", "cmd_sweep", "OUTCOME_COLUMNS", "BACKENDS", "RAY_TIMEOUT_S", "WorkerDied"]
 
 
-class WorkerDied(RuntimeError):
-    """A pool process ended abruptly (killed, out of memory); the rows finished before are on disk."""
+class WorkerDied(ChildProcessError):
+    """A pool process ended abruptly (killed, out of memory); the rows finished before are on disk.
+
+    An ``OSError`` (``ChildProcessError``), so that a command that does not catch it itself (such as
+    ``stackelberg-sim reproduce``) still prints it as one ``error:`` line; sweep and compare exit 1."""
 
 def _one_line(text: str) -> str:
     return " ".join(str(text).split())

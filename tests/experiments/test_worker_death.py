@@ -104,3 +104,17 @@ def test_a_killed_worker_is_one_error_line_and_the_rows_stay(tmp_path):
     assert proc.returncode == 1
     assert err.startswith("error: a worker process died") and err.count("\n") == 1 and "Traceback" not in err, err
     assert results.read_bytes().count(b"\n") - 1 >= rows_before >= 1
+
+
+def _kill_self(item):
+    os.kill(os.getpid(), signal.SIGKILL)
+
+
+@pytest.mark.slow
+def test_process_pool_reports_a_dead_worker_as_an_os_error():
+    """Also for a command that does not catch it itself (reproduce): the CLI prints an OSError as one line."""
+    from stackelberg_env.experiments.sweep import WorkerDied, process_pool
+
+    with pytest.raises(WorkerDied, match=r"^a worker process died \(") as caught:
+        list(process_pool(_kill_self, [1, 2], 1))
+    assert isinstance(caught.value, OSError)
