@@ -145,22 +145,21 @@ def process_pool(fn: Callable[[Any], Any], todo: "list[Any]", workers: int) -> I
 
     At most ``4 * workers`` items are in flight, so results stream out while the rest wait; an
     interrupt cancels what has not started. ``fn`` must be importable at module top level.
-    On Linux the pool's processes die with this one (:mod:`._pool_guard`, also after a ``kill -9``);
+    The pool's processes die with this one (:mod:`._pool_guard`, also after a ``kill -9``);
     a worker that dies raises :class:`WorkerDied` here (what was yielded before stays valid).
     """
     import multiprocessing as mp
 
-    from ._pool_guard import OWNER_ENV, worker_guard
+    from ._pool_guard import worker_guard
 
     if "forkserver" in mp.get_all_start_methods():
         ctx = mp.get_context("forkserver")
-        # workers fork from a server that has imported the planners once; the guard makes it die with us
-        os.environ[OWNER_ENV] = str(os.getpid())
-        ctx.set_forkserver_preload(["stackelberg_env.experiments._pool_guard", "stackelberg_env.experiments.sweep"])
+        # workers fork from a server that has imported the planners once
+        ctx.set_forkserver_preload(["stackelberg_env.experiments.sweep"])
     else:  # pragma: no cover - Windows
         ctx = mp.get_context("spawn")
     window = 4 * workers
-    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=worker_guard) as pool:
+    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=worker_guard, initargs=(os.getpid(),)) as pool:
         pending: set = set()
         queue = iter(todo)
         try:
