@@ -47,7 +47,7 @@ from typing import Iterator
 
 import numpy as np
 
-__all__ = ["BACKENDS", "ENV_VAR", "backend", "set_backend", "using", "preferring"]
+__all__ = ["BACKENDS", "ENV_VAR", "backend", "environment_choice", "set_backend", "using", "preferring"]
 
 BACKENDS = ("auto", "numba", "numpy")
 ENV_VAR = "STACKELBERG_KERNELS"
@@ -64,12 +64,20 @@ def _check(name: object, source: str) -> str:
     return name.strip().lower()
 
 
+def environment_choice() -> "str | None":
+    """The backend ``STACKELBERG_KERNELS`` names now (None when it is unset or empty); another value
+    is a ValueError naming the variable and the allowed values. Changes nothing: a command line
+    calls it first, to refuse a bad value in one line before any work."""
+    from_env = os.environ.get(ENV_VAR, "").strip()
+    return _check(from_env, ENV_VAR) if from_env else None
+
+
 def set_backend(name: str | None) -> None:
     """Use ``name`` (``auto``, ``numba`` or ``numpy``) from now on; None goes back to ``STACKELBERG_KERNELS``."""
     global _requested, _active, _chosen
     if name is None:
-        from_env = os.environ.get(ENV_VAR, "").strip()
-        _requested, _chosen = _check(from_env or "auto", ENV_VAR), bool(from_env)
+        from_env = environment_choice()
+        _requested, _chosen = from_env or "auto", from_env is not None
     else:
         _requested, _chosen = _check(name, "backend"), True
     _active = _UNRESOLVED

@@ -11,8 +11,6 @@
 from __future__ import annotations
 
 import argparse
-import json
-import os
 import sys
 from pathlib import Path
 
@@ -21,43 +19,78 @@ from stackelberg_env.experiments.reproduce import OBSTACLE_OF_CASE, REPRODUCTION
 __all__ = ["main", "REPRODUCTION_RUNS", "OBSTACLE_OF_CASE", "format_table"]
 
 def _parse_styles(items: list[str] | None) -> dict[str, str]:
-    out = {}
+    """{vehicle name: style} from ``--style NAME=STYLE`` items; a vehicle given twice is refused."""
+    out: dict[str, str] = {}
     for item in items or []:
         if "=" not in item:
             raise ValueError(f"--style expects NAME=STYLE (e.g. V2=aggressive), got {item!r}")
-        k, v = item.split("=", 1)
-        out[k.strip()] = v.strip()
+        k, v = (part.strip() for part in item.split("=", 1))
+        if not k:
+            raise ValueError(f"--style {item!r}: the vehicle name before '=' is empty")
+        if k in out:
+            raise ValueError(f"--style {k} is given twice ({k}={out[k]}, {item}); give each vehicle one style")
+        out[k] = v
     return out
 
 
+def _nonempty(path: str, option: str) -> Path:
+    if not isinstance(path, str) or not path.strip():
+        raise ValueError(f"{option} is empty; give a path")
+    return Path(path)
+
+
+def _existing_ancestor_is_folder(p: Path, option: str) -> None:
+    """Refuse ``p`` when the nearest of its folders that exists is a file."""
+    for parent in p.parents:
+        if parent.exists():
+            if not parent.is_dir():
+                raise ValueError(f"{option} {p}: {parent} is a file, not a folder")
+            return
+
+
 def writable_file(path: str, option: str) -> Path:
-    """``path`` as a file we can write, checked (and its folder created) before any work is done."""
-    p = Path(path)
+    """``path`` as a file we can write, checked (and its folder created) before any work is done.
+
+    The check opens the file for appending (an existing file is left as it is; a new one is
+    created and removed again), so a path the system refuses (``/proc/x.gif``) fails here.
+    """
+    p = _nonempty(path, option)
+    _existing_ancestor_is_folder(p, option)
     parent = p.parent
-    if parent.exists() and not parent.is_dir():
-        raise ValueError(f"{option} {p}: {parent} is a file, not a folder")
     try:
         parent.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise ValueError(f"{option} {p}: cannot create folder {parent}: {exc.strerror}") from None
     if p.is_dir():
         raise ValueError(f"{option} {p} is a folder; give a file name")
-    if not os.access(parent, os.W_OK):
-        raise ValueError(f"{option} {p}: folder {parent} is not writable")
+    existed = p.exists()
+    try:
+        with open(p, "ab"):
+            pass
+    except OSError as exc:
+        raise ValueError(f"{option} {p}: cannot write it: {exc.strerror}") from None
+    if not existed:
+        p.unlink()
     return p
 
 
 def writable_dir(path: str, option: str) -> Path:
     """``path`` as a folder we can write into, created if needed, checked before any work is done."""
-    p = Path(path)
+    p = _nonempty(path, option)
     if p.exists() and not p.is_dir():
         raise ValueError(f"{option} {p} is a file, not a folder")
+    _existing_ancestor_is_folder(p, option)
     try:
         p.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise ValueError(f"{option} {p}: cannot create it: {exc.strerror}") from None
-    if not os.access(p, os.W_OK):
-        raise ValueError(f"{option} {p} is not writable")
+    import tempfile
+
+    try:
+        with tempfile.TemporaryFile(dir=p):
+            pass
+    except OSError as exc:
+        raise ValueError(f"{option} {p} is not writable: {exc.strerror}") from None
     return p
 
 
@@ -118,62 +151,165 @@ def _print_final_beliefs(final: dict) -> None:
     print("inferred styles at the end (MAP, probability): " + ", ".join(shown))
 
 
-def cmd_run(args: argparse.Namespace) -> int:
-    from stackelberg_env.rollout import episode
+def _check_run_numbers(args: argparse.Namespace) -> None:
+    """--print-every, --seed and --k, checked before any work."""
+    import math
+
+    if not (math.isfinite(args.print_every) and args.print_every > 0):
+        raise ValueError(f"--print-every must be a finite number > 0 (seconds of simulated time), got {args.print_every}")
+    if args.seed < 0:
+        raise ValueError(f"--seed must be an integer >= 0, got {args.seed}")
+    if args.k is not None and args.host_model != "level-k":
+        raise ValueError(f"--k is the reasoning depth of the level-k host: it applies only with --host-model level-k, not {args.host_model}")
+    if args.k is not None and not 1 <= args.k <= MAX_K:
+        raise ValueError(f"--k must be an integer in [1, {MAX_K}], got {args.k}")
+
+
+MAX_K = 10  # deeper level-k reasoning repeats the same best responses at a growing cost
+
+
+def _check_video_every(every: int, env) -> None:
+    """--video-every within [1, N]: at least one frame of the episode, at least MIN_FPS frames/s."""
+    from stackelberg_env.viz.video import MIN_FPS
+
+    cycles = int(env.max_steps)
+    most = max(1, min(cycles, int(1.0 / (MIN_FPS * env.scenario.dt) + 1e-9)))
+    if not 1 <= every <= most:
+        raise ValueError(
+            f"--video-every must be an integer in [1, {most}] (cycles per frame; the episode has {cycles} cycles of "
+            f"{env.scenario.dt:g} s and a video needs >= {MIN_FPS:g} frames/s), got {every}"
+        )
+
+
+def _check_follower_names(specs: dict[str, str], env) -> None:
+    """Every --follower vehicle is a follower of the scene (checked before any policy is loaded)."""
+    names = [v.name for v in env.scenario.vehicles]
+    agents = list(env.possible_agents)
+    for name in specs:
+        if name not in names[1:] and name not in agents[1:]:
+            raise ValueError(f"--follower {name}: scenario {env.scenario.name!r} has no follower {name!r}; followers are {names[1:]}")
+
+
+def _guard_followers(followers: dict, specs: dict[str, str], env) -> dict:
+    """Every plugged-in policy wrapped so that its failure names the vehicle, the cycle and the time."""
+    from stackelberg_env.integrations.guard import GuardedPolicy
+
+    def clock() -> "tuple[int, float]":
+        return int(env.steps), float(env.world.t) if env.world is not None else 0.0
+
+    return {name: GuardedPolicy(p, name, specs[name], clock) for name, p in followers.items()}
+
+
+def _make_env(args: argparse.Namespace, styles: dict[str, str], video: bool):
+    from stackelberg_env.envs.aec import raw_env
+
+    return raw_env(
+        scenario=args.scenario, styles=styles, host_model=args.host_model, host_options={"k": args.k} if args.k is not None else {},
+        follower_model=args.follower_model, infer_styles=args.infer_styles,
+        render_mode="rgb_array" if video else None, render_options=({"field": True} if args.video_field else None) if video else None,
+    )
+
+
+def _follower_specs(items: "list[str] | None") -> dict[str, str]:
+    return {name.strip(): spec.strip() for name, spec in (f.split("=", 1) for f in items or [])}
+
+
+def _stopped_run(failure, args: argparse.Namespace, styles: dict[str, str], specs: dict[str, str]) -> dict:
+    """The run file of an episode a policy stopped: the outcome up to the failing cycle, its
+    trajectory, and ``"stopped"`` (who failed, when, how)."""
     from stackelberg_env.rollout.metrics import summarize
+
+    tr = failure.partial_trajectory
+    cycles = 0 if tr is None else len(tr.t)
+    run = summarize(tr, tr.scenario.name, {**_file_styles(args.scenario), **styles}) if cycles else {"case": args.scenario, "styles": dict(styles)}
+    run.update(followers=specs, stopped=failure.as_dict(), cycles_completed=cycles)
+    if tr is not None:
+        run["trajectory"] = _trajectory_json(tr)
+    return run
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    """One episode (see the module docstring). Exit 0 when it ran to its end, 2 for bad input
+    (before the run), 1 when a plugged-in policy failed during it (one ``error:`` line naming the
+    vehicle, the cycle and the time; with --json the run up to there, ``"stopped"`` saying why)."""
+    from stackelberg_env.integrations.guard import PolicyFailure
     from stackelberg_env.integrations.sb3 import parse_follower_specs
     from stackelberg_env.scenarios import get_scenario
 
-    json_path = writable_file(args.json, "--json") if args.json else None
+    json_path = writable_file(args.json, "--json") if args.json is not None else None
     if args.trajectory and json_path is None:
         raise ValueError("--trajectory adds the per-step record to the --json file: give --json FILE too")
-    if args.print_every <= 0:
-        raise ValueError(f"--print-every must be > 0 seconds, got {args.print_every}")
+    _check_run_numbers(args)
     video_path = None
-    if args.video:
+    if args.video is not None:
         from stackelberg_env.viz.video import check_video_path
 
-        check_video_path(args.video)
+        check_video_path(_nonempty(args.video, "--video"))
         video_path = writable_file(args.video, "--video")
-        if args.video_every < 1:
-            raise ValueError(f"--video-every must be an integer >= 1 (cycles per frame), got {args.video_every}")
     styles = _parse_styles(args.style)
     if args.scenario != "random":
         get_scenario(args.scenario, styles)  # a bad name, file or style fails here, before any work
-    followers = parse_follower_specs(args.follower)
-    host_options = {"k": args.k} if args.k is not None else {}
-    run_kwargs = dict(
-        follower_policies=followers, anticipate=not args.no_anticipate, seed=args.seed,
-        host_model=args.host_model, host_options=host_options, follower_model=args.follower_model,
-        infer_styles=args.infer_styles,
-    )
-    if video_path is None:
-        tr = episode.run_episode(args.scenario, styles, **run_kwargs)
-    else:
-        from stackelberg_env.viz.video import record_episode, save_video
-
-        render_options = {"field": True} if args.video_field else None
-        tr, frames = record_episode(args.scenario, styles, every=args.video_every, render_options=render_options, **run_kwargs)
-        save_video(frames, video_path, fps=1.0 / (tr.scenario.dt * args.video_every))
-    _print_host_steps(tr, args.print_every)
-    run = summarize(tr, tr.scenario.name, {**_file_styles(args.scenario), **styles})
-    if followers:
-        run["followers"] = {name.strip(): spec.strip() for name, spec in (f.split("=", 1) for f in args.follower)}
-    print()
-    print(format_table([run]))
-    if followers:
-        how = "the host queries them for its anticipation" if not args.no_anticipate else "the host assumes their styles (--no-anticipate)"
-        print("followers plugged in: " + ", ".join(f"{n}={s}" for n, s in run["followers"].items()) + f"; {how}")
+    env = _make_env(args, styles, video_path is not None)
+    if video_path is not None:
+        _check_video_every(args.video_every, env)
+    specs = _follower_specs(args.follower)
+    _check_follower_names(specs, env)
+    followers = _guard_followers(parse_follower_specs(args.follower), specs, env)
+    try:
+        tr, frames = _play(env, args, followers, video_path)
+    except PolicyFailure as failure:
+        print(f"error: {failure}".splitlines()[0], file=sys.stderr)
+        if json_path is not None:
+            _write_run(json_path, _stopped_run(failure, args, styles, specs), args)
+            print(f"wrote {json_path} (the run up to cycle {failure.cycle}, stopped: the policy of {failure.vehicle} failed)", file=sys.stderr)
+        return 1
+    _report_run(tr, args, styles, specs, json_path)
     if video_path is not None:
         print(f"wrote {video_path} ({len(frames)} frames)")
+    return 0
+
+
+def _play(env, args: argparse.Namespace, followers: dict, video_path: "Path | None"):
+    from stackelberg_env.rollout.episode import play_episode
+
+    anticipate = not args.no_anticipate
+    if video_path is None:
+        return play_episode(env, followers, seed=args.seed, anticipate=anticipate), []
+    from stackelberg_env.viz.video import record_env_episode, save_video
+
+    tr, frames = record_env_episode(env, followers, seed=args.seed, every=args.video_every, anticipate=anticipate)
+    save_video(frames, video_path, fps=1.0 / (tr.scenario.dt * args.video_every))
+    return tr, frames
+
+
+def _write_run(path: Path, run: dict, args: argparse.Namespace) -> None:
+    from stackelberg_env.strict_json import write_json
+
+    write_json(path, run, producer=f"stackelberg-sim run {args.scenario}")
+
+
+def _report_run(tr, args: argparse.Namespace, styles: dict[str, str], specs: dict[str, str], json_path: "Path | None") -> None:
+    """Print the host's steps and the outcome table; write the run file (``min_gap_m`` and the
+    other numbers are ``null`` where there was nothing to measure, e.g. no vehicle ever shared the
+    host's lane)."""
+    from stackelberg_env.rollout.metrics import summarize
+
+    _print_host_steps(tr, args.print_every)
+    run = summarize(tr, tr.scenario.name, {**_file_styles(args.scenario), **styles})
+    if specs:
+        run["followers"] = specs
+    print()
+    print(format_table([run]))
+    if specs:
+        how = "the host queries them for its anticipation" if not args.no_anticipate else "the host assumes their styles (--no-anticipate)"
+        print("followers plugged in: " + ", ".join(f"{n}={s}" for n, s in specs.items()) + f"; {how}")
     if args.trajectory:
         run["trajectory"] = _trajectory_json(tr)
     if tr.style_posterior:
         _print_final_beliefs(tr.style_posterior[-1])
     if json_path is not None:
-        json_path.write_text(json.dumps(run, indent=2))
+        _write_run(json_path, run, args)
         print(f"wrote {json_path}")
-    return 0
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
@@ -203,9 +339,9 @@ def cmd_demo(args: argparse.Namespace) -> int:
 def cmd_bench(args: argparse.Namespace) -> int:
     from planners.benchmark import main as bench_main
 
-    if args.json:
+    if args.json is not None:
         writable_file(args.json, "--json")
-    argv = (["--json", args.json] if args.json else []) + (["--quick"] if args.quick else [])
+    argv = (["--json", args.json] if args.json is not None else []) + (["--quick"] if args.quick else [])
     return bench_main(argv)
 
 
@@ -216,7 +352,27 @@ class _OneLineErrors(argparse.ArgumentParser):
         self.exit(2, f"error: {message} (see {self.prog} --help)\n")
 
 
+def _check_environment() -> None:
+    """Environment variables the run will read, checked before any work (STACKELBERG_KERNELS)."""
+    from planners import kernels  # its import checks the variable too (a ValueError)
+
+    kernels.environment_choice()
+
+
+def _one_line(exc: BaseException) -> str:
+    text = str(exc).strip()
+    return text.splitlines()[0] if text else type(exc).__name__
+
+
 def main(argv: list[str] | None = None) -> int:
+    """The command line; returns the exit code: 0 done, 2 bad input (one ``error:`` line on stderr,
+    before any work where it can be seen before), 1 the run failed (a plugged-in policy failed
+    during the episode, or an unexpected internal error: one ``error:`` line, no traceback)."""
+    try:
+        _check_environment()
+    except ValueError as exc:
+        print(f"error: {_one_line(exc)}", file=sys.stderr)
+        return 2
     parser = _OneLineErrors(prog="stackelberg-sim", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = parser.add_subparsers(dest="command", required=True)
     p = sub.add_parser("reproduce", help="run Cases 1-3 with every style setting of Section VI")
@@ -265,8 +421,11 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return int(args.func(args))
     except (ValueError, OSError) as exc:  # user errors: one line, no traceback
-        print(f"error: {exc}".splitlines()[0], file=sys.stderr)
+        print(f"error: {_one_line(exc)}", file=sys.stderr)
         return 2
+    except Exception as exc:  # a bug: still one line; the traceback is for developers (python -m pdb)
+        print(f"error: internal error, please report it with the command line: {type(exc).__name__}: {_one_line(exc)}", file=sys.stderr)
+        return 1
 
 
 if __name__ == "__main__":  # pragma: no cover

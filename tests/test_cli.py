@@ -154,7 +154,7 @@ def test_mp4_without_imageio_fails_before_the_run(tmp_path, capsys, monkeypatch)
     monkeypatch.setitem(sys.modules, "imageio", None)
     monkeypatch.setitem(sys.modules, "imageio.v2", None)
     ran = []
-    monkeypatch.setattr(video, "record_episode", lambda *a, **k: ran.append(1))
+    monkeypatch.setattr(video, "record_env_episode", lambda *a, **k: ran.append(1))
     code, _, err = _run(["run", "case1", "--video", str(tmp_path / "a.mp4")], capsys)
     assert code == 2 and not ran
     assert len(err) == 1 and "imageio" in err[0]

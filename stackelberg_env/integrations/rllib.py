@@ -221,6 +221,8 @@ def register(name: str = ENV_NAME) -> str:
 
 def write_policy_meta(checkpoint_dir: str | Path, obs_scale: np.ndarray, action_low: float, action_high: float, extra: Mapping[str, Any] | None = None) -> Path:
     """Write what :class:`RLlibFollowerPolicy` needs next to an RLlib checkpoint (``stackelberg_policy.json``)."""
+    from stackelberg_env.strict_json import write_json
+
     path = Path(checkpoint_dir) / META_FILE
     meta = {
         "policy_id": POLICY_ID,
@@ -230,8 +232,33 @@ def write_policy_meta(checkpoint_dir: str | Path, obs_scale: np.ndarray, action_
         "action_high": float(action_high),
         **dict(extra or {}),
     }
-    path.write_text(json.dumps(meta, indent=2))
-    return path
+    return write_json(path, meta, producer="stackelberg_env.integrations.rllib.write_policy_meta")
+
+
+def read_policy_meta(root: Path) -> dict:
+    """The checked contents of ``root``'s :data:`META_FILE`; every problem is a ValueError naming the file."""
+    meta_path = root / META_FILE
+    if not meta_path.is_file():
+        raise ValueError(f"{root} is not a follower checkpoint of examples/train_followers_rllib.py: {META_FILE} is missing")
+    try:
+        meta = json.loads(meta_path.read_text(encoding="utf-8"))
+    except (ValueError, OSError) as exc:  # UnicodeDecodeError and JSONDecodeError are ValueErrors
+        raise ValueError(f"{meta_path}: not a readable JSON file ({type(exc).__name__}: {exc})") from None
+    if not isinstance(meta, dict):
+        raise ValueError(f"{meta_path}: must hold a JSON object, got {type(meta).__name__}")
+    missing = [k for k in ("policy_id", "obs_scale", "action_low", "action_high") if k not in meta]
+    if missing:
+        raise ValueError(f"{meta_path}: missing {missing}; write it with write_policy_meta")
+    if not isinstance(meta["policy_id"], str) or not meta["policy_id"] or "/" in meta["policy_id"] or meta["policy_id"] in (".", ".."):
+        raise ValueError(f"{meta_path}: policy_id must be a non-empty name (no '/'), got {meta['policy_id']!r}")
+    try:
+        scale = np.asarray(meta["obs_scale"], dtype=np.float32)
+        low, high = float(meta["action_low"]), float(meta["action_high"])
+    except (TypeError, ValueError):
+        raise ValueError(f"{meta_path}: obs_scale must be a list of numbers and action_low, action_high numbers") from None
+    if scale.ndim != 1 or not np.all(np.isfinite(scale)) or not np.all(scale > 0) or not (np.isfinite(low) and np.isfinite(high) and low < high):
+        raise ValueError(f"{meta_path}: obs_scale must be finite numbers > 0 and action_low < action_high, finite")
+    return {**meta, "obs_scale": scale, "action_low": low, "action_high": high}
 
 
 class RLlibFollowerPolicy:
@@ -242,14 +269,14 @@ class RLlibFollowerPolicy:
     style : the style of the vehicle it drives (its weights enter the policy's input); default "normal"
     Calls take the env's observation (d,) or a batch (n, d) and return float32 actions (1,) or (n, 1)
     in m/s^2: the deterministic (mean) action, un-squashed as RLlib does.
+
+    Security: RLlib unpickles the checkpoint (``class_and_ctor_args.pkl`` and the module state),
+    which can run arbitrary code; load only checkpoints you trust as you would a program.
     """
 
     def __init__(self, checkpoint_dir: str | Path, style: Any = "normal") -> None:
         root = Path(checkpoint_dir)
-        meta_path = root / META_FILE
-        if not meta_path.is_file():
-            raise ValueError(f"{root} is not a follower checkpoint of examples/train_followers_rllib.py: {META_FILE} is missing")
-        meta = json.loads(meta_path.read_text())
+        meta = read_policy_meta(root)
         try:
             import torch
             from ray.rllib.core.rl_module.rl_module import RLModule
@@ -259,12 +286,15 @@ class RLlibFollowerPolicy:
         if not module_dir.is_dir():
             raise ValueError(f"{root} has no RLModule {meta['policy_id']!r} (expected {module_dir})")
         self._torch = torch
-        self.module = RLModule.from_checkpoint(str(module_dir))
+        try:
+            self.module = RLModule.from_checkpoint(str(module_dir))
+        except Exception as exc:  # a damaged checkpoint fails in many ways inside RLlib
+            raise ValueError(f"{module_dir} cannot be loaded as an RLlib module: {type(exc).__name__}: {str(exc).strip().splitlines()[0] if str(exc).strip() else ''}") from None
         self.module.eval()
         self.style = resolve_style(style)
         self.path = root
-        self.obs_scale = np.asarray(meta["obs_scale"], dtype=np.float32)
-        self.low, self.high = float(meta["action_low"]), float(meta["action_high"])
+        self.obs_scale = meta["obs_scale"]
+        self.low, self.high = meta["action_low"], meta["action_high"]
 
     def with_style(self, style: Any) -> "RLlibFollowerPolicy":
         """The same network driving a vehicle of another style (no reload)."""
@@ -286,7 +316,9 @@ class RLlibFollowerPolicy:
 
 
 def load_rllib_policy(spec: str) -> RLlibFollowerPolicy:
-    """``DIR`` or ``DIR@STYLE`` (the part after ``rllib:``): the checkpoint and the style it drives as."""
+    """``DIR`` or ``DIR@STYLE`` (the part after ``rllib:``): the checkpoint and the style it drives as.
+
+    Security: loading unpickles the checkpoint (see :class:`RLlibFollowerPolicy`)."""
     path, _, style = spec.partition("@")
     if not path:
         raise ValueError(f"rllib follower must be 'rllib:CHECKPOINT_DIR' or 'rllib:CHECKPOINT_DIR@STYLE', got {spec!r}")

@@ -1,46 +1,79 @@
-"""Loading user follower policies: ``module:callable`` or a saved Stable-Baselines3 model (.zip).
+"""Loading user follower policies: ``module:callable``, ``./file.py:callable``, a saved
+Stable-Baselines3 model (.zip) or an RLlib checkpoint (``rllib:DIR``).
 
 A policy maps an observation (or a batch of them, shape (n, d), d the env's observation size) to an action in the
 follower's action space. Stable-Baselines3 models become such callables through
 ``model.predict(obs, deterministic=True)``, which handles batches, so the host's
 response model costs one forward pass per lane-change option.
+
+Security: loading a policy runs the user's content with the user's rights. ``module:callable``
+imports (executes) a module found on ``sys.path`` or in the current folder; ``./file.py:callable``
+executes that file; a ``.zip`` is unpickled by Stable-Baselines3 and ``rllib:DIR`` by RLlib
+(``class_and_ctor_args.pkl`` and the module state); unpickling can run arbitrary code. Load only
+files you would run as a program.
 """
 
 from __future__ import annotations
 
 import importlib
+import inspect
+import json
+import os
+import sys
+import zipfile
 from pathlib import Path
 from typing import Any, Callable
 
 import numpy as np
 
-__all__ = ["load_policy", "SB3Policy", "parse_follower_specs"]
+__all__ = ["load_policy", "SB3Policy", "parse_follower_specs", "check_policy_callable"]
+
+SB3_ALGORITHMS = ("PPO", "SAC", "TD3", "A2C", "DDPG", "DQN")
+
+
+def _sb3_data(p: Path) -> str:
+    """The ``data`` entry (JSON text) of a Stable-Baselines3 model file, checked; ValueErrors name the file."""
+    if not p.exists():
+        raise ValueError(f"follower model file {p} does not exist")
+    if not p.is_file():
+        raise ValueError(f"follower model file {p} is a folder, not a Stable-Baselines3 .zip")
+    if not zipfile.is_zipfile(p):
+        raise ValueError(f"follower model file {p} is not a zip file (a Stable-Baselines3 model is the .zip written by model.save)")
+    try:
+        with zipfile.ZipFile(p) as zf:
+            if "data" not in zf.namelist():
+                raise ValueError(f"follower model file {p} has no 'data' entry: not a Stable-Baselines3 model")
+            text = zf.read("data").decode("utf-8")
+    except (zipfile.BadZipFile, UnicodeDecodeError, OSError) as exc:
+        raise ValueError(f"follower model file {p} cannot be read: {type(exc).__name__}: {exc}") from None
+    try:
+        json.loads(text)
+    except ValueError as exc:
+        raise ValueError(f"follower model file {p}: its 'data' entry is not valid JSON ({exc})") from None
+    return text
 
 
 class SB3Policy:
-    """A saved Stable-Baselines3 model as a follower policy (deterministic actions)."""
+    """A saved Stable-Baselines3 model as a follower policy (deterministic actions).
+
+    Security: Stable-Baselines3 unpickles parts of the file (which can run arbitrary code); load
+    only model files you trust as you would a program.
+    """
 
     def __init__(self, path: str | Path, accel_bounds: tuple[float, float] | None = None) -> None:
         try:
             from stable_baselines3.common.base_class import BaseAlgorithm
         except ImportError as exc:  # pragma: no cover - depends on the rl extra
             raise ValueError(f"loading {path} needs the rl extra: pip install torch==2.13.0 && pip install '.[rl]'") from exc
-        import zipfile
-
         p = Path(path)
-        if not p.exists():
-            raise ValueError(f"follower model file {p} does not exist")
-        with zipfile.ZipFile(p) as zf:
-            data = zf.read("data").decode() if "data" in zf.namelist() else ""
-        algo = None
-        for name in ("PPO", "SAC", "TD3", "A2C", "DDPG", "DQN"):
-            if f"stable_baselines3.{name.lower()}" in data or f'"{name}"' in data:
-                algo = name
-                break
+        data = _sb3_data(p)
+        algo = next((n for n in SB3_ALGORITHMS if f"stable_baselines3.{n.lower()}" in data or f'"{n}"' in data), "PPO")
         import stable_baselines3 as sb3
 
-        cls = getattr(sb3, algo or "PPO")
-        self.model: BaseAlgorithm = cls.load(str(p), device="cpu")
+        try:
+            self.model: BaseAlgorithm = getattr(sb3, algo).load(str(p), device="cpu")
+        except Exception as exc:  # a damaged or foreign file fails in many ways inside SB3
+            raise ValueError(f"follower model file {p} cannot be loaded as a Stable-Baselines3 {algo} model: {type(exc).__name__}: {exc}") from None
         self.path = p
         # a model trained on FollowerEnv(normalize_actions=True) acts in [-1, 1]: map back to m/s^2
         space = self.model.action_space
@@ -60,11 +93,94 @@ class SB3Policy:
         return action.astype(np.float32)
 
 
+def _import_file(module_name: str) -> Any:
+    """Execute the file ``module_name`` (a path ending in .py) as a module (security: it runs the file)."""
+    from importlib import util as import_util
+
+    file = Path(module_name).expanduser()
+    if not file.is_file():
+        raise ValueError(f"follower policy file {file} does not exist" + (" (it is a folder)" if file.is_dir() else ""))
+    unique = f"_follower_policy_{abs(hash(str(file.resolve())))}"
+    mod_spec = import_util.spec_from_file_location(unique, file)
+    module = import_util.module_from_spec(mod_spec)
+    sys.modules[unique] = module  # dataclasses and pickling look their module up here
+    try:
+        mod_spec.loader.exec_module(module)
+    except BaseException as exc:
+        sys.modules.pop(unique, None)
+        if not isinstance(exc, Exception):
+            raise
+        raise ValueError(f"follower policy file {file} failed to import: {type(exc).__name__}: {_first_line(exc)}") from None
+    return module
+
+
+def _import_dotted(module_name: str) -> Any:
+    """Import ``module_name`` from sys.path, then from the current folder (security: it runs the module)."""
+    cwd = os.getcwd()
+    added = cwd not in sys.path
+    if added:
+        sys.path.append(cwd)
+    try:
+        return importlib.import_module(module_name)
+    except ModuleNotFoundError as exc:
+        if exc.name and (module_name == exc.name or module_name.startswith(exc.name + ".")):
+            raise ValueError(f"cannot import follower policy module {module_name!r}: no such module on sys.path or in the current folder {cwd}") from None
+        raise ValueError(f"follower policy module {module_name!r} failed to import: {type(exc).__name__}: {_first_line(exc)}") from None
+    except Exception as exc:  # the user's module failed while it was being imported
+        raise ValueError(f"follower policy module {module_name!r} failed to import: {type(exc).__name__}: {_first_line(exc)}") from None
+    finally:
+        if added:
+            sys.path.remove(cwd)
+
+
+def _first_line(exc: BaseException) -> str:
+    text = str(exc).strip()
+    return text.splitlines()[0] if text else "(no message)"
+
+
+def check_policy_callable(obj: Any, spec: str) -> Callable[[np.ndarray], Any]:
+    """``obj`` as the callable ``policy(observation)`` (itself or its ``act``), or a ValueError naming
+    ``spec`` when it is not callable or its signature cannot take one observation."""
+    fn = obj.act if callable(getattr(obj, "act", None)) else obj
+    if not callable(fn):
+        raise ValueError(f"{spec} is a {type(obj).__name__}: not callable and no act(observation) method")
+    try:
+        sig = inspect.signature(fn)
+    except (TypeError, ValueError):  # some builtins have no signature: their first call tells
+        return fn
+    try:
+        sig.bind(np.zeros(1))
+    except TypeError:
+        label = getattr(fn, "__qualname__", type(fn).__name__)
+        raise ValueError(f"{spec}: {label}{sig} cannot be called as policy(observation) (one positional argument, the observation)") from None
+    return fn
+
+
+def _instantiate(cls: type, spec: str) -> Any:
+    """``cls()``; a class that needs constructor arguments, or whose constructor fails, is a ValueError."""
+    try:
+        inspect.signature(cls).bind()
+    except TypeError:
+        raise ValueError(f"{spec}: class {cls.__qualname__}{inspect.signature(cls)} needs constructor arguments; give a function, an instance, or a class that takes none") from None
+    except ValueError:
+        pass  # no signature to inspect
+    try:
+        return cls()
+    except Exception as exc:
+        raise ValueError(f"{spec}: {cls.__qualname__}() failed: {type(exc).__name__}: {_first_line(exc)}") from None
+
+
 def load_policy(spec: str) -> Callable[[np.ndarray], Any]:
-    """``package.module:callable`` (a function, a class to instantiate without arguments, or an object)
-    or a path to a Stable-Baselines3 ``.zip``, or ``rllib:CHECKPOINT_DIR[@STYLE]`` (an RLlib follower
-    checkpoint, see :mod:`stackelberg_env.integrations.rllib`; STYLE is the driven vehicle's style,
-    default normal)."""
+    """``package.module:callable`` (a function, a class to instantiate without arguments, or an object),
+    ``./file.py:callable``, a path to a Stable-Baselines3 ``.zip``, or ``rllib:CHECKPOINT_DIR[@STYLE]``
+    (an RLlib follower checkpoint, see :mod:`stackelberg_env.integrations.rllib`; STYLE is the driven
+    vehicle's style, default normal). Every problem is a ValueError naming the spec or the file.
+
+    Security: this runs user content. ``module:callable`` imports the module (first from
+    ``sys.path``, then from the current folder, which is on ``sys.path`` only during the import),
+    ``./file.py:callable`` executes the file, a ``.zip`` is unpickled by Stable-Baselines3 and
+    ``rllib:DIR`` by RLlib; any of them can run arbitrary code. Load only what you trust.
+    """
     if spec.startswith("rllib:"):
         from stackelberg_env.integrations.rllib import load_rllib_policy
 
@@ -73,55 +189,36 @@ def load_policy(spec: str) -> Callable[[np.ndarray], Any]:
         return SB3Policy(spec)
     if ":" not in spec:
         raise ValueError(f"follower policy must be 'module:callable', a .zip model file or 'rllib:CHECKPOINT_DIR', got {spec!r}")
-    # module:callable, where module is a dotted name (looked up on sys.path, then in the current
-    # folder) or a file path ending in .py (./mypol.py:policy)
-    import os
-    import sys
-
-    module_name, attr = spec.rsplit(":", 1)
-    try:
-        if module_name.endswith(".py"):
-            from importlib import util as import_util
-
-            file = Path(module_name).expanduser()
-            if not file.is_file():
-                raise ValueError(f"follower policy file {file} does not exist")
-            unique = f"_follower_policy_{abs(hash(str(file.resolve())))}"
-            mod_spec = import_util.spec_from_file_location(unique, file)
-            module = import_util.module_from_spec(mod_spec)
-            sys.modules[unique] = module  # dataclasses and pickling look their module up here
-            mod_spec.loader.exec_module(module)
-        else:
-            cwd = os.getcwd()
-            added = cwd not in sys.path
-            if added:
-                sys.path.append(cwd)
-            try:
-                module = importlib.import_module(module_name)
-            finally:
-                if added:
-                    sys.path.remove(cwd)
-    except ValueError:
-        raise
-    except ImportError as exc:
-        raise ValueError(f"cannot import follower policy module {module_name!r} (searched sys.path and the current folder {os.getcwd()}): {exc}") from None
-    except Exception as exc:  # the user's module failed while it was being imported
-        raise ValueError(f"follower policy module {module_name!r} failed to import: {type(exc).__name__}: {exc}") from None
+    module_name, attr = (s.strip() for s in spec.rsplit(":", 1))
+    if not module_name or not attr:
+        part = "module" if not module_name else "callable"
+        raise ValueError(f"follower policy {spec!r} needs MODULE:CALLABLE (e.g. mypol:policy or ./mypol.py:policy): the {part} part is empty")
+    module = _import_file(module_name) if module_name.endswith(".py") else _import_dotted(module_name)
     if not hasattr(module, attr):
         raise ValueError(f"module {module_name!r} has no attribute {attr!r}")
     obj = getattr(module, attr)
     if isinstance(obj, type):
-        obj = obj()
-    if not (callable(obj) or callable(getattr(obj, "act", None))):
-        raise ValueError(f"{spec} is not callable and has no act(observation) method")
+        obj = _instantiate(obj, spec)
+    check_policy_callable(obj, spec)
     return obj
 
 
 def parse_follower_specs(items: list[str] | None) -> dict[str, Any]:
-    out = {}
+    """{vehicle name: policy} from ``--follower NAME=SPEC`` items; a vehicle given twice is refused,
+    and every error names the item (``--follower NAME=SPEC: ...``)."""
+    out: dict[str, Any] = {}
     for item in items or []:
         if "=" not in item:
             raise ValueError(f"--follower expects NAME=module:callable or NAME=model.zip, got {item!r}")
-        name, spec = item.split("=", 1)
-        out[name.strip()] = load_policy(spec.strip())
+        name, spec = (s.strip() for s in item.split("=", 1))
+        if not name:
+            raise ValueError(f"--follower {item!r}: the vehicle name before '=' is empty")
+        if name in out:
+            raise ValueError(f"--follower {name} is given twice; give each vehicle one policy")
+        try:
+            out[name] = load_policy(spec)
+        except ValueError as exc:
+            text = str(exc)
+            text = text[len(spec) + 2:] if text.startswith(f"{spec}: ") else text
+            raise ValueError(f"--follower {name}={spec}: {text}") from None
     return out

@@ -99,13 +99,27 @@ def play_episode(
 
     on_host_step : called as ``on_host_step(env, step, cycle)`` right after the host's command of
         cycle ``cycle`` is committed (e.g. to render a frame that shows the decision and the plan)
+
+    An exception with a ``partial_trajectory`` attribute (a policy's
+    :class:`~stackelberg_env.integrations.guard.PolicyFailure`) gets the trajectory of the cycles
+    completed before it there, then propagates.
     """
     plugged = resolve_followers(env, follower_policies)
     planner = host_for(env, plugged, anticipate)
     env.reset(seed=seed)
     planner.reset()
-    driver = FollowerDriver(env, plugged)
     recorder = Recorder(env)
+    try:
+        _play(env, planner, FollowerDriver(env, plugged), recorder, on_host_step)
+    except Exception as exc:
+        if hasattr(exc, "partial_trajectory"):
+            exc.partial_trajectory = recorder.trajectory(planner.stats)
+        raise
+    return recorder.trajectory(planner.stats)
+
+
+def _play(env: raw_env, planner: Any, driver: FollowerDriver, recorder: Recorder, on_host_step: Any) -> None:
+    """The agent loop of :func:`play_episode`, to the end of the episode."""
     while env.agents:
         agent = env.agent_selection
         if env.terminations[agent] or env.truncations[agent]:
@@ -124,4 +138,3 @@ def play_episode(
         if env.steps != cycle:
             planner.after_cycle(env.world, env.committed, applied_by_vehicle(env))
             recorder.end_cycle(getattr(planner, "beliefs", None))
-    return recorder.trajectory(planner.stats)

@@ -16,12 +16,24 @@ __all__ = ["load_scenario", "get_scenario", "read_toml"]
 
 
 def read_toml(path: Path, what: str) -> dict:
-    """The table of a TOML file; a missing file or a syntax error is a ValueError naming the file."""
+    """The table of a TOML file; a missing or unreadable file, text that is not UTF-8 or a syntax
+    error is a ValueError naming the file (and the line, for a syntax error).
+
+    The file is parsed as data only (:mod:`tomllib`): nothing in it is executed or imported.
+    """
+    if path.is_dir():
+        raise ValueError(f"{what} {path} is a folder, not a TOML file")
     if not path.is_file():
         raise ValueError(f"{what} {path} does not exist")
     try:
-        with path.open("rb") as fh:
-            return tomllib.load(fh)
+        text = path.read_bytes().decode("utf-8")
+    except OSError as exc:
+        raise ValueError(f"{what} {path} cannot be read: {exc.strerror or exc}") from None
+    except UnicodeDecodeError as exc:
+        line = path.read_bytes()[: exc.start].count(b"\n") + 1
+        raise ValueError(f"{what} {path}: not UTF-8 text (byte {exc.object[exc.start]:#04x} on line {line}); TOML files must be UTF-8") from None
+    try:
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ValueError(f"{path}: TOML syntax error: {exc}") from None
 

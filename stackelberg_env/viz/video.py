@@ -15,9 +15,10 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-__all__ = ["save_video", "check_video_path", "FrameRecorder", "record_episode", "VIDEO_SUFFIXES"]
+__all__ = ["save_video", "check_video_path", "FrameRecorder", "record_episode", "record_env_episode", "VIDEO_SUFFIXES", "MIN_FPS", "MAX_FPS"]
 
 VIDEO_SUFFIXES = (".gif", ".mp4")
+MIN_FPS, MAX_FPS = 0.1, 100.0  # frames per second save_video writes
 
 
 def _check_frames(frames: Sequence[np.ndarray]) -> list[np.ndarray]:
@@ -56,8 +57,8 @@ def save_video(frames: Sequence[np.ndarray], path: "str | Path", fps: float = 10
     """
     p = check_video_path(path)
     suffix = p.suffix.lower()
-    if not (isinstance(fps, (int, float)) and not isinstance(fps, bool) and 0.1 <= fps <= 100):
-        raise ValueError(f"fps must be a number in [0.1, 100] frames per second, got {fps!r}")
+    if not (isinstance(fps, (int, float)) and not isinstance(fps, bool) and MIN_FPS <= fps <= MAX_FPS):
+        raise ValueError(f"fps must be a number in [{MIN_FPS:g}, {MAX_FPS:g}] frames per second, got {fps!r}")
     frames = _check_frames(frames)
     if suffix == ".gif":
         from PIL import Image
@@ -133,11 +134,21 @@ def record_episode(
     loop (:func:`~stackelberg_env.rollout.episode.play_episode`), so the trajectory is the same.
     """
     from stackelberg_env.envs.aec import raw_env
-    from stackelberg_env.rollout.episode import play_episode
 
     if isinstance(every, bool) or not isinstance(every, int) or every < 1:
         raise ValueError(f"every must be an integer >= 1 (one frame every that many cycles), got {every!r}")
     env = raw_env(scenario=scenario, styles=styles, render_mode="rgb_array", render_options=render_options, **env_kwargs)
+    return record_env_episode(env, follower_policies, seed=seed, every=every, anticipate=anticipate)
+
+
+def record_env_episode(env: Any, follower_policies: Mapping[str, Any] | None = None, seed: int = 0, every: int = 1, anticipate: bool = True) -> tuple[Any, list[np.ndarray]]:
+    """:func:`record_episode` on an existing environment (``render_mode="rgb_array"``)."""
+    from stackelberg_env.rollout.episode import play_episode
+
+    if isinstance(every, bool) or not isinstance(every, int) or every < 1:
+        raise ValueError(f"every must be an integer >= 1 (one frame every that many cycles), got {every!r}")
+    if getattr(env, "render_mode", None) != "rgb_array":
+        raise ValueError(f"record_env_episode needs an env with render_mode='rgb_array', got {getattr(env, 'render_mode', None)!r}")
     frames: list[np.ndarray] = []
 
     def frame(env, step, cycle: int) -> None:
