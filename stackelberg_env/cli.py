@@ -6,6 +6,23 @@
     stackelberg-sim demo                     Table I equilibrium and a Case-1 decision per style
     stackelberg-sim bench [--json FILE]      MPC planner benchmark (see examples/benchmark_planner.py)
     stackelberg-sim sweep SPEC.toml --out DIR [--backend local|ray]   phase diagrams of outcomes
+
+Exit codes: 0 done; 2 bad input (one ``error:`` line on stderr naming the option or the file,
+before any work where it can be seen before); 1 the run failed: a plugged-in ``--follower``
+policy raised or returned no finite action during the episode (one ``error:`` line naming the
+vehicle, the cycle and the time; with --json the run up to that cycle is written, with
+``"stopped"`` saying who failed, when and how, and the trajectory of the completed cycles), or an
+unexpected internal error (one line, please report it).
+
+The run file (--json) is strict JSON (:mod:`stackelberg_env.strict_json`) with ``produced_by``;
+a number that could not be measured is ``null``: ``min_gap_m`` when no vehicle ever shared the
+host's lane (no gap to measure), a vehicle's x, y, v, phi, a_x in the trajectory once it has left.
+``min_ttc_s`` is 999 when the host never closed in on a vehicle in its lane.
+
+Security: ``--follower`` runs user content with the user's rights: ``NAME=module:fn`` imports
+the module (sys.path first, then the current folder), ``NAME=./file.py:fn`` executes the file,
+``NAME=model.zip`` is unpickled by Stable-Baselines3 and ``NAME=rllib:DIR`` by RLlib. A TOML
+scenario is parsed as data only (tomllib).
 """
 
 from __future__ import annotations
@@ -18,19 +35,23 @@ from stackelberg_env.experiments.reproduce import OBSTACLE_OF_CASE, REPRODUCTION
 
 __all__ = ["main", "REPRODUCTION_RUNS", "OBSTACLE_OF_CASE", "format_table"]
 
-def _parse_styles(items: list[str] | None) -> dict[str, str]:
-    """{vehicle name: style} from ``--style NAME=STYLE`` items; a vehicle given twice is refused."""
+def _parse_pairs(items: "list[str] | None", option: str, example: str) -> dict[str, str]:
+    """{vehicle name: value} from ``NAME=VALUE`` items of ``option``; a vehicle given twice is refused."""
     out: dict[str, str] = {}
     for item in items or []:
         if "=" not in item:
-            raise ValueError(f"--style expects NAME=STYLE (e.g. V2=aggressive), got {item!r}")
+            raise ValueError(f"{option} expects NAME=VALUE (e.g. {example}), got {item!r}")
         k, v = (part.strip() for part in item.split("=", 1))
         if not k:
-            raise ValueError(f"--style {item!r}: the vehicle name before '=' is empty")
+            raise ValueError(f"{option} {item!r}: the vehicle name before '=' is empty")
         if k in out:
-            raise ValueError(f"--style {k} is given twice ({k}={out[k]}, {item}); give each vehicle one style")
+            raise ValueError(f"{option} {k} is given twice ({k}={out[k]}, {item}); give each vehicle once")
         out[k] = v
     return out
+
+
+def _parse_styles(items: list[str] | None) -> dict[str, str]:
+    return _parse_pairs(items, "--style", "V2=aggressive")
 
 
 def _nonempty(path: str, option: str) -> Path:
@@ -96,6 +117,8 @@ def writable_dir(path: str, option: str) -> Path:
 
 
 def cmd_reproduce(args: argparse.Namespace) -> int:
+    if args.workers is not None and args.workers < 1:
+        raise ValueError(f"--workers must be an integer >= 1 (processes), got {args.workers}")
     out = writable_dir(args.out, "--out")
     summary = reproduce(out, quiet=args.quiet, workers=args.workers)
     print(format_table(summary["runs"]))
@@ -165,7 +188,7 @@ def _check_run_numbers(args: argparse.Namespace) -> None:
         raise ValueError(f"--k must be an integer in [1, {MAX_K}], got {args.k}")
 
 
-MAX_K = 10  # deeper level-k reasoning repeats the same best responses at a growing cost
+MAX_K = 100  # the CLI's bound on --k: each level is one more best-response round in every decision
 
 
 def _check_video_every(every: int, env) -> None:
@@ -211,7 +234,7 @@ def _make_env(args: argparse.Namespace, styles: dict[str, str], video: bool):
 
 
 def _follower_specs(items: "list[str] | None") -> dict[str, str]:
-    return {name.strip(): spec.strip() for name, spec in (f.split("=", 1) for f in items or [])}
+    return _parse_pairs(items, "--follower", "V2=mypol:policy")
 
 
 def _stopped_run(failure, args: argparse.Namespace, styles: dict[str, str], specs: dict[str, str]) -> dict:
@@ -250,6 +273,9 @@ def cmd_run(args: argparse.Namespace) -> int:
     if args.scenario != "random":
         get_scenario(args.scenario, styles)  # a bad name, file or style fails here, before any work
     env = _make_env(args, styles, video_path is not None)
+    from stackelberg_env.rollout.episode import host_for
+
+    host_for(env, {}, anticipate=False)  # the host model and its options fail here, before any policy loads
     if video_path is not None:
         _check_video_every(args.video_every, env)
     specs = _follower_specs(args.follower)
@@ -261,7 +287,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         print(f"error: {failure}".splitlines()[0], file=sys.stderr)
         if json_path is not None:
             _write_run(json_path, _stopped_run(failure, args, styles, specs), args)
-            print(f"wrote {json_path} (the run up to cycle {failure.cycle}, stopped: the policy of {failure.vehicle} failed)", file=sys.stderr)
+            print(f"wrote {json_path} (the run up to cycle {failure.cycle}, stopped: the policy of {failure.vehicle} failed)")
         return 1
     _report_run(tr, args, styles, specs, json_path)
     if video_path is not None:
