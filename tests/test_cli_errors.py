@@ -91,6 +91,7 @@ def scratch(tmp_path, monkeypatch):
     (tmp_path / "syntax.toml").write_text("n_lanes = 3\n[[vehicles]\n")
     (tmp_path / "folder.toml").mkdir()
     (tmp_path / "alone.toml").write_text(ALONE)
+    (tmp_path / "forever.toml").write_text(ALONE.replace("duration_s = 0.5", "duration_s = 1e308"))
     (tmp_path / "afile").write_text("x")
     (tmp_path / "adir").mkdir()
     monkeypatch.chdir(tmp_path)
@@ -148,6 +149,7 @@ BAD_INPUTS = [
     (["run", "folder.toml"], ["folder.toml", "folder"]),
     (["run", "latin1.toml"], ["latin1.toml", "UTF-8", "line 2"]),
     (["run", "syntax.toml"], ["syntax.toml", "line 2"]),
+    (["run", "forever.toml"], ["forever.toml", "duration_s", "at most"]),
     (["run", "case1", "--style", "V2=reckless"], ["reckless", "aggressive"]),
     (["run", "case1", "--style", "V2=normal", "--style", "V2=aggressive"], ["--style V2", "twice"]),
     (["run", "case1", "--style", "V9=normal"], ["V9", "HV"]),
