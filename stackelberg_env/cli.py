@@ -399,6 +399,23 @@ def main(argv: list[str] | None = None) -> int:
     except ValueError as exc:
         print(f"error: {_one_line(exc)}", file=sys.stderr)
         return 2
+    parser = _parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # --help (0), or a usage error already printed on one line (2)
+        return int(exc.code or 0)
+    try:
+        return int(args.func(args))
+    except (ValueError, OSError) as exc:  # user errors: one line, no traceback
+        print(f"error: {_one_line(exc)}", file=sys.stderr)
+        return 2
+    except Exception as exc:  # a bug: still one line; the traceback is for developers (python -m pdb)
+        print(f"error: internal error, please report it with the command line: {type(exc).__name__}: {_one_line(exc)}", file=sys.stderr)
+        return 1
+
+
+def _parser() -> argparse.ArgumentParser:
+    """The parser of every subcommand."""
     parser = _OneLineErrors(prog="stackelberg-sim", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = parser.add_subparsers(dest="command", required=True)
     p = sub.add_parser("reproduce", help="run Cases 1-3 with every style setting of Section VI")
@@ -413,17 +430,19 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--json", metavar="FILE", help="write the run in summary.json's run format")
     p.add_argument("--trajectory", action="store_true", help="with --json: add the per-step record (every vehicle's state, the host's decisions and plan sources)")
     p.add_argument("--video", metavar="FILE", help="write a top-down video of the episode with the host's plan: FILE.gif (Pillow) or FILE.mp4 (needs imageio[ffmpeg])")
-    p.add_argument("--video-every", type=int, default=1, metavar="N", help="one video frame every N cycles (default 1: real time at 10 frames/s)")
+    p.add_argument("--video-every", type=int, default=1, metavar="N", help="one video frame every N cycles, N from 1 to min(cycles of the episode, 100 at dt = 0.1 s) (default 1: real time at 10 frames/s)")
     p.add_argument("--video-field", action="store_true", help="tint the video's road with the potential field of eq. (31)")
     p.add_argument(
         "--follower", action="append", metavar="NAME=SPEC",
         help="drive a follower with your policy (repeatable): V2=mypol:policy (mypol.py in the current folder or on sys.path), "
         "V2=./mypol.py:policy (a file), V2=model.zip (a saved Stable-Baselines3 model), or "
-        "V2=rllib:CHECKPOINT_DIR[@STYLE] (examples/train_followers_rllib.py; STYLE: the vehicle's style, default normal)",
+        "V2=rllib:CHECKPOINT_DIR[@STYLE] (examples/train_followers_rllib.py; STYLE: the vehicle's style, default normal). "
+        "Each vehicle once. This runs your code: the module or file is executed, a .zip or checkpoint unpickled. "
+        "If the policy raises during the run: exit code 1, with --json the run up to there",
     )
     p.add_argument("--no-anticipate", action="store_true", help="the host keeps its style model of plugged-in followers")
     p.add_argument("--host-model", default="stackelberg", metavar="NAME", help="host decision model: stackelberg (default), nash, level-k, ...")
-    p.add_argument("--k", type=int, metavar="K", help="reasoning depth of the level-k host (default 2)")
+    p.add_argument("--k", type=int, metavar="K", help="reasoning depth of the level-k host, 1 to 100 (default 2); only with --host-model level-k")
     p.add_argument("--follower-model", metavar="NAME", help="built-in model of every follower without --follower: style (default), ...")
     p.add_argument("--infer-styles", action="store_true", help="the host is not told the followers' styles and infers them online")
     p.add_argument("--print-every", type=float, default=0.5, metavar="SECONDS", help="print one row of the host's decisions every SECONDS of simulated time (default 0.5)")
@@ -440,18 +459,7 @@ def main(argv: list[str] | None = None) -> int:
     from stackelberg_env.experiments.compare import register as register_compare
 
     register_compare(sub)
-    try:
-        args = parser.parse_args(argv)
-    except SystemExit as exc:  # --help (0), or a usage error already printed on one line (2)
-        return int(exc.code or 0)
-    try:
-        return int(args.func(args))
-    except (ValueError, OSError) as exc:  # user errors: one line, no traceback
-        print(f"error: {_one_line(exc)}", file=sys.stderr)
-        return 2
-    except Exception as exc:  # a bug: still one line; the traceback is for developers (python -m pdb)
-        print(f"error: internal error, please report it with the command line: {type(exc).__name__}: {_one_line(exc)}", file=sys.stderr)
-        return 1
+    return parser
 
 
 if __name__ == "__main__":  # pragma: no cover
