@@ -8,7 +8,7 @@
     stackelberg-sim sweep SPEC.toml --out DIR [--backend local|ray]   phase diagrams of outcomes
 
 Exit codes: 0 done; 2 bad input (one ``error:`` line on stderr naming the option or the file,
-before any work where it can be seen before); 1 the run failed: a plugged-in ``--follower``
+before any work where it can be seen before); 130 interrupted (Ctrl-C); 1 the run failed: a plugged-in ``--follower``
 policy raised or returned no finite action during the episode (one ``error:`` line naming the
 vehicle, the cycle and the time; with --json the run up to that cycle is written, with
 ``"stopped"`` saying who failed, when and how, and the trajectory of the completed cycles), or an
@@ -409,6 +409,9 @@ def main(argv: list[str] | None = None) -> int:
     except (ValueError, OSError) as exc:  # user errors: one line, no traceback
         print(f"error: {_one_line(exc)}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print("error: interrupted (Ctrl-C)", file=sys.stderr)
+        return 130
     except Exception as exc:  # a bug: still one line; the traceback is for developers (python -m pdb)
         print(f"error: internal error, please report it with the command line: {type(exc).__name__}: {_one_line(exc)}", file=sys.stderr)
         return 1

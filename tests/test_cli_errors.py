@@ -94,6 +94,7 @@ def scratch(tmp_path, monkeypatch):
     (tmp_path / "forever.toml").write_text(ALONE.replace("duration_s = 0.5", "duration_s = 1e308"))
     (tmp_path / "afile").write_text("x")
     (tmp_path / "adir").mkdir()
+    (tmp_path / "pkgdir.py").mkdir()
     monkeypatch.chdir(tmp_path)
     yield tmp_path
     sys.modules.pop("c7pols", None)  # the next test imports its own copy (fresh call counter)
@@ -118,6 +119,9 @@ BAD_INPUTS = [
     (["run", "case1", "--follower", "V2=c7_no_such_module:ok"], ["c7_no_such_module", "no such module"]),
     (["run", "case1", "--follower", "V2=c7pols:nope"], ["c7pols", "'nope'"]),
     (["run", "case1", "--follower", "V2=./missing.py:ok"], ["missing.py", "does not exist"]),
+    (["run", "case1", "--follower", "V2=./adir:ok"], ["./adir", "ending in .py", "dotted module name"]),
+    (["run", "case1", "--follower", "V2=./pkgdir.py:ok"], ["pkgdir.py", "folder"]),
+    (["run", "case1", "--follower", "V2=rllib:afile"], ["afile", "stackelberg_policy.json"]),
     (["run", "case1", "--follower", "V2=c7pols:ok", "--follower", "V2=c7pols:ok"], ["--follower V2", "twice"]),
     (["run", "case1", "--follower", "V9=c7pols:ok"], ["--follower V9", "V1", "V2"]),
     (["run", "case1", "--follower", "HV=c7pols:ok"], ["--follower HV", "followers are"]),
@@ -204,6 +208,15 @@ def test_bad_input_is_one_error_line_and_exit_2(args, named, scratch, capsys, mo
         assert word in lines[0], (args, word, lines[0])
     assert not started, args
     assert not (scratch / "v.gif").exists() and not (scratch / "r").exists()
+
+
+def test_ctrl_c_is_one_line_and_exit_130(scratch, capsys, monkeypatch):
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(cli, "_play", interrupted, raising=False)
+    code, _, err = _run(["run", "case1"], capsys)
+    assert code == 130 and err.strip().splitlines() == ["error: interrupted (Ctrl-C)"]
 
 
 def test_bad_kernels_variable_names_it_and_the_allowed_values(monkeypatch, capsys):

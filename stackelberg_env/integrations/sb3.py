@@ -193,6 +193,8 @@ def load_policy(spec: str) -> Callable[[np.ndarray], Any]:
     if not module_name or not attr:
         part = "module" if not module_name else "callable"
         raise ValueError(f"follower policy {spec!r} needs MODULE:CALLABLE (e.g. mypol:policy or ./mypol.py:policy): the {part} part is empty")
+    if not module_name.endswith(".py") and (module_name.startswith(".") or "/" in module_name or "\\" in module_name):
+        raise ValueError(f"follower policy {spec!r}: {module_name!r} is neither a file ending in .py (./mypol.py:policy) nor a dotted module name (mypol:policy)")
     module = _import_file(module_name) if module_name.endswith(".py") else _import_dotted(module_name)
     if not hasattr(module, attr):
         raise ValueError(f"module {module_name!r} has no attribute {attr!r}")
