@@ -153,7 +153,7 @@ BAD_INPUTS = [
     (["run", "folder.toml"], ["folder.toml", "folder"]),
     (["run", "latin1.toml"], ["latin1.toml", "UTF-8", "line 2"]),
     (["run", "syntax.toml"], ["syntax.toml", "line 2"]),
-    (["run", "forever.toml"], ["forever.toml", "duration_s", "at most"]),
+    (["run", "forever.toml"], ["forever.toml", "duration_s", "3600"]),
     (["run", "case1", "--style", "V2=reckless"], ["reckless", "aggressive"]),
     (["run", "case1", "--style", "V2=normal", "--style", "V2=aggressive"], ["--style V2", "twice"]),
     (["run", "case1", "--style", "V9=normal"], ["V9", "HV"]),

@@ -42,9 +42,6 @@ def check_seed(seed: object, owner: str = "seed", allow_none: bool = True) -> in
     return int(seed)
 
 
-MAX_CYCLES = 1e7  # a bound on duration_s / dt (n_steps), so that it is a finite integer
-
-
 def _num(owner: str, name: str, value: object, low: float | None = None, strict: bool = False) -> None:
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
         raise ValueError(f"{owner}: {name} must be a finite number, got {value!r}")
@@ -165,8 +162,6 @@ class Scenario:
             )
         _num(owner, "duration_s", self.duration_s, 0.0, strict=True)
         _num(owner, "dt", self.dt, 0.0, strict=True)
-        if not self.duration_s / self.dt <= MAX_CYCLES:  # also an overflow to inf
-            raise ValueError(f"{owner}: duration_s must be at most {MAX_CYCLES:g} cycles of dt = {self.dt:g} s, got {self.duration_s!r} s")
         _num(owner, "lane_width", self.lane_width, 0.0, strict=True)
         _num(owner, "speed_limit", self.speed_limit, 0.0, strict=True)
         _num(owner, "min_headway", self.min_headway, 0.0)
