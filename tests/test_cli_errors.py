@@ -273,7 +273,9 @@ def test_an_existing_output_file_is_kept_when_checked(scratch, capsys, monkeypat
 
 def _process(args, cwd, **env):
     full = {**os.environ, **env, "PYTHONPATH": str(Path(cli.__file__).resolve().parents[1])}
-    return subprocess.run([sys.executable, "-m", "stackelberg_env.cli", *args], cwd=cwd, env=full, capture_output=True, text=True, timeout=300)
+    script = Path(sys.executable).with_name("stackelberg-sim")  # the installed command, as a user runs it
+    command = [str(script)] if script.exists() else [sys.executable, "-m", "stackelberg_env.cli"]
+    return subprocess.run([*command, *args], cwd=cwd, env=full, capture_output=True, text=True, timeout=300)
 
 
 def test_no_traceback_reaches_the_process(scratch):
