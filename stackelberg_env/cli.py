@@ -285,6 +285,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         tr, frames = _play(env, args, followers, video_path)
     except PolicyFailure as failure:
         print(f"error: {failure}".splitlines()[0], file=sys.stderr)
+        _save_partial_video(failure, video_path, env.scenario.dt * args.video_every)
         if json_path is not None:
             _write_run(json_path, _stopped_run(failure, args, styles, specs), args)
             print(f"wrote {json_path} (the run up to cycle {failure.cycle}, stopped: the policy of {failure.vehicle} failed)")
@@ -293,6 +294,17 @@ def cmd_run(args: argparse.Namespace) -> int:
     if video_path is not None:
         print(f"wrote {video_path} ({len(frames)} frames)")
     return 0
+
+
+def _save_partial_video(failure, video_path: "Path | None", frame_dt: float) -> None:
+    """The video of the cycles before a policy failed (when --video was asked and a frame exists)."""
+    frames = getattr(failure, "partial_frames", None)
+    if video_path is None or not frames:
+        return
+    from stackelberg_env.viz.video import save_video
+
+    save_video(frames, video_path, fps=1.0 / frame_dt)
+    print(f"wrote {video_path} ({len(frames)} frames, up to cycle {failure.cycle})")
 
 
 def _play(env, args: argparse.Namespace, followers: dict, video_path: "Path | None"):

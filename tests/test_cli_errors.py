@@ -243,6 +243,16 @@ def test_a_failing_policy_is_one_line_exit_1_and_the_run_up_to_there(policy, cyc
         assert [s["t"] for s in run["trajectory"]["steps"]] == pytest.approx([0.0, 0.1])
 
 
+def test_a_failing_policy_leaves_the_video_up_to_there(scratch, capsys):
+    code, out, err = _run(["run", "case1", "--follower", "V2=c7pols:late", "--video", "part.gif"], capsys)
+    assert code == 1 and "Traceback" not in err and len(err.strip().splitlines()) == 1
+    from PIL import Image
+
+    with Image.open(scratch / "part.gif") as gif:
+        assert gif.n_frames == 2  # the frames of cycles 0 and 1, rendered after the host's decision
+    assert "wrote part.gif (2 frames, up to cycle 2)" in out
+
+
 def test_a_policy_returning_nan_is_a_policy_failure(scratch, capsys):
     code, _, err = _run(["run", "case1", "--follower", "V2=c7pols:gives_nan", "--no-anticipate"], capsys)
     assert code == 1 and "Traceback" not in err

@@ -142,7 +142,8 @@ def record_episode(
 
 
 def record_env_episode(env: Any, follower_policies: Mapping[str, Any] | None = None, seed: int = 0, every: int = 1, anticipate: bool = True) -> tuple[Any, list[np.ndarray]]:
-    """:func:`record_episode` on an existing environment (``render_mode="rgb_array"``)."""
+    """:func:`record_episode` on an existing environment (``render_mode="rgb_array"``). An exception
+    carrying ``partial_trajectory`` (a failing policy's) gets the frames so far as ``partial_frames``."""
     from stackelberg_env.rollout.episode import play_episode
 
     if isinstance(every, bool) or not isinstance(every, int) or every < 1:
@@ -157,7 +158,12 @@ def record_env_episode(env: Any, follower_policies: Mapping[str, Any] | None = N
             env.show_host_step(step)
             frames.append(env.render())
 
-    tr = play_episode(env, follower_policies, seed=seed, anticipate=anticipate, on_host_step=frame)
+    try:
+        tr = play_episode(env, follower_policies, seed=seed, anticipate=anticipate, on_host_step=frame)
+    except Exception as exc:
+        if hasattr(exc, "partial_trajectory"):  # a failing plugged-in policy: the frames up to there
+            exc.partial_frames = frames
+        raise
     if env.world is not None:
         frames.append(env.render())  # the final state
     return tr, frames
