@@ -6,13 +6,28 @@
     stackelberg-sim demo                     Table I equilibrium and a Case-1 decision per style
     stackelberg-sim bench [--json FILE]      MPC planner benchmark (see examples/benchmark_planner.py)
     stackelberg-sim sweep SPEC.toml --out DIR [--backend local|ray]   phase diagrams of outcomes
+
+Exit codes: 0 done; 2 bad input (one ``error:`` line on stderr naming the option or the file,
+before any work where it can be seen before); 130 interrupted (Ctrl-C); 1 the run failed: a plugged-in ``--follower``
+policy raised or returned no finite action during the episode (one ``error:`` line naming the
+vehicle, the cycle and the time; with --json the run up to that cycle is written, with
+``"stopped"`` saying who failed, when and how, and the trajectory of the completed cycles), or an
+unexpected internal error (one line, please report it).
+
+The run file (--json) is strict JSON (:mod:`stackelberg_env.strict_json`) with ``produced_by``;
+a number that could not be measured is ``null``: ``min_gap_m`` when no vehicle ever shared the
+host's lane (no gap to measure), a vehicle's x, y, v, phi, a_x in the trajectory once it has left.
+``min_ttc_s`` is 999 when the host never closed in on a vehicle in its lane.
+
+Security: ``--follower`` runs user content with the user's rights: ``NAME=module:fn`` imports
+the module (sys.path first, then the current folder), ``NAME=./file.py:fn`` executes the file,
+``NAME=model.zip`` is unpickled by Stable-Baselines3 and ``NAME=rllib:DIR`` by RLlib. A TOML
+scenario is parsed as data only (tomllib).
 """
 
 from __future__ import annotations
 
 import argparse
-import json
-import os
 import sys
 from pathlib import Path
 
@@ -20,49 +35,90 @@ from stackelberg_env.experiments.reproduce import OBSTACLE_OF_CASE, REPRODUCTION
 
 __all__ = ["main", "REPRODUCTION_RUNS", "OBSTACLE_OF_CASE", "format_table"]
 
-def _parse_styles(items: list[str] | None) -> dict[str, str]:
-    out = {}
+def _parse_pairs(items: "list[str] | None", option: str, example: str) -> dict[str, str]:
+    """{vehicle name: value} from ``NAME=VALUE`` items of ``option``; a vehicle given twice is refused."""
+    out: dict[str, str] = {}
     for item in items or []:
         if "=" not in item:
-            raise ValueError(f"--style expects NAME=STYLE (e.g. V2=aggressive), got {item!r}")
-        k, v = item.split("=", 1)
-        out[k.strip()] = v.strip()
+            raise ValueError(f"{option} expects NAME=VALUE (e.g. {example}), got {item!r}")
+        k, v = (part.strip() for part in item.split("=", 1))
+        if not k:
+            raise ValueError(f"{option} {item!r}: the vehicle name before '=' is empty")
+        if k in out:
+            raise ValueError(f"{option} {k} is given twice ({k}={out[k]}, {item}); give each vehicle once")
+        out[k] = v
     return out
 
 
+def _parse_styles(items: list[str] | None) -> dict[str, str]:
+    return _parse_pairs(items, "--style", "V2=aggressive")
+
+
+def _nonempty(path: str, option: str) -> Path:
+    if not isinstance(path, str) or not path.strip():
+        raise ValueError(f"{option} is empty; give a path")
+    return Path(path)
+
+
+def _existing_ancestor_is_folder(p: Path, option: str) -> None:
+    """Refuse ``p`` when the nearest of its folders that exists is a file."""
+    for parent in p.parents:
+        if parent.exists():
+            if not parent.is_dir():
+                raise ValueError(f"{option} {p}: {parent} is a file, not a folder")
+            return
+
+
 def writable_file(path: str, option: str) -> Path:
-    """``path`` as a file we can write, checked (and its folder created) before any work is done."""
-    p = Path(path)
+    """``path`` as a file we can write, checked (and its folder created) before any work is done.
+
+    The check opens the file for appending (an existing file is left as it is; a new one is
+    created and removed again), so a path the system refuses (``/proc/x.gif``) fails here.
+    """
+    p = _nonempty(path, option)
+    _existing_ancestor_is_folder(p, option)
     parent = p.parent
-    if parent.exists() and not parent.is_dir():
-        raise ValueError(f"{option} {p}: {parent} is a file, not a folder")
     try:
         parent.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise ValueError(f"{option} {p}: cannot create folder {parent}: {exc.strerror}") from None
     if p.is_dir():
         raise ValueError(f"{option} {p} is a folder; give a file name")
-    if not os.access(parent, os.W_OK):
-        raise ValueError(f"{option} {p}: folder {parent} is not writable")
+    existed = p.exists()
+    try:
+        with open(p, "ab"):
+            pass
+    except OSError as exc:
+        raise ValueError(f"{option} {p}: cannot write it: {exc.strerror}") from None
+    if not existed:
+        p.unlink()
     return p
 
 
 def writable_dir(path: str, option: str) -> Path:
     """``path`` as a folder we can write into, created if needed, checked before any work is done."""
-    p = Path(path)
+    p = _nonempty(path, option)
     if p.exists() and not p.is_dir():
         raise ValueError(f"{option} {p} is a file, not a folder")
+    _existing_ancestor_is_folder(p, option)
     try:
         p.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise ValueError(f"{option} {p}: cannot create it: {exc.strerror}") from None
-    if not os.access(p, os.W_OK):
-        raise ValueError(f"{option} {p} is not writable")
+    import tempfile
+
+    try:
+        with tempfile.TemporaryFile(dir=p):
+            pass
+    except OSError as exc:
+        raise ValueError(f"{option} {p} is not writable: {exc.strerror}") from None
     return p
 
 
 
 def cmd_reproduce(args: argparse.Namespace) -> int:
+    if args.workers is not None and args.workers < 1:
+        raise ValueError(f"--workers must be an integer >= 1 (processes), got {args.workers}")
     out = writable_dir(args.out, "--out")
     summary = reproduce(out, quiet=args.quiet, workers=args.workers)
     print(format_table(summary["runs"]))
@@ -118,62 +174,180 @@ def _print_final_beliefs(final: dict) -> None:
     print("inferred styles at the end (MAP, probability): " + ", ".join(shown))
 
 
-def cmd_run(args: argparse.Namespace) -> int:
-    from stackelberg_env.rollout import episode
+def _check_run_numbers(args: argparse.Namespace) -> None:
+    """--print-every, --seed and --k, checked before any work."""
+    import math
+
+    if not (math.isfinite(args.print_every) and args.print_every > 0):
+        raise ValueError(f"--print-every must be a finite number > 0 (seconds of simulated time), got {args.print_every}")
+    if args.seed < 0:
+        raise ValueError(f"--seed must be an integer >= 0, got {args.seed}")
+    if args.k is not None and args.host_model != "level-k":
+        raise ValueError(f"--k is the reasoning depth of the level-k host: it applies only with --host-model level-k, not {args.host_model}")
+    if args.k is not None and not 1 <= args.k <= MAX_K:
+        raise ValueError(f"--k must be an integer in [1, {MAX_K}], got {args.k}")
+
+
+MAX_K = 100  # the CLI's bound on --k: each level is one more best-response round in every decision
+
+
+def _check_video_every(every: int, env) -> None:
+    """--video-every within [1, N]: at least one frame of the episode, at least MIN_FPS frames/s."""
+    from stackelberg_env.viz.video import MIN_FPS
+
+    cycles = int(env.max_steps)
+    most = max(1, min(cycles, int(1.0 / (MIN_FPS * env.scenario.dt) + 1e-9)))
+    if not 1 <= every <= most:
+        raise ValueError(
+            f"--video-every must be an integer in [1, {most}] (cycles per frame; the episode has {cycles} cycles of "
+            f"{env.scenario.dt:g} s and a video needs >= {MIN_FPS:g} frames/s), got {every}"
+        )
+
+
+def _check_follower_names(specs: dict[str, str], env) -> None:
+    """Every --follower vehicle is a follower of the scene (checked before any policy is loaded)."""
+    names = [v.name for v in env.scenario.vehicles]
+    agents = list(env.possible_agents)
+    for name in specs:
+        if name not in names[1:] and name not in agents[1:]:
+            raise ValueError(f"--follower {name}: scenario {env.scenario.name!r} has no follower {name!r}; followers are {names[1:]}")
+
+
+def _guard_followers(followers: dict, specs: dict[str, str], env) -> dict:
+    """Every plugged-in policy wrapped so that its failure names the vehicle, the cycle and the time."""
+    from stackelberg_env.integrations.guard import GuardedPolicy
+
+    def clock() -> "tuple[int, float]":
+        return int(env.steps), float(env.world.t) if env.world is not None else 0.0
+
+    return {name: GuardedPolicy(p, name, specs[name], clock) for name, p in followers.items()}
+
+
+def _make_env(args: argparse.Namespace, styles: dict[str, str], video: bool):
+    from stackelberg_env.envs.aec import raw_env
+
+    return raw_env(
+        scenario=args.scenario, styles=styles, host_model=args.host_model, host_options={"k": args.k} if args.k is not None else {},
+        follower_model=args.follower_model, infer_styles=args.infer_styles,
+        render_mode="rgb_array" if video else None, render_options=({"field": True} if args.video_field else None) if video else None,
+    )
+
+
+def _follower_specs(items: "list[str] | None") -> dict[str, str]:
+    return _parse_pairs(items, "--follower", "V2=mypol:policy")
+
+
+def _stopped_run(failure, args: argparse.Namespace, styles: dict[str, str], specs: dict[str, str]) -> dict:
+    """The run file of an episode a policy stopped: the outcome up to the failing cycle, its
+    trajectory, and ``"stopped"`` (who failed, when, how)."""
     from stackelberg_env.rollout.metrics import summarize
+
+    tr = failure.partial_trajectory
+    cycles = 0 if tr is None else len(tr.t)
+    run = summarize(tr, tr.scenario.name, {**_file_styles(args.scenario), **styles}) if cycles else {"case": args.scenario, "styles": dict(styles)}
+    run.update(followers=specs, stopped=failure.as_dict(), cycles_completed=cycles)
+    if tr is not None:
+        run["trajectory"] = _trajectory_json(tr)
+    return run
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    """One episode (see the module docstring). Exit 0 when it ran to its end, 2 for bad input
+    (before the run), 1 when a plugged-in policy failed during it (one ``error:`` line naming the
+    vehicle, the cycle and the time; with --json the run up to there, ``"stopped"`` saying why)."""
+    from stackelberg_env.integrations.guard import PolicyFailure
     from stackelberg_env.integrations.sb3 import parse_follower_specs
     from stackelberg_env.scenarios import get_scenario
 
-    json_path = writable_file(args.json, "--json") if args.json else None
+    json_path = writable_file(args.json, "--json") if args.json is not None else None
     if args.trajectory and json_path is None:
         raise ValueError("--trajectory adds the per-step record to the --json file: give --json FILE too")
-    if args.print_every <= 0:
-        raise ValueError(f"--print-every must be > 0 seconds, got {args.print_every}")
+    _check_run_numbers(args)
     video_path = None
-    if args.video:
+    if args.video is not None:
         from stackelberg_env.viz.video import check_video_path
 
-        check_video_path(args.video)
+        check_video_path(_nonempty(args.video, "--video"))
         video_path = writable_file(args.video, "--video")
-        if args.video_every < 1:
-            raise ValueError(f"--video-every must be an integer >= 1 (cycles per frame), got {args.video_every}")
     styles = _parse_styles(args.style)
     if args.scenario != "random":
         get_scenario(args.scenario, styles)  # a bad name, file or style fails here, before any work
-    followers = parse_follower_specs(args.follower)
-    host_options = {"k": args.k} if args.k is not None else {}
-    run_kwargs = dict(
-        follower_policies=followers, anticipate=not args.no_anticipate, seed=args.seed,
-        host_model=args.host_model, host_options=host_options, follower_model=args.follower_model,
-        infer_styles=args.infer_styles,
-    )
-    if video_path is None:
-        tr = episode.run_episode(args.scenario, styles, **run_kwargs)
-    else:
-        from stackelberg_env.viz.video import record_episode, save_video
+    env = _make_env(args, styles, video_path is not None)
+    from stackelberg_env.rollout.episode import host_for
 
-        render_options = {"field": True} if args.video_field else None
-        tr, frames = record_episode(args.scenario, styles, every=args.video_every, render_options=render_options, **run_kwargs)
-        save_video(frames, video_path, fps=1.0 / (tr.scenario.dt * args.video_every))
-    _print_host_steps(tr, args.print_every)
-    run = summarize(tr, tr.scenario.name, {**_file_styles(args.scenario), **styles})
-    if followers:
-        run["followers"] = {name.strip(): spec.strip() for name, spec in (f.split("=", 1) for f in args.follower)}
-    print()
-    print(format_table([run]))
-    if followers:
-        how = "the host queries them for its anticipation" if not args.no_anticipate else "the host assumes their styles (--no-anticipate)"
-        print("followers plugged in: " + ", ".join(f"{n}={s}" for n, s in run["followers"].items()) + f"; {how}")
+    host_for(env, {}, anticipate=False)  # the host model and its options fail here, before any policy loads
+    if video_path is not None:
+        _check_video_every(args.video_every, env)
+    specs = _follower_specs(args.follower)
+    _check_follower_names(specs, env)
+    followers = _guard_followers(parse_follower_specs(args.follower), specs, env)
+    try:
+        tr, frames = _play(env, args, followers, video_path)
+    except PolicyFailure as failure:
+        print(f"error: {failure}".splitlines()[0], file=sys.stderr)
+        _save_partial_video(failure, video_path, env.scenario.dt * args.video_every)
+        if json_path is not None:
+            _write_run(json_path, _stopped_run(failure, args, styles, specs), args)
+            print(f"wrote {json_path} (the run up to cycle {failure.cycle}, stopped: the policy of {failure.vehicle} failed)")
+        return 1
+    _report_run(tr, args, styles, specs, json_path)
     if video_path is not None:
         print(f"wrote {video_path} ({len(frames)} frames)")
+    return 0
+
+
+def _save_partial_video(failure, video_path: "Path | None", frame_dt: float) -> None:
+    """The video of the cycles before a policy failed (when --video was asked and a frame exists)."""
+    frames = getattr(failure, "partial_frames", None)
+    if video_path is None or not frames:
+        return
+    from stackelberg_env.viz.video import save_video
+
+    save_video(frames, video_path, fps=1.0 / frame_dt)
+    print(f"wrote {video_path} ({len(frames)} frames, up to cycle {failure.cycle})")
+
+
+def _play(env, args: argparse.Namespace, followers: dict, video_path: "Path | None"):
+    from stackelberg_env.rollout.episode import play_episode
+
+    anticipate = not args.no_anticipate
+    if video_path is None:
+        return play_episode(env, followers, seed=args.seed, anticipate=anticipate), []
+    from stackelberg_env.viz.video import record_env_episode, save_video
+
+    tr, frames = record_env_episode(env, followers, seed=args.seed, every=args.video_every, anticipate=anticipate)
+    save_video(frames, video_path, fps=1.0 / (tr.scenario.dt * args.video_every))
+    return tr, frames
+
+
+def _write_run(path: Path, run: dict, args: argparse.Namespace) -> None:
+    from stackelberg_env.strict_json import write_json
+
+    write_json(path, run, producer=f"stackelberg-sim run {args.scenario}")
+
+
+def _report_run(tr, args: argparse.Namespace, styles: dict[str, str], specs: dict[str, str], json_path: "Path | None") -> None:
+    """Print the host's steps and the outcome table; write the run file (``min_gap_m`` and the
+    other numbers are ``null`` where there was nothing to measure, e.g. no vehicle ever shared the
+    host's lane)."""
+    from stackelberg_env.rollout.metrics import summarize
+
+    _print_host_steps(tr, args.print_every)
+    run = summarize(tr, tr.scenario.name, {**_file_styles(args.scenario), **styles})
+    if specs:
+        run["followers"] = specs
+    print()
+    print(format_table([run]))
+    if specs:
+        how = "the host queries them for its anticipation" if not args.no_anticipate else "the host assumes their styles (--no-anticipate)"
+        print("followers plugged in: " + ", ".join(f"{n}={s}" for n, s in specs.items()) + f"; {how}")
     if args.trajectory:
         run["trajectory"] = _trajectory_json(tr)
     if tr.style_posterior:
         _print_final_beliefs(tr.style_posterior[-1])
     if json_path is not None:
-        json_path.write_text(json.dumps(run, indent=2))
+        _write_run(json_path, run, args)
         print(f"wrote {json_path}")
-    return 0
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
@@ -203,9 +377,9 @@ def cmd_demo(args: argparse.Namespace) -> int:
 def cmd_bench(args: argparse.Namespace) -> int:
     from planners.benchmark import main as bench_main
 
-    if args.json:
+    if args.json is not None:
         writable_file(args.json, "--json")
-    argv = (["--json", args.json] if args.json else []) + (["--quick"] if args.quick else [])
+    argv = (["--json", args.json] if args.json is not None else []) + (["--quick"] if args.quick else [])
     return bench_main(argv)
 
 
@@ -216,7 +390,47 @@ class _OneLineErrors(argparse.ArgumentParser):
         self.exit(2, f"error: {message} (see {self.prog} --help)\n")
 
 
+def _check_environment() -> None:
+    """Environment variables the run will read, checked before any work (STACKELBERG_KERNELS)."""
+    from planners import kernels  # its import checks the variable too (a ValueError)
+
+    kernels.environment_choice()
+
+
+def _one_line(exc: BaseException) -> str:
+    text = str(exc).strip()
+    return text.splitlines()[0] if text else type(exc).__name__
+
+
 def main(argv: list[str] | None = None) -> int:
+    """The command line; returns the exit code: 0 done, 2 bad input (one ``error:`` line on stderr,
+    before any work where it can be seen before), 1 the run failed (a plugged-in policy failed
+    during the episode, or an unexpected internal error: one ``error:`` line, no traceback)."""
+    try:
+        _check_environment()
+    except ValueError as exc:
+        print(f"error: {_one_line(exc)}", file=sys.stderr)
+        return 2
+    parser = _parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # --help (0), or a usage error already printed on one line (2)
+        return int(exc.code or 0)
+    try:
+        return int(args.func(args))
+    except (ValueError, OSError) as exc:  # user errors: one line, no traceback
+        print(f"error: {_one_line(exc)}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("error: interrupted (Ctrl-C)", file=sys.stderr)
+        return 130
+    except Exception as exc:  # a bug: still one line; the traceback is for developers (python -m pdb)
+        print(f"error: internal error, please report it with the command line: {type(exc).__name__}: {_one_line(exc)}", file=sys.stderr)
+        return 1
+
+
+def _parser() -> argparse.ArgumentParser:
+    """The parser of every subcommand."""
     parser = _OneLineErrors(prog="stackelberg-sim", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = parser.add_subparsers(dest="command", required=True)
     p = sub.add_parser("reproduce", help="run Cases 1-3 with every style setting of Section VI")
@@ -231,17 +445,19 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--json", metavar="FILE", help="write the run in summary.json's run format")
     p.add_argument("--trajectory", action="store_true", help="with --json: add the per-step record (every vehicle's state, the host's decisions and plan sources)")
     p.add_argument("--video", metavar="FILE", help="write a top-down video of the episode with the host's plan: FILE.gif (Pillow) or FILE.mp4 (needs imageio[ffmpeg])")
-    p.add_argument("--video-every", type=int, default=1, metavar="N", help="one video frame every N cycles (default 1: real time at 10 frames/s)")
+    p.add_argument("--video-every", type=int, default=1, metavar="N", help="one video frame every N cycles, N from 1 to min(cycles of the episode, 100 at dt = 0.1 s) (default 1: real time at 10 frames/s)")
     p.add_argument("--video-field", action="store_true", help="tint the video's road with the potential field of eq. (31)")
     p.add_argument(
         "--follower", action="append", metavar="NAME=SPEC",
         help="drive a follower with your policy (repeatable): V2=mypol:policy (mypol.py in the current folder or on sys.path), "
         "V2=./mypol.py:policy (a file), V2=model.zip (a saved Stable-Baselines3 model), or "
-        "V2=rllib:CHECKPOINT_DIR[@STYLE] (examples/train_followers_rllib.py; STYLE: the vehicle's style, default normal)",
+        "V2=rllib:CHECKPOINT_DIR[@STYLE] (examples/train_followers_rllib.py; STYLE: the vehicle's style, default normal). "
+        "Each vehicle once. This runs your code: the module or file is executed, a .zip or checkpoint unpickled. "
+        "If the policy raises during the run: exit code 1, with --json the run up to there",
     )
     p.add_argument("--no-anticipate", action="store_true", help="the host keeps its style model of plugged-in followers")
     p.add_argument("--host-model", default="stackelberg", metavar="NAME", help="host decision model: stackelberg (default), nash, level-k, ...")
-    p.add_argument("--k", type=int, metavar="K", help="reasoning depth of the level-k host (default 2)")
+    p.add_argument("--k", type=int, metavar="K", help="reasoning depth of the level-k host, 1 to 100 (default 2); only with --host-model level-k")
     p.add_argument("--follower-model", metavar="NAME", help="built-in model of every follower without --follower: style (default), ...")
     p.add_argument("--infer-styles", action="store_true", help="the host is not told the followers' styles and infers them online")
     p.add_argument("--print-every", type=float, default=0.5, metavar="SECONDS", help="print one row of the host's decisions every SECONDS of simulated time (default 0.5)")
@@ -258,15 +474,7 @@ def main(argv: list[str] | None = None) -> int:
     from stackelberg_env.experiments.compare import register as register_compare
 
     register_compare(sub)
-    try:
-        args = parser.parse_args(argv)
-    except SystemExit as exc:  # --help (0), or a usage error already printed on one line (2)
-        return int(exc.code or 0)
-    try:
-        return int(args.func(args))
-    except (ValueError, OSError) as exc:  # user errors: one line, no traceback
-        print(f"error: {exc}".splitlines()[0], file=sys.stderr)
-        return 2
+    return parser
 
 
 if __name__ == "__main__":  # pragma: no cover
