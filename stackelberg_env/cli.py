@@ -12,7 +12,7 @@ before any work where it can be seen before); 130 interrupted (Ctrl-C); 1 the ru
 policy raised or returned no finite action during the episode (one ``error:`` line naming the
 vehicle, the cycle and the time; with --json the run up to that cycle is written, with
 ``"stopped"`` saying who failed, when and how, and the trajectory of the completed cycles), or an
-unexpected internal error (one line, please report it).
+unexpected internal error (one line, please report it; ``STACKELBERG_DEBUG=1`` shows its traceback).
 
 The run file (--json) is strict JSON (:mod:`stackelberg_env.strict_json`) with ``produced_by``;
 a number that could not be measured is ``null``: ``min_gap_m`` when no vehicle ever shared the
@@ -28,6 +28,7 @@ scenario is parsed as data only (tomllib).
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from pathlib import Path
 
@@ -424,7 +425,9 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("error: interrupted (Ctrl-C)", file=sys.stderr)
         return 130
-    except Exception as exc:  # a bug: still one line; the traceback is for developers (python -m pdb)
+    except Exception as exc:  # a bug: still one line; STACKELBERG_DEBUG=1 shows the traceback to developers
+        if os.environ.get("STACKELBERG_DEBUG"):
+            raise
         print(f"error: internal error, please report it with the command line: {type(exc).__name__}: {_one_line(exc)}", file=sys.stderr)
         return 1
 
