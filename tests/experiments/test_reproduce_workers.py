@@ -56,7 +56,7 @@ def test_cli_rejects_a_bad_worker_count_in_one_line(tmp_path, capsys):
 
     assert main(["reproduce", "--out", str(tmp_path / "out"), "--quiet", "--workers", "0"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert err == ["error: workers must be an integer >= 1, got 0"]
+    assert err == ["error: --workers must be an integer >= 1 (processes), got 0"]
 
 
 def test_the_cli_imports_light_so_the_pool_starts_first():
