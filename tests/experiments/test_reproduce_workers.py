@@ -26,6 +26,7 @@ def _without_timings(summary: dict) -> str:
     return json.dumps({"runs": runs, "figures": summary["figures"]}, indent=2)
 
 
+@pytest.mark.slow
 def test_one_and_two_workers_write_the_same_files(tmp_path, monkeypatch):
     monkeypatch.setattr(reproduce_module, "REPRODUCTION_RUNS", SHORT_RUNS)
     outputs = {}
@@ -83,6 +84,7 @@ def test_every_public_name_of_the_package_is_the_defining_modules_object():
         stackelberg_env.nope
 
 
+@pytest.mark.slow
 def test_a_failing_episode_raises_its_error_with_the_pool_running(tmp_path, monkeypatch):
     from stackelberg_env.rollout import episode
 

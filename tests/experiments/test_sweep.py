@@ -247,6 +247,7 @@ def test_second_writer_is_refused(tiny_copy):
         os.close(lock)
 
 
+@pytest.mark.slow
 def test_kill_9_loses_no_finished_run(tiny_dir, tmp_path):
     out = tmp_path / "killed"
     code = (
@@ -281,6 +282,7 @@ def test_kill_9_loses_no_finished_run(tiny_dir, tmp_path):
 # ---- backends ----------------------------------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_ray_gives_the_same_rows_as_local(tiny_dir, tmp_path):
     import ray  # CI installs the [ray] extra: a missing ray is a failure, not a skip
 

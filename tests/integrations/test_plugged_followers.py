@@ -160,6 +160,7 @@ def test_bad_policy_specs():
         run_episode("case1", follower_policies={"V9": always_brake})
 
 
+@pytest.mark.slow
 def test_sb3_training_smoke(tmp_path):
     """A few hundred PPO steps on the Gymnasium view, save, reload, and drive V2 with it."""
     import stable_baselines3 as sb3  # the rl extra; the README's test command installs it

@@ -5,6 +5,8 @@ import logging
 
 import numpy as np
 import pytest
+
+pytestmark = pytest.mark.slow  # RLlib: a Ray instance and a PPO iteration
 from pettingzoo.test import parallel_api_test
 
 from stackelberg_env.envs.parallel import parallel_env
