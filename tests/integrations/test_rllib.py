@@ -5,8 +5,6 @@ import logging
 
 import numpy as np
 import pytest
-
-pytestmark = pytest.mark.slow  # RLlib: a Ray instance and a PPO iteration
 from pettingzoo.test import parallel_api_test
 
 from stackelberg_env.envs.parallel import parallel_env
@@ -15,6 +13,8 @@ from stackelberg_env.integrations.sb3 import load_policy
 from stackelberg_env.rollout.episode import run_episode
 from stackelberg_env.sim.observation import OBS_HIGH, OBS_LOW
 from styles import get_style
+
+pytestmark = pytest.mark.slow  # RLlib: a Ray instance and a PPO iteration
 
 SMALL = dict(random_lanes=2, random_vehicles=(3, 4), max_steps=30)
 
