@@ -400,8 +400,9 @@ def main(argv: list[str] | None = None) -> int:
         result.update(env)
         _print_loop(loop, env)
     if a.json:
+        from stackelberg_env.provenance import provenance
         from stackelberg_env.strict_json import write_json  # strict JSON: a non-finite timing is written as null
 
-        write_json(a.json, result, producer="stackelberg-sim bench")
+        write_json(a.json, result, producer="stackelberg-sim bench", provenance=provenance(mpc=cfg, scenario="Section VI cases (closed loop)", seeds={"reset_seed": 0}))
         print(f"wrote {a.json}")
     return 0

@@ -88,14 +88,23 @@ def loads_strict(text: str) -> Any:
     return json.loads(text, parse_constant=_refuse_constant)
 
 
-def write_json(path: str | Path, value: Any, *, producer: str | None = None, indent: int | None = 2) -> Path:
+def write_json(
+    path: str | Path, value: Any, *, producer: str | None = None, indent: int | None = 2, provenance: "dict[str, Any] | None" = None
+) -> Path:
     """Write ``value`` as strict JSON to ``path`` (with a trailing newline) and return the path.
 
     ``producer`` names the command that made the file; when given and ``value`` is a dict without a
-    ``"produced_by"`` key, one is added first.
+    ``"produced_by"`` key, one is added first. ``provenance`` (a dict, e.g. from
+    :func:`stackelberg_env.provenance.provenance`) is added as the ``"provenance"`` key of a dict
+    ``value`` that does not have one (a non-dict ``value`` with ``provenance`` is a ValueError).
     """
     if producer is not None and isinstance(value, dict) and "produced_by" not in value:
         value = {"produced_by": produced_by(producer), **value}
+    if provenance is not None:
+        if not isinstance(value, dict):
+            raise ValueError(f"write_json: provenance= needs a dict value (a JSON object), got {type(value).__name__}")
+        if "provenance" not in value:
+            value = {**value, "provenance": provenance}
     path = Path(path)
     path.write_text(dumps(value, indent=indent) + "\n")
     return path

@@ -244,6 +244,15 @@ def _column_kinds(meta: Mapping[str, Any], path: Path) -> dict[str, type]:
     return kinds
 
 
+def _provenance(spec: SweepSpec) -> dict:
+    """spec.json's provenance: versions, the base configs (a point's game./mpc. axes override them),
+    the spec, the sampling seed (each point's episode seed is results.csv's ``seed`` column)."""
+    from stackelberg_env.provenance import provenance
+
+    seeds = {"sample_seed": spec.sample_seed if spec.sample_axes else None, "episode_seed": "per point: results.csv column 'seed'"}
+    return provenance(scenario=spec.normalized(), seeds=seeds)
+
+
 def open_dir(spec: SweepSpec, out: Path) -> tuple[AppendLog, AppendLog, dict[str, type]]:
     """Create or reopen DIR; refuse a DIR written by a different spec."""
     columns = columns_of(spec)
@@ -266,6 +275,7 @@ def open_dir(spec: SweepSpec, out: Path) -> tuple[AppendLog, AppendLog, dict[str
             "n_points": spec.n_points,
             "columns": [[k, _KIND_NAMES[v]] for k, v in columns.items()],
             "spec": spec.normalized(),
+            "provenance": _provenance(spec),
         }
         fsync_write(meta_path, dumps(meta, indent=2) + "\n")
     return AppendLog(out / "results.csv", list(columns)), AppendLog(out / "timings.csv", TIMING_COLUMNS), columns
