@@ -61,8 +61,9 @@ from typing import Any, Iterable, Iterator, Mapping, Sequence
 
 import numpy as np
 
-from stackelberg_env.strict_json import dumps, produced_by
+from stackelberg_env.strict_json import dumps, produced_by, write_json
 
+from . import paired as paired_mod
 from .sweep import WorkerDied, process_pool
 from .sweep_store import AppendLog, cell_text, csv_line, fsync_write, lock_dir, out_folder, parse_cell, read_meta
 
@@ -77,6 +78,7 @@ __all__ = [
     "summarize",
     "format_summary",
     "plot_compare",
+    "compare_figure",
     "run_compare",
     "register",
 ]
@@ -358,7 +360,7 @@ def _fmt(value: Any, digits: int = 2) -> str:
 
 _SUMMARY_HEAD = (
     ("host", "host_model", 11), ("followers", "follower_model", 9), ("runs", "runs", 4), ("err", "errors", 3),
-    ("faster", "faster_change_rate", 6), ("f|avail", "faster_change_rate_when_available", 7),
+    ("faster", "faster_change_rate", 6), ("f avail", "faster_change_rate_when_available", 7),
     ("hostcol", "host_collisions", 7), ("allcol", "collisions", 6),
     ("ttc min", "min_ttc_min_s", 7), ("ttc p10", "min_ttc_p10_s", 7), ("ttc med", "min_ttc_median_s", 7), ("ttc<3s", "ttc_below_3s_rate", 6),
     ("chg s", "change_time_mean_s", 5), ("v host", "host_speed_mean", 6), ("host cost", "host_cost_mean", 9), ("foll cost", "followers_cost_mean", 9),
@@ -380,11 +382,37 @@ def format_summary(summary: Sequence[Mapping[str, Any]]) -> str:
     return "\n".join(lines)
 
 
+# summary.md's columns: header -> what it is (the legend under the table)
+_LEGEND = {
+    "host": "host (leader) model",
+    "followers": "follower model",
+    "runs": "runs (scenes)",
+    "err": "runs that ended with an error (not counted in the rates)",
+    "faster": "share of runs with at least one settled lane change into a faster lane",
+    "f avail": "the same share among the runs that had a faster adjacent lane at t = 0",
+    "hostcol": "runs in which the host collided",
+    "allcol": "runs with any collision",
+    "ttc min": "smallest per-run minimum time to collision [s] (999 = never closing)",
+    "ttc p10": "10 % quantile of the per-run minimum TTC [s]",
+    "ttc med": "median of the per-run minimum TTC [s]",
+    "ttc<3s": "share of runs whose minimum TTC is below 3 s",
+    "chg s": "mean duration of a settled lane change [s]",
+    "v host": "host's mean speed [m/s]",
+    "host cost": "host's mean cost per run (-sum of its rewards)",
+    "foll cost": "followers' mean summed cost per run (-sum of their rewards)",
+    "differs": "runs whose outcome (sequence of lane changes, collision, off road) differs from the Stackelberg host's",
+    "diff%": "that count as a share of the runs (a fraction, like every rate here)",
+}
+
+
 def format_markdown(summary: Sequence[Mapping[str, Any]]) -> str:
+    """summary.md's per-model table: one cell per column (no ``|`` inside a cell), the legend under it."""
     heads = [t for t, _, _ in _SUMMARY_HEAD]
     lines = ["| " + " | ".join(heads) + " |", "|" + "---|" * len(heads)]
     for s in summary:
-        lines.append("| " + " | ".join(_fmt(s[key], 0 if key.endswith("cost_mean") else 2) for _, key, _ in _SUMMARY_HEAD) + " |")
+        cells = [_fmt(s[key], 0 if key.endswith("cost_mean") else 2).replace("|", "/") for _, key, _ in _SUMMARY_HEAD]
+        lines.append("| " + " | ".join(cells) + " |")
+    lines += ["", "Columns: " + "; ".join(f"**{t}** = {_LEGEND[t]}" for t in heads) + ". `-` = not defined (no run to measure it on)."]
     return "\n".join(lines) + "\n"
 
 
@@ -393,49 +421,92 @@ _COLOURS = ["tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple"]
 
 @dataclass(frozen=True)
 class _Panels:
-    """What every panel of the comparison figure shares: models, positions and the summary rows."""
+    """What every panel of the comparison figure shares: models, positions, the summary rows and the runs."""
 
     hosts: list
     followers: list
     by: dict  # (host model, follower model) -> summary row
     x: np.ndarray
     width: float
+    runs: dict  # (host model, follower model) -> the finished rows
 
     def offset(self, i: int) -> float:
         return (i - (len(self.followers) - 1) / 2) * self.width
 
     def finish(self, ax, title: str, ylabel: str) -> None:
         ax.set_xticks(self.x, self.hosts)
-        ax.set_title(title)
+        ax.set_title(title, fontsize=10)
         ax.set_ylabel(ylabel)
         ax.grid(axis="y", alpha=0.3)
 
+    def without(self, host: str) -> "_Panels":
+        hosts = [h for h in self.hosts if h != host]
+        return _Panels(hosts, self.followers, self.by, np.arange(len(hosts)), self.width, self.runs)
 
-def _bars(ax, pn: _Panels, key: str, title: str, ylabel: str, scale: float = 1.0) -> None:
+
+FIGURE_BOOT = 1000  # resamples of the runs behind each bar's 95 % interval
+
+
+def _run_ci(runs: Sequence[Mapping[str, Any]], stat) -> tuple[float, float]:
+    """95 % percentile bootstrap interval of ``stat(runs)`` over resampled runs (default_rng(0)); nan when undefined."""
+    if not runs:
+        return (np.nan, np.nan)
+    rng = np.random.default_rng(0)
+    vals = [stat([runs[i] for i in idx]) for idx in rng.integers(0, len(runs), size=(FIGURE_BOOT, len(runs)))]
+    vals = np.array([np.nan if v is None else v for v in vals], dtype=float)
+    vals = vals[np.isfinite(vals)]
+    return (float(np.quantile(vals, 0.025)), float(np.quantile(vals, 0.975))) if vals.size else (np.nan, np.nan)
+
+
+def _share(key: str):
+    def stat(runs):
+        vals = [bool(r[key]) for r in runs if r[key] is not None]
+        return float(np.mean(vals)) if vals else None
+
+    return stat
+
+
+def _mean_of(key: str):
+    def stat(runs):
+        vals = [r[key] for r in runs if r[key] is not None]
+        return float(np.mean(vals)) if vals else None
+
+    return stat
+
+
+def _change_time(runs) -> float | None:
+    n = sum(r["n_settled_changes"] or 0 for r in runs)
+    return sum(r["change_time_s"] * r["n_settled_changes"] for r in runs if r["n_settled_changes"]) / n if n else None
+
+
+def _faster(runs) -> float:
+    return float(np.mean([(r["faster_changes"] or 0) > 0 for r in runs]))
+
+
+def _bars(ax, pn: _Panels, key: str, title: str, ylabel: str, stat, scale: float = 1.0, **style) -> None:
+    """Bars of the summary's ``key`` per host model, one per follower model, with 95 % bootstrap intervals of ``stat``."""
     for i, f in enumerate(pn.followers):
-        vals = [pn.by.get((h, f), {}).get(key) for h in pn.hosts]
-        vals = [np.nan if v is None else v * scale for v in vals]
-        ax.bar(pn.x + pn.offset(i), vals, pn.width, label=f"followers: {f}", color=_COLOURS[i % len(_COLOURS)])
+        vals = np.array([np.nan if pn.by.get((h, f), {}).get(key) is None else pn.by[h, f][key] * scale for h in pn.hosts])
+        ci = np.array([_run_ci(pn.runs.get((h, f), []), stat) for h in pn.hosts]).reshape(-1, 2) * scale
+        err = np.vstack([np.clip(vals - ci[:, 0], 0, None), np.clip(ci[:, 1] - vals, 0, None)])
+        ax.bar(pn.x + pn.offset(i), vals, pn.width, label=f"followers: {f}", color=_COLOURS[i % len(_COLOURS)], **style)
+        ax.errorbar(pn.x + pn.offset(i), vals, yerr=np.nan_to_num(err), fmt="none", ecolor="black", capsize=3, lw=1)
     pn.finish(ax, title, ylabel)
 
 
-def _collision_panel(ax, pn: _Panels, summary) -> None:
+def _collision_panel(ax, pn: _Panels) -> None:
     for i, f in enumerate(pn.followers):
         allc = [pn.by.get((h, f), {}).get("collisions") or 0 for h in pn.hosts]
         hostc = [pn.by.get((h, f), {}).get("host_collisions") or 0 for h in pn.hosts]
         ax.bar(pn.x + pn.offset(i), allc, pn.width, color=_COLOURS[i % len(_COLOURS)], alpha=0.35, label=f"all ({f})")
         ax.bar(pn.x + pn.offset(i), hostc, pn.width * 0.6, color=_COLOURS[i % len(_COLOURS)], label=f"host ({f})")
     pn.finish(ax, "runs with a collision (light: any, dark: host)", "runs")
-    top = max([s["collisions"] or 0 for s in summary] + [0])
-    ax.set_ylim(0, max(top * 1.15, 1.0))
     ax.yaxis.get_major_locator().set_params(integer=True)
-    if top == 0:
-        ax.text(0.5, 0.5, "no collisions", transform=ax.transAxes, ha="center", va="center", fontsize=12, color="0.4")
 
 
-def _ttc_panel(ax, pn: _Panels, rows, cap: float = 15.0) -> None:
+def _ttc_panel(ax, pn: _Panels, cap: float = 15.0) -> None:
     for i, f in enumerate(pn.followers):
-        data = [np.minimum([r["min_ttc_s"] for r in rows if r["host_model"] == h and r["follower_model"] == f and r.get("status") == "ok"], cap) for h in pn.hosts]
+        data = [np.minimum([r["min_ttc_s"] for r in pn.runs.get((h, f), [])], cap) for h in pn.hosts]
         pos = pn.x + pn.offset(i)
         keep = [j for j, d in enumerate(data) if len(d)]
         if keep:
@@ -450,21 +521,55 @@ def _ttc_panel(ax, pn: _Panels, rows, cap: float = 15.0) -> None:
     ax.set_ylim(0, cap + 0.5)
 
 
-def _cost_panel(ax, pn: _Panels) -> None:
-    w2 = 0.8 / (2 * len(pn.followers))
-    for i, f in enumerate(pn.followers):
-        for part, (key, hatch) in enumerate((("host_cost_mean", None), ("followers_cost_mean", "//"))):
-            vals = [pn.by.get((h, f), {}).get(key) for h in pn.hosts]
-            off = (2 * i + part - (2 * len(pn.followers) - 1) / 2) * w2
-            ax.bar(pn.x + off, [np.nan if v is None else v for v in vals], w2, color=_COLOURS[i % len(_COLOURS)],
-                   hatch=hatch, edgecolor="white" if hatch else None, alpha=0.9 if hatch is None else 0.55)
-    pn.finish(ax, "mean cost per run: host (solid), followers' sum (hatched)", "cost (-sum of rewards)")
+def _paired_panel(ax, paired: Sequence[Mapping[str, Any]], outcome: str, title: str, unit: str) -> None:
+    """Forest plot: the paired mean difference of ``outcome`` vs the baseline with its bootstrap interval."""
+    cells = [p for p in paired if p["outcome"] == outcome and p["mean_diff"] is not None]
+    y = np.arange(len(cells))
+    for k, p in enumerate(cells):
+        ax.errorbar(p["mean_diff"], k, xerr=[[p["mean_diff"] - p["ci_low"]], [p["ci_high"] - p["mean_diff"]]], fmt="o", color="tab:blue", capsize=3)
+    ax.axvline(0.0, color="0.4", lw=1, ls="--")
+    ax.set_yticks(y, [f"{p['host_model']} ({p['follower_model']})" for p in cells], fontsize=8)
+    ax.set_title(title, fontsize=10)
+    ax.set_xlabel(unit)
+    ax.grid(axis="x", alpha=0.3)
 
 
-def plot_compare(summary: Sequence[Mapping[str, Any]], rows: Sequence[Mapping[str, Any]], path: Path) -> Path:
-    """Six panels over the host models, one bar / box per follower model: faster-lane change rate,
-    runs with collisions, minimum TTC, lane-change time, mean host and followers' costs, outcome
-    differs from Stackelberg."""
+def _panel_list(pn: _Panels, paired: Sequence[Mapping[str, Any]], baseline: str) -> list:
+    """The panels that say something: no all-zero collision panel, no baseline-vs-itself column."""
+    panels = [
+        lambda ax: (_bars(ax, pn, "faster_change_rate", "completed changes into a faster lane (95 % CI)", "% of runs", _faster, 100.0), ax.legend(fontsize=8)),
+        lambda ax: _ttc_panel(ax, pn),
+        lambda ax: _bars(ax, pn, "change_time_mean_s", "mean time to complete a lane change (95 % CI)", "s", _change_time),
+        lambda ax: _bars(ax, pn, "host_cost_mean", "host's mean cost per run (95 % CI)", "cost (-sum of rewards)", _mean_of("host_cost")),
+        lambda ax: _bars(ax, pn, "followers_cost_mean", "followers' mean summed cost per run (95 % CI)", "cost (-sum of rewards)", _mean_of("followers_cost")),
+    ]
+    if any((s.get("collisions") or 0) > 0 for s in pn.by.values()):
+        panels.insert(1, lambda ax: _collision_panel(ax, pn))
+    others = pn.without(REFERENCE)
+    if others.hosts and REFERENCE in pn.hosts:
+        panels.append(lambda ax: _bars(ax, others, "differs_rate", f"outcome differs from {REFERENCE}'s (95 % CI)", "% of runs", _share("differs_from_stackelberg"), 100.0))
+    if any(p["mean_diff"] is not None for p in paired):
+        panels.append(lambda ax: _paired_panel(ax, paired, "host_mean_speed", f"host mean speed minus {baseline}'s, paired by scene (95 % CI)", "m/s"))
+    return panels
+
+
+def plot_compare(
+    summary: Sequence[Mapping[str, Any]], rows: Sequence[Mapping[str, Any]], path: Path, paired: Sequence[Mapping[str, Any]] = (), baseline: str = REFERENCE
+) -> Path:
+    """The comparison figure (:func:`compare_figure`) written to ``path``."""
+    import matplotlib.pyplot as plt
+
+    fig = compare_figure(summary, rows, paired, baseline)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def compare_figure(summary: Sequence[Mapping[str, Any]], rows: Sequence[Mapping[str, Any]], paired: Sequence[Mapping[str, Any]] = (), baseline: str = REFERENCE):
+    """The comparison figure over the host models, one bar / box per follower model, 95 % bootstrap
+    intervals on the bars: faster-lane change rate, runs with collisions (only when there was one),
+    minimum TTC, lane-change time, host and followers' costs, outcome differs from Stackelberg's (the
+    other models only) and the paired host-speed difference vs ``baseline`` (from ``paired``)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -473,21 +578,23 @@ def plot_compare(summary: Sequence[Mapping[str, Any]], rows: Sequence[Mapping[st
     hosts = list(dict.fromkeys(s["host_model"] for s in summary))
     followers = list(dict.fromkeys(s["follower_model"] for s in summary))
     by = {(s["host_model"], s["follower_model"]): s for s in summary}
-    pn = _Panels(hosts, followers, by, np.arange(len(hosts)), 0.8 / len(followers))
-    fig, axes = plt.subplots(2, 3, figsize=(15, 8.5))
-    _bars(axes[0, 0], pn, "faster_change_rate", "completed changes into a faster lane", "% of runs", 100.0)
-    axes[0, 0].legend(fontsize=8)
-    _collision_panel(axes[0, 1], pn, summary)
-    _ttc_panel(axes[0, 2], pn, rows)
-    _bars(axes[1, 0], pn, "change_time_mean_s", "mean time to complete a lane change", "s")
-    _cost_panel(axes[1, 1], pn)
-    _bars(axes[1, 2], pn, "differs_rate", "outcome differs from Stackelberg's", "% of runs", 100.0)
+    runs: dict = {}
+    for r in rows:
+        if r.get("status") == "ok":
+            runs.setdefault((r["host_model"], r["follower_model"]), []).append(r)
+    pn = _Panels(hosts, followers, by, np.arange(len(hosts)), 0.8 / len(followers), runs)
+    panels = _panel_list(pn, paired, baseline)
+    ncols = 3
+    nrows = -(-len(panels) // ncols)
+    fig, axes = plt.subplots(nrows, ncols, figsize=(15, 4.25 * nrows), squeeze=False)
+    for ax, draw in zip(axes.flat, panels):
+        draw(ax)
+    for ax in list(axes.flat)[len(panels):]:
+        ax.remove()
     n_scenes = len({r["scene"] for r in rows})
     fig.suptitle(f"Host models x follower models on {n_scenes} scenes")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return fig
 
 
 def _row_cells(row: Mapping[str, Any]) -> list[str]:
@@ -520,14 +627,16 @@ def _listed(value: Any) -> str:
     return ",".join(map(str, shown)) + (f" ({len(value)})" if len(value) > 6 else "")
 
 
-def _check_same_comparison(out: Path, what: Mapping[str, Any]) -> None:
-    """Write DIR/spec.json, or refuse a DIR that holds another comparison, naming what differs."""
+def _check_same_comparison(out: Path, what: Mapping[str, Any], runs: Sequence[Mapping[str, Any]] = ()) -> None:
+    """Write DIR/spec.json (with the provenance of the runs), or refuse a DIR that holds another
+    comparison, naming what differs."""
     path = out / "spec.json"
     fingerprint = hashlib.sha256(dumps(what, sort_keys=True).encode()).hexdigest()
     if not path.exists():
         if (out / "compare.csv").exists():
             raise ValueError(f"{out} has a compare.csv but no spec.json; use a new --out DIR")
-        fsync_write(path, dumps({"produced_by": produced_by("stackelberg-sim compare"), "fingerprint": fingerprint, **what}, indent=2) + "\n")
+        meta = {"produced_by": produced_by("stackelberg-sim compare"), "fingerprint": fingerprint, **what, "provenance": _provenance(runs)}
+        fsync_write(path, dumps(meta, indent=2) + "\n")
         return
     meta = read_meta(path, {"fingerprint": str, "host_models": list, "follower_models": list, "scenes": list})
     if meta["fingerprint"] == fingerprint:
@@ -556,30 +665,81 @@ def run_compare(
     workers: int | None = None,
     progress: bool = True,
     figure: bool = True,
+    baseline: str | None = None,
+    n_boot: int = paired_mod.N_BOOT,
+    level: float = paired_mod.LEVEL,
+    boot_seed: int = 0,
 ) -> list[dict[str, Any]]:
     """Run (or resume) a comparison into ``out_dir``; return the summary rows (see the module docstring).
 
     out_dir : the folder (created); not empty (that would be the current folder), not a file or under one
     workers : processes (default: the CPUs this process may use; 1 = a plain loop in this process)
+    baseline : the host model the paired differences are taken against, one of the host models
+        (default: stackelberg when it is one of them, otherwise the first)
+    n_boot, level, boot_seed : the bootstrap of the paired differences (:mod:`.paired`)
     """
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
         raise ValueError(f"workers must be an integer >= 1, got {workers!r}")
     runs = compare_runs(host_models, follower_models, scenes, k)
+    baseline = _check_paired_options(runs, baseline, n_boot, level, boot_seed)
     if workers is None:
         workers = max(1, len(os.sched_getaffinity(0))) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
     out = out_folder(out_dir, "out_dir")
     lock = lock_dir(out)
     try:  # the lock is held until the last file is written
-        _check_same_comparison(out, _what(runs, k))
+        what = _what(runs, k)
+        _check_same_comparison(out, what, runs)
         rows = _run_into(out / "compare.csv", runs, workers, progress)
         summary = summarize(rows)
-        fsync_write(out / "summary.csv", csv_line(list(SUMMARY_COLUMNS)) + "".join(csv_line([cell_text(s[c]) for c in SUMMARY_COLUMNS]) for s in summary))
-        fsync_write(out / "summary.md", format_markdown(summary))
+        paired = paired_mod.paired_differences(rows, baseline, n_boot=n_boot, level=level, seed=boot_seed)
+        _write_tables(out, summary, paired)
+        bootstrap = {"baseline": baseline, "n_boot": n_boot, "level": level, "seed": boot_seed}
+        write_json(out / "summary.json", {"summary": summary, "paired": paired, "bootstrap": bootstrap, **what},
+                   producer="stackelberg-sim compare", provenance=_provenance(runs))
         if figure:
-            plot_compare(summary, rows, out / "compare.png")
+            plot_compare(summary, rows, out / "compare.png", paired, baseline)
     finally:
         os.close(lock)
     return summary
+
+
+def _check_paired_options(runs: Sequence[Mapping[str, Any]], baseline: str | None, n_boot: int, level: float, boot_seed: int) -> str:
+    """The baseline (None: stackelberg if compared, else the first host model); ValueError for a bad option."""
+    hosts = list(dict.fromkeys(r["host_model"] for r in runs))
+    if baseline is None:
+        baseline = REFERENCE if REFERENCE in hosts else hosts[0]
+    if baseline not in hosts:
+        raise ValueError(f"--baseline must be one of the --host-models ({', '.join(hosts)}), got {baseline!r}")
+    paired_mod.bootstrap_ci([0.0], n_boot, level, 0)
+    if isinstance(boot_seed, bool) or not isinstance(boot_seed, int) or boot_seed < 0:
+        raise ValueError(f"--bootstrap-seed must be an integer >= 0, got {boot_seed!r}")
+    return baseline
+
+
+def _write_tables(out: Path, summary: Sequence[Mapping[str, Any]], paired: Sequence[Mapping[str, Any]]) -> None:
+    """summary.csv, paired.csv and summary.md (the per-model table, then the paired differences)."""
+    fsync_write(out / "summary.csv", csv_line(list(SUMMARY_COLUMNS)) + "".join(csv_line([cell_text(s[c]) for c in SUMMARY_COLUMNS]) for s in summary))
+    cols = paired_mod.PAIRED_COLUMNS
+    fsync_write(out / "paired.csv", csv_line(list(cols)) + "".join(csv_line([cell_text(p[c]) for c in cols]) for p in paired))
+    base = paired[0]["baseline"] if paired else REFERENCE
+    text = format_markdown(summary)
+    if paired:
+        text += f"\n## Paired differences against {base}\n\n" + paired_mod.format_paired_markdown(paired)
+    fsync_write(out / "summary.md", text)
+
+
+def _provenance(runs: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
+    """The comparison's provenance: versions, the (default) configs every run used, its scenes and their seeds."""
+    from stackelberg_env.provenance import provenance
+
+    scenes = list({r["scene"].name: r["scene"] for r in runs}.values())
+    described = [{"name": s.name, "case": s.case, "styles": dict(s.styles), "seed": s.seed, **_scene_extra(s)} for s in scenes]
+    options = {r["host_model"]: r["host_options"] for r in runs}
+    return provenance(scenario={"scenes": described, "host_options": options}, seeds={s.name: s.seed for s in scenes})
+
+
+def _scene_extra(scene: Scene) -> dict[str, Any]:
+    return {}
 
 
 def _key(r: Mapping[str, Any]) -> tuple[str, str, str]:
@@ -629,6 +789,10 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("--out", required=True, metavar="DIR", help="output folder")
     p.add_argument("--k", type=int, default=2, metavar="K", help="level of the level-k host (default 2)")
     p.add_argument("--workers", type=int, metavar="N", help="worker processes (default: all CPUs; 1 = no pool)")
+    p.add_argument("--baseline", metavar="MODEL", help="host model the paired differences are taken against (default: stackelberg, or the first host model when it is not compared)")
+    p.add_argument("--bootstrap", type=int, default=paired_mod.N_BOOT, metavar="N", help=f"bootstrap resamples of the paired differences (default {paired_mod.N_BOOT})")
+    p.add_argument("--level", type=float, default=paired_mod.LEVEL, metavar="P", help=f"level of the bootstrap intervals, in (0, 1) (default {paired_mod.LEVEL})")
+    p.add_argument("--bootstrap-seed", type=int, default=0, metavar="S", help="seed of the bootstrap's numpy generator (default 0)")
     p.add_argument("--quiet", action="store_true", help="no progress bar and no table")
     p.set_defaults(func=cmd_compare)
     return p
@@ -637,9 +801,13 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
 def cmd_compare(args: argparse.Namespace) -> int:
     """``stackelberg-sim compare``: a user error raises ValueError (the CLI prints it and exits with 2)."""
     out = out_folder(args.out, "--out", create=False)
-    compare_runs(args.host_models, args.follower_model, args.scenes, args.k)  # bad names fail before any work
+    runs = compare_runs(args.host_models, args.follower_model, args.scenes, args.k)  # bad names fail before any work
+    baseline = _check_paired_options(runs, args.baseline, args.bootstrap, args.level, args.bootstrap_seed)
     try:
-        summary = run_compare(args.host_models, args.follower_model, args.scenes, out, k=args.k, workers=args.workers, progress=not args.quiet)
+        summary = run_compare(
+            args.host_models, args.follower_model, args.scenes, out, k=args.k, workers=args.workers, progress=not args.quiet,
+            baseline=baseline, n_boot=args.bootstrap, level=args.level, boot_seed=args.bootstrap_seed,
+        )
     except KeyboardInterrupt:
         print(f"interrupted: finished runs are in {out / 'compare.csv'}; rerun the same command to continue", file=sys.stderr)
         return 130
@@ -648,5 +816,5 @@ def cmd_compare(args: argparse.Namespace) -> int:
         return 1
     if not args.quiet:
         print(format_summary(summary))
-        print(f"\nwrote {out / 'compare.csv'}, summary.csv, summary.md and compare.png to {out}/")
+        print(f"\nwrote {out / 'compare.csv'}, summary.csv, summary.json, summary.md, paired.csv and compare.png to {out}/")
     return 0
