@@ -124,34 +124,122 @@ SUMMARY_COLUMNS: tuple[str, ...] = (
 
 @dataclass(frozen=True)
 class Scene:
-    """One scene of the comparison: ``case`` with ``styles`` (a Section VI run) or a random seed."""
+    """One scene of the comparison: ``case`` with ``styles`` (a Section VI run), a TOML ``path``, a
+    member of a generated ``family`` ("contested") or a random scene of ``n_lanes`` x ``n_vehicles``;
+    ``seed`` is the episode's reset seed (and a random or generated scene's seed)."""
 
     name: str
     case: str | None
     styles: tuple[tuple[str, str], ...]
     seed: int
+    path: str | None = None
+    n_lanes: int = 3
+    n_vehicles: int = 6
+    family: str | None = None
+
+    def scenario(self):
+        """What :func:`~stackelberg_env.rollout.episode.run_episode` drives: a case name or a Scenario."""
+        from stackelberg_env.scenarios import load_scenario, random_scenario
+
+        if self.case is not None:
+            return self.case
+        if self.path is not None:
+            return load_scenario(self.path)
+        if self.family == "contested":
+            from .contested import contested_scenario
+
+            return contested_scenario(self.seed)
+        return random_scenario(self.seed, self.n_lanes, self.n_vehicles)
+
+
+MAX_SCENES = 100000
+SCENES_SYNTAX = "'cases', 'random:N[:LANES[:VEHICLES]]', 'contested:N', a .toml file or a folder of .toml files"
+
+
+def _range(text: str, what: str, bounds: tuple[int, int], item: str) -> tuple[int, int]:
+    """``"4"`` or ``"3-5"`` as an inclusive (low, high) within ``bounds``."""
+    parts = text.split("-")
+    lo, hi = bounds
+    if not (1 <= len(parts) <= 2 and all(p.isdigit() for p in parts)):
+        raise ValueError(f"--scenes: {what} in {item!r} must be an integer or a range A-B, each in [{lo}, {hi}], got {text!r}")
+    a, b = int(parts[0]), int(parts[-1])
+    if not lo <= a <= b <= hi:
+        raise ValueError(f"--scenes: {what} in {item!r} must be in [{lo}, {hi}] with A <= B, got {text!r}")
+    return a, b
+
+
+def _count(text: str, item: str) -> int:
+    if not text.isdigit() or not 1 <= int(text) <= MAX_SCENES:
+        raise ValueError(f"--scenes: N in {item!r} must be an integer in [1, {MAX_SCENES}], got {text!r}")
+    return int(text)
+
+
+def random_scenes(item: str) -> list[Scene]:
+    """``random:N[:LANES[:VEHICLES]]``: seeds 0..N-1; LANES / VEHICLES an integer or a range A-B
+    (default 3 and 6). A range is drawn per scene, uniformly over its integers, by
+    ``numpy.random.default_rng([seed, 1])``, then the scene is ``random_scenario(seed, lanes, vehicles)``.
+    ``random:N`` keeps its meaning (3 lanes, 6 vehicles, named ``random[seed=s]``); other sizes are
+    named ``random[seed=s,lanes=L,vehicles=V]``."""
+    from stackelberg_env.scenarios.random import LANES_RANGE, VEHICLES_RANGE
+
+    parts = item.split(":")
+    if not 2 <= len(parts) <= 4:
+        raise ValueError(f"--scenes: random takes 'random:N[:LANES[:VEHICLES]]', got {item!r}")
+    n = _count(parts[1], item)
+    lanes = _range(parts[2], "LANES", LANES_RANGE, item) if len(parts) > 2 else (3, 3)
+    vehicles = _range(parts[3], "VEHICLES", VEHICLES_RANGE, item) if len(parts) > 3 else (6, 6)
+    out = []
+    for seed in range(n):
+        rng = np.random.default_rng([seed, 1])
+        n_lanes, n_vehicles = (int(rng.integers(lo, hi + 1)) for lo, hi in (lanes, vehicles))
+        name = f"random[seed={seed}]" if (n_lanes, n_vehicles) == (3, 6) else f"random[seed={seed},lanes={n_lanes},vehicles={n_vehicles}]"
+        out.append(Scene(name, None, (), seed, n_lanes=n_lanes, n_vehicles=n_vehicles))
+    return out
+
+
+def toml_scenes(item: str) -> list[Scene]:
+    """A TOML scenario file, or every ``*.toml`` of a folder (sorted by name); each is loaded here so a
+    bad file fails before any run. Reset seed 0; named ``file[PATH]``."""
+    from stackelberg_env.scenarios import load_scenario
+
+    path = Path(item)
+    if path.is_dir():
+        files = sorted(path.glob("*.toml"))
+        if not files:
+            raise ValueError(f"--scenes: folder {item!r} holds no .toml scenario files")
+    elif path.suffix == ".toml":
+        files = [path]
+    else:
+        raise ValueError(f"--scenes: each item must be one of {SCENES_SYNTAX}; got {item!r}")
+    for f in files:
+        try:
+            load_scenario(f)
+        except ValueError as exc:
+            raise ValueError(f"--scenes: {exc}") from None
+    return [Scene(f"file[{f}]", None, (), 0, path=str(f)) for f in files]
 
 
 def parse_scenes(text: str) -> list[Scene]:
-    """Scenes from ``"cases,random:50"`` (see the module docstring); duplicates are dropped."""
+    """Scenes from ``"cases,random:50:3-5:12-20,contested:20,scenes/"`` (see the module docstring);
+    duplicates are dropped."""
     from .reproduce import REPRODUCTION_RUNS
 
     out: list[Scene] = []
     items = [s.strip() for s in str(text).split(",") if s.strip()]
     if not items:
-        raise ValueError(f"--scenes must list 'cases' and/or 'random:N', got {text!r}")
+        raise ValueError(f"--scenes must list {SCENES_SYNTAX}; got {text!r}")
     for item in items:
         if item == "cases":
             for case, styles in REPRODUCTION_RUNS:
                 label = "+".join(f"{k}={v}" for k, v in styles.items())
                 out.append(Scene(f"{case}[{label}]", case, tuple(styles.items()), 0))
         elif item.startswith("random:"):
-            count = item.split(":", 1)[1]
-            if not count.isdigit() or not 1 <= int(count) <= 100000:
-                raise ValueError(f"--scenes: random:N needs an integer N in [1, 100000], got {item!r}")
-            out.extend(Scene(f"random[seed={s}]", None, (), s) for s in range(int(count)))
+            out.extend(random_scenes(item))
+        elif item.startswith("contested:"):
+            n = _count(item.split(":", 1)[1], item)
+            out.extend(Scene(f"contested[seed={s}]", None, (), s, family="contested") for s in range(n))
         else:
-            raise ValueError(f"--scenes: each item must be 'cases' or 'random:N', got {item!r}")
+            out.extend(toml_scenes(item))
     seen: set[str] = set()
     return [s for s in out if not (s.name in seen or seen.add(s.name))]
 
@@ -244,14 +332,12 @@ def run_compare_point(run: Mapping[str, Any]) -> dict[str, Any]:
     from planners.params import GameConfig
     from stackelberg_env.rollout.episode import run_episode
     from stackelberg_env.rollout.metrics import lane_changes, min_gap_and_ttc
-    from stackelberg_env.scenarios import random_scenario
-
     scene: Scene = run["scene"]
     row: dict[str, Any] = {k: None for k in COLUMNS}
     row.update(host_model=run["host_model"], follower_model=run["follower_model"], scene=scene.name, seed=scene.seed)
     game = GameConfig()
     try:
-        scenario = scene.case if scene.case is not None else random_scenario(scene.seed)
+        scenario = scene.scenario()
         tr = run_episode(
             scenario, dict(scene.styles) or None, seed=scene.seed, game_config=game,
             host_model=run["host_model"], host_options=dict(run.get("host_options") or {}), follower_model=run["follower_model"],
@@ -649,11 +735,15 @@ def _check_same_comparison(out: Path, what: Mapping[str, Any], runs: Sequence[Ma
 
 
 def _pool(todo: list[dict], workers: int) -> Iterator[dict]:
+    yield from _pool_of(run_compare_point, todo, workers)
+
+
+def _pool_of(fn, todo: list[dict], workers: int) -> Iterator:
     if workers <= 1:
         for run in todo:
-            yield run_compare_point(run)
+            yield fn(run)
         return
-    yield from process_pool(run_compare_point, todo, workers)
+    yield from process_pool(fn, todo, workers)
 
 
 def run_compare(
@@ -669,6 +759,7 @@ def run_compare(
     n_boot: int = paired_mod.N_BOOT,
     level: float = paired_mod.LEVEL,
     boot_seed: int = 0,
+    decisions: bool = True,
 ) -> list[dict[str, Any]]:
     """Run (or resume) a comparison into ``out_dir``; return the summary rows (see the module docstring).
 
@@ -677,6 +768,8 @@ def run_compare(
     baseline : the host model the paired differences are taken against, one of the host models
         (default: stackelberg when it is one of them, otherwise the first)
     n_boot, level, boot_seed : the bootstrap of the paired differences (:mod:`.paired`)
+    decisions : also run the decision-level comparison (:mod:`.decisions`, decisions.csv): one more
+        probed baseline episode per (follower model, scene)
     """
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
         raise ValueError(f"workers must be an integer >= 1, got {workers!r}")
@@ -692,9 +785,12 @@ def run_compare(
         rows = _run_into(out / "compare.csv", runs, workers, progress)
         summary = summarize(rows)
         paired = paired_mod.paired_differences(rows, baseline, n_boot=n_boot, level=level, seed=boot_seed)
-        _write_tables(out, summary, paired)
+        probed = _run_decisions(out / "decisions.csv", runs, baseline, k, workers, progress) if decisions else []
+        shares = summarize_decisions(probed)
+        _write_tables(out, summary, paired, shares)
         bootstrap = {"baseline": baseline, "n_boot": n_boot, "level": level, "seed": boot_seed}
-        write_json(out / "summary.json", {"summary": summary, "paired": paired, "bootstrap": bootstrap, **what},
+        body = {"summary": summary, "paired": paired, "decisions": shares, "bootstrap": bootstrap, **what}
+        write_json(out / "summary.json", body,
                    producer="stackelberg-sim compare", provenance=_provenance(runs))
         if figure:
             plot_compare(summary, rows, out / "compare.png", paired, baseline)
@@ -716,8 +812,8 @@ def _check_paired_options(runs: Sequence[Mapping[str, Any]], baseline: str | Non
     return baseline
 
 
-def _write_tables(out: Path, summary: Sequence[Mapping[str, Any]], paired: Sequence[Mapping[str, Any]]) -> None:
-    """summary.csv, paired.csv and summary.md (the per-model table, then the paired differences)."""
+def _write_tables(out: Path, summary: Sequence[Mapping[str, Any]], paired: Sequence[Mapping[str, Any]], shares: Sequence[Mapping[str, Any]] = ()) -> None:
+    """summary.csv, paired.csv and summary.md (the per-model table, the paired differences, the decisions)."""
     fsync_write(out / "summary.csv", csv_line(list(SUMMARY_COLUMNS)) + "".join(csv_line([cell_text(s[c]) for c in SUMMARY_COLUMNS]) for s in summary))
     cols = paired_mod.PAIRED_COLUMNS
     fsync_write(out / "paired.csv", csv_line(list(cols)) + "".join(csv_line([cell_text(p[c]) for c in cols]) for p in paired))
@@ -725,7 +821,80 @@ def _write_tables(out: Path, summary: Sequence[Mapping[str, Any]], paired: Seque
     text = format_markdown(summary)
     if paired:
         text += f"\n## Paired differences against {base}\n\n" + paired_mod.format_paired_markdown(paired)
+    if shares:
+        text += f"\n## Decisions against {shares[0]['baseline']} in the same states\n\n" + format_decisions_markdown(shares)
     fsync_write(out / "summary.md", text)
+
+
+DECISION_SUMMARY_COLUMNS = ("baseline", "model", "follower_model", "scenes", "errors", "steps", "differ", "alpha_differ", "accel_differ", "intention_differ")
+
+
+def summarize_decisions(rows: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
+    """One row per (model, follower model): the shares of all probed host steps (pooled over the scenes)."""
+    groups: dict[tuple, list] = {}
+    for r in rows:
+        groups.setdefault((r["baseline"], r["model"], r["follower_model"]), []).append(r)
+    out = []
+    for (b, m, f), group in groups.items():
+        ok = [r for r in group if r["status"] == "ok" and r["steps"]]
+        steps = sum(r["steps"] for r in ok)
+        share = {key: (sum(r[key] * r["steps"] for r in ok) / steps if steps else None) for key in DECISION_SUMMARY_COLUMNS[6:]}
+        out.append({"baseline": b, "model": m, "follower_model": f, "scenes": len(group), "errors": len(group) - len(ok), "steps": steps, **share})
+    return out
+
+
+def format_decisions_markdown(shares: Sequence[Mapping[str, Any]]) -> str:
+    heads = ["host", "followers", "scenes", "err", "steps", "differ", "lane differs", "a_x differs", "signal differs"]
+    lines = ["| " + " | ".join(heads) + " |", "|" + "---|" * len(heads)]
+    for s in shares:
+        cells = [s["model"], s["follower_model"], s["scenes"], s["errors"], s["steps"], *(s[k] for k in DECISION_SUMMARY_COLUMNS[6:])]
+        lines.append("| " + " | ".join(_fmt(c, 3) for c in cells) + " |")
+    lines += [
+        "",
+        f"Each {shares[0]['baseline']} episode was probed at every host step: every model decided in the same state, on the same "
+        "inputs (first round of the Fig. 7 loop; see docs/comparison.md). **steps** = probed host steps over the scenes; "
+        "**differ** = share of them where (alpha, a_x) differs from the baseline's; **lane differs** = alpha (keep / left / right) differs; "
+        "**a_x differs** = the longitudinal acceleration differs; **signal differs** = the announced intention differs; **err** = episodes that failed.",
+    ]
+    return "\n".join(lines) + "\n"
+
+
+def _decision_key(r: Mapping[str, Any]) -> tuple:
+    return (r["baseline"], r["model"], r["follower_model"], r["scene"] if isinstance(r["scene"], str) else r["scene"].name)
+
+
+def _run_decisions(path: Path, runs: Sequence[Mapping[str, Any]], baseline: str, k: int, workers: int, progress: bool) -> list[dict[str, Any]]:
+    """decisions.csv: the probed baseline episodes that it does not hold yet (appended as they finish)."""
+    from tqdm import tqdm
+
+    from .decisions import DECISION_COLUMNS, run_decision_point
+
+    models = list(dict.fromkeys(r["host_model"] for r in runs))
+    if len(models) < 2:
+        return []
+    pairs = list(dict.fromkeys((r["follower_model"], r["scene"]) for r in runs))
+    todo_all = [{"scene": sc, "baseline": baseline, "models": models, "follower_model": f, "k": k} for f, sc in pairs]
+    wanted = [(baseline, m, f, sc.name) for f, sc in pairs for m in models if m != baseline]
+    kinds = [str, str, str, str, str, int, float, float, float, float]
+    log = AppendLog(path, list(DECISION_COLUMNS))
+    try:
+        done = {_decision_key(r): r for r in (dict(zip(DECISION_COLUMNS, c)) for c in log.typed_rows(kinds))}
+        todo = [t for t in todo_all if any((baseline, m, t["follower_model"], t["scene"].name) not in done for m in models if m != baseline)]
+        bar = tqdm(total=len(todo_all), initial=len(todo_all) - len(todo), desc="decisions", unit="run", disable=not progress or not todo)
+        try:
+            for rows in _pool_of(run_decision_point, todo, workers):
+                for row in rows:
+                    cells = [cell_text(row.get(c)) for c in DECISION_COLUMNS]
+                    log.append(cells)
+                    done[_decision_key(row)] = {c: parse_cell(t, kind) for c, t, kind in zip(DECISION_COLUMNS, cells, kinds)}
+                bar.update(1)
+        finally:
+            bar.close()
+    finally:
+        log.close()
+    rows = [done[key] for key in wanted]
+    fsync_write(path, csv_line(list(DECISION_COLUMNS)) + "".join(csv_line([cell_text(r[c]) for c in DECISION_COLUMNS]) for r in rows))
+    return rows
 
 
 def _provenance(runs: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
@@ -739,7 +908,20 @@ def _provenance(runs: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
 
 
 def _scene_extra(scene: Scene) -> dict[str, Any]:
-    return {}
+    """A generated, random or file scene's source and vehicles (lane, x, speed, style); a case's are in the paper."""
+    if scene.case is not None:
+        return {}
+    extra: dict[str, Any] = {"path": scene.path, "family": scene.family}
+    if scene.path is None and scene.family is None:
+        extra.update(n_lanes=scene.n_lanes, n_vehicles=scene.n_vehicles)
+    try:
+        sc = scene.scenario()
+    except ValueError as exc:  # the run reports the same error in its row
+        return {**extra, "error": str(exc)}
+    extra["vehicles"] = [
+        {"name": v.name, "lane": v.lane, "x": v.x, "speed": v.speed, "style": v.style if isinstance(v.style, str) else v.style.name} for v in sc.vehicles
+    ]
+    return extra
 
 
 def _key(r: Mapping[str, Any]) -> tuple[str, str, str]:
@@ -793,6 +975,7 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("--bootstrap", type=int, default=paired_mod.N_BOOT, metavar="N", help=f"bootstrap resamples of the paired differences (default {paired_mod.N_BOOT})")
     p.add_argument("--level", type=float, default=paired_mod.LEVEL, metavar="P", help=f"level of the bootstrap intervals, in (0, 1) (default {paired_mod.LEVEL})")
     p.add_argument("--bootstrap-seed", type=int, default=0, metavar="S", help="seed of the bootstrap's numpy generator (default 0)")
+    p.add_argument("--no-decisions", action="store_true", help="skip the decision-level comparison (decisions.csv: one more probed baseline episode per scene)")
     p.add_argument("--quiet", action="store_true", help="no progress bar and no table")
     p.set_defaults(func=cmd_compare)
     return p
@@ -806,7 +989,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
     try:
         summary = run_compare(
             args.host_models, args.follower_model, args.scenes, out, k=args.k, workers=args.workers, progress=not args.quiet,
-            baseline=baseline, n_boot=args.bootstrap, level=args.level, boot_seed=args.bootstrap_seed,
+            decisions=not args.no_decisions, baseline=baseline, n_boot=args.bootstrap, level=args.level, boot_seed=args.bootstrap_seed,
         )
     except KeyboardInterrupt:
         print(f"interrupted: finished runs are in {out / 'compare.csv'}; rerun the same command to continue", file=sys.stderr)

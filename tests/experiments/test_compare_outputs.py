@@ -33,7 +33,7 @@ SCENES = [Scene(f"random[seed={s}]", None, (), s) for s in (0, 1)]
 @pytest.fixture
 def folder(tmp_path, monkeypatch):
     monkeypatch.setattr(cmp, "run_compare_point", fake_row)
-    run_compare(["stackelberg", "nash"], "style", SCENES, tmp_path, workers=1, progress=False, figure=False, n_boot=200, boot_seed=1)
+    run_compare(["stackelberg", "nash"], "style", SCENES, tmp_path, workers=1, progress=False, figure=False, n_boot=200, boot_seed=1, decisions=False)
     return tmp_path
 
 
