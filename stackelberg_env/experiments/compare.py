@@ -1,13 +1,26 @@
 """Interaction models side by side: every host model x follower model on the same scenes.
 
     stackelberg-sim compare --host-models stackelberg,nash,level-k,mobil [--follower-model style|idm|level-k[,...]]
-                            --scenes cases,random:50 --out DIR [--k K] [--workers N] [--quiet]
+                            --scenes SPEC[,SPEC...] --out DIR [--k K] [--workers N] [--baseline MODEL]
+                            [--bootstrap N] [--level P] [--bootstrap-seed S] [--no-decisions] [--quiet]
 
-Scenes: ``cases`` = the nine Section VI runs (:data:`~.reproduce.REPRODUCTION_RUNS`, reset seed 0,
-named like ``case3[V2=aggressive+V4=normal]``); ``random:N`` = ``random_scenario(s)`` (3 lanes, 6 vehicles)
-run with reset seed s, for s = 0..N-1 (named ``random[seed=s]``). Each run is the pure function
-:func:`run_compare_point` (run spec -> row), executed in a plain loop (``workers=1``) or on a local
-process pool; the rows are the same either way and hold no timings.
+Scenes (comma separated; duplicates dropped):
+
+- ``cases``: the nine Section VI runs (:data:`~.reproduce.REPRODUCTION_RUNS`, reset seed 0, named
+  like ``case3[V2=aggressive+V4=normal]``);
+- ``random:N[:LANES[:VEHICLES]]``: ``random_scenario(s, lanes, vehicles)`` run with reset seed s,
+  for s = 0..N-1. LANES (2-5) and VEHICLES (host included, 2-100) are an integer or a range
+  ``A-B``, drawn per scene by ``default_rng([s, 1])`` (:func:`random_scenes`); ``random:N`` is 3
+  lanes and 6 vehicles, named ``random[seed=s]`` as before, other sizes
+  ``random[seed=s,lanes=L,vehicles=V]``. Example: ``random:50:3-5:12-20``;
+- ``contested:N``: members 0..N-1 of the family where the Stackelberg and the Nash host choose
+  different lanes at t = 0 (:mod:`.contested`), named ``contested[seed=s]``;
+- a ``.toml`` scenario file, or a folder: its ``*.toml`` files by name (reset seed 0, named
+  ``file[PATH]``); each is loaded before any run, so a bad file fails at once. Paths with a comma
+  cannot be given.
+
+Each run is the pure function :func:`run_compare_point` (run spec -> row), executed in a plain loop
+(``workers=1``) or on a local process pool; the rows are the same either way and hold no timings.
 
 Output in DIR:
 
@@ -15,11 +28,20 @@ Output in DIR:
   are appended (fsync'ed) as runs finish, so an interrupted comparison resumes where it stopped;
   when all are done the file is rewritten in request order with ``differs_from_stackelberg``.
 - ``spec.json``: what was compared (host models, follower models, scene names, the level-k host's
-  k) and its fingerprint; a different comparison pointed at the same DIR is refused, naming what
-  differs. While a comparison runs it holds DIR's lock (:func:`~.sweep_store.lock_dir`, the
+  k) and its fingerprint, plus the ``provenance`` (:mod:`stackelberg_env.provenance`: versions,
+  git commit, kernel backend, GameConfig / MPCConfig, every scene with its seed, and a generated
+  scene's vehicles and styles); a different comparison pointed at the same DIR is refused, naming
+  what differs. While a comparison runs it holds DIR's lock (:func:`~.sweep_store.lock_dir`, the
   sweep's): a second sweep or comparison into DIR is refused.
-- ``summary.csv`` and ``summary.md``: one row per (host model, follower model) (:func:`summarize`).
-- ``compare.png``: the figure (:func:`plot_compare`).
+- ``paired.csv``: paired per-scene differences of every outcome against the baseline host model
+  (``--baseline``, default stackelberg) with seeded bootstrap intervals (:mod:`.paired`).
+- ``decisions.csv``: the decision-level comparison (:mod:`.decisions`): per (model, follower
+  model, scene), the share of the baseline run's host steps where the model would decide
+  differently in the same state (lane, a_x, signal); resumable like compare.csv.
+- ``summary.csv``: one row per (host model, follower model) (:func:`summarize`);
+  ``summary.md``: that table with a legend of every column, the paired differences and the
+  decision shares; ``summary.json``: all three plus the bootstrap settings and the provenance.
+- ``compare.png``: the figure (:func:`compare_figure`).
 
 Outcome definitions (per row):
 
@@ -620,7 +642,7 @@ def _paired_panel(ax, paired: Sequence[Mapping[str, Any]], outcome: str, title: 
     ax.grid(axis="x", alpha=0.3)
 
 
-def _panel_list(pn: _Panels, paired: Sequence[Mapping[str, Any]], baseline: str) -> list:
+def _panel_list(pn: _Panels, paired: Sequence[Mapping[str, Any]], baseline: str, shares: Sequence[Mapping[str, Any]] = ()) -> list:
     """The panels that say something: no all-zero collision panel, no baseline-vs-itself column."""
     panels = [
         lambda ax: (_bars(ax, pn, "faster_change_rate", "completed changes into a faster lane (95 % CI)", "% of runs", _faster, 100.0), ax.legend(fontsize=8)),
@@ -636,26 +658,46 @@ def _panel_list(pn: _Panels, paired: Sequence[Mapping[str, Any]], baseline: str)
         panels.append(lambda ax: _bars(ax, others, "differs_rate", f"outcome differs from {REFERENCE}'s (95 % CI)", "% of runs", _share("differs_from_stackelberg"), 100.0))
     if any(p["mean_diff"] is not None for p in paired):
         panels.append(lambda ax: _paired_panel(ax, paired, "host_mean_speed", f"host mean speed minus {baseline}'s, paired by scene (95 % CI)", "m/s"))
+    if any(s["steps"] for s in shares):
+        panels.append(lambda ax: _decision_panel(ax, shares))
     return panels
 
 
+def _decision_panel(ax, shares: Sequence[Mapping[str, Any]]) -> None:
+    """Share of the baseline run's host steps where each model decides differently: (alpha, a_x), and alpha alone."""
+    cells = [s for s in shares if s["steps"]]
+    x = np.arange(len(cells))
+    for off, key, label, colour in ((-0.2, "differ", "decision (alpha or a_x)", "tab:blue"), (0.2, "alpha_differ", "lane (alpha)", "tab:orange")):
+        ax.bar(x + off, [100.0 * (s[key] or 0.0) for s in cells], 0.4, label=label, color=colour)
+    ax.set_xticks(x, [f"{s['model']} ({s['follower_model']})" for s in cells], fontsize=8)
+    ax.set_title(f"host steps where the decision differs\nfrom {cells[0]['baseline']}'s in the same state", fontsize=10)
+    ax.set_ylabel("% of host steps")
+    ax.legend(fontsize=8)
+    ax.grid(axis="y", alpha=0.3)
+
+
 def plot_compare(
-    summary: Sequence[Mapping[str, Any]], rows: Sequence[Mapping[str, Any]], path: Path, paired: Sequence[Mapping[str, Any]] = (), baseline: str = REFERENCE
+    summary: Sequence[Mapping[str, Any]], rows: Sequence[Mapping[str, Any]], path: Path, paired: Sequence[Mapping[str, Any]] = (),
+    baseline: str = REFERENCE, shares: Sequence[Mapping[str, Any]] = (),
 ) -> Path:
     """The comparison figure (:func:`compare_figure`) written to ``path``."""
     import matplotlib.pyplot as plt
 
-    fig = compare_figure(summary, rows, paired, baseline)
+    fig = compare_figure(summary, rows, paired, baseline, shares)
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
 
 
-def compare_figure(summary: Sequence[Mapping[str, Any]], rows: Sequence[Mapping[str, Any]], paired: Sequence[Mapping[str, Any]] = (), baseline: str = REFERENCE):
+def compare_figure(
+    summary: Sequence[Mapping[str, Any]], rows: Sequence[Mapping[str, Any]], paired: Sequence[Mapping[str, Any]] = (), baseline: str = REFERENCE,
+    shares: Sequence[Mapping[str, Any]] = (),
+):
     """The comparison figure over the host models, one bar / box per follower model, 95 % bootstrap
     intervals on the bars: faster-lane change rate, runs with collisions (only when there was one),
     minimum TTC, lane-change time, host and followers' costs, outcome differs from Stackelberg's (the
-    other models only) and the paired host-speed difference vs ``baseline`` (from ``paired``)."""
+    other models only), the paired host-speed difference vs ``baseline`` (from ``paired``) and the
+    decision-level shares (from ``shares``, :func:`summarize_decisions`)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -669,7 +711,7 @@ def compare_figure(summary: Sequence[Mapping[str, Any]], rows: Sequence[Mapping[
         if r.get("status") == "ok":
             runs.setdefault((r["host_model"], r["follower_model"]), []).append(r)
     pn = _Panels(hosts, followers, by, np.arange(len(hosts)), 0.8 / len(followers), runs)
-    panels = _panel_list(pn, paired, baseline)
+    panels = _panel_list(pn, paired, baseline, shares)
     ncols = 3
     nrows = -(-len(panels) // ncols)
     fig, axes = plt.subplots(nrows, ncols, figsize=(15, 4.25 * nrows), squeeze=False)
@@ -793,7 +835,7 @@ def run_compare(
         write_json(out / "summary.json", body,
                    producer="stackelberg-sim compare", provenance=_provenance(runs))
         if figure:
-            plot_compare(summary, rows, out / "compare.png", paired, baseline)
+            plot_compare(summary, rows, out / "compare.png", paired, baseline, shares)
     finally:
         os.close(lock)
     return summary
@@ -919,7 +961,8 @@ def _scene_extra(scene: Scene) -> dict[str, Any]:
     except ValueError as exc:  # the run reports the same error in its row
         return {**extra, "error": str(exc)}
     extra["vehicles"] = [
-        {"name": v.name, "lane": v.lane, "x": v.x, "speed": v.speed, "style": v.style if isinstance(v.style, str) else v.style.name} for v in sc.vehicles
+        {"name": v.name, "lane": v.lane, "x": v.x, "speed": v.speed, "style": v.style if isinstance(v.style, str) else v.style.name, "reactive": v.reactive}
+        for v in sc.vehicles
     ]
     return extra
 
@@ -962,12 +1005,18 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
     p = subparsers.add_parser(
         "compare",
         help="run host models x follower models on the same scenes; compare.csv, summary, figure",
-        description="Run every host model x follower model on the scenes and write DIR/compare.csv, summary.csv, "
-        "summary.md and compare.png. Rerunning the same command resumes: only missing runs are computed.",
+        description="Run every host model x follower model on the scenes and write DIR/compare.csv, paired.csv (paired "
+        "differences against --baseline with bootstrap intervals), decisions.csv (decision-level comparison), summary.csv, "
+        "summary.md, summary.json and compare.png. Rerunning the same command resumes: only missing runs are computed.",
     )
     p.add_argument("--host-models", default="stackelberg,nash,level-k,mobil", metavar="A,B,...", help="host models (default: stackelberg,nash,level-k,mobil)")
     p.add_argument("--follower-model", default="style", metavar="A[,B]", help="follower model(s): style (default), idm, level-k; a comma list compares several")
-    p.add_argument("--scenes", default="cases", metavar="SPEC", help="cases (the 9 Section VI runs) and/or random:N (seeds 0..N-1), comma separated")
+    p.add_argument(
+        "--scenes", default="cases", metavar="SPEC",
+        help="comma separated: cases (the 9 Section VI runs), random:N[:LANES[:VEHICLES]] (seeds 0..N-1; LANES, VEHICLES an integer "
+        "or a range A-B, e.g. random:50:3-5:12-20; default 3 lanes, 6 vehicles), contested:N (Stackelberg and Nash choose different "
+        "lanes at t = 0), a .toml scenario file or a folder of them",
+    )
     p.add_argument("--out", required=True, metavar="DIR", help="output folder")
     p.add_argument("--k", type=int, default=2, metavar="K", help="level of the level-k host (default 2)")
     p.add_argument("--workers", type=int, metavar="N", help="worker processes (default: all CPUs; 1 = no pool)")
@@ -999,5 +1048,13 @@ def cmd_compare(args: argparse.Namespace) -> int:
         return 1
     if not args.quiet:
         print(format_summary(summary))
-        print(f"\nwrote {out / 'compare.csv'}, summary.csv, summary.json, summary.md, paired.csv and compare.png to {out}/")
+        from stackelberg_env.strict_json import loads_strict
+
+        shares = loads_strict((out / "summary.json").read_text())["decisions"]
+        for s in shares:
+            print(
+                f"decisions of {s['model']} ({s['follower_model']} followers) in {s['baseline']}'s states: differ in "
+                f"{_fmt(s['differ'], 3)} of {s['steps']} host steps (lane {_fmt(s['alpha_differ'], 3)}, a_x {_fmt(s['accel_differ'], 3)})"
+            )
+        print(f"\nwrote {out / 'compare.csv'}, paired.csv, decisions.csv, summary.csv, summary.json, summary.md and compare.png to {out}/")
     return 0

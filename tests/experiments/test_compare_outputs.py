@@ -109,3 +109,16 @@ def test_cli_refuses_bad_bootstrap_options(tmp_path, capsys, extra, message):
     err = capsys.readouterr().err.strip()
     assert err.startswith(message) and len(err.splitlines()) == 1
     assert not (tmp_path / "o").exists()
+
+
+def test_figure_shows_the_decision_shares():
+    runs = cmp.compare_runs(["stackelberg", "nash"], "style", SCENES)
+    rows = mark_differences([fake_row(r) for r in runs])
+    shares = [{"baseline": "stackelberg", "model": "nash", "follower_model": "style", "scenes": 2, "errors": 0, "steps": 40,
+               "differ": 0.3, "alpha_differ": 0.1, "accel_differ": 0.3, "intention_differ": 0.0}]
+    fig = compare_figure(summarize(rows), rows, shares=shares)
+    ax = next(a for a in fig.axes if a.get_title().startswith("host steps where the decision differs"))
+    assert sorted(round(p.get_height(), 6) for p in ax.patches) == [10.0, 30.0]
+    import matplotlib.pyplot as plt
+
+    plt.close(fig)
