@@ -87,7 +87,7 @@ def _backend() -> str:
 
 
 def provenance(game: Any = None, mpc: Any = None, scenario: Any = None, seeds: Any = None, config: Any = None) -> dict[str, Any]:
-    """The provenance object (see the module docstring).
+    """The provenance object (see the module docstring), as plain JSON data (non-finite floats as None).
 
     game, mpc : GameConfig / MPCConfig (default: the package defaults)
     config : alternatively ``{"game": ..., "mpc": ...}`` (or a GameConfig alone)
@@ -103,8 +103,10 @@ def provenance(game: Any = None, mpc: Any = None, scenario: Any = None, seeds: A
         game, mpc = config.get("game", game), config.get("mpc", mpc)
     elif isinstance(config, GameConfig):
         game = config
+    from stackelberg_env.strict_json import sanitize
+
     commit, dirty = git_commit()
-    return {
+    return sanitize({
         "package": {"name": "stackelberg-highway", "version": package_version(), "git_commit": commit, "git_dirty": dirty},
         "python": platform.python_version(),
         "platform": platform.platform(),
@@ -114,4 +116,4 @@ def provenance(game: Any = None, mpc: Any = None, scenario: Any = None, seeds: A
         "config": {"game": _as_dict(game if game is not None else GameConfig()), "mpc": _as_dict(mpc if mpc is not None else MPCConfig())},
         "scenario": _as_dict(scenario),
         "seeds": seeds,
-    }
+    })

@@ -152,12 +152,12 @@ def reproduce(out: Path, quiet: bool = False, workers: int | None = 1) -> dict:
     paths = {(kind, case): names for kind, case, names in written}
     figures = [p.name for case in cases for kind in ("paths", "time_series") for p in paths[kind, case]]
     figures += [p.name for p in paths["fields", None]]
-    summary = {"runs": runs, "elapsed_s": round(elapsed, 2), "figures": figures}
+    summary: dict = {"runs": runs, "elapsed_s": round(elapsed, 2), "figures": figures}
     from stackelberg_env.provenance import provenance
     from stackelberg_env.strict_json import write_json
 
     with kernels.preferring("numpy"):  # the backend the episodes ran on
         prov = provenance(scenario={"runs": [{"case": c, "styles": dict(st)} for c, st in REPRODUCTION_RUNS]}, seeds={"reset_seed": 0})
-    # strict: a non-finite number is null
-    write_json(out / "summary.json", summary, producer="stackelberg-sim reproduce", provenance=prov)
+    summary["provenance"] = prov  # returned as written
+    write_json(out / "summary.json", summary, producer="stackelberg-sim reproduce")  # strict: a non-finite number is null
     return summary
