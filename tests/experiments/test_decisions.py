@@ -106,3 +106,18 @@ def test_summarize_decisions_skips_failed_runs():
     ]
     (s,) = summarize_decisions(rows)
     assert (s["scenes"], s["errors"], s["steps"], s["differ"], s["alpha_differ"]) == (2, 1, 10, 0.5, 0.1)
+
+
+@pytest.mark.slow
+def test_contested_scenes_in_a_real_comparison(tmp_path):
+    """On contested scenes the probed Stackelberg run shows the t = 0 lane disagreement in every scene."""
+    run_compare(["stackelberg", "nash"], "style", "contested:2", tmp_path, workers=1, progress=False, figure=False, n_boot=100)
+    with open(tmp_path / "decisions.csv", newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    assert [r["scene"] for r in rows] == ["contested[seed=0]", "contested[seed=1]"]
+    for r in rows:
+        assert r["status"] == "ok" and float(r["alpha_differ"]) * int(r["steps"]) >= 1 - 1e-6
+    with open(tmp_path / "compare.csv", newline="") as fh:
+        assert {r["status"] for r in csv.DictReader(fh)} == {"ok"}
+    scenes = loads_strict((tmp_path / "spec.json").read_text())["provenance"]["scenario"]["scenes"]
+    assert [s["family"] for s in scenes] == ["contested", "contested"] and len(scenes[0]["vehicles"]) >= 4
