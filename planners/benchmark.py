@@ -403,6 +403,12 @@ def main(argv: list[str] | None = None) -> int:
         from stackelberg_env.provenance import provenance
         from stackelberg_env.strict_json import write_json  # strict JSON: a non-finite timing is written as null
 
-        write_json(a.json, result, producer="stackelberg-sim bench", provenance=provenance(mpc=cfg, scenario="Section VI cases (closed loop)", seeds={"reset_seed": 0}))
+        scenes = {
+            "planner": "the benchmark's MPC problems, with config.mpc",
+            "closed_loop": None if a.planner_only else "Section VI runs with the default MPCConfig",
+            "env_cycle": None if a.planner_only else "case1 and random_scenario(0, 3, n), n = 6, 12, 50",
+        }
+        prov = provenance(mpc=cfg, scenario=scenes, seeds={"reset_seed": 0, "random_scenario_seed": 0})
+        write_json(a.json, result, producer="stackelberg-sim bench", provenance=prov)
         print(f"wrote {a.json}")
     return 0

@@ -944,18 +944,25 @@ def _provenance(runs: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
     from stackelberg_env.provenance import provenance
 
     scenes = list({r["scene"].name: r["scene"] for r in runs}.values())
-    described = [{"name": s.name, "case": s.case, "styles": dict(s.styles), "seed": s.seed, **_scene_extra(s)} for s in scenes]
+    listed = len(scenes) <= LISTED_SCENES  # beyond that the seeds and sizes rebuild every scene
+    described = [{"name": s.name, "case": s.case, "styles": dict(s.styles), "seed": s.seed, **_scene_extra(s, listed)} for s in scenes]
     options = {r["host_model"]: r["host_options"] for r in runs}
     return provenance(scenario={"scenes": described, "host_options": options}, seeds={s.name: s.seed for s in scenes})
 
 
-def _scene_extra(scene: Scene) -> dict[str, Any]:
-    """A generated, random or file scene's source and vehicles (lane, x, speed, style); a case's are in the paper."""
+LISTED_SCENES = 500  # a comparison of more scenes lists no vehicles in its provenance
+
+
+def _scene_extra(scene: Scene, vehicles: bool = True) -> dict[str, Any]:
+    """A generated, random or file scene's source and (``vehicles``) its vehicles (lane, x, speed,
+    style, reactive); a case's are in the paper."""
     if scene.case is not None:
         return {}
     extra: dict[str, Any] = {"path": scene.path, "family": scene.family}
     if scene.path is None and scene.family is None:
         extra.update(n_lanes=scene.n_lanes, n_vehicles=scene.n_vehicles)
+    if not vehicles:
+        return extra
     try:
         sc = scene.scenario()
     except ValueError as exc:  # the run reports the same error in its row

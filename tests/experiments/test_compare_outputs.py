@@ -122,3 +122,13 @@ def test_figure_shows_the_decision_shares():
     import matplotlib.pyplot as plt
 
     plt.close(fig)
+
+
+def test_provenance_of_many_scenes_lists_no_vehicles(monkeypatch):
+    monkeypatch.setattr(cmp, "LISTED_SCENES", 1)
+    runs = cmp.compare_runs(["stackelberg"], "style", "random:2:4:8")
+    scenes = cmp._provenance(runs)["scenario"]["scenes"]
+    assert [("vehicles" in s, s["n_lanes"], s["n_vehicles"], s["seed"]) for s in scenes] == [(False, 4, 8, 0), (False, 4, 8, 1)]
+    monkeypatch.setattr(cmp, "LISTED_SCENES", 500)
+    scenes = cmp._provenance(runs)["scenario"]["scenes"]
+    assert [len(s["vehicles"]) for s in scenes] == [8, 8] and {v["style"] for v in scenes[0]["vehicles"][1:]} <= {"aggressive", "normal", "cautious"}
