@@ -126,15 +126,13 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     print(f"\n{len(summary['runs'])} episodes in {summary['elapsed_s']:.1f} s; wrote {out / 'summary.json'} and {len(summary['figures'])} figures to {out}/")
     return 0
 
-def _file_styles(scenario: str) -> dict[str, str]:
-    """Styles a TOML scenario file sets itself ({vehicle name: style}), for the printed table."""
-    if not scenario.endswith(".toml"):
-        return {}
-    import tomllib
-
-    with open(scenario, "rb") as fh:
-        vehicles = tomllib.load(fh).get("vehicles", [])
-    return {str(v["name"]): str(v["style"]) for v in vehicles if isinstance(v, dict) and isinstance(v.get("style"), str)}
+def _run_styles(tr, scenario: str, styles: dict[str, str]) -> dict[str, str]:
+    """The styles the printed table shows: for a built-in case the ones given with --style (the
+    others are the case's own, as in the paper's tables); for a random scene or a scenario file
+    every follower's style, read from the scenario the episode ran."""
+    if scenario in ("case1", "case2", "case3"):
+        return dict(styles)
+    return {v.name: v.driving_style.name for v in tr.scenario.vehicles[1:]}
 
 
 def _trajectory_json(tr) -> dict:
@@ -245,7 +243,7 @@ def _stopped_run(failure, args: argparse.Namespace, styles: dict[str, str], spec
 
     tr = failure.partial_trajectory
     cycles = 0 if tr is None else len(tr.t)
-    run = summarize(tr, tr.scenario.name, {**_file_styles(args.scenario), **styles}) if cycles else {"case": args.scenario, "styles": dict(styles)}
+    run = summarize(tr, tr.scenario.name, _run_styles(tr, args.scenario, styles)) if cycles else {"case": args.scenario, "styles": dict(styles)}
     run.update(followers=specs, stopped=failure.as_dict(), cycles_completed=cycles)
     if tr is not None:
         run["trajectory"] = _trajectory_json(tr)
@@ -288,7 +286,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         print(f"error: {failure}".splitlines()[0], file=sys.stderr)
         _save_partial_video(failure, video_path, env.scenario.dt * args.video_every)
         if json_path is not None:
-            _write_run(json_path, _stopped_run(failure, args, styles, specs), args)
+            _write_run(json_path, _stopped_run(failure, args, styles, specs), args, env.scenario)
             print(f"wrote {json_path} (the run up to cycle {failure.cycle}, stopped: the policy of {failure.vehicle} failed)")
         return 1
     _report_run(tr, args, styles, specs, json_path)
@@ -321,10 +319,19 @@ def _play(env, args: argparse.Namespace, followers: dict, video_path: "Path | No
     return tr, frames
 
 
-def _write_run(path: Path, run: dict, args: argparse.Namespace) -> None:
+def _write_run(path: Path, run: dict, args: argparse.Namespace, scenario=None) -> None:
+    """The run file, strict JSON with ``produced_by`` and ``provenance`` (versions, configuration,
+    the scenario that ran, the reset seed, the run's options)."""
+    from stackelberg_env.provenance import provenance
     from stackelberg_env.strict_json import write_json
 
-    write_json(path, run, producer=f"stackelberg-sim run {args.scenario}")
+    options = {
+        "host_model": args.host_model, "k": args.k, "follower_model": args.follower_model, "infer_styles": args.infer_styles,
+        "anticipate": not args.no_anticipate, "followers": dict(_follower_specs(args.follower)),
+    }
+    prov = provenance(scenario=scenario if scenario is not None else args.scenario, seeds={"reset_seed": args.seed})
+    prov["options"] = options
+    write_json(path, run, producer=f"stackelberg-sim run {args.scenario}", provenance=prov)
 
 
 def _report_run(tr, args: argparse.Namespace, styles: dict[str, str], specs: dict[str, str], json_path: "Path | None") -> None:
@@ -334,7 +341,7 @@ def _report_run(tr, args: argparse.Namespace, styles: dict[str, str], specs: dic
     from stackelberg_env.rollout.metrics import summarize
 
     _print_host_steps(tr, args.print_every)
-    run = summarize(tr, tr.scenario.name, {**_file_styles(args.scenario), **styles})
+    run = summarize(tr, tr.scenario.name, _run_styles(tr, args.scenario, styles))
     if specs:
         run["followers"] = specs
     print()
@@ -347,7 +354,7 @@ def _report_run(tr, args: argparse.Namespace, styles: dict[str, str], specs: dic
     if tr.style_posterior:
         _print_final_beliefs(tr.style_posterior[-1])
     if json_path is not None:
-        _write_run(json_path, run, args)
+        _write_run(json_path, run, args, tr.scenario)
         print(f"wrote {json_path}")
 
 

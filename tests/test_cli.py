@@ -99,8 +99,9 @@ def test_toml_styles_appear_in_the_table_and_examples_load(tmp_path, capsys):
     assert code == 0, err
     run = json.loads(out_json.read_text())
     assert run["case"] == "three_lane_merge"
-    assert run["styles"] == {"V2": "aggressive", "V3": "normal"}  # the file's style, and the CLI's override
-    assert "V2=aggressive, V3=normal" in out
+    # every follower's style as it ran: V1 the default, V2 the file's, V3 the CLI's override
+    assert run["styles"] == {"V1": "normal", "V2": "aggressive", "V3": "normal"}
+    assert "V1=normal, V2=aggressive, V3=normal" in out
 
 
 def test_demo_prints_labelled_table_and_ends_with_a_newline(capsys):
@@ -187,3 +188,25 @@ def test_bad_inputs_print_one_line_and_exit_2(tmp_path, capsys, monkeypatch):
         assert code == 2, args
         assert len(err) == 1 and err[0].startswith("error:"), (args, err)
     assert not (tmp_path / "out.gif").exists()
+
+
+def test_run_json_carries_provenance_and_random_styles_are_printed(tmp_path, capsys):
+    """The run file says what produced it and how (versions, configuration, the scenario that ran,
+    the seed, the options); a random scene's table row shows its followers' styles (was ``{}``)."""
+    from stackelberg_env.cli import main
+    from stackelberg_env.scenarios import random_scenario
+    from stackelberg_env.strict_json import loads_strict
+
+    out = tmp_path / "run.json"
+    assert main(["run", "random", "--seed", "3", "--json", str(out), "--print-every", "100"]) == 0
+    printed = capsys.readouterr().out
+    scene = random_scenario(3)
+    expected = {v.name: v.driving_style.name for v in scene.vehicles[1:]}
+    data = loads_strict(out.read_text())
+    assert data["styles"] == expected
+    assert f"V1={expected['V1']}" in printed
+    prov = data["provenance"]
+    assert prov["seeds"] == {"reset_seed": 3}
+    assert [v["name"] for v in prov["scenario"]["vehicles"]] == [v.name for v in scene.vehicles]
+    assert prov["options"]["host_model"] == "stackelberg" and prov["config"]["mpc"]["n_c"] == 20
+    assert {"numpy", "cvxpy", "clarabel"} <= set(prov["libraries"])
