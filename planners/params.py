@@ -19,6 +19,8 @@ import numpy as np
 
 from styles import Weights
 
+from .safety import SafetyRule
+
 __all__ = ["CostParams", "GameConfig", "DEFAULT_HOST_WEIGHTS"]
 
 
@@ -91,6 +93,9 @@ class GameConfig:
         eq. (9); 0 gives eq. (9) exactly (see ``planners.costs.lane_speed_deficit``)
     host_weights : varpi^hv of eq. (11)
     cost : coefficients of eq. (1)-(20)
+    safety : the longitudinal safety rule the built-in host and followers apply on top of the game
+        (not in the paper; see :mod:`planners.safety`); ``SafetyRule(enabled=False)`` is the paper's
+        costs alone
     """
 
     horizon_s: float = 3.0
@@ -113,6 +118,7 @@ class GameConfig:
     lane_exit_time: float = 1.5
     host_weights: Weights = DEFAULT_HOST_WEIGHTS
     cost: CostParams = field(default_factory=CostParams)
+    safety: SafetyRule = field(default_factory=SafetyRule)
 
     def __post_init__(self) -> None:
         _finite("GameConfig", "horizon_s", self.horizon_s, 0.0, strict=True)
@@ -140,6 +146,8 @@ class GameConfig:
             raise ValueError("GameConfig.host_weights must be a styles.Weights")
         if not isinstance(self.cost, CostParams):
             raise ValueError("GameConfig.cost must be a CostParams")
+        if not isinstance(self.safety, SafetyRule):
+            raise ValueError("GameConfig.safety must be a planners.safety.SafetyRule")
 
     @staticmethod
     def _grid(lo: float, hi: float, step: float) -> np.ndarray:

@@ -17,6 +17,7 @@ from planners.idm import IDMParams, LaneCar, follow_leader
 from planners.params import GameConfig
 
 from stackelberg_env.sim.commands import HostCommand
+from stackelberg_env.agents.followers.style import capped
 from stackelberg_env.sim.world import World
 
 __all__ = ["IDMFollowerPolicy", "leader_in_lane", "lane_car"]
@@ -61,4 +62,4 @@ class IDMFollowerPolicy:
         if not world.reactive[index]:
             return 0.0
         a = follow_leader(lane_car(world, index), lane_car(world, leader_in_lane(world, index)), self.params)
-        return float(min(max(a, self.game.follower_accel_min), self.game.follower_accel_max))
+        return capped(float(min(max(a, self.game.follower_accel_min), self.game.follower_accel_max)), world, index, self.game)

@@ -18,7 +18,7 @@ from planners.games import lane_game
 from planners.level_k import level_k_profile
 from planners.params import GameConfig
 
-from stackelberg_env.agents.followers.style import StyleFollowerPolicy
+from stackelberg_env.agents.followers.style import StyleFollowerPolicy, capped
 from stackelberg_env.sim.commands import HostCommand
 from stackelberg_env.sim.perception import HostContext, host_context
 from stackelberg_env.sim.world import World
@@ -65,5 +65,5 @@ class LevelKFollowerPolicy:
             return 0.0
         responses = self.responses(world)
         if index in responses:
-            return responses[index]
+            return capped(responses[index], world, index, self.game)
         return self.fallback.act(world, index, command)

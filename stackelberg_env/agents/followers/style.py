@@ -7,6 +7,14 @@ car follower: the same cost with alpha = 0 (eq. 13 against its own vehicle ahead
 speed as v^max of eq. (19), so it keeps its speed unless it must brake. This is how the paper's V1
 "moves forward at a constant speed at first" and reacts "if it finds HV has a lane change
 intention" (Section VI.B). Vehicles marked non-reactive keep their speed.
+
+Safety rule (not in the paper): the applied acceleration is the best response capped by
+:func:`~stackelberg_env.agents.safety.safe_accel_limit` (``GameConfig.safety``,
+:mod:`planners.safety`), so a follower never accelerates into a state where a collision with the
+vehicle ahead of it is unavoidable. An engaged follower's eq. (12) weighs only the lateral term
+against the host, none against its own vehicle ahead; without the cap a cautious follower with the
+host just behind it accelerated at +3 m/s^2 into its leader. :meth:`StyleFollowerPolicy.responses`
+stays the paper's best response (what the host anticipates and the tests compare with eq. (22)).
 """
 
 from __future__ import annotations
@@ -17,6 +25,7 @@ from planners import costs, kernels
 from planners.params import GameConfig
 from styles import Weights
 
+from stackelberg_env.agents.safety import safe_accel_limit
 from stackelberg_env.sim.commands import HostCommand
 from stackelberg_env.sim.rewards import follower_batch, follower_cost_table, follower_cost_tables_after
 from stackelberg_env.sim.world import World
@@ -100,10 +109,19 @@ class StyleFollowerPolicy:
         return None if any(b != b for b in picked) else picked
 
     def act(self, world: World, index: int, command: HostCommand) -> float:
-        """Best response [m/s^2]; ties go to the smallest |a|."""
+        """Best response [m/s^2] (ties go to the smallest |a|), capped by the safety rule."""
         if not world.reactive[index]:
             return 0.0
         memo = self._memo
         if memo is None or memo[0] is not world or memo[1] != command:
             memo = self._memo = (world, command, self.responses(world, command))
-        return memo[2][index]
+        return capped(memo[2][index], world, index, self.game)
+
+
+def capped(a_x: float, world: World, index: int, game: GameConfig) -> float:
+    """``a_x`` [m/s^2] capped by the safety rule of ``game`` for vehicle ``index`` (never below the
+    grid's lowest acceleration)."""
+    limit = safe_accel_limit(world, index, game.safety)
+    if a_x <= limit:
+        return a_x
+    return max(limit, game.follower_accel_min)

@@ -2,13 +2,20 @@
 
 Decide (eq. 21-25) -> plan with the MPC (eq. 32-42) toward lane delta + alpha* at a_x* -> feed the
 plan's lateral acceleration back into the decision's comfort term eq. (8) -> decide again, until
-(alpha, a_x) repeats or ``fig7_iterations`` is reached. Works on a World snapshot, so it can be
+(alpha, a_x) repeats or ``fig7_iterations`` is reached. The applied a_x is then capped by the
+longitudinal safety rule (not in the paper: :mod:`planners.safety`, ``GameConfig.safety``): never
+an acceleration after which a collision with a vehicle ahead in the host's path (its lane, and
+the target lane once the host's footprint reaches into it) is unavoidable. The game's safety
+terms saturate once a predicted gap closes (eq. (2) with the gap clipped at 0), so without the
+cap a host 1.6 m behind a braking car chose +2 m/s^2 (``random_scenario(1011, 3, 12)``).
+``HostStep.safety_limit`` records the cap. Works on a World snapshot, so it can be
 used without the PettingZoo layer. ("Planner" in this package's names means this host policy;
 the path planner inside it is the MPC, :class:`planners.mpc.MPCPlanner`.)
 """
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 from typing import Callable, Mapping
@@ -22,6 +29,7 @@ from planners.potential_field import VehicleFieldSource
 from planners.stackelberg import Side, Situation, StackelbergDecision, decide, prepare_decision
 
 from stackelberg_env.agents.responses import ResponseModel, StyleResponseModel
+from stackelberg_env.agents.safety import safe_accel_limit
 from stackelberg_env.sim.commands import HostCommand
 from stackelberg_env.sim.perception import HostContext, host_context
 from stackelberg_env.sim.world import World
@@ -50,6 +58,7 @@ class HostStep:
     plan: PlanResult
     fig7_iterations: int
     follower_of_side: dict[int, int]
+    safety_limit: float = math.inf  # the safety rule's cap on a_x this step [m/s^2] (inf: none)
 
 
 class StackelbergPlanner:
@@ -175,7 +184,9 @@ class StackelbergPlanner:
             plan = self._plan(world, decision, ctx.followers)
         self._last_plan = plan
         a_x = plan.a_x if plan.source == "brake" else decision.accel
+        limit = safe_accel_limit(world, 0, self.game.safety, self.mpc.config.dt)
+        a_x = min(a_x, limit)
         command = HostCommand(a_x=float(a_x), a_y=float(plan.a_y), left=-1 in decision.intention, right=1 in decision.intention)
         self.stats.step_s.append(time.perf_counter() - start)
-        return HostStep(command, decision, plan, iterations, dict(ctx.followers))
+        return HostStep(command, decision, plan, iterations, dict(ctx.followers), limit)
 
