@@ -24,10 +24,12 @@ bounds the worst case of the gap is its final value, so the test is one inequali
 where gap' = gap + dt (v_front - v_rear) (the position steps with the old speed, as
 :func:`stackelberg_env.sim.world.advance`), v_front' = max(v_front - brake dt, 0),
 v_rear' = v_rear + a dt, and D(v) = v^2 / (2 brake) + v dt / 2 is the stopping distance of that
-step scheme (exact at multiples of ``brake * dt``, short by at most ``brake dt^2 / 8``, 5 mm at
-dt = 0.1 s and 4 m/s^2, which ``margin`` covers). Once a vehicle is in the safe set it can stay
-there (braking at ``brake`` keeps the inequality), so a driver that only applies admissible
-accelerations never causes a rear-end collision. :func:`max_safe_accel` returns the largest
+step scheme (exact at multiples of ``brake * dt``, short by at most ``brake dt^2 / 8`` in between,
+5 mm at dt = 0.1 s and 4 m/s^2). The rear's D is taken with that 5 mm added, so the test never
+overrates the room. D also satisfies D(v) = v dt + D(v - brake dt), so once a vehicle is in the
+safe set it can stay there (braking at ``brake`` keeps the inequality) whatever the front does
+within the bound: a driver that only applies admissible accelerations never causes a rear-end
+collision. :func:`max_safe_accel` returns the largest
 admissible acceleration, ``-brake`` when none is (the best response then: brake as hard as
 allowed). A driver applies ``min(its choice, max_safe_accel(...))``: where the rule does not bind
 its choice is the paper's.
@@ -95,7 +97,13 @@ def is_admissible(a: float, gap: float, v_rear: float, v_front: float, dt: float
     vr1 = max(v_rear + a * dt, 0.0)
     if vr1 <= vf1:
         return gap1 >= rule.margin
-    return gap1 + stopping_distance(vf1, rule.brake, dt) - stopping_distance(vr1, rule.brake, dt) >= rule.margin
+    rear = stopping_distance(vr1, rule.brake, dt) + _slack(rule.brake, dt)
+    return gap1 + stopping_distance(vf1, rule.brake, dt) - rear >= rule.margin
+
+
+def _slack(brake: float, dt: float) -> float:
+    """The most D(v) falls short of the step scheme's stopping distance [m]."""
+    return brake * dt * dt / 8.0
 
 
 def max_safe_accel(gap: float, v_rear: float, v_front: float, dt: float, rule: SafetyRule = SafetyRule()) -> float:
@@ -108,7 +116,7 @@ def max_safe_accel(gap: float, v_rear: float, v_front: float, dt: float, rule: S
     if not rule.enabled:
         return math.inf
     gap1, vf1 = _room(gap, v_rear, v_front, dt, rule)
-    budget = gap1 + stopping_distance(vf1, rule.brake, dt) - rule.margin
+    budget = gap1 + stopping_distance(vf1, rule.brake, dt) - rule.margin - _slack(rule.brake, dt)
     if gap1 < rule.margin or budget < 0.0:
         return -rule.brake
     b, h = rule.brake, 0.5 * dt
