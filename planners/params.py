@@ -89,6 +89,10 @@ class GameConfig:
         only at prediction instants where its gap (at the host's current speed) is below
         ``target_gap_min + target_gap_time * v_host`` [m, s]; ``target_gap_time = inf`` gives
         eq. (10) exactly (see ``planners.costs.gap_bounded_leader_speed``)
+    target_gap_hysteresis : a leader that bounded v_bar at the previous decision keeps bounding it
+        until its gap exceeds that desired gap by ``target_gap_hysteresis * v_host`` [s] (>= 0; not in
+        the paper, it stops the host's a_x chattering at the threshold; see
+        ``planners.stackelberg.bounding_lanes``); 0 turns it off
     lane_speed_weight : weight of the host's lane-speed deficit (v^max - v_bar)^2 added to
         eq. (9); 0 gives eq. (9) exactly (see ``planners.costs.lane_speed_deficit``)
     host_weights : varpi^hv of eq. (11)
@@ -114,6 +118,7 @@ class GameConfig:
     lane_speed_weight: float = 0.4
     target_gap_min: float = 2.0
     target_gap_time: float = 1.8
+    target_gap_hysteresis: float = 0.5
     keep_longitudinal_safety: bool = True
     lane_exit_time: float = 1.5
     host_weights: Weights = DEFAULT_HOST_WEIGHTS
@@ -140,6 +145,7 @@ class GameConfig:
         _finite("GameConfig", "lane_speed_weight", self.lane_speed_weight, 0.0)
         _finite("GameConfig", "lane_exit_time", self.lane_exit_time, 0.0)
         _finite("GameConfig", "target_gap_min", self.target_gap_min, 0.0)
+        _finite("GameConfig", "target_gap_hysteresis", self.target_gap_hysteresis, 0.0)
         if isinstance(self.target_gap_time, bool) or not isinstance(self.target_gap_time, (int, float)) or math.isnan(self.target_gap_time) or self.target_gap_time < 0:
             raise ValueError(f"GameConfig.target_gap_time must be a number >= 0 (inf: eq. (10) exactly), got {self.target_gap_time!r}")
         if not isinstance(self.host_weights, Weights):

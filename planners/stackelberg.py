@@ -79,6 +79,7 @@ __all__ = [
     "decide",
     "PreparedDecision",
     "prepare_decision",
+    "bounding_lanes",
 ]
 
 
@@ -193,6 +194,9 @@ class Situation:
     """Input of :func:`decide`. Lanes are numbered as the paper: 1 is the leftmost.
 
     ``left`` / ``right`` must be given exactly when that lane exists.
+    latched : lanes (0 current, -1 left, +1 right) whose vehicle ahead bounded the host's gap-aware
+        eq. (10) at the previous decision; it keeps bounding until its gap exceeds the desired gap by
+        ``GameConfig.target_gap_hysteresis`` (see :func:`bounding_lanes`)
     """
 
     host: Car
@@ -202,8 +206,11 @@ class Situation:
     ahead: Car | None = None
     left: Side | None = None
     right: Side | None = None
+    latched: frozenset = frozenset()
 
     def __post_init__(self) -> None:
+        if not isinstance(self.latched, frozenset) or not self.latched <= {-1, 0, 1}:
+            raise ValueError(f"Situation.latched must be a frozenset of lane offsets in {{-1, 0, 1}}, got {self.latched!r}")
         if isinstance(self.n_lanes, bool) or not isinstance(self.n_lanes, int) or self.n_lanes < 1:
             raise ValueError(f"Situation.n_lanes must be an integer >= 1, got {self.n_lanes!r}")
         if isinstance(self.lane, bool) or not isinstance(self.lane, int) or not 1 <= self.lane <= self.n_lanes:
@@ -272,17 +279,55 @@ def _const_speed(car: Car | None, t: FloatArray) -> tuple[FloatArray, FloatArray
     return car.x + car.v * t, np.full_like(t, car.v)
 
 
-def _lane_leader_speed(leader: tuple[FloatArray, FloatArray] | None, host: Car, config: GameConfig, t: FloatArray) -> FloatArray:
+def _lane_leader_speed(
+    leader: tuple[FloatArray, FloatArray] | None, host: Car, config: GameConfig, t: FloatArray, latched: bool = False
+) -> FloatArray:
     """v^ahead of eq. (10) per prediction instant, ``inf`` where the leader does not bound v_bar.
 
     Gap-aware eq. (10) (``GameConfig.target_gap_time``, :func:`~planners.costs.gap_bounded_leader_speed`):
     the gap is the leader's constant-speed prediction against the host holding its current speed, so
     the bound is a property of the lane at each instant, the same for every host acceleration.
+    latched : the leader bounded v_bar at the previous decision; the desired gap is then longer by
+    ``target_gap_hysteresis * v_host`` (hysteresis, see :func:`bounding_lanes`).
     """
     if leader is None:
         return np.full_like(t, np.inf)
     gap = leader[0] - (host.x + host.v * t) - config.cost.l_v
-    return costs.gap_bounded_leader_speed(gap, leader[1], host.v, config.target_gap_min, config.target_gap_time)
+    min_gap = config.target_gap_min + (config.target_gap_hysteresis * host.v if latched else 0.0)
+    return costs.gap_bounded_leader_speed(gap, leader[1], host.v, min_gap, config.target_gap_time)
+
+
+def _lane_leader(situation: Situation, alpha: int, config: GameConfig, t: FloatArray) -> tuple[FloatArray, FloatArray] | None:
+    """Constant-speed prediction of the host's vehicle ahead in lane delta + alpha (within ahead_range)."""
+    car = situation.ahead if alpha == 0 else situation.side(alpha).ahead  # type: ignore[union-attr]
+    return _const_speed(_within(car, situation.host, config.ahead_range), t)
+
+
+LATCHED_LANES = (0,)
+
+
+def bounding_lanes(situation: Situation, config: GameConfig) -> frozenset:
+    """The lanes (0, and -1 / +1 where they exist) whose vehicle ahead bounds the host's gap-aware
+    eq. (10) at some prediction instant of this decision: the ``Situation.latched`` of the next one.
+
+    Hysteresis (not in the paper). The desired gap ``target_gap_min + target_gap_time * v_host``
+    moves with the host's own speed, and a leader bounds v_bar only at the instants where the gap is
+    below it. A host following at about that gap saw the number of bounded instants change from step
+    to step as its speed moved by 0.05 m/s, its cost rows jumped, and its a_x chattered -0.5 / 0 /
+    +0.5 every step with spikes to +2 m/s^2 (Case 1 with an aggressive V2, 7-14 s). The paper's
+    eq. (10), where any leader bounds v_bar, cannot do that (its Fig. 9 is smooth). Once a leader
+    bounds, it now keeps bounding until its gap exceeds the desired gap by
+    ``target_gap_hysteresis * v_host``; 0 turns the hysteresis off.
+    """
+    t = _grids(config)[0]
+    out = set()
+    for alpha in LATCHED_LANES:
+        if alpha != 0 and situation.side(alpha) is None:
+            continue
+        leader = _lane_leader(situation, alpha, config, t)
+        if leader is not None and np.isfinite(_lane_leader_speed(leader, situation.host, config, t, alpha in situation.latched)).any():
+            out.add(alpha)
+    return frozenset(out)
 
 
 def _frozen(*arrays: FloatArray) -> None:
@@ -361,7 +406,7 @@ def _stay_from(situation: Situation, config: GameConfig, pred: _Predictions) -> 
         v_bar = np.full_like(vh, situation.v_max)
     else:
         longitudinal = costs.host_longitudinal_safety(xh, vh, ahead[0], ahead[1], p)
-        v_bar = np.broadcast_to(costs.target_speed(situation.v_max, _lane_leader_speed(ahead, situation.host, config, pred.t)), vh.shape)
+        v_bar = np.broadcast_to(costs.target_speed(situation.v_max, _lane_leader_speed(ahead, situation.host, config, pred.t, 0 in situation.latched)), vh.shape)
     safety = costs.host_safety(0, longitudinal, 0.0)
     comfort = costs.host_comfort(0, pred.host_grid[:, None], 0.0, p)
     efficiency = costs.efficiency_cost(vh, v_bar) + config.lane_speed_weight * costs.lane_speed_deficit(situation.v_max, v_bar)
@@ -732,7 +777,7 @@ def _side_parts(situation: Situation, alpha: int, config: GameConfig, pred: _Pre
     p, t = config.cost, pred.t
     xh, vh = pred.host
     ahead = _const_speed(_within(side.ahead, situation.host, config.ahead_range), t)
-    v_ahead_lane = _lane_leader_speed(ahead, situation.host, config, t)
+    v_ahead_lane = _lane_leader_speed(ahead, situation.host, config, t, alpha in situation.latched)
     longitudinal = _host_longitudinal(situation, side, config, pred)
     follower = _engaged_follower(situation, alpha, config)
     if follower is None:
@@ -802,11 +847,11 @@ def _lane_target_speed(situation: Situation, alpha: int, config: GameConfig) -> 
     t = _grids(config)[0]
     if alpha == 0:
         ahead = _const_speed(_within(situation.ahead, situation.host, config.ahead_range), t)
-        return min(v, float(_lane_leader_speed(ahead, situation.host, config, t).min()))
+        return min(v, float(_lane_leader_speed(ahead, situation.host, config, t, 0 in situation.latched).min()))
     side = situation.side(alpha)
     assert side is not None
     ahead = _const_speed(_within(side.ahead, situation.host, config.ahead_range), t)
-    v = min(v, float(_lane_leader_speed(ahead, situation.host, config, t).min()))
+    v = min(v, float(_lane_leader_speed(ahead, situation.host, config, t, alpha in situation.latched).min()))
     f = side.follower
     if f is not None and f.car.x - situation.host.x >= config.cost.l_v and f.car.x - situation.host.x <= config.ahead_range:
         v = min(v, f.car.v)
@@ -865,7 +910,7 @@ def _strip_feedback(situation: Situation) -> Situation:
     left = left if left is None or left.lateral_accel is None else Side(left.follower, left.ahead, None)
     right = right if right is None or right.lateral_accel is None else Side(right.follower, right.ahead, None)
     s = situation
-    return Situation(s.host, s.lane, s.n_lanes, s.v_max, s.ahead, left, right)
+    return Situation(s.host, s.lane, s.n_lanes, s.v_max, s.ahead, left, right, s.latched)
 
 
 def prepare_decision(situation: Situation, config: GameConfig | None = None, responses: Mapping[int, ArrayLike] | None = None) -> PreparedDecision:

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Callable, Mapping
 
 import numpy as np
@@ -26,7 +26,7 @@ from planners import costs, kernels
 from planners.mpc import MPCConfig, MPCPlanner, PlanningProblem, PlanResult
 from planners.params import GameConfig
 from planners.potential_field import VehicleFieldSource
-from planners.stackelberg import Side, Situation, StackelbergDecision, decide, prepare_decision
+from planners.stackelberg import Side, Situation, StackelbergDecision, bounding_lanes, decide, prepare_decision
 
 from stackelberg_env.agents.responses import ResponseModel, StyleResponseModel
 from stackelberg_env.agents.safety import safe_accel_limit
@@ -98,6 +98,7 @@ class StackelbergPlanner:
     def reset(self) -> None:
         self._last_plan: PlanResult | None = None
         self._lateral: dict[int, float] = {}
+        self._latched: tuple[int, frozenset] = (0, frozenset())  # (host lane, lanes whose leader bounded v_bar)
 
     def after_cycle(self, world: World, command: HostCommand, applied: Mapping[str, float]) -> None:
         """Nothing to learn: this host is told the followers' styles (see the belief host for inference)."""
@@ -113,6 +114,14 @@ class StackelbergPlanner:
         if self._prepared is None:
             self._prepared = prepare_decision(situation, self.game, predicted)
         return self._prepared.decide(situation)
+
+    def _with_latch(self, ctx: HostContext) -> HostContext:
+        """The context with the lanes whose leader bounded v_bar at the previous step (the gap-aware
+        eq. (10)'s hysteresis, :func:`planners.stackelberg.bounding_lanes`); none after a lane change."""
+        lane, latched = self._latched
+        if not latched or lane != ctx.situation.lane:
+            return ctx
+        return HostContext(replace(ctx.situation, latched=latched), ctx.followers)
 
     def _obstacles(self, world: World, decision: StackelbergDecision, followers: dict[int, int]) -> VehicleFieldSource | None:
         cfg = self.mpc.config
@@ -152,6 +161,7 @@ class StackelbergPlanner:
         start = time.perf_counter()
         weights_of = lambda j: self.response_model.weights_of(world, j)  # noqa: E731
         ctx = host_context(world, self.game, weights_of, self._lateral)
+        ctx = self._with_latch(ctx)
         predicted = {}
         grid = self._host_grid
         self._prepared = None
@@ -173,6 +183,7 @@ class StackelbergPlanner:
                 s.host, s.lane, s.n_lanes, s.v_max, s.ahead,
                 s.left and Side(s.left.follower, s.left.ahead, self._lateral.get(-1)),
                 s.right and Side(s.right.follower, s.right.ahead, self._lateral.get(1)),
+                s.latched,
             )
             ctx = HostContext(situation, ctx.followers)
             new = self._decide(world, ctx, situation, predicted)
@@ -183,6 +194,7 @@ class StackelbergPlanner:
             decision = new
             plan = self._plan(world, decision, ctx.followers)
         self._last_plan = plan
+        self._latched = (ctx.situation.lane, bounding_lanes(ctx.situation, self.game))
         a_x = plan.a_x if plan.source == "brake" else decision.accel
         limit = safe_accel_limit(world, 0, self.game.safety, self.mpc.config.dt)
         a_x = min(a_x, limit)
