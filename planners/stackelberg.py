@@ -27,6 +27,10 @@ current or the target lane bounds v_bar only at the prediction instants where it
 lane speeds use the lowest v_bar within the horizon. ``target_gap_time = inf`` gives eq. (10)
 exactly. Without it, Case 2's host braked to V3's speed as soon as V3 came within ``ahead_range``
 (48 m ahead, at t = 13 s), while it was passing V1, and returned at X = 447 m (paper: ~320 m).
+Hysteresis (``GameConfig.target_gap_hysteresis``, :func:`bounding_lanes`): the current lane's
+leader, once it bounds v_bar, keeps bounding it until its gap exceeds the desired gap by
+``target_gap_hysteresis * v_host``; without it a host following at about the desired gap chattered
+(Case 1 with an aggressive V2: a_x -0.5 / 0 / +0.5 every step from 7 to 14 s, spikes to +2).
 
 Lane-change intention. Section III.A describes the interaction as: the host
 signals, the obstacle vehicle reacts, the host continues or stays. We model the

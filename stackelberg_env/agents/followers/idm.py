@@ -8,7 +8,9 @@ each centre; lane 1 is the leftmost) with X greater than its own, however far; n
 free-road IDM. Desired speed: the vehicle's cruise speed [m/s]. The acceleration
 (:func:`planners.idm.follow_leader`, bumper-to-bumper gaps from the vehicles' lengths) is clipped
 to the follower grid's bounds [follower_accel_min, follower_accel_max] of :class:`GameConfig`
-[m/s^2], the follower's action space. A non-reactive vehicle keeps its speed (0).
+[m/s^2], the follower's action space, and capped by the longitudinal safety rule of the
+built-in drivers (:mod:`planners.safety`, ``GameConfig.safety``). A non-reactive vehicle keeps its
+speed (0).
 """
 
 from __future__ import annotations

@@ -9,7 +9,8 @@ driving style (the game is built with every vehicle's true weights) and assumes 
 lateral acceleration of :class:`GameConfig` for the host's change. Every other vehicle, and a side
 follower the lane game does not treat as strategic, falls back to the "style" best response
 (:class:`~stackelberg_env.agents.followers.style.StyleFollowerPolicy`). Accelerations are on the
-follower grid Phi^2 [m/s^2]; a non-reactive vehicle keeps its speed (0).
+follower grid Phi^2 [m/s^2], capped by the longitudinal safety rule of the built-in drivers
+(:mod:`planners.safety`, ``GameConfig.safety``); a non-reactive vehicle keeps its speed (0).
 """
 
 from __future__ import annotations
