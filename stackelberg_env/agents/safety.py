@@ -15,7 +15,7 @@ from planners.safety import SafetyRule, max_safe_accel
 
 from stackelberg_env.sim.world import World
 
-__all__ = ["path_leaders", "safe_accel_limit"]
+__all__ = ["path_leaders", "safe_accel_limit", "lateral_guard"]
 
 
 def _extents(world: World, i: int) -> tuple[float, float]:
@@ -56,3 +56,50 @@ def safe_accel_limit(world: World, i: int, rule: SafetyRule, dt: float | None = 
     for j, gap in path_leaders(world, i, rule):
         limit = min(limit, max_safe_accel(gap, v_i, _speed_x(world, j), step, rule))
     return limit
+
+
+# Lateral keep-clear rule of the host (not in the paper). Gains of the steer-back law
+# a_y = -KP (Y - Y_lane) - KD dY/dt [1/s^2, 1/s], the longitudinal buffer [m] and the closing-speed
+# look-ahead [s] of "alongside", the deadband [m] within which an off-centre host is not steered.
+KP, KD = 2.0, 2.5
+ALONGSIDE_BUFFER, ALONGSIDE_TIME, DEADBAND = 1.0, 1.0, 0.3
+
+
+def _alongside(world: World, j: int, direction: float) -> bool:
+    """Vehicle j is beside the host on the side ``direction`` (+1: larger Y, the left), not in its
+    path, and overlaps it along X within the buffer and a second of closing."""
+    xs, ys, vs = world.x.tolist(), world.y.tolist(), world.v.tolist()
+    dy = (ys[j] - ys[0]) * direction
+    if dy <= 0.0 or dy > 1.5 * world.road.lane_width:
+        return False
+    reach = 0.5 * (float(world.length[0]) + float(world.length[j])) + ALONGSIDE_BUFFER + ALONGSIDE_TIME * abs(vs[j] - vs[0])
+    return abs(xs[j] - xs[0]) < reach
+
+
+def lateral_guard(world: World, alpha: int, a_y: float, a_y_max: float) -> float:
+    """The host's lateral acceleration [m/s^2] with the keep-clear rule: toward a side it is not
+    changing to (alpha [-1 left, 0, +1 right]) where a vehicle is alongside, the host may not drift.
+
+    The potential field of eq. (26)-(31) pushes the host away from a vehicle ahead or behind in its
+    own lane, also sideways into an adjacent lane while the game says "keep the lane"; in the
+    500-scene scan two hosts were pushed into a car alongside that way. When the host is off its
+    lane centre by more than ``DEADBAND`` or moves sideways toward such a side, ``a_y`` is replaced
+    by the steer-back law toward the lane centre wherever that law steers away harder; within
+    ``[-a_y_max, a_y_max]``. Elsewhere ``a_y`` is returned unchanged.
+    """
+    y, v, phi = float(world.y[0]), float(world.v[0]), float(world.phi[0])
+    centre = float(world.road.lane_center(int(world.lanes()[0])))
+    offset, rate = y - centre, v * math.sin(phi)
+    out = a_y
+    for side in (-1, 1):
+        if side == alpha:
+            continue
+        direction = -float(side)  # alpha = -1 (left) is +Y
+        if offset * direction <= DEADBAND and rate * direction <= 0.0:
+            continue
+        if not any(_alongside(world, j, direction) for j in range(1, world.n)):
+            continue
+        back = min(max(-KP * offset - KD * rate, -a_y_max), a_y_max)
+        if back * direction < out * direction:
+            out = back
+    return out

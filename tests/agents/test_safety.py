@@ -83,3 +83,24 @@ def test_dense_scene_1011_host_brakes_at_the_bound_until_the_unavoidable_contact
     closing = tr.v[0, hv] - tr.v[0, v4]
     assert gap0 / closing < 1.1
     assert [e["vehicles"] for e in tr.events] in ([], [["HV", "V4"]])
+
+
+def test_lateral_guard_steers_back_from_a_car_alongside_only():
+    from stackelberg_env.agents.safety import lateral_guard
+
+    # host 0.8 m right of its lane-2 centre (Y = 5.2), drifting right; a car alongside in lane 3
+    beside = make_world([car(0.0, y=5.2, v=15.0, phi=-0.02), car(1.0, 3, 15.0)])
+    assert lateral_guard(beside, 0, -1.0, 2.0) == pytest.approx(min(max(-2.0 * -0.8 - 2.5 * 15.0 * math.sin(-0.02), -2.0), 2.0))
+    assert lateral_guard(beside, 1, -1.0, 2.0) == -1.0  # changing right on purpose: the game's call
+    # nobody alongside (the car is 30 m ahead), or the host on its centre line and steady: unchanged
+    assert lateral_guard(make_world([car(0.0, y=5.2, v=15.0, phi=-0.02), car(30.0, 3, 15.0)]), 0, -1.0, 2.0) == -1.0
+    assert lateral_guard(make_world([car(0.0, 2, 15.0), car(1.0, 3, 15.0)]), 0, -0.5, 2.0) == -0.5
+
+
+@pytest.mark.parametrize("seed, lanes, n", [(1032, 3, 25), (1285, 4, 29)])
+def test_dense_scenes_where_the_field_pushed_the_host_into_a_car_alongside(seed, lanes, n):
+    """Before the keep-clear rule the host, keeping its lane, drifted 1.5 m sideways (the potential
+    field of a close car ahead / a fast car behind in its lane) into a car alongside (t = 1.6 s and
+    1.9 s; scenes of examples/safety_scan.py)."""
+    tr = run_episode(random_scenario(seed, lanes, n), max_steps=30)
+    assert tr.events == []

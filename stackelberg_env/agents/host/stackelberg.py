@@ -8,7 +8,10 @@ an acceleration after which a collision with a vehicle ahead in the host's path 
 the target lane once the host's footprint reaches into it) is unavoidable. The game's safety
 terms saturate once a predicted gap closes (eq. (2) with the gap clipped at 0), so without the
 cap a host 1.6 m behind a braking car chose +2 m/s^2 (``random_scenario(1011, 3, 12)``).
-``HostStep.safety_limit`` records the cap. Works on a World snapshot, so it can be
+``HostStep.safety_limit`` records the cap. The applied a_y keeps clear of a vehicle alongside on a
+side the host is not changing to (:func:`~stackelberg_env.agents.safety.lateral_guard`, not in
+the paper): the potential field of a car ahead or behind in its own lane otherwise pushed the host
+sideways into it while the game said "keep the lane". Works on a World snapshot, so it can be
 used without the PettingZoo layer. ("Planner" in this package's names means this host policy;
 the path planner inside it is the MPC, :class:`planners.mpc.MPCPlanner`.)
 """
@@ -29,7 +32,7 @@ from planners.potential_field import VehicleFieldSource
 from planners.stackelberg import Side, Situation, StackelbergDecision, bounding_lanes, decide, prepare_decision
 
 from stackelberg_env.agents.responses import ResponseModel, StyleResponseModel
-from stackelberg_env.agents.safety import safe_accel_limit
+from stackelberg_env.agents.safety import lateral_guard, safe_accel_limit
 from stackelberg_env.sim.commands import HostCommand
 from stackelberg_env.sim.perception import HostContext, host_context
 from stackelberg_env.sim.world import World
@@ -198,7 +201,8 @@ class StackelbergPlanner:
         a_x = plan.a_x if plan.source == "brake" else decision.accel
         limit = safe_accel_limit(world, 0, self.game.safety, self.mpc.config.dt)
         a_x = min(a_x, limit)
-        command = HostCommand(a_x=float(a_x), a_y=float(plan.a_y), left=-1 in decision.intention, right=1 in decision.intention)
+        a_y = lateral_guard(world, decision.alpha, float(plan.a_y), self.mpc.config.a_y_max)
+        command = HostCommand(a_x=float(a_x), a_y=float(a_y), left=-1 in decision.intention, right=1 in decision.intention)
         self.stats.step_s.append(time.perf_counter() - start)
         return HostStep(command, decision, plan, iterations, dict(ctx.followers), limit)
 
