@@ -8,7 +8,9 @@ each centre; lane 1 is the leftmost) with X greater than its own, however far; n
 free-road IDM. Desired speed: the vehicle's cruise speed [m/s]. The acceleration
 (:func:`planners.idm.follow_leader`, bumper-to-bumper gaps from the vehicles' lengths) is clipped
 to the follower grid's bounds [follower_accel_min, follower_accel_max] of :class:`GameConfig`
-[m/s^2], the follower's action space. A non-reactive vehicle keeps its speed (0).
+[m/s^2], the follower's action space, and capped by the longitudinal safety rule of the
+built-in drivers (:mod:`planners.safety`, ``GameConfig.safety``). A non-reactive vehicle keeps its
+speed (0).
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ from planners.idm import IDMParams, LaneCar, follow_leader
 from planners.params import GameConfig
 
 from stackelberg_env.sim.commands import HostCommand
+from stackelberg_env.agents.followers.style import capped
 from stackelberg_env.sim.world import World
 
 __all__ = ["IDMFollowerPolicy", "leader_in_lane", "lane_car"]
@@ -61,4 +64,4 @@ class IDMFollowerPolicy:
         if not world.reactive[index]:
             return 0.0
         a = follow_leader(lane_car(world, index), lane_car(world, leader_in_lane(world, index)), self.params)
-        return float(min(max(a, self.game.follower_accel_min), self.game.follower_accel_max))
+        return capped(float(min(max(a, self.game.follower_accel_min), self.game.follower_accel_max)), world, index, self.game)

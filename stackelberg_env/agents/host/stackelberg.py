@@ -2,15 +2,25 @@
 
 Decide (eq. 21-25) -> plan with the MPC (eq. 32-42) toward lane delta + alpha* at a_x* -> feed the
 plan's lateral acceleration back into the decision's comfort term eq. (8) -> decide again, until
-(alpha, a_x) repeats or ``fig7_iterations`` is reached. Works on a World snapshot, so it can be
+(alpha, a_x) repeats or ``fig7_iterations`` is reached. The applied a_x is then capped by the
+longitudinal safety rule (not in the paper: :mod:`planners.safety`, ``GameConfig.safety``): never
+an acceleration after which a collision with a vehicle ahead in the host's path (its lane, and
+the target lane once the host's footprint reaches into it) is unavoidable. The game's safety
+terms saturate once a predicted gap closes (eq. (2) with the gap clipped at 0), so without the
+cap a host 1.6 m behind a braking car chose +2 m/s^2 (``random_scenario(1011, 3, 12)``).
+``HostStep.safety_limit`` records the cap. The applied a_y keeps clear of a vehicle alongside on a
+side the host is not changing to (:func:`~stackelberg_env.agents.safety.lateral_guard`, not in
+the paper): the potential field of a car ahead or behind in its own lane otherwise pushed the host
+sideways into it while the game said "keep the lane". Works on a World snapshot, so it can be
 used without the PettingZoo layer. ("Planner" in this package's names means this host policy;
 the path planner inside it is the MPC, :class:`planners.mpc.MPCPlanner`.)
 """
 
 from __future__ import annotations
 
+import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Callable, Mapping
 
 import numpy as np
@@ -19,9 +29,10 @@ from planners import costs, kernels
 from planners.mpc import MPCConfig, MPCPlanner, PlanningProblem, PlanResult
 from planners.params import GameConfig
 from planners.potential_field import VehicleFieldSource
-from planners.stackelberg import Side, Situation, StackelbergDecision, decide, prepare_decision
+from planners.stackelberg import Side, Situation, StackelbergDecision, bounding_lanes, decide, prepare_decision
 
 from stackelberg_env.agents.responses import ResponseModel, StyleResponseModel
+from stackelberg_env.agents.safety import lateral_guard, safe_accel_limit
 from stackelberg_env.sim.commands import HostCommand
 from stackelberg_env.sim.perception import HostContext, host_context
 from stackelberg_env.sim.world import World
@@ -50,6 +61,7 @@ class HostStep:
     plan: PlanResult
     fig7_iterations: int
     follower_of_side: dict[int, int]
+    safety_limit: float = math.inf  # the safety rule's cap on a_x this step [m/s^2] (inf: none)
 
 
 class StackelbergPlanner:
@@ -89,6 +101,7 @@ class StackelbergPlanner:
     def reset(self) -> None:
         self._last_plan: PlanResult | None = None
         self._lateral: dict[int, float] = {}
+        self._latched: tuple[int, frozenset] = (0, frozenset())  # (host lane, lanes whose leader bounded v_bar)
 
     def after_cycle(self, world: World, command: HostCommand, applied: Mapping[str, float]) -> None:
         """Nothing to learn: this host is told the followers' styles (see the belief host for inference)."""
@@ -104,6 +117,14 @@ class StackelbergPlanner:
         if self._prepared is None:
             self._prepared = prepare_decision(situation, self.game, predicted)
         return self._prepared.decide(situation)
+
+    def _with_latch(self, ctx: HostContext) -> HostContext:
+        """The context with the lanes whose leader bounded v_bar at the previous step (the gap-aware
+        eq. (10)'s hysteresis, :func:`planners.stackelberg.bounding_lanes`); none after a lane change."""
+        lane, latched = self._latched
+        if not latched or lane != ctx.situation.lane:
+            return ctx
+        return HostContext(replace(ctx.situation, latched=latched), ctx.followers)
 
     def _obstacles(self, world: World, decision: StackelbergDecision, followers: dict[int, int]) -> VehicleFieldSource | None:
         cfg = self.mpc.config
@@ -143,6 +164,7 @@ class StackelbergPlanner:
         start = time.perf_counter()
         weights_of = lambda j: self.response_model.weights_of(world, j)  # noqa: E731
         ctx = host_context(world, self.game, weights_of, self._lateral)
+        ctx = self._with_latch(ctx)
         predicted = {}
         grid = self._host_grid
         self._prepared = None
@@ -164,6 +186,7 @@ class StackelbergPlanner:
                 s.host, s.lane, s.n_lanes, s.v_max, s.ahead,
                 s.left and Side(s.left.follower, s.left.ahead, self._lateral.get(-1)),
                 s.right and Side(s.right.follower, s.right.ahead, self._lateral.get(1)),
+                s.latched,
             )
             ctx = HostContext(situation, ctx.followers)
             new = self._decide(world, ctx, situation, predicted)
@@ -174,8 +197,12 @@ class StackelbergPlanner:
             decision = new
             plan = self._plan(world, decision, ctx.followers)
         self._last_plan = plan
+        self._latched = (ctx.situation.lane, bounding_lanes(ctx.situation, self.game))
         a_x = plan.a_x if plan.source == "brake" else decision.accel
-        command = HostCommand(a_x=float(a_x), a_y=float(plan.a_y), left=-1 in decision.intention, right=1 in decision.intention)
+        limit = safe_accel_limit(world, 0, self.game.safety, self.mpc.config.dt)
+        a_x = min(a_x, limit)
+        a_y = lateral_guard(world, decision.alpha, float(plan.a_y), self.mpc.config.a_y_max)
+        command = HostCommand(a_x=float(a_x), a_y=float(a_y), left=-1 in decision.intention, right=1 in decision.intention)
         self.stats.step_s.append(time.perf_counter() - start)
-        return HostStep(command, decision, plan, iterations, dict(ctx.followers))
+        return HostStep(command, decision, plan, iterations, dict(ctx.followers), limit)
 
