@@ -101,13 +101,18 @@ def attribute(tr, event: dict) -> dict:
     }
 
 
+def scan_run(tr) -> dict:
+    """The attributed collisions and the road departures of one recorded episode."""
+    collisions = [attribute(tr, e) for e in tr.events if e["kind"] == "collision"]
+    off_road = [dict(e) for e in tr.events if e["kind"] == "off_road"]
+    return {"collisions": collisions, "off_road": off_road}
+
+
 def scan_scene(seed: int) -> dict:
     """Run scene ``seed`` and attribute its events."""
     lanes, n = scene_size(seed)
     tr = run_episode(random_scenario(seed, lanes, n))
-    collisions = [attribute(tr, e) for e in tr.events if e["kind"] == "collision"]
-    off_road = [dict(e) for e in tr.events if e["kind"] == "off_road"]
-    return {"seed": seed, "n_lanes": lanes, "n_vehicles": n, "collisions": collisions, "off_road": off_road}
+    return {"seed": seed, "n_lanes": lanes, "n_vehicles": n, **scan_run(tr)}
 
 
 def summarize(scenes: list[dict]) -> dict:

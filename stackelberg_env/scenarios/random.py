@@ -4,7 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from planners.safety import SafetyRule, is_admissible
+
 from stackelberg_env.scenarios.spec import BRAKING_BOUND, Scenario, VehicleSpec, check_seed
+
+# the safety rule whose safe set every random start lies in (both vehicles braking at the bound)
+START_RULE = SafetyRule(brake=BRAKING_BOUND, dt=0.1)
 
 __all__ = ["random_scenario", "LANES_RANGE", "VEHICLES_RANGE"]
 
@@ -14,11 +19,18 @@ VEHICLES_RANGE = (2, 100)
 
 
 def _avoidable(rear_x: float, rear_v: float, front_x: float, front_v: float, length: float, headway: float) -> bool:
-    """True when the rear vehicle avoids its leader by braking at :data:`BRAKING_BOUND` from t = 0
-    while the leader keeps its speed: the bumper gap exceeds ``headway`` plus the distance
-    (v_rear - v_front)^2 / (2 b) that the closing speed eats before it is gone."""
+    """True when the rear vehicle avoids its leader by braking at :data:`BRAKING_BOUND` from t = 0,
+    both while the leader keeps its speed (the bumper gap exceeds ``headway`` plus the distance
+    (v_rear - v_front)^2 / (2 b) that the closing speed eats before it is gone) and while the
+    leader brakes at the same bound from t = 0 (braking is admissible under the built-in drivers'
+    safety rule, :func:`planners.safety.is_admissible`: a rear vehicle that then brakes can still
+    stop behind it). The second condition makes a chain of vehicles safe: a leader that must brake
+    at the bound for its own leader never makes its follower's collision unavoidable."""
+    gap = front_x - rear_x - length
     closing = max(rear_v - front_v, 0.0)
-    return front_x - rear_x - length >= headway + closing**2 / (2.0 * BRAKING_BOUND)
+    if gap < headway + closing**2 / (2.0 * BRAKING_BOUND):
+        return False
+    return is_admissible(-BRAKING_BOUND, gap, rear_v, front_v, START_RULE.dt, START_RULE)
 
 
 def random_scenario(seed: int, n_lanes: int = 3, n_vehicles: int = 6, duration_s: float = 20.0) -> Scenario:
@@ -30,8 +42,11 @@ def random_scenario(seed: int, n_lanes: int = 3, n_vehicles: int = 6, duration_s
 
     Start rule (every start is avoidable): a vehicle is re-drawn until, with every vehicle of its
     lane, the rear one of the pair can avoid the front one by braking at ``BRAKING_BOUND``
-    (4 m/s^2, the bound of the acceleration grids) from t = 0 while the front one keeps its speed:
-    bumper gap >= 2 m + max(v_rear - v_front, 0)^2 / (2 * 4 m/s^2).
+    (4 m/s^2, the bound of the acceleration grids) from t = 0, both while the front one keeps its
+    speed (bumper gap >= 2 m + max(v_rear - v_front, 0)^2 / (2 * 4 m/s^2)) and while it brakes at
+    the same bound (the pair is in the safe set of the built-in drivers' safety rule,
+    :mod:`planners.safety`, with its 0.5 m margin): in a chain of vehicles a leader that brakes
+    hard for its own leader never makes a collision behind it unavoidable.
 
     seed : non-negative integer
     n_lanes : 2..5

@@ -1,7 +1,8 @@
 """The safety rule on worlds (stackelberg_env.agents.safety) and the two dense scenes it fixes.
 
-random_scenario(1011, 3, 12) and random_scenario(1002, 2, 12) are the scenes of the issue (a scan
-of 60 dense scenes with 2-3 lanes and 12 vehicles); the 500-scene scan is examples/safety_scan.py.
+The dense scenes are the issue's random_scenario(1011, 3, 12) and random_scenario(1002, 2, 12) (a
+scan of 60 dense scenes with 2-3 lanes and 12 vehicles) as the generator drew them before its start
+rule was tightened (tests/agents/dense_scenes.py); the 500-scene scan is examples/safety_scan.py.
 Hand-built worlds: tests/sim/worlds.py (3 lanes of 4 m, centres Y = 10, 6, 2 m; cars 4 x 2 m).
 """
 
@@ -15,7 +16,7 @@ from planners.safety import SafetyRule, max_safe_accel
 from stackelberg_env import run_episode
 from stackelberg_env.agents.followers import make_follower
 from stackelberg_env.agents.safety import path_leaders, safe_accel_limit
-from stackelberg_env.scenarios import random_scenario
+from tests.agents.dense_scenes import SCENES
 from stackelberg_env.sim.commands import HostCommand
 from stackelberg_env.sim.world import world_from_scenario
 from tests.sim.worlds import car, make_world
@@ -50,7 +51,7 @@ def test_limit_is_the_tightest_leader_and_inf_without_any():
 def test_built_in_followers_brake_when_a_stop_behind_their_leader_is_at_stake(model):
     # the scene of the issue at t = 0: the cautious V9 is 7.54 m behind V10 and 2.2 m/s faster, the
     # host (lane 2) announces a change into V9's lane; its best response of eq. (22) was +3 m/s^2
-    world = world_from_scenario(random_scenario(1002, 2, 12))
+    world = world_from_scenario(SCENES[(1002, 2, 12)])
     v9 = world.names.index("V9")
     policy = make_follower(model, GameConfig())
     assert policy.act(world, v9, HostCommand(left=True)) == -4.0
@@ -59,7 +60,7 @@ def test_built_in_followers_brake_when_a_stop_behind_their_leader_is_at_stake(mo
 def test_dense_scene_1002_followers_do_not_collide():
     """Before the rule: the cautious V9, engaged by the host's announcement (eq. (12) then weighs only
     the lateral term against the host), accelerated at +3 into V10 and hit it at 1.6 s."""
-    tr = run_episode(random_scenario(1002, 2, 12), max_steps=60)
+    tr = run_episode(SCENES[(1002, 2, 12)], max_steps=60)
     assert tr.events == []
     v9 = tr.names.index("V9")
     assert np.nanmax(tr.a_x[:12, v9]) <= 0.0
@@ -74,7 +75,7 @@ def test_dense_scene_1011_host_brakes_at_the_bound_until_the_unavoidable_contact
     3.51 m/s stays and the 3.7 m gap is gone after 1.05 s; nor by steering (|a_y| <= 2 m/s^2 moves
     the host < 1.2 m sideways in 1.05 s, less than the 1.8 m that clears V4).
     """
-    tr = run_episode(random_scenario(1011, 3, 12), max_steps=30)
+    tr = run_episode(SCENES[(1011, 3, 12)], max_steps=30)
     hv, v4 = 0, tr.names.index("V4")
     k = int(np.flatnonzero(~np.isnan(tr.a_x[:, hv]))[-1])
     assert np.all(tr.a_x[: k + 1, hv] == -4.0)
@@ -102,5 +103,5 @@ def test_dense_scenes_where_the_field_pushed_the_host_into_a_car_alongside(seed,
     """Before the keep-clear rule the host, keeping its lane, drifted 1.5 m sideways (the potential
     field of a close car ahead / a fast car behind in its lane) into a car alongside (t = 1.6 s and
     1.9 s; scenes of examples/safety_scan.py)."""
-    tr = run_episode(random_scenario(seed, lanes, n), max_steps=30)
+    tr = run_episode(SCENES[seed, lanes, n], max_steps=30)
     assert tr.events == []

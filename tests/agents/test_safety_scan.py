@@ -18,15 +18,49 @@ def test_scene_sizes_are_those_of_the_random_env_ranges():
     assert scan.scene_size(1014) == (5, 20)
 
 
+def _chain_start():
+    """V6 must brake at 4 m/s^2 from t = 0 for V7 just ahead of it; V1, 7.8 m behind V6 and 5.6 m/s
+    faster, brakes at the bound throughout and still reaches it (the start the random scenes'
+    rule now refuses: before, random_scenario(1014, 5, 20) held such a pair)."""
+    from stackelberg_env.scenarios import Scenario, VehicleSpec
+
+    vehicles = (
+        VehicleSpec("HV", 2, 0.0, 15.0),
+        VehicleSpec("V1", 1, 79.6, 19.6, style="normal"),
+        VehicleSpec("V6", 1, 92.2, 14.0, style="normal"),
+        VehicleSpec("V7", 1, 100.0, 10.0, style="normal"),
+    )
+    return Scenario("chain", 2, vehicles, duration_s=5.0)
+
+
 def test_a_start_no_braking_can_save_is_attributed_to_nobody(tmp_path, capsys):
-    """Scene 1014: V6 brakes at 4 m/s^2 from t = 0 in front of V1, 7.8 m behind and 5.6 m/s faster;
-    V1 brakes at the bound throughout and still touches V6 at 1.5 s."""
-    record = scan.scan_scene(1014)
+    from stackelberg_env import run_episode
+
+    record = scan.scan_run(run_episode(_chain_start()))
     assert [(c["rear"], c["front"], c["kind"], c["rear_braked_at_bound"], c["at_fault"]) for c in record["collisions"]] == [
         ("V1", "V6", "rear-end", True, None)
     ]
-    summary = scan.summarize([record, {"seed": 0, "n_lanes": 3, "n_vehicles": 12, "collisions": [], "off_road": []}])
+    summary = scan.summarize([{"seed": -1, **record}, {"seed": 0, "n_lanes": 3, "n_vehicles": 12, "collisions": [], "off_road": []}])
     assert summary == {"scenes": 2, "collisions": 1, "caused_by_host": 0, "caused_by_followers": 0, "unavoidable": 1, "off_road": 0}
+
+
+def test_random_starts_are_in_the_safety_rules_safe_set():
+    """The random scenes' start rule refuses the chain start above, and every pair of one lane of a
+    dense random scene can brake at the bound behind a leader that brakes at the bound."""
+    from planners.safety import is_admissible
+    from stackelberg_env.scenarios import BRAKING_BOUND, random_scenario
+    from stackelberg_env.scenarios.random import START_RULE
+
+    v1, v6 = _chain_start().vehicles[1:3]
+    assert not is_admissible(-BRAKING_BOUND, v6.x - v1.x - 4.8, v1.speed, v6.speed, 0.1, START_RULE)
+    for seed in range(1000, 1020):
+        lanes, n = scan.scene_size(seed)
+        sc = random_scenario(seed, lanes, n)
+        for lane in range(1, lanes + 1):
+            row = sorted((v for v in sc.vehicles if v.lane == lane), key=lambda v: v.x)
+            for rear, front in zip(row, row[1:]):
+                gap = front.x - rear.x - 0.5 * (rear.length + front.length)
+                assert is_admissible(-BRAKING_BOUND, gap, rear.speed, front.speed, 0.1, START_RULE), (seed, rear.name, front.name)
 
 
 def test_main_writes_strict_json_without_timings(tmp_path, capsys):

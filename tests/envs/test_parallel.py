@@ -138,13 +138,15 @@ def test_followers_observe_the_commitment_of_the_cycle_they_act_in():
 
 
 def test_a_crashed_follower_is_reported_once_then_gone():
-    # every follower drives flat out, so some run into their leaders while others live on
-    env = parallel_env(scenario="random", random_lanes=2, random_vehicles=8)
-    for seed in range(30):
+    # every other follower drives flat out and the rest brake hard, so some run into their leaders
+    # while others live on
+    env = parallel_env(scenario="random", random_lanes=2, random_vehicles=12)
+    for seed in range(60):
         obs, _ = env.reset(seed=seed)
         while env.agents:
             live = list(env.agents)
-            obs, rew, term, trunc, infos = env.step({a: np.array([3.0], dtype=np.float32) for a in live})
+            actions = {a: np.array([3.0 if int(a.split("_")[1]) % 2 else -4.0], dtype=np.float32) for a in live}
+            obs, rew, term, trunc, infos = env.step(actions)
             assert list(obs) == list(rew) == list(term) == list(trunc) == list(infos) == live
             crashed = [a for a in live if term[a] and infos[a]["collision"]]
             assert all(a not in env.agents for a in crashed)
@@ -152,7 +154,7 @@ def test_a_crashed_follower_is_reported_once_then_gone():
                 obs, rew, *_ = env.step({a: np.array([0.0], dtype=np.float32) for a in env.agents})
                 assert not set(crashed) & set(rew)
                 return
-    pytest.fail("no follower crashed while others stayed alive in 30 scenes")
+    pytest.fail("no follower crashed while others stayed alive in 60 scenes")
 
 
 def test_bad_actions_and_steps_are_refused():
