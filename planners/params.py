@@ -122,7 +122,7 @@ class GameConfig:
     lane_speed_weight: float = 0.4
     target_gap_min: float = 2.0
     target_gap_time: float = 1.8
-    target_gap_hysteresis: float = 0.5
+    target_gap_hysteresis: float = 0.3
     keep_longitudinal_safety: bool = True
     lane_exit_time: float = 1.5
     host_weights: Weights = DEFAULT_HOST_WEIGHTS

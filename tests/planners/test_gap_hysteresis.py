@@ -8,7 +8,7 @@ from planners.params import GameConfig
 from planners.stackelberg import Car, Situation, bounding_lanes, decide
 from stackelberg_env import run_episode
 
-# host and leader at 15 m/s: the desired gap is 2 + 1.8 * 15 = 29 m, the latched one 29 + 0.5 * 15 = 36.5 m
+# host and leader at 15 m/s: the desired gap is 2 + 1.8 * 15 = 29 m, the latched one 29 + 0.3 * 15 = 33.5 m
 HOST = Car(0.0, 15.0)
 
 
