@@ -43,7 +43,8 @@ def test_feature_env_passes_parallel_api_test_and_keeps_the_reward():
         env.reset(seed=seed)
         plain.reset(seed=seed)
         while env.agents:
-            actions = {a: np.array([3.0], dtype=np.float32) for a in env.agents}
+            # every other follower flat out, the rest braking hard: some run into their leaders
+            actions = {a: np.array([3.0 if int(a.split("_")[1]) % 2 else -4.0], dtype=np.float32) for a in env.agents}
             _, r, _, _, info = env.step(actions)
             _, r0, _, _, info0 = plain.step(actions)
             for a in r:
