@@ -26,17 +26,28 @@ def _extents(world: World, i: int) -> tuple[float, float]:
     return hl * c + hw * s, hl * s + hw * c
 
 
+def _footprints(world: World) -> tuple[list[float], list[float], list[tuple[float, float]], list[float]]:
+    """X, Y, footprint half extents (:func:`_extents`) and speed along X of every vehicle, computed
+    once per snapshot and kept in :attr:`World.derived` (every follower's limit of a cycle reads them)."""
+    kept = world.derived.get("safety_footprints")
+    if kept is None:
+        extents = [_extents(world, j) for j in range(world.n)]
+        kept = world.derived["safety_footprints"] = (world.x.tolist(), world.y.tolist(), extents, [_speed_x(world, j) for j in range(world.n)])
+    return kept
+
+
 def path_leaders(world: World, i: int, rule: SafetyRule) -> list[tuple[int, float]]:
     """(index, bumper gap [m]) of every path leader of vehicle ``i`` (module docstring)."""
-    xs, ys = world.x.tolist(), world.y.tolist()
-    ex_i, ey_i = _extents(world, i)
+    xs, ys, extents, _ = _footprints(world)
+    x_i, y_i = xs[i], ys[i]
+    ex_i, ey_i = extents[i]
     out = []
     for j in range(world.n):
-        if j == i or not xs[j] > xs[i]:
+        if j == i or not xs[j] > x_i:
             continue
-        ex_j, ey_j = _extents(world, j)
-        if abs(ys[j] - ys[i]) < ey_i + ey_j + rule.lateral_margin:
-            out.append((j, xs[j] - xs[i] - ex_i - ex_j))
+        ex_j, ey_j = extents[j]
+        if abs(ys[j] - y_i) < ey_i + ey_j + rule.lateral_margin:
+            out.append((j, xs[j] - x_i - ex_i - ex_j))
     return out
 
 
@@ -51,10 +62,11 @@ def safe_accel_limit(world: World, i: int, rule: SafetyRule, dt: float | None = 
     if not rule.enabled:
         return math.inf
     step = rule.dt if dt is None else dt
-    v_i = _speed_x(world, i)
+    speeds = _footprints(world)[3]
+    v_i = speeds[i]
     limit = math.inf
     for j, gap in path_leaders(world, i, rule):
-        limit = min(limit, max_safe_accel(gap, v_i, _speed_x(world, j), step, rule))
+        limit = min(limit, max_safe_accel(gap, v_i, speeds[j], step, rule))
     return limit
 
 

@@ -1,0 +1,25 @@
+"""The benchmark's closed-loop and environment parts produce the numbers they promise (no timing checks)."""
+
+import math
+
+from stackelberg_env.experiments.bench import closed_loop_benchmark, env_cycle_benchmark
+
+
+def test_closed_loop_benchmark_reports_every_host_step():
+    r = closed_loop_benchmark(max_episodes=1)
+    assert r["episodes"] == 1 and r["host_steps"] > 0
+    for key in ("closed_loop_step_ms_median", "closed_loop_step_ms_p90", "closed_loop_step_ms_mean", "clarabel_wall_ms_per_step", "mpc_ms_per_step"):
+        assert math.isfinite(r[key]) and r[key] > 0, key
+    assert r["closed_loop_step_ms_p90"] >= r["closed_loop_step_ms_median"]
+    # the MPC and Clarabel are parts of the host step, and every step plans at least once
+    assert r["clarabel_wall_ms_per_step"] < r["mpc_ms_per_step"] < r["closed_loop_step_ms_mean"]
+    assert r["plans_per_step"] >= 1.0
+
+
+def test_env_cycle_benchmark_covers_the_scenes():
+    r = env_cycle_benchmark(cycles=3)
+    assert set(r["env_cycle_ms"]) == {"case1", "random_6", "random_12", "random_50"}
+    assert r["env_agents"]["random_50"] == 50 and r["env_agents"]["random_12"] == 12
+    for name, ms in r["env_cycle_ms"].items():
+        assert r["env_cycles_timed"][name] >= 1 and ms > 0
+        assert math.isclose(r["env_agent_step_us"][name], 1e3 * ms / r["env_agents"][name])
