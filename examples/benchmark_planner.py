@@ -10,7 +10,7 @@ episodes (median, p90, mean) and the environment part one cycle per scene (case1
 
 import sys
 
-from planners.benchmark import main
+from stackelberg_env.experiments.bench import main
 
 if __name__ == "__main__":
     sys.exit(main())

@@ -17,21 +17,16 @@ the obstacle vehicles' field is a large part of the cost, and
 :func:`field_heavy_classes` the classes where a single start can stop in the
 wrong basin (the worst ratio over them is reported on its own).
 
-Closed loop and environment (:func:`closed_loop_benchmark`,
-:func:`env_cycle_benchmark`; they import ``stackelberg_env`` lazily, inside the
-function, so ``planners`` itself never depends on it): the host's step time
-over the 9 Section VI episodes (median, p90, mean), the time inside Clarabel
-and the MPC per step, and the wall time of one environment cycle (host,
-every follower, physics) with built-in followers and a scripted host, per
-scene, and per agent step.
+The closed loop and the environment are timed by :mod:`stackelberg_env.experiments.bench`
+(``stackelberg-sim bench``), which runs this planner part first: ``planners`` never imports
+``stackelberg_env``.
 
-Prints a table; ``--json FILE`` writes the numbers. Timings only: no timed
+``stackelberg-sim bench`` prints a table; ``--json FILE`` writes the numbers. Timings only: no timed
 assertions anywhere, and nothing here feeds research outputs.
 """
 
 from __future__ import annotations
 
-import argparse
 import time
 from dataclasses import replace
 
@@ -43,7 +38,7 @@ from styles import get_style
 from .mpc import MPCConfig, MPCPlanner, PlanningProblem, rollout, steering_seed, true_cost
 from .potential_field import RoadField, VehicleFieldSource
 
-__all__ = ["instances", "field_heavy_instances", "field_heavy_classes", "field_share", "lane_change_seed", "run_benchmark", "closed_loop_benchmark", "env_cycle_benchmark", "main"]
+__all__ = ["instances", "field_heavy_instances", "field_heavy_classes", "field_share", "lane_change_seed", "run_benchmark", "print_planner_table"]
 
 
 def _vehicles(cfg: MPCConfig, specs: list[tuple[float, float, float, str]]) -> VehicleFieldSource | None:
@@ -255,108 +250,8 @@ def run_benchmark(cfg: MPCConfig | None = None, repeats: int = 15, seed: int = 0
     }
 
 
-def _reproduction_runs() -> tuple:
-    import stackelberg_env as se
-
-    runs = getattr(se, "REPRODUCTION_RUNS", None)
-    if runs is None:  # not re-exported at top level (yet): its home at the time of writing
-        from stackelberg_env.experiments.reproduce import REPRODUCTION_RUNS as runs
-    return tuple(runs)
-
-
-def closed_loop_benchmark(max_episodes: int | None = None) -> dict:
-    """Host step times over the Section VI episodes (``stackelberg_env.run_episode``, imported here).
-
-    Returns, in ms: ``closed_loop_step_ms_median`` / ``_p90`` / ``_mean`` over every host step of
-    the episodes, ``clarabel_wall_ms_per_step`` (perf_counter around Clarabel's ``solve()``, summed
-    over the step's QPs) and ``mpc_ms_per_step``; also ``plans_per_step`` (MPC plans a step) and the step count.
-    ``kernels`` names the backend of :mod:`planners.kernels`, and ``kernel_startup_s`` is the time
-    its one-time load took before the episodes (0 on numpy), which the step times leave out.
-    """
-    import stackelberg_env as se
-    from planners import kernels
-
-    startup = kernels.warm_up()  # numba's one-time load, kept out of the first step timed
-    steps, mpc, clarabel = [], [], []
-    runs = _reproduction_runs()[:max_episodes]
-    for case, styles in runs:
-        tr = se.run_episode(case, styles)
-        steps += tr.stats.step_s
-        mpc += tr.stats.mpc_s
-        clarabel += tr.stats.clarabel_s
-    step_ms = 1e3 * np.asarray(steps)
-    n = max(step_ms.size, 1)
-    return {
-        "episodes": len(runs),
-        "host_steps": int(step_ms.size),
-        "closed_loop_step_ms_median": float(np.median(step_ms)),
-        "closed_loop_step_ms_p90": float(np.percentile(step_ms, 90)),
-        "closed_loop_step_ms_mean": float(step_ms.mean()),
-        "clarabel_wall_ms_per_step": 1e3 * float(np.sum(clarabel)) / n,
-        "mpc_ms_per_step": 1e3 * float(np.sum(mpc)) / n,
-        "plans_per_step": len(mpc) / n,
-        "kernels": kernels.backend(),
-        "kernel_startup_s": startup,
-    }
-
-
-def _env_cycles(scenario, cycles: int) -> tuple[list[float], int]:
-    """Wall time [s] of ``cycles`` AEC cycles (host turn to next host turn) with a scripted host, and
-    the agent count. A scene whose episode ends sooner (the scripted host may run into a car) is
-    replayed from its start until that many cycles are timed."""
-    import stackelberg_env as se
-
-    env = se.raw_env(scenario=scenario, max_steps=cycles + 1)
-    follower = se.StyleFollowerPolicy(env.game)
-    hold = np.zeros(4)  # scripted host: a_x = a_y = 0, no announcement
-    times: list[float] = []
-    while len(times) < cycles:
-        env.reset(seed=0)
-        start, before = None, len(times)
-        for agent in env.agent_iter():
-            _, _, terminated, truncated, _ = env.last()
-            if terminated or truncated:
-                env.step(None)
-                continue
-            if agent == se.HOST:
-                now = time.perf_counter()
-                if start is not None:
-                    times.append(now - start)
-                start = now
-                env.step(hold)
-            else:
-                env.step(env.encode_follower_action(follower.act(env.world, env.index_of(agent), env.committed)))
-        if len(times) == before:  # an episode of a single cycle: nothing to time
-            break
-    return times[:cycles], len(env.possible_agents)
-
-
-def env_cycle_benchmark(cycles: int = 100) -> dict:
-    """Median wall time [ms] of one environment cycle per scene, and per agent step (cycle / agents).
-
-    Scenes: ``case1``; ``random`` with 6, 12 and 50 vehicles (``random_scenario(0, 3, n)``); built-in
-    style followers, a scripted host (holds speed and lane), so this is the environment's own cost.
-    ``kernels`` names the backend of the followers' costs (:mod:`planners.kernels`, chosen with
-    ``STACKELBERG_KERNELS``).
-    """
-    import stackelberg_env as se
-    from planners import kernels
-
-    kernels.warm_up()  # the one-time load, kept out of the cycles timed (closed_loop_benchmark reports it)
-    scenes = {"case1": "case1"}
-    for n in (6, 12, 50):
-        scenes[f"random_{n}"] = se.random_scenario(0, 3, n)
-    cycle_ms, per_agent_us, agents, counted = {}, {}, {}, {}
-    for name, scene in scenes.items():
-        times, n_agents = _env_cycles(scene, cycles)
-        cycle_ms[name] = 1e3 * float(np.median(times)) if times else float("nan")
-        per_agent_us[name] = 1e3 * cycle_ms[name] / n_agents
-        agents[name] = n_agents
-        counted[name] = len(times)
-    return {"env_cycle_ms": cycle_ms, "env_agent_step_us": per_agent_us, "env_agents": agents, "env_cycles_timed": counted, "kernels": kernels.backend()}
-
-
-def _print(result: dict) -> None:
+def print_planner_table(result: dict) -> None:
+    """Print :func:`run_benchmark`'s result as a table."""
     c = result["config"]
     print(f"MPC benchmark (N_p={c['n_p']}, N_c={c['n_c']}, dt={c['dt']} s); ratio = our cost / best of DE and 12-start SLSQP")
     print(f"{'instance':26} {'class':14} {'ours ms':>8} {'max ms':>7} {'iters':>5} {'starts':>6} {'cost ours':>10} {'field':>6} {'DE ms':>8} {'cost DE':>10} {'SLSQP ms':>9} {'cost SLSQP':>10} {'ratio':>6} {'1-start':>7} {'ratio1':>7}")
@@ -370,45 +265,3 @@ def _print(result: dict) -> None:
             "time_over_single_start_field_heavy_classes_median"]
     print("  " + "  ".join(f"{k}={result[k]:.3f}" for k in keys))
     print(f"  speed-up vs DE (median plan): {result['de_ms_median'] / result['plan_ms_median']:.0f}x; total/Clarabel: {result['plan_ms_median'] / max(result['clarabel_ms_median'], 1e-9):.2f}x")
-
-
-def _print_loop(loop: dict, env: dict) -> None:
-    print(f"Closed loop, {loop['episodes']} Section VI episodes, {loop['host_steps']} host steps:")
-    keys = ["closed_loop_step_ms_median", "closed_loop_step_ms_p90", "closed_loop_step_ms_mean", "clarabel_wall_ms_per_step", "mpc_ms_per_step", "plans_per_step"]
-    print("  " + "  ".join(f"{k}={loop[k]:.3f}" for k in keys))
-    print(f"  kernels: {loop['kernels']} (warm-up before the steps were timed: {loop['kernel_startup_s']:.2f} s)")
-    print(f"Environment cycle (built-in followers, scripted host; follower kernels: {env['kernels']}):")
-    for name, ms in env["env_cycle_ms"].items():
-        print(f"  {name:10} {env['env_agents'][name]:3d} agents  {ms:7.3f} ms/cycle  {env['env_agent_step_us'][name]:7.1f} us/agent step  ({env['env_cycles_timed'][name]} cycles)")
-
-
-def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(description=__doc__)
-    p.add_argument("--json", metavar="FILE")
-    p.add_argument("--repeats", type=int, default=15)
-    p.add_argument("--n-c", type=int, default=10, help="control horizon (the issue's benchmark uses 10; the closed loop's default is 20)")
-    p.add_argument("--quick", action="store_true", help="3 repeats, 3 closed-loop episodes, 30 env cycles")
-    p.add_argument("--planner-only", action="store_true", help="skip the closed loop and the environment (no stackelberg_env)")
-    a = p.parse_args(argv)
-    cfg = replace(MPCConfig(), n_p=30, n_c=a.n_c, dt=0.1)
-    result = run_benchmark(cfg, repeats=3 if a.quick else a.repeats)
-    _print(result)
-    if not a.planner_only:
-        loop = closed_loop_benchmark(max_episodes=3 if a.quick else None)
-        env = env_cycle_benchmark(cycles=30 if a.quick else 100)
-        result.update(loop)
-        result.update(env)
-        _print_loop(loop, env)
-    if a.json:
-        from stackelberg_env.provenance import provenance
-        from stackelberg_env.strict_json import write_json  # strict JSON: a non-finite timing is written as null
-
-        scenes = {
-            "planner": "the benchmark's MPC problems, with config.mpc",
-            "closed_loop": None if a.planner_only else "Section VI runs with the default MPCConfig",
-            "env_cycle": None if a.planner_only else "case1 and random_scenario(0, 3, n), n = 6, 12, 50",
-        }
-        prov = provenance(mpc=cfg, scenario=scenes, seeds={"reset_seed": 0, "random_scenario_seed": 0})
-        write_json(a.json, result, producer="stackelberg-sim bench", provenance=prov)
-        print(f"wrote {a.json}")
-    return 0

@@ -383,7 +383,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
 
 
 def cmd_bench(args: argparse.Namespace) -> int:
-    from planners.benchmark import main as bench_main
+    from stackelberg_env.experiments.bench import main as bench_main
 
     if args.json is not None:
         writable_file(args.json, "--json")

@@ -87,10 +87,10 @@ def test_sweep_spec_json_has_provenance(tmp_path):
 
 
 def test_bench_json_has_provenance(tmp_path, monkeypatch):
-    import planners.benchmark as bench
+    import stackelberg_env.experiments.bench as bench
 
     monkeypatch.setattr(bench, "run_benchmark", lambda cfg, repeats: {"plan_ms_median": 1.0})
-    monkeypatch.setattr(bench, "_print", lambda result: None)
+    monkeypatch.setattr(bench, "print_planner_table", lambda result: None)
     assert bench.main(["--planner-only", "--quick", "--json", str(tmp_path / "b.json")]) == 0
     p = loads_strict((tmp_path / "b.json").read_text())["provenance"]
     check_provenance(p)
