@@ -226,10 +226,16 @@ def _make_env(args: argparse.Namespace, styles: dict[str, str], video: bool):
     from stackelberg_env.envs.aec import raw_env
 
     return raw_env(
-        scenario=args.scenario, styles=styles, host_model=args.host_model, host_options={"k": args.k} if args.k is not None else {},
-        follower_model=args.follower_model, infer_styles=args.infer_styles,
+        scenario=args.scenario, styles=styles, follower_model=args.follower_model,
         render_mode="rgb_array" if video else None, render_options=({"field": True} if args.video_field else None) if video else None,
     )
+
+
+def _host_spec(args: argparse.Namespace):
+    """The host model of ``run`` (--host-model, --k, --infer-styles)."""
+    from stackelberg_env.envs.host_spec import HostSpec
+
+    return HostSpec(args.host_model, {"k": args.k} if args.k is not None else {}, args.infer_styles)
 
 
 def _follower_specs(items: "list[str] | None") -> dict[str, str]:
@@ -274,7 +280,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     env = _make_env(args, styles, video_path is not None)
     from stackelberg_env.rollout.episode import host_for
 
-    host_for(env, {}, anticipate=False)  # the host model and its options fail here, before any policy loads
+    host_for(env, {}, anticipate=False, host=_host_spec(args))  # the host model and its options fail here, before any policy loads
     if video_path is not None:
         _check_video_every(args.video_every, env)
     specs = _follower_specs(args.follower)
@@ -311,10 +317,10 @@ def _play(env, args: argparse.Namespace, followers: dict, video_path: "Path | No
 
     anticipate = not args.no_anticipate
     if video_path is None:
-        return play_episode(env, followers, seed=args.seed, anticipate=anticipate), []
+        return play_episode(env, followers, seed=args.seed, anticipate=anticipate, host=_host_spec(args)), []
     from stackelberg_env.viz.video import record_env_episode, save_video
 
-    tr, frames = record_env_episode(env, followers, seed=args.seed, every=args.video_every, anticipate=anticipate)
+    tr, frames = record_env_episode(env, followers, seed=args.seed, every=args.video_every, anticipate=anticipate, host=_host_spec(args))
     save_video(frames, video_path, fps=1.0 / (tr.scenario.dt * args.video_every))
     return tr, frames
 

@@ -8,13 +8,15 @@ import pytest
 from planners.mpc import MPCConfig, MPCPlanner, PlanningProblem
 from planners.params import CostParams, GameConfig
 from planners.potential_field import RoadField
-from stackelberg_env import StackelbergPlanner, raw_env, run_episode
+from stackelberg_env import StackelbergPlanner, StackelbergWrapper, raw_env, run_episode
+from stackelberg_env.envs.config import EnvConfig
 from stackelberg_env.envs.gym_follower import FollowerEnv
+from stackelberg_env.envs.host_spec import HostSpec
 from stackelberg_env.scenarios import Scenario, VehicleSpec
 from styles import FieldShape
 
-CALLABLES = [raw_env, run_episode, FollowerEnv, StackelbergPlanner, MPCPlanner]
-DATACLASSES = [GameConfig, CostParams, MPCConfig, PlanningProblem, RoadField, Scenario, VehicleSpec, FieldShape]
+CALLABLES = [raw_env, run_episode, FollowerEnv, StackelbergWrapper, StackelbergPlanner, MPCPlanner]
+DATACLASSES = [EnvConfig, HostSpec, GameConfig, CostParams, MPCConfig, PlanningProblem, RoadField, Scenario, VehicleSpec, FieldShape]
 
 
 @pytest.mark.parametrize("obj", CALLABLES, ids=lambda o: o.__name__)

@@ -67,9 +67,7 @@ wall-clock times (see ``StackelbergPlanner.stats``).
 
 from __future__ import annotations
 
-import math
-from pathlib import Path
-from typing import Any, Callable, Mapping
+from typing import Any, Mapping
 
 import numpy as np
 from gymnasium import spaces
@@ -77,12 +75,12 @@ from pettingzoo import AECEnv
 from pettingzoo.utils import AgentSelector, wrappers
 
 from planners.mpc import MPCConfig
-from planners.params import GameConfig
-from styles import DrivingStyle
 
 from stackelberg_env.agents.followers import resolve_follower_models
 from stackelberg_env.envs.actions import box_bounds, check_action, encode_follower_action, encode_host_action
-from stackelberg_env.viz.render import RenderMixin, RenderOptions
+from stackelberg_env.envs.config import RENDER_MODES, EnvConfig, check_flag, check_number, check_random_size  # noqa: F401 (check_* re-exported)
+from stackelberg_env.envs.host_spec import HOST_KEYWORDS, HostSpec
+from stackelberg_env.envs.render import RenderMixin
 from stackelberg_env.envs.spaces import follower_action_space, host_action_box, observation_box
 from stackelberg_env.sim.observations import OutputCheck, is_builtin, make_observer, observe_all
 from stackelberg_env.sim.perception import engaged_followers
@@ -92,7 +90,7 @@ from stackelberg_env.scenarios import Scenario, check_seed, get_scenario, random
 from stackelberg_env.scenarios.random import LANES_RANGE, VEHICLES_RANGE
 from stackelberg_env.sim.world import World, advance, collisions, off_road, without_vehicle, world_from_scenario
 
-__all__ = ["raw_env", "env", "HOST"]
+__all__ = ["raw_env", "env", "HOST", "EnvConfig"]
 
 HOST = "host_0"
 
@@ -111,22 +109,6 @@ def check_dt(scenario: Scenario, mpc: MPCConfig) -> None:
         )
 
 
-def check_random_size(name: str, value: object, allowed: tuple[int, int]) -> None:
-    """``random_lanes`` / ``random_vehicles``: an int in ``allowed`` (inclusive), or an inclusive
-    range (lo, hi) of such ints with lo <= hi; else a ValueError naming the keyword and the range."""
-    is_int = lambda v: isinstance(v, int) and not isinstance(v, bool)  # noqa: E731
-    inside = lambda v: is_int(v) and allowed[0] <= v <= allowed[1]  # noqa: E731
-    if is_int(value):
-        ok = inside(value)
-    else:
-        ok = isinstance(value, (tuple, list)) and len(value) == 2 and all(map(inside, value)) and value[0] <= value[1]
-    if not ok:
-        raise ValueError(
-            f"{name} must be an int in [{allowed[0]}, {allowed[1]}] or an inclusive range (lo, hi) of such ints "
-            f"with lo <= hi, got {value!r}"
-        )
-
-
 def random_size(shape: tuple, scene_seed: int) -> tuple[int, int]:
     """(n_lanes, n_vehicles) of a random scene: fixed ints, or drawn from inclusive (lo, hi) ranges
     with a generator seeded by the scene's seed (so a seed always gives the same scene).
@@ -142,30 +124,6 @@ def random_size(shape: tuple, scene_seed: int) -> tuple[int, int]:
         rng = rng if rng is not None else np.random.default_rng([scene_seed, 7])
         out.append(int(rng.integers(value[0], value[1] + 1)))
     return out[0], out[1]
-
-
-def check_number(name: str, value: object, allowed: str, ok: "Callable[[float], bool]") -> float:
-    """``value`` of keyword ``name`` as a float: a real number (bools refused: True is not 1.0),
-    finite, with ``ok(value)``; else a ValueError naming ``name`` and ``allowed``."""
-    real = isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, (bool, np.bool_))
-    if not (real and math.isfinite(value) and ok(float(value))):
-        raise ValueError(f"{name} must be {allowed}, got {value!r}")
-    return float(value)
-
-
-def check_flag(name: str, value: object) -> bool:
-    """``value`` of a yes/no keyword: True or False (numpy bools too); ``clip_actions="no"`` or 0 is
-    refused rather than read by its truth value."""
-    if not isinstance(value, (bool, np.bool_)):
-        raise ValueError(f"{name} must be True or False, got {value!r}")
-    return bool(value)
-
-
-def check_options(render_mode: str | None, render_modes: list[str], max_steps: int | None) -> None:
-    if render_mode is not None and render_mode not in render_modes:
-        raise ValueError(f"render_mode must be None or one of {render_modes}, got {render_mode!r}")
-    if max_steps is not None and (isinstance(max_steps, bool) or not isinstance(max_steps, int) or max_steps < 1):
-        raise ValueError(f"max_steps must be a positive integer or None, got {max_steps!r}")
 
 
 def next_scene_seed(rng: np.random.Generator | None, seed: object) -> tuple[np.random.Generator, int]:
@@ -199,6 +157,21 @@ def cycle_infos(
             info["engaged"] = i in engaged
         out[agent] = info
     return out
+
+
+def _config_of(config: Any, overrides: Mapping[str, Any]) -> EnvConfig:
+    """The checked EnvConfig of ``raw_env(config, **overrides)``."""
+    host = sorted(set(overrides) & set(HOST_KEYWORDS))
+    if host:
+        raise TypeError(
+            f"raw_env() got the host keyword(s) {host}: the env does not play the host; give them to the layer that "
+            "does: env(...), parallel_env(...), StackelbergWrapper(env, ...), run_episode(...) or play_episode(env, host=HostSpec(...))"
+        )
+    if config is None or isinstance(config, EnvConfig):
+        return (config or EnvConfig()).replace(**overrides)
+    if "scenario" in overrides:
+        raise TypeError(f"raw_env() got the scenario twice: as config ({config!r}) and as scenario=")
+    return EnvConfig().replace(scenario=config, **overrides)  # raw_env("case1"), as before the config object
 
 
 class AgentSpacesMixin:
@@ -260,96 +233,54 @@ class AgentSpacesMixin:
 
 
 class raw_env(AgentSpacesMixin, RenderMixin, AECEnv):
-    """Stackelberg highway AEC environment (see the module docstring for the full contract).
+    """Stackelberg highway AEC environment (the module docstring is its card).
 
     Parameters
     ----------
-    scenario : "case1" | "case2" | "case3" | "random" | path to a TOML file | Scenario
-        "random" draws a new :func:`random_scenario` from the reset seed
-        (``random_lanes`` lanes, ``random_vehicles`` vehicles).
-    styles : mapping of paper vehicle names to styles, e.g. ``{"V2": "aggressive"}``
-    render_mode : None, "rgb_array" or "human"
-    render_options : how frames are drawn, a mapping of :class:`stackelberg_env.viz.render.RenderOptions`
-        fields (width [px], span_m [m], behind_fraction, margin_m [m], hud, labels, plan, field,
-        scale_bar, colour_by); unknown keys are refused
-    follower_actions : "continuous" (default) or "discrete"
-    clip_actions : clip out-of-bounds actions instead of raising
-    max_steps : truncation step limit (default: scenario duration / dt)
-    game_config, mpc_config : planner parameters (bounds of the action spaces come from them)
-    random_lanes, random_vehicles : size of the "random" scenes: an int, or an inclusive range
-        (lo, hi) drawn at every reset; the agents are those of the largest scene, and agents
-        without a vehicle in the current scene are done from the first cycle (see the module
-        docstring)
-    host_model : the host's decision model used by the Stackelberg wrapper and run_episode
-        (:mod:`stackelberg_env.agents.host`: "stackelberg", "nash", "level-k", ...)
-    host_options : keyword options of the host model (e.g. ``{"k": 3}`` for level-k)
-    infer_styles : the host is told nothing about the followers' styles and infers them online
-        (see :mod:`stackelberg_env.agents.host`); ``inference`` : its
-        :class:`planners.inference.InferenceConfig` (None: the defaults)
-    follower_model : built-in model of the followers not driven by an agent's actions: one name
-        for all or {vehicle name: model} (:mod:`stackelberg_env.agents.followers`; default "style")
-    observation : "kinematics" (default, 38 floats), "occupancy_grid", a dict such as
-        ``{"type": "kinematics", "vehicles_count": 6, "features": [...], "absolute": False,
-        "normalize": True}`` or ``{"type": "occupancy_grid", "cells": 10, "cell_length": 5.0,
-        "channels": ["presence", "speed", "style"]}``, a spec object or an observer
-        (:mod:`stackelberg_env.sim.observations`); ``env.observer`` builds it
+    config : an :class:`~stackelberg_env.envs.config.EnvConfig` (None: :meth:`default_config`);
+        as before the config object, a scenario may also be given here ("case1", a path, a Scenario)
+    overrides : options of EnvConfig replacing the config's, e.g. ``raw_env(scenario="case3",
+        styles={"V2": "aggressive"})`` (every keyword of earlier versions but the host's): scenario,
+        styles, render_mode, render_options, follower_actions, clip_actions, max_steps,
+        game_config, mpc_config, random_lanes, random_vehicles, follower_model, observation. An
+        unknown keyword is a TypeError naming it. The host model (``host_model``, ``host_options``,
+        ``infer_styles``, ``inference``) is chosen by the layer that plays the host:
+        ``env(...)``, ``parallel_env(...)``, ``StackelbergWrapper(env, ...)``, ``run_episode(...)``.
+
+    ``env.config`` is the checked config; ``env.game``, ``env.mpc_config``, ``env.scenario``,
+    ``env.observer`` what the env was built with.
     """
 
-    metadata = {"name": "stackelberg_highway_v0", "render_modes": ["human", "rgb_array"], "render_fps": 10, "is_parallelizable": True}  # aec_to_parallel works (parallel_api_test); for the host-first semantics use envs.parallel.parallel_env
+    metadata = {"name": "stackelberg_highway_v0", "render_modes": list(RENDER_MODES), "render_fps": 10, "is_parallelizable": True}  # aec_to_parallel works (parallel_api_test); for the host-first semantics use envs.parallel.parallel_env
 
-    def __init__(
-        self,
-        scenario: "str | Path | Scenario" = "case1",
-        styles: Mapping[str, "str | DrivingStyle"] | None = None,
-        render_mode: str | None = None,
-        follower_actions: str = "continuous",
-        clip_actions: bool = False,
-        max_steps: int | None = None,
-        game_config: GameConfig | None = None,
-        mpc_config: MPCConfig | None = None,
-        random_lanes: "int | tuple[int, int]" = 3,
-        random_vehicles: "int | tuple[int, int]" = 6,
-        host_model: Any = "stackelberg",
-        follower_model: "str | Mapping[str, str] | None" = None,
-        host_options: Mapping[str, Any] | None = None,
-        infer_styles: bool = False,
-        inference: Any = None,
-        observation: Any = "kinematics",
-        render_options: Mapping[str, Any] | None = None,
-    ) -> None:
+    @classmethod
+    def default_config(cls) -> EnvConfig:
+        """The options of an env made without any (highway-env's ``default_config()``)."""
+        return EnvConfig()
+
+    def __init__(self, config: "EnvConfig | str | Scenario | None" = None, **overrides: Any) -> None:
         super().__init__()
-        check_options(render_mode, self.metadata["render_modes"], max_steps)
-        self.game = game_config or GameConfig()
-        self.mpc_config = mpc_config or MPCConfig()
-        self.render_mode = render_mode
-        self.render_options = RenderOptions.from_mapping(render_options)
-        self.follower_actions = follower_actions
-        self.clip_actions = check_flag("clip_actions", clip_actions)
-        self._random = isinstance(scenario, str) and scenario == "random"
-        self._random_shape = (random_lanes, random_vehicles)
-        self.host_model = host_model
-        self.host_options = dict(host_options or {})
-        self.infer_styles = check_flag("infer_styles", infer_styles)
-        self.inference = inference
-        self._styles = dict(styles) if styles else None
+        self.config = cfg = _config_of(config, overrides)
+        self.game, self.mpc_config = cfg.game_config, cfg.mpc_config
+        self.render_mode, self.render_options = cfg.render_mode, cfg.render_options
+        self.follower_actions, self.clip_actions = cfg.follower_actions, cfg.clip_actions
+        self._random = isinstance(cfg.scenario, str) and cfg.scenario == "random"
+        self._random_shape = (cfg.random_lanes, cfg.random_vehicles)
+        self._styles = cfg.styles
         self._rng: np.random.Generator | None = None
         if self._random:
-            largest = [r if isinstance(r, int) else max(r) for r in (random_lanes, random_vehicles)]
-            random_size(self._random_shape, 0)  # checks the ranges
-            self.scenario = get_scenario(random_scenario(0, *largest), styles)
+            largest = [r if isinstance(r, int) else max(r) for r in self._random_shape]
+            self.scenario = get_scenario(random_scenario(0, *largest), cfg.styles)
         else:
-            self.scenario = get_scenario(scenario, styles)
+            self.scenario = get_scenario(cfg.scenario, cfg.styles)
         check_dt(self.scenario, self.mpc_config)
-        self.follower_models = resolve_follower_models(follower_model, [v.name for v in self.scenario.vehicles])
-        self._max_steps_arg = max_steps
-        n = len(self.scenario.vehicles)
-        self.possible_agents = [HOST] + [f"vehicle_{i}" for i in range(1, n)]
-        self._make_spaces(make_observer(observation), follower_actions)
+        self.follower_models = resolve_follower_models(cfg.follower_model, [v.name for v in self.scenario.vehicles])
+        self._max_steps_arg = cfg.max_steps
+        self.possible_agents = [HOST] + [f"vehicle_{i}" for i in range(1, len(self.scenario.vehicles))]
+        self._make_spaces(make_observer(cfg.observation), cfg.follower_actions)
         self.world: World | None = None
         self._renderer = None
         self._checker: OutputCheck | None = None
-
-    # -- spaces ----------------------------------------------------------------
 
     # -- AEC API -----------------------------------------------------------------
 
@@ -503,6 +434,12 @@ class raw_env(AgentSpacesMixin, RenderMixin, AECEnv):
         self._index = {a: (j if j < i else j - 1) for a, j in self._index.items()}
 
 
-def env(**kwargs: Any) -> AECEnv:
-    """The environment with PettingZoo's order-enforcing wrapper (see :class:`raw_env` for kwargs)."""
-    return wrappers.OrderEnforcingWrapper(raw_env(**kwargs))
+def env(config: "EnvConfig | str | Scenario | None" = None, **kwargs: Any) -> AECEnv:
+    """:class:`raw_env` ``(config, **kwargs)`` in PettingZoo's order-enforcing wrapper. The host
+    keywords (``host_model``, ``host_options``, ``infer_styles``, ``inference``) are kept on it as
+    ``host_spec`` (a :class:`~stackelberg_env.envs.host_spec.HostSpec`), the host model of a
+    :class:`~stackelberg_env.envs.host_wrapper.StackelbergWrapper` put around it."""
+    host, rest = HostSpec.split(kwargs)
+    wrapped = wrappers.OrderEnforcingWrapper(raw_env(config, **rest))
+    wrapped.host_spec = host
+    return wrapped

@@ -29,8 +29,10 @@ from planners.mpc import MPCConfig
 from planners.params import GameConfig
 
 from stackelberg_env.envs.actions import box_bounds, check_action
-from stackelberg_env.envs.aec import HOST, check_flag, check_number, raw_env
+from stackelberg_env.envs.aec import HOST, raw_env
+from stackelberg_env.envs.config import check_flag, check_number
 from stackelberg_env.envs.driving import FollowerDriver, resolve_followers
+from stackelberg_env.envs.host_spec import HostSpec
 from stackelberg_env.envs.host_wrapper import StackelbergWrapper
 
 __all__ = ["FollowerEnv"]
@@ -56,7 +58,9 @@ class FollowerEnv(gym.Env):
     other_policies : optional {name: policy} for the other followers (not the trained vehicle:
         an entry for it is refused)
     max_steps, render_mode, game_config, mpc_config : as for :class:`raw_env`; other raw_env keywords
-        (``observation=``, ``random_lanes=``, ...) go through ``env_kwargs``
+        (``observation=``, ``random_lanes=``, ...) go through ``env_kwargs``, and so do the host
+        keywords of the wrapper that plays the host (``host_model=``, ``host_options=``,
+        ``infer_styles=``, ``inference=``)
     reward_scale : factor applied to the reward (costs of eq. (20) reach hundreds per
         step near a collision; RL libraries learn better on a smaller scale)
     normalize_actions : expose the action as [-1, 1] (mapped linearly onto
@@ -94,6 +98,7 @@ class FollowerEnv(gym.Env):
         styles = dict(styles or {})
         if reward_style is not None:
             styles[follower] = reward_style
+        host, env_kwargs = HostSpec.split(env_kwargs)
         self._kwargs = dict(scenario=scenario, styles=styles or None, max_steps=max_steps, render_mode=render_mode, game_config=game_config, mpc_config=mpc_config, **env_kwargs)
         self._raw = raw_env(**self._kwargs)
         names = [v.name for v in self._raw.scenario.vehicles]
@@ -125,7 +130,7 @@ class FollowerEnv(gym.Env):
                 f"so it cannot also have a policy (other_policies are for the other followers {[n for n in names[1:] if n != follower]})"
             )
         self._driver = FollowerDriver(self._raw, plugged)
-        self._env = StackelbergWrapper(self._raw)
+        self._env = StackelbergWrapper(self._raw, host=host)
         self._done: bool | None = None  # None until the first reset
 
     def _drive_others(self) -> bool:

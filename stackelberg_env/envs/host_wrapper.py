@@ -15,19 +15,30 @@ from typing import Any
 
 from pettingzoo.utils.wrappers import BaseWrapper
 
-from stackelberg_env.envs.aec import HOST, raw_env
-from stackelberg_env.rollout.recorder import host_info
-from stackelberg_env.agents.host import make_host
 from stackelberg_env.agents.host.stackelberg import HostStep, StackelbergPlanner
-from stackelberg_env.envs.driving import applied_by_vehicle
+from stackelberg_env.envs.aec import HOST, raw_env
+from stackelberg_env.envs.cycle import CycleLoop
+from stackelberg_env.envs.host_info import host_info
+from stackelberg_env.envs.host_spec import HostSpec
 
 __all__ = ["StackelbergWrapper", "host_info"]
 
 
 class StackelbergWrapper(BaseWrapper):
-    """Host played automatically; ``agents`` are the followers only."""
+    """Host played automatically; ``agents`` are the followers only.
 
-    def __init__(self, env: Any, planner: StackelbergPlanner | None = None) -> None:
+    env : an env of this package (:func:`stackelberg_env.env`, :class:`raw_env` or a wrapper of one)
+    planner : a ready host policy (``reset`` / ``act`` / ``after_cycle``); else one is made from
+    host : the host model, a :class:`~stackelberg_env.envs.host_spec.HostSpec` (default: the
+        ``host_spec`` that ``env(...)`` keeps, else the paper's Stackelberg leader)
+    host_model, host_options, infer_styles, inference : the host keywords (see HostSpec); one given
+        here replaces that of ``host``
+    """
+
+    def __init__(
+        self, env: Any, planner: StackelbergPlanner | None = None, host_model: Any = None,
+        host_options: Any = None, infer_styles: bool | None = None, inference: Any = None, host: HostSpec | None = None,
+    ) -> None:
         super().__init__(env)
         raw = env.unwrapped
         if not isinstance(raw, raw_env):
@@ -38,9 +49,9 @@ class StackelbergWrapper(BaseWrapper):
                 "run it with run_episode() or the raw env"
             )
         self._raw = raw
-        self.planner = planner or make_host(
-            raw.host_model, raw.game, raw.mpc_config, infer_styles=raw.infer_styles, inference=raw.inference, **raw.host_options
-        )
+        given = dict(host_model=host_model, host_options=host_options, infer_styles=infer_styles, inference=inference)
+        self.host = HostSpec.from_keywords(host or getattr(env, "host_spec", None), **{k: v for k, v in given.items() if v is not None})
+        self.planner = planner or self.host.make(raw.game, raw.mpc_config)
         self.last_host_step: HostStep | None = None
         self._host_info: dict = {}
         self._step_rewards: dict[str, float] = {}
@@ -95,31 +106,23 @@ class StackelbergWrapper(BaseWrapper):
 
     # play the host ------------------------------------------------------------
 
-    def _add_rewards(self) -> None:
+    def _add_rewards(self, cycle: int = 0) -> None:
         for a, r in self.env.rewards.items():
             if a != HOST:
                 self._step_rewards[a] = self._step_rewards.get(a, 0.0) + float(r)
 
-    def _end_cycle(self) -> None:
-        """Physics advanced: keep every agent's reward of this cycle (the host's included) and let the
-        host model see what the followers did."""
-        self.cycle_rewards = {a: float(r) for a, r in self.env.rewards.items()}
-        self.planner.after_cycle(self._raw.world, self._raw.committed, applied_by_vehicle(self._raw))
+    def _show(self, step: HostStep) -> None:
+        self.last_host_step = step
+        self._raw.show_host_step(step)
+        self._host_info = host_info(step, self._raw.world.names)
 
-    def _play_host(self) -> None:
-        while self.env.agents and self.env.agent_selection == HOST:
-            if self.env.terminations[HOST] or self.env.truncations[HOST]:
-                self.env.step(None)
-                continue
-            step = self.planner.act(self._raw.world)
-            self.last_host_step = step
-            self._raw.show_host_step(step)
-            self._host_info = host_info(step, self._raw.world.names)
-            cycle = self._raw.steps
-            self.env.step(self._raw.encode_host_action(step.command))
-            if self._raw.steps != cycle:
-                self._end_cycle()
-            self._add_rewards()
+    def _end_cycle(self) -> None:
+        """Physics advanced: keep every agent's reward of this cycle (the host's included)."""
+        self.cycle_rewards = {a: float(r) for a, r in self.env.rewards.items()}
+
+    def _loop(self) -> CycleLoop:
+        """The cycle loop on the current planner (it may be replaced between calls)."""
+        return CycleLoop(self.env, self.planner, on_decision=self._show, on_committed=lambda step, cycle: self._add_rewards(), on_cycle_end=self._end_cycle)
 
     def reset(self, seed: int | None = None, options: dict | None = None) -> None:
         self.env.reset(seed=seed, options=options)
@@ -129,19 +132,16 @@ class StackelbergWrapper(BaseWrapper):
         self._host_info = {}
         self._step_rewards: dict[str, float] = {}
         self.cycle_rewards: dict[str, float] = {}
-        self._play_host()
+        self._loop().host_turns()
         self._step_rewards = {}
 
     def step(self, action: Any) -> None:
         if self._raw.world is None:
             raise RuntimeError("call reset() before step()")
         self._step_rewards = {}
-        cycle = self._raw.steps
-        self.env.step(action)
-        if self._raw.steps != cycle:
-            self._end_cycle()
-        self._add_rewards()
-        self._play_host()
+        loop = self._loop()
+        loop.step(action, self._add_rewards)
+        loop.host_turns()
 
     def last(self, observe: bool = True):
         if self._raw.world is None:

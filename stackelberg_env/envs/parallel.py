@@ -1,6 +1,6 @@
 """The Parallel (simultaneous-move) view of the followers, for multi-agent RL libraries.
 
-:func:`parallel_env` takes the same keyword arguments as :func:`stackelberg_env.env` and
+:func:`parallel_env` takes the same arguments as :func:`stackelberg_env.env` and
 returns a PettingZoo ``ParallelEnv`` whose agents are the followers (``vehicle_1`` ...
 ``vehicle_m``). The host is played by the built-in planner of the
 :class:`~stackelberg_env.envs.host_wrapper.StackelbergWrapper` (``host_model=`` chooses it).
@@ -41,7 +41,8 @@ import numpy as np
 from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
-from stackelberg_env.envs.aec import HOST, raw_env
+from stackelberg_env.envs.aec import HOST, EnvConfig, raw_env
+from stackelberg_env.envs.host_spec import HostSpec
 from stackelberg_env.envs.host_wrapper import StackelbergWrapper
 
 __all__ = ["ParallelFollowerEnv", "parallel_env"]
@@ -50,15 +51,18 @@ __all__ = ["ParallelFollowerEnv", "parallel_env"]
 class ParallelFollowerEnv(ParallelEnv):
     """Followers of the Stackelberg highway acting simultaneously after the host's commitment.
 
-    Keyword arguments are those of :class:`stackelberg_env.envs.aec.raw_env` (see the module
-    docstring for the cycle, rewards and terminations).
+    config, kwargs : those of :func:`stackelberg_env.envs.aec.env`: the env's config and options
+        (:class:`~stackelberg_env.envs.config.EnvConfig`) and the host keywords (``host_model``,
+        ``host_options``, ``infer_styles``, ``inference``) of the wrapper that plays the host (see
+        the module docstring for the cycle, rewards and terminations)
     """
 
     metadata = {"name": "stackelberg_highway_parallel_v0", "render_modes": ["human", "rgb_array"], "render_fps": 10, "is_parallelizable": True}
 
-    def __init__(self, **kwargs: Any) -> None:
-        self._raw = raw_env(**kwargs)
-        self._env = StackelbergWrapper(self._raw)
+    def __init__(self, config: "EnvConfig | None" = None, **kwargs: Any) -> None:
+        host, rest = HostSpec.split(kwargs)
+        self._raw = raw_env(config, **rest)
+        self._env = StackelbergWrapper(self._raw, host=host)
         self.possible_agents = list(self._env.possible_agents)
         self.agents: list[str] = []
         self.render_mode = self._raw.render_mode
@@ -161,7 +165,7 @@ class ParallelFollowerEnv(ParallelEnv):
         self._raw.close()
 
 
-def parallel_env(**kwargs: Any) -> ParallelFollowerEnv:
-    """The Parallel view of the followers (host played by the built-in planner); same keyword
-    arguments as :func:`stackelberg_env.env` (see :class:`stackelberg_env.envs.aec.raw_env`)."""
-    return ParallelFollowerEnv(**kwargs)
+def parallel_env(config: "EnvConfig | None" = None, **kwargs: Any) -> ParallelFollowerEnv:
+    """The Parallel view of the followers (host played by the built-in planner); the same
+    arguments as :func:`stackelberg_env.env` (the env's config and options, the host keywords)."""
+    return ParallelFollowerEnv(config, **kwargs)

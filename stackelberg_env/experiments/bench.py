@@ -39,14 +39,14 @@ def closed_loop_benchmark(max_episodes: int | None = None) -> dict:
     ``kernels`` names the backend of :mod:`planners.kernels`, and ``kernel_startup_s`` is the time
     its one-time load took before the episodes (0 on numpy), which the step times leave out.
     """
-    import stackelberg_env as se
     from planners import kernels
+    from stackelberg_env.rollout.episode import run_episode
 
     startup = kernels.warm_up()  # numba's one-time load, kept out of the first step timed
     steps, mpc, clarabel = [], [], []
     runs = _reproduction_runs()[:max_episodes]
     for case, styles in runs:
-        tr = se.run_episode(case, styles)
+        tr = run_episode(case, styles)
         steps += tr.stats.step_s
         mpc += tr.stats.mpc_s
         clarabel += tr.stats.clarabel_s
@@ -70,10 +70,11 @@ def _env_cycles(scenario, cycles: int) -> tuple[list[float], int]:
     """Wall time [s] of ``cycles`` AEC cycles (host turn to next host turn) with a scripted host, and
     the agent count. A scene whose episode ends sooner (the scripted host may run into a car) is
     replayed from its start until that many cycles are timed."""
-    import stackelberg_env as se
+    from stackelberg_env.agents.followers.style import StyleFollowerPolicy
+    from stackelberg_env.envs.aec import HOST, raw_env
 
-    env = se.raw_env(scenario=scenario, max_steps=cycles + 1)
-    follower = se.StyleFollowerPolicy(env.game)
+    env = raw_env(scenario=scenario, max_steps=cycles + 1)
+    follower = StyleFollowerPolicy(env.game)
     hold = np.zeros(4)  # scripted host: a_x = a_y = 0, no announcement
     times: list[float] = []
     while len(times) < cycles:
@@ -84,7 +85,7 @@ def _env_cycles(scenario, cycles: int) -> tuple[list[float], int]:
             if terminated or truncated:
                 env.step(None)
                 continue
-            if agent == se.HOST:
+            if agent == HOST:
                 now = time.perf_counter()
                 if start is not None:
                     times.append(now - start)
@@ -105,13 +106,13 @@ def env_cycle_benchmark(cycles: int = 100) -> dict:
     ``kernels`` names the backend of the followers' costs (:mod:`planners.kernels`, chosen with
     ``STACKELBERG_KERNELS``).
     """
-    import stackelberg_env as se
     from planners import kernels
+    from stackelberg_env.scenarios import random_scenario
 
     kernels.warm_up()  # the one-time load, kept out of the cycles timed (closed_loop_benchmark reports it)
     scenes = {"case1": "case1"}
     for n in (6, 12, 50):
-        scenes[f"random_{n}"] = se.random_scenario(0, 3, n)
+        scenes[f"random_{n}"] = random_scenario(0, 3, n)
     cycle_ms, per_agent_us, agents, counted = {}, {}, {}, {}
     for name, scene in scenes.items():
         times, n_agents = _env_cycles(scene, cycles)

@@ -92,7 +92,8 @@ def run_point(spec_point: Mapping[str, Any]) -> dict[str, Any]:
     status: "ok", "invalid: <reason>" for a combination the scenario or configs refuse,
     "error: <reason>" if the episode itself failed; the sweep goes on in every case.
     """
-    import stackelberg_env as se
+    from stackelberg_env.rollout.episode import run_episode
+    from stackelberg_env.rollout.metrics import lane_changes, min_gap_and_ttc
 
     values = dict(spec_point["values"])
     row: dict[str, Any] = dict(values)
@@ -106,9 +107,9 @@ def run_point(spec_point: Mapping[str, Any]) -> dict[str, Any]:
     seed = int(spec_point["seed"]) if seed is None else seed
     row["seed"] = seed
     try:
-        tr = se.run_episode(scenario, seed=seed, game_config=game, mpc_config=mpc)
-        changes = se.lane_changes(tr)
-        gap, ttc = se.min_gap_and_ttc(tr)
+        tr = run_episode(scenario, seed=seed, game_config=game, mpc_config=mpc)
+        changes = lane_changes(tr)
+        gap, ttc = min_gap_and_ttc(tr)
     except Exception as exc:  # a numerical failure of one point must not end the sweep
         row["status"] = f"error: {type(exc).__name__}: {_one_line(exc)}"
         return row

@@ -84,14 +84,14 @@ def _leaf_fields(cls: type, prefix: str) -> dict[str, tuple[tuple[str, ...], typ
 
 
 def _vehicle_kinds() -> dict[str, type]:
-    from stackelberg_env import VehicleSpec
+    from stackelberg_env.scenarios import VehicleSpec
 
     hints = typing.get_type_hints(VehicleSpec)
     return {name: _kind_of_hint(hints[name]) for name in VEHICLE_FIELDS}
 
 
 def _scenario_kinds() -> dict[str, type]:
-    from stackelberg_env import Scenario
+    from stackelberg_env.scenarios import Scenario
 
     hints = typing.get_type_hints(Scenario)
     return {name: _kind_of_hint(hints[name]) for name in SCENARIO_FIELDS}
@@ -258,7 +258,7 @@ def _check_alone(spec_axes: list[Axis], base: Any) -> None:
 
 def _parse_base(raw: Mapping[str, Any], root: Path | None) -> tuple[str, Any]:
     """(label, base Scenario) of a spec, with its duration override applied."""
-    import stackelberg_env as se
+    from stackelberg_env.scenarios import get_scenario
 
     label = raw.get("base")
     if not isinstance(label, str) or not label:
@@ -269,7 +269,7 @@ def _parse_base(raw: Mapping[str, Any], root: Path | None) -> tuple[str, Any]:
         if not where.is_file():
             raise ValueError(f"spec: base scenario file {str(where)!r} does not exist")
     try:
-        base = se.get_scenario(where)
+        base = get_scenario(where)
     except (ValueError, OSError, tomllib.TOMLDecodeError) as exc:
         raise ValueError(f"spec: base: {exc}") from None
     if "duration_s" in raw:

@@ -16,11 +16,12 @@ from planners.mpc import MPCConfig
 from planners.params import GameConfig
 from styles import DrivingStyle
 
-from stackelberg_env.agents.host import make_host
-from stackelberg_env.agents.responses import PolicyResponseModel
-from stackelberg_env.envs.aec import HOST, raw_env
-from stackelberg_env.envs.driving import FollowerDriver, applied_by_vehicle, resolve_followers
 from stackelberg_env.agents.host.stackelberg import HostStep
+from stackelberg_env.agents.responses import PolicyResponseModel
+from stackelberg_env.envs.aec import raw_env
+from stackelberg_env.envs.cycle import CycleLoop
+from stackelberg_env.envs.driving import FollowerDriver, resolve_followers
+from stackelberg_env.envs.host_spec import HostSpec
 from stackelberg_env.rollout.recorder import Recorder, Trajectory
 from stackelberg_env.scenarios import Scenario
 
@@ -70,22 +71,22 @@ def run_episode(
     policies on counterfactual observations (:class:`PolicyResponseModel`); without
     it the host keeps assuming each follower's style.
     """
+    host = HostSpec(host_model, host_options, infer_styles, inference)
     env = raw_env(
-        scenario=scenario, styles=styles, game_config=game_config, mpc_config=mpc_config, max_steps=max_steps, follower_actions=follower_actions,
-        host_model=host_model, host_options=host_options, follower_model=follower_model, infer_styles=infer_styles, inference=inference,
-        observation=observation,
+        scenario=scenario, styles=styles, game_config=game_config, mpc_config=mpc_config, max_steps=max_steps,
+        follower_actions=follower_actions, follower_model=follower_model, observation=observation,
     )
-    return play_episode(env, follower_policies, seed=seed, anticipate=anticipate)
+    return play_episode(env, follower_policies, seed=seed, anticipate=anticipate, host=host)
 
 
-def host_for(env: raw_env, plugged: Mapping[str, Any], anticipate: bool = True):
-    """The host model of ``env`` (its host_model, options, inference), anticipating the plugged-in
-    followers through their policies when ``anticipate``."""
+def host_for(env: raw_env, plugged: Mapping[str, Any], anticipate: bool = True, host: HostSpec | None = None):
+    """The host policy of ``host`` (default: the paper's Stackelberg leader) for ``env``,
+    anticipating the plugged-in followers through their policies when ``anticipate``."""
     model = None
     if plugged and anticipate:
         vehicle_of = dict(zip(env.possible_agents, (v.name for v in env.scenario.vehicles)))
         model = PolicyResponseModel({vehicle_of[a]: p for a, p in plugged.items()}, discrete=env.follower_actions == "discrete", observer=env.observer)
-    return make_host(env.host_model, env.game, env.mpc_config, response_model=model, infer_styles=env.infer_styles, inference=env.inference, **env.host_options)
+    return (host or HostSpec()).make(env.game, env.mpc_config, response_model=model)
 
 
 def play_episode(
@@ -94,9 +95,12 @@ def play_episode(
     seed: int = 0,
     anticipate: bool = True,
     on_host_step: "Callable[[raw_env, HostStep, int], None] | None" = None,
+    host: HostSpec | None = None,
 ) -> Trajectory:
     """Play one episode of an existing environment to the end and record it (what run_episode does).
 
+    host : the host model (a :class:`~stackelberg_env.envs.host_spec.HostSpec`; default the
+        paper's Stackelberg leader)
     on_host_step : called as ``on_host_step(env, step, cycle)`` right after the host's command of
         cycle ``cycle`` is committed (e.g. to render a frame that shows the decision and the plan)
 
@@ -105,7 +109,7 @@ def play_episode(
     completed before it there, then propagates.
     """
     plugged = resolve_followers(env, follower_policies)
-    planner = host_for(env, plugged, anticipate)
+    planner = host_for(env, plugged, anticipate, host)
     env.reset(seed=seed)
     planner.reset()
     recorder = Recorder(env)
@@ -119,22 +123,10 @@ def play_episode(
 
 
 def _play(env: raw_env, planner: Any, driver: FollowerDriver, recorder: Recorder, on_host_step: Any) -> None:
-    """The agent loop of :func:`play_episode`, to the end of the episode."""
-    while env.agents:
-        agent = env.agent_selection
-        if env.terminations[agent] or env.truncations[agent]:
-            env.step(None)
-            continue
-        if agent == HOST:
-            step = planner.act(env.world)
-            recorder.start_cycle(step)
-            action = env.encode_host_action(step.command)
-        else:
-            action = driver.action(agent)
-        cycle = env.steps
-        env.step(action)
-        if agent == HOST and on_host_step is not None:
-            on_host_step(env, step, cycle)
-        if env.steps != cycle:
-            planner.after_cycle(env.world, env.committed, applied_by_vehicle(env))
-            recorder.end_cycle(getattr(planner, "beliefs", None))
+    """The agent loop of :func:`play_episode`, to the end of the episode (the cycle protocol of
+    :class:`~stackelberg_env.envs.cycle.CycleLoop`; the recorder on its hooks)."""
+    committed = None if on_host_step is None else (lambda step, cycle: on_host_step(env, step, cycle))
+    CycleLoop(
+        env, planner, on_decision=recorder.start_cycle, on_committed=committed,
+        on_cycle_end=lambda: recorder.end_cycle(getattr(planner, "beliefs", None)),
+    ).run(driver.action)

@@ -34,7 +34,7 @@ from styles import get_style  # noqa: E402
 
 from stackelberg_env.rollout.metrics import lane_changes  # noqa: E402
 from stackelberg_env.rollout.recorder import Trajectory  # noqa: E402
-from stackelberg_env.viz.render import vehicle_colour  # noqa: E402
+from stackelberg_env.envs.render import vehicle_colour  # noqa: E402
 
 __all__ = ["safe_file_name", "MAX_FILE_NAME", "plot_paths", "plot_time_series", "plot_fields", "paths_figure", "time_series_figure", "style_fields_figure", "colour_of", "STYLE_LINESTYLES", "RUN_LINESTYLES"]
 

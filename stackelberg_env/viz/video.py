@@ -134,16 +134,21 @@ def record_episode(
     loop (:func:`~stackelberg_env.rollout.episode.play_episode`), so the trajectory is the same.
     """
     from stackelberg_env.envs.aec import raw_env
+    from stackelberg_env.envs.host_spec import HostSpec
 
     if isinstance(every, bool) or not isinstance(every, int) or every < 1:
         raise ValueError(f"every must be an integer >= 1 (one frame every that many cycles), got {every!r}")
+    host, env_kwargs = HostSpec.split(env_kwargs)
     env = raw_env(scenario=scenario, styles=styles, render_mode="rgb_array", render_options=render_options, **env_kwargs)
-    return record_env_episode(env, follower_policies, seed=seed, every=every, anticipate=anticipate)
+    return record_env_episode(env, follower_policies, seed=seed, every=every, anticipate=anticipate, host=host)
 
 
-def record_env_episode(env: Any, follower_policies: Mapping[str, Any] | None = None, seed: int = 0, every: int = 1, anticipate: bool = True) -> tuple[Any, list[np.ndarray]]:
-    """:func:`record_episode` on an existing environment (``render_mode="rgb_array"``). An exception
-    carrying ``partial_trajectory`` (a failing policy's) gets the frames so far as ``partial_frames``."""
+def record_env_episode(
+    env: Any, follower_policies: Mapping[str, Any] | None = None, seed: int = 0, every: int = 1, anticipate: bool = True, host: Any = None
+) -> tuple[Any, list[np.ndarray]]:
+    """:func:`record_episode` on an existing environment (``render_mode="rgb_array"``; ``host``: the
+    host model, a :class:`~stackelberg_env.envs.host_spec.HostSpec`, default the Stackelberg leader).
+    An exception carrying ``partial_trajectory`` (a failing policy's) gets the frames so far as ``partial_frames``."""
     from stackelberg_env.rollout.episode import play_episode
 
     if isinstance(every, bool) or not isinstance(every, int) or every < 1:
@@ -159,7 +164,7 @@ def record_env_episode(env: Any, follower_policies: Mapping[str, Any] | None = N
             frames.append(env.render())
 
     try:
-        tr = play_episode(env, follower_policies, seed=seed, anticipate=anticipate, on_host_step=frame)
+        tr = play_episode(env, follower_policies, seed=seed, anticipate=anticipate, on_host_step=frame, host=host)
     except Exception as exc:
         if hasattr(exc, "partial_trajectory"):  # a failing plugged-in policy: the frames up to there
             exc.partial_frames = frames

@@ -22,6 +22,7 @@ from stackelberg_env.experiments import sweep as engine
 from stackelberg_env.experiments.phase import check_plot_requests
 from stackelberg_env.experiments.sweep_spec import build_point, parse_spec, point_seed
 from stackelberg_env.experiments.sweep_store import lock_dir
+from stackelberg_env.rollout import episode
 from stackelberg_env.sweep import load_results, run_sweep
 
 # 2 x 2 x 2 points of 2 s each; V2 in the host's lane at X = -2 overlaps the host: 2 invalid points.
@@ -197,7 +198,7 @@ def test_a_failing_episode_becomes_an_error_row(monkeypatch):
     def broken(*args, **kwargs):
         raise FloatingPointError("solver\ndiverged")
 
-    monkeypatch.setattr(se, "run_episode", broken)
+    monkeypatch.setattr(episode, "run_episode", broken)  # run_point imports it from its module
     spec = parse_spec(TINY)
     row = engine.run_point({"point": 3, "base": spec.base, "values": spec.points()[0], "seed": 5})
     assert row["status"] == "error: FloatingPointError: solver diverged"

@@ -21,6 +21,9 @@ What a frame shows
 The view follows the host: ``span_m`` metres of road are visible, ``behind_fraction`` of them
 behind the host. All options are fields of :class:`RenderOptions`, reachable from
 ``raw_env(render_options={...})``.
+
+This module lives with the environment (``render()`` is part of the env's API, as in highway-env's
+``envs/common/graphics.py``); :mod:`stackelberg_env.viz.render` is the older path of the same names.
 """
 
 from __future__ import annotations

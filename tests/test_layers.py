@@ -1,0 +1,167 @@
+"""The import layers hold: read from the source with ``ast`` (no module is imported).
+
+* no two units of ``stackelberg_env`` import each other, also not lazily inside a function (a unit
+  is a subpackage such as ``envs`` or a top-level module such as ``cli``);
+* no cycle of module imports in ``stackelberg_env``, ``planners`` and ``styles``;
+* no module of ``stackelberg_env`` imports the lazy top-level facade ``stackelberg_env/__init__.py``
+  (they import the modules that define the names);
+* ``planners`` and ``styles`` never import ``stackelberg_env``.
+"""
+
+from __future__ import annotations
+
+import ast
+from collections import defaultdict
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+PACKAGES = ("stackelberg_env", "planners", "styles")
+FACADE = "stackelberg_env"
+
+
+def module_name(path: Path, root: Path) -> str:
+    parts = list(path.relative_to(root).with_suffix("").parts)
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def source_modules(root: Path = ROOT) -> dict[str, Path]:
+    """{dotted module name: file} of every module of :data:`PACKAGES` under ``root``."""
+    return {module_name(p, root): p for pkg in PACKAGES for p in sorted((root / pkg).rglob("*.py"))}
+
+
+def imported_names(name: str, path: Path) -> list[tuple[str, int]]:
+    """(imported dotted name, line) of every import statement of a module, anywhere in it
+    (function bodies and ``if TYPE_CHECKING`` blocks included); ``from m import x`` also yields
+    ``m.x`` (which counts when ``m.x`` is a module)."""
+    here = name.split(".") if path.name == "__init__.py" else name.split(".")[:-1]
+    out = []
+    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"), str(path))):
+        if isinstance(node, ast.Import):
+            out += [(alias.name, node.lineno) for alias in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            base = here[: len(here) - node.level + 1] if node.level else []
+            module = ".".join(base + ([node.module] if node.module else []))
+            out.append((module, node.lineno))
+            out += [(f"{module}.{alias.name}", node.lineno) for alias in node.names]
+    return out
+
+
+def import_edges(modules: dict[str, Path]) -> dict[str, dict[str, int]]:
+    """{module: {imported module of ``modules``: line}}."""
+    edges: dict[str, dict[str, int]] = defaultdict(dict)
+    for name, path in modules.items():
+        for target, line in imported_names(name, path):
+            if target in modules and target != name:
+                edges[name].setdefault(target, line)
+    return edges
+
+
+def unit(module: str, modules: dict[str, Path]) -> str | None:
+    """The unit of a ``stackelberg_env`` module: ``envs`` for stackelberg_env.envs.aec, ``cli`` for
+    stackelberg_env.cli, the facade for stackelberg_env itself; None outside stackelberg_env."""
+    parts = module.split(".")
+    if parts[0] != FACADE:
+        return None
+    return parts[1] if len(parts) > 1 else FACADE
+
+
+def mutual_units(edges: dict[str, dict[str, int]], modules: dict[str, Path]) -> list[str]:
+    """Every pair of units importing each other, with one import line each way."""
+    seen: dict[tuple[str, str], str] = {}
+    for src, targets in edges.items():
+        for dst, line in targets.items():
+            a, b = unit(src, modules), unit(dst, modules)
+            if a and b and a != b:
+                seen.setdefault((a, b), f"{src} -> {dst} (line {line})")
+    return sorted(f"{a} <-> {b}: {seen[a, b]}; {seen[b, a]}" for a, b in seen if a < b and (b, a) in seen)
+
+
+def cycles(edges: dict[str, dict[str, int]]) -> list[list[str]]:
+    """The module import cycles: strongly connected components of more than one module (Tarjan)."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    found: list[list[str]] = []
+
+    def visit(v: str) -> None:
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        for w in edges.get(v, {}):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            component = []
+            while True:
+                w = stack.pop()
+                component.append(w)
+                if w == v:
+                    break
+            if len(component) > 1:
+                found.append(sorted(component))
+
+    for v in sorted(edges):
+        if v not in index:
+            visit(v)
+    return found
+
+
+def upward_imports(edges: dict[str, dict[str, int]]) -> list[str]:
+    """Imports that break the fixed rules: planners/styles -> stackelberg_env, anything -> the facade."""
+    out = []
+    for src, targets in sorted(edges.items()):
+        for dst, line in targets.items():
+            if src.split(".")[0] in ("planners", "styles") and dst.split(".")[0] == FACADE:
+                out.append(f"{src} imports {dst} (line {line}): planners and styles never import stackelberg_env")
+            elif dst == FACADE and src != FACADE:
+                out.append(f"{src} imports the facade {FACADE} (line {line}): import the defining module")
+    return out
+
+
+@pytest.fixture(scope="module")
+def graph():
+    modules = source_modules()
+    return modules, import_edges(modules)
+
+
+def test_no_two_units_import_each_other(graph):
+    modules, edges = graph
+    assert mutual_units(edges, modules) == []
+
+
+def test_no_module_import_cycle(graph):
+    assert cycles(graph[1]) == []
+
+
+def test_no_upward_import(graph):
+    assert upward_imports(graph[1]) == []
+
+
+def test_the_scan_sees_what_it_must(tmp_path):
+    """The checks catch a lazy mutual import, a relative-import cycle and a planner importing the
+    facade in a small fake tree (so that the tests above cannot pass by seeing nothing)."""
+    files = {
+        "stackelberg_env/__init__.py": "",
+        "stackelberg_env/envs/__init__.py": "",
+        "stackelberg_env/envs/aec.py": "from stackelberg_env.viz.render import draw\n",
+        "stackelberg_env/viz/__init__.py": "",
+        "stackelberg_env/viz/render.py": "def draw():\n    from ..envs import aec\n",
+        "planners/__init__.py": "",
+        "planners/a.py": "from . import b\n",
+        "planners/b.py": "def f():\n    from .a import g\n    import stackelberg_env as se\n",
+        "styles/__init__.py": "",
+    }
+    for rel, text in files.items():
+        (tmp_path / rel).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / rel).write_text(text)
+    modules = source_modules(tmp_path)
+    edges = import_edges(modules)
+    assert [m.split(":")[0] for m in mutual_units(edges, modules)] == ["envs <-> viz"]
+    assert cycles(edges) == [["planners.a", "planners.b"], ["stackelberg_env.envs.aec", "stackelberg_env.viz.render"]]
+    assert upward_imports(edges) == [
+        "planners.b imports stackelberg_env (line 3): planners and styles never import stackelberg_env"
+    ]
