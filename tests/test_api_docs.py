@@ -50,7 +50,9 @@ def test_info_keys_are_the_documented_ones():
     import stackelberg_env.envs.aec as aec
     from stackelberg_env import StackelbergWrapper, env
 
-    documented = set(re.findall(r"``(\w+)``", aec.__doc__.split("Infos")[1].split("Actions")[0] if "Actions" in aec.__doc__.split("Infos")[1] else aec.__doc__.split("Infos")[1]))
+    section = aec.__doc__.split("\nInfos\n-----\n")[1].split("\nVersion history\n")[0]  # the env card's Infos section
+    documented = set(re.findall(r"``(\w+)``", section))
+    assert "engaged" in documented and "host_model" not in documented
     e = raw_env(scenario="case3")
     e.reset(seed=0)
     seen = set()

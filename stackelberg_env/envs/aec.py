@@ -1,5 +1,17 @@
 """The PettingZoo AEC environment: a Stackelberg highway, Sections V.C and VI.
 
+=================  ==================================================================
+Import             ``from stackelberg_env import env, raw_env`` (``parallel_env``: the followers at once)
+Agents             ``host_0`` (the leader, the paper's HV) and ``vehicle_1`` ... ``vehicle_m``
+Turn order         host first, then the followers in scenario order; one cycle = one ``dt``
+Action space       host Box(4,) [a_x, a_y, left, right]; follower Box(1,) [a_x] or Discrete(n)
+Observation space  Box(38,) float32 "kinematics" by default (``observation=`` chooses)
+Rewards            minus the agent's own cost: eq. (11) for the host, eq. (20) for a follower
+Termination        a collision (those involved); the host off the road or in a collision (everyone)
+Truncation         ``max_steps`` cycles (default: the scenario's duration / dt)
+Options            :class:`~stackelberg_env.envs.config.EnvConfig` (``raw_env.default_config()``)
+=================  ==================================================================
+
 Agents and turn order
 ---------------------
 Agents are ``host_0`` (the leader, the paper's HV) and ``vehicle_1`` ...
@@ -15,14 +27,18 @@ Agents are ``host_0`` (the leader, the paper's HV) and ``vehicle_1`` ...
    kinematic model (eq. 35; followers keep their lane), then rewards,
    terminations and truncations are computed for everyone at once.
 
-Rewards: the negative of each agent's own cost, eq. (11) for the host and
-eq. (20) for a follower, on the state after the step (``NONFINITE_REWARD`` = -1e6 of
-:mod:`stackelberg_env.sim.rewards` should a cost ever not be finite). A reward becomes
-visible through ``last()`` when that agent is next selected, i.e. in the next
-cycle (PettingZoo's accumulated-reward convention).
+The env does not choose how the host is played: an agent's actions drive it. The
+:class:`~stackelberg_env.envs.host_wrapper.StackelbergWrapper` (``host_model=``, see
+:class:`~stackelberg_env.envs.host_spec.HostSpec`) plays it with a host model through the cycle
+loop of :mod:`stackelberg_env.envs.cycle`, as ``run_episode`` does.
 
-Actions
--------
+Scenes of varying size (``scenario="random"`` with ranges): ``possible_agents`` are those of the
+largest scene; ``agents`` after a reset are only the ones with a vehicle in the drawn scene
+(``vehicle_1`` ... ``vehicle_m``), so an agent without a vehicle simply does not take part in
+that episode. The observation layout is the same whatever the scene's size.
+
+Action space
+------------
 =========  ============================  ==========================================
 agent      space                         meaning
 =========  ============================  ==========================================
@@ -33,36 +49,65 @@ vehicle_i  Box(1,): [a_x]                a_x in [follower_accel_min, follower_ac
 vehicle_i  Discrete(n) (option)          index into the follower grid Phi^2
 =========  ============================  ==========================================
 
-An invalid action (wrong shape, NaN/inf, outside the space) raises
-``ValueError`` naming the agent. With ``clip_actions=True`` out-of-bounds
-(finite) actions are clipped instead and ``info["action_clipped"]`` is True.
+The bounds come from ``game_config`` / ``mpc_config``. An invalid action (wrong shape, NaN/inf,
+outside the space) raises ``ValueError`` naming the agent. With ``clip_actions=True``
+out-of-bounds (finite) actions are clipped instead and ``info["action_clipped"]`` is True.
 An announcement toward a lane that does not exist is ignored.
 
-Observations: chosen with ``observation=`` (:mod:`stackelberg_env.sim.observations`), one layout
-for every agent. Default "kinematics": the 38 floats of :mod:`stackelberg_env.sim.observation`;
-options of that type (features, number of nearest vehicles, relative or absolute, normalized)
-in :mod:`stackelberg_env.sim.kinematics`; "occupancy_grid" (lanes x cells around the agent,
-channels such as presence, speed, style) in :mod:`stackelberg_env.sim.occupancy`. Each type
-holds the host's commitment (``env.observer.slices["commitment"]``) and its Box is exact. A custom
+Observation space
+-----------------
+Chosen with ``observation=`` (:mod:`stackelberg_env.sim.observations`), one layout for every
+agent. Default "kinematics": the 38 floats of :mod:`stackelberg_env.sim.observation`; options of
+that type (features, number of nearest vehicles, relative or absolute, normalized) in
+:mod:`stackelberg_env.sim.kinematics`; "occupancy_grid" (lanes x cells around the agent, channels
+such as presence, speed, style) in :mod:`stackelberg_env.sim.occupancy`. Each type holds the
+host's commitment (``env.observer.slices["commitment"]``) and its Box is exact. A custom
 observer's output is checked at reset and at every ``observe`` (float32, its Box's shape, finite,
 inside the Box): a ValueError names the observer and what was wrong.
 
-Scenes of varying size (``scenario="random"`` with ranges): ``possible_agents`` are those of the
-largest scene; ``agents`` after a reset are only the ones with a vehicle in the drawn scene
-(``vehicle_1`` ... ``vehicle_m``), so an agent without a vehicle simply does not take part in
-that episode. The observation layout is the same whatever the scene's size.
+Rewards
+-------
+The negative of each agent's own cost, eq. (11) for the host and eq. (20) for a follower (its
+style's Table II weights), on the state after the step (``NONFINITE_REWARD`` = -1e6 of
+:mod:`stackelberg_env.sim.rewards` should a cost ever not be finite). A reward becomes visible
+through ``last()`` when that agent is next selected, i.e. in the next cycle (PettingZoo's
+accumulated-reward convention).
 
-Termination and truncation: a collision (footprint overlap) terminates the
-vehicles involved; the host leaving the road, or the host colliding, ends the
-game and terminates everyone. Reaching ``max_steps`` (default: the scenario's
-duration) truncates everyone.
+Starting state, termination and truncation
+------------------------------------------
+``reset(seed=)`` places the scenario's vehicles (Cases 1-3 as in Section VI, or a random scene
+drawn from the seed). A collision (footprint overlap) terminates the vehicles involved; the host
+leaving the road, or the host colliding, ends the game and terminates everyone. Reaching
+``max_steps`` (default: the scenario's duration) truncates everyone.
 
-Infos (every agent): ``t`` [s] (world time after the step), ``lane`` (1 = leftmost),
+Infos
+-----
+Every agent: ``t`` [s] (world time after the step), ``lane`` (1 = leftmost),
 ``intention`` (the host's committed sides, -1 left / +1 right), ``a_x`` (the acceleration
 applied [m/s^2]), ``collision``, ``action_clipped``; the host also ``a_y`` [m/s^2] and
 ``off_road``; a follower also ``engaged`` (the host announced a change into its lane and it is
 that side's follower). The Stackelberg wrapper adds ``host`` (the host's decision and plan). No
 wall-clock times (see ``StackelbergPlanner.stats``).
+
+Version history
+---------------
+The env keeps the name ``stackelberg_highway_v0``; its contract changed so:
+
+* 557e0f0 (2026-12-13): the AEC env: host and style followers, Box actions, the 38-float
+  observation, rewards of eq. (11) / (20).
+* 84bde6e (2026-12-14): outcomes read from the world; a scenario whose dt differs from the MPC's
+  is refused; Gymnasium seeding (a seed re-seeds, no seed continues).
+* 892d4c3, 37318f0, 9612e3a, 5418431 (2026-12-14): ``observation=`` (kinematics options,
+  occupancy grid); host and follower models (``host_model=``, ``follower_model=``,
+  ``infer_styles=``); ``parallel_env``; random scenes of varying size.
+* 66f8948, 71e4941 (2026-12-19): the Parallel view checks the whole actions dict before applying
+  any; a custom observer's output is checked.
+* 2026-12-20: ``raw_env(config, **overrides)`` takes an :class:`EnvConfig` (every earlier
+  keyword still works); the host keywords (``host_model``, ``host_options``, ``infer_styles``,
+  ``inference``) leave ``raw_env``, which never used them, for the layers that play the host
+  (``env()``, ``parallel_env``, ``FollowerEnv``, ``StackelbergWrapper``, ``run_episode``):
+  ``raw_env(host_model=...)`` is a TypeError saying where they go. Frames are drawn by
+  :mod:`stackelberg_env.envs.render` (``stackelberg_env.viz.render`` still imports).
 """
 
 from __future__ import annotations
@@ -232,7 +277,37 @@ class AgentSpacesMixin:
 
 
 
-class raw_env(AgentSpacesMixin, RenderMixin, AECEnv):
+class BookkeepingMixin:
+    """PettingZoo's reward and dead-agent bookkeeping of :class:`raw_env` without its scan of every
+    agent at every step: rewards are non-zero only right after a cycle's physics step, and agents
+    die only there."""
+
+    def _clear_rewards(self) -> None:
+        if self._rewards_set:
+            super()._clear_rewards()
+            self._rewards_set = False
+
+    def _accumulate_rewards(self) -> None:
+        if self._rewards_set:
+            super()._accumulate_rewards()
+
+    def _deads_step_first(self) -> str:
+        return super()._deads_step_first() if self._any_done else self.agent_selection
+
+    def _was_dead_step(self, action: Any) -> None:
+        agent = self.agent_selection
+        super()._was_dead_step(action)
+        # keep the world consistent with the live agents: a removed vehicle leaves the road
+        if agent in self._index and self.world is not None and agent != HOST and self.agents:
+            self._remove_vehicle(agent)
+
+    def _remove_vehicle(self, agent: str) -> None:
+        i = self._index.pop(agent)
+        self.world = without_vehicle(self.world, i)
+        self._index = {a: (j if j < i else j - 1) for a, j in self._index.items()}
+
+
+class raw_env(AgentSpacesMixin, BookkeepingMixin, RenderMixin, AECEnv):
     """Stackelberg highway AEC environment (the module docstring is its card).
 
     Parameters
@@ -406,32 +481,6 @@ class raw_env(AgentSpacesMixin, RenderMixin, AECEnv):
         self._any_done = len(live) < len(self.agents)
         self._agent_selector.reinit(live if live else self.agents)
         self._pending = {}
-
-    # PettingZoo's reward and dead-agent bookkeeping without its scan of every agent at every step:
-    # rewards are non-zero only right after a cycle's physics step, and agents die only there
-    def _clear_rewards(self) -> None:
-        if self._rewards_set:
-            super()._clear_rewards()
-            self._rewards_set = False
-
-    def _accumulate_rewards(self) -> None:
-        if self._rewards_set:
-            super()._accumulate_rewards()
-
-    def _deads_step_first(self) -> str:
-        return super()._deads_step_first() if self._any_done else self.agent_selection
-
-    def _was_dead_step(self, action: Any) -> None:
-        agent = self.agent_selection
-        super()._was_dead_step(action)
-        # keep the world consistent with the live agents: a removed vehicle leaves the road
-        if agent in self._index and self.world is not None and agent != HOST and self.agents:
-            self._remove_vehicle(agent)
-
-    def _remove_vehicle(self, agent: str) -> None:
-        i = self._index.pop(agent)
-        self.world = without_vehicle(self.world, i)
-        self._index = {a: (j if j < i else j - 1) for a, j in self._index.items()}
 
 
 def env(config: "EnvConfig | str | Scenario | None" = None, **kwargs: Any) -> AECEnv:
