@@ -1,7 +1,7 @@
 """Shared test settings.
 
 Hypothesis profiles: ``ci`` (default, a short run) and ``long`` (a deeper search, run it with
-``HYPOTHESIS_PROFILE=long python -m pytest tests/env/test_properties.py``).
+``HYPOTHESIS_PROFILE=long python -m pytest tests/envs/test_properties.py``).
 """
 
 import os

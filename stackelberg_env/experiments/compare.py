@@ -86,7 +86,7 @@ import numpy as np
 from stackelberg_env.strict_json import dumps, produced_by, write_json
 
 from . import paired as paired_mod
-from .sweep import WorkerDied, process_pool
+from .pool import WorkerDied, process_pool
 from .sweep_store import AppendLog, cell_text, csv_line, fsync_write, lock_dir, out_folder, parse_cell, read_meta
 
 __all__ = [

@@ -2,7 +2,7 @@
 
 :func:`reproduce` runs the nine episodes, writes ``summary.json`` and the figures, and returns the
 summary; ``stackelberg-sim reproduce --out DIR`` calls it. On more than one CPU the figures are
-drawn by a pool of worker processes (:func:`~.sweep.process_pool`) while the episodes run; the files
+drawn by a pool of worker processes (:func:`~.pool.process_pool`) while the episodes run; the files
 are the same either way.
 """
 
@@ -61,7 +61,7 @@ def _render(task: tuple) -> tuple[str, str | None, list[Path]]:
 
 
 def _render_on_pool(tasks: Iterator[tuple], workers: int) -> list[tuple]:
-    """:func:`_render` of every task on :func:`~.sweep.process_pool`, fed from a thread.
+    """:func:`_render` of every task on :func:`~.pool.process_pool`, fed from a thread.
 
     ``tasks`` runs the episodes in this (main) thread; the thread only hands their figure tasks
     to the pool, so that starting the pool's processes (which waits for their imports) and the
@@ -70,7 +70,7 @@ def _render_on_pool(tasks: Iterator[tuple], workers: int) -> list[tuple]:
     import queue
     from concurrent.futures import ThreadPoolExecutor
 
-    from .sweep import process_pool
+    from .pool import process_pool
 
     todo: queue.SimpleQueue = queue.SimpleQueue()
 
@@ -92,6 +92,61 @@ def _render_on_pool(tasks: Iterator[tuple], workers: int) -> list[tuple]:
         return drawn.result()
 
 
+def _worker_count(workers: int | None) -> int:
+    """``workers`` checked (an int >= 1), None read as the CPUs this process may use."""
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
+        raise ValueError(f"workers must be an integer >= 1, got {workers!r}")
+    if workers is None:
+        return max(1, len(os.sched_getaffinity(0))) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+    return workers
+
+
+def _case_tasks(out: Path, runs: list[dict], elapsed: list[float], quiet: bool) -> Iterator[tuple]:
+    """Run the episodes (their summaries appended to ``runs``, their wall time added to
+    ``elapsed[0]``); yield each case's figure tasks as soon as its last run is done."""
+    # imported when the first episode starts, after the pool has been handed its first task: its
+    # processes start meanwhile
+    from tqdm import tqdm
+
+    from stackelberg_env.rollout import episode
+    from stackelberg_env.rollout.metrics import summarize
+
+    left = Counter(case for case, _ in REPRODUCTION_RUNS)
+    by_case: dict[str, list] = {}
+    for case, styles in tqdm(REPRODUCTION_RUNS, desc="reproducing Section VI", unit="run", disable=quiet or None):
+        start = time.perf_counter()
+        tr = episode.run_episode(case, styles)
+        runs.append(summarize(tr, case, styles))
+        by_case.setdefault(case, []).append((styles, tr))
+        elapsed[0] += time.perf_counter() - start
+        left[case] -= 1
+        if not left[case]:
+            yield ("paths", case, by_case[case], out)
+            yield ("time_series", case, by_case[case], out)
+
+
+def _figure_names(written: list[tuple]) -> list[str]:
+    """The figures' file names in one fixed order (per case: paths, time series; then the fields),
+    whatever order the workers finished in."""
+    paths = {(kind, case): names for kind, case, names in written}
+    cases = list(dict.fromkeys(case for case, _ in REPRODUCTION_RUNS))
+    names = [p.name for case in cases for kind in ("paths", "time_series") for p in paths[kind, case]]
+    return names + [p.name for p in paths["fields", None]]
+
+
+def _write_summary(out: Path, runs: list[dict], elapsed: float, figures: list[str]) -> dict:
+    """``out/summary.json`` (strict JSON: a non-finite number is null) with its provenance; returned as written."""
+    from planners import kernels
+    from stackelberg_env.provenance import provenance
+    from stackelberg_env.strict_json import write_json
+
+    summary: dict = {"runs": runs, "elapsed_s": round(elapsed, 2), "figures": figures}
+    with kernels.preferring("numpy"):  # the backend the episodes ran on
+        summary["provenance"] = provenance(scenario={"runs": [{"case": c, "styles": dict(st)} for c, st in REPRODUCTION_RUNS]}, seeds={"reset_seed": 0})
+    write_json(out / "summary.json", summary, producer="stackelberg-sim reproduce")
+    return summary
+
+
 def reproduce(out: Path, quiet: bool = False, workers: int | None = 1) -> dict:
     """Run the nine Section VI episodes; write ``out/summary.json`` and the PNG figures; return the summary.
 
@@ -107,57 +162,19 @@ def reproduce(out: Path, quiet: bool = False, workers: int | None = 1) -> dict:
     The followers' costs are evaluated by numpy here unless a backend was chosen
     (:func:`planners.kernels.preferring`): this job is too short to earn back numba's start-up.
     """
-    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
-        raise ValueError(f"workers must be an integer >= 1, got {workers!r}")
-    if workers is None:
-        workers = max(1, len(os.sched_getaffinity(0))) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
-    runs: list[dict] = []
-    elapsed = 0.0  # the episodes only, not the figures drawn in between
-    cases = list(dict.fromkeys(case for case, _ in REPRODUCTION_RUNS))
-    fields = ("fields", None, None, out)  # Figs. 3-6 need no episode
-
-    def case_tasks() -> Iterator[tuple]:
-        """Run the episodes; yield each case's figure tasks as soon as its last run is done."""
-        # imported here, after the pool has been handed its first task: its processes start meanwhile
-        from tqdm import tqdm
-
-        from stackelberg_env.rollout import episode
-        from stackelberg_env.rollout.metrics import summarize
-
-        nonlocal elapsed
-        left = Counter(case for case, _ in REPRODUCTION_RUNS)
-        by_case: dict[str, list] = {}
-        for case, styles in tqdm(REPRODUCTION_RUNS, desc="reproducing Section VI", unit="run", disable=quiet or None):
-            start = time.perf_counter()
-            tr = episode.run_episode(case, styles)
-            runs.append(summarize(tr, case, styles))
-            by_case.setdefault(case, []).append((styles, tr))
-            elapsed += time.perf_counter() - start
-            left[case] -= 1
-            if not left[case]:
-                yield ("paths", case, by_case[case], out)
-                yield ("time_series", case, by_case[case], out)
-
     from planners import kernels
 
+    workers = _worker_count(workers)
+    runs: list[dict] = []
+    elapsed = [0.0]  # the episodes only, not the figures drawn in between
+    fields = ("fields", None, None, out)  # Figs. 3-6 need no episode
+    tasks = _case_tasks(out, runs, elapsed, quiet)
     # the nine episodes are about 1,650 follower cycles: numba's start-up (about 0.5 s a process
     # with its cache, 2-3 s more the first time) costs more than its kernels save here, so numpy runs
     # them unless STACKELBERG_KERNELS names a backend (the numbers are the same bits either way)
     with kernels.preferring("numpy"):
         if workers == 1:
-            written = [_render(task) for task in case_tasks()] + [_render(fields)]
+            written = [_render(task) for task in tasks] + [_render(fields)]
         else:  # the fields first: a worker can start on them at once
-            written = _render_on_pool(itertools.chain([fields], case_tasks()), workers - 1)
-    # the summary lists the figures in one fixed order, whatever order the workers finished in
-    paths = {(kind, case): names for kind, case, names in written}
-    figures = [p.name for case in cases for kind in ("paths", "time_series") for p in paths[kind, case]]
-    figures += [p.name for p in paths["fields", None]]
-    summary: dict = {"runs": runs, "elapsed_s": round(elapsed, 2), "figures": figures}
-    from stackelberg_env.provenance import provenance
-    from stackelberg_env.strict_json import write_json
-
-    with kernels.preferring("numpy"):  # the backend the episodes ran on
-        prov = provenance(scenario={"runs": [{"case": c, "styles": dict(st)} for c, st in REPRODUCTION_RUNS]}, seeds={"reset_seed": 0})
-    summary["provenance"] = prov  # returned as written
-    write_json(out / "summary.json", summary, producer="stackelberg-sim reproduce")  # strict: a non-finite number is null
-    return summary
+            written = _render_on_pool(itertools.chain([fields], tasks), workers - 1)
+    return _write_summary(out, runs, elapsed[0], _figure_names(written))

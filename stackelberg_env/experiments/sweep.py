@@ -37,7 +37,7 @@ authentication on by default: ``ray get-auth-token --generate`` once on the head
 ``ray start --head``, and the same ``~/.ray/auth_token`` (or ``RAY_AUTH_TOKEN_PATH``) on every
 node and on the machine that runs the sweep; a missing or wrong token is one ``error:`` line too.
 
-Pool processes die with the sweep (:mod:`._pool_guard`); a worker that dies (killed,
+Pool processes (:mod:`.pool`) die with the sweep; a worker that dies (killed,
 out of memory) ends the sweep with :class:`WorkerDied`, one ``error:`` line on the
 command line, and the finished rows stay on disk for a rerun.
 """
@@ -51,13 +51,12 @@ import os
 import socket
 import sys
 import time
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
-from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
-from typing import Any, Callable, Iterator, Mapping, Sequence
+from typing import Any, Iterator, Mapping, Sequence
 
 import numpy as np
 
+from .pool import WorkerDied, process_pool
 from .sweep_spec import SweepSpec, build_point, load_spec, parse_spec, point_seed
 from .sweep_store import OUTCOME_COLUMNS, cell_text, csv_line, exact_text, fsync_write, load_results, lock_dir, open_dir, out_folder, parse_cell
 
@@ -66,12 +65,6 @@ RAY_TIMEOUT_S = 30.0
 
 __all__ = ["run_point", "run_sweep", "load_results", "register", "cmd_sweep", "OUTCOME_COLUMNS", "BACKENDS", "RAY_TIMEOUT_S", "WorkerDied"]
 
-
-class WorkerDied(ChildProcessError):
-    """A pool process ended abruptly (killed, out of memory); the rows finished before are on disk.
-
-    An ``OSError`` (``ChildProcessError``), so that a command that does not catch it itself (such as
-    ``stackelberg-sim reproduce``) still prints it as one ``error:`` line; sweep and compare exit 1."""
 
 def _one_line(text: str) -> str:
     return " ".join(str(text).split())
@@ -139,48 +132,6 @@ def _run_timed(spec_point: Mapping[str, Any]) -> tuple[dict[str, Any], float, st
 
 def _local_backend(todo: list[dict], workers: int) -> Iterator[tuple]:
     return process_pool(_run_timed, todo, workers)
-
-
-def process_pool(fn: Callable[[Any], Any], todo: "list[Any]", workers: int) -> Iterator[Any]:
-    """``fn(item)`` for every item on a local pool of ``workers`` processes, yielded as each finishes.
-
-    At most ``4 * workers`` items are in flight, so results stream out while the rest wait; an
-    interrupt cancels what has not started. ``fn`` must be importable at module top level.
-    The pool's processes die with this one (:mod:`._pool_guard`, also after a ``kill -9``);
-    a worker that dies raises :class:`WorkerDied` here (what was yielded before stays valid).
-    """
-    import multiprocessing as mp
-
-    from ._pool_guard import worker_guard
-
-    if "forkserver" in mp.get_all_start_methods():
-        ctx = mp.get_context("forkserver")
-        # workers fork from a server that has imported the planners once
-        ctx.set_forkserver_preload(["stackelberg_env.experiments.sweep"])
-    else:  # pragma: no cover - Windows
-        ctx = mp.get_context("spawn")
-    window = 4 * workers
-    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=worker_guard, initargs=(os.getpid(),)) as pool:
-        pending: set = set()
-        queue = iter(todo)
-        try:
-            while True:
-                for p in queue:
-                    pending.add(pool.submit(fn, p))
-                    if len(pending) >= window:
-                        break
-                if not pending:
-                    return
-                done, pending = wait(pending, return_when=FIRST_COMPLETED)
-                for f in done:
-                    try:
-                        result = f.result()
-                    except BrokenProcessPool as exc:
-                        raise WorkerDied(f"a worker process died ({_one_line(exc)}); the runs finished before are kept, rerun the same command to continue") from None
-                    yield result
-        except BaseException:
-            pool.shutdown(wait=False, cancel_futures=True)
-            raise
 
 
 def wait_for_address(address: str, timeout_s: float) -> None:

@@ -19,7 +19,7 @@ from stackelberg_env.agents.followers.idm import IDMFollowerPolicy, leader_in_la
 from stackelberg_env.agents.followers.level_k import LevelKFollowerPolicy
 from stackelberg_env.agents.followers.style import StyleFollowerPolicy
 from stackelberg_env.agents.host import host_model_names, make_host
-from stackelberg_env.agents.host.mobil import MobilHost, lane_neighbours
+from stackelberg_env.agents.host.mobil import MobilHost, lane_neighbours_alongside_ahead
 from stackelberg_env.rollout.metrics import lane_changes
 from stackelberg_env.scenarios import Scenario, VehicleSpec, random_scenario
 from stackelberg_env.sim.commands import HostCommand
@@ -95,7 +95,8 @@ def test_mobil_host_keeps_its_lane_behind_a_fast_leader():
 def test_mobil_decision_is_decide_mobil_on_the_world_neighbours():
     # host lane 2 at 15 m/s; lane 2: V1 ahead (x=25); lane 1: V2 ahead (x=40), V3 behind (x=-15); lane 3: V4 behind only
     w = make_world([car(0.0, 2, 15.0), car(25.0, 2, 12.0), car(40.0, 1, 18.0), car(-15.0, 1, 14.0), car(-30.0, 3, 16.0)])
-    assert lane_neighbours(w, 2) == (1, None) and lane_neighbours(w, 1) == (2, 3) and lane_neighbours(w, 3) == (None, 4)
+    neighbours = lane_neighbours_alongside_ahead
+    assert neighbours(w, 2) == (1, None) and neighbours(w, 1) == (2, 3) and neighbours(w, 3) == (None, 4)
     host = MobilHost(GameConfig(), MPCConfig())
     step = host.act(w)
 

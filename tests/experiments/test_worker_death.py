@@ -113,7 +113,7 @@ def _kill_self(item):
 @pytest.mark.slow
 def test_process_pool_reports_a_dead_worker_as_an_os_error():
     """Also for a command that does not catch it itself (reproduce): the CLI prints an OSError as one line."""
-    from stackelberg_env.experiments.sweep import WorkerDied, process_pool
+    from stackelberg_env.experiments.pool import WorkerDied, process_pool
 
     with pytest.raises(WorkerDied, match=r"^a worker process died \(") as caught:
         list(process_pool(_kill_self, [1, 2], 1))

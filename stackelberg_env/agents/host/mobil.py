@@ -36,11 +36,16 @@ from stackelberg_env.agents.followers.idm import lane_car
 from stackelberg_env.agents.host.stackelberg import StackelbergPlanner
 from stackelberg_env.sim.world import World
 
-__all__ = ["MobilHost", "lane_neighbours"]
+__all__ = ["MobilHost", "lane_neighbours_alongside_ahead"]
 
 
-def lane_neighbours(world: World, lane: int, host: int = 0) -> tuple[int | None, int | None]:
-    """(index ahead, index behind) of ``host`` in ``lane``: nearest with X >= the host's, nearest with X < it."""
+def lane_neighbours_alongside_ahead(world: World, lane: int, host: int = 0) -> tuple[int | None, int | None]:
+    """(index ahead, index behind) of ``host`` in ``lane``: nearest with X >= the host's, nearest with X < it.
+
+    A vehicle exactly alongside (same X) counts as the one *ahead*: MOBIL's leader in that lane,
+    which the IDM must follow. The observations' neighbour table
+    (:func:`stackelberg_env.sim.perception.lane_neighbours`) counts it as *behind* instead.
+    """
     lanes = world.lanes()
     x0 = world.x[host]
     ahead = behind = None
@@ -117,7 +122,7 @@ class MobilHost(StackelbergPlanner):
         neighbours = {}
         for alpha in (-1, 0, 1):
             if 1 <= lane + alpha <= n_lanes:
-                ahead, behind = lane_neighbours(world, lane + alpha)
+                ahead, behind = lane_neighbours_alongside_ahead(world, lane + alpha)
                 neighbours[alpha] = LaneNeighbours(lane_car(world, ahead), lane_car(world, behind))
         decision = decide_mobil(host, neighbours[0], neighbours.get(-1), neighbours.get(1), self.idm, self.mobil)
         if world.t + 1e-9 < self._next_eval:
@@ -138,10 +143,10 @@ class MobilHost(StackelbergPlanner):
         alpha = target - lane
         if abs(alpha) > 1:  # pushed two lanes away (cannot happen with the MPC tracking one lane): re-aim
             alpha = 1 if alpha > 0 else -1
-        accel = follow_leader(host, lane_car(world, lane_neighbours(world, lane)[0]), self.idm)
+        accel = follow_leader(host, lane_car(world, lane_neighbours_alongside_ahead(world, lane)[0]), self.idm)
         for other in (target, self._origin):
             if other is not None and other != lane and 1 <= other <= world.road.n_lanes:
-                accel = min(accel, follow_leader(host, lane_car(world, lane_neighbours(world, other)[0]), self.idm))
+                accel = min(accel, follow_leader(host, lane_car(world, lane_neighbours_alongside_ahead(world, other)[0]), self.idm))
         return MobilDecision(
             alpha=alpha,
             accel=self._clip(accel),
