@@ -2,7 +2,7 @@
 
     python examples/field_clearance.py [--out examples/figures/field_clearance.png]
 
-The instance of ``planners.field_clearance``: host in the middle lane of three at 20 m/s, an
+The instance of ``stackelberg_env.experiments.field_clearance``: host in the middle lane of three at 20 m/s, an
 obstacle vehicle 8 m behind in the left lane, drifted 0.7 m toward the host. Prints the planned
 clearance per style (deterministic) and draws each style's field with the planned path.
 """
@@ -15,7 +15,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from planners.field_clearance import clearance_problem, planned_clearance  # noqa: E402
+from stackelberg_env.experiments.field_clearance import clearance_problem, planned_clearance  # noqa: E402
 from planners.mpc import MPCConfig  # noqa: E402
 from planners.potential_field import combined_potential  # noqa: E402
 

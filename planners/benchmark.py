@@ -76,20 +76,21 @@ def field_heavy_instances(cfg: MPCConfig) -> list[tuple[str, PlanningProblem]]:
     """Instances where the obstacle vehicles' field is a large part of the plan cost.
 
     Four lanes with both neighbours alongside at 24 m/s (keeping the lane, and changing into a
-    neighbour's lane), the clearance instance of ``planners.field_clearance`` (a neighbour 8 m
-    behind, drifted 0.7 m toward the host) and a lane change just ahead of a faster aggressive
-    follower.
+    neighbour's lane), a drifting neighbour (three lanes, the host in the middle one at 20 m/s, an
+    aggressive neighbour in the left lane 8 m behind at the same speed, drifted 0.7 m toward the
+    host: the instance of :mod:`stackelberg_env.experiments.field_clearance`) and a lane change
+    just ahead of a faster aggressive follower.
     """
-    from .field_clearance import clearance_problem
-
-    r2, r4 = RoadField(2), RoadField(4)
+    r2, r3, r4 = RoadField(2), RoadField(3), RoadField(4)
     c2 = [float(r2.lane_center(k)) for k in (1, 2)]
+    c3 = [float(r3.lane_center(k)) for k in (1, 2, 3)]
     c4 = [float(r4.lane_center(k)) for k in (1, 2, 3, 4)]
+    drifting = _vehicles(cfg, [(-8.0, c3[0] - 0.7, 20.0, "aggressive")])
     boxed = [(-1.0, c4[0], 24.0, "aggressive"), (1.0, c4[2], 24.0, "aggressive")]
     return [
         ("four_lane_boxed_keep", PlanningProblem(np.array([20.0, 0.0, 0.0, c4[1]]), 0.0, c4[1], r4, _vehicles(cfg, boxed))),
         ("four_lane_boxed_change", PlanningProblem(np.array([20.0, 0.0, 0.0, c4[1]]), 0.0, c4[2], r4, _vehicles(cfg, boxed))),
-        ("drifting_neighbour", clearance_problem("aggressive", cfg)[0]),
+        ("drifting_neighbour", PlanningProblem(np.array([20.0, 0.0, 0.0, c3[1]]), 0.0, c3[1], r3, drifting)),
         ("change_ahead_of_fast_rear", PlanningProblem(np.array([20.0, 0.0, 0.0, c2[1]]), 0.0, c2[0], r2, _vehicles(cfg, [(-6.0, c2[0], 22.0, "aggressive")]))),
     ]
 

@@ -5,7 +5,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from planners.field_clearance import ClearanceInstance, clearance_problem, planned_clearance
+from stackelberg_env.experiments.field_clearance import ClearanceInstance, clearance_problem, planned_clearance
 from planners.mpc import MPCConfig, MPCPlanner, PlanningProblem, true_cost
 from planners.potential_field import RoadField, vehicle_potential
 from styles import get_style

@@ -1,12 +1,15 @@
 """How far the planned path keeps from an obstacle vehicle: the potential field's effect on the MPC, Section IV.
 
-One planning instance (used by the tests, the benchmark and ``examples/field_clearance.py``): the
+One planning instance (used by the tests and ``examples/field_clearance.py``; the planner benchmark
+has its own copy, ``drifting_neighbour`` of :func:`planners.benchmark.field_heavy_instances`): the
 host keeps the middle lane of three at 20 m/s while an obstacle vehicle in the left lane, drifted
 ``drift`` m toward the host's lane, travels at the host's speed ``behind`` m behind it. Its field
 (eq. 26-29, the style's Fig. 6 shape) reaches into the host's lane; the MPC of eq. (40) trades
 that field against the lateral tracking term. :func:`planned_clearance` is the mean lateral
 distance [m] between the planned path and the obstacle's centre line over the prediction horizon
 (the path starts where the host is, so the smallest distance would be the start's).
+
+An experiment on the planner, not a planner: it lives here (it was ``planners.field_clearance``).
 """
 
 from __future__ import annotations
@@ -17,8 +20,8 @@ import numpy as np
 
 from styles import get_style
 
-from .mpc import MPCConfig, MPCPlanner, PlanningProblem, PlanResult
-from .potential_field import RoadField, VehicleFieldSource
+from planners.mpc import MPCConfig, MPCPlanner, PlanningProblem, PlanResult
+from planners.potential_field import RoadField, VehicleFieldSource
 
 __all__ = ["ClearanceInstance", "clearance_problem", "planned_clearance"]
 
