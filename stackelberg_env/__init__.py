@@ -1,7 +1,8 @@
 """stackelberg-highway: the PettingZoo environment of the paper's lane-change game.
 
-Entry points: :func:`env` / :class:`raw_env` (AEC environment),
-:class:`StackelbergWrapper` (host played by the built-in planner),
+Entry points: :func:`env` / :class:`raw_env` (AEC environment; its options in one
+:class:`EnvConfig`), :class:`StackelbergWrapper` (host played by the built-in planner; the host
+model in a :class:`HostSpec`),
 :func:`run_episode` (a whole closed-loop episode with built-in or plugged-in
 policies), :mod:`stackelberg_env.scenarios` (Cases 1-3, random scenes, TOML).
 
@@ -20,6 +21,8 @@ _SOURCES = {
     "HOST": "stackelberg_env.envs.aec",
     "env": "stackelberg_env.envs.aec",
     "raw_env": "stackelberg_env.envs.aec",
+    "EnvConfig": "stackelberg_env.envs.config",
+    "HostSpec": "stackelberg_env.envs.host_spec",
     "parallel_env": "stackelberg_env.envs.parallel",
     "ParallelFollowerEnv": "stackelberg_env.envs.parallel",
     "StackelbergWrapper": "stackelberg_env.envs.host_wrapper",
@@ -70,6 +73,8 @@ if TYPE_CHECKING:  # what type checkers and IDEs see
     from stackelberg_env.agents.host.stackelberg import StackelbergPlanner
     from stackelberg_env.agents.responses import StyleResponseModel
     from stackelberg_env.envs.aec import HOST, env, raw_env
+    from stackelberg_env.envs.config import EnvConfig
+    from stackelberg_env.envs.host_spec import HostSpec
     from stackelberg_env.envs.gym_follower import FollowerEnv
     from stackelberg_env.envs.host_wrapper import StackelbergWrapper
     from stackelberg_env.envs.parallel import ParallelFollowerEnv, parallel_env
