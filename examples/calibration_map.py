@@ -1,6 +1,12 @@
 """How many of the nine Section VI outcomes hold as the calibrated parameters move.
 
     python examples/calibration_map.py [--json map.json] [--workers 2]
+    python examples/calibration_map.py --joint [--samples 24] [--seed 0]   # joint moves
+
+``--joint`` maps joint moves instead: every corner of the +-20% box of the four parameters whose
+pairs lost outcomes (lane_speed_weight, target_gap_time, ahead_range, lane_exit_time; 16
+corners), then ``--samples`` seeded uniform draws inside the +-20% box of all eight calibrated
+parameters (those four plus target_gap_min, desire_margin, interaction_range and mpc.q_field).
 
 For each parameter setting (one axis at a time, or the ahead_range x lane_exit_time grid) it runs
 the nine episodes of ``stackelberg-sim reproduce`` and checks each run's qualitative outcome as
@@ -87,14 +93,51 @@ def settings() -> list[tuple[str, dict, dict]]:
     return out
 
 
+CORNER_PARAMS = ("lane_speed_weight", "target_gap_time", "ahead_range", "lane_exit_time")
+BOX_PARAMS = CORNER_PARAMS + ("target_gap_min", "desire_margin", "interaction_range", "q_field")
+
+
+def _split(values: dict) -> tuple[str, dict, dict]:
+    """A setting label and its GameConfig / MPCConfig keywords from {parameter: value}."""
+    game_kw = {k: v for k, v in values.items() if k != "q_field"}
+    mpc_kw = {"q_field": values["q_field"]} if "q_field" in values else {}
+    label = ", ".join(f"{k}={v:g}" for k, v in values.items())
+    return label, game_kw, mpc_kw
+
+
+def joint_settings(n_samples: int, seed: int) -> list[tuple[str, dict, dict]]:
+    """The 16 corners of the +-20% box of :data:`CORNER_PARAMS`, then ``n_samples`` seeded uniform
+    draws in the +-20% box of all of :data:`BOX_PARAMS` (deterministic for a seed)."""
+    import itertools
+
+    import numpy as np
+
+    g, m = GameConfig(), MPCConfig()
+    default = {k: (m.q_field if k == "q_field" else getattr(g, k)) for k in BOX_PARAMS}
+    out = []
+    for signs in itertools.product((0.8, 1.2), repeat=len(CORNER_PARAMS)):
+        out.append(_split({k: round(f * default[k], 6) for k, f in zip(CORNER_PARAMS, signs)}))
+    rng = np.random.default_rng(seed)
+    for _ in range(n_samples):
+        f = rng.uniform(0.8, 1.2, size=len(BOX_PARAMS))
+        out.append(_split({k: round(float(fk) * default[k], 6) for k, fk in zip(BOX_PARAMS, f)}))
+    return out
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--json")
     p.add_argument("--workers", type=int, default=2)
+    p.add_argument("--joint", action="store_true", help="corners and seeded draws of the joint +-20%% box")
+    p.add_argument("--samples", type=int, default=24, help="with --joint: draws inside the box (default 24)")
+    p.add_argument("--seed", type=int, default=0, help="with --joint: seed of the draws (default 0)")
     a = p.parse_args()
+    if a.workers < 1 or a.samples < 0:
+        p.error("--workers must be >= 1 and --samples >= 0")
     rows = []
+    chosen = joint_settings(a.samples, a.seed) if a.joint else settings()
     with ProcessPoolExecutor(a.workers) as pool:
-        for label, game_kw, mpc_kw in settings():
+        for label, game_kw, mpc_kw in chosen:
             summaries = list(pool.map(_run, [(i, game_kw, mpc_kw) for i in range(len(RUNS))]))
             ok = outcomes(summaries)
             x_end = summaries[4]["lane_changes"][1]["x_end"] if len(summaries[4]["lane_changes"]) > 1 else None
