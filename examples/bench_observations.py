@@ -24,7 +24,7 @@ from planners.params import GameConfig
 
 from stackelberg_env.scenarios import random_scenario
 from stackelberg_env.scenarios.cases import case1
-from stackelberg_env.sim.observations import make_observer
+from stackelberg_env.observations import make_observer
 from stackelberg_env.sim.world import World, world_from_scenario
 
 

@@ -15,7 +15,7 @@ import numpy as np
 from planners.params import GameConfig
 from styles import Weights
 
-from stackelberg_env.sim.observations import make_observer
+from stackelberg_env.observations import make_observer
 from stackelberg_env.sim.world import World
 
 __all__ = ["ResponseModel", "StyleResponseModel", "PolicyResponseModel"]
@@ -60,7 +60,7 @@ class PolicyResponseModel:
     fallback : response model for the other followers (default: their styles)
     observer : builds the counterfactual observations; give the environment's (``env.observer``)
         so a policy trained on, say, occupancy grids is queried with grids. Default: the
-        default "kinematics" layout (:mod:`stackelberg_env.sim.observations`)
+        default "kinematics" layout (:mod:`stackelberg_env.observations`)
     """
 
     def __init__(

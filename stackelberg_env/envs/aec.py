@@ -38,11 +38,11 @@ An invalid action (wrong shape, NaN/inf, outside the space) raises
 (finite) actions are clipped instead and ``info["action_clipped"]`` is True.
 An announcement toward a lane that does not exist is ignored.
 
-Observations: chosen with ``observation=`` (:mod:`stackelberg_env.sim.observations`), one layout
-for every agent. Default "kinematics": the 38 floats of :mod:`stackelberg_env.sim.observation`;
+Observations: chosen with ``observation=`` (:mod:`stackelberg_env.observations`), one layout
+for every agent. Default "kinematics": the 38 floats of :mod:`stackelberg_env.observations.default`;
 options of that type (features, number of nearest vehicles, relative or absolute, normalized)
-in :mod:`stackelberg_env.sim.kinematics`; "occupancy_grid" (lanes x cells around the agent,
-channels such as presence, speed, style) in :mod:`stackelberg_env.sim.occupancy`. Each type
+in :mod:`stackelberg_env.observations.kinematics`; "occupancy_grid" (lanes x cells around the agent,
+channels such as presence, speed, style) in :mod:`stackelberg_env.observations.occupancy`. Each type
 holds the host's commitment (``env.observer.slices["commitment"]``) and its Box is exact. A custom
 observer's output is checked at reset and at every ``observe`` (float32, its Box's shape, finite,
 inside the Box): a ValueError names the observer and what was wrong.
@@ -84,7 +84,7 @@ from stackelberg_env.agents.followers import resolve_follower_models
 from stackelberg_env.envs.actions import box_bounds, check_action, encode_follower_action, encode_host_action
 from stackelberg_env.viz.render import RenderMixin, RenderOptions
 from stackelberg_env.envs.spaces import follower_action_space, host_action_box, observation_box
-from stackelberg_env.sim.observations import OutputCheck, is_builtin, make_observer, observe_all
+from stackelberg_env.observations import OutputCheck, is_builtin, make_observer, observe_all
 from stackelberg_env.sim.perception import engaged_followers
 from stackelberg_env.sim.commands import HostCommand
 from stackelberg_env.sim.rewards import cycle_rewards
@@ -292,7 +292,7 @@ class raw_env(AgentSpacesMixin, RenderMixin, AECEnv):
         ``{"type": "kinematics", "vehicles_count": 6, "features": [...], "absolute": False,
         "normalize": True}`` or ``{"type": "occupancy_grid", "cells": 10, "cell_length": 5.0,
         "channels": ["presence", "speed", "style"]}``, a spec object or an observer
-        (:mod:`stackelberg_env.sim.observations`); ``env.observer`` builds it
+        (:mod:`stackelberg_env.observations`); ``env.observer`` builds it
     """
 
     metadata = {"name": "stackelberg_highway_v0", "render_modes": ["human", "rgb_array"], "render_fps": 10, "is_parallelizable": True}  # aec_to_parallel works (parallel_api_test); for the host-first semantics use envs.parallel.parallel_env

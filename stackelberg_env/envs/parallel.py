@@ -9,7 +9,7 @@ One ``step(actions)`` is one cycle of the AEC environment (one sampling period `
 
 1. the host has already committed its decision for this cycle (at ``reset`` for the first
    cycle, at the end of the previous ``step`` otherwise), and every observation returned to
-   the followers contains it (slots 30-34 of :mod:`stackelberg_env.sim.observation`);
+   the followers contains it (slots 30-34 of :mod:`stackelberg_env.observations.default`);
 2. all live followers act at once: ``actions`` holds one action per agent of ``agents``,
    each of that agent's AEC action space (Box(1,) a_x in m/s^2, or Discrete);
 3. physics advances, then the host commits its next decision and the new observations are

@@ -10,7 +10,7 @@ from gymnasium import spaces
 from planners.mpc import MPCConfig
 from planners.params import GameConfig
 
-from stackelberg_env.sim.observation import OBS_HIGH, OBS_LOW
+from stackelberg_env.observations.default import OBS_HIGH, OBS_LOW
 
 __all__ = ["observation_box", "host_action_box", "follower_action_space", "FOLLOWER_ACTION_KINDS"]
 
@@ -18,9 +18,9 @@ FOLLOWER_ACTION_KINDS = ("continuous", "discrete")
 
 
 def observation_box(observer: Any = None) -> spaces.Box:
-    """The Box of an observer's vector (:mod:`stackelberg_env.sim.observations`): its exact
+    """The Box of an observer's vector (:mod:`stackelberg_env.observations`): its exact
     ``space_low`` / ``space_high``; without one, the default 38 floats of
-    :mod:`stackelberg_env.sim.observation`."""
+    :mod:`stackelberg_env.observations.default`."""
     if observer is None:
         return spaces.Box(OBS_LOW, OBS_HIGH, dtype=np.float32)
     return spaces.Box(np.asarray(observer.space_low, dtype=np.float32), np.asarray(observer.space_high, dtype=np.float32), dtype=np.float32)

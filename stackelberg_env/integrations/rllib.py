@@ -42,7 +42,7 @@ from pettingzoo import ParallelEnv
 from styles import resolve_style
 
 from stackelberg_env.envs.parallel import ParallelFollowerEnv, parallel_env
-from stackelberg_env.sim.observation import OBS_HIGH, OBS_LOW, OBS_SIZE, Obs
+from stackelberg_env.observations.default import OBS_HIGH, OBS_LOW, OBS_SIZE, Obs
 
 __all__ = [
     "POLICY_ID",
@@ -90,7 +90,7 @@ def follower_features(obs: np.ndarray, style: Any, obs_scale: np.ndarray) -> np.
 
 
 def default_layout_scale() -> np.ndarray:
-    """Typical ranges of the default 38-float layout (:mod:`stackelberg_env.sim.observation`):
+    """Typical ranges of the default 38-float layout (:mod:`stackelberg_env.observations.default`):
     speed 30 m/s, lateral offset 2 m, relative dX 50 m, dY 7 m, dv 10 m/s, the host's
     accelerations 4 m/s^2; lane numbers 5; flags 1. Values beyond them are clipped to +-1: a car
     more than 50 m away matters as little as one at 50 m, and the near range keeps its resolution

@@ -170,7 +170,7 @@ def test_observe_is_the_observer_build_of_that_agent_at_every_turn(observation):
 def test_an_observer_object_with_only_build_works_in_scenes_of_many_vehicles():
     # make_observer accepts any object with build, space_low, space_high and slices; the followers'
     # batched observations must not need a build_all method (found by a review of the batching)
-    from stackelberg_env.sim.observations import make_observer
+    from stackelberg_env.observations import make_observer
 
     class OnlyBuild:
         def __init__(self):
@@ -190,7 +190,7 @@ def test_an_observer_object_with_only_build_works_in_scenes_of_many_vehicles():
 
 
 def test_swapping_the_observer_mid_cycle_is_seen_at_the_next_observe():
-    from stackelberg_env.sim.observations import make_observer
+    from stackelberg_env.observations import make_observer
 
     env = raw_env(scenario="random", random_vehicles=6, max_steps=5)
     env.reset(seed=1)

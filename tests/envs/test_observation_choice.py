@@ -10,9 +10,9 @@ import stackelberg_env as se
 from stackelberg_env.agents.host import make_host
 from stackelberg_env.agents.responses import PolicyResponseModel
 from stackelberg_env.envs.aec import raw_env
-from stackelberg_env.sim.observation import build_observation
+from stackelberg_env.observations.default import build_observation
 from stackelberg_env.envs.gym_follower import FollowerEnv
-from stackelberg_env.sim.observations import make_observer
+from stackelberg_env.observations import make_observer
 
 GRID = {"type": "occupancy_grid", "cells": 8, "cell_length": 6.0, "channels": ["presence", "speed", "style", "host", "road"]}
 SPECS = [

@@ -8,7 +8,7 @@ from pettingzoo.utils.conversions import aec_to_parallel
 import stackelberg_env as se
 from stackelberg_env import HOST, StackelbergWrapper, raw_env
 from stackelberg_env.envs.parallel import ParallelFollowerEnv, parallel_env
-from stackelberg_env.sim.observation import Obs
+from stackelberg_env.observations.default import Obs
 
 # With scenes of varying size the agents without a vehicle never take part, so they are neither
 # terminated nor truncated when the episode ends; parallel_api_test warns about exactly that.

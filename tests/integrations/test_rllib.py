@@ -11,7 +11,7 @@ from stackelberg_env.envs.parallel import parallel_env
 from stackelberg_env.integrations import rllib as R
 from stackelberg_env.integrations.sb3 import load_policy
 from stackelberg_env.rollout.episode import run_episode
-from stackelberg_env.sim.observation import OBS_HIGH, OBS_LOW
+from stackelberg_env.observations.default import OBS_HIGH, OBS_LOW
 from styles import get_style
 
 pytestmark = pytest.mark.slow  # RLlib: a Ray instance and a PPO iteration
@@ -134,7 +134,7 @@ def test_bad_rllib_specs_are_refused(spec, match):
 
 def test_default_layout_keeps_near_gaps_resolved_and_clips_far_ones():
     from gymnasium.spaces import Box
-    from stackelberg_env.sim.observation import Obs
+    from stackelberg_env.observations.default import Obs
 
     scale = R.observation_scale(Box(OBS_LOW, OBS_HIGH, dtype=np.float32))
     obs = np.zeros(38, dtype=np.float32)

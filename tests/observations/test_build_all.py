@@ -22,9 +22,9 @@ from styles import PRESETS
 from stackelberg_env import run_episode
 from stackelberg_env.scenarios import random_scenario
 from stackelberg_env.scenarios.cases import case1, case2, case3
-from stackelberg_env.sim.observation import NEIGHBOUR_SLOTS, build_observation, build_observations
-from stackelberg_env.sim.observations import make_observer, observe_all
-from stackelberg_env.sim.observers import Observer
+from stackelberg_env.observations.default import NEIGHBOUR_SLOTS, build_observation, build_observations
+from stackelberg_env.observations import make_observer, observe_all
+from stackelberg_env.observations.base import Observer
 from stackelberg_env.sim.perception import lane_neighbours, nearest_ahead, nearest_behind
 from stackelberg_env.sim.world import World, world_from_scenario, without_vehicle
 

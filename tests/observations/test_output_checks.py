@@ -6,7 +6,7 @@ import pytest
 
 from stackelberg_env import FollowerEnv, HOST, raw_env
 from stackelberg_env.envs.parallel import parallel_env
-from stackelberg_env.sim.observations import OutputCheck, is_builtin, make_observer
+from stackelberg_env.observations import OutputCheck, is_builtin, make_observer
 
 
 class Faulty:

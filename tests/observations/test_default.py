@@ -1,4 +1,4 @@
-"""Direct tests of stackelberg_env.sim.observation.build_observation on hand-built worlds.
+"""Direct tests of stackelberg_env.observations.default.build_observation on hand-built worlds.
 
 3 lanes of 4 m: lane centres Y = 10 (lane 1), 6 (lane 2), 2 (lane 3) m (tests.sim.worlds).
 """
@@ -8,7 +8,7 @@ import pytest
 
 from planners.params import GameConfig
 
-from stackelberg_env.sim.observation import NEIGHBOUR_SLOTS, OBS_HIGH, OBS_LOW, OBS_SIZE, Obs, build_observation, neighbour_slot
+from stackelberg_env.observations.default import NEIGHBOUR_SLOTS, OBS_HIGH, OBS_LOW, OBS_SIZE, Obs, build_observation, neighbour_slot
 
 from tests.sim.worlds import car, make_world
 
@@ -147,7 +147,7 @@ def test_one_pass_slots_equal_the_six_searches():
     from hypothesis import given, settings
     from hypothesis import strategies as st
 
-    from stackelberg_env.sim.observation import _slot_neighbours
+    from stackelberg_env.observations.default import _slot_neighbours
     from stackelberg_env.sim.perception import nearest_ahead, nearest_behind
 
     class Lists:

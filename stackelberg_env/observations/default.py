@@ -1,4 +1,5 @@
-"""Observation vector of every agent (one layout for host and followers).
+"""The default observation: the 38 floats every agent (host and followers) sees under
+``observation="kinematics"`` (the default spec of :mod:`stackelberg_env.observations.kinematics`).
 
 =====  ==========================================  =============  ===========
 index  quantity                                    unit           bounds

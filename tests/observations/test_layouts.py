@@ -1,4 +1,4 @@
-"""The observation layouts researchers can choose (stackelberg_env.sim.observations), on hand-built worlds.
+"""The observation layouts researchers can choose (stackelberg_env.observations), on hand-built worlds.
 
 3 lanes of 4 m: lane centres Y = 10 (lane 1), 6 (lane 2), 2 (lane 3) m (tests.sim.worlds).
 Style numbers are Table II efficiency minus safety: aggressive 0.8 - 0.1, normal 0.2 - 0.5,
@@ -14,10 +14,10 @@ from hypothesis import strategies as st
 
 from planners.params import GameConfig
 
-from stackelberg_env.sim.kinematics import KinematicsObservation, KinematicsObserver
-from stackelberg_env.sim.observation import OBS_HIGH, OBS_LOW, build_observation
-from stackelberg_env.sim.observations import make_observer, observation_spec
-from stackelberg_env.sim.occupancy import OccupancyGridObservation, OccupancyGridObserver
+from stackelberg_env.observations.kinematics import KinematicsObservation, KinematicsObserver
+from stackelberg_env.observations.default import OBS_HIGH, OBS_LOW, build_observation
+from stackelberg_env.observations import make_observer, observation_spec
+from stackelberg_env.observations.occupancy import OccupancyGridObservation, OccupancyGridObserver
 
 from tests.sim.worlds import car, make_world
 

@@ -51,7 +51,7 @@ import numpy as np
 
 from planners.params import GameConfig
 
-from stackelberg_env.sim.observers import (
+from stackelberg_env.observations.base import (
     COMMITMENT_HIGH,
     COMMITMENT_LOW,
     OWN_HIGH,
@@ -64,7 +64,7 @@ from stackelberg_env.sim.observers import (
     own_block,
     own_blocks,
 )
-from stackelberg_env.sim.observation import OBS_HIGH, OBS_LOW, Obs
+from stackelberg_env.observations.default import OBS_HIGH, OBS_LOW, Obs
 from stackelberg_env.sim.world import World
 
 __all__ = ["OccupancyGridObservation", "OccupancyGridObserver", "GRID_CHANNELS", "MAX_CELLS", "MAX_LANES_AROUND"]

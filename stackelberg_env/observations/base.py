@@ -14,7 +14,7 @@ An *observer* turns the world into one agent's observation vector. It has
 
 Every layout carries the host's commitment, the block ``"commitment"`` =
 [host_left, host_right, host_a_x, host_a_y, engaged] (rows 30-34 of the default table in
-:mod:`stackelberg_env.sim.observation`): what makes the game a Stackelberg game is that a
+:mod:`stackelberg_env.observations.default`): what makes the game a Stackelberg game is that a
 follower sees the leader's decision before it acts.
 
 Values are computed in float64 raw units, clipped to their bounds (quantities that are
@@ -33,7 +33,7 @@ import numpy as np
 
 from planners.params import GameConfig
 
-from stackelberg_env.sim.observation import OBS_HIGH, OBS_LOW, Obs
+from stackelberg_env.observations.default import OBS_HIGH, OBS_LOW, Obs
 from stackelberg_env.sim.perception import engaged_followers, follower_engaged
 from stackelberg_env.sim.world import World
 

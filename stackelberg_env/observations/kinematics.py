@@ -40,7 +40,7 @@ Rows: with ``vehicles_count=None`` (default) the six lane slots of the default t
 ahead, own lane behind, left lane ahead, left lane behind, right lane ahead, right lane behind
 (nearest in X in that lane); with ``vehicles_count=N`` the N other vehicles nearest by Euclidean
 distance of the centres, nearest first (ties: scenario order). The default spec is exactly the
-38 floats of :mod:`stackelberg_env.sim.observation` (built by :func:`build_observation` itself).
+38 floats of :mod:`stackelberg_env.observations.default` (built by :func:`build_observation` itself).
 ``normalize=True`` maps every entry linearly from its bounds onto [-1, 1] (so an empty row reads
 -1 for presence and the bounds' midpoint for the others).
 """
@@ -54,8 +54,8 @@ import numpy as np
 
 from planners.params import GameConfig
 
-from stackelberg_env.sim.observation import NEIGHBOUR_SLOTS, build_observation, build_observations
-from stackelberg_env.sim.observers import (
+from stackelberg_env.observations.default import NEIGHBOUR_SLOTS, build_observation, build_observations
+from stackelberg_env.observations.base import (
     COMMITMENT_HIGH,
     COMMITMENT_LOW,
     FEATURES,
