@@ -51,6 +51,10 @@ Solver outcomes are values (:class:`PlanResult.source`): ``optimal``,
 check that the plan is finite and within bounds), ``shifted`` (the previous
 plan shifted one step, when no solve succeeded), or ``brake`` (hold the lane and
 brake at ``brake_decel``, when nothing else is valid).
+
+Modules: the model, problem and cost (eq. 32-40) are in :mod:`planners.mpc_model`, the extra SCP
+starts in :mod:`planners.mpc_starts`; this module holds the planner and re-exports their public
+names (``from planners.mpc import MPCConfig, true_cost, steering_seed`` as always).
 """
 
 from __future__ import annotations
@@ -58,331 +62,32 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
-from functools import lru_cache
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .mpc_model import (
+    SOURCES,
+    FloatArray,
+    MPCConfig,
+    PlanningProblem,
+    PlanResult,
+    _field_level,
+    _hold_matrix,
+    _horizon_indices,
+    _stage_terms,
+    _variation,
+    rollout,
+    true_cost,
+)
+from .mpc_starts import SCPOutcome, best_of_starts, extra_seeds, needs_more_starts, obstacle_ahead_in_path, steering_seed, swerve_lowers_cost
+from .potential_field import combined_potential_and_gradient
 from .qp import ClarabelQP, CvxpyQP, QPSolution
-from .potential_field import RoadField, VehicleFieldSource, combined_potential, combined_potential_and_gradient, road_potential
-
-FloatArray = NDArray[np.float64]
 
 __all__ = [
     "MPCConfig", "PlanningProblem", "PlanResult", "rollout", "true_cost", "MPCPlanner", "SOURCES",
     "steering_seed", "needs_more_starts", "extra_seeds", "obstacle_ahead_in_path", "swerve_lowers_cost",
 ]
-
-SOURCES = ("optimal", "inaccurate", "shifted", "brake")
-
-
-@dataclass(frozen=True)
-class MPCConfig:
-    """MPC parameters.
-
-    dt : sampling time Delta T of eq. (35) [s]
-    n_p, n_c : prediction and control horizons, eq. (37)-(39), n_p > n_c >= 1
-    q_field, q_lateral, r_control : Q1, Q2, R of eq. (40) (scalar times identity)
-    field_relative_to_lane : field output y = P^c - P^r(Y_ref) instead of P^c (module docstring)
-    r_rate : weight of the control variation (u_j - u_{j-1})^2, see the module docstring
-    a_y_max : |u| bound of eq. (41) [m/s^2]
-    trust_radius : initial trust-region half-width on the control increment [m/s^2]
-    max_iterations : SCP iteration cap, per start
-    extra_starts : run the SCP from more starts when :func:`needs_more_starts` says the field
-        shapes the plan (lane keeping, the steering seed toward the target lane, and a swerve to
-        each side of an obstacle ahead in the path; the cheapest plan is kept). False: one start
-    field_share_for_starts : the field term's share of the first start's cost above which the
-        extra starts run (see :func:`needs_more_starts`)
-    polish_iterations : when the extra starts ran and the cheapest plan stopped at
-        ``max_iterations`` without converging, the SCP goes on from it for at most this many more
-        iterations (0: no polish)
-    qp_max_iterations : Clarabel's interior-point iteration cap per QP (bounds a plan's work)
-    tolerance : stop when the accepted increment's max-norm is below this [m/s^2]
-    v_min : speed floor in the heading rate a_y / v_x [m/s]
-    brake_decel : deceleration of the ``brake`` fallback [m/s^2] (> 0)
-    """
-
-    dt: float = 0.1
-    n_p: int = 30
-    n_c: int = 20
-    q_field: float = 100.0
-    q_lateral: float = 2.0
-    r_control: float = 1.5
-    r_rate: float = 30.0
-    a_y_max: float = 2.0
-    trust_radius: float = 1.0
-    max_iterations: int = 8
-    extra_starts: bool = True
-    field_share_for_starts: float = 0.05
-    polish_iterations: int = 24
-    qp_max_iterations: int = 50
-    tolerance: float = 2e-3
-    v_min: float = 1.0
-    brake_decel: float = 3.0
-    field_relative_to_lane: bool = True
-
-    def __post_init__(self) -> None:
-        for name in ("field_relative_to_lane", "extra_starts"):
-            if not isinstance(getattr(self, name), bool):
-                raise ValueError(f"MPCConfig.{name} must be True or False, got {getattr(self, name)!r}")
-        share = self.field_share_for_starts
-        if isinstance(share, bool) or not isinstance(share, (int, float)) or not 0.0 <= share <= 1.0:
-            raise ValueError(f"MPCConfig.field_share_for_starts must be a number in [0, 1], got {share!r}")
-        if isinstance(self.polish_iterations, bool) or not isinstance(self.polish_iterations, int) or not 0 <= self.polish_iterations <= 1000:
-            raise ValueError(f"MPCConfig.polish_iterations must be an integer in [0, 1000], got {self.polish_iterations!r}")
-        for name in ("n_p", "n_c", "max_iterations", "qp_max_iterations"):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, int) or not 1 <= v <= 1000:
-                raise ValueError(f"MPCConfig.{name} must be an integer in [1, 1000], got {v!r}")
-        if self.n_c >= self.n_p:
-            raise ValueError(f"MPCConfig.n_c must be < n_p (eq. 39), got n_c={self.n_c}, n_p={self.n_p}")
-        for name in ("dt", "a_y_max", "trust_radius", "tolerance", "v_min", "brake_decel", "r_control"):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
-                raise ValueError(f"MPCConfig.{name} must be a finite number > 0, got {v!r}")
-        for name in ("q_field", "q_lateral", "r_rate"):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:
-                raise ValueError(f"MPCConfig.{name} must be a finite number >= 0, got {v!r}")
-
-
-@dataclass(frozen=True)
-class PlanningProblem:
-    """One planning instance.
-
-    state : [v_x, phi, X, Y] now [m/s, rad, m, m]
-    a_x : host longitudinal acceleration from the decision [m/s^2]
-    target_y : centre line of the target lane delta + alpha [m]
-    road : road geometry and field
-    obstacles : obstacle-vehicle field sources with arrays of shape (m, n_p):
-        their predicted positions at steps 1..n_p (None: no vehicles)
-    v_max : speed cap of the host [m/s]
-    u_prev : lateral acceleration applied in the previous step, u_{-1} of the variation term [m/s^2]
-    """
-
-    state: FloatArray
-    a_x: float
-    target_y: float
-    road: RoadField
-    obstacles: VehicleFieldSource | None = None
-    v_max: float = 40.0
-    u_prev: float = 0.0
-
-    def __post_init__(self) -> None:
-        s = np.asarray(self.state, dtype=float)
-        if s.shape != (4,):
-            raise ValueError(f"PlanningProblem.state must have shape (4,) = [v_x, phi, X, Y], got {s.shape}")
-        if not np.isfinite(s).all():
-            raise ValueError(f"PlanningProblem.state must be finite, got {s.tolist()}")
-        if s[0] < 0:
-            raise ValueError(f"PlanningProblem.state[0] (v_x) must be >= 0, got {s[0]}")
-        for name in ("a_x", "target_y", "v_max", "u_prev"):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, (int, float, np.floating)) or not math.isfinite(v):
-                raise ValueError(f"PlanningProblem.{name} must be a finite number, got {v!r}")
-        if not 0.0 <= self.target_y <= self.road.width:
-            raise ValueError(f"PlanningProblem.target_y must lie on the road [0, {self.road.width}], got {self.target_y}")
-        object.__setattr__(self, "state", s)
-
-
-@dataclass(frozen=True)
-class PlanResult:
-    """A plan: never None, never NaN.
-
-    controls : u = a_y over the control horizon, shape (n_c,) [m/s^2]
-    states : predicted states, shape (n_p + 1, 4), row 0 the current state
-    a_x : longitudinal acceleration the plan assumes (the brake fallback overrides it) [m/s^2]
-    source : one of SOURCES
-    status : last solver status (``"not_run"`` for fallbacks that ran no solve)
-    iterations : SCP iterations (QP solves) used
-    cost : exact eq. (40) cost of ``controls`` (numpy twin)
-    solver_time_s : wall time of the QP solver calls (``time.perf_counter`` around Clarabel's
-        ``solve()``), summed over iterations [s]
-    wall_time_s : time of the whole plan [s]
-    starts : SCP starts that ran (1, or more when :func:`needs_more_starts` asked for them)
-    """
-
-    controls: FloatArray
-    states: FloatArray
-    a_x: float
-    source: str
-    status: str
-    iterations: int
-    cost: float
-    solver_time_s: float = 0.0
-    wall_time_s: float = 0.0
-    starts: int = 1
-
-    @property
-    def a_y(self) -> float:
-        """The control applied now, u(k|k)."""
-        return float(self.controls[0])
-
-    @property
-    def rms_lateral_accel(self) -> float:
-        """RMS of the planned a_y, fed back to the decision game (Fig. 7)."""
-        return float(np.sqrt(np.mean(self.controls**2)))
-
-
-def _hold_matrix(n_p: int, n_c: int) -> FloatArray:
-    """E of eq. (37): full control sequence (n_p) from the free one (n_c)."""
-    e = np.zeros((n_p, n_c))
-    e[np.arange(n_p), np.minimum(np.arange(n_p), n_c - 1)] = 1.0
-    return e
-
-
-@lru_cache(maxsize=8)
-def _horizon_indices(n_p: int, n_c: int) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
-    """(index of the control applied at steps 0..n_p-1 (eq. 37), steps 0..n_p), read-only."""
-    hold, steps = np.minimum(np.arange(n_p), n_c - 1), np.arange(n_p + 1)
-    hold.flags.writeable = False
-    steps.flags.writeable = False
-    return hold, steps
-
-
-def rollout(state: ArrayLike, a_x: float, controls: ArrayLike, config: MPCConfig, v_max: float = 40.0) -> FloatArray:
-    """Exact discretized model, eq. (35), over n_p steps with u held after n_c (eq. 37).
-
-    Forward Euler of eq. (32): v_{k+1} = v_k + dT a_x (kept in [0, v_max]),
-    phi_{k+1} = phi_k + dT a_y,k / max(v_k, v_min), X_{k+1} = X_k + dT v_k cos phi_k,
-    Y_{k+1} = Y_k + dT v_k sin phi_k. Written with cumulative sums (same numbers
-    as the step-by-step recursion, since a_x is constant over the horizon).
-    """
-    s = np.asarray(state, dtype=float)
-    u = np.asarray(controls, dtype=float)
-    n_p, dt = config.n_p, config.dt
-    hold_index, steps = _horizon_indices(n_p, config.n_c)
-    full = u[hold_index]
-    v = np.minimum(np.maximum(s[0] + dt * a_x * steps, 0.0), max(v_max, s[0]))  # np.clip's numbers
-    out = np.empty((n_p + 1, 4))
-    out[:, 0] = v
-    out[0, 1:] = s[1:]
-    out[1:, 1] = s[1] + (dt * full / np.maximum(v[:-1], config.v_min)).cumsum()
-    phi = out[:-1, 1]
-    step = dt * v[:-1]
-    out[1:, 2] = s[2] + (step * np.cos(phi)).cumsum()
-    out[1:, 3] = s[3] + (step * np.sin(phi)).cumsum()
-    return out
-
-
-def _variation(controls: FloatArray, u_prev: float) -> FloatArray:
-    """u_j - u_{j-1} with u_{-1} = u_prev."""
-    out = np.empty_like(controls)
-    out[0] = controls[0] - u_prev
-    out[1:] = controls[1:] - controls[:-1]
-    return out
-
-
-def _stage_terms(
-    problem: PlanningProblem, states: FloatArray, controls: FloatArray, config: MPCConfig, field_values: FloatArray | None = None
-) -> float:
-    """Eq. (40) on a rolled-out trajectory (``field_values`` at steps 1..n_p if already known)."""
-    pos_x, pos_y = states[1:, 2], states[1:, 3]
-    if field_values is None:
-        field_values = combined_potential(pos_x, pos_y, problem.obstacles, problem.road) - _field_level(problem, config)
-    lateral = pos_y - problem.target_y
-    rate = _variation(controls, problem.u_prev)
-    # (x * x).sum() is np.sum(x**2) without the wrappers (same numbers)
-    return float(
-        config.q_field * (field_values * field_values).sum()
-        + config.q_lateral * (lateral * lateral).sum()
-        + config.r_control * (controls * controls).sum()
-        + config.r_rate * float((rate * rate).sum())
-    )
-
-
-def _field_level(problem: PlanningProblem, config: MPCConfig) -> float:
-    """What the field output subtracts: P^r at the target lane's centre line, or 0 (eq. (40) exactly)."""
-    if not config.field_relative_to_lane:
-        return 0.0
-    return float(road_potential(np.asarray(problem.target_y, dtype=float), problem.road))
-
-
-def true_cost(problem: PlanningProblem, controls: ArrayLike, config: MPCConfig) -> float:
-    """Numpy twin of eq. (40) with the exact dynamics and field (what the QP approximates)."""
-    u = np.asarray(controls, dtype=float)
-    states = rollout(problem.state, problem.a_x, u, config, problem.v_max)
-    return _stage_terms(problem, states, u, config)
-
-
-def steering_seed(problem: PlanningProblem, config: MPCConfig, target_y: float | None = None) -> FloatArray:
-    """A start for the SCP that steers toward ``target_y`` (default: the target lane's centre line):
-    the control horizon of the lateral PD law a_y = 0.8 (Y_ref - Y) - 1.6 v_x sin(phi) (the brake
-    fallback's gains: toward the centre line, damped by the heading), clipped to a_y_max, on the
-    model of eq. (35) [m/s^2]. Zero when the host is on ``target_y``, heading straight."""
-    v, phi, _, y = (float(q) for q in problem.state)
-    goal = problem.target_y if target_y is None else float(target_y)
-    seed = np.zeros(config.n_c)
-    for k in range(config.n_c):
-        seed[k] = min(max(0.8 * (goal - y) - 1.6 * v * math.sin(phi), -config.a_y_max), config.a_y_max)
-        y += config.dt * v * math.sin(phi)
-        phi += config.dt * seed[k] / max(v, config.v_min)
-        v = min(max(v + config.dt * problem.a_x, 0.0), max(problem.v_max, float(problem.state[0])))
-    return seed
-
-
-def needs_more_starts(problem: PlanningProblem, config: MPCConfig, first: "_SCPOutcome", fresh: bool) -> bool:
-    """The cheap test for extra SCP starts.
-
-    Extra starts can pay only where the cost has several basins, i.e. where obstacle vehicles'
-    fields are a large part of it: at least ``config.field_share_for_starts`` of the first
-    start's exact eq. (40) cost. Then they run when
-
-    * the plan is ``fresh``: no usable previous plan, or a new target lane since the last plan
-      (a warm start continues the previous plan's basin, which was itself chosen among starts), or
-    * the first start stopped where it began (at most one SCP iteration) with an obstacle close
-      ahead in its path (:func:`obstacle_ahead_in_path`) and a small swerve to one side lowers the
-      exact cost (:func:`swerve_lowers_cost`): the plan is a stationary point that is not a
-      minimum, such as the symmetric saddle behind a slow leader, which the SCP (its Gauss-Newton
-      model is convex) cannot leave.
-    """
-    if problem.obstacles is None or not np.isfinite(first.cost) or first.cost <= 0.0:
-        return False
-    values = first.cache[1]
-    if config.q_field * float((values * values).sum()) < config.field_share_for_starts * first.cost:
-        return False
-    if fresh:
-        return True
-    return first.iterations <= 1 and obstacle_ahead_in_path(problem, config, first.cache[0]) and swerve_lowers_cost(problem, config, first)
-
-
-def swerve_lowers_cost(problem: PlanningProblem, config: MPCConfig, first: "_SCPOutcome", size: float = 0.05) -> bool:
-    """True when adding a constant lateral acceleration of ``size`` m/s^2 to one side or the
-    other (within the bounds) to the plan lowers its exact eq. (40) cost: a direction of descent,
-    or of negative curvature at a stationary point, that the plan missed. Two cost evaluations."""
-    for sign in (1.0, -1.0):
-        probe = np.minimum(np.maximum(first.controls + sign * size, -config.a_y_max), config.a_y_max)
-        if true_cost(problem, probe, config) < first.cost - 1e-9 * (1.0 + abs(first.cost)):
-            return True
-    return False
-
-
-def obstacle_ahead_in_path(problem: PlanningProblem, config: MPCConfig, states: FloatArray, reach: float = 2.5) -> bool:
-    """True when some obstacle vehicle, at some step of the horizon, is ahead of the planned
-    position by less than ``reach`` times its field's rho_x (eq. 27: its field has decayed to
-    about exp(-reach^2 / 2) beyond) and less than a lane width from it laterally: it blocks the path."""
-    obs = problem.obstacles
-    if obs is None or obs.x.ndim != 2 or obs.x.shape[1] != config.n_p:
-        return False
-    dx = obs.x - states[None, 1:, 2]
-    dy = np.abs(obs.y - states[None, 1:, 3])
-    limit = reach * np.array([shape.rho_x for shape in obs.shapes])[:, None]
-    return bool(((dx > 0.0) & (dx < limit) & (dy < problem.road.lane_width)).any())
-
-
-def extra_seeds(problem: PlanningProblem, config: MPCConfig, first_states: FloatArray) -> list[FloatArray]:
-    """The further starts, in a fixed order: lane keeping (u = 0), the steering seed toward the
-    target lane's centre (:func:`steering_seed`), and, when an obstacle is ahead in the path
-    (:func:`obstacle_ahead_in_path`), a swerve to each side (the steering seed toward half a lane
-    left, then right, of the target centre, where that stays on the road). The swerves break a
-    symmetric problem's saddle at u = 0 deterministically."""
-    seeds = [np.zeros(config.n_c), steering_seed(problem, config)]
-    if obstacle_ahead_in_path(problem, config, first_states):
-        half = 0.5 * problem.road.lane_width
-        for goal in (problem.target_y + half, problem.target_y - half):  # Y grows to the left
-            if 0.0 < goal < problem.road.width:
-                seeds.append(steering_seed(problem, config, goal))
-    return seeds
 
 
 @dataclass
@@ -409,20 +114,20 @@ class _SpeedProfile:
     field_level: float
 
 
-@dataclass
-class _SCPOutcome:
-    """Where the SCP loop of :meth:`MPCPlanner.plan` ended (mutable while it runs)."""
-
-    controls: FloatArray
-    cost: float
-    cache: tuple
-    iterations: int = 0
-    solver_time: float = 0.0
-    status: str = "not_run"
-    accepted_any: bool = False
-    inaccurate: bool = False
-    failed: bool = False
-    capped: bool = False
+def _brake_plan(problem: PlanningProblem, config: MPCConfig, start: float, status: str, iterations: int, solver_time: float) -> PlanResult:
+    """The ``brake`` fallback: hold the lane and brake at ``config.brake_decel`` (``start``: the plan's
+    ``time.perf_counter`` at its start)."""
+    c = config
+    v, phi, _, y = problem.state
+    lane_y = float(problem.road.lane_center(problem.road.lane_of(y)))
+    # A lane-keeping PD on lateral offset and lateral speed, then clipped: holds the lane.
+    u0 = -0.8 * (y - lane_y) - 1.6 * v * math.sin(phi)
+    controls = np.full(c.n_c, float(np.clip(u0, -c.a_y_max, c.a_y_max)))
+    controls[1:] *= 0.5
+    a_x = -c.brake_decel
+    states = rollout(problem.state, a_x, controls, c, problem.v_max)
+    cost = _stage_terms(problem, states, controls, c)
+    return PlanResult(controls, states, a_x, "brake", status, iterations, cost, solver_time, time.perf_counter() - start)
 
 
 class MPCPlanner:
@@ -523,19 +228,6 @@ class MPCPlanner:
         u = np.asarray(previous.controls, dtype=float)
         return np.append(u[1:], u[-1])
 
-    def _brake_plan(self, problem: PlanningProblem, start: float, status: str, iterations: int, solver_time: float) -> PlanResult:
-        c = self.config
-        v, phi, _, y = problem.state
-        lane_y = float(problem.road.lane_center(problem.road.lane_of(y)))
-        # A lane-keeping PD on lateral offset and lateral speed, then clipped: holds the lane.
-        u0 = -0.8 * (y - lane_y) - 1.6 * v * math.sin(phi)
-        controls = np.full(c.n_c, float(np.clip(u0, -c.a_y_max, c.a_y_max)))
-        controls[1:] *= 0.5
-        a_x = -c.brake_decel
-        states = rollout(problem.state, a_x, controls, c, problem.v_max)
-        cost = _stage_terms(problem, states, controls, c)
-        return PlanResult(controls, states, a_x, "brake", status, iterations, cost, solver_time, time.perf_counter() - start)
-
     def _initial_guess(self, warm_start: PlanResult | ArrayLike | None) -> FloatArray:
         c = self.config
         if isinstance(warm_start, PlanResult) and warm_start.source in ("optimal", "inaccurate", "shifted"):
@@ -547,14 +239,14 @@ class MPCPlanner:
         # NaN -> 0, then into the bounds (np.clip(np.nan_to_num(...)) without the wrappers)
         return np.minimum(np.maximum(np.where(np.isnan(guess), 0.0, guess), -c.a_y_max), c.a_y_max)
 
-    def _scp(self, problem: PlanningProblem, controls: FloatArray, cap: int | None = None) -> _SCPOutcome:
+    def _scp(self, problem: PlanningProblem, controls: FloatArray, cap: int | None = None) -> SCPOutcome:
         """Trust-region SCP from ``controls`` (module docstring): linearize, solve the QP, accept on
         descent; at most ``cap`` iterations (default ``max_iterations``). ``capped`` says it stopped
         at the cap rather than converged."""
         c = self.config
         cap = c.max_iterations if cap is None else cap
         speed = self._speed_profile(problem)
-        out = _SCPOutcome(controls, *self._evaluate(problem, controls, speed))
+        out = SCPOutcome(controls, *self._evaluate(problem, controls, speed))
         radius = c.trust_radius
         out.capped = True
         while out.iterations < cap:
@@ -588,35 +280,6 @@ class MPCPlanner:
         out.capped = out.capped and not out.failed
         return out
 
-    def _best_of_starts(self, problem: PlanningProblem, guess: FloatArray, first: _SCPOutcome, fresh: bool) -> tuple[_SCPOutcome, int]:
-        """The cheapest SCP outcome over ``first`` (the SCP from ``guess``) and, when
-        :func:`needs_more_starts` asks for them, the :func:`extra_seeds` that differ from the
-        starts before them (ties keep the earlier start); and how many starts ran."""
-        if not (self.config.extra_starts and needs_more_starts(problem, self.config, first, fresh)):
-            return first, 1
-        best, runs, tried = first, 1, [guess]
-        for seed in extra_seeds(problem, self.config, first.cache[0]):
-            if any(np.array_equal(seed, other) for other in tried):  # the same start gives the same plan
-                continue
-            tried.append(seed)
-            out = self._scp(problem, seed)
-            runs += 1
-            if out.accepted_any and not out.failed and np.isfinite(out.cost) and out.cost < best.cost - 1e-9 * (1.0 + abs(best.cost)):
-                iterations, solver_time = best.iterations, best.solver_time
-                best = out
-                best.iterations, best.solver_time = best.iterations + iterations, best.solver_time + solver_time
-            else:
-                best.iterations += out.iterations
-                best.solver_time += out.solver_time
-        if best.capped and self.config.polish_iterations > 0:  # the kept plan had not converged: go on from it
-            more = self._scp(problem, best.controls, self.config.polish_iterations)
-            iterations, solver_time = best.iterations + more.iterations, best.solver_time + more.solver_time
-            if more.accepted_any and not more.failed and np.isfinite(more.cost) and more.cost <= best.cost:
-                more.inaccurate = more.inaccurate or best.inaccurate
-                best = more
-            best.iterations, best.solver_time = iterations, solver_time
-        return best, runs
-
     def plan(self, problem: PlanningProblem, warm_start: PlanResult | ArrayLike | None = None) -> PlanResult:
         """Plan the path for ``problem``; ``warm_start`` is the previous plan (shifted here) or a control guess.
 
@@ -633,7 +296,7 @@ class MPCPlanner:
         guess = self._initial_guess(warm_start)
         out, starts = self._scp(problem, guess), 1
         if not out.failed or out.accepted_any:
-            out, starts = self._best_of_starts(problem, guess, out, fresh)
+            out, starts = best_of_starts(self._scp, problem, c, guess, out, fresh)
         if out.failed and not out.accepted_any:
             if previous is not None and previous.source != "brake" and self._valid(self.shifted(previous)):
                 u = self.shifted(previous)
@@ -641,10 +304,10 @@ class MPCPlanner:
                 cost = _stage_terms(problem, states, u, c)
                 if np.isfinite(cost):
                     return PlanResult(u, states, problem.a_x, "shifted", out.status, out.iterations, cost, out.solver_time, time.perf_counter() - start)
-            return self._brake_plan(problem, start, out.status, out.iterations, out.solver_time)
+            return _brake_plan(problem, c, start, out.status, out.iterations, out.solver_time)
         states = out.cache[0]
         if not (self._valid(out.controls) and np.isfinite(states).all() and np.isfinite(out.cost)):
-            return self._brake_plan(problem, start, out.status, out.iterations, out.solver_time)
+            return _brake_plan(problem, c, start, out.status, out.iterations, out.solver_time)
         source = "inaccurate" if out.inaccurate else "optimal"
         status = f"{out.status} (after {out.iterations - 1} accepted iterations)" if out.failed else out.status
         return PlanResult(out.controls, states, problem.a_x, source, status, out.iterations, out.cost, out.solver_time, time.perf_counter() - start, starts)

@@ -160,3 +160,37 @@ def test_bad_problem_inputs():
         PlanningProblem(np.array([20.0, 0.0, 0.0, 1.75]), 0.0, 99.0, ROAD)
     with pytest.raises(ValueError, match="n_lanes"):
         RoadField(0)
+
+
+def _sizes(path):
+    import ast
+
+    tree = ast.parse(path.read_text(encoding="utf-8"))
+    return {(type(n).__name__, n.name): n.end_lineno - n.lineno + 1 for n in ast.walk(tree) if isinstance(n, (ast.FunctionDef, ast.ClassDef))}
+
+
+def test_the_mpc_modules_keep_classes_under_200_and_functions_under_60_lines():
+    from pathlib import Path
+
+    files = sorted((Path(mpc_module.__file__).parent).glob("mpc*.py"))
+    assert files
+    too_big = {
+        f"{f.name}:{name}": lines
+        for f in files
+        for (kind, name), lines in _sizes(f).items()
+        if lines > (200 if kind == "ClassDef" else 60)
+    }
+    assert not too_big, too_big
+
+
+def test_the_model_and_the_starts_do_not_import_the_planner():
+    """planners.mpc imports mpc_model and mpc_starts, never the other way round (no module cycle)."""
+    import ast
+    from pathlib import Path
+
+    folder = Path(mpc_module.__file__).parent
+    for name in ("mpc_model.py", "mpc_starts.py"):
+        tree = ast.parse((folder / name).read_text(encoding="utf-8"))
+        imported = {n.module for n in ast.walk(tree) if isinstance(n, ast.ImportFrom)} | {a.name for n in ast.walk(tree) if isinstance(n, ast.Import) for a in n.names}
+        assert not imported & {"mpc", "planners.mpc"}, (name, imported)
+    assert mpc_module.MPCConfig.__module__ == "planners.mpc_model" and mpc_module.steering_seed.__module__ == "planners.mpc_starts"
