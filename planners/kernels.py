@@ -8,7 +8,8 @@ These paths of an environment cycle and of the host's step have a compiled kerne
 * the followers' step costs that become their rewards (:func:`planners.stackelberg.follower_cost_now`);
 * the decision game's stacked eq. (23) predictions (host grid and the followers' Phi^2, one call a
   decision: ``planners.stackelberg._predict``) and the obstacles' predicted tracks of the MPC;
-* the MPC's field and gradient, eq. (26)-(31) (:func:`planners.potential_field.combined_potential_and_gradient`),
+* the MPC's field and gradient, eq. (26)-(31) (:func:`planners.potential_field.combined_potential_and_gradient`,
+  which packs what :func:`field_and_gradient` reads; this module imports nothing of it),
   with numpy still computing the exponentials (its exp may differ from the C library's in the last
   bit, so it stays numpy's).
 
@@ -241,43 +242,48 @@ def warm_up() -> float:
     return time.perf_counter() - start
 
 
-def field_and_gradient(x: np.ndarray, y: np.ndarray, vehicles, road) -> "tuple[np.ndarray, np.ndarray, np.ndarray] | None":
-    """``combined_potential_and_gradient`` (eq. 26-31) of T points from the compiled kernels, with
-    numpy computing the exponentials; None when numpy is in use or the case is not the one the
-    kernels take: points (T,), vehicles absent or (m, T) with every field shape b = 1, and no point
-    within the singular radius of a vehicle; at least 2 points, at most 128 road lines, and the
-    vehicles' X, Y, v as C-ordered (m, T) arrays (numpy sums other layouts in another order). The
-    caller then runs the reference."""
+def field_and_gradient(
+    x: np.ndarray, y: np.ndarray, road: tuple, vehicles: "tuple[np.ndarray, ...] | None", unit_b: bool, s_eps: float
+) -> "tuple[np.ndarray, np.ndarray, np.ndarray] | None":
+    """The field and gradient of eq. (26)-(31) at T points from the compiled kernels, with numpy
+    computing the exponentials; the compiled side of
+    :func:`planners.potential_field.combined_potential_and_gradient`, which packs the arguments.
+
+    road : (mark positions Y (L - 2,), line amplitudes (L,): marks then the two edges, road width,
+        d^r, half the vehicle width W) of eq. (30)
+    vehicles : None (no vehicles) or per-instant arrays (X, Y, v, c v of shape (m, T), then the
+        amplitude a and 1 / (2 rho_X^2), 1 / (2 rho_Y^2) of shape (m, 1)) of eq. (26)-(29)
+    unit_b : every vehicle's field shape has b = 1 (the kernels take s, not s**b)
+    s_eps : the normalized distance below which xi is its limit 0 (the singular point)
+
+    None when numpy is in use or the case is not the one the kernels take: points (T,), vehicles
+    absent or (m, T) with unit_b, and no point within the singular radius of a vehicle; at least 2
+    points, at most 128 road lines, and the vehicles' X, Y, v, c v as C-ordered (m, T) arrays (numpy
+    sums other layouts in another order). The caller then runs the reference."""
     mod = compiled()
     if mod is None or not (_float_vector(x) and _float_vector(y)) or x.shape != y.shape:
         return None
-    from planners.potential_field import _S_EPS, _road_lines
-
-    has_vehicles = vehicles is not None and bool(vehicles.shapes)
-    marks, amp = _road_lines(road)
+    marks, amp, width, threshold, half_width = road
     if x.size < 2 or amp.size > mod.MAX_SAMPLES:
         return None  # numpy sums one instant's vehicles, or more than 128 lines, in another order
-    if has_vehicles:
-        m = len(vehicles.shapes)
-        arrays = (vehicles.x, vehicles.y, vehicles.v, vehicles._consts[-1])
-        # numpy's sum over the vehicles follows the arrays' memory order: only C-ordered (m, T)
-        # arrays are summed one vehicle after the other, as the kernel does
-        if not vehicles._unit_b or any(a.shape != (m, x.size) or not a.flags.c_contiguous for a in arrays):
-            return None
+    # numpy's sum over the vehicles follows the arrays' memory order: only C-ordered (m, T)
+    # arrays are summed one vehicle after the other, as the kernel does
+    if vehicles is not None and (not unit_b or any(a.shape != (vehicles[0].shape[0], x.size) or not a.flags.c_contiguous for a in vehicles[:4])):
+        return None
     x, y = read_only(x), read_only(y)
-    road_exp = mod.road_exponents(y, read_only(marks), float(road.width), float(road.safety_threshold), 0.5 * road.vehicle_width)
+    road_exp = mod.road_exponents(y, read_only(marks), float(width), float(threshold), half_width)
     np.exp(road_exp, out=road_exp)
-    if has_vehicles:
-        v_amp, ax, ay = (read_only(c.reshape(-1)) for c in vehicles._consts[:3])
-        vx, vy, cv = read_only(vehicles.x), read_only(vehicles.y), read_only(vehicles._consts[-1])
-        veh_exp, ok = mod.vehicle_exponents(x, y, vx, vy, ax, ay, cv, _S_EPS)
+    if vehicles is not None:
+        vx, vy, _, cv = (read_only(a) for a in vehicles[:4])
+        v_amp, ax, ay = (read_only(c.reshape(-1)) for c in vehicles[4:])
+        veh_exp, ok = mod.vehicle_exponents(x, y, vx, vy, ax, ay, cv, s_eps)
         if not ok:
             return None
         np.exp(veh_exp, out=veh_exp)
     else:
         v_amp = ax = ay = _EMPTY
         vx = vy = cv = veh_exp = _EMPTY_2D
-    return mod.field_sums(x, y, road_exp, read_only(amp), read_only(marks), vx, vy, veh_exp, v_amp, ax, ay, cv, has_vehicles)
+    return mod.field_sums(x, y, road_exp, read_only(amp), read_only(marks), vx, vy, veh_exp, v_amp, ax, ay, cv, vehicles is not None)
 
 
 _EMPTY = read_only(np.zeros(0))

@@ -299,7 +299,7 @@ def combined_potential_and_gradient(x: ArrayLike, y: ArrayLike, vehicles: Vehicl
     """Value and gradient of eq. (31) in one pass (what the MPC's linearization needs)."""
     x = np.asarray(x, dtype=float)
     y = np.asarray(y, dtype=float)
-    fast = kernels.field_and_gradient(x, y, vehicles, road)  # the same numbers, compiled (planners.kernels)
+    fast = _compiled_field_and_gradient(x, y, vehicles, road)  # the same numbers, compiled (planners.kernels)
     if fast is not None:
         return fast
     amp, dist, dd = _road_terms(y, road)
@@ -312,6 +312,19 @@ def combined_potential_and_gradient(x: ArrayLike, y: ArrayLike, vehicles: Vehicl
         p, gx, gy = _vehicles_field(x, y, vehicles, want_gradient=True)
         return value + p, np.zeros_like(value) + gx, g_y + gy
     return value, np.zeros_like(value), g_y
+
+
+def _compiled_field_and_gradient(x: FloatArray, y: FloatArray, vehicles: VehicleFieldSource | None, road: RoadField):
+    """:func:`combined_potential_and_gradient` from the compiled kernels (:func:`planners.kernels.field_and_gradient`,
+    given the road's lines and the vehicles' per-instant arrays and shape constants), or None where
+    numpy is in use or the kernels do not take the case."""
+    marks, amp = _road_lines(road)
+    lines = (marks, amp, road.width, road.safety_threshold, 0.5 * road.vehicle_width)
+    if vehicles is None or not vehicles.shapes:
+        return kernels.field_and_gradient(x, y, lines, None, True, _S_EPS)
+    amp_v, ax, ay = vehicles._consts[:3]
+    arrays = (vehicles.x, vehicles.y, vehicles.v, vehicles._consts[-1], amp_v, ax, ay)
+    return kernels.field_and_gradient(x, y, lines, arrays, vehicles._unit_b, _S_EPS)
 
 
 def combined_potential_gradient(

@@ -433,6 +433,7 @@ print(before, [len(f.signatures) for f in used])
 )
 def test_field_and_gradient_equal_the_numpy_reference(n_lanes, n_points, styles, seed, on_marks, singular):
     from planners.potential_field import RoadField, VehicleFieldSource, combined_potential_and_gradient
+    from planners.potential_field import _compiled_field_and_gradient as _compiled
     from styles import get_style
 
     rng = np.random.default_rng(seed)
@@ -452,7 +453,7 @@ def test_field_and_gradient_equal_the_numpy_reference(n_lanes, n_points, styles,
         reference = combined_potential_and_gradient(x, y, vehicles, road)
     with kernels.using("numba"):
         fast = combined_potential_and_gradient(x, y, vehicles, road)
-        taken = kernels.field_and_gradient(x, y, vehicles, road) is not None
+        taken = _compiled(x, y, vehicles, road) is not None
     assert taken == (n_points >= 2 and not (styles and singular))
     for a, b in zip(fast, reference):
         assert _same_bits(a, b)
@@ -462,33 +463,34 @@ def test_field_cases_the_kernels_do_not_take_run_on_numpy():
     from dataclasses import replace
 
     from planners.potential_field import RoadField, VehicleFieldSource
+    from planners.potential_field import _compiled_field_and_gradient as _compiled
     from styles import get_style
 
     road = RoadField(n_lanes=3)
     x, y = np.array([1.0, 2.0]), np.array([1.5, 5.0])
     shape = get_style("normal").field
     with kernels.using("numba"):
-        assert kernels.field_and_gradient(x, y, None, road) is not None
+        assert _compiled(x, y, None, road) is not None
         per_instant = VehicleFieldSource(np.array([[5.0, 6.0]]), np.array([[1.0, 1.0]]), np.array([[10.0, 10.0]]), (shape,))
-        assert kernels.field_and_gradient(x, y, per_instant, road) is not None
+        assert _compiled(x, y, per_instant, road) is not None
         fixed = VehicleFieldSource(np.array([5.0]), np.array([1.0]), np.array([10.0]), (shape,))  # (m,) against any points
-        assert kernels.field_and_gradient(x, y, fixed, road) is None
+        assert _compiled(x, y, fixed, road) is None
         curved = VehicleFieldSource(np.array([[5.0, 6.0]]), np.array([[1.0, 1.0]]), np.array([[10.0, 10.0]]), (replace(shape, shape_b=1.5),))
-        assert kernels.field_and_gradient(x, y, curved, road) is None  # b != 1 takes s**b: numpy's
-        assert kernels.field_and_gradient(x[:, None], y[:, None], None, road) is None
+        assert _compiled(x, y, curved, road) is None  # b != 1 takes s**b: numpy's
+        assert _compiled(x[:, None], y[:, None], None, road) is None
         # shapes numpy broadcasts (or refuses), layouts it sums in another order, one instant, a
         # road of more than 128 lines: all the reference's
         rows = np.array([[5.0, 6.0], [-3.0, -2.0]])
         column = VehicleFieldSource(rows, np.array([[1.0], [5.0]]), np.array([[10.0], [12.0]]), (shape, shape))
-        assert kernels.field_and_gradient(x, y, column, road) is None
+        assert _compiled(x, y, column, road) is None
         wide = VehicleFieldSource(rows, np.ones((2, 5)), np.ones((2, 5)), (shape, shape))
-        assert kernels.field_and_gradient(x, y, wide, road) is None
+        assert _compiled(x, y, wide, road) is None
         fortran = VehicleFieldSource(np.asfortranarray(np.tile(rows, (5, 1))), np.ones((10, 2)), np.ones((10, 2)), (shape,) * 10)
-        assert not fortran.x.flags.c_contiguous and kernels.field_and_gradient(x, y, fortran, road) is None
+        assert not fortran.x.flags.c_contiguous and _compiled(x, y, fortran, road) is None
         single = VehicleFieldSource(rows[:, :1], np.ones((2, 1)), np.ones((2, 1)), (shape, shape))
-        assert kernels.field_and_gradient(x[:1], y[:1], single, road) is None
-        assert kernels.field_and_gradient(x, y, None, RoadField(n_lanes=128)) is None
-        assert kernels.field_and_gradient(x, y, None, RoadField(n_lanes=126)) is not None
+        assert _compiled(x[:1], y[:1], single, road) is None
+        assert _compiled(x, y, None, RoadField(n_lanes=128)) is None
+        assert _compiled(x, y, None, RoadField(n_lanes=126)) is not None
 
 
 def test_field_layouts_and_sizes_numpy_sums_differently_give_the_reference_bits():

@@ -87,3 +87,41 @@ def test_combined_field_sums_and_gradients():
 def test_bad_road_parameters(kwargs, field):
     with pytest.raises(ValueError, match=field):
         RoadField(**kwargs)
+
+
+def test_the_field_kernels_import_nothing_of_the_reference_module():
+    """potential_field calls planners.kernels (one direction): kernels.py imports no name of
+    potential_field and reads no private field of its types; the reference packs what it needs."""
+    import ast
+    from pathlib import Path
+
+    from planners import kernels, potential_field
+
+    tree = ast.parse(Path(kernels.__file__).read_text(encoding="utf-8"))
+    imported = [n.module for n in ast.walk(tree) if isinstance(n, ast.ImportFrom) and n.module]
+    imported += [a.name for n in ast.walk(tree) if isinstance(n, ast.Import) for a in n.names]
+    assert not [m for m in imported if "potential_field" in m], imported
+    source = VehicleFieldSource(np.zeros((1, 2)), np.zeros((1, 2)), np.zeros((1, 2)), (NORMAL,))
+    theirs = {name for name in [*vars(source), *vars(potential_field)] if name.startswith("_") and not name.startswith("__")}
+    assert {"_consts", "_unit_b", "_S_EPS", "_road_lines"} <= theirs
+    read = {n.attr for n in ast.walk(tree) if isinstance(n, ast.Attribute)} | {n.id for n in ast.walk(tree) if isinstance(n, ast.Name)}
+    assert not read & theirs, f"kernels.py reads {sorted(read & theirs)} of potential_field"
+    assert "kernels" in {a.asname or a.name for n in ast.walk(ast.parse(Path(potential_field.__file__).read_text())) if isinstance(n, ast.ImportFrom) for a in n.names}
+
+
+def test_the_field_entry_gives_the_same_bits_on_either_backend():
+    from planners import kernels
+    from planners.potential_field import combined_potential_and_gradient
+
+    road = RoadField(n_lanes=3)
+    rng = np.random.default_rng(3)
+    x, y = rng.uniform(-30, 30, 12), rng.uniform(0, road.width, 12)
+    shapes = (get_style("aggressive").field, get_style("cautious").field)
+    vehicles = VehicleFieldSource(rng.uniform(-30, 30, (2, 12)), rng.uniform(0, road.width, (2, 12)), rng.uniform(5, 30, (2, 12)), shapes)
+    for obstacles in (None, vehicles):
+        with kernels.using("numpy"):
+            reference = combined_potential_and_gradient(x, y, obstacles, road)
+        with kernels.using("auto"):
+            chosen = combined_potential_and_gradient(x, y, obstacles, road)
+        for a, b in zip(chosen, reference):
+            assert a.tobytes() == b.tobytes()
