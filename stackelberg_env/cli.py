@@ -3,9 +3,12 @@
     stackelberg-sim reproduce --out DIR [--workers N]   Cases 1-3 under every style setting of Section VI
     stackelberg-sim run case1 --style V2=aggressive [--follower V2=mypol:policy | V2=./mypol.py:policy | V2=model.zip]
                         [--json FILE [--trajectory]] [--video out.gif]
+                        [--host-model NAME | module:factory] [--follower-model NAME | ./file.py:factory]
+                        [--observation TYPE] [--duration SECONDS] [--set game.X=VALUE | mpc.X=VALUE]
     stackelberg-sim demo                     Table I equilibrium and a Case-1 decision per style
-    stackelberg-sim bench [--json FILE]      MPC planner benchmark (see examples/benchmark_planner.py)
+    stackelberg-sim bench [--json FILE] [--quick]   MPC planner, closed loop and environment benchmark
     stackelberg-sim sweep SPEC.toml --out DIR [--backend local|ray]   phase diagrams of outcomes
+    stackelberg-sim compare --out DIR [--host-models A,B] [--scenes SPEC]   host models x follower models, paired
 
 Exit codes: 0 done; 2 bad input (one ``error:`` line on stderr naming the option or the file,
 before any work where it can be seen before); 130 interrupted (Ctrl-C); 1 the run failed: a plugged-in ``--follower``
@@ -19,10 +22,10 @@ a number that could not be measured is ``null``: ``min_gap_m`` when no vehicle e
 host's lane (no gap to measure), a vehicle's x, y, v, phi, a_x in the trajectory once it has left.
 ``min_ttc_s`` is 999 when the host never closed in on a vehicle in its lane.
 
-Security: ``--follower`` runs user content with the user's rights: ``NAME=module:fn`` imports
-the module (sys.path first, then the current folder), ``NAME=./file.py:fn`` executes the file,
-``NAME=model.zip`` is unpickled by Stable-Baselines3 and ``NAME=rllib:DIR`` by RLlib. A TOML
-scenario is parsed as data only (tomllib).
+Security: ``--follower``, ``--host-model`` and ``--follower-model`` run user content with the
+user's rights: ``module:fn`` imports the module (sys.path first, then the current folder),
+``./file.py:fn`` executes the file, ``NAME=model.zip`` is unpickled by Stable-Baselines3 and
+``NAME=rllib:DIR`` by RLlib. A TOML scenario is parsed as data only (tomllib).
 """
 
 from __future__ import annotations
@@ -225,11 +228,87 @@ def _guard_followers(followers: dict, specs: dict[str, str], env) -> dict:
 def _make_env(args: argparse.Namespace, styles: dict[str, str], video: bool):
     from stackelberg_env.envs.aec import raw_env
 
+    game, mpc = args.configs
     return raw_env(
         scenario=args.scenario, styles=styles, host_model=args.host_model, host_options={"k": args.k} if args.k is not None else {},
-        follower_model=args.follower_model, infer_styles=args.infer_styles,
+        follower_model=args.follower_model, infer_styles=args.infer_styles, game_config=game, mpc_config=mpc,
+        observation=args.observation_spec, max_steps=_max_steps(args.duration, mpc.dt),
         render_mode="rgb_array" if video else None, render_options=({"field": True} if args.video_field else None) if video else None,
     )
+
+
+MAX_DURATION_S = 3600.0  # the CLI's bound on --duration, as a scenario file's duration_s
+
+
+def _max_steps(duration: "float | None", dt: float) -> "int | None":
+    """--duration [s] as the episode's cycle limit (None: the scenario's own duration); checked."""
+    import math
+
+    if duration is None:
+        return None
+    if not (math.isfinite(duration) and dt <= duration <= MAX_DURATION_S):
+        raise ValueError(f"--duration must be a number of seconds in [{dt:g}, {MAX_DURATION_S:g}] (one cycle of {dt:g} s at least), got {duration}")
+    return max(1, int(round(duration / dt)))
+
+
+def _parse_set(items: "list[str] | None"):
+    """(GameConfig, MPCConfig) from ``--set game.X=VALUE`` / ``--set mpc.X=VALUE`` items: the sweep
+    spec's keys and checks (:func:`stackelberg_env.experiments.sweep_spec.config_overrides`); VALUE
+    is read as a TOML value (``4``, ``2.5``, ``true``, ``"text"``), else as a bare string."""
+    import tomllib
+
+    from stackelberg_env.experiments.sweep_spec import config_overrides
+
+    values: dict = {}
+    for key, text in _parse_pairs(items, "--set", "game.cost.l_v=4").items():
+        try:
+            values[key] = tomllib.loads(f"v = {text}")["v"]
+        except tomllib.TOMLDecodeError:
+            values[key] = text
+        try:
+            config_overrides({key: values[key]})
+        except ValueError as exc:
+            raise ValueError(f"--set {key}={text}: {exc}") from None
+    try:
+        return config_overrides(values)
+    except ValueError as exc:  # a combination (e.g. mpc.n_c above mpc.n_p)
+        raise ValueError(f"--set: {exc}") from None
+
+
+def _check_dt(scenario, mpc) -> None:
+    """The scenario's sampling time is the planner's (a ``--set mpc.dt`` that differs is refused)."""
+    if abs(scenario.dt - mpc.dt) > 1e-12:
+        raise ValueError(f"--set mpc.dt={mpc.dt:g}: scenario {scenario.name!r} samples at dt = {scenario.dt:g} s; mpc.dt must be the same")
+
+
+def _parse_observation(text: str):
+    """--observation NAME or a JSON object ({"type": "occupancy_grid", "cells": 12}), checked."""
+    import json
+
+    from stackelberg_env.sim.observations import observation_spec
+
+    spec = text
+    if text.lstrip().startswith("{"):
+        try:
+            spec = json.loads(text)
+        except ValueError as exc:
+            raise ValueError(f"--observation {text}: not a JSON object ({exc})") from None
+    try:
+        observation_spec(spec)
+    except (ValueError, TypeError) as exc:
+        raise ValueError(f"--observation {text}: {_one_line(exc)}") from None
+    return spec
+
+
+def _plug_in_models(args: argparse.Namespace) -> None:
+    """--host-model / --follower-model given as module:factory or ./file.py:factory: loaded and
+    registered under that name (:mod:`stackelberg_env.integrations.models`; this runs user code)."""
+    from stackelberg_env.integrations.models import is_model_spec, load_follower_model, load_host_model
+
+    if is_model_spec(args.host_model):
+        load_host_model(args.host_model)
+    if is_model_spec(args.follower_model):
+        load_follower_model(args.follower_model)
 
 
 def _follower_specs(items: "list[str] | None") -> dict[str, str]:
@@ -262,6 +341,10 @@ def cmd_run(args: argparse.Namespace) -> int:
     if args.trajectory and json_path is None:
         raise ValueError("--trajectory adds the per-step record to the --json file: give --json FILE too")
     _check_run_numbers(args)
+    args.configs = _parse_set(args.set)
+    args.observation_spec = _parse_observation(args.observation)
+    _max_steps(args.duration, args.configs[1].dt)
+    _plug_in_models(args)
     video_path = None
     if args.video is not None:
         from stackelberg_env.viz.video import check_video_path
@@ -270,7 +353,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         video_path = writable_file(args.video, "--video")
     styles = _parse_styles(args.style)
     if args.scenario != "random":
-        get_scenario(args.scenario, styles)  # a bad name, file or style fails here, before any work
+        _check_dt(get_scenario(args.scenario, styles), args.configs[1])  # a bad name, file or style fails here, before any work
     env = _make_env(args, styles, video_path is not None)
     from stackelberg_env.rollout.episode import host_for
 
@@ -328,8 +411,10 @@ def _write_run(path: Path, run: dict, args: argparse.Namespace, scenario=None) -
     options = {
         "host_model": args.host_model, "k": args.k, "follower_model": args.follower_model, "infer_styles": args.infer_styles,
         "anticipate": not args.no_anticipate, "followers": dict(_follower_specs(args.follower)),
+        "observation": args.observation_spec, "duration_s": args.duration, "set": list(args.set or []),
     }
-    prov = provenance(scenario=scenario if scenario is not None else args.scenario, seeds={"reset_seed": args.seed})
+    game, mpc = args.configs
+    prov = provenance(game=game, mpc=mpc, scenario=scenario if scenario is not None else args.scenario, seeds={"reset_seed": args.seed})
     prov["options"] = options
     write_json(path, run, producer=f"stackelberg-sim run {args.scenario}", provenance=prov)
 
@@ -383,12 +468,12 @@ def cmd_demo(args: argparse.Namespace) -> int:
 
 
 def cmd_bench(args: argparse.Namespace) -> int:
-    from stackelberg_env.experiments.bench import main as bench_main
+    """The bench command (:mod:`stackelberg_env.experiments.bench`), its --json path checked first."""
+    from stackelberg_env.experiments.bench import cmd_bench as bench
 
     if args.json is not None:
         writable_file(args.json, "--json")
-    argv = (["--json", args.json] if args.json is not None else []) + (["--quick"] if args.quick else [])
-    return bench_main(argv)
+    return bench(args)
 
 
 class _OneLineErrors(argparse.ArgumentParser):
@@ -440,18 +525,44 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _parser() -> argparse.ArgumentParser:
-    """The parser of every subcommand."""
+    """The parser of every subcommand; each subcommand's options are written once: reproduce, run and
+    demo here, bench, sweep and compare in their experiment modules (``register(subparsers)``)."""
+    from stackelberg_env.experiments.bench import register as register_bench
+    from stackelberg_env.experiments.compare import register as register_compare
+    from stackelberg_env.experiments.sweep import register as register_sweep
+
     parser = _OneLineErrors(prog="stackelberg-sim", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    sub = parser.add_subparsers(dest="command", required=True)
+    sub = parser.add_subparsers(dest="command", required=True, metavar="{reproduce,run,demo,bench,sweep,compare}")
+    _add_reproduce(sub)
+    _add_run(sub)
+    sub.add_parser("demo", help="Table I equilibrium and a Case-1 decision per style").set_defaults(func=cmd_demo)
+    register_bench(sub).set_defaults(func=cmd_bench)
+    register_sweep(sub)
+    register_compare(sub)
+    return parser
+
+
+def _add_reproduce(sub) -> None:
     p = sub.add_parser("reproduce", help="run Cases 1-3 with every style setting of Section VI")
-    p.add_argument("--out", default="out", help="output folder (summary.json, PNG figures)")
+    p.add_argument("--out", default="out", help="output folder (summary.json, figures)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--workers", type=int, metavar="N", help="processes to use: this one runs the episodes, the other N-1 draw the figures meanwhile (default: all CPUs; 1 = no pool); the outputs do not depend on it")
+    p.add_argument("--format", choices=FIGURE_FORMATS, default="png", help="file type of the figures: png (default), pdf or svg")
     p.set_defaults(func=cmd_reproduce)
+
+
+FIGURE_FORMATS = ("png", "pdf", "svg")
+
+
+def _add_run(sub) -> None:
+    from stackelberg_env.agents.followers import follower_model_names
+    from stackelberg_env.agents.host import host_model_names
+
     p = sub.add_parser("run", help="run one closed-loop episode and print the host's decisions")
     p.add_argument("scenario", help="case1 | case2 | case3 | random | path to a .toml scenario")
     p.add_argument("--seed", type=int, default=0, help="reset seed; for 'random' it chooses the scene (default 0)")
     p.add_argument("--style", action="append", metavar="NAME=STYLE", help="style of a vehicle, e.g. V2=aggressive (repeatable)")
+    p.add_argument("--duration", type=float, metavar="SECONDS", help=f"simulated time of the episode, rounded to whole cycles, at most {MAX_DURATION_S:g} s (default: the scenario's duration_s)")
     p.add_argument("--json", metavar="FILE", help="write the run in summary.json's run format")
     p.add_argument("--trajectory", action="store_true", help="with --json: add the per-step record (every vehicle's state, the host's decisions and plan sources)")
     p.add_argument("--video", metavar="FILE", help="write a top-down video of the episode with the host's plan: FILE.gif (Pillow) or FILE.mp4 (needs imageio[ffmpeg])")
@@ -465,26 +576,19 @@ def _parser() -> argparse.ArgumentParser:
         "Each vehicle once. This runs your code: the module or file is executed, a .zip or checkpoint unpickled. "
         "If the policy raises during the run: exit code 1, with --json the run up to there",
     )
+    p.add_argument("--observation", default="kinematics", metavar="TYPE", help="what every follower (and a plugged-in policy) observes: kinematics (default), "
+                   "occupancy_grid, or a JSON object such as '{\"type\": \"occupancy_grid\", \"cells\": 12}' (options: docs/observations.md)")
     p.add_argument("--no-anticipate", action="store_true", help="the host keeps its style model of plugged-in followers")
-    p.add_argument("--host-model", default="stackelberg", metavar="NAME", help="host decision model: stackelberg (default), nash, level-k, ...")
+    p.add_argument("--host-model", default="stackelberg", metavar="NAME", help=f"host decision model: {', '.join(host_model_names())} (default stackelberg), "
+                   "or your own as module:factory or ./file.py:factory, factory(game, mpc, response_model=None) -> host model (runs your code; docs/cli.md)")
     p.add_argument("--k", type=int, metavar="K", help="reasoning depth of the level-k host, 1 to 100 (default 2); only with --host-model level-k")
-    p.add_argument("--follower-model", metavar="NAME", help="built-in model of every follower without --follower: style (default), ...")
+    p.add_argument("--follower-model", metavar="NAME", help=f"model of every follower without --follower: {', '.join(follower_model_names())} (default style), "
+                   "or your own as module:factory or ./file.py:factory, factory(game) -> follower model (runs your code; docs/cli.md)")
+    p.add_argument("--set", action="append", metavar="KEY=VALUE", help="a planner parameter, game.<field>=VALUE or mpc.<field>=VALUE with the keys and checks "
+                   "of a sweep spec (e.g. game.cost.l_v=4, mpc.n_c=10; repeatable; docs/experiments.md)")
     p.add_argument("--infer-styles", action="store_true", help="the host is not told the followers' styles and infers them online")
     p.add_argument("--print-every", type=float, default=0.5, metavar="SECONDS", help="print one row of the host's decisions every SECONDS of simulated time (default 0.5)")
     p.set_defaults(func=cmd_run)
-    p = sub.add_parser("demo", help="Table I equilibrium and a Case-1 decision per style")
-    p.set_defaults(func=cmd_demo)
-    p = sub.add_parser("bench", help="benchmark the MPC planner against DE and SLSQP")
-    p.add_argument("--json", metavar="FILE", help="also write the benchmark's numbers (medians, ratios) to FILE")
-    p.add_argument("--quick", action="store_true", help="fewer repetitions: a rough number in a few seconds")
-    p.set_defaults(func=cmd_bench)
-    from stackelberg_env.experiments.sweep import register as register_sweep
-
-    register_sweep(sub)
-    from stackelberg_env.experiments.compare import register as register_compare
-
-    register_compare(sub)
-    return parser
 
 
 if __name__ == "__main__":  # pragma: no cover

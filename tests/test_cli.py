@@ -210,3 +210,147 @@ def test_run_json_carries_provenance_and_random_styles_are_printed(tmp_path, cap
     assert [v["name"] for v in prov["scenario"]["vehicles"]] == [v.name for v in scene.vehicles]
     assert prov["options"]["host_model"] == "stackelberg" and prov["config"]["mpc"]["n_c"] == 20
     assert {"numpy", "cvxpy", "clarabel"} <= set(prov["libraries"])
+
+
+HOST_FACTORY = """
+from stackelberg_env.agents.host import StackelbergPlanner
+
+class Counting(StackelbergPlanner):
+    acts = [0]
+
+    def act(self, world):
+        Counting.acts[0] += 1
+        return super().act(world)
+
+
+def make(game, mpc, response_model=None):
+    return Counting(game=game, mpc=mpc, response_model=response_model)
+"""
+
+FOLLOWER_FACTORY = """
+calls = [0]
+
+
+class Brake:
+    \"\"\"A follower model: factory(game) -> object with act(world, index, command).\"\"\"
+
+    def __init__(self, game):
+        self.game = game
+
+    def act(self, world, index, command):
+        calls[0] += 1
+        return -2.0
+"""
+
+
+def _loaded(prefix: str):
+    import sys
+
+    return [m for name, m in sys.modules.items() if name.startswith(prefix)]
+
+
+def test_host_model_from_a_file_and_follower_model_from_a_module(tmp_path, capsys, monkeypatch):
+    """--host-model ./file.py:factory and --follower-model module:factory drive the run, and the run
+    file names them."""
+    import sys
+
+    from stackelberg_env.strict_json import loads_strict
+
+    (tmp_path / "c29host.py").write_text(HOST_FACTORY)
+    (tmp_path / "c29fol.py").write_text(FOLLOWER_FACTORY)
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.delitem(sys.modules, "c29fol", raising=False)
+    code, out, err = _run(["run", "case1", "--host-model", "./c29host.py:make", "--follower-model", "c29fol:Brake",
+                           "--duration", "1", "--trajectory", "--json", "run.json", "--print-every", "100"], capsys)
+    assert code == 0, err
+    hosts = [m for m in _loaded("_host_model_factory_") if hasattr(m, "Counting")]
+    assert hosts and max(m.Counting.acts[0] for m in hosts) >= 10  # the user's host acted every cycle
+    assert sys.modules["c29fol"].calls[0] >= 10  # the user's followers acted
+    run = loads_strict((tmp_path / "run.json").read_text())
+    assert run["provenance"]["options"]["host_model"] == "./c29host.py:make"
+    assert run["provenance"]["options"]["follower_model"] == "c29fol:Brake"
+    steps = run["trajectory"]["steps"]
+    assert len(steps) == 10  # --duration 1 at dt 0.1 s
+    v1 = [s["vehicles"]["V1"]["a_x"] for s in steps]
+    assert max(v1) < -1.0  # the brake model's -2 m/s^2 (the safety rule may only brake harder)
+
+
+def test_set_changes_the_planner_configuration(tmp_path, capsys):
+    from stackelberg_env.strict_json import loads_strict
+
+    out = tmp_path / "run.json"
+    code, _, err = _run(["run", "case1", "--set", "game.cost.l_v=4", "--set", "mpc.n_c=12", "--set", "game.safety.enabled=false",
+                         "--duration", "0.5", "--json", str(out), "--print-every", "100"], capsys)
+    assert code == 0, err
+    config = loads_strict(out.read_text())["provenance"]["config"]
+    assert config["game"]["cost"]["l_v"] == 4.0 and config["mpc"]["n_c"] == 12 and config["game"]["safety"]["enabled"] is False
+
+
+def test_duration_sets_the_episode_length(tmp_path, capsys):
+    from stackelberg_env.strict_json import loads_strict
+
+    out = tmp_path / "run.json"
+    assert _run(["run", "case1", "--duration", "1.5", "--json", str(out), "--print-every", "100"], capsys)[0] == 0
+    assert loads_strict(out.read_text())["duration_s"] == 1.5
+
+
+GRID_POLICY = """
+import numpy as np
+
+shapes = []
+
+
+def policy(obs):
+    shapes.append(np.shape(obs))
+    return np.zeros(np.shape(obs)[:-1] + (1,), dtype=np.float32)
+"""
+
+
+def test_observation_reaches_a_plugged_in_policy(tmp_path, capsys, monkeypatch):
+    """--observation occupancy_grid: a policy trained on grids gets grids (itself and in the host's anticipation)."""
+    import sys
+
+    import stackelberg_env as se
+
+    (tmp_path / "c29grid.py").write_text(GRID_POLICY)
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.delitem(sys.modules, "c29grid", raising=False)
+    spec = '{"type": "occupancy_grid", "cells": 12}'
+    code, _, err = _run(["run", "case1", "--observation", spec, "--follower", "V2=c29grid:policy", "--duration", "0.5", "--print-every", "100"], capsys)
+    assert code == 0, err
+    size = se.raw_env(scenario="case1", observation={"type": "occupancy_grid", "cells": 12}).observation_space("vehicle_2").shape[0]
+    shapes = sys.modules["c29grid"].shapes
+    assert size != 38 and shapes and {s[-1] for s in shapes} == {size}
+
+
+def test_usage_lists_every_subcommand_and_run_help_the_model_names(capsys):
+    from stackelberg_env.agents.followers import follower_model_names
+    from stackelberg_env.agents.host import host_model_names
+
+    assert cli_main(["--help"]) == 0
+    text = capsys.readouterr().out
+    for command in ("reproduce", "run", "demo", "bench", "sweep", "compare"):
+        assert f"stackelberg-sim {command}" in text, command
+    assert cli_main(["run", "--help"]) == 0
+    text = " ".join(capsys.readouterr().out.split())
+    assert f"host decision model: {', '.join(host_model_names())}" in text
+    assert f"--follower: {', '.join(follower_model_names())}" in text
+    for option in ("--observation", "--duration", "--set", "module:factory"):
+        assert option in text
+
+
+def test_bench_quick_leaves_out_the_slow_baselines(tmp_path, capsys, monkeypatch):
+    """--quick times our planner only (the DE and SLSQP baselines take minutes), and says so."""
+    import stackelberg_env.experiments.bench as bench
+    from stackelberg_env.strict_json import loads_strict
+
+    def baselines(*a, **k):
+        raise AssertionError("--quick ran the DE / SLSQP baselines")
+
+    monkeypatch.setattr(bench, "run_benchmark", baselines)
+    out = tmp_path / "b.json"
+    assert cli_main(["bench", "--quick", "--planner-only", "--json", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert "no DE / SLSQP" in printed
+    result = loads_strict(out.read_text())
+    assert result["quick"] is True and len(result["instances"]) == 6 and result["plan_ms_median"] > 0

@@ -15,6 +15,7 @@ from __future__ import annotations
 import argparse
 import time
 from dataclasses import replace
+from typing import Any
 
 import numpy as np
 
@@ -132,33 +133,112 @@ def _print_loop(loop: dict, env: dict) -> None:
         print(f"  {name:10} {env['env_agents'][name]:3d} agents  {ms:7.3f} ms/cycle  {env['env_agent_step_us'][name]:7.1f} us/agent step  ({env['env_cycles_timed'][name]} cycles)")
 
 
-def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(description=__doc__)
-    p.add_argument("--json", metavar="FILE")
-    p.add_argument("--repeats", type=int, default=15)
-    p.add_argument("--n-c", type=int, default=10, help="control horizon (the issue's benchmark uses 10; the closed loop's default is 20)")
-    p.add_argument("--quick", action="store_true", help="3 repeats, 3 closed-loop episodes, 30 env cycles")
+QUICK = {"repeats": 3, "episodes": 1, "env_cycles": 20}  # --quick: planner without DE / SLSQP, one episode, 20 env cycles per scene
+
+
+def quick_planner_benchmark(cfg: MPCConfig, repeats: int = QUICK["repeats"]) -> dict:
+    """``--quick``'s planner part: our planner's time per plan on the lane-change instances of
+    :func:`planners.benchmark.instances` (one untimed plan builds Clarabel's workspace, then
+    ``repeats`` timed plans), without the DE and SLSQP baselines that take minutes (no cost ratios)."""
+    from planners.benchmark import instances
+    from planners.mpc import MPCPlanner
+
+    rows, walls, clarabel, iterations = [], [], [], []
+    for name, prob in instances(cfg)[:6]:
+        planner = MPCPlanner(cfg)
+        planner.plan(prob)
+        wall = []
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            res = planner.plan(prob)
+            wall.append(time.perf_counter() - t0)
+            clarabel.append(res.solver_time_s)
+            iterations.append(res.iterations)
+        walls += wall
+        rows.append({"instance": name, "ours_ms": 1e3 * float(np.median(wall)), "cost_ours": float(res.cost), "source": res.source})
+    return {
+        "config": {"n_p": cfg.n_p, "n_c": cfg.n_c, "dt": cfg.dt}, "quick": True,
+        "plan_ms_median": 1e3 * float(np.median(walls)), "plan_ms_p90": 1e3 * float(np.percentile(walls, 90)),
+        "plan_ms_max": 1e3 * float(np.max(walls)), "clarabel_ms_median": 1e3 * float(np.median(clarabel)),
+        "scp_iterations_median": float(np.median(iterations)), "instances": rows,
+    }
+
+
+def _print_quick_planner(result: dict) -> None:
+    c = result["config"]
+    print(f"MPC planner, quick (N_p={c['n_p']}, N_c={c['n_c']}, dt={c['dt']} s; no DE / SLSQP baselines, no cost ratios: run without --quick)")
+    for r in result["instances"]:
+        print(f"  {r['instance']:26} {r['ours_ms']:8.2f} ms/plan  cost {r['cost_ours']:10.3f}  {r['source']}")
+    keys = ["plan_ms_median", "plan_ms_p90", "plan_ms_max", "clarabel_ms_median", "scp_iterations_median"]
+    print("  " + "  ".join(f"{k}={result[k]:.3f}" for k in keys))
+
+
+def add_options(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
+    """The bench options: one scaffold for ``stackelberg-sim bench`` and ``examples/benchmark_planner.py``."""
+    p.add_argument("--json", metavar="FILE", help="also write the benchmark's numbers (medians, ratios; strict JSON with provenance) to FILE")
+    p.add_argument("--repeats", type=int, default=15, metavar="N", help="timed plans per planner instance (default 15)")
+    p.add_argument("--n-c", type=int, default=10, metavar="N", help="control horizon (the issue's benchmark uses 10; the closed loop's default is 20)")
+    p.add_argument(
+        "--quick", action="store_true",
+        help=f"a rough number in a few seconds: our planner's time per plan on the 6 lane-change instances ({QUICK['repeats']} repeats, "
+        f"without the DE and SLSQP baselines, so no cost ratios), the host's step time over {QUICK['episodes']} Section VI episode, "
+        f"and {QUICK['env_cycles']} environment cycles per scene",
+    )
     p.add_argument("--planner-only", action="store_true", help="skip the closed loop and the environment (no stackelberg_env)")
-    a = p.parse_args(argv)
+    return p
+
+
+def register(subparsers: Any) -> argparse.ArgumentParser:
+    """Add the ``bench`` subcommand to a ``stackelberg-sim`` subparsers object (the CLI checks the
+    --json path before it calls :func:`cmd_bench`)."""
+    p = subparsers.add_parser("bench", help="benchmark the MPC planner against DE and SLSQP, the closed loop and the environment cycle", description=__doc__)
+    add_options(p)
+    p.set_defaults(func=cmd_bench)
+    return p
+
+
+def _check_options(a: argparse.Namespace) -> None:
+    if a.repeats < 1:
+        raise ValueError(f"--repeats must be an integer >= 1, got {a.repeats}")
+    if not 1 <= a.n_c <= 30:
+        raise ValueError(f"--n-c must be an integer in [1, 30] (the prediction horizon is 30 steps), got {a.n_c}")
+
+
+def cmd_bench(a: argparse.Namespace) -> int:
+    """Run the benchmark (see the module docstring); a bad option is a ValueError before any work."""
+    _check_options(a)
     cfg = replace(MPCConfig(), n_p=30, n_c=a.n_c, dt=0.1)
-    result = run_benchmark(cfg, repeats=3 if a.quick else a.repeats)
-    print_planner_table(result)
+    if a.quick:
+        result = quick_planner_benchmark(cfg)
+        _print_quick_planner(result)
+    else:
+        result = run_benchmark(cfg, repeats=a.repeats)
+        print_planner_table(result)
     if not a.planner_only:
-        loop = closed_loop_benchmark(max_episodes=3 if a.quick else None)
-        env = env_cycle_benchmark(cycles=30 if a.quick else 100)
+        loop = closed_loop_benchmark(max_episodes=QUICK["episodes"] if a.quick else None)
+        env = env_cycle_benchmark(cycles=QUICK["env_cycles"] if a.quick else 100)
         result.update(loop)
         result.update(env)
         _print_loop(loop, env)
     if a.json:
-        from stackelberg_env.provenance import provenance
-        from stackelberg_env.strict_json import write_json  # strict JSON: a non-finite timing is written as null
-
-        scenes = {
-            "planner": "the benchmark's MPC problems, with config.mpc",
-            "closed_loop": None if a.planner_only else "Section VI runs with the default MPCConfig",
-            "env_cycle": None if a.planner_only else "case1 and random_scenario(0, 3, n), n = 6, 12, 50",
-        }
-        prov = provenance(mpc=cfg, scenario=scenes, seeds={"reset_seed": 0, "random_scenario_seed": 0})
-        write_json(a.json, result, producer="stackelberg-sim bench", provenance=prov)
-        print(f"wrote {a.json}")
+        _write_bench(a, cfg, result)
     return 0
+
+
+def _write_bench(a: argparse.Namespace, cfg: MPCConfig, result: dict) -> None:
+    from stackelberg_env.provenance import provenance
+    from stackelberg_env.strict_json import write_json  # strict JSON: a non-finite timing is written as null
+
+    scenes = {
+        "planner": "the benchmark's MPC problems, with config.mpc" + (" (quick: the 6 lane-change instances, no baselines)" if a.quick else ""),
+        "closed_loop": None if a.planner_only else "Section VI runs with the default MPCConfig",
+        "env_cycle": None if a.planner_only else "case1 and random_scenario(0, 3, n), n = 6, 12, 50",
+    }
+    prov = provenance(mpc=cfg, scenario=scenes, seeds={"reset_seed": 0, "random_scenario_seed": 0})
+    write_json(a.json, result, producer="stackelberg-sim bench", provenance=prov)
+    print(f"wrote {a.json}")
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``examples/benchmark_planner.py``: the bench command's options (:func:`add_options`) on their own."""
+    return cmd_bench(add_options(argparse.ArgumentParser(description=__doc__)).parse_args(argv))

@@ -51,7 +51,7 @@ from planners.mpc import MPCConfig
 from planners.params import GameConfig
 from stackelberg_env.strict_json import dumps
 
-__all__ = ["Axis", "SweepSpec", "load_spec", "parse_spec", "build_point", "point_seed", "VEHICLE_FIELDS", "SCENARIO_FIELDS", "MAX_POINTS"]
+__all__ = ["Axis", "SweepSpec", "load_spec", "parse_spec", "build_point", "point_seed", "config_overrides", "VEHICLE_FIELDS", "SCENARIO_FIELDS", "MAX_POINTS"]
 
 VEHICLE_FIELDS = ("x", "speed", "lane", "style", "desired_speed", "reactive", "length", "width")
 SCENARIO_FIELDS = ("n_lanes", "duration_s", "dt", "lane_width", "speed_limit", "min_headway")
@@ -412,3 +412,16 @@ def build_point(base: Any, values: Mapping[str, Any]) -> tuple[Any, GameConfig, 
     if built.dt != mpc.dt:  # the episode would refuse it: an input error of this point, not a failure
         raise ValueError(f"the scenario's dt {built.dt:g} s differs from the planner's mpc.dt {mpc.dt:g} s; sweep mpc.dt with dt (same values)")
     return built, game, mpc, seed
+
+
+def config_overrides(values: Mapping[str, Any]) -> tuple[GameConfig, MPCConfig]:
+    """(GameConfig, MPCConfig): the defaults with ``values`` ({"game.X" or "mpc.X": value}, the
+    sweep's config keys) set, each key and value checked as a sweep axis is (the CLI's ``--set``)."""
+    config: dict[str, dict[tuple[str, ...], Any]] = {"game": {}, "mpc": {}}
+    for key, value in values.items():
+        head, _, rest = key.partition(".") if isinstance(key, str) else (None, "", "")
+        if head not in config or not rest:
+            raise ValueError(f"unknown key {key!r}; allowed: game.<field> ({', '.join(k[5:] for k in CONFIG_FIELDS['game'])}) or mpc.<field> ({', '.join(k[4:] for k in CONFIG_FIELDS['mpc'])})")
+        target, kind = _target(key, [])
+        config[head][target[1]] = _checked_value(key, kind, value)
+    return _with_path(GameConfig(), config["game"]), _with_path(MPCConfig(), config["mpc"])

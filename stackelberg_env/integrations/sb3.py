@@ -26,7 +26,7 @@ from typing import Any, Callable
 
 import numpy as np
 
-__all__ = ["load_policy", "SB3Policy", "parse_follower_specs", "check_policy_callable"]
+__all__ = ["load_policy", "load_attribute", "SB3Policy", "parse_follower_specs", "check_policy_callable"]
 
 SB3_ALGORITHMS = ("PPO", "SAC", "TD3", "A2C", "DDPG", "DQN")
 
@@ -93,14 +93,14 @@ class SB3Policy:
         return action.astype(np.float32)
 
 
-def _import_file(module_name: str) -> Any:
+def _import_file(module_name: str, what: str = "follower policy") -> Any:
     """Execute the file ``module_name`` (a path ending in .py) as a module (security: it runs the file)."""
     from importlib import util as import_util
 
     file = Path(module_name).expanduser()
     if not file.is_file():
-        raise ValueError(f"follower policy file {file} does not exist" + (" (it is a folder)" if file.is_dir() else ""))
-    unique = f"_follower_policy_{abs(hash(str(file.resolve())))}"
+        raise ValueError(f"{what} file {file} does not exist" + (" (it is a folder)" if file.is_dir() else ""))
+    unique = f"_{what.replace(' ', '_')}_{abs(hash(str(file.resolve())))}"
     mod_spec = import_util.spec_from_file_location(unique, file)
     module = import_util.module_from_spec(mod_spec)
     sys.modules[unique] = module  # dataclasses and pickling look their module up here
@@ -110,11 +110,11 @@ def _import_file(module_name: str) -> Any:
         sys.modules.pop(unique, None)
         if not isinstance(exc, Exception):
             raise
-        raise ValueError(f"follower policy file {file} failed to import: {type(exc).__name__}: {_first_line(exc)}") from None
+        raise ValueError(f"{what} file {file} failed to import: {type(exc).__name__}: {_first_line(exc)}") from None
     return module
 
 
-def _import_dotted(module_name: str) -> Any:
+def _import_dotted(module_name: str, what: str = "follower policy") -> Any:
     """Import ``module_name`` from sys.path, then from the current folder (security: it runs the module)."""
     cwd = os.getcwd()
     added = cwd not in sys.path
@@ -124,10 +124,10 @@ def _import_dotted(module_name: str) -> Any:
         return importlib.import_module(module_name)
     except ModuleNotFoundError as exc:
         if exc.name and (module_name == exc.name or module_name.startswith(exc.name + ".")):
-            raise ValueError(f"cannot import follower policy module {module_name!r}: no such module on sys.path or in the current folder {cwd}") from None
-        raise ValueError(f"follower policy module {module_name!r} failed to import: {type(exc).__name__}: {_first_line(exc)}") from None
+            raise ValueError(f"cannot import {what} module {module_name!r}: no such module on sys.path or in the current folder {cwd}") from None
+        raise ValueError(f"{what} module {module_name!r} failed to import: {type(exc).__name__}: {_first_line(exc)}") from None
     except Exception as exc:  # the user's module failed while it was being imported
-        raise ValueError(f"follower policy module {module_name!r} failed to import: {type(exc).__name__}: {_first_line(exc)}") from None
+        raise ValueError(f"{what} module {module_name!r} failed to import: {type(exc).__name__}: {_first_line(exc)}") from None
     finally:
         if added:
             sys.path.remove(cwd)
@@ -170,6 +170,24 @@ def _instantiate(cls: type, spec: str) -> Any:
         raise ValueError(f"{spec}: {cls.__qualname__}() failed: {type(exc).__name__}: {_first_line(exc)}") from None
 
 
+def load_attribute(spec: str, what: str, example: str = "mypol:policy or ./mypol.py:policy") -> Any:
+    """The object ``ATTR`` of ``MODULE:ATTR`` (a dotted module on sys.path or in the current folder)
+    or ``./file.py:ATTR``; every problem is a ValueError naming ``what`` and the spec.
+
+    Security: this imports the module or executes the file, with the user's rights.
+    """
+    module_name, _, attr = (s.strip() for s in spec.rpartition(":"))
+    if not module_name or not attr:
+        part = "module" if not module_name else "callable"
+        raise ValueError(f"{what} {spec!r} needs MODULE:CALLABLE (e.g. {example}): the {part} part is empty")
+    if not module_name.endswith(".py") and (module_name.startswith(".") or "/" in module_name or "\\" in module_name):
+        raise ValueError(f"{what} {spec!r}: {module_name!r} is neither a file ending in .py (./file.py:name) nor a dotted module name (module:name)")
+    module = _import_file(module_name, what) if module_name.endswith(".py") else _import_dotted(module_name, what)
+    if not hasattr(module, attr):
+        raise ValueError(f"module {module_name!r} has no attribute {attr!r}")
+    return getattr(module, attr)
+
+
 def load_policy(spec: str) -> Callable[[np.ndarray], Any]:
     """``package.module:callable`` (a function, a class to instantiate without arguments, or an object),
     ``./file.py:callable``, a path to a Stable-Baselines3 ``.zip``, or ``rllib:CHECKPOINT_DIR[@STYLE]``
@@ -189,16 +207,7 @@ def load_policy(spec: str) -> Callable[[np.ndarray], Any]:
         return SB3Policy(spec)
     if ":" not in spec:
         raise ValueError(f"follower policy must be 'module:callable', a .zip model file or 'rllib:CHECKPOINT_DIR', got {spec!r}")
-    module_name, attr = (s.strip() for s in spec.rsplit(":", 1))
-    if not module_name or not attr:
-        part = "module" if not module_name else "callable"
-        raise ValueError(f"follower policy {spec!r} needs MODULE:CALLABLE (e.g. mypol:policy or ./mypol.py:policy): the {part} part is empty")
-    if not module_name.endswith(".py") and (module_name.startswith(".") or "/" in module_name or "\\" in module_name):
-        raise ValueError(f"follower policy {spec!r}: {module_name!r} is neither a file ending in .py (./mypol.py:policy) nor a dotted module name (mypol:policy)")
-    module = _import_file(module_name) if module_name.endswith(".py") else _import_dotted(module_name)
-    if not hasattr(module, attr):
-        raise ValueError(f"module {module_name!r} has no attribute {attr!r}")
-    obj = getattr(module, attr)
+    obj = load_attribute(spec, "follower policy")
     if isinstance(obj, type):
         obj = _instantiate(obj, spec)
     check_policy_callable(obj, spec)

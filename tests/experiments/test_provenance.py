@@ -91,7 +91,7 @@ def test_bench_json_has_provenance(tmp_path, monkeypatch):
 
     monkeypatch.setattr(bench, "run_benchmark", lambda cfg, repeats: {"plan_ms_median": 1.0})
     monkeypatch.setattr(bench, "print_planner_table", lambda result: None)
-    assert bench.main(["--planner-only", "--quick", "--json", str(tmp_path / "b.json")]) == 0
+    assert bench.main(["--planner-only", "--json", str(tmp_path / "b.json")]) == 0
     p = loads_strict((tmp_path / "b.json").read_text())["provenance"]
     check_provenance(p)
     assert p["config"]["mpc"]["n_p"] == 30 and p["config"]["mpc"]["n_c"] == 10

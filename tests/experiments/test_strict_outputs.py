@@ -65,7 +65,7 @@ def test_benchmark_json_is_strict(tmp_path, monkeypatch):
 
     monkeypatch.setattr(bench, "run_benchmark", lambda cfg, repeats: {"plan_ms_median": float("nan"), "cost_ratio_worst": float("inf")})
     monkeypatch.setattr(bench, "print_planner_table", lambda result: None)
-    assert bench.main(["--planner-only", "--quick", "--json", str(tmp_path / "b.json")]) == 0
+    assert bench.main(["--planner-only", "--json", str(tmp_path / "b.json")]) == 0
     data = loads_strict((tmp_path / "b.json").read_text())
     assert data["plan_ms_median"] is None and data["cost_ratio_worst"] is None and "bench" in data["produced_by"]
 
