@@ -124,7 +124,7 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     if args.workers is not None and args.workers < 1:
         raise ValueError(f"--workers must be an integer >= 1 (processes), got {args.workers}")
     out = writable_dir(args.out, "--out")
-    summary = reproduce(out, quiet=args.quiet, workers=args.workers)
+    summary = reproduce(out, quiet=args.quiet, workers=args.workers, fmt=args.format)
     print(format_table(summary["runs"]))
     print(f"\n{len(summary['runs'])} episodes in {summary['elapsed_s']:.1f} s; wrote {out / 'summary.json'} and {len(summary['figures'])} figures to {out}/")
     return 0
@@ -547,11 +547,10 @@ def _add_reproduce(sub) -> None:
     p.add_argument("--out", default="out", help="output folder (summary.json, figures)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--workers", type=int, metavar="N", help="processes to use: this one runs the episodes, the other N-1 draw the figures meanwhile (default: all CPUs; 1 = no pool); the outputs do not depend on it")
+    from stackelberg_env.viz.formats import FIGURE_FORMATS
+
     p.add_argument("--format", choices=FIGURE_FORMATS, default="png", help="file type of the figures: png (default), pdf or svg")
     p.set_defaults(func=cmd_reproduce)
-
-
-FIGURE_FORMATS = ("png", "pdf", "svg")
 
 
 def _add_run(sub) -> None:

@@ -41,7 +41,7 @@ Output in DIR:
 - ``summary.csv``: one row per (host model, follower model) (:func:`summarize`);
   ``summary.md``: that table with a legend of every column, the paired differences and the
   decision shares; ``summary.json``: all three plus the bootstrap settings and the provenance.
-- ``compare.png``: the figure (:func:`compare_figure`).
+- ``compare.png``: the figure (:func:`compare_figure`; ``compare.pdf`` or ``.svg`` with ``--format``).
 
 Outcome definitions (per row):
 
@@ -663,16 +663,34 @@ def _panel_list(pn: _Panels, paired: Sequence[Mapping[str, Any]], baseline: str,
     return panels
 
 
+DECISION_BARS = (  # (key of summarize_decisions, legend label, colour)
+    ("alpha_differ", "lane (alpha)", "tab:orange"),
+    ("intention_differ", "announced sides", "tab:green"),
+    ("accel_differ", "a_x (exact)", "0.65"),
+)
+
+
 def _decision_panel(ax, shares: Sequence[Mapping[str, Any]]) -> None:
-    """Share of the baseline run's host steps where each model decides differently: (alpha, a_x), and alpha alone."""
+    """Share of the baseline run's host steps where each model decides differently, by part: the
+    lane (alpha), the announced sides and a_x. The combined "alpha or a_x" share is not drawn: a_x is
+    compared exactly, so for a model whose a_x is continuous (MOBIL's IDM) it is 100 % whatever the
+    lane decisions are, and the bar would say nothing (decisions.csv keeps it as ``differ``)."""
     cells = [s for s in shares if s["steps"]]
     x = np.arange(len(cells))
-    for off, key, label, colour in ((-0.2, "differ", "decision (alpha or a_x)", "tab:blue"), (0.2, "alpha_differ", "lane (alpha)", "tab:orange")):
-        ax.bar(x + off, [100.0 * (s[key] or 0.0) for s in cells], 0.4, label=label, color=colour)
-    ax.set_xticks(x, [f"{s['model']} ({s['follower_model']})" for s in cells], fontsize=8)
-    ax.set_title(f"host steps where the decision differs\nfrom {cells[0]['baseline']}'s in the same state", fontsize=10)
+    width = 0.8 / len(DECISION_BARS)
+    for i, (key, label, colour) in enumerate(DECISION_BARS):
+        values = [100.0 * (s[key] or 0.0) for s in cells]
+        bars = ax.bar(x + (i - (len(DECISION_BARS) - 1) / 2) * width, values, width, label=label, color=colour)
+        ax.bar_label(bars, fmt="%.0f", fontsize=7, padding=1)
+    one_follower = len({s["follower_model"] for s in cells}) == 1
+    names = [s["model"] if one_follower else f"{s['model']}\n({s['follower_model']})" for s in cells]
+    ax.set_xticks(x, names, fontsize=8)
+    followers = f" ({cells[0]['follower_model']} followers)" if one_follower else ""
+    ax.set_title(f"host steps where the decision differs from\n{cells[0]['baseline']}'s in the same state{followers}", fontsize=10)
     ax.set_ylabel("% of host steps")
-    ax.legend(fontsize=8)
+    ax.set_xlabel("a_x is compared exactly: a continuous a_x (MOBIL's IDM) differs in every step", fontsize=7)
+    ax.set_ylim(0, 125)  # room for the value labels and the legend
+    ax.legend(fontsize=7, loc="upper center", ncol=len(DECISION_BARS))
     ax.grid(axis="y", alpha=0.3)
 
 
@@ -683,8 +701,10 @@ def plot_compare(
     """The comparison figure (:func:`compare_figure`) written to ``path``."""
     import matplotlib.pyplot as plt
 
+    from stackelberg_env.viz.figures import save_figure
+
     fig = compare_figure(summary, rows, paired, baseline, shares)
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, 110)
     plt.close(fig)
     return path
 
@@ -802,6 +822,7 @@ def run_compare(
     level: float = paired_mod.LEVEL,
     boot_seed: int = 0,
     decisions: bool = True,
+    fmt: str = "png",
 ) -> list[dict[str, Any]]:
     """Run (or resume) a comparison into ``out_dir``; return the summary rows (see the module docstring).
 
@@ -812,7 +833,11 @@ def run_compare(
     n_boot, level, boot_seed : the bootstrap of the paired differences (:mod:`.paired`)
     decisions : also run the decision-level comparison (:mod:`.decisions`, decisions.csv): one more
         probed baseline episode per (follower model, scene)
+    fmt : file type of the figure compare.<fmt>: png (default), pdf or svg
     """
+    from stackelberg_env.viz.formats import figure_suffix
+
+    suffix = figure_suffix(fmt, "fmt")
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
         raise ValueError(f"workers must be an integer >= 1, got {workers!r}")
     runs = compare_runs(host_models, follower_models, scenes, k)
@@ -835,7 +860,7 @@ def run_compare(
         write_json(out / "summary.json", body,
                    producer="stackelberg-sim compare", provenance=_provenance(runs))
         if figure:
-            plot_compare(summary, rows, out / "compare.png", paired, baseline, shares)
+            plot_compare(summary, rows, out / f"compare{suffix}", paired, baseline, shares)
     finally:
         os.close(lock)
     return summary
@@ -1009,6 +1034,8 @@ def _run_into(path: Path, runs: list[dict], workers: int, progress: bool) -> lis
 
 def register(subparsers: Any) -> argparse.ArgumentParser:
     """Add the ``compare`` subcommand to a ``stackelberg-sim`` subparsers object."""
+    from stackelberg_env.viz.formats import FIGURE_FORMATS
+
     p = subparsers.add_parser(
         "compare",
         help="run host models x follower models on the same scenes; compare.csv, summary, figure",
@@ -1032,6 +1059,7 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("--level", type=float, default=paired_mod.LEVEL, metavar="P", help=f"level of the bootstrap intervals, in (0, 1) (default {paired_mod.LEVEL})")
     p.add_argument("--bootstrap-seed", type=int, default=0, metavar="S", help="seed of the bootstrap's numpy generator (default 0)")
     p.add_argument("--no-decisions", action="store_true", help="skip the decision-level comparison (decisions.csv: one more probed baseline episode per scene)")
+    p.add_argument("--format", choices=FIGURE_FORMATS, default="png", help="file type of the figure compare.FORMAT: png (default), pdf or svg")
     p.add_argument("--quiet", action="store_true", help="no progress bar and no table")
     p.set_defaults(func=cmd_compare)
     return p
@@ -1046,6 +1074,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
         summary = run_compare(
             args.host_models, args.follower_model, args.scenes, out, k=args.k, workers=args.workers, progress=not args.quiet,
             decisions=not args.no_decisions, baseline=baseline, n_boot=args.bootstrap, level=args.level, boot_seed=args.bootstrap_seed,
+            fmt=args.format,
         )
     except KeyboardInterrupt:
         print(f"interrupted: finished runs are in {out / 'compare.csv'}; rerun the same command to continue", file=sys.stderr)
@@ -1063,5 +1092,5 @@ def cmd_compare(args: argparse.Namespace) -> int:
                 f"decisions of {s['model']} ({s['follower_model']} followers) in {s['baseline']}'s states: differ in "
                 f"{_fmt(s['differ'], 3)} of {s['steps']} host steps (lane {_fmt(s['alpha_differ'], 3)}, a_x {_fmt(s['accel_differ'], 3)})"
             )
-        print(f"\nwrote {out / 'compare.csv'}, paired.csv, decisions.csv, summary.csv, summary.json, summary.md and compare.png to {out}/")
+        print(f"\nwrote {out / 'compare.csv'}, paired.csv, decisions.csv, summary.csv, summary.json, summary.md and compare.{args.format} to {out}/")
     return 0

@@ -271,21 +271,25 @@ def plot_phase(spec: SweepSpec, rows: list[dict], request: Request, path: str | 
             bar.update_ticks()
     note = " (none: the host never changed lane)" if outcome in _NO_CHANGE_EMPTY else ""
     fig.suptitle(f"{spec.base_label}: {PLOT_OUTCOMES[outcome]}{note}")
+    from stackelberg_env.viz.figures import save_figure
+
     out = Path(path)
-    fig.savefig(out, dpi=110)
+    save_figure(fig, out, 110)
     return out
 
 
-def plot_file_name(request: Request) -> str:
-    """``phase_<outcome>__<x>[__<y>][__by_<facet>].png``, made safe and short by
+def plot_file_name(request: Request, fmt: str = "png") -> str:
+    """``phase_<outcome>__<x>[__<y>][__by_<facet>].<fmt>`` (png, pdf or svg), made safe and short by
     :func:`~stackelberg_env.viz.figures.safe_file_name` (a long vehicle name is cut and hashed)."""
     from stackelberg_env.viz.figures import safe_file_name
 
     x, y, f, outcome = request
     parts = [outcome, x] + ([y] if y else []) + ([f"by_{f}"] if f else [])
-    return safe_file_name("phase_" + "__".join(parts), ".png")
+    from stackelberg_env.viz.formats import figure_suffix
+
+    return safe_file_name("phase_" + "__".join(parts), figure_suffix(fmt, "fmt"))
 
 
-def write_phase_plots(out_dir: Path, spec: SweepSpec, requests: list[Request], rows: list[dict]) -> list[Path]:
-    """Draw every request into ``out_dir``; returns the written paths."""
-    return [plot_phase(spec, rows, r, Path(out_dir) / plot_file_name(r)) for r in requests] if rows else []
+def write_phase_plots(out_dir: Path, spec: SweepSpec, requests: list[Request], rows: list[dict], fmt: str = "png") -> list[Path]:
+    """Draw every request into ``out_dir`` as ``fmt`` files; returns the written paths."""
+    return [plot_phase(spec, rows, r, Path(out_dir) / plot_file_name(r, fmt)) for r in requests] if rows else []

@@ -48,16 +48,16 @@ def format_table(runs: list[dict]) -> str:
 
 
 def _render(task: tuple) -> tuple[str, str | None, list[Path]]:
-    """Draw one figure task ``(kind, case, runs, path)`` and write its PNG(s); returns (kind, case,
+    """Draw one figure task ``(kind, case, runs, path, format)`` and write its file(s); returns (kind, case,
     paths). Module-level, so that a pool worker can run it."""
-    from stackelberg_env.viz.figures import plot_fields, plot_paths, plot_time_series
+    from stackelberg_env.viz.figures import plot_fields, plot_paths, plot_space_time, plot_time_series
 
-    kind, case, items, path = task
+    kind, case, items, path, fmt = task
     if kind == "fields":
-        return kind, case, plot_fields(path)
+        return kind, case, plot_fields(path, fmt=fmt)
     if kind == "paths":
-        return kind, case, [plot_paths(case, items, path / f"{case}_paths.png")]
-    return kind, case, [plot_time_series(case, items, OBSTACLE_OF_CASE[case], path / f"{case}_time_series.png")]
+        return kind, case, [plot_paths(case, items, path / f"{case}_paths.{fmt}"), plot_space_time(case, items, path / f"{case}_space_time.{fmt}")]
+    return kind, case, [plot_time_series(case, items, OBSTACLE_OF_CASE[case], path / f"{case}_time_series.{fmt}")]
 
 
 def _render_on_pool(tasks: Iterator[tuple], workers: int) -> list[tuple]:
@@ -92,8 +92,10 @@ def _render_on_pool(tasks: Iterator[tuple], workers: int) -> list[tuple]:
         return drawn.result()
 
 
-def reproduce(out: Path, quiet: bool = False, workers: int | None = 1) -> dict:
-    """Run the nine Section VI episodes; write ``out/summary.json`` and the PNG figures; return the summary.
+def reproduce(out: Path, quiet: bool = False, workers: int | None = 1, fmt: str = "png") -> dict:
+    """Run the nine Section VI episodes; write ``out/summary.json`` and the figures; return the summary.
+
+    fmt : file type of the figures, png (default), pdf or svg
 
     workers : processes to use, this one included (None: the CPUs this process may use; the
         ``stackelberg-sim reproduce`` command's default). This process runs the episodes; with
@@ -109,12 +111,15 @@ def reproduce(out: Path, quiet: bool = False, workers: int | None = 1) -> dict:
     """
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
         raise ValueError(f"workers must be an integer >= 1, got {workers!r}")
+    from stackelberg_env.viz.formats import figure_suffix
+
+    figure_suffix(fmt, "fmt")  # a bad format fails before any work
     if workers is None:
         workers = max(1, len(os.sched_getaffinity(0))) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
     runs: list[dict] = []
     elapsed = 0.0  # the episodes only, not the figures drawn in between
     cases = list(dict.fromkeys(case for case, _ in REPRODUCTION_RUNS))
-    fields = ("fields", None, None, out)  # Figs. 3-6 need no episode
+    fields = ("fields", None, None, out, fmt)  # Figs. 3-6 need no episode
 
     def case_tasks() -> Iterator[tuple]:
         """Run the episodes; yield each case's figure tasks as soon as its last run is done."""
@@ -135,8 +140,8 @@ def reproduce(out: Path, quiet: bool = False, workers: int | None = 1) -> dict:
             elapsed += time.perf_counter() - start
             left[case] -= 1
             if not left[case]:
-                yield ("paths", case, by_case[case], out)
-                yield ("time_series", case, by_case[case], out)
+                yield ("paths", case, by_case[case], out, fmt)
+                yield ("time_series", case, by_case[case], out, fmt)
 
     from planners import kernels
 

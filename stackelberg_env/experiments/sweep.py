@@ -303,6 +303,7 @@ def run_sweep(
     plots: Sequence[str] | None = None,
     progress: bool = True,
     ray_timeout_s: float = RAY_TIMEOUT_S,
+    fmt: str = "png",
 ) -> Path:
     """Run (or resume) a sweep into ``out_dir`` and return the path of its results.csv.
 
@@ -314,8 +315,13 @@ def run_sweep(
     plots : phase plots "X,Y[,FACET]:OUTCOME" (default: the spec's ``plot`` list, else a guess; [] = none)
     progress : tqdm bar with ETA and a one-line summary on stderr / stdout
     ray_timeout_s : how long to wait for ``address`` to accept a connection [s] (ValueError naming it after)
+    fmt : file type of the phase plots, png (default), pdf or svg
     """
+    from stackelberg_env.viz.formats import figure_suffix
+
     from .phase import check_plot_requests
+
+    figure_suffix(fmt, "fmt")
 
     if isinstance(spec, SweepSpec):
         checked = spec
@@ -333,7 +339,7 @@ def run_sweep(
     out = out_folder(out_dir, "out_dir")
     lock = lock_dir(out)
     try:
-        how = {"backend": backend, "workers": workers, "address": address, "ray_timeout_s": float(ray_timeout_s)}
+        how = {"backend": backend, "workers": workers, "address": address, "ray_timeout_s": float(ray_timeout_s), "figure_format": fmt}
         return _run_locked(checked, out, how, requests, progress)
     finally:
         os.close(lock)
@@ -406,7 +412,7 @@ def _run_locked(checked: SweepSpec, out: Path, how: Mapping[str, Any], requests:
     unique = {int(r[point_col]): r for r in reversed(rows)}  # first write of a point wins
     if len(unique) == checked.n_points and (len(rows) != len(unique) or [int(r[point_col]) for r in rows] != sorted(unique)):
         fsync_write(out / "results.csv", csv_line(list(columns)) + "".join(csv_line(unique[i]) for i in sorted(unique)))
-    written = write_phase_plots(out, checked, requests, load_results(out))
+    written = write_phase_plots(out, checked, requests, load_results(out), fmt=how.get("figure_format", "png"))
     if progress:
         status = [r[list(columns).index("status")].split(":")[0] for r in unique.values()]
         counts = ", ".join(f"{status.count(s)} {s}" for s in ("ok", "invalid", "error") if status.count(s))
@@ -440,6 +446,8 @@ def _record(run: Iterator[tuple], results: Any, timings: Any, columns: Mapping[s
 
 def register(subparsers: Any) -> argparse.ArgumentParser:
     """Add the ``sweep`` subcommand to a ``stackelberg-sim`` subparsers object."""
+    from stackelberg_env.viz.formats import FIGURE_FORMATS
+
     p = subparsers.add_parser(
         "sweep",
         help="run a parameter sweep (phase diagrams of outcomes) locally or on Ray",
@@ -458,6 +466,7 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument(
         "--plot", action="append", metavar="X,Y[,FACET]:OUTCOME", help="a phase plot to draw, e.g. V1.x,V2.x,V2.style:n_lane_changes (repeatable)"
     )
+    p.add_argument("--format", choices=FIGURE_FORMATS, default="png", help="file type of the phase plots: png (default), pdf or svg")
     p.add_argument("--quiet", action="store_true", help="no progress bar and no summary line")
     p.set_defaults(func=cmd_sweep)
     return p
@@ -472,7 +481,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     try:
         run_sweep(
             args.spec, out, backend=args.backend, workers=args.workers, address=args.address, plots=args.plot,
-            progress=not args.quiet, ray_timeout_s=args.ray_timeout,
+            progress=not args.quiet, ray_timeout_s=args.ray_timeout, fmt=args.format,
         )
     except KeyboardInterrupt:
         return 130

@@ -34,16 +34,15 @@ from styles import get_style  # noqa: E402
 
 from stackelberg_env.rollout.metrics import lane_changes  # noqa: E402
 from stackelberg_env.rollout.recorder import Trajectory  # noqa: E402
+from stackelberg_env.viz.formats import FIGURE_FORMATS, figure_suffix, stable_metadata  # noqa: E402
 from stackelberg_env.viz.render import vehicle_colour  # noqa: E402
 
-__all__ = ["safe_file_name", "MAX_FILE_NAME", "plot_paths", "plot_time_series", "plot_fields", "paths_figure", "time_series_figure", "style_fields_figure", "colour_of", "STYLE_LINESTYLES", "RUN_LINESTYLES"]
+__all__ = ["FIGURE_FORMATS", "figure_suffix", "stable_metadata", "save_figure", "safe_file_name", "MAX_FILE_NAME", "plot_paths", "plot_time_series", "plot_space_time", "plot_fields", "paths_figure", "space_time_figure", "leader_gap", "lane_of", "path_offsets", "time_series_figure", "style_fields_figure", "colour_of", "STYLE_LINESTYLES", "RUN_LINESTYLES"]
 
 STYLE_LINESTYLES = {"host": "-", "aggressive": "-", "normal": "--", "cautious": ":"}
 RUN_LINESTYLES = ("-", "--", ":", "-.")
 _DPI = 120
 MAX_FILE_NAME = 120  # characters of a figure's file name, suffix included (file systems allow 255 bytes)
-
-
 def safe_file_name(stem: str, suffix: str = ".png", max_len: int = MAX_FILE_NAME) -> str:
     """A file name made of ``stem`` and ``suffix`` that every file system can save.
 
@@ -94,6 +93,14 @@ def plot_paths(case: str, runs: list[tuple[dict, Trajectory]], path: Path, mark_
     return _save(paths_figure(case, runs, mark_every_s), path)
 
 
+def save_figure(fig: plt.Figure, path: "str | Path", dpi: float, **kwargs) -> None:
+    """``fig.savefig(path, dpi=dpi, **kwargs)`` in the format of ``path``'s suffix, with the same
+    bytes whenever the same figure is saved: no creation date in a PDF or SVG
+    (:func:`~stackelberg_env.viz.formats.stable_metadata`) and SVG ids from a fixed salt."""
+    with matplotlib.rc_context({"svg.hashsalt": "stackelberg-highway"}):
+        fig.savefig(path, dpi=dpi, metadata=stable_metadata(path), **kwargs)
+
+
 def _save(fig: plt.Figure, path: Path) -> Path:
     """Write ``fig`` to ``path`` as ``savefig(path, dpi=_DPI, bbox_inches="tight")`` does, byte for
     byte, and close it.
@@ -104,7 +111,7 @@ def _save(fig: plt.Figure, path: Path) -> Path:
     labels at draw time, so figures with them take matplotlib's own route.
     """
     box = _tight_box(fig)
-    fig.savefig(path, dpi=_DPI, bbox_inches="tight" if box is None else box)
+    save_figure(fig, path, _DPI, bbox_inches="tight" if box is None else box)
     plt.close(fig)
     return path
 
@@ -132,45 +139,152 @@ def _tight_box(fig: plt.Figure) -> "Bbox | None":
     return box.padded(pad, pad)
 
 
+PATH_OFFSET_M = 0.2  # lateral offset [m] between the drawn paths of consecutive vehicles (paths_figure)
+_LABEL_BOX = {"boxstyle": "round,pad=0.15", "fc": "white", "ec": "none", "alpha": 0.85}  # labels stay readable over paths
+
+
+def path_offsets(n: int, step: float = PATH_OFFSET_M) -> np.ndarray:
+    """The lateral offsets [m] the path figure draws the ``n`` vehicles' paths with, centred on 0
+    ((j - (n - 1) / 2) * step for vehicle j), so that vehicles of one lane do not hide each other."""
+    return (np.arange(n) - 0.5 * (n - 1)) * step
+
+
+def _draw_path(ax: plt.Axes, tr: Trajectory, j: int, every: int, offset: float) -> None:
+    """Vehicle ``j``'s path (drawn ``offset`` m off its Y), its time dots, start square and name."""
+    name, style = tr.names[j], tr.styles[j]
+    colour = colour_of(name, j)
+    x, y = tr.x[:, j], tr.y[:, j] + offset
+    ok = np.flatnonzero(np.isfinite(x))
+    if not ok.size:
+        return
+    label = f"{name} (host)" if j == 0 else f"{name} {style}"
+    ax.plot(x, y, color=colour, lw=2.2 if j == 0 else 1.7, ls=STYLE_LINESTYLES.get(style, "-."), label=label, zorder=3 if j == 0 else 2, gid=f"path:{name}")
+    marks = ok[ok % every == 0]
+    ax.plot(x[marks], y[marks], "o", color=colour, ms=3.2, zorder=4)
+    ax.plot(x[ok[0]], y[ok[0]], "s", color=colour, ms=4, zorder=4, gid=f"start:{name}")
+    ax.annotate(name, (x[ok[-1]], y[ok[-1]]), xytext=(5, 0), textcoords="offset points", fontsize=8, color=colour, va="center",
+                fontweight="bold", bbox=_LABEL_BOX, zorder=6, gid=f"name:{name}")
+    if j == 0:  # the host's dots carry the time, above the path, over every line
+        for k in marks[1:]:
+            ax.annotate(f"{tr.t[k]:.0f} s", (x[k], y[k]), xytext=(0, 5), textcoords="offset points", fontsize=7.5, color=colour,
+                        ha="center", va="bottom", bbox=_LABEL_BOX, zorder=6, gid="time")
+
+
+def _path_legend(ax: plt.Axes, mark_every_s: float) -> None:
+    handles, labels = ax.get_legend_handles_labels()
+    handles += [Line2D([], [], color="0.3", marker="o", ls="", ms=3.2), Line2D([], [], color="0.3", marker="s", ls="", ms=4)]
+    labels += [f"dot every {mark_every_s:g} s", "start (t = 0)"]
+    ax.legend(handles, labels, fontsize=7, loc="upper left", bbox_to_anchor=(1.045, 1.02), frameon=False)
+
+
 def paths_figure(case: str, runs: list[tuple[dict, Trajectory]], mark_every_s: float = 2.0) -> plt.Figure:
     """One panel per run: every vehicle's path X-Y [m], with a dot every ``mark_every_s`` seconds
-    (labelled with the time [s] on the host's path; the n-th dot of every path is the same instant),
-    a square at the start and the vehicle's name at its end."""
+    (labelled with the time on the host's path; the n-th dot of every path is the same instant),
+    a square at the start and the vehicle's name at its end. The paths are drawn
+    :func:`path_offsets` apart (0.2 m per vehicle, said under the figure), so that vehicles of one
+    lane do not hide each other; the lane lines are where they are. Labels sit in white boxes above
+    every line. :func:`space_time_figure` shows the same runs lane by lane over time."""
     fig, axes = plt.subplots(len(runs), 1, figsize=(12, 2.3 * len(runs) + 0.4), sharex=True, squeeze=False)
     for ax, (styles, tr) in zip(axes[:, 0], runs):
         sc = tr.scenario
-        road_w = sc.n_lanes * sc.lane_width
         _lane_lines(ax, sc.n_lanes, sc.lane_width)
         dt = float(tr.t[1] - tr.t[0]) if len(tr.t) > 1 else sc.dt
         every = max(1, int(round(mark_every_s / dt)))
-        for j, name in enumerate(tr.names):
-            colour = colour_of(name, j)
-            style = tr.styles[j]
-            ls = STYLE_LINESTYLES.get(style, "-.")
-            label = f"{name} (host)" if j == 0 else f"{name} {style}"
-            x, y = tr.x[:, j], tr.y[:, j]
-            ok = np.flatnonzero(np.isfinite(x))
-            if not ok.size:
-                continue
-            ax.plot(x, y, color=colour, lw=2.2 if j == 0 else 1.7, ls=ls, label=label, zorder=3 if j == 0 else 2, gid=f"path:{name}")
-            marks = ok[ok % every == 0]
-            ax.plot(x[marks], y[marks], "o", color=colour, ms=3.2, zorder=4)
-            ax.plot(x[ok[0]], y[ok[0]], "s", color=colour, ms=4, zorder=4)
-            ax.annotate(name, (x[ok[-1]], y[ok[-1]]), xytext=(4, 0), textcoords="offset points", fontsize=7, color=colour, va="center", fontweight="bold")
-            if j == 0:
-                for k in marks[1:]:
-                    ax.annotate(f"{tr.t[k]:.0f}", (x[k], y[k]), xytext=(0, 4), textcoords="offset points", fontsize=6, color=colour, ha="center")
-        ax.set_ylim(-0.4, road_w + 0.4)
+        for j, offset in enumerate(path_offsets(len(tr.names))):
+            _draw_path(ax, tr, j, every, float(offset))
+        ax.set_ylim(-0.4, sc.n_lanes * sc.lane_width + 0.4)
         ax.set_ylabel("Y [m]")
         ax.set_title(f"{case}: {_label(styles)}", fontsize=9, loc="left")
         _lane_labels(ax, sc.n_lanes, sc.lane_width)
-        handles, labels = ax.get_legend_handles_labels()
-        handles.append(Line2D([], [], color="0.3", marker="o", ls="", ms=3.2))
-        labels.append(f"dot every {mark_every_s:g} s")
-        ax.legend(handles, labels, fontsize=7, loc="upper left", bbox_to_anchor=(1.045, 1.02), frameon=False)
-    axes[-1, 0].set_xlabel("X [m]   (host's dots labelled with t [s]; lane 1 = leftmost)")
+        _path_legend(ax, mark_every_s)
+    axes[-1, 0].set_xlabel(f"X [m]   (host's dots labelled with t; lane 1 = leftmost; paths drawn {PATH_OFFSET_M:g} m apart per vehicle so that one lane's vehicles stay visible)")
     fig.tight_layout()
     return fig
+
+
+def lane_of(tr: Trajectory) -> np.ndarray:
+    """(T, n) lane (1 = leftmost) of every vehicle's centre at each cycle, 0 once it has left."""
+    sc = tr.scenario
+    with np.errstate(invalid="ignore"):
+        lane = sc.n_lanes - np.floor(tr.y / sc.lane_width)
+    return np.where(np.isfinite(lane), np.clip(lane, 1, sc.n_lanes), 0).astype(int)
+
+
+def leader_gap(tr: Trajectory) -> tuple[np.ndarray, np.ndarray]:
+    """(gap [m], leader index) per cycle: the bumper-to-bumper gap from the host to the nearest
+    vehicle ahead whose footprint overlaps the host's laterally (the rule of
+    :func:`stackelberg_env.rollout.metrics.min_gap_and_ttc`); NaN and -1 when there is none."""
+    veh = tr.scenario.vehicles
+    gaps = np.full((len(tr.t), len(veh)), np.inf)
+    for j in range(1, len(veh)):
+        dx = tr.x[:, j] - tr.x[:, 0]
+        with np.errstate(invalid="ignore"):
+            ahead = (np.abs(tr.y[:, j] - tr.y[:, 0]) < 0.5 * (veh[0].width + veh[j].width)) & (dx > 0)
+        gaps[ahead, j] = dx[ahead] - 0.5 * (veh[0].length + veh[j].length)
+    leader = np.argmin(gaps, axis=1)
+    gap = gaps[np.arange(len(tr.t)), leader]
+    none = ~np.isfinite(gap)
+    return np.where(none, np.nan, gap), np.where(none, -1, leader)
+
+
+def _space_time_panel(ax: plt.Axes, tr: Trajectory, lane: int, lanes: np.ndarray) -> None:
+    """X [m] over t [s] of every vehicle while its centre is in ``lane``."""
+    for j, name in enumerate(tr.names):
+        x = np.where(lanes[:, j] == lane, tr.x[:, j], np.nan)
+        if np.isfinite(x).any():
+            ls = STYLE_LINESTYLES.get(tr.styles[j], "-.")
+            ax.plot(tr.t, x, color=colour_of(name, j), lw=2.2 if j == 0 else 1.6, ls=ls, zorder=3 if j == 0 else 2, gid=f"st:{name}:{lane}")
+    ax.set_title(f"lane {lane}", fontsize=9)
+    ax.grid(alpha=0.3)
+
+
+def _gap_panel(ax: plt.Axes, tr: Trajectory) -> None:
+    """The host's gap to its leader over time, coloured by which vehicle leads."""
+    gap, leader = leader_gap(tr)
+    for j in sorted(set(leader[leader > 0].tolist())):
+        ax.plot(tr.t, np.where(leader == j, gap, np.nan), color=colour_of(tr.names[j], j), lw=1.8, gid=f"gap:{tr.names[j]}", label=f"behind {tr.names[j]}")
+    for ch in lane_changes(tr):
+        ax.axvspan(ch.t_start, ch.t_end, color="0.5", alpha=0.12, lw=0)
+    ax.axhline(0.0, color="k", lw=0.8)
+    ax.set_title("host's gap to its leader (shaded: lane change)", fontsize=9)
+    ax.set_ylabel("gap [m] (no line: no leader)")
+    ax.grid(alpha=0.3)
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize=7, loc="best")
+
+
+def space_time_figure(case: str, runs: list[tuple[dict, Trajectory]]) -> plt.Figure:
+    """One row per run: a space-time panel per lane (X [m] over t [s] of each vehicle while its
+    centre is in that lane, lane 1 = leftmost first) and the host's bumper-to-bumper gap to its
+    leader over time (:func:`leader_gap`, coloured by the leading vehicle). Colours as everywhere,
+    line styles by driving style."""
+    n_lanes = max(tr.scenario.n_lanes for _, tr in runs)
+    fig, axes = plt.subplots(len(runs), n_lanes + 1, figsize=(3.6 * (n_lanes + 1), 2.6 * len(runs) + 0.6), squeeze=False, sharex=True)
+    for row, (styles, tr) in zip(axes, runs):
+        lanes = lane_of(tr)
+        for lane in range(1, n_lanes + 1):
+            _space_time_panel(row[lane - 1], tr, lane, lanes)
+        lows, highs = zip(*(ax.get_ylim() for ax in row[:-1]))
+        for ax in row[:-1]:
+            ax.set_ylim(min(lows), max(highs))  # one X scale across the lanes of a run
+        row[0].set_ylabel(f"{_label(styles)}\nX [m]", fontsize=8)
+        _gap_panel(row[-1], tr)
+    _, tr0 = runs[0]
+    handles = [Line2D([], [], color=colour_of(n, j), ls=STYLE_LINESTYLES.get(st, "-."), lw=1.8) for j, (n, st) in enumerate(zip(tr0.names, tr0.styles))]
+    labels = [f"{n} (host)" if j == 0 else n for j, n in enumerate(tr0.names)]
+    handles += [Line2D([], [], color="0.3", ls=ls) for ls in ("-", "--", ":")]
+    labels += ["aggressive", "normal", "cautious"]
+    fig.legend(handles, labels, loc="lower center", ncol=len(labels), fontsize=8, frameon=False)
+    for ax in axes[-1]:
+        ax.set_xlabel("t [s]")
+    fig.suptitle(f"{case}: space-time by lane and the host's gap to its leader", fontsize=10)
+    fig.tight_layout(rect=(0, 0.05, 1, 1))
+    return fig
+
+
+def plot_space_time(case: str, runs: list[tuple[dict, Trajectory]], path: Path) -> Path:
+    """Write :func:`space_time_figure` to ``path`` (its suffix: .png, .pdf or .svg) and return it."""
+    return _save(space_time_figure(case, runs), path)
 
 
 def plot_time_series(case: str, runs: list[tuple[dict, Trajectory]], obstacle: str, path: Path) -> Path:
@@ -238,9 +352,11 @@ def _outline(ax: plt.Axes, x: float, y: float, length: float = 4.8, width: float
     ax.add_patch(Rectangle((x - 0.5 * length, y - 0.5 * width), length, width, fill=False, ec=colour, lw=1.2, zorder=5))
 
 
-def plot_fields(out: Path, speed: float = 15.0, names: Sequence[str] = ("aggressive", "normal", "cautious")) -> list[Path]:
+def plot_fields(out: Path, speed: float = 15.0, names: Sequence[str] = ("aggressive", "normal", "cautious"), fmt: str = "png") -> list[Path]:
     """Figs. 3-6: the obstacle-vehicle field (eq. 26-29), the road field (eq. 30), their sum
-    (eq. 31) and the field of each style (Fig. 6), all at ``speed`` [m/s]. Returns the PNG paths."""
+    (eq. 31) and the field of each style (Fig. 6), all at ``speed`` [m/s], as ``fmt`` files
+    (png, pdf or svg). Returns the paths."""
+    ext = figure_suffix(fmt)
     paths = []
     normal = get_style("normal").field
     xs, ys = np.meshgrid(np.linspace(-30, 30, 241), np.linspace(-5, 5, 101))
@@ -249,7 +365,7 @@ def plot_fields(out: Path, speed: float = 15.0, names: Sequence[str] = ("aggress
     ax.plot_surface(xs, ys, vehicle_potential(xs, ys, 0.0, 0.0, speed, normal), cmap="viridis", linewidth=0)
     ax.set_xlabel("X - X_ov [m]"), ax.set_ylabel("Y - Y_ov [m]"), ax.set_zlabel("$P^{ov}$ [-]")
     ax.set_title(f"Fig. 3: obstacle vehicle field, eq. (26)-(29) (normal style, {speed:g} m/s)", fontsize=10)
-    paths.append(_save(fig, out / "fig3_vehicle_field.png"))
+    paths.append(_save(fig, out / f"fig3_vehicle_field{ext}"))
 
     road = RoadField(3)
     x = np.linspace(0, 60, 121)
@@ -260,7 +376,7 @@ def plot_fields(out: Path, speed: float = 15.0, names: Sequence[str] = ("aggress
     ax.plot_surface(X, Y, road_potential(Y, road), cmap="viridis", linewidth=0)
     ax.set_xlabel("X [m]"), ax.set_ylabel("Y [m] (lane 1 at the top)"), ax.set_zlabel("$P^{r}$ [-]")
     ax.set_title("Fig. 4: road field, eq. (30), three lanes", fontsize=10)
-    paths.append(_save(fig, out / "fig4_road_field.png"))
+    paths.append(_save(fig, out / f"fig4_road_field{ext}"))
 
     cars = ((15.0, 1, 15.0, "aggressive"), (35.0, 2, 12.0, "normal"), (50.0, 3, 18.0, "cautious"))
     src = VehicleFieldSource(
@@ -281,9 +397,9 @@ def plot_fields(out: Path, speed: float = 15.0, names: Sequence[str] = ("aggress
         ax.annotate(f"{style}, {v:g} m/s", (x0, float(road.lane_center(lane))), xytext=(0, 19), textcoords="offset points", ha="center", va="bottom", fontsize=8, color="white", fontweight="bold")
     ax.set_xlabel("X [m]"), ax.set_ylabel("Y [m]")
     ax.set_title("Fig. 5: three vehicles on a three-lane road (outlines: the vehicles)", fontsize=10)
-    paths.append(_save(fig, out / "fig5_combined_field.png"))
+    paths.append(_save(fig, out / f"fig5_combined_field{ext}"))
 
-    paths.append(_save(style_fields_figure(speed, names), out / "fig6_styles.png"))
+    paths.append(_save(style_fields_figure(speed, names), out / f"fig6_styles{ext}"))
     return paths
 
 

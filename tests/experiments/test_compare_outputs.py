@@ -118,7 +118,7 @@ def test_figure_shows_the_decision_shares():
                "differ": 0.3, "alpha_differ": 0.1, "accel_differ": 0.3, "intention_differ": 0.0}]
     fig = compare_figure(summarize(rows), rows, shares=shares)
     ax = next(a for a in fig.axes if a.get_title().startswith("host steps where the decision differs"))
-    assert sorted(round(p.get_height(), 6) for p in ax.patches) == [10.0, 30.0]
+    assert sorted(round(p.get_height(), 6) for p in ax.patches) == [0.0, 10.0, 30.0]  # lane, announced sides, a_x
     import matplotlib.pyplot as plt
 
     plt.close(fig)

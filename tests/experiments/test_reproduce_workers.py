@@ -15,7 +15,7 @@ SHORT_RUNS = (
     ("case3", {"V2": "normal", "V4": "normal"}),
 )
 EXPECTED_FIGURES = [
-    "case1_paths.png", "case1_time_series.png", "case3_paths.png", "case3_time_series.png",
+    "case1_paths.png", "case1_space_time.png", "case1_time_series.png", "case3_paths.png", "case3_space_time.png", "case3_time_series.png",
     "fig3_vehicle_field.png", "fig4_road_field.png", "fig5_combined_field.png", "fig6_styles.png",
 ]
 
