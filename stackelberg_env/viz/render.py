@@ -10,7 +10,10 @@ What a frame shows
   (:data:`STYLE_COLOURS`). Labels above the vehicles give their names.
 * The host's announced lane change: a yellow bar on that side of the host.
 * The host's planned MPC path (``plan_states``, rows [v, phi, X, Y]): a cyan polyline with dots
-  (:data:`PLAN_COLOUR`).
+  (:data:`PLAN_COLOUR`) and the time ahead at whole seconds, drawn under the vehicles; a vehicle
+  whose present footprint the path runs through gets outlines where it will be at those seconds
+  (constant speed), so a plan through the car ahead's present position does not read as a
+  collision: that car has moved on by the time the host gets there.
 * A HUD band on top: time, the host's decision (alpha -1 = change left, 0 = keep, +1 = change
   right), its a_x and announcement and the plan's source; each vehicle's name, style (abbreviated)
   and speed.
@@ -71,6 +74,7 @@ _HUD_TEXT = (240, 240, 240)
 _SIGNAL = (250, 220, 40)
 _FIELD_TINT = np.array([255, 60, 200], dtype=float)
 _DECISIONS = {-1: "change left", 0: "keep lane", 1: "change right"}
+HUD_HEIGHT = 44  # px of the text band on top (two rows of 15 px text)
 
 
 def vehicle_colour(name: str, index: int) -> tuple[int, int, int]:
@@ -87,9 +91,11 @@ def vehicle_colour(name: str, index: int) -> tuple[int, int, int]:
 class RenderOptions:
     """How :func:`render_frame` draws a frame.
 
-    width : image width [px], 200-4000
-    span_m : visible length of road [m], 10-2000
-    behind_fraction : share of ``span_m`` shown behind the host, in [0, 1)
+    width : image width [px], 200-4000 (default 1280: with ``span_m`` 90 m, 14 px per m, a
+        two-lane frame 1280 x 230 px in which names and the HUD read at full size)
+    span_m : visible length of road [m], 10-2000 (default 90: 72 m ahead of the host, more than
+        its plan's 3 s at 20 m/s)
+    behind_fraction : share of ``span_m`` shown behind the host, in [0, 1) (default 0.2)
     margin_m : verge drawn above and below the road [m], 0-50
     hud : draw the text band (time, decision, speeds) on top
     labels : draw each vehicle's name above it
@@ -99,9 +105,9 @@ class RenderOptions:
     colour_by : "identity" (one colour per vehicle, as in the figures) or "style"
     """
 
-    width: int = 960
-    span_m: float = 120.0
-    behind_fraction: float = 1.0 / 3.0
+    width: int = 1280
+    span_m: float = 90.0
+    behind_fraction: float = 0.2
     margin_m: float = 3.0
     hud: bool = True
     labels: bool = True
@@ -228,7 +234,9 @@ def _draw_vehicles(cv: _Canvas, world: World, intention: tuple[int, ...]) -> Non
         cv.draw.line([tuple(px[0]), tuple(px[1])], fill=_SIGNAL, width=3)
 
 
-def _draw_plan(cv: _Canvas, plan_states: np.ndarray) -> None:
+def _draw_plan(cv: _Canvas, plan_states: np.ndarray, plan_dt: float) -> None:
+    """The host's planned path, drawn under the vehicles (it never paints over a car's body), with
+    a dot every step of ``plan_dt`` [s] and the time ahead ("+1 s", ...) at whole seconds."""
     states = np.asarray(plan_states, dtype=float)
     ok = np.isfinite(states[:, 2]) & np.isfinite(states[:, 3])
     pts = [tuple(p) for p in cv.to_px(states[ok, 2], states[ok, 3])]
@@ -236,6 +244,41 @@ def _draw_plan(cv: _Canvas, plan_states: np.ndarray) -> None:
         cv.draw.line(pts, fill=PLAN_COLOUR, width=2)
     for p in pts[:: max(1, len(pts) // 10)]:
         cv.draw.ellipse([p[0] - 2, p[1] - 2, p[0] + 2, p[1] + 2], fill=PLAN_COLOUR)
+    steps = np.flatnonzero(ok)
+    per_second = max(1, int(round(1.0 / plan_dt)))
+    for k, p in zip(steps, pts):
+        if k and k % per_second == 0:
+            cv.draw.text((p[0], p[1] + 4), f"+{k * plan_dt:.0f} s", fill=PLAN_COLOUR, font=cv.small, anchor="ma")
+
+
+def _in_the_way(world: World, plan_states: np.ndarray) -> list[int]:
+    """The vehicles whose present footprint the host's planned path runs through (read alone, the
+    path would look like a collision with them)."""
+    states = np.asarray(plan_states, dtype=float)
+    px, py = states[:, 2], states[:, 3]
+    hit = []
+    for i in range(1, world.n):
+        near_x = np.abs(px - world.x[i]) <= 0.5 * (world.length[i] + world.length[0])
+        near_y = np.abs(py - world.y[i]) <= 0.5 * (world.width[i] + world.width[0])
+        if np.any(near_x & near_y):
+            hit.append(i)
+    return hit
+
+
+def _draw_ghosts(cv: _Canvas, world: World, plan_states: np.ndarray, plan_dt: float) -> None:
+    """For every vehicle the plan runs through (:func:`_in_the_way`), its outline where it will be
+    at each whole second of the plan ("+1 s", ..., at its present speed and heading), to be read
+    against the plan's own "+1 s" marks: the car ahead has moved on by the time the host gets there."""
+    horizon = (len(plan_states) - 1) * plan_dt
+    for i in _in_the_way(world, plan_states):
+        colour = vehicle_colour(world.names[i], i)
+        hl, hw = 0.5 * world.length[i], 0.5 * world.width[i]
+        for sec in range(1, int(horizon + 1e-9) + 1):
+            dx, dy = world.v[i] * sec * np.cos(world.phi[i]), world.v[i] * sec * np.sin(world.phi[i])
+            corners = np.array([[hl, hw], [hl, -hw], [-hl, -hw], [-hl, hw]]) + np.array([world.x[i] + dx, world.y[i] + dy])
+            poly = cv.to_px(corners[:, 0], corners[:, 1])
+            cv.draw.polygon([tuple(p) for p in poly], outline=colour, width=2)
+            cv.draw.text((poly[:, 0].mean(), poly[:, 1].min() - 1), f"{world.names[i]} +{sec} s", fill=colour, font=cv.small, anchor="md")
 
 
 def _draw_scale_bar(cv: _Canvas) -> None:
@@ -259,20 +302,24 @@ def _draw_hud(cv: _Canvas, world: World, intention: tuple[int, ...], decision, h
     parts.append(f"announces: {sides}")
     if plan_source is not None:
         parts.append(f"plan: {plan_source}")
-    font = _font(12)
+    font = _font(15)
     draw.text((6, 3), "   ".join(parts), fill=_HUD_TEXT, font=font)
+    note = "cyan: host's plan (+1 s ...); outlines: a car in its way at +1 s ..."
+    limit = cv.width - (draw.textlength(note, font=cv.small) + 18 if cv.opt.plan else 0)
     x = 6.0
     for i in range(world.n):
         style = "" if i == 0 else f" {world.styles[i].name[:4]}."  # e.g. "aggr.": which style is which car
         text = f"{world.names[i]}{style} {world.v[i]:.1f} m/s"
         w_text = draw.textlength(text, font=font)
-        if x + w_text + 14 > cv.width:
-            draw.text((x, 19), "...", fill=_HUD_TEXT, font=font)
+        if x + w_text + 14 > limit:
+            draw.text((x, 23), "...", fill=_HUD_TEXT, font=font)
             break
-        draw.rectangle([x, 22, x + 8, 30], fill=vehicle_colour(world.names[i], i))
-        draw.text((x + 11, 19), text, fill=_HUD_TEXT, font=font)
-        x += w_text + 24
+        draw.rectangle([x, 27, x + 10, 37], fill=vehicle_colour(world.names[i], i))
+        draw.text((x + 13, 23), text, fill=_HUD_TEXT, font=font)
+        x += w_text + 26
     draw.text((cv.width - 6, 3), "lane 1 = top (leftmost)", fill=(170, 170, 170), font=cv.small, anchor="ra")
+    if cv.opt.plan:
+        draw.text((cv.width - 6, 24), note, fill=(170, 170, 170), font=cv.small, anchor="ra")
 
 
 def render_frame(
@@ -283,10 +330,12 @@ def render_frame(
     decision: int | None = None,
     host_a_x: float | None = None,
     plan_source: str | None = None,
+    plan_dt: float = 0.1,
 ) -> np.ndarray:
     """A uint8 (H, W, 3) top-down image of ``world`` (see the module docstring for what it shows).
 
-    plan_states : the host's plan, rows [v, phi, X, Y] (m/s, rad, m, m), or None
+    plan_states : the host's plan, rows [v, phi, X, Y] (m/s, rad, m, m) one ``plan_dt`` [s] apart
+        (the MPC's sampling time), or None
     intention : the sides the host announces (-1 left, +1 right)
     options : :class:`RenderOptions` or a mapping of its fields
     decision, host_a_x, plan_source : the host's current decision alpha, a_x [m/s^2] and where its
@@ -295,7 +344,7 @@ def render_frame(
     opt = RenderOptions.from_mapping(options)
     scale = opt.width / opt.span_m  # px per m
     road_w = world.road.width
-    hud_h = 36 if opt.hud else 0
+    hud_h = HUD_HEIGHT if opt.hud else 0
     scene_h = int(np.ceil((road_w + 2 * opt.margin_m) * scale))
     height, width = hud_h + scene_h, opt.width
     x_left = float(world.x[0]) - opt.span_m * opt.behind_fraction
@@ -309,11 +358,12 @@ def render_frame(
         road = base[top:bottom].astype(float)  # the verges stay green: the tint shows the field on the road
         base[top:bottom] = np.round(road * (1.0 - a) + _FIELD_TINT * a).astype(np.uint8)
     img = Image.fromarray(base)
-    cv = _Canvas(ImageDraw.Draw(img), opt, width, height, hud_h, scale, x_left, road_top_m, _font(11))
+    cv = _Canvas(ImageDraw.Draw(img), opt, width, height, hud_h, scale, x_left, road_top_m, _font(13))
     _draw_lanes(cv, world)
-    _draw_vehicles(cv, world, intention)
     if opt.plan and plan_states is not None and len(plan_states):
-        _draw_plan(cv, plan_states)
+        _draw_ghosts(cv, world, plan_states, plan_dt)
+        _draw_plan(cv, plan_states, plan_dt)
+    _draw_vehicles(cv, world, intention)
     if opt.scale_bar and opt.margin_m * scale >= 8:
         _draw_scale_bar(cv)
     if opt.hud:
@@ -400,6 +450,7 @@ class RenderMixin:
             decision=host.get("decision"),
             host_a_x=command.a_x,
             plan_source=host.get("plan_source"),
+            plan_dt=float(getattr(getattr(self, "mpc_config", None), "dt", 0.1)),
         )
         if self.render_mode == "rgb_array":
             return frame

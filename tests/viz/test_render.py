@@ -6,7 +6,7 @@ import pytest
 import stackelberg_env as se
 from stackelberg_env.scenarios import get_scenario
 from stackelberg_env.sim.world import world_from_scenario
-from stackelberg_env.viz.render import HOST_COLOUR, PLAN_COLOUR, STYLE_COLOURS, RenderOptions, render_frame, vehicle_colour
+from stackelberg_env.viz.render import HOST_COLOUR, HUD_HEIGHT, PLAN_COLOUR, STYLE_COLOURS, RenderOptions, render_frame, vehicle_colour
 
 
 def _count(frame, colour):
@@ -32,36 +32,38 @@ def test_frame_is_not_blank_and_shows_each_vehicle_in_its_colour(world):
 
 
 def test_host_area_matches_its_footprint(world):
-    # default options: 960 px for 120 m -> 8 px/m; a 4.8 m x 1.8 m car covers about 553 px
+    # default options: 1280 px for 90 m -> 14.2 px/m; a 4.8 m x 1.8 m car covers about 1750 px
     frame = render_frame(world, options={"hud": False, "labels": False})
-    expected = world.length[0] * world.width[0] * 8.0**2
+    expected = world.length[0] * world.width[0] * (1280 / 90.0) ** 2
     assert 0.75 * expected < _count(frame, HOST_COLOUR) < 1.1 * expected
     # half the span doubles the scale: four times the pixels
-    zoomed = render_frame(world, options={"hud": False, "labels": False, "span_m": 60.0})
+    zoomed = render_frame(world, options={"hud": False, "labels": False, "span_m": 45.0})
     assert 3.4 < _count(zoomed, HOST_COLOUR) / _count(frame, HOST_COLOUR) < 4.6
 
 
 def test_plan_is_drawn_only_when_given_and_spans_its_length(world):
     assert _count(render_frame(world), PLAN_COLOUR) == 0
     frame = render_frame(world, plan_states=_straight_plan(world))
-    cols = np.flatnonzero((frame == np.array(PLAN_COLOUR, dtype=np.uint8)).all(axis=-1).any(axis=0))
+    plan_px = (frame == np.array(PLAN_COLOUR, dtype=np.uint8)).all(axis=-1)
+    cols = np.flatnonzero(plan_px[np.argmax(plan_px.sum(axis=1))])  # the path's row (not its "+1 s" labels)
     assert cols.size > 0
-    # 30 m of plan at 8 px/m: about 240 px of columns
-    assert 220 <= cols.max() - cols.min() <= 260
+    # 30 m of plan at 1280 / 90 px/m, drawn under the vehicles: visible from the host's front
+    # (2.4 m) to the rear of V1 (30 m ahead in the same lane, 27.6 m): 25.2 m, about 358 px
+    assert 340 <= cols.max() - cols.min() <= 375
     assert _count(render_frame(world, plan_states=_straight_plan(world), options={"plan": False}), PLAN_COLOUR) == 0
 
 
 def test_hud_band_holds_text_and_can_be_switched_off(world):
     on = render_frame(world, decision=-1, host_a_x=0.5, plan_source="optimal")
     off = render_frame(world, options={"hud": False})
-    assert on.shape[0] == off.shape[0] + 36
-    band = on[:36]
+    assert on.shape[0] == off.shape[0] + HUD_HEIGHT
+    band = on[:HUD_HEIGHT]
     text = (band.astype(int).sum(axis=-1) > 400).sum()  # light text on the dark band
     assert text > 200
     # the decision text changes the band, not the scene
     other = render_frame(world, decision=1, host_a_x=0.5, plan_source="optimal")
-    assert not np.array_equal(other[:36], band)
-    np.testing.assert_array_equal(other[36:], on[36:])
+    assert not np.array_equal(other[:HUD_HEIGHT], band)
+    np.testing.assert_array_equal(other[HUD_HEIGHT:], on[HUD_HEIGHT:])
 
 
 def test_width_option_and_style_colours(world):
@@ -154,5 +156,56 @@ def test_hud_names_the_styles_and_the_scene_keeps_identity_colours():
     a = world_from_scenario(get_scenario("case1", {"V2": "aggressive"}))
     c = world_from_scenario(get_scenario("case1", {"V2": "cautious"}))
     fa, fc = render_frame(a), render_frame(c)
-    assert not np.array_equal(fa[:36], fc[:36])  # the HUD says which style V2 has
-    np.testing.assert_array_equal(fa[36:], fc[36:])  # the car keeps its colour whatever its style
+    assert not np.array_equal(fa[:HUD_HEIGHT], fc[:HUD_HEIGHT])  # the HUD says which style V2 has
+    np.testing.assert_array_equal(fa[HUD_HEIGHT:], fc[HUD_HEIGHT:])  # the car keeps its colour whatever its style
+
+
+def test_default_frame_is_a_size_that_reads(world):
+    """Was 960 x 140 for two lanes (8 px per m, 11 px labels); now 1280 wide at 14 px per m."""
+    two_lanes = world_from_scenario(get_scenario("case1"))
+    frame = render_frame(two_lanes, decision=0, host_a_x=0.0, plan_source="optimal")
+    assert frame.shape[1] >= 1280 and frame.shape[0] >= 220
+    opt = RenderOptions()
+    assert opt.width / opt.span_m >= 14.0
+    # the host's plan (3 s at 20 m/s = 60 m) fits ahead of the host
+    assert opt.span_m * (1.0 - opt.behind_fraction) >= 65.0
+
+
+def _footprint_mask(frame_shape, world, i, opt, hud=0):
+    """Pixels inside vehicle i's present footprint (phi = 0), in the renderer's world-to-pixel map."""
+    scale = opt.width / opt.span_m
+    x_left = world.x[0] - opt.span_m * opt.behind_fraction
+    top = world.road.width + opt.margin_m
+    cols = (np.arange(frame_shape[1]) + 0.5) / scale + x_left
+    rows = top - (np.arange(frame_shape[0]) - hud + 0.5) / scale
+    X, Y = np.meshgrid(cols, rows)
+    inside = (np.abs(X - world.x[i]) < 0.5 * world.length[i] - 0.3) & (np.abs(Y - world.y[i]) < 0.5 * world.width[i] - 0.3)
+    return inside
+
+
+def test_a_plan_through_the_car_ahead_is_drawn_under_it_with_its_future_outlines():
+    """A plan that runs through V1's present position: no plan pixel on V1's body (it used to be
+    drawn over it), and V1's outline where it will be at +1 s, so it does not read as a collision."""
+    from dataclasses import replace
+
+    w = world_from_scenario(get_scenario("case1"))
+    v1 = list(w.names).index("V1")
+    colour = np.array(vehicle_colour("V1", v1), dtype=np.uint8)
+    n = 31
+    plan = np.column_stack([np.full(n, 20.0), np.zeros(n), np.linspace(w.x[0], w.x[v1] + 10.0, n), np.full(n, w.y[v1])])
+    opt = RenderOptions(hud=False, labels=False)
+    frame = render_frame(w, plan_states=plan, options=opt)
+    body = frame[_footprint_mask(frame.shape, w, v1, opt)]
+    assert not (body == np.array(PLAN_COLOUR, dtype=np.uint8)).all(axis=-1).any()  # the plan is under V1
+    assert (body == colour).all(axis=-1).mean() > 0.95
+    later = replace(w, x=w.x + np.where(np.arange(w.n) == v1, w.v, 0.0))  # V1 one second on
+    inside = frame[_footprint_mask(frame.shape, later, v1, opt)]
+    assert not (inside == colour).all(axis=-1).any()  # an outline, not a filled car
+    scale = opt.width / opt.span_m
+    col = int(round((later.x[v1] - 0.5 * w.length[v1] - (w.x[0] - opt.span_m * opt.behind_fraction)) * scale))
+    row = int(round((w.road.width + opt.margin_m - w.y[v1]) * scale))
+    assert (frame[row - 3:row + 4, col - 3:col + 4] == colour).all(axis=-1).any()  # its rear edge at +1 s
+    # a plan that runs through nobody draws no outline: V1 is only its body
+    short = render_frame(w, plan_states=_straight_plan(w, length_m=5.0, n=31), options=opt)
+    plain = render_frame(w, options=opt)
+    assert (short == colour).all(axis=-1).sum() == (plain == colour).all(axis=-1).sum()
