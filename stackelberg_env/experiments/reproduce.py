@@ -15,6 +15,8 @@ from collections import Counter
 from pathlib import Path
 from typing import Iterator
 
+from stackelberg_env.viz.formats import figure_suffix
+
 __all__ = ["REPRODUCTION_RUNS", "OBSTACLE_OF_CASE", "format_table", "reproduce"]
 
 # (case, scenario name, styles) of Section VI
@@ -111,8 +113,6 @@ def reproduce(out: Path, quiet: bool = False, workers: int | None = 1, fmt: str 
     """
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
         raise ValueError(f"workers must be an integer >= 1, got {workers!r}")
-    from stackelberg_env.viz.formats import figure_suffix
-
     figure_suffix(fmt, "fmt")  # a bad format fails before any work
     if workers is None:
         workers = max(1, len(os.sched_getaffinity(0))) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)

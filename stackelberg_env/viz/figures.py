@@ -164,10 +164,10 @@ def _draw_path(ax: plt.Axes, tr: Trajectory, j: int, every: int, offset: float) 
     ax.plot(x[ok[0]], y[ok[0]], "s", color=colour, ms=4, zorder=4, gid=f"start:{name}")
     ax.annotate(name, (x[ok[-1]], y[ok[-1]]), xytext=(5, 0), textcoords="offset points", fontsize=8, color=colour, va="center",
                 fontweight="bold", bbox=_LABEL_BOX, zorder=6, gid=f"name:{name}")
-    if j == 0:  # the host's dots carry the time, above the path, over every line
+    if j == 0:  # the host's dots carry the time, below its path (the host is drawn lowest in its lane), over every line
         for k in marks[1:]:
-            ax.annotate(f"{tr.t[k]:.0f} s", (x[k], y[k]), xytext=(0, 5), textcoords="offset points", fontsize=7.5, color=colour,
-                        ha="center", va="bottom", bbox=_LABEL_BOX, zorder=6, gid="time")
+            ax.annotate(f"{tr.t[k]:.0f} s", (x[k], y[k]), xytext=(0, -5), textcoords="offset points", fontsize=7.5, color=colour,
+                        ha="center", va="top", bbox=_LABEL_BOX, zorder=6, gid="time")
 
 
 def _path_legend(ax: plt.Axes, mark_every_s: float) -> None:
