@@ -344,7 +344,7 @@ def test_every_cli_option_has_help():
     parser = argparse.ArgumentParser()
     p = engine.register(parser.add_subparsers())
     options = [a for a in p._actions if not isinstance(a, argparse._HelpAction)]
-    assert {a.dest for a in options} == {"spec", "out", "backend", "workers", "address", "ray_timeout", "plot", "quiet"}
+    assert {a.dest for a in options} == {"spec", "out", "backend", "workers", "address", "ray_timeout", "plot", "format", "quiet"}
     assert all(a.help for a in options)
 
 
