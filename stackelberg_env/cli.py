@@ -39,17 +39,18 @@ from stackelberg_env.experiments.reproduce import OBSTACLE_OF_CASE, REPRODUCTION
 
 __all__ = ["main", "REPRODUCTION_RUNS", "OBSTACLE_OF_CASE", "format_table"]
 
-def _parse_pairs(items: "list[str] | None", option: str, example: str) -> dict[str, str]:
-    """{vehicle name: value} from ``NAME=VALUE`` items of ``option``; a vehicle given twice is refused."""
+def _parse_pairs(items: "list[str] | None", option: str, example: str, what: str = "vehicle") -> dict[str, str]:
+    """{name: value} from ``NAME=VALUE`` items of ``option`` (``what`` the names are: vehicles, or
+    keys for --set); a name given twice is refused."""
     out: dict[str, str] = {}
     for item in items or []:
         if "=" not in item:
             raise ValueError(f"{option} expects NAME=VALUE (e.g. {example}), got {item!r}")
         k, v = (part.strip() for part in item.split("=", 1))
         if not k:
-            raise ValueError(f"{option} {item!r}: the vehicle name before '=' is empty")
+            raise ValueError(f"{option} {item!r}: the {what} name before '=' is empty")
         if k in out:
-            raise ValueError(f"{option} {k} is given twice ({k}={out[k]}, {item}); give each vehicle once")
+            raise ValueError(f"{option} {k} is given twice ({k}={out[k]}, {item}); give each {what} once")
         out[k] = v
     return out
 
@@ -260,7 +261,7 @@ def _parse_set(items: "list[str] | None"):
     from stackelberg_env.experiments.sweep_spec import config_overrides
 
     values: dict = {}
-    for key, text in _parse_pairs(items, "--set", "game.cost.l_v=4").items():
+    for key, text in _parse_pairs(items, "--set", "game.cost.l_v=4", what="key").items():
         try:
             values[key] = tomllib.loads(f"v = {text}")["v"]
         except tomllib.TOMLDecodeError:
@@ -532,7 +533,7 @@ def _parser() -> argparse.ArgumentParser:
     from stackelberg_env.experiments.sweep import register as register_sweep
 
     parser = _OneLineErrors(prog="stackelberg-sim", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    sub = parser.add_subparsers(dest="command", required=True, metavar="{reproduce,run,demo,bench,sweep,compare}")
+    sub = parser.add_subparsers(dest="command", required=True)
     _add_reproduce(sub)
     _add_run(sub)
     sub.add_parser("demo", help="Table I equilibrium and a Case-1 decision per style").set_defaults(func=cmd_demo)

@@ -327,9 +327,15 @@ def test_usage_lists_every_subcommand_and_run_help_the_model_names(capsys):
     from stackelberg_env.agents.followers import follower_model_names
     from stackelberg_env.agents.host import host_model_names
 
+    import argparse
+
+    from stackelberg_env.cli import _parser
+
     assert cli_main(["--help"]) == 0
     text = capsys.readouterr().out
-    for command in ("reproduce", "run", "demo", "bench", "sweep", "compare"):
+    sub = next(a for a in _parser()._actions if isinstance(a, argparse._SubParsersAction))
+    assert {"reproduce", "run", "demo", "bench", "sweep", "compare"} <= set(sub.choices)
+    for command in sub.choices:  # every subcommand has its line in the usage text
         assert f"stackelberg-sim {command}" in text, command
     assert cli_main(["run", "--help"]) == 0
     text = " ".join(capsys.readouterr().out.split())

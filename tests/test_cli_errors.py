@@ -165,6 +165,8 @@ BAD_INPUTS = [
     (["run", "case1", "--set", "game.cost.l_v=nan"], ["--set game.cost.l_v=nan", "finite"]),
     (["run", "case1", "--set", "speed=3"], ["--set speed=3", "game.<field>", "mpc.<field>"]),
     (["run", "case1", "--set", "mpc.n_c"], ["--set", "NAME=VALUE"]),
+    (["run", "case1", "--set", "=4"], ["--set", "the key name"]),
+    (["run", "case1", "--set", "mpc.n_c=10", "--set", "mpc.n_c=12"], ["--set mpc.n_c", "twice", "each key once"]),
     (["run", "case1", "--set", "mpc.dt=0.05"], ["--set mpc.dt=0.05", "0.1 s"]),
     (["run", "case1", "--duration", "0"], ["--duration", "[0.1, 3600]"]),
     (["run", "case1", "--duration", "nan"], ["--duration", "[0.1, 3600]"]),
