@@ -124,7 +124,7 @@ def env_cycle_benchmark(cycles: int = 100) -> dict:
 
 
 def _print_loop(loop: dict, env: dict) -> None:
-    print(f"Closed loop, {loop['episodes']} Section VI episodes, {loop['host_steps']} host steps:")
+    print(f"Closed loop, {loop['episodes']} Section VI episode{'s' if loop['episodes'] != 1 else ''}, {loop['host_steps']} host steps:")
     keys = ["closed_loop_step_ms_median", "closed_loop_step_ms_p90", "closed_loop_step_ms_mean", "clarabel_wall_ms_per_step", "mpc_ms_per_step", "plans_per_step"]
     print("  " + "  ".join(f"{k}={loop[k]:.3f}" for k in keys))
     print(f"  kernels: {loop['kernels']} (warm-up before the steps were timed: {loop['kernel_startup_s']:.2f} s)")

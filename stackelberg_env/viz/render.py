@@ -241,9 +241,9 @@ def _draw_plan(cv: _Canvas, plan_states: np.ndarray, plan_dt: float) -> None:
     ok = np.isfinite(states[:, 2]) & np.isfinite(states[:, 3])
     pts = [tuple(p) for p in cv.to_px(states[ok, 2], states[ok, 3])]
     if len(pts) > 1:
-        cv.draw.line(pts, fill=PLAN_COLOUR, width=2)
+        cv.draw.line(pts, fill=PLAN_COLOUR, width=3)
     for p in pts[:: max(1, len(pts) // 10)]:
-        cv.draw.ellipse([p[0] - 2, p[1] - 2, p[0] + 2, p[1] + 2], fill=PLAN_COLOUR)
+        cv.draw.ellipse([p[0] - 3, p[1] - 3, p[0] + 3, p[1] + 3], fill=PLAN_COLOUR)
     steps = np.flatnonzero(ok)
     per_second = max(1, int(round(1.0 / plan_dt)))
     for k, p in zip(steps, pts):
