@@ -1,1 +1,2 @@
-"""Pictures: ``render`` (top-down frames of the env), ``figures`` (the reproduction's PNGs)."""
+"""Pictures: ``render`` (top-down frames of the env), ``video`` (GIF / MP4 of episodes), ``figures``
+(the reproduction's figures) and ``formats`` (their file types: png, pdf, svg)."""
