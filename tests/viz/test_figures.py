@@ -295,3 +295,16 @@ def test_compare_decision_panel_labels_do_not_overlap_and_a_x_is_labelled_exact(
     mobil = sorted(round(p.get_height(), 6) for p in ax.patches if abs(p.get_x() + p.get_width() / 2 - 4) < 0.5)
     assert mobil == [0.0, 27.0, 100.0]
     plt.close(fig)
+
+
+def test_each_vehicle_has_one_path_one_row_of_dots_and_one_start_square(case3_runs):
+    fig = paths_figure("case3", case3_runs)
+    for ax, (_, tr) in zip(fig.axes, case3_runs):
+        lines = ax.get_lines()
+        for name in tr.names:
+            assert len([ln for ln in lines if ln.get_gid() == f"path:{name}"]) == 1, name
+            assert len([ln for ln in lines if ln.get_gid() == f"start:{name}" and ln.get_marker() == "s"]) == 1, name
+            assert len([t for t in ax.texts if t.get_gid() == f"name:{name}"]) == 1, name
+        dots = [ln for ln in lines if ln.get_marker() == "o" and ln.get_linestyle() == "None"]
+        assert len(dots) == len(tr.names)
+    plt.close(fig)
