@@ -165,3 +165,16 @@ def test_the_scan_sees_what_it_must(tmp_path):
     assert upward_imports(edges) == [
         "planners.b imports stackelberg_env (line 3): planners and styles never import stackelberg_env"
     ]
+
+
+def test_the_moved_names_keep_their_old_paths():
+    from stackelberg_env.envs import host_info as info_module
+    from stackelberg_env.envs import render
+    from stackelberg_env.experiments import pool, sweep
+    from stackelberg_env.rollout import recorder
+    from stackelberg_env.viz import render as old_render
+    from stackelberg_env.viz.render import RenderOptions
+
+    assert old_render is render and RenderOptions is render.RenderOptions
+    assert recorder.host_info is info_module.host_info
+    assert sweep.process_pool is pool.process_pool and sweep.WorkerDied is pool.WorkerDied

@@ -56,11 +56,11 @@ An announcement toward a lane that does not exist is ignored.
 
 Observation space
 -----------------
-Chosen with ``observation=`` (:mod:`stackelberg_env.sim.observations`), one layout for every
-agent. Default "kinematics": the 38 floats of :mod:`stackelberg_env.sim.observation`; options of
+Chosen with ``observation=`` (:mod:`stackelberg_env.observations`), one layout for every
+agent. Default "kinematics": the 38 floats of :mod:`stackelberg_env.observations.default`; options of
 that type (features, number of nearest vehicles, relative or absolute, normalized) in
-:mod:`stackelberg_env.sim.kinematics`; "occupancy_grid" (lanes x cells around the agent, channels
-such as presence, speed, style) in :mod:`stackelberg_env.sim.occupancy`. Each type holds the
+:mod:`stackelberg_env.observations.kinematics`; "occupancy_grid" (lanes x cells around the agent, channels
+such as presence, speed, style) in :mod:`stackelberg_env.observations.occupancy`. Each type holds the
 host's commitment (``env.observer.slices["commitment"]``) and its Box is exact. A custom
 observer's output is checked at reset and at every ``observe`` (float32, its Box's shape, finite,
 inside the Box): a ValueError names the observer and what was wrong.
@@ -127,7 +127,7 @@ from stackelberg_env.envs.config import RENDER_MODES, EnvConfig, check_flag, che
 from stackelberg_env.envs.host_spec import HOST_KEYWORDS, HostSpec
 from stackelberg_env.envs.render import RenderMixin
 from stackelberg_env.envs.spaces import follower_action_space, host_action_box, observation_box
-from stackelberg_env.sim.observations import OutputCheck, is_builtin, make_observer, observe_all
+from stackelberg_env.observations import OutputCheck, is_builtin, make_observer, observe_all
 from stackelberg_env.sim.perception import engaged_followers
 from stackelberg_env.sim.commands import HostCommand
 from stackelberg_env.sim.rewards import cycle_rewards

@@ -92,7 +92,7 @@ class EnvConfig:
         all or {vehicle name: model} (:mod:`stackelberg_env.agents.followers`; None: "style")
     observation : "kinematics" (default, 38 floats), "occupancy_grid", a dict such as
         ``{"type": "kinematics", "vehicles_count": 6}``, a spec object or an observer
-        (:mod:`stackelberg_env.sim.observations`)
+        (:mod:`stackelberg_env.observations`)
     """
 
     scenario: "str | os.PathLike | Scenario" = "case1"

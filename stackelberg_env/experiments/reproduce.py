@@ -15,6 +15,8 @@ from collections import Counter
 from pathlib import Path
 from typing import Iterator
 
+from stackelberg_env.viz.formats import figure_suffix
+
 __all__ = ["REPRODUCTION_RUNS", "OBSTACLE_OF_CASE", "format_table", "reproduce"]
 
 # (case, scenario name, styles) of Section VI
@@ -48,16 +50,16 @@ def format_table(runs: list[dict]) -> str:
 
 
 def _render(task: tuple) -> tuple[str, str | None, list[Path]]:
-    """Draw one figure task ``(kind, case, runs, path)`` and write its PNG(s); returns (kind, case,
+    """Draw one figure task ``(kind, case, runs, path, format)`` and write its file(s); returns (kind, case,
     paths). Module-level, so that a pool worker can run it."""
-    from stackelberg_env.viz.figures import plot_fields, plot_paths, plot_time_series
+    from stackelberg_env.viz.figures import plot_fields, plot_paths, plot_space_time, plot_time_series
 
-    kind, case, items, path = task
+    kind, case, items, path, fmt = task
     if kind == "fields":
-        return kind, case, plot_fields(path)
+        return kind, case, plot_fields(path, fmt=fmt)
     if kind == "paths":
-        return kind, case, [plot_paths(case, items, path / f"{case}_paths.png")]
-    return kind, case, [plot_time_series(case, items, OBSTACLE_OF_CASE[case], path / f"{case}_time_series.png")]
+        return kind, case, [plot_paths(case, items, path / f"{case}_paths.{fmt}"), plot_space_time(case, items, path / f"{case}_space_time.{fmt}")]
+    return kind, case, [plot_time_series(case, items, OBSTACLE_OF_CASE[case], path / f"{case}_time_series.{fmt}")]
 
 
 def _render_on_pool(tasks: Iterator[tuple], workers: int) -> list[tuple]:
@@ -101,7 +103,7 @@ def _worker_count(workers: int | None) -> int:
     return workers
 
 
-def _case_tasks(out: Path, runs: list[dict], elapsed: list[float], quiet: bool) -> Iterator[tuple]:
+def _case_tasks(out: Path, fmt: str, runs: list[dict], elapsed: list[float], quiet: bool) -> Iterator[tuple]:
     """Run the episodes (their summaries appended to ``runs``, their wall time added to
     ``elapsed[0]``); yield each case's figure tasks as soon as its last run is done."""
     # imported when the first episode starts, after the pool has been handed its first task: its
@@ -121,8 +123,8 @@ def _case_tasks(out: Path, runs: list[dict], elapsed: list[float], quiet: bool) 
         elapsed[0] += time.perf_counter() - start
         left[case] -= 1
         if not left[case]:
-            yield ("paths", case, by_case[case], out)
-            yield ("time_series", case, by_case[case], out)
+            yield ("paths", case, by_case[case], out, fmt)
+            yield ("time_series", case, by_case[case], out, fmt)
 
 
 def _figure_names(written: list[tuple]) -> list[str]:
@@ -147,8 +149,10 @@ def _write_summary(out: Path, runs: list[dict], elapsed: float, figures: list[st
     return summary
 
 
-def reproduce(out: Path, quiet: bool = False, workers: int | None = 1) -> dict:
-    """Run the nine Section VI episodes; write ``out/summary.json`` and the PNG figures; return the summary.
+def reproduce(out: Path, quiet: bool = False, workers: int | None = 1, fmt: str = "png") -> dict:
+    """Run the nine Section VI episodes; write ``out/summary.json`` and the figures; return the summary.
+
+    fmt : file type of the figures, png (default), pdf or svg
 
     workers : processes to use, this one included (None: the CPUs this process may use; the
         ``stackelberg-sim reproduce`` command's default). This process runs the episodes; with
@@ -165,10 +169,11 @@ def reproduce(out: Path, quiet: bool = False, workers: int | None = 1) -> dict:
     from planners import kernels
 
     workers = _worker_count(workers)
+    figure_suffix(fmt, "fmt")  # a bad format fails before any work
     runs: list[dict] = []
     elapsed = [0.0]  # the episodes only, not the figures drawn in between
-    fields = ("fields", None, None, out)  # Figs. 3-6 need no episode
-    tasks = _case_tasks(out, runs, elapsed, quiet)
+    fields = ("fields", None, None, out, fmt)  # Figs. 3-6 need no episode
+    tasks = _case_tasks(out, fmt, runs, elapsed, quiet)
     # the nine episodes are about 1,650 follower cycles: numba's start-up (about 0.5 s a process
     # with its cache, 2-3 s more the first time) costs more than its kernels save here, so numpy runs
     # them unless STACKELBERG_KERNELS names a backend (the numbers are the same bits either way)
