@@ -35,11 +35,13 @@ def host_info(step: HostStep, names: tuple[str, ...]) -> dict:
 
 def _model_info(decision) -> dict:
     """``"solution"`` of a Nash host's decision ("pure_nash" | "security", the fallback) and ``"k"`` of a level-k host's, where present."""
+    details = getattr(decision, "details", None) or {}  # a decision's per-model extras, where it keeps them there
+    solution, k = details.get("solution", getattr(decision, "solution", None)), details.get("k", getattr(decision, "k", None))
     out = {}
-    if isinstance(getattr(decision, "solution", None), str):
-        out["solution"] = decision.solution
-    if isinstance(getattr(decision, "k", None), int):
-        out["k"] = int(decision.k)
+    if isinstance(solution, str):
+        out["solution"] = solution
+    if isinstance(k, int):
+        out["k"] = int(k)
     return out
 
 

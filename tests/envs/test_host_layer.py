@@ -100,3 +100,13 @@ def test_the_hooks_come_in_protocol_order():
         ("decided", 0), ("committed", 0, "vehicle_1"), ("cycle_end", 1),
         ("decided", 1), ("committed", 1, "vehicle_1"), ("cycle_end", 2),
     ]
+
+
+def test_host_info_reads_the_model_extras_from_attributes_or_details():
+    from types import SimpleNamespace
+
+    from stackelberg_env.envs.host_info import _model_info
+
+    assert _model_info(SimpleNamespace(solution="security", k=3)) == {"solution": "security", "k": 3}
+    assert _model_info(SimpleNamespace(details={"solution": "pure_nash", "k": 2})) == {"solution": "pure_nash", "k": 2}
+    assert _model_info(SimpleNamespace(details={})) == {}
