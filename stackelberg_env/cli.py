@@ -286,7 +286,7 @@ def _parse_observation(text: str):
     """--observation NAME or a JSON object ({"type": "occupancy_grid", "cells": 12}), checked."""
     import json
 
-    from stackelberg_env.sim.observations import observation_spec
+    from stackelberg_env.observations import observation_spec
 
     spec = text
     if text.lstrip().startswith("{"):
