@@ -19,7 +19,7 @@ departure from eq. (40)): y = P^c(X, Y) - P^r(Y_ref), the combined field minus t
 eq. (30) at the target lane's centre line. The gradient is eq. (31)'s; only the level moves. At
 ``q_field = 1`` the obstacle vehicles' field was a median 1 % of the plan cost and moved the path
 by millimetres; the default ``q_field = 100`` lets it shape the path near a vehicle (see
-``planners.field_clearance``). With y = P^c as written, the road edge's field at an outer lane's
+``stackelberg_env.experiments.field_clearance``). With y = P^c as written, the road edge's field at an outer lane's
 centre (about 0.16 at the default road) is not zero, and that weight would also push the host off
 the centre of every outer lane (0.22 m already at q_field = 30). Relative to the lane, the road
 field is zero at the centre line and still rises toward the marks and edges; ``False`` gives
