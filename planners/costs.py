@@ -26,6 +26,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from styles import Weights
 
+from . import kernels
 from .params import CostParams
 
 FloatArray = NDArray[np.float64]
@@ -68,6 +69,7 @@ def _clip_below_zero(q: "float | FloatArray") -> "float | FloatArray":
     return _maximum(q, 0.0) if isinstance(q, float) else np.maximum(q, 0.0)
 
 __all__ = [
+    "predict_rows",
     "predict_longitudinal",
     "closing_indicator",
     "proximity_cost",
@@ -109,6 +111,21 @@ def predict_longitudinal(
     v = np.minimum(np.maximum(v0 + a * t_move, 0.0), vmax)
     x = x0 + v0 * t_move + 0.5 * a * t_move**2 + v * np.maximum(t - t_move, 0.0)
     return x, v
+
+
+def predict_rows(x0: ArrayLike, v0: ArrayLike, accels: ArrayLike, t: ArrayLike, v_max: float) -> tuple[FloatArray, FloatArray]:
+    """Eq. (23) for n cars each at its own constant acceleration, (X, v_x) of shape (n, n_t):
+    :func:`predict_longitudinal` of ``(x0[:, None], v0[:, None], accels[:, None], t[None, :], v_max)``.
+
+    x0 [m], v0 [m/s], accels [m/s^2] : shape (n,); t [s] : (n_t,); v_max [m/s] : one bound for all.
+    The one entry for this hot path: the compiled kernel (:mod:`planners.kernels`) when it is in
+    use and the inputs are float vectors, else numpy; the same numbers either way.
+    """
+    fast = kernels.predict_rows(x0, v0, accels, t, v_max)
+    if fast is not None:
+        return fast
+    x0, v0, a, t = (np.asarray(q, dtype=float) for q in (x0, v0, accels, t))
+    return predict_longitudinal(x0[:, None], v0[:, None], a[:, None], t[None, :], v_max)
 
 
 def closing_indicator(delta_v: ArrayLike) -> FloatArray:

@@ -35,13 +35,14 @@ MOBIL only every ``MOBILParams.decision_interval`` seconds.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
-from typing import Mapping, NamedTuple
+from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .stackelberg import StackelbergDecision
+from .checks import finite
+from .game.types import HostDecision
 
 FloatArray = NDArray[np.float64]
 
@@ -57,21 +58,11 @@ __all__ = [
     "mobil_change",
     "mobil_lane_change",
     "LaneNeighbours",
-    "MobilDecision",
     "decide_mobil",
 ]
 
 # highway-env's utils.not_zero: divisors smaller than this (in magnitude) are replaced by it.
 _NOT_ZERO = 1e-2
-
-
-def _number(owner: str, name: str, value: object, low: float | None = None, strict: bool = False, allow_inf: bool = False) -> None:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or math.isnan(value):
-        raise ValueError(f"{owner}.{name} must be a number, got {value!r}")
-    if math.isinf(value) and not (allow_inf and value > 0):
-        raise ValueError(f"{owner}.{name} must be finite, got {value!r}")
-    if low is not None and (value <= low if strict else value < low):
-        raise ValueError(f"{owner}.{name} must be {'>' if strict else '>='} {low}, got {value!r}")
 
 
 @dataclass(frozen=True)
@@ -107,15 +98,15 @@ class IDMParams:
     command_limit: float = math.inf
 
     def __post_init__(self) -> None:
-        _number("IDMParams", "max_accel", self.max_accel, 0.0, strict=True)
-        _number("IDMParams", "comfortable_decel", self.comfortable_decel, 0.0, strict=True)
-        _number("IDMParams", "delta", self.delta, 0.0, strict=True)
-        _number("IDMParams", "time_headway", self.time_headway, 0.0)
-        _number("IDMParams", "jam_distance", self.jam_distance, 0.0)
-        _number("IDMParams", "gap_offset", self.gap_offset, 0.0)
+        finite("IDMParams", "max_accel", self.max_accel, 0.0, strict=True)
+        finite("IDMParams", "comfortable_decel", self.comfortable_decel, 0.0, strict=True)
+        finite("IDMParams", "delta", self.delta, 0.0, strict=True)
+        finite("IDMParams", "time_headway", self.time_headway, 0.0)
+        finite("IDMParams", "jam_distance", self.jam_distance, 0.0)
+        finite("IDMParams", "gap_offset", self.gap_offset, 0.0)
         if not isinstance(self.clamp_dynamic_gap, bool):
             raise ValueError(f"IDMParams.clamp_dynamic_gap must be a bool, got {self.clamp_dynamic_gap!r}")
-        _number("IDMParams", "command_limit", self.command_limit, 0.0, strict=True, allow_inf=True)
+        finite("IDMParams", "command_limit", self.command_limit, 0.0, strict=True, allow_inf=True)
 
     @classmethod
     def highway_env(cls, vehicle_length: float = 5.0) -> "IDMParams":
@@ -131,7 +122,7 @@ class IDMParams:
         value as ``desired_speed``. Its lane index grows to the right (index - 1 is the left
         lane), so its side lanes map onto the paper's alpha = -1 / +1 in that order.
         """
-        _number("IDMParams.highway_env", "vehicle_length", vehicle_length, 0.0)
+        finite("IDMParams.highway_env", "vehicle_length", vehicle_length, 0.0)
         return cls(
             max_accel=3.0,
             comfortable_decel=5.0,
@@ -232,13 +223,13 @@ class MOBILParams:
     decision_interval: float = 1.0
 
     def __post_init__(self) -> None:
-        _number("MOBILParams", "politeness", self.politeness, 0.0)
+        finite("MOBILParams", "politeness", self.politeness, 0.0)
         if self.politeness > 1.0:
             raise ValueError(f"MOBILParams.politeness must lie in [0, 1], got {self.politeness!r}")
-        _number("MOBILParams", "min_accel_gain", self.min_accel_gain, 0.0)
-        _number("MOBILParams", "max_braking_imposed", self.max_braking_imposed, 0.0)
-        _number("MOBILParams", "min_speed", self.min_speed, 0.0)
-        _number("MOBILParams", "decision_interval", self.decision_interval, 0.0, strict=True)
+        finite("MOBILParams", "min_accel_gain", self.min_accel_gain, 0.0)
+        finite("MOBILParams", "max_braking_imposed", self.max_braking_imposed, 0.0)
+        finite("MOBILParams", "min_speed", self.min_speed, 0.0)
+        finite("MOBILParams", "decision_interval", self.decision_interval, 0.0, strict=True)
 
     @classmethod
     def highway_env(cls) -> "MOBILParams":
@@ -277,10 +268,10 @@ class LaneCar:
     length: float = 5.0
 
     def __post_init__(self) -> None:
-        _number("LaneCar", "x", self.x)
-        _number("LaneCar", "v", self.v, 0.0)
-        _number("LaneCar", "desired_speed", self.desired_speed, 0.0, strict=True)
-        _number("LaneCar", "length", self.length, 0.0)
+        finite("LaneCar", "x", self.x)
+        finite("LaneCar", "v", self.v, 0.0)
+        finite("LaneCar", "desired_speed", self.desired_speed, 0.0, strict=True)
+        finite("LaneCar", "length", self.length, 0.0)
 
 
 def follow_leader(ego: LaneCar | None, front: LaneCar | None, params: IDMParams = IDMParams()) -> float:
@@ -403,22 +394,6 @@ class LaneNeighbours:
     behind: LaneCar | None = None
 
 
-@dataclass(frozen=True)
-class MobilDecision(StackelbergDecision):
-    """:class:`~planners.stackelberg.StackelbergDecision` of an IDM + MOBIL host (no game, no tables).
-
-    ``option_costs`` are *minus* MOBIL's incentive per side [m/s^2] (0 for keeping the lane), so
-    lower is better as for the game models, but the units differ: do not compare them with
-    game costs. ``leader_cost`` is that of the chosen option.
-
-    sides : the :class:`MobilSide` accelerations of each existing adjacent lane
-    safe : per side, whether the new follower's braking stays within ``max_braking_imposed``
-    """
-
-    sides: Mapping[int, MobilSide] = field(default_factory=dict)
-    safe: Mapping[int, bool] = field(default_factory=dict)
-
-
 def decide_mobil(
     host: LaneCar,
     current: LaneNeighbours,
@@ -426,8 +401,15 @@ def decide_mobil(
     right: LaneNeighbours | None,
     idm: IDMParams = IDMParams(),
     mobil: MOBILParams = MOBILParams(),
-) -> MobilDecision:
-    """The host's (alpha, a_x) from MOBIL and IDM, in the form the Fig. 7 loop and the MPC take.
+) -> HostDecision:
+    """The host's (alpha, a_x) from MOBIL and IDM as a :class:`~planners.game.types.HostDecision`
+    with ``model == "mobil"`` (no game, no tables), the form the Fig. 7 loop and the MPC take.
+
+    ``option_costs`` are *minus* MOBIL's incentive per side [m/s^2] (0 for keeping the lane), so
+    lower is better as for the game models, but the units differ: do not compare them with
+    game costs. ``leader_cost`` is that of the chosen option. ``details``: ``sides`` (the
+    :class:`MobilSide` accelerations of each existing adjacent lane) and ``safe`` (per side, whether
+    the new follower's braking stays within ``max_braking_imposed``).
 
     host : the host, with its desired speed
     current : its neighbours in its own lane; left, right : in the adjacent lanes (None: no lane)
@@ -456,7 +438,7 @@ def decide_mobil(
         target = left if alpha == -1 else right
         assert target is not None
         accel = min(accel, follow_leader(host, target.ahead, idm))
-    return MobilDecision(
+    return HostDecision(
         alpha=alpha,
         accel=float(clip_command(accel, idm)),
         turn_signal=alpha,
@@ -464,7 +446,6 @@ def decide_mobil(
         leader_cost=option_costs[alpha],
         option_costs=option_costs,
         responses={},
-        tables={},
-        sides=sides,
-        safe=safe,
+        model="mobil",
+        details={"sides": sides, "safe": safe},
     )

@@ -22,7 +22,8 @@ is evaluated in log space, then a floor keeps every hypothesis at a
 probability >= ``floor`` (hypotheses already above it keep their ratios), so a
 style that was unlikely for a while can still be recognised later.
 
-Decision (:func:`decide_with_belief`), a Bayesian Stackelberg game. The paper's
+Decision (:func:`decide_with_belief`, in :mod:`planners.game.belief` with the other host
+models), a Bayesian Stackelberg game. The paper's
 leader solves, per lane-change option alpha, eq. (21)-(22),
 
     a* = argmin_a  max_{a' in gamma_theta(a)} J^hv(a, a'),
@@ -41,9 +42,9 @@ acceleration a in block alpha becomes
 Everything else is eq. (21)-(25) unchanged: the stay block (eq. (1)-(4), no
 follower) and the constraints of eq. (23)-(25), the pessimistic tie rule, and
 the choice of alpha, a_x, intention and turn signal of
-:func:`planners.stackelberg.decide`. Each side's belief enters only its own
+:func:`planners.game.stackelberg.decide`. Each side's belief enters only its own
 block, since each adjacent lane has its own follower. A belief that puts
-probability 1 on one style gives :func:`~planners.stackelberg.decide` exactly.
+probability 1 on one style gives :func:`~planners.game.stackelberg.decide` exactly.
 Departure: the leader commits to a pure action (its grid row), not to a mixed
 strategy as in the general Bayesian Stackelberg game.
 
@@ -54,7 +55,7 @@ and :func:`map_style` reports that closest style.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from typing import Iterable, Mapping
 
 import numpy as np
@@ -62,9 +63,7 @@ from numpy.typing import NDArray
 
 from styles import get_style, style_names
 
-from . import stackelberg as sb
-from .params import GameConfig, _finite
-from .stackelberg import CostTable, Situation, StackelbergDecision
+from .checks import finite
 
 FloatArray = NDArray[np.float64]
 
@@ -77,7 +76,6 @@ __all__ = [
     "update",
     "map_style",
     "plausible_styles",
-    "BeliefDecision",
     "decide_with_belief",
 ]
 
@@ -95,14 +93,6 @@ _SUM_TOLERANCE = 1e-6
 _MODES = ("expected", "worst")
 
 
-def _number(owner: str, name: str, value: object) -> float:
-    """``value`` as a float after the package's finite-number check (numpy scalars accepted)."""
-    if isinstance(value, (np.floating, np.integer)):
-        value = float(value)
-    _finite(owner, name, value)  # type: ignore[arg-type]
-    return float(value)  # type: ignore[arg-type]
-
-
 def _style_key(name: object, field_name: str) -> str:
     if not isinstance(name, str):
         raise ValueError(f"{field_name} must hold style names (strings), got {name!r}")
@@ -111,7 +101,7 @@ def _style_key(name: object, field_name: str) -> str:
 
 
 def _check_floor(floor: object, n: int) -> float:
-    value = _number("update", "floor", floor)
+    value = finite("update", "floor", floor, numpy_ok=True)
     if not 0.0 <= value <= 1.0 / n:
         raise ValueError(f"floor must lie in [0, 1/{n}] for {n} hypotheses, got {floor!r}")
     return value
@@ -125,7 +115,7 @@ def _as_distribution(name: str, belief: object) -> dict[str, float]:
     for key, value in belief.items():
         if not isinstance(key, str):
             raise ValueError(f"{name} keys must be style names (strings), got {key!r}")
-        p = _number(name, key, value)
+        p = finite(name, key, value, numpy_ok=True)
         if p < 0.0:
             raise ValueError(f"{name}.{key} must be >= 0, got {value!r}")
         out[key] = p
@@ -161,15 +151,15 @@ class InferenceConfig:
     plausibility_threshold: float = 0.1
 
     def __post_init__(self) -> None:
-        sigma = _number("InferenceConfig", "sigma", self.sigma)
+        sigma = finite("InferenceConfig", "sigma", self.sigma, numpy_ok=True)
         if sigma <= 0.0:
             raise ValueError(f"InferenceConfig.sigma must be > 0 [m/s^2], got {self.sigma!r}")
-        floor = _number("InferenceConfig", "floor", self.floor)
+        floor = finite("InferenceConfig", "floor", self.floor, numpy_ok=True)
         if not 0.0 <= floor < 1.0:
             raise ValueError(f"InferenceConfig.floor must lie in [0, 1), got {self.floor!r}")
         if self.mode not in _MODES:
             raise ValueError(f"InferenceConfig.mode must be one of {list(_MODES)}, got {self.mode!r}")
-        threshold = _number("InferenceConfig", "plausibility_threshold", self.plausibility_threshold)
+        threshold = finite("InferenceConfig", "plausibility_threshold", self.plausibility_threshold, numpy_ok=True)
         if not floor < threshold <= 1.0:
             raise ValueError(
                 f"InferenceConfig.plausibility_threshold must lie in (floor={floor}, 1], got {self.plausibility_threshold!r}"
@@ -184,7 +174,7 @@ class InferenceConfig:
         if self.prior is not None:
             pairs = tuple(self.prior.items()) if isinstance(self.prior, Mapping) else tuple(self.prior)
             keys = [_style_key(k, "InferenceConfig.prior") for k, _ in pairs]
-            weights = [_number("InferenceConfig.prior", k, w) for k, w in pairs]
+            weights = [finite("InferenceConfig.prior", k, w, numpy_ok=True) for k, w in pairs]
             if not keys or len(set(keys)) != len(keys):
                 raise ValueError(f"InferenceConfig.prior must be non-empty and without repeated names, got {self.prior!r}")
             if min(weights) < 0.0 or sum(weights) <= 0.0:
@@ -285,13 +275,13 @@ def update(
         raise ValueError(f"predicted must be a mapping {{style name: acceleration}}, got {predicted!r}")
     if set(predicted) != set(prior):
         raise ValueError(f"predicted must have the posterior's names {list(prior)}, got {list(predicted)}")
-    a = _number("update", "observed", observed)
-    s = _number("update", "sigma", sigma)
+    a = finite("update", "observed", observed, numpy_ok=True)
+    s = finite("update", "sigma", sigma, numpy_ok=True)
     if s <= 0.0:
         raise ValueError(f"sigma must be > 0 [m/s^2], got {sigma!r}")
     floor = _check_floor(floor, len(prior))
     names = list(prior)
-    mean = np.array([_number("predicted", k, predicted[k]) for k in names])
+    mean = np.array([finite("predicted", k, predicted[k], numpy_ok=True) for k in names])
     p = np.array([prior[k] for k in names])
     half_residual = np.abs(0.5 * a - 0.5 * mean)  # halves: finite for any finite inputs
     with np.errstate(over="ignore"):
@@ -324,235 +314,17 @@ def plausible_styles(posterior: Mapping[str, float], threshold: float) -> tuple[
     """Styles with probability >= ``threshold`` (in the mapping's order), never empty: the MAP
     style counts even when the threshold exceeds every probability."""
     p = _as_distribution("posterior", posterior)
-    t = _number("plausible_styles", "threshold", threshold)
+    t = finite("plausible_styles", "threshold", threshold, numpy_ok=True)
     if not 0.0 < t <= 1.0:
         raise ValueError(f"threshold must lie in (0, 1], got {threshold!r}")
     chosen = tuple(k for k in p if p[k] >= t)
     return chosen or (map_style(p)[0],)
 
 
-@dataclass(frozen=True)
-class BeliefDecision(StackelbergDecision):
-    """A :class:`~planners.stackelberg.StackelbergDecision` taken under style beliefs.
+def __getattr__(name: str):
+    # the decision lives with the other host models (planners.game.belief), which reads this module
+    if name == "decide_with_belief":
+        from .game.belief import decide_with_belief
 
-    For a side with a belief:
-
-    * ``option_costs`` and ``leader_cost`` are the belief-aggregated costs (expected or worst);
-    * ``tables[alpha]`` is the MAP hypothesis' table whose ``worst_case`` holds the aggregated
-      row costs (so ``tables[alpha].worst_case.min() == option_costs[alpha]`` as for ``decide``);
-    * ``responses[alpha]`` is the MAP hypothesis' predicted response at the chosen row.
-
-    beliefs : ``{alpha: {style: probability}}`` as used (validated copies)
-    map_styles : ``{alpha: (style, probability)}``
-    hypothesis_responses : ``{alpha: {style: response [m/s^2] at that side's best row}}`` for the
-        hypotheses that entered the row cost (the game's pessimistic response; the follower's own
-        policy may break ties differently)
-    mode : ``"expected"`` or ``"worst"``
-    """
-
-    beliefs: Mapping[int, Mapping[str, float]]
-    map_styles: Mapping[int, tuple[str, float]]
-    hypothesis_responses: Mapping[int, Mapping[str, float]]
-    mode: str
-
-
-@dataclass(frozen=True)
-class _Selection:
-    alpha: int
-    accel: float
-    turn_signal: int
-    intention: tuple[int, ...]
-    option_costs: dict[int, float]
-    best_row: dict[int, int]
-
-
-def _select_option(situation: Situation, config: GameConfig, stay: FloatArray, row_costs: Mapping[int, FloatArray]) -> _Selection:
-    """Choice of alpha, a_x, intention and turn signal from per-row leader costs.
-
-    The selection of :func:`planners.stackelberg.decide` on these row costs: the lowest row per
-    block, then :func:`planners.stackelberg.choose_alpha` and :func:`planners.stackelberg.announce`.
-    """
-    grid = config.host_grid()
-    best_row = {0: int(np.argmin(stay))}
-    option_costs = {0: float(stay[best_row[0]])}
-    for alpha in (-1, 1):
-        if alpha in row_costs:
-            best_row[alpha] = int(np.argmin(row_costs[alpha]))
-            option_costs[alpha] = float(row_costs[alpha][best_row[alpha]])
-    alpha_star = sb.choose_alpha(option_costs)
-    signal, intention = sb.announce(situation, config, alpha_star, option_costs)
-    return _Selection(alpha_star, float(grid[best_row[alpha_star]]), signal, intention, option_costs, best_row)
-
-
-def _with_follower_weights(situation: Situation, alpha: int, style: str) -> Situation:
-    side = situation.side(alpha)
-    assert side is not None and side.follower is not None
-    follower = replace(side.follower, weights=get_style(style).weights)
-    new_side = replace(side, follower=follower)
-    return replace(situation, left=new_side) if alpha == -1 else replace(situation, right=new_side)
-
-
-def _response_at(table: CostTable, row: int) -> float | None:
-    if table.follower_accels.size > 1:
-        return float(table.follower_accels[table.response_index[row]])
-    return None
-
-
-def _checked_beliefs(situation: Situation, beliefs: object) -> dict[int, dict[str, float]]:
-    """``beliefs`` validated: sides that exist, distributions over style names."""
-    if not isinstance(beliefs, Mapping):
-        raise ValueError(f"beliefs must be a mapping {{alpha: {{style: probability}}}}, got {beliefs!r}")
-    checked: dict[int, dict[str, float]] = {}
-    for alpha, belief in beliefs.items():
-        if alpha not in (-1, 1) or isinstance(alpha, bool):
-            raise ValueError(f"beliefs keys must be sides -1 (left) or +1 (right), got {alpha!r}")
-        if situation.side(alpha) is None:
-            raise ValueError(f"beliefs[{alpha}]: alpha={alpha} leads off the road from lane {situation.lane} of {situation.n_lanes}")
-        p = _as_distribution(f"beliefs[{alpha}]", belief)
-        for name in p:
-            _style_key(name, f"beliefs[{alpha}]")
-        checked[alpha] = p
-    return checked
-
-
-class _Tables:
-    """The side tables of one decision: :func:`planners.stackelberg.side_cost_tables` of the situation
-    (or of it with a hypothesis' weights for a side's follower), and its stay costs.
-
-    With a ``memo`` kept by the caller for one host step, the predictions eq. (23), the stay costs
-    and each (side, hypothesis)'s a_y-independent parts are computed once; a Fig. 7 re-decision,
-    whose situation differs only in the sides' ``lateral_accel``, then only redoes eq. (8) (the
-    same numbers as without the memo: the predictions do not depend on the followers' weights).
-    """
-
-    def __init__(self, situation: Situation, config: GameConfig, memo: "dict | None") -> None:
-        self.situation, self.config, self.memo = situation, config, memo
-
-    def stay(self) -> FloatArray:
-        if self.memo is None:
-            return sb.stay_costs(self.situation, self.config)
-        if "stay" not in self.memo:
-            self.memo["stay"] = sb._stay_from(self.situation, self.config, self._pred())
-        return self.memo["stay"]
-
-    def side(self, alpha: int, style: "str | None" = None) -> CostTable:
-        """Side ``alpha``'s table, its follower weighted by ``style``'s Table II weights (None: as given)."""
-        situation = self.situation if style is None else _with_follower_weights(self.situation, alpha, style)
-        if self.memo is None:
-            return sb.side_cost_tables(situation, alpha, self.config)
-        key = ("side", alpha, style)
-        parts = self.memo.get(key)
-        if parts is None:
-            parts = self.memo[key] = sb._side_parts(situation, alpha, self.config, self._pred(), None)
-        pred = self._pred()
-        return sb._side_table(parts, self.situation.side(alpha).lateral_accel, self.config, pred.host_grid)
-
-    def _pred(self):
-        if "pred" not in self.memo:
-            self.memo["pred"] = sb._predict(self.situation, self.config)
-        return self.memo["pred"]
-
-
-def _belief_rows(
-    tables: _Tables, alpha: int, p: Mapping[str, float], top: str, inference: InferenceConfig
-) -> tuple[dict[str, CostTable], FloatArray]:
-    """Per-hypothesis tables of side ``alpha`` and the row costs under the belief ``p``:
-    the expectation of eq. (21)'s worst case over the hypotheses, or its max over the plausible ones."""
-    side = tables.situation.side(alpha)
-    if inference.mode == "expected":
-        used = [k for k in p if p[k] > 0.0]
-    else:
-        used = list(plausible_styles(p, inference.plausibility_threshold))
-    if side.follower is None:  # no follower: every hypothesis gives the same table
-        hyp = {top: tables.side(alpha)}
-        return hyp, hyp[top].worst_case
-    hyp = {k: tables.side(alpha, k) for k in dict.fromkeys([*used, top])}
-    if inference.mode == "expected":
-        cost = p[used[0]] * hyp[used[0]].worst_case
-        for k in used[1:]:
-            cost = cost + p[k] * hyp[k].worst_case
-    else:
-        cost = np.max(np.stack([hyp[k].worst_case for k in used]), axis=0)
-    return hyp, cost
-
-
-def _responses_at(tables: Mapping[int, CostTable], per_hypothesis: Mapping[int, Mapping[str, CostTable]], best_row: Mapping[int, int]):
-    """(the MAP hypothesis' predicted response per side, every hypothesis' response per side) at the chosen rows."""
-    predicted: dict[int, float] = {}
-    hypothesis_responses: dict[int, dict[str, float]] = {}
-    for alpha, table in tables.items():
-        row = best_row[alpha]
-        response = _response_at(table, row)
-        if response is not None:
-            predicted[alpha] = response
-        if alpha in per_hypothesis:
-            hypothesis_responses[alpha] = {k: r for k, t in per_hypothesis[alpha].items() if (r := _response_at(t, row)) is not None}
-    return predicted, hypothesis_responses
-
-
-def decide_with_belief(
-    situation: Situation,
-    beliefs: Mapping[int, Mapping[str, float]],
-    config: GameConfig | None = None,
-    inference: InferenceConfig | None = None,
-    memo: "dict | None" = None,
-) -> BeliefDecision:
-    """The host's decision (alpha*, a_x*) under style beliefs: eq. (21)-(25) as a Bayesian
-    Stackelberg game (see the module docstring for the row cost of each mode).
-
-    beliefs : ``{alpha: {style name: probability}}`` for alpha in {-1 (left), +1 (right)}; the
-        follower of a side with a belief is evaluated under each hypothesis' Table II weights
-        and its ``Follower.weights`` are ignored. Sides without a belief use their weights as
-        :func:`~planners.stackelberg.decide` does.
-    config : the game (default ``GameConfig()``)
-    inference : mode and plausibility threshold (default ``InferenceConfig()``); sigma, floor
-        and prior play no part here
-
-    memo : an empty dict the caller keeps for one host step and passes to every decision of its
-        Fig. 7 loop (situations that differ only in the sides' ``lateral_accel``): what does not
-        depend on that feedback is then computed once (the same numbers as without it)
-
-    Hypotheses with probability 0 are skipped in ``"expected"`` mode (they contribute nothing).
-    A belief with probability 1 on the follower's true style gives ``decide(situation, config)``.
-    """
-    config = config or GameConfig()
-    inference = inference or InferenceConfig()
-    checked = _checked_beliefs(situation, beliefs)
-    side_tables = _Tables(situation, config, memo)
-
-    stay = side_tables.stay()
-    tables: dict[int, CostTable] = {}
-    row_costs: dict[int, FloatArray] = {}
-    per_hypothesis: dict[int, dict[str, CostTable]] = {}
-    map_styles: dict[int, tuple[str, float]] = {}
-    for alpha in (-1, 1):
-        side = situation.side(alpha)
-        if side is None:
-            continue
-        if alpha not in checked:
-            tables[alpha] = side_tables.side(alpha)
-            row_costs[alpha] = tables[alpha].worst_case
-            continue
-        top, top_p = map_style(checked[alpha])
-        map_styles[alpha] = (top, top_p)
-        hyp, cost = _belief_rows(side_tables, alpha, checked[alpha], top, inference)
-        per_hypothesis[alpha] = hyp
-        row_costs[alpha] = cost
-        tables[alpha] = replace(hyp[top], worst_case=cost)
-
-    sel = _select_option(situation, config, stay, row_costs)
-    predicted, hypothesis_responses = _responses_at(tables, per_hypothesis, sel.best_row)
-    return BeliefDecision(
-        alpha=sel.alpha,
-        accel=sel.accel,
-        turn_signal=sel.turn_signal,
-        intention=sel.intention,
-        leader_cost=sel.option_costs[sel.alpha],
-        option_costs=sel.option_costs,
-        responses=predicted,
-        tables=tables,
-        beliefs=checked,
-        map_styles=map_styles,
-        hypothesis_responses=hypothesis_responses,
-        mode=inference.mode,
-    )
+        return decide_with_belief
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

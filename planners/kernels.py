@@ -4,15 +4,17 @@ These paths of an environment cycle and of the host's step have a compiled kerne
 
 * every built-in follower's best response, eq. (22) on eq. (12)-(20) and (23): the horizon-averaged
   cost of each candidate acceleration and the tie rule
-  (:meth:`stackelberg_env.agents.followers.style.StyleFollowerPolicy.responses`);
-* the followers' step costs that become their rewards (:func:`planners.stackelberg.follower_cost_now`);
-* the decision game's stacked eq. (23) predictions (host grid and the followers' Phi^2, one call a
-  decision: ``planners.stackelberg._predict``) and the obstacles' predicted tracks of the MPC;
+  (:func:`planners.game.followers.best_responses_after`);
+* the followers' step costs that become their rewards (:func:`planners.game.followers.follower_cost_now`);
+* stacked eq. (23) predictions (:func:`planners.costs.predict_rows`: the decision game's host grid
+  and the followers' Phi^2, one call a decision, and the obstacles' predicted tracks of the MPC);
 * the MPC's field and gradient, eq. (26)-(31) (:func:`planners.potential_field.combined_potential_and_gradient`),
   with numpy still computing the exponentials (its exp may differ from the C library's in the last
   bit, so it stays numpy's).
 
-The numpy functions stay the reference. A kernel runs the same IEEE operations in the same order
+Each has one public entry in its reference module, which asks this module and runs numpy when
+the answer is None: callers never choose. The packing of a follower batch into the kernels' layout
+is here (:func:`pack`). The numpy functions stay the reference. A kernel runs the same IEEE operations in the same order
 (numpy's min/max rules, its pairwise horizon sum, no fast-math), so every finite result, and every
 infinity, has the same bits; the tests compare them element by element. Two differences remain,
 both outside finite arithmetic: a NaN may come out with the other sign bit (such a reward becomes
@@ -47,7 +49,7 @@ from typing import Iterator
 
 import numpy as np
 
-__all__ = ["BACKENDS", "ENV_VAR", "backend", "environment_choice", "set_backend", "using", "preferring"]
+__all__ = ["BACKENDS", "ENV_VAR", "backend", "environment_choice", "set_backend", "using", "preferring", "pack"]
 
 BACKENDS = ("auto", "numba", "numpy")
 ENV_VAR = "STACKELBERG_KERNELS"
@@ -160,17 +162,44 @@ def cost_vector(p) -> np.ndarray:
 
 
 
-def best_responses_after(batch, host: "tuple[float, float, float, float]", t: np.ndarray, grid: np.ndarray, config) -> "np.ndarray | None":
+def pack(batch, memo: "dict | None" = None) -> "tuple[np.ndarray, np.ndarray] | None":
+    """A :class:`~planners.game.followers.FollowerBatch` as the compiled kernels take it:
+    (rows (m, 11), engaged (m,)), C-ordered and read-only, the columns of :mod:`planners._numba_kernels`
+    (the batch's nine value fields, then its own leader's speed with 0 and with inf for none).
+    None when the fields are not all arrays of one shape (m,) (float, and bool for ``engaged``),
+    which only the numpy reference takes. memo : a dict its owner keeps with a batch whose arrays
+    cannot change; the packing is then made once."""
+    if memo is not None and "kernel_rows" in memo:
+        return memo["kernel_rows"]
+    fields_in = (batch.x, batch.v, batch.safety, batch.comfort, batch.efficiency, batch.ahead_x, batch.ahead_v, batch.v_limit, batch.v_cap)
+    shape = np.shape(batch.x)
+    packed = None
+    if len(shape) == 1 and all(isinstance(c, np.ndarray) and c.dtype == np.float64 and c.shape == shape for c in fields_in):
+        if isinstance(batch.engaged, np.ndarray) and batch.engaged.dtype == np.bool_ and batch.engaged.shape == shape:
+            has = np.isfinite(batch.ahead_x)
+            v0 = np.where(has, batch.ahead_v, 0.0)
+            rows = np.stack([*fields_in, v0, np.where(has, v0, np.inf)], axis=1)
+            flags = batch.engaged.copy()
+            rows.flags.writeable = False
+            flags.flags.writeable = False
+            packed = (rows, flags)
+    if memo is not None:
+        memo["kernel_rows"] = packed
+    return packed
+
+
+def best_responses_after(batch, host: "tuple[float, float, float, float]", t: np.ndarray, grid: np.ndarray, config, memo: "dict | None" = None) -> "np.ndarray | None":
     """Every follower's best response eq. (22) [m/s^2] of ``batch`` after the host commits, from the
-    compiled kernel: the tie rule of ``smallest_best_responses`` applied to the horizon average of
-    ``follower_cost_batch_after``, with NaN for a row with no cost within the tie bound of its
-    minimum (a NaN minimum; the reference raises there). None when numpy is in use, when the batch
-    or ``grid`` / ``t`` are not what the kernels take (module docstring): the caller then runs the
-    reference. host : (X, v_x, a_x, speed bound) of the host now."""
+    compiled kernel: the tie rule of :func:`planners.game.ties.smallest_best_responses` applied to the
+    horizon average of ``follower_cost_batch_after``, with NaN for a row with no cost within the tie
+    bound of its minimum (a NaN minimum; the reference raises there). None when numpy is in use, when
+    the batch or ``grid`` / ``t`` are not what the kernels take (module docstring). Called by
+    :func:`planners.game.followers.best_responses_after`, which runs the reference otherwise.
+    host : (X, v_x, a_x, speed bound) of the host now; memo : see :func:`pack`."""
     mod = compiled()
     if mod is None or not _float_vector(grid) or not _float_vector(t) or t.size > mod.MAX_SAMPLES:
         return None
-    arrays = batch.kernel_arrays
+    arrays = pack(batch, memo)
     if arrays is None:
         return None
     rows, flags = arrays
@@ -180,14 +209,14 @@ def best_responses_after(batch, host: "tuple[float, float, float, float]", t: np
     )
 
 
-def costs_now(batch, host_x: float, host_v: float, accels: np.ndarray, config) -> "np.ndarray | None":
+def costs_now(batch, host_x: float, host_v: float, accels: np.ndarray, config, memo: "dict | None" = None) -> "np.ndarray | None":
     """``follower_cost_now`` from the compiled kernel; None when numpy is in use, the batch is not
-    what the kernels take or ``accels`` is not one float per follower (the caller then runs the
-    reference)."""
+    what the kernels take or ``accels`` is not one float per follower (the caller,
+    :func:`planners.game.followers.follower_cost_now`, then runs the reference). memo : see :func:`pack`."""
     mod = compiled()
     if mod is None or not _float_vector(accels):
         return None
-    arrays = batch.kernel_arrays
+    arrays = pack(batch, memo)
     if arrays is None or accels.shape != arrays[1].shape:
         return None
     return mod.costs_now(arrays[0], arrays[1], float(host_x), float(host_v), read_only(accels), cost_vector(config.cost))

@@ -19,19 +19,10 @@ import numpy as np
 
 from styles import Weights
 
+from .checks import finite
 from .safety import SafetyRule
 
 __all__ = ["CostParams", "GameConfig", "DEFAULT_HOST_WEIGHTS"]
-
-
-def _finite(owner: str, name: str, value: float, low: float | None = None, strict: bool = False) -> None:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise ValueError(f"{owner}.{name} must be a finite number, got {value!r}")
-    if low is not None:
-        if strict and value <= low:
-            raise ValueError(f"{owner}.{name} must be > {low}, got {value!r}")
-        if not strict and value < low:
-            raise ValueError(f"{owner}.{name} must be >= {low}, got {value!r}")
 
 
 @dataclass(frozen=True)
@@ -58,9 +49,9 @@ class CostParams:
 
     def __post_init__(self) -> None:
         for name in ("kappa_v_log", "kappa_s_log", "kappa_v_lat", "kappa_s_lat", "kappa_ax", "kappa_ay", "kappa_ax_ov"):
-            _finite("CostParams", name, getattr(self, name), 0.0)
-        _finite("CostParams", "upsilon", self.upsilon, 0.0, strict=True)
-        _finite("CostParams", "l_v", self.l_v, 0.0)
+            finite("CostParams", name, getattr(self, name), 0.0)
+        finite("CostParams", "upsilon", self.upsilon, 0.0, strict=True)
+        finite("CostParams", "l_v", self.l_v, 0.0)
 
 
 MAX_N_SAMPLES = 1000  # upper bound of GameConfig.n_samples (see there)
@@ -130,13 +121,13 @@ class GameConfig:
     safety: SafetyRule = field(default_factory=SafetyRule)
 
     def __post_init__(self) -> None:
-        _finite("GameConfig", "horizon_s", self.horizon_s, 0.0, strict=True)
+        finite("GameConfig", "horizon_s", self.horizon_s, 0.0, strict=True)
         if isinstance(self.n_samples, bool) or not isinstance(self.n_samples, int) or not 1 <= self.n_samples <= MAX_N_SAMPLES:
             raise ValueError(f"GameConfig.n_samples must be an integer in [1, {MAX_N_SAMPLES}], got {self.n_samples!r}")
         for prefix in ("host", "follower"):
             lo, hi, step = (getattr(self, f"{prefix}_accel_{k}") for k in ("min", "max", "step"))
             for k, v in (("min", lo), ("max", hi), ("step", step)):
-                _finite("GameConfig", f"{prefix}_accel_{k}", v)
+                finite("GameConfig", f"{prefix}_accel_{k}", v)
             if not lo < 0.0 < hi:
                 raise ValueError(
                     f"GameConfig.{prefix}_accel_min < 0 < {prefix}_accel_max required, got {lo!r}, {hi!r}"
@@ -144,12 +135,12 @@ class GameConfig:
             if not 0.0 < step <= hi - lo:
                 raise ValueError(f"GameConfig.{prefix}_accel_step must lie in (0, {hi - lo}], got {step!r}")
         for name in ("interaction_range", "ahead_range", "nominal_lateral_accel", "tie_tolerance"):
-            _finite("GameConfig", name, getattr(self, name), 0.0, strict=True)
-        _finite("GameConfig", "desire_margin", self.desire_margin, 0.0)
-        _finite("GameConfig", "lane_speed_weight", self.lane_speed_weight, 0.0)
-        _finite("GameConfig", "lane_exit_time", self.lane_exit_time, 0.0)
-        _finite("GameConfig", "target_gap_min", self.target_gap_min, 0.0)
-        _finite("GameConfig", "target_gap_hysteresis", self.target_gap_hysteresis, 0.0)
+            finite("GameConfig", name, getattr(self, name), 0.0, strict=True)
+        finite("GameConfig", "desire_margin", self.desire_margin, 0.0)
+        finite("GameConfig", "lane_speed_weight", self.lane_speed_weight, 0.0)
+        finite("GameConfig", "lane_exit_time", self.lane_exit_time, 0.0)
+        finite("GameConfig", "target_gap_min", self.target_gap_min, 0.0)
+        finite("GameConfig", "target_gap_hysteresis", self.target_gap_hysteresis, 0.0)
         if isinstance(self.target_gap_time, bool) or not isinstance(self.target_gap_time, (int, float)) or math.isnan(self.target_gap_time) or self.target_gap_time < 0:
             raise ValueError(f"GameConfig.target_gap_time must be a number >= 0 (inf: eq. (10) exactly), got {self.target_gap_time!r}")
         if not isinstance(self.host_weights, Weights):

@@ -40,14 +40,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from .checks import finite
+
 __all__ = ["SafetyRule", "stopping_distance", "is_admissible", "max_safe_accel"]
-
-
-def _check(owner: str, name: str, value: float, low: float, strict: bool) -> None:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise ValueError(f"{owner}.{name} must be a finite number, got {value!r}")
-    if value < low or (strict and value == low):
-        raise ValueError(f"{owner}.{name} must be {'>' if strict else '>='} {low}, got {value!r}")
 
 
 @dataclass(frozen=True)
@@ -70,10 +65,10 @@ class SafetyRule:
     enabled: bool = True
 
     def __post_init__(self) -> None:
-        _check("SafetyRule", "brake", self.brake, 0.0, True)
-        _check("SafetyRule", "dt", self.dt, 0.0, True)
-        _check("SafetyRule", "margin", self.margin, 0.0, False)
-        _check("SafetyRule", "lateral_margin", self.lateral_margin, 0.0, False)
+        finite("SafetyRule", "brake", self.brake, 0.0, True)
+        finite("SafetyRule", "dt", self.dt, 0.0, True)
+        finite("SafetyRule", "margin", self.margin, 0.0, False)
+        finite("SafetyRule", "lateral_margin", self.lateral_margin, 0.0, False)
         if not isinstance(self.enabled, bool):
             raise ValueError(f"SafetyRule.enabled must be a bool, got {self.enabled!r}")
 

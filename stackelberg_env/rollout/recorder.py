@@ -49,10 +49,11 @@ def host_info(step: HostStep, names: tuple[str, ...]) -> dict:
 def _model_info(decision) -> dict:
     """``"solution"`` of a Nash host's decision ("pure_nash" | "security", the fallback) and ``"k"`` of a level-k host's, where present."""
     out = {}
-    if isinstance(getattr(decision, "solution", None), str):
-        out["solution"] = decision.solution
-    if isinstance(getattr(decision, "k", None), int):
-        out["k"] = int(decision.k)
+    details = getattr(decision, "details", {})  # planners.game.HostDecision: the model's extras
+    if isinstance(details.get("solution"), str):
+        out["solution"] = details["solution"]
+    if isinstance(details.get("k"), int):
+        out["k"] = int(details["k"])
     return out
 
 

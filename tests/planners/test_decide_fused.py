@@ -13,19 +13,9 @@ from hypothesis import strategies as st
 
 from planners import costs
 from planners.params import GameConfig
-from planners.stackelberg import (
-    Car,
-    Follower,
-    Side,
-    Situation,
-    _pessimistic_rows,
-    _within,
-    decide,
-    follower_cost_grid,
-    prepare_decision,
-    side_cost_tables,
-    stay_costs,
-)
+from planners.game import Car, Follower, Side, Situation, decide, decide_on, follower_cost_grid, prepare_tables, side_cost_tables, stay_costs
+from planners.game.matrix import _pessimistic_rows
+from planners.game.predictions import within as _within
 from styles import get_style
 
 
@@ -184,7 +174,7 @@ def test_memoized_redecision_equals_reference(s, a_left, a_right):
     )
     second = decide(again, config)
     assert (second.alpha, second.accel, second.leader_cost) == _reference_choice(again, config)
-    prepared = prepare_decision(s, config).decide(again)
+    prepared = decide_on(prepare_tables(s, config), again)
     assert (prepared.alpha, prepared.accel, prepared.option_costs) == (second.alpha, second.accel, second.option_costs)
 
 

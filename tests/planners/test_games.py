@@ -7,10 +7,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from planners.games import HostDecisionModel, LaneGame, SideGame, announce, lane_game
-from planners.level_k import LevelKDecision, decide_level_k, level_k_actions, level_k_profile, level_k_response
-from planners.nash import NashDecision, decide_nash, nash_profile, pure_nash_equilibria, security_strategy, solve_nash_game
+from planners.level_k import decide_level_k, level_k_actions, level_k_profile, level_k_response
+from planners.nash import decide_nash, nash_profile, pure_nash_equilibria, security_strategy, solve_nash_game
 from planners.params import GameConfig
-from planners.stackelberg import Car, Follower, Side, Situation, StackelbergDecision, decide, solve_matrix_game, stay_costs
+from planners.stackelberg import Car, Follower, HostDecision, Side, Situation, decide, solve_matrix_game, stay_costs
 from styles import get_style
 
 # Table I: rows (Change Lane, Stay), columns (Accelerate, Decelerate)
@@ -270,7 +270,7 @@ def _three_lanes() -> Situation:
 
 
 def _assert_valid(d, situation, cfg):
-    assert isinstance(d, StackelbergDecision)
+    assert isinstance(d, HostDecision)
     assert set(d.option_costs) == {0} | {a for a in (-1, 1) if situation.side(a) is not None}
     assert d.alpha in d.option_costs
     assert np.any(np.isclose(cfg.host_grid(), d.accel))
@@ -286,9 +286,9 @@ def test_decide_nash_is_an_equilibrium_of_its_tables(style):
     s = _case1_like(style)
     d = decide_nash(s, cfg)
     _assert_valid(d, s, cfg)
-    assert isinstance(d, NashDecision) and d.solution in ("pure_nash", "security")
-    if d.solution == "pure_nash":
-        assert d.n_equilibria >= 1 and d.leader_cost == pytest.approx(min(d.option_costs.values()))
+    assert d.model == "nash" and d.details["solution"] in ("pure_nash", "security")
+    if d.details["solution"] == "pure_nash":
+        assert d.details["n_equilibria"] >= 1 and d.leader_cost == pytest.approx(min(d.option_costs.values()))
         row = int(np.flatnonzero(np.isclose(cfg.host_grid(), d.accel))[0])
         col = int(np.flatnonzero(np.isclose(cfg.follower_grid(), d.responses[-1]))[0])
         table = d.tables[-1]
@@ -317,7 +317,7 @@ def test_decide_nash_falls_back_on_a_real_situation_without_equilibrium():
         host = game.stay[row] if alpha == 0 else side.leader[row, col]
         assert min(game.stay.min(), side.leader[:, col].min()) < host  # the host would deviate
     d = decide_nash(s, cfg)
-    assert (d.solution, d.n_equilibria) == ("security", 0)
+    assert (d.details["solution"], d.details["n_equilibria"]) == ("security", 0)
     stay = stay_costs(s, cfg)
     security = min(stay.min(), d.tables[-1].leader.max(axis=1).min())
     assert d.leader_cost == pytest.approx(security)
@@ -340,7 +340,7 @@ def test_decide_level_k_valid_and_consistent_with_its_profile(k):
     for s in (_case1_like("normal"), _three_lanes()):
         d = decide_level_k(s, cfg, k=k)
         _assert_valid(d, s, cfg)
-        assert isinstance(d, LevelKDecision) and d.k == k
+        assert d.model == "level-k" and d.details == {"k": k}
         assert d.leader_cost == pytest.approx(min(d.option_costs.values()))
         # the assumed follower actions are the level-(k-1) responses
         for side, a in d.responses.items():
@@ -386,7 +386,7 @@ def test_without_a_strategic_follower_every_model_is_decide():
         assert (d.alpha, d.accel) == (ref.alpha, ref.accel)
         assert d.leader_cost == pytest.approx(ref.leader_cost)
         assert d.responses == {}
-    assert decide_nash(s, cfg).solution == "pure_nash"
+    assert decide_nash(s, cfg).details["solution"] == "pure_nash"
 
 
 def test_external_responses_fix_the_follower():

@@ -10,7 +10,6 @@ from planners.idm import (
     LaneCar,
     MOBILParams,
     LaneNeighbours,
-    MobilDecision,
     MobilSide,
     acceleration,
     clip_command,
@@ -369,12 +368,12 @@ def test_decide_mobil_hand_computed():
     left = LaneNeighbours(behind=LaneCar(-60.0, 20.0, 20.0))
     right = LaneNeighbours(behind=LaneCar(-40.0, 20.0, 20.0))
     d = decide_mobil(host, current, left, right, HIGHWAY, HW_MOBIL)
-    assert isinstance(d, MobilDecision)
+    assert d.model == "mobil" and set(d.details) == {"sides", "safe"}
     assert (d.alpha, d.turn_signal, d.intention) == (-1, -1, (-1,))
     # while changing: min(IDM in the current lane -3, free target lane 0)
     assert d.accel == pytest.approx(-3.0)
     assert d.option_costs == pytest.approx({0: 0.0, -1: -3.0, 1: -3.0})
-    assert d.safe == {-1: True, 1: False} and d.leader_cost == pytest.approx(-3.0)
+    assert d.details["safe"] == {-1: True, 1: False} and d.leader_cost == pytest.approx(-3.0)
     assert d.responses == {} and d.tables == {}
     # both sides safe: highway-env's order makes the right lane win
     d = decide_mobil(host, current, left, left, HIGHWAY, HW_MOBIL)

@@ -8,7 +8,6 @@ from hypothesis import strategies as st
 
 from planners.inference import (
     DEFAULT_SIGMA,
-    BeliefDecision,
     InferenceConfig,
     apply_floor,
     decide_with_belief,
@@ -282,7 +281,7 @@ def test_certain_belief_is_decide(style, gap, v_follower, mode):
     for belief in ({style: 1.0}, {**{s: 0.0 for s in STYLES}, style: 1.0}):
         got = decide_with_belief(wrong, {-1: belief}, inference=inference)
         _assert_same_decision(got, decide(truth))
-        assert isinstance(got, BeliefDecision) and got.map_styles == {-1: (style, 1.0)}
+        assert got.model == "belief" and got.details["map_styles"] == {-1: (style, 1.0)}
 
 
 def test_certain_beliefs_on_both_sides_and_on_one_side():
@@ -329,7 +328,7 @@ def test_expected_and_worst_modes_differ_where_the_types_disagree():
     assert expected_rows.min() < stay < worst_rows.min()
     assert (e.alpha, w.alpha) == (-1, 0)
     assert w.turn_signal == -1 and w.intention == (-1,)  # still announces the faster lane
-    assert e.hypothesis_responses[-1] == {
+    assert e.details["hypothesis_responses"][-1] == {
         s: float(t.follower_accels[t.response_index[np.argmin(expected_rows)]]) for s, t in tables.items()
     }
 
@@ -346,9 +345,9 @@ def test_responses_follow_the_map_hypothesis():
     situation = _case1_like("normal")
     belief = {"aggressive": 0.2, "normal": 0.1, "cautious": 0.7}
     d = decide_with_belief(situation, {-1: belief})
-    assert d.map_styles == {-1: ("cautious", 0.7)}
+    assert d.details["map_styles"] == {-1: ("cautious", 0.7)}
     row = int(np.argmin(d.tables[-1].worst_case))
-    assert d.responses[-1] == d.hypothesis_responses[-1]["cautious"]
+    assert d.responses[-1] == d.details["hypothesis_responses"][-1]["cautious"]
     cautious = _hypothesis_tables(situation, ["cautious"])["cautious"]
     assert d.responses[-1] == float(cautious.follower_accels[cautious.response_index[row]])
     assert d.tables[-1].worst_case.min() == d.option_costs[-1]
@@ -419,7 +418,7 @@ def test_side_without_follower_ignores_the_belief():
     situation = Situation(Car(0.0, 20.0), 2, 2, 22.0, ahead=Car(20.0, 10.0), left=Side())
     d = decide_with_belief(situation, {-1: {"aggressive": 0.5, "cautious": 0.5}})
     _assert_same_decision(d, decide(situation))
-    assert d.hypothesis_responses == {-1: {}}
+    assert d.details["hypothesis_responses"] == {-1: {}}
 
 
 def test_residuals_beyond_the_float_range_give_the_limit_of_bayes_rule():
@@ -463,5 +462,5 @@ def test_memo_across_a_fig7_loop_gives_the_decisions_without_it(mode):
             fresh = decide_with_belief(situation, beliefs, inference=inference)
             kept = decide_with_belief(situation, beliefs, inference=inference, memo=memo)
             _assert_same_decision(kept, fresh)
-            assert kept.hypothesis_responses == fresh.hypothesis_responses
-        assert "pred" in memo and ("side", -1, "aggressive") in memo  # the memo was used
+            assert kept.details["hypothesis_responses"] == fresh.details["hypothesis_responses"]
+        assert ("parts", -1, "aggressive") in memo["tables"]._memo  # the memo was used

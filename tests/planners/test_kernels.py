@@ -8,12 +8,13 @@ import sys
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from planners import kernels
+from planners.game.followers import FollowerBatch, _memo, best_responses_after, follower_cost_batch_after, follower_cost_now
+from planners.game.ties import smallest_best_responses
 from planners.params import GameConfig
-from planners.stackelberg import FollowerBatch, follower_cost_batch_after, follower_cost_now
 
 numba_kernels = importlib.import_module("planners._numba_kernels")  # the kernels, whatever backend is chosen
 
@@ -77,11 +78,9 @@ def test_mean_costs_and_responses_equal_the_numpy_reference(followers, host, n_s
     batch = (_user_batch if user_built else _batch)(followers)
     total, _, _ = follower_cost_batch_after(batch, host, t, grid, game)
     reference = total.sum(axis=-1) / total.shape[-1]
-    rows, flags = batch.kernel_arrays
+    rows, flags = kernels.pack(batch)
     got = numba_kernels.mean_costs_after(rows, flags, *host, grid, t, kernels.cost_vector(game.cost))
     assert _same_bits(got, reference)
-    from stackelberg_env.agents.followers.style import smallest_best_responses
-
     with kernels.using("numba"):
         assert _same_bits(kernels.best_responses_after(batch, host, t, grid, game), smallest_best_responses(reference, grid, game.tie_tolerance))
 
@@ -110,8 +109,6 @@ def test_horizon_sum_is_numpys_pairwise_sum(n):
 
 @given(rows=st.lists(st.lists(st.sampled_from([0.0, 0.5, 1.0, 1.0 + 1e-12, np.inf, np.nan]), min_size=15, max_size=15), min_size=1, max_size=6))
 def test_tie_rule_equals_the_numpy_rule_row_by_row(rows):
-    from stackelberg_env.agents.followers.style import smallest_best_responses
-
     grid = GameConfig().follower_grid()
     cost = np.array(rows)
     got = numba_kernels.best_responses(cost, grid, 1e-9)
@@ -127,8 +124,6 @@ def test_tie_rule_equals_the_numpy_rule_row_by_row(rows):
 
 @pytest.mark.parametrize("row", ["at_the_bound", "all_inf", "nan_first"])
 def test_tie_rule_edges(row):
-    from stackelberg_env.agents.followers.style import smallest_best_responses
-
     grid = GameConfig().follower_grid()
     cost = np.full(15, 5.0)
     if row == "at_the_bound":  # a = 0 lies exactly on the near-tie bound of the minimum at a = -4
@@ -279,10 +274,10 @@ def test_a_user_batch_edited_in_place_is_read_as_it_now_is():
     with kernels.using("numpy"):
         assert _same_bits(after, follower_cost_now(mine, 0.0, 14.0, a, game))
     assert not np.array_equal(after, before)
-    assert mine.kernel_arrays is not None  # this one did run on the kernels
+    assert kernels.pack(mine) is not None and _memo(mine) is None  # it ran on the kernels, packed at each use
     kept = _batch(followers)
-    rows, flags = kept.kernel_arrays
-    assert rows is kept.kernel_arrays[0] and not rows.flags.writeable and not flags.flags.writeable
+    rows, flags = kernels.pack(kept, _memo(kept))
+    assert rows is kernels.pack(kept, _memo(kept))[0] and not rows.flags.writeable and not flags.flags.writeable
 
 
 
@@ -315,7 +310,7 @@ def test_batches_the_kernels_do_not_take_run_on_numpy(fields):
     # the kernels read (m,) arrays only; anything else gives the reference's answer or its error
     game = GameConfig()
     batch = _plain(**fields)
-    assert batch.kernel_arrays is None
+    assert kernels.pack(batch) is None
     t, grid = game.sample_times(), game.follower_grid()
     responses = _both(lambda: kernels.best_responses_after(batch, (5.0, 14.0, 0.5, 25.0), t, grid, game))
     assert responses[0] is None  # no kernel answer: the caller runs the reference
@@ -343,10 +338,8 @@ def test_a_pickled_or_copied_batch_forgets_what_it_kept():
         with kernels.using("numba"):
             fast = kernels.best_responses_after(clone, (0.0, 14.0, 0.0, 20.0), t, grid, game)
         total, _, _ = follower_cost_batch_after(clone, (0.0, 14.0, 0.0, 20.0), t, grid, game)
-        from stackelberg_env.agents.followers.style import smallest_best_responses
-
         assert _same_bits(fast, smallest_best_responses(total.sum(axis=-1) / t.size, grid, game.tie_tolerance))
-        assert not clone.kernel_arrays[0].flags.writeable
+        assert _memo(clone) is None and not kernels.pack(clone)[0].flags.writeable
 
 
 @settings(max_examples=200, deadline=None)
@@ -371,7 +364,7 @@ def test_decisions_are_identical_on_both_backends():
     import dataclasses
 
     import stackelberg_env as se
-    from planners.stackelberg import prepare_decision
+    from planners.game import prepare_tables as prepare_decision
     from stackelberg_env.sim.perception import host_context
 
     game = GameConfig()
@@ -511,3 +504,66 @@ def test_field_layouts_and_sizes_numpy_sums_differently_give_the_reference_bits(
             fast = combined_potential_and_gradient(x, y, vehicles, r)
         for a, b in zip(fast, reference):
             assert _same_bits(a, b)
+
+
+# -- the public entries, on each backend ----------------------------------------------------------
+
+
+@pytest.fixture(params=["numpy", "numba"])
+def backend(request):
+    """Runs a test once per backend (the choice is restored afterwards)."""
+    with kernels.using(request.param) as name:
+        yield name
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(
+    followers=st.lists(follower, min_size=1, max_size=7),
+    host=st.tuples(st.floats(-120, 120), speed, accel, st.floats(1, 30)),
+    user_built=st.booleans(),
+    some=st.booleans(),
+)
+def test_best_responses_after_is_the_tie_rule_on_the_horizon_mean(backend, followers, host, user_built, some):
+    # one entry picks the backend; the answer is the reference's bits on either
+    game = GameConfig()
+    t, grid = game.sample_times(), game.follower_grid()
+    batch = (_user_batch if user_built else _batch)(followers)
+    rows = list(range(0, len(followers), 2)) if some else None
+    total, _, _ = follower_cost_batch_after(batch, host, t, grid, game)
+    chosen = total if rows is None else total[rows]
+    expected = smallest_best_responses(chosen.sum(axis=-1) / t.size, grid, game.tie_tolerance)
+    assert _same_bits(best_responses_after(batch, host, t, grid, game, rows), expected)
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(cars=st.lists(st.tuples(st.floats(-500, 500), speed, accel), min_size=1, max_size=20), v_max=st.floats(0.5, 40))
+def test_predict_rows_is_predict_longitudinal_row_by_row(backend, cars, v_max):
+    from planners.costs import predict_longitudinal, predict_rows
+
+    x0, v0, a = (np.array(c, dtype=float) for c in zip(*cars))
+    t = GameConfig().sample_times()
+    rx, rv = predict_longitudinal(x0[:, None], v0[:, None], a[:, None], t[None, :], v_max)
+    x, v = predict_rows(x0, v0, a, t, v_max)
+    assert _same_bits(x, rx) and _same_bits(v, rv)
+
+
+def test_best_responses_after_raises_the_reference_error_on_both_backends(backend):
+    # a row with no finite minimum: the kernel marks it, the one entry then runs the reference
+    game = GameConfig()
+    batch = _plain(v_limit=np.array([20.0, np.nan, 20.0]))  # v^max of eq. (19) NaN: every cost of row 1 is NaN
+    with pytest.raises(ValueError, match="no finite minimum"):
+        best_responses_after(batch, (5.0, 10.0, 0.0, 20.0), game.sample_times(), game.follower_grid(), game)
+    ok = best_responses_after(batch, (5.0, 10.0, 0.0, 20.0), game.sample_times(), game.follower_grid(), game, [0, 2])
+    assert ok.shape == (2,) and np.isfinite(ok).all()  # the rows asked for are minimized alone
+
+
+def test_the_compiled_tie_rule_is_the_one_rule_of_the_game(backend):
+    # the kernel's copy, the lane game's ranking and the follower's pick agree on every row
+    from planners.game.ties import ranked_best_responses
+
+    rng = np.random.default_rng(7)
+    grid = GameConfig().follower_grid()
+    cost = np.round(rng.random((200, grid.size)) * 4) / 4  # many exact ties
+    picked = smallest_best_responses(cost, grid, 1e-9)
+    assert _same_bits(numba_kernels.best_responses(cost, grid, 1e-9), picked)
+    assert [grid[ranked_best_responses(row, grid, 1e-9)[0]] for row in cost] == picked.tolist()

@@ -1,9 +1,9 @@
 """The "level-k" follower: the host's side followers reason at level k instead of reading the announcement.
 
-Not in the paper (bounded-rationality comparison, see :mod:`planners.level_k`). The follower of a
+Not in the paper (bounded-rationality comparison, see :mod:`planners.game.level_k`). The follower of a
 side of the host's game (the vehicle :func:`stackelberg_env.sim.perception.host_context` assigns
 to alpha = -1 or +1; lane 1 is the leftmost, alpha = -1 the lane to the host's left) plays
-:func:`planners.level_k.level_k_response`: it best-responds to a level-(k-1) host on the lane
+:func:`planners.game.level_k_response`: it best-responds to a level-(k-1) host on the lane
 game's costs (eq. 11-20 on predicted states), whatever the host announced. It knows its own
 driving style (the game is built with every vehicle's true weights) and assumes the nominal
 lateral acceleration of :class:`GameConfig` for the host's change. Every other vehicle, and a side
@@ -15,8 +15,7 @@ follower grid Phi^2 [m/s^2], capped by the longitudinal safety rule of the built
 
 from __future__ import annotations
 
-from planners.games import lane_game
-from planners.level_k import level_k_profile
+from planners.game import lane_game, level_k_profile
 from planners.params import GameConfig
 
 from stackelberg_env.agents.followers.style import StyleFollowerPolicy, capped
@@ -45,7 +44,7 @@ class LevelKFollowerPolicy:
     def responses(self, world: World) -> dict[int, float]:
         """{vehicle index: level-k acceleration [m/s^2]} of the strategic side followers of ``world``.
 
-        The same numbers as :func:`planners.level_k.level_k_response` for each side, from one lane
+        The same numbers as :func:`planners.game.level_k_response` for each side, from one lane
         game and one level-k profile per snapshot (every follower of a cycle sees the same one).
         """
         if self._cache is None or self._cache[0] is not world:

@@ -21,38 +21,19 @@ from __future__ import annotations
 
 import numpy as np
 
-from planners import costs, kernels
+from planners import costs
+from planners.game.followers import best_responses_after
+from planners.game.ties import smallest_best_response, smallest_best_responses
 from planners.params import GameConfig
 from styles import Weights
 
 from stackelberg_env.agents.safety import safe_accel_limit
 from stackelberg_env.sim.commands import HostCommand
-from stackelberg_env.sim.rewards import follower_batch, follower_cost_table, follower_cost_tables_after
+from stackelberg_env.sim.rewards import follower_batch, follower_cost_table
 from stackelberg_env.sim.world import World
 
+# the follower's tie rule lives with the game (planners.game.ties); its names stay importable here
 __all__ = ["StyleFollowerPolicy", "smallest_best_response", "smallest_best_responses"]
-
-
-def smallest_best_responses(cost: np.ndarray, grid: np.ndarray, tie_tolerance: float) -> np.ndarray:
-    """Row by row, the acceleration of ``grid`` [m/s^2] with the lowest ``cost`` (m, n_a); near-ties
-    (within ``tie_tolerance * (1 + |min cost|)``) go to the smallest |a|, then to the first on the grid.
-
-    The follower's tie rule, shared with the hosts that predict it (style inference). A row with no
-    cost within that bound of its minimum (a NaN in the row, or a minimum of -inf) is refused; an
-    all-inf row is not (every entry ties). Neither happens with the paper's costs (gaps are clipped,
-    upsilon > 0) short of degenerate parameters such as a subnormal upsilon.
-    """
-    cost = np.asarray(cost, dtype=float).reshape(-1, grid.size)
-    best = cost.min(axis=1, keepdims=True)
-    ties = cost <= best + tie_tolerance * (1.0 + np.abs(best))
-    if not ties.any(axis=1).all():
-        raise ValueError(f"follower cost has no finite minimum on the grid: row minima {best.ravel().tolist()}")
-    return grid[np.argmin(np.where(ties, np.abs(grid), np.inf), axis=1)]
-
-
-def smallest_best_response(cost: np.ndarray, grid: np.ndarray, tie_tolerance: float) -> float:
-    """:func:`smallest_best_responses` of one cost row (n_a,)."""
-    return float(smallest_best_responses(cost, grid, tie_tolerance)[0])
 
 
 class StyleFollowerPolicy:
@@ -60,14 +41,13 @@ class StyleFollowerPolicy:
 
     All followers respond to the same committed command, so the first ``act`` of a cycle computes
     every reactive follower's best response in one vectorized evaluation
-    (:func:`~stackelberg_env.sim.rewards.follower_cost_tables_after`) and the others read it.
+    (:func:`planners.game.followers.best_responses_after`) and the others read it.
     """
 
     def __init__(self, game: GameConfig | None = None) -> None:
         self.game = game or GameConfig()
-        # read-only, as the compiled kernels take them (planners.kernels.read_only)
-        self._grid = kernels.read_only(self.game.follower_grid())
-        self._t = kernels.read_only(self.game.sample_times())
+        self._grid = _read_only(self.game.follower_grid())
+        self._t = _read_only(self.game.sample_times())
         self._memo: tuple | None = None  # (world, command, {index: a_x}) of the current cycle
 
     def cost_grid(self, world: World, index: int, command: HostCommand, weights: Weights | None = None) -> tuple[np.ndarray, bool]:
@@ -85,28 +65,13 @@ class StyleFollowerPolicy:
         out = {j: 0.0 for j in range(1, world.n) if not world.reactive[j]}
         if len(out) < world.n - 1:
             reactive = [j for j in range(1, world.n) if world.reactive[j]]
-            best = self._compiled_responses(world, command, reactive)
-            if best is not None:
-                out.update(zip(reactive, best))
-                return out
-            total, _ = follower_cost_tables_after(world, command.intention, command.a_x, self._t, self._grid, self.game)
-            rows = total if len(reactive) == world.n - 1 else total[[j - 1 for j in reactive]]
-            # the horizon average of eq. (22): numpy's mean is this sum over n_t, without its wrapper
-            best = smallest_best_responses(rows.sum(axis=-1) / rows.shape[-1], self._grid, self.game.tie_tolerance).tolist()
-            out.update(zip(reactive, best))
+            xs, vs, _ = world.as_lists()
+            batch = follower_batch(world, range(1, world.n), command.intention, self.game)
+            host = (xs[0], vs[0], float(command.a_x), float(world.speed_limit))
+            rows = None if len(reactive) == world.n - 1 else [j - 1 for j in reactive]
+            best = best_responses_after(batch, host, self._t, self._grid, self.game, rows)
+            out.update(zip(reactive, best.tolist()))
         return out
-
-    def _compiled_responses(self, world: World, command: HostCommand, reactive: list[int]) -> "list[float] | None":
-        """The reactive followers' responses from the compiled kernel (:mod:`planners.kernels`), the
-        same numbers as the numpy path below; None when numpy is in use, or when a row has no finite
-        minimum (the numpy path then raises its error)."""
-        xs, vs, _ = world.as_lists()
-        batch = follower_batch(world, range(1, world.n), command.intention, self.game)
-        best = kernels.best_responses_after(batch, (xs[0], vs[0], float(command.a_x), float(world.speed_limit)), self._t, self._grid, self.game)
-        if best is None:
-            return None
-        picked = best.tolist() if len(reactive) == world.n - 1 else best[[j - 1 for j in reactive]].tolist()
-        return None if any(b != b for b in picked) else picked
 
     def act(self, world: World, index: int, command: HostCommand) -> float:
         """Best response [m/s^2] (ties go to the smallest |a|), capped by the safety rule."""
@@ -116,6 +81,12 @@ class StyleFollowerPolicy:
         if memo is None or memo[0] is not world or memo[1] != command:
             memo = self._memo = (world, command, self.responses(world, command))
         return capped(memo[2][index], world, index, self.game)
+
+
+def _read_only(a: np.ndarray) -> np.ndarray:
+    """``a`` made read-only: the grids are shared by every call and must not change."""
+    a.flags.writeable = False
+    return a
 
 
 def capped(a_x: float, world: World, index: int, game: GameConfig) -> float:

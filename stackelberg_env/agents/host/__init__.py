@@ -8,16 +8,19 @@ name           model
 =============  ================================================================================
 stackelberg    the paper's Stackelberg leader, eq. (21)-(25), with the MPC in the Fig. 7 loop
 nash           simultaneous-move pure Nash equilibrium on the same cost tables
-               (:func:`planners.nash.decide_nash`), same MPC and Fig. 7 loop
+               (:func:`planners.game.decide_nash`), same MPC and Fig. 7 loop
 level-k        level-k reasoning on the same costs, ``k`` (default 2) from ``options``
-               (:func:`planners.level_k.decide_level_k`), same MPC and Fig. 7 loop
+               (:func:`planners.game.decide_level_k`), same MPC and Fig. 7 loop
 mobil          no game: IDM longitudinal control and the MOBIL lane-change rule
                (:func:`planners.idm.decide_mobil`, :mod:`.mobil`), same MPC and Fig. 7 loop;
                options ``idm``, ``mobil``, ``settle_tol``
 =============  ================================================================================
 
-Adding a model: write its module here (its solver as a pure function in ``planners/``) and one
-:func:`register_host_model` call.
+Adding a model: write its decision function in ``planners/game/`` (the signature of
+:class:`planners.game.HostDecisionModel`, returning a :class:`planners.game.HostDecision`) and
+register a factory here that builds ``DecisionPlanner(game=..., mpc=..., decision_model=...)``
+with one :func:`register_host_model` call (a model that needs its own state between steps, as
+MOBIL does, subclasses :class:`DecisionPlanner` and overrides ``_decide``).
 """
 
 from __future__ import annotations
@@ -28,10 +31,13 @@ from typing import Any, Callable
 from planners.mpc import MPCConfig
 from planners.params import GameConfig
 
-from stackelberg_env.agents.host.stackelberg import HostStep, PlannerStats, StackelbergPlanner
+from stackelberg_env.agents.host.stackelberg import DecisionPlanner, HostStep, PlannerStats, StackelbergPlanner
 from stackelberg_env.agents.protocols import HostPolicy
 
-__all__ = ["HOST_MODELS", "INFERRING", "register_host_model", "make_host", "host_model_names", "HostStep", "PlannerStats", "StackelbergPlanner"]
+__all__ = [
+    "HOST_MODELS", "INFERRING", "register_host_model", "make_host", "host_model_names",
+    "HostStep", "PlannerStats", "DecisionPlanner", "StackelbergPlanner",
+]
 
 HostFactory = Callable[..., HostPolicy]
 HOST_MODELS: dict[str, HostFactory] = {}
@@ -71,22 +77,22 @@ def make_host(
     return HOST_MODELS[name](game, mpc, response_model=response_model, **options)
 
 
-def _stackelberg(game: GameConfig, mpc: MPCConfig, response_model: Any = None) -> StackelbergPlanner:
-    return StackelbergPlanner(game=game, mpc=mpc, response_model=response_model)
+def _stackelberg(game: GameConfig, mpc: MPCConfig, response_model: Any = None) -> DecisionPlanner:
+    return DecisionPlanner(game=game, mpc=mpc, response_model=response_model)
 
 
-def _nash(game: GameConfig, mpc: MPCConfig, response_model: Any = None) -> StackelbergPlanner:
-    from planners.nash import decide_nash
+def _nash(game: GameConfig, mpc: MPCConfig, response_model: Any = None) -> DecisionPlanner:
+    from planners.game import decide_nash
 
-    return StackelbergPlanner(game=game, mpc=mpc, response_model=response_model, decision_model=decide_nash)
+    return DecisionPlanner(game=game, mpc=mpc, response_model=response_model, decision_model=decide_nash)
 
 
-def _level_k(game: GameConfig, mpc: MPCConfig, response_model: Any = None, k: int = 2) -> StackelbergPlanner:
-    from planners.level_k import decide_level_k
+def _level_k(game: GameConfig, mpc: MPCConfig, response_model: Any = None, k: int = 2) -> DecisionPlanner:
+    from planners.game import decide_level_k
 
     if isinstance(k, bool) or not isinstance(k, int) or k < 1:
         raise ValueError(f"level-k host: k must be an integer >= 1, got {k!r}")
-    return StackelbergPlanner(game=game, mpc=mpc, response_model=response_model, decision_model=partial(decide_level_k, k=k))
+    return DecisionPlanner(game=game, mpc=mpc, response_model=response_model, decision_model=partial(decide_level_k, k=k))
 
 
 register_host_model("stackelberg", _stackelberg)

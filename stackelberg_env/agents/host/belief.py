@@ -12,7 +12,7 @@ Update (:meth:`BeliefStackelbergPlanner.after_cycle`). After each physics step, 
 reactive follower, the host compares the acceleration the follower applied in that cycle, ``a``
 [m/s^2], with the acceleration each hypothesis predicts, ``a_theta``: the style best response of
 eq. (12)-(20), (22) (the built-in follower's cost and tie rule,
-:func:`~stackelberg_env.agents.followers.style.smallest_best_response`) with that style's
+:func:`~planners.game.ties.smallest_best_response`) with that style's
 Table II weights, evaluated on the world at the START of the cycle and the command the host
 committed in it. Bayes' rule ``b'(theta) ∝ b(theta) N(a; a_theta, sigma^2)`` with a floor
 (:func:`planners.inference.update`). Before the host announces a change into its lane a
@@ -57,14 +57,15 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from planners.inference import InferenceConfig, decide_with_belief, map_style, update
+from planners.game import HostDecision, smallest_best_response
+from planners.game.belief import decide_with_belief
+from planners.inference import InferenceConfig, map_style, update
 from planners.mpc import MPCConfig
 from planners.params import GameConfig
-from planners.stackelberg import StackelbergDecision
 from styles import DrivingStyle, Weights, get_style, resolve_style
 
-from stackelberg_env.agents.followers.style import StyleFollowerPolicy, smallest_best_response
-from stackelberg_env.agents.host.stackelberg import HostStep, StackelbergPlanner
+from stackelberg_env.agents.followers.style import StyleFollowerPolicy
+from stackelberg_env.agents.host.stackelberg import DecisionPlanner, HostStep
 from stackelberg_env.agents.responses import StyleResponseModel
 from stackelberg_env.sim.commands import HostCommand
 from stackelberg_env.sim.perception import follower_engaged
@@ -98,10 +99,10 @@ def predicted_accelerations(
     return out
 
 
-class BeliefStackelbergPlanner(StackelbergPlanner):
+class BeliefStackelbergPlanner(DecisionPlanner):
     """The paper's Stackelberg host (Fig. 7 loop, MPC) with style beliefs instead of known styles.
 
-    game, mpc, fig7_iterations, field_range : as :class:`StackelbergPlanner`
+    game, mpc, fig7_iterations, field_range : as :class:`DecisionPlanner`
     inference : :class:`planners.inference.InferenceConfig` (None: the defaults, sigma 0.5 m/s^2,
         floor 0.01, uniform prior over the registered styles, mode "expected")
     response_model : kept as ``anticipation``, not consulted (see the module docstring)
@@ -164,12 +165,11 @@ class BeliefStackelbergPlanner(StackelbergPlanner):
         step = super().act(believed)
         return BeliefHostStep(**{f.name: getattr(step, f.name) for f in fields(HostStep)}, style_map=style_map)
 
-    def _decide(self, world: World, ctx, situation, predicted: dict) -> StackelbergDecision:
-        """Eq. (21)-(25) under the beliefs of the sides' followers (:func:`decide_with_belief`)."""
+    def _decide(self, world: World, ctx, situation, predicted: dict) -> HostDecision:
+        """Eq. (21)-(25) under the beliefs of the sides' followers (:func:`decide_with_belief`), on
+        the step's prepared tables (as every model of the Fig. 7 loop)."""
         beliefs = {alpha: self.beliefs[world.names[j]] for alpha, j in ctx.followers.items()}
-        if self._prepared is None:  # reset by act() at every host step: one memo per Fig. 7 loop
-            self._prepared = {}
-        return decide_with_belief(situation, beliefs, self.game, self.inference, memo=self._prepared)
+        return decide_with_belief(situation, beliefs, self.game, self.inference, tables=self._tables(situation, predicted))
 
     # -- learning from what the followers did -------------------------------------
 
@@ -216,12 +216,12 @@ class FixedStyleResponseModel:
         return None
 
 
-class AssumedStylePlanner(StackelbergPlanner):
+class AssumedStylePlanner(DecisionPlanner):
     """The known-style Stackelberg host, but wrong about everyone: it assumes ``style`` for every
     follower, both in the game (:class:`FixedStyleResponseModel`) and in the MPC's potential field
     (the style's Fig. 6 field shape for every obstacle vehicle). The followers keep their real styles.
 
-    style : a style name or DrivingStyle; the other arguments as :class:`StackelbergPlanner`
+    style : a style name or DrivingStyle; the other arguments as :class:`DecisionPlanner`
     """
 
     def __init__(self, style: "str | DrivingStyle", game: GameConfig | None = None, mpc: MPCConfig | None = None, fig7_iterations: int = 3, field_range: float = 80.0) -> None:

@@ -28,12 +28,13 @@ from __future__ import annotations
 
 from dataclasses import replace
 
-from planners.idm import IDMParams, LaneCar, LaneNeighbours, MOBILParams, MobilDecision, clip_command, decide_mobil, follow_leader
+from planners.game import HostDecision
+from planners.idm import IDMParams, LaneCar, LaneNeighbours, MOBILParams, clip_command, decide_mobil, follow_leader
 from planners.mpc import MPCConfig
 from planners.params import GameConfig
 
 from stackelberg_env.agents.followers.idm import lane_car
-from stackelberg_env.agents.host.stackelberg import StackelbergPlanner
+from stackelberg_env.agents.host.stackelberg import DecisionPlanner
 from stackelberg_env.sim.world import World
 
 __all__ = ["MobilHost", "lane_neighbours"]
@@ -55,10 +56,10 @@ def lane_neighbours(world: World, lane: int, host: int = 0) -> tuple[int | None,
     return ahead, behind
 
 
-class MobilHost(StackelbergPlanner):
+class MobilHost(DecisionPlanner):
     """IDM + MOBIL host on the Stackelberg host's Fig. 7 loop and MPC (see the module docstring).
 
-    game, mpc : as for :class:`StackelbergPlanner` (the game's host bounds clip a_x)
+    game, mpc : as for :class:`DecisionPlanner` (the game's host bounds clip a_x)
     idm : IDM parameters (default: Treiber et al. 2000 highway values, bumper-to-bumper gaps)
     mobil : MOBIL parameters (default: p = 0.5, a_th = 0.1 m/s^2, b_safe = 4 m/s^2, every 1 s)
     settle_tol : a change is over when the host's centre is this close to the target centre line [m]
@@ -89,13 +90,13 @@ class MobilHost(StackelbergPlanner):
         self._target: int | None = None  # lane of the change under way
         self._origin: int | None = None  # the lane it started from
         self._next_eval = 0.0  # time of the next MOBIL evaluation [s]
-        self._cached: tuple[World, MobilDecision] | None = None
+        self._cached: tuple[World, HostDecision] | None = None
 
     def _clip(self, a_x: float) -> float:
         a = float(clip_command(a_x, self.idm))
         return min(max(a, self.game.host_accel_min), self.game.host_accel_max)
 
-    def _decide(self, world: World, ctx, situation, predicted: dict) -> MobilDecision:
+    def _decide(self, world: World, ctx, situation, predicted: dict) -> HostDecision:
         # the Fig. 7 loop re-decides with the MPC's a_y feedback, which MOBIL does not use:
         # decide once per world snapshot, so the state advances once per cycle
         if self._cached is not None and self._cached[0] is world:
@@ -104,7 +105,7 @@ class MobilHost(StackelbergPlanner):
         self._cached = (world, decision)
         return decision
 
-    def _mobil_decision(self, world: World) -> MobilDecision:
+    def _mobil_decision(self, world: World) -> HostDecision:
         lane = int(world.lanes()[0])
         n_lanes = world.road.n_lanes
         host = lane_car(world, 0, desired_speed=float(world.speed_limit))
@@ -131,7 +132,7 @@ class MobilHost(StackelbergPlanner):
             self._target, self._origin = lane + decision.alpha, lane
         return replace(decision, accel=self._clip(decision.accel))
 
-    def _ongoing(self, world: World, host: LaneCar, lane: int) -> MobilDecision:
+    def _ongoing(self, world: World, host: LaneCar, lane: int) -> HostDecision:
         """The decision while a change toward ``self._target`` is under way (no MOBIL evaluation)."""
         target = self._target
         assert target is not None
@@ -142,7 +143,7 @@ class MobilHost(StackelbergPlanner):
         for other in (target, self._origin):
             if other is not None and other != lane and 1 <= other <= world.road.n_lanes:
                 accel = min(accel, follow_leader(host, lane_car(world, lane_neighbours(world, other)[0]), self.idm))
-        return MobilDecision(
+        return HostDecision(
             alpha=alpha,
             accel=self._clip(accel),
             turn_signal=alpha,
@@ -151,4 +152,6 @@ class MobilHost(StackelbergPlanner):
             option_costs={0: 0.0, alpha: 0.0},
             responses={},
             tables={},
+            model="mobil",
+            details={"sides": {}, "safe": {}},
         )

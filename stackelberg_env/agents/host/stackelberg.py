@@ -1,6 +1,6 @@
-"""The host's built-in policy: the Stackelberg decision + MPC of Section V.C, Fig. 7.
+"""The host's closed loop of Section V.C, Fig. 7: a decision model + the MPC (:class:`DecisionPlanner`).
 
-Decide (eq. 21-25) -> plan with the MPC (eq. 32-42) toward lane delta + alpha* at a_x* -> feed the
+Decide (eq. 21-25, or another host model's decision on the same tables) -> plan with the MPC (eq. 32-42) toward lane delta + alpha* at a_x* -> feed the
 plan's lateral acceleration back into the decision's comfort term eq. (8) -> decide again, until
 (alpha, a_x) repeats or ``fig7_iterations`` is reached. The applied a_x is then capped by the
 longitudinal safety rule (not in the paper: :mod:`planners.safety`, ``GameConfig.safety``): never
@@ -13,11 +13,13 @@ side the host is not changing to (:func:`~stackelberg_env.agents.safety.lateral_
 the paper): the potential field of a car ahead or behind in its own lane otherwise pushed the host
 sideways into it while the game said "keep the lane". Works on a World snapshot, so it can be
 used without the PettingZoo layer. ("Planner" in this package's names means this host policy;
-the path planner inside it is the MPC, :class:`planners.mpc.MPCPlanner`.)
+the path planner inside it is the MPC, :class:`planners.mpc.MPCPlanner`.) ``StackelbergPlanner``
+is its older name: with the default decision model it is the paper's Stackelberg host.
 """
 
 from __future__ import annotations
 
+import inspect
 import math
 import time
 from dataclasses import dataclass, field, replace
@@ -25,11 +27,11 @@ from typing import Callable, Mapping
 
 import numpy as np
 
-from planners import costs, kernels
+from planners import costs
+from planners.game import HostDecision, PreparedTables, Side, Situation, bounding_lanes, decide, prepare_tables
 from planners.mpc import MPCConfig, MPCPlanner, PlanningProblem, PlanResult
 from planners.params import GameConfig
 from planners.potential_field import VehicleFieldSource
-from planners.stackelberg import Side, Situation, StackelbergDecision, bounding_lanes, decide, prepare_decision
 
 from stackelberg_env.agents.responses import ResponseModel, StyleResponseModel
 from stackelberg_env.agents.safety import lateral_guard, safe_accel_limit
@@ -37,7 +39,7 @@ from stackelberg_env.sim.commands import HostCommand
 from stackelberg_env.sim.perception import HostContext, host_context
 from stackelberg_env.sim.world import World
 
-__all__ = ["StackelbergPlanner", "HostStep", "PlannerStats"]
+__all__ = ["DecisionPlanner", "StackelbergPlanner", "HostStep", "PlannerStats"]
 
 
 @dataclass
@@ -57,14 +59,26 @@ class HostStep:
     """One step of the host planner: the command and how it came about."""
 
     command: HostCommand
-    decision: StackelbergDecision
+    decision: HostDecision
     plan: PlanResult
     fig7_iterations: int
     follower_of_side: dict[int, int]
     safety_limit: float = math.inf  # the safety rule's cap on a_x this step [m/s^2] (inf: none)
 
 
-class StackelbergPlanner:
+def _taking_tables(model: "Callable[..., HostDecision]") -> "Callable[..., HostDecision]":
+    """``model`` as a call with the ``tables`` keyword of :class:`planners.game.HostDecisionModel`:
+    a model written before it (``(situation, game, responses)``) is wrapped to ignore them."""
+    try:
+        params = inspect.signature(model).parameters
+    except (TypeError, ValueError):
+        return model
+    if "tables" in params or any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params.values()):
+        return model
+    return lambda situation, game, responses, tables=None: model(situation, game, responses)
+
+
+class DecisionPlanner:
     """The host's integrated decision + MPC policy (Fig. 7).
 
     game : decision-game parameters (GameConfig)
@@ -72,8 +86,11 @@ class StackelbergPlanner:
     response_model : how followers are anticipated (default: their styles)
     fig7_iterations : cap on decide -> plan -> decide rounds per step
     field_range : vehicles farther than this along X are left out of the potential field [m]
-    decision_model : ``(situation, game, responses) -> StackelbergDecision`` (default: the paper's
-        :func:`planners.stackelberg.decide`; the Nash and level-k hosts plug theirs in here)
+    decision_model : a :class:`planners.game.HostDecisionModel`, ``(situation, game, responses, *,
+        tables) -> HostDecision`` (default: the paper's :func:`planners.game.decide`; the Nash and
+        level-k hosts plug theirs in here). Every round of a step's Fig. 7 loop passes it the same
+        :class:`~planners.game.PreparedTables`; a model without the ``tables`` keyword is called
+        without them.
     """
 
     def __init__(
@@ -83,7 +100,7 @@ class StackelbergPlanner:
         response_model: ResponseModel | None = None,
         fig7_iterations: int = 3,
         field_range: float = 80.0,
-        decision_model: "Callable[..., StackelbergDecision] | None" = None,
+        decision_model: "Callable[..., HostDecision] | None" = None,
     ) -> None:
         if isinstance(fig7_iterations, bool) or not isinstance(fig7_iterations, int) or fig7_iterations < 1:
             raise ValueError(f"fig7_iterations must be an integer >= 1, got {fig7_iterations!r}")
@@ -93,8 +110,9 @@ class StackelbergPlanner:
         self.fig7_iterations = fig7_iterations
         self.field_range = field_range
         self.decision_model = decision_model or decide
+        self._decide_with_tables = _taking_tables(self.decision_model)
         self._host_grid = self.game.host_grid()
-        self._prepared = None
+        self._prepared: PreparedTables | None = None
         self.stats = PlannerStats()
         self.reset()
 
@@ -106,27 +124,27 @@ class StackelbergPlanner:
     def after_cycle(self, world: World, command: HostCommand, applied: Mapping[str, float]) -> None:
         """Nothing to learn: this host is told the followers' styles (see the belief host for inference)."""
 
-    def _decide(self, world: World, ctx, situation, predicted: dict) -> StackelbergDecision:
-        """One decision of the Fig. 7 loop (a hook for hosts that decide differently, e.g. with beliefs).
-
-        The paper's decision is prepared once per host step (everything but the MPC's a_y feedback,
-        :func:`planners.stackelberg.prepare_decision`) and re-decided from it: the same numbers as
-        :func:`planners.stackelberg.decide`, without recomputing the predictions and tables."""
-        if self.decision_model is not decide:
-            return self.decision_model(situation, self.game, predicted)
+    def _tables(self, situation: Situation, predicted: dict) -> PreparedTables:
+        """The step's prepared tables (everything but the MPC's a_y feedback,
+        :func:`planners.game.prepare_tables`), made at the step's first decision."""
         if self._prepared is None:
-            self._prepared = prepare_decision(situation, self.game, predicted)
-        return self._prepared.decide(situation)
+            self._prepared = prepare_tables(situation, self.game, predicted)
+        return self._prepared
+
+    def _decide(self, world: World, ctx, situation, predicted: dict) -> HostDecision:
+        """One decision of the Fig. 7 loop (a hook for hosts that decide differently, e.g. with beliefs):
+        the model on the step's prepared tables, the same numbers as without them."""
+        return self._decide_with_tables(situation, self.game, predicted, tables=self._tables(situation, predicted))
 
     def _with_latch(self, ctx: HostContext) -> HostContext:
         """The context with the lanes whose leader bounded v_bar at the previous step (the gap-aware
-        eq. (10)'s hysteresis, :func:`planners.stackelberg.bounding_lanes`); none after a lane change."""
+        eq. (10)'s hysteresis, :func:`planners.game.bounding_lanes`); none after a lane change."""
         lane, latched = self._latched
         if not latched or lane != ctx.situation.lane:
             return ctx
         return HostContext(replace(ctx.situation, latched=latched), ctx.followers)
 
-    def _obstacles(self, world: World, decision: StackelbergDecision, followers: dict[int, int]) -> VehicleFieldSource | None:
+    def _obstacles(self, world: World, decision: HostDecision, followers: dict[int, int]) -> VehicleFieldSource | None:
         cfg = self.mpc.config
         idx = (np.flatnonzero(np.abs(world.x[1:] - world.x[0]) <= self.field_range) + 1).tolist()
         if not idx:
@@ -138,13 +156,12 @@ class StackelbergPlanner:
             if side in followers and side in decision.responses and followers[side] in idx:
                 accel[idx.index(followers[side])] = decision.responses[side]
         x0, v0 = world.x[idx], world.v[idx]
-        fast = kernels.predict_rows(x0, v0, accel, t, float(world.speed_limit))  # the same numbers, compiled
-        xs = fast[0] if fast is not None else costs.predict_longitudinal(x0[:, None], v0[:, None], accel[:, None], t[None, :], world.speed_limit)[0]
+        xs = costs.predict_rows(x0, v0, accel, t, float(world.speed_limit))[0]
         ys = np.repeat(world.y[idx][:, None], cfg.n_p, axis=1)
         vs = np.repeat(world.v[idx][:, None], cfg.n_p, axis=1)
         return VehicleFieldSource(xs, ys, vs, tuple(world.styles[j].field for j in idx))
 
-    def _plan(self, world: World, decision: StackelbergDecision, followers: dict[int, int]) -> PlanResult:
+    def _plan(self, world: World, decision: HostDecision, followers: dict[int, int]) -> PlanResult:
         lane = int(world.lanes()[0]) + decision.alpha
         problem = PlanningProblem(
             state=np.array([world.v[0], world.phi[0], world.x[0], world.y[0]]),
@@ -206,3 +223,6 @@ class StackelbergPlanner:
         self.stats.step_s.append(time.perf_counter() - start)
         return HostStep(command, decision, plan, iterations, dict(ctx.followers), limit)
 
+
+# The name of the Fig. 7 loop when the Stackelberg decision was the only model.
+StackelbergPlanner = DecisionPlanner
