@@ -2,7 +2,7 @@
 
 Each function evaluates, element by element, the IEEE operations of the numpy reference in the
 same order: eq. (23) as :func:`planners.costs.predict_longitudinal`, eq. (12)-(20) as
-:func:`planners.stackelberg._follower_terms`, numpy's min/max rules for ties and NaN, and the horizon
+``planners.game.followers._follower_terms``, numpy's min/max rules for ties and NaN, and the horizon
 sum in numpy's own (pairwise) order. No fast-math (so no reassociation and no fused multiply-add)
 and numpy's error model (a division gives inf/NaN as numpy does, it does not raise). Finite
 results and infinities have numpy's bits; a NaN may carry the other sign bit, and no
@@ -10,7 +10,7 @@ floating-point warning is raised (planners.kernels).
 
 A batch enters as its rows table (m, 11): x, v, Table II weights (safety, comfort, efficiency),
 own leader X (inf for none) and v_x, v^max of eq. (19), the eq. (23) speed bound, the leader's
-speed with 0 for none, and with inf for none (the columns of ``FollowerBatch.from_rows``).
+speed with 0 for none, and with inf for none (the packing of :func:`planners.kernels.pack`).
 The cost parameters enter as (kappa_v_log, kappa_s_log, kappa_v_lat, kappa_s_lat, kappa_ax_ov,
 upsilon, l_v).
 """
@@ -59,7 +59,7 @@ def _proximity(dv, ds, kappa_v, kappa_s, upsilon):
 
 @njit(inline="always", **_JIT)
 def _follower_cost(hx, hv, fx, fv, a, own_x, own_v, engaged, v_limit, w_s, w_c, w_e, p):
-    """Eq. (12)-(20) of one follower at one instant, as planners.stackelberg._follower_terms."""
+    """Eq. (12)-(20) of one follower at one instant, as planners.game.followers._follower_terms."""
     comfort = p[4] * (a * a)
     if engaged:  # eq. (16), the lateral cost eq. (5)-(7)
         dv = hv - fv if hx >= fx else fv - hv
@@ -134,7 +134,7 @@ def mean_costs_after(rows, engaged, host_x, host_v, host_a, host_cap, grid, t, p
 
 @njit(**_JIT)
 def best_responses(cost, grid, tie_tolerance):
-    """The follower's tie rule row by row (smallest_best_responses): the acceleration of ``grid``
+    """The follower's tie rule row by row (planners.game.ties.smallest_best_responses): the acceleration of ``grid``
     with the lowest cost, near-ties to the smallest |a| and then the first; NaN for a row with no
     cost within the tie bound (a NaN minimum; the reference raises there, and so does the caller)."""
     m, n_a = cost.shape

@@ -76,7 +76,7 @@ class GameConfig:
     nominal_lateral_accel : |a_y| of eq. (8) before the MPC has fed back a plan [m/s^2]
     tie_tolerance : follower costs within this (absolute + relative) of the minimum are ties
     keep_longitudinal_safety : during a lane change (|alpha| = 1) also count eq. (2) against the
-        vehicle ahead in the current lane and in the target lane (see ``planners.stackelberg``);
+        vehicle ahead in the current lane and in the target lane (see :mod:`planners.game`);
         False gives eq. (1) exactly
     lane_exit_time : time a lane change takes to cross into the target lane; with
         ``keep_longitudinal_safety`` the current lane's leader counts before it, the target lane's after [s]
@@ -87,7 +87,7 @@ class GameConfig:
     target_gap_hysteresis : a leader that bounded v_bar at the previous decision keeps bounding it
         until its gap exceeds that desired gap by ``target_gap_hysteresis * v_host`` [s] (>= 0; not in
         the paper, it stops the host's a_x chattering at the threshold; see
-        ``planners.stackelberg.bounding_lanes``); 0 turns it off
+        ``planners.game.bounding_lanes``); 0 turns it off
     lane_speed_weight : weight of the host's lane-speed deficit (v^max - v_bar)^2 added to
         eq. (9); 0 gives eq. (9) exactly (see ``planners.costs.lane_speed_deficit``)
     host_weights : varpi^hv of eq. (11)

@@ -7,7 +7,7 @@ style      the paper's best response to the host's announced decision, eq. (12)-
 idm        IDM car following in its own lane; ignores announcements, sees the host only as a
            leader once the host is in its lane (:mod:`.idm`, :func:`planners.idm.follow_leader`)
 level-k    the host's side followers best-respond to a level-(k-1) host, k = 2
-           (:mod:`.level_k`, :func:`planners.level_k.level_k_response`); the others: style
+           (:mod:`.level_k`, :func:`planners.game.level_k_response`); the others: style
 =========  ===========================================================================
 
 ``scripted`` holds fixed-acceleration stress policies (observation -> action, for plugging in).
