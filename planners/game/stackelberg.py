@@ -19,7 +19,7 @@ def decide_on(tables: PreparedTables, situation: Situation | None = None) -> Hos
     differ from the prepared one only in the sides' ``lateral_accel``. The same feedback gives the
     same numbers (kept with the tables; each call returns its own decision with its own dicts)."""
     situation = situation or tables.situation
-    kept = tables.kept(("stackelberg",))
+    kept = tables.kept("stackelberg")
     key = tuple(None if situation.side(a) is None else situation.side(a).lateral_accel for a in (-1, 1))  # type: ignore[union-attr]
     d = kept.get(key)
     if d is None:
@@ -28,7 +28,11 @@ def decide_on(tables: PreparedTables, situation: Situation | None = None) -> Hos
 
 
 def _solve(tables: PreparedTables, situation: Situation) -> HostDecision:
-    side_tables: dict[int, CostTable] = {a: tables.table(a, situation.side(a).lateral_accel) for a in tables.alphas()}  # type: ignore[union-attr]
+    side_tables: dict[int, CostTable] = {}
+    for alpha in (-1, 1):
+        side = situation.side(alpha)
+        if side is not None:
+            side_tables[alpha] = tables.table(alpha, side.lateral_accel)
     sel = select_option(tables.stay, {a: t.worst_case for a, t in side_tables.items()})
     predicted = {}
     for alpha, table in side_tables.items():
@@ -36,7 +40,7 @@ def _solve(tables: PreparedTables, situation: Situation) -> HostDecision:
         if r is not None:
             predicted[alpha] = r
     row = sel.best_row[sel.alpha]
-    choice = (sel.alpha, float(tables.host_grid[row]), sel.option_costs[sel.alpha])
+    choice = (sel.alpha, float(tables.pred.host_grid[row]), sel.option_costs[sel.alpha])
     return host_decision(situation, tables.config, choice, sel.option_costs, predicted, side_tables, "stackelberg")
 
 

@@ -221,9 +221,10 @@ class PreparedTables:
             self._memo[key] = table
         return table
 
-    def kept(self, key: tuple) -> dict:
-        """A dict a model keeps its own results in for this step (e.g. its decision per a_y)."""
-        return self._memo.setdefault(("kept",) + key, {})
+    def kept(self, name: str) -> dict:
+        """A dict the model ``name`` keeps its own results in for this step (e.g. its decision per
+        a_y); the tables' own entries have tuple keys, so a model's name cannot clash with them."""
+        return self._memo.setdefault(name, {})
 
 
 def prepare_tables(situation: Situation, config: GameConfig | None = None, responses: Mapping[int, ArrayLike] | None = None) -> PreparedTables:
@@ -234,5 +235,5 @@ def prepare_tables(situation: Situation, config: GameConfig | None = None, respo
     pred = predict(situation, config)
     stay = _stay_from(situation, config, pred)
     frozen(stay)
-    sides = {a for a in (-1, 1) if situation.side(a) is not None}
-    return PreparedTables(situation, config, pred, stay, responses, frozenset(a for a in responses if a in sides))
+    external = frozenset(a for a in responses if a in (-1, 1) and situation.side(a) is not None) if responses else frozenset()
+    return PreparedTables(situation, config, pred, stay, responses, external)
