@@ -55,6 +55,13 @@ def _same_bits(a, b) -> bool:
     return a.shape == b.shape and np.array_equal(a.view(np.int64), b.view(np.int64))
 
 
+@pytest.fixture(params=["numpy", "numba"])
+def backend(request):
+    """Runs a test once per backend (the choice is restored afterwards)."""
+    with kernels.using(request.param) as name:
+        yield name
+
+
 def test_numba_is_the_default_backend():
     # numba is a dependency: with it installed, "auto" (unset or empty variable) runs the kernels
     assert _backend_in_fresh_process(STACKELBERG_KERNELS=None) == "numba"
@@ -85,16 +92,15 @@ def test_mean_costs_and_responses_equal_the_numpy_reference(followers, host, n_s
         assert _same_bits(kernels.best_responses_after(batch, host, t, grid, game), smallest_best_responses(reference, grid, game.tie_tolerance))
 
 
-@settings(max_examples=150, deadline=None)
+@settings(max_examples=100, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(followers=st.lists(follower, min_size=1, max_size=7), host=st.tuples(st.floats(-120, 120), speed), accels=st.lists(accel, min_size=7, max_size=7))
-def test_costs_now_equal_the_numpy_reference(followers, host, accels):
+def test_costs_now_equal_the_numpy_reference(backend, followers, host, accels):
     game = GameConfig()
     batch = _batch(followers)
     a = np.array(accels[: len(followers)])
     with kernels.using("numpy"):
         reference = follower_cost_now(batch, host[0], host[1], a, game)
-    with kernels.using("numba"):
-        assert _same_bits(follower_cost_now(batch, host[0], host[1], a, game), reference)
+    assert _same_bits(follower_cost_now(batch, host[0], host[1], a, game), reference)
 
 
 @pytest.mark.parametrize("n", list(range(0, 129)))
@@ -507,13 +513,6 @@ def test_field_layouts_and_sizes_numpy_sums_differently_give_the_reference_bits(
 
 
 # -- the public entries, on each backend ----------------------------------------------------------
-
-
-@pytest.fixture(params=["numpy", "numba"])
-def backend(request):
-    """Runs a test once per backend (the choice is restored afterwards)."""
-    with kernels.using(request.param) as name:
-        yield name
 
 
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
