@@ -76,6 +76,7 @@ __all__ = [
     "update",
     "map_style",
     "plausible_styles",
+    "checked_beliefs",
     "decide_with_belief",
 ]
 
@@ -319,6 +320,24 @@ def plausible_styles(posterior: Mapping[str, float], threshold: float) -> tuple[
         raise ValueError(f"threshold must lie in (0, 1], got {threshold!r}")
     chosen = tuple(k for k in p if p[k] >= t)
     return chosen or (map_style(p)[0],)
+
+
+def checked_beliefs(situation, beliefs: object) -> dict[int, dict[str, float]]:
+    """``beliefs`` ``{alpha: {style: probability}}`` validated against a
+    :class:`~planners.game.types.Situation`: sides that exist, distributions over style names."""
+    if not isinstance(beliefs, Mapping):
+        raise ValueError(f"beliefs must be a mapping {{alpha: {{style: probability}}}}, got {beliefs!r}")
+    checked: dict[int, dict[str, float]] = {}
+    for alpha, belief in beliefs.items():
+        if alpha not in (-1, 1) or isinstance(alpha, bool):
+            raise ValueError(f"beliefs keys must be sides -1 (left) or +1 (right), got {alpha!r}")
+        if situation.side(alpha) is None:
+            raise ValueError(f"beliefs[{alpha}]: alpha={alpha} leads off the road from lane {situation.lane} of {situation.n_lanes}")
+        p = _as_distribution(f"beliefs[{alpha}]", belief)
+        for name in p:
+            _style_key(name, f"beliefs[{alpha}]")
+        checked[alpha] = p
+    return checked
 
 
 def __getattr__(name: str):

@@ -12,7 +12,7 @@ from typing import Mapping
 import numpy as np
 from numpy.typing import NDArray
 
-from ..inference import InferenceConfig, _as_distribution, _style_key, map_style, plausible_styles
+from ..inference import InferenceConfig, checked_beliefs, map_style, plausible_styles
 from ..params import GameConfig
 from .selection import host_decision, response_at, select_option
 from .tables import PreparedTables, prepare_tables
@@ -21,23 +21,6 @@ from .types import CostTable, HostDecision, Situation
 FloatArray = NDArray[np.float64]
 
 __all__ = ["decide_with_belief"]
-
-
-def _checked_beliefs(situation: Situation, beliefs: object) -> dict[int, dict[str, float]]:
-    """``beliefs`` validated: sides that exist, distributions over style names."""
-    if not isinstance(beliefs, Mapping):
-        raise ValueError(f"beliefs must be a mapping {{alpha: {{style: probability}}}}, got {beliefs!r}")
-    checked: dict[int, dict[str, float]] = {}
-    for alpha, belief in beliefs.items():
-        if alpha not in (-1, 1) or isinstance(alpha, bool):
-            raise ValueError(f"beliefs keys must be sides -1 (left) or +1 (right), got {alpha!r}")
-        if situation.side(alpha) is None:
-            raise ValueError(f"beliefs[{alpha}]: alpha={alpha} leads off the road from lane {situation.lane} of {situation.n_lanes}")
-        p = _as_distribution(f"beliefs[{alpha}]", belief)
-        for name in p:
-            _style_key(name, f"beliefs[{alpha}]")
-        checked[alpha] = p
-    return checked
 
 
 def _belief_rows(
@@ -119,7 +102,7 @@ def decide_with_belief(
     """
     config = config or GameConfig()
     inference = inference or InferenceConfig()
-    checked = _checked_beliefs(situation, beliefs)
+    checked = checked_beliefs(situation, beliefs)
     if tables is None:
         tables = memo.get("tables") if memo is not None else None
         if tables is None:
