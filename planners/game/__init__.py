@@ -90,6 +90,7 @@ from .stackelberg import decide, decide_on
 from .lane import HostDecisionModel, LaneGame, LaneProfile, SideGame, lane_game
 from .nash import decide_nash, nash_profile
 from .level_k import decide_level_k, level_k_profile, level_k_response
+from .belief import decide_with_belief
 
 __all__ = [
     "Car", "Follower", "Side", "Situation", "CostTable", "HostDecision", "StackelbergDecision",
@@ -104,12 +105,3 @@ __all__ = [
     "decide_nash", "nash_profile", "decide_level_k", "level_k_profile", "level_k_response",
     "decide_with_belief",
 ]
-
-
-def __getattr__(name: str):
-    # the belief model reads planners.inference, which re-exports it: imported on first use (no cycle)
-    if name == "decide_with_belief":
-        from .belief import decide_with_belief
-
-        return decide_with_belief
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

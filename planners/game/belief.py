@@ -1,7 +1,7 @@
 """The belief-aware host decision: eq. (21)-(25) as a Bayesian Stackelberg game.
 
 The model, its row cost in each mode and the departure from the paper are described in
-:mod:`planners.inference` (which also holds the belief update); this module decides on the
+:mod:`planners.inference` (the public path; the belief update is in :mod:`planners.beliefs`); this module decides on the
 prepared tables, one table per (side, style hypothesis).
 """
 
@@ -12,7 +12,7 @@ from typing import Mapping
 import numpy as np
 from numpy.typing import NDArray
 
-from ..inference import InferenceConfig, checked_beliefs, map_style, plausible_styles
+from ..beliefs import InferenceConfig, checked_beliefs, map_style, plausible_styles
 from ..params import GameConfig
 from .selection import host_decision, response_at, select_option
 from .tables import PreparedTables, prepare_tables
