@@ -44,7 +44,7 @@ The QP (condensed: N_c variables, box constraints) and its two solvers live in
 
 Within one plan the speed profile v_x (it does not depend on u) and d phi / d u
 are computed once and shared by every rollout and linearization of the SCP;
-the planner's cost is :func:`true_cost` to the bit (tests/planners/test_fast_paths.py).
+the planner's cost is :func:`true_cost` to the bit (tests/planners/test_mpc_hot_paths_match_reference.py).
 
 Solver outcomes are values (:class:`PlanResult.source`): ``optimal``,
 ``inaccurate`` (Clarabel's reduced-accuracy success, accepted only after a numpy

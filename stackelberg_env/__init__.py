@@ -33,6 +33,7 @@ _SOURCES = {
     "get_scenario": "stackelberg_env.scenarios",
     "random_scenario": "stackelberg_env.scenarios",
     "StackelbergPlanner": "stackelberg_env.agents.host.stackelberg",
+    "DecisionPlanner": "stackelberg_env.agents.host.stackelberg",
     "StyleFollowerPolicy": "stackelberg_env.agents.followers.style",
     "StyleResponseModel": "stackelberg_env.agents.responses",
     "HostCommand": "stackelberg_env.sim.commands",
@@ -70,7 +71,7 @@ def __dir__() -> list[str]:
 
 if TYPE_CHECKING:  # what type checkers and IDEs see
     from stackelberg_env.agents.followers.style import StyleFollowerPolicy
-    from stackelberg_env.agents.host.stackelberg import StackelbergPlanner
+    from stackelberg_env.agents.host.stackelberg import DecisionPlanner, StackelbergPlanner
     from stackelberg_env.agents.responses import StyleResponseModel
     from stackelberg_env.envs.aec import HOST, env, raw_env
     from stackelberg_env.envs.config import EnvConfig

@@ -1,4 +1,4 @@
-"""No function over 60 lines and no class over 200 in stackelberg_env (read with ``ast``)."""
+"""No function over 60 lines and no class over 200 in stackelberg_env, planners or styles (read with ``ast``)."""
 
 import ast
 from pathlib import Path
@@ -19,7 +19,7 @@ def oversized(path: Path, root: Path = ROOT) -> list[str]:
     return out
 
 
-@pytest.mark.parametrize("package", ["stackelberg_env"])
+@pytest.mark.parametrize("package", ["stackelberg_env", "planners", "styles"])
 def test_no_function_or_class_over_its_limit(package):
     files = sorted((ROOT / package).rglob("*.py"))
     assert files

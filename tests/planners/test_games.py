@@ -12,6 +12,7 @@ from planners.nash import decide_nash, nash_profile, pure_nash_equilibria, secur
 from planners.params import GameConfig
 from planners.stackelberg import Car, Follower, HostDecision, Side, Situation, decide, solve_matrix_game, stay_costs
 from styles import get_style
+from tests.strategies import bimatrix_games
 
 # Table I: rows (Change Lane, Stay), columns (Accelerate, Decelerate)
 TABLE_I_HOST = [[1, 3], [2, 4]]
@@ -82,14 +83,7 @@ def _brute_force_equilibria(leader, follower):
     ]
 
 
-games = st.integers(1, 5).flatmap(
-    lambda m: st.integers(1, 5).flatmap(
-        lambda n: st.tuples(
-            st.lists(st.lists(st.integers(0, 4), min_size=n, max_size=n), min_size=m, max_size=m),
-            st.lists(st.lists(st.integers(0, 4), min_size=n, max_size=n), min_size=m, max_size=m),
-        )
-    )
-)
+games = bimatrix_games(5, 5)
 
 
 @settings(max_examples=300, deadline=None)

@@ -17,6 +17,7 @@ from planners.stackelberg import (
     stay_costs,
 )
 from styles import get_style
+from tests.strategies import bimatrix_games
 
 # Table I: rows (Change Lane, Stay), columns (Accelerate, Decelerate)
 TABLE_I_HOST = [[1, 3], [2, 4]]
@@ -61,14 +62,7 @@ def _brute_force(leader, follower):
     return best
 
 
-matrices = st.integers(1, 6).flatmap(
-    lambda m: st.integers(1, 6).flatmap(
-        lambda n: st.tuples(
-            st.lists(st.lists(st.integers(0, 4), min_size=n, max_size=n), min_size=m, max_size=m),
-            st.lists(st.lists(st.integers(0, 4), min_size=n, max_size=n), min_size=m, max_size=m),
-        )
-    )
-)
+matrices = bimatrix_games(6, 6)
 
 
 @settings(max_examples=300, deadline=None)

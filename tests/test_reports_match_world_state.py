@@ -1,6 +1,6 @@
-"""Regression tests of the "Trust" issue: every run reports what really happened.
+"""Runs report what really happened (read from the world state), and bad inputs get clear errors.
 
-Each numbered test matches an item of the issue and failed before its fix.
+Each numbered test matches an item of the first "Trust" issue (the project history) and failed before its fix.
 """
 
 import json

@@ -17,6 +17,7 @@ from planners.game import Car, Follower, Side, Situation, decide, decide_on, fol
 from planners.game.matrix import _pessimistic_rows
 from planners.game.predictions import within as _within
 from styles import get_style
+from tests.strategies import followers, situations
 
 
 def _ref_const(car, t, v_max):
@@ -125,23 +126,6 @@ def _reference_choice(s, config, responses=None):
         if alpha in options and options[alpha][0] < options[best][0]:
             best = alpha
     return best, options[best][1], options[best][0]
-
-
-STYLES = ("aggressive", "normal", "cautious")
-cars = st.builds(Car, st.floats(-80, 80), st.floats(0, 35))
-maybe_car = st.one_of(st.none(), cars)
-followers = st.one_of(st.none(), st.builds(lambda c, s, a: Follower(c, get_style(s).weights, a), cars, st.sampled_from(STYLES), maybe_car))
-sides = st.builds(Side, followers, maybe_car, st.one_of(st.none(), st.floats(0.05, 2.5)))
-
-
-@st.composite
-def situations(draw):
-    n_lanes = draw(st.integers(1, 3))
-    lane = draw(st.integers(1, n_lanes))
-    left = draw(sides) if lane > 1 else None
-    right = draw(sides) if lane < n_lanes else None
-    host = Car(0.0, draw(st.floats(0, 35)))
-    return Situation(host, lane, n_lanes, draw(st.floats(10, 40)), draw(maybe_car), left, right)
 
 
 CONFIGS = (GameConfig(), GameConfig(target_gap_time=float("inf")), GameConfig(target_gap_time=0.5, target_gap_min=10.0))
