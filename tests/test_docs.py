@@ -93,3 +93,40 @@ def test_cli_subcommands_exist(page, capsys):
     for sub in sorted(subcommands):
         assert main([sub, "--help"]) == 0, f"{page.name}: stackelberg-sim {sub}"
     capsys.readouterr()
+
+
+def _package_map() -> list[tuple[str, str]]:
+    """(top folder, entry) rows of the README's "Where things live" block: ``planners/``,
+    ``  game/`` -> ("planners", "game/"), ``  cli.py`` -> ("stackelberg_env", "cli.py")."""
+    text = _text(ROOT / "README.md")
+    block = text[text.index("## Where things live"):]
+    block = block[block.index("```") + 3:]
+    block = block[:block.index("```")]
+    rows, top = [], None
+    for line in block.splitlines():
+        m = re.match(r"^(\s*)(\S+/?)(\s|$)", line)
+        if not m or line.startswith(" " * 10):
+            continue
+        if not m.group(1):
+            top = m.group(2).rstrip("/")
+            rows.append((top, ""))
+        else:
+            rows.append((top, m.group(2)))
+    return rows
+
+
+def test_readme_package_map_is_the_tree():
+    """Every folder and module the package map names exists, and every subpackage of planners and
+    stackelberg_env (and every top-level folder of the repo that holds code) is in the map."""
+    rows = _package_map()
+    named = set()
+    for top, entry in rows:
+        path = ROOT / top / entry.rstrip("/")
+        assert path.exists(), f"README package map names {top}/{entry}, which does not exist"
+        named.add((ROOT / top / entry.rstrip("/")).resolve())
+    for top in ("planners", "stackelberg_env"):
+        for init in sorted((ROOT / top).glob("*/__init__.py")):
+            if init.parent.name != "__pycache__":
+                assert init.parent.resolve() in named or any(str(init.parent.relative_to(ROOT / top)) + "/" in e for t, e in rows if t == top), f"{init.parent.relative_to(ROOT)} is missing from the README package map"
+    for folder in ("styles", "planners", "stackelberg_env", "docs", "examples"):
+        assert (ROOT / folder).resolve() in named, f"{folder}/ is missing from the README package map"
