@@ -48,6 +48,7 @@ def test_every_model_is_registered():
 SCENES = [("case1", 0), ("case2", 0), ("case3", 0), ("random", 0), ("random", 1), ("random", 2)]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("host_model", HOSTS)
 @pytest.mark.parametrize("follower_model", FOLLOWERS)
 def test_every_pair_runs_the_cases_and_random_scenes(host_model, follower_model):

@@ -26,6 +26,7 @@ def test_registered_host_models_plug_their_decision_into_the_same_loop():
         make_host("level-k", g, m, k=0)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("host_model", ["nash", "level-k"])
 def test_other_host_models_run_the_cases(host_model):
     for case in ("case1", "case3"):

@@ -3,6 +3,8 @@
 import importlib.util
 from pathlib import Path
 
+import pytest
+
 from stackelberg_env.strict_json import loads_strict
 
 _PATH = Path(__file__).resolve().parents[2] / "examples" / "safety_scan.py"
@@ -63,6 +65,7 @@ def test_random_starts_are_in_the_safety_rules_safe_set():
                 assert is_admissible(-BRAKING_BOUND, gap, rear.speed, front.speed, 0.1, START_RULE), (seed, rear.name, front.name)
 
 
+@pytest.mark.slow
 def test_main_writes_strict_json_without_timings(tmp_path, capsys):
     out = tmp_path / "scan.json"
     assert scan.main(["--scenes", "1", "--first-seed", "1000", "--json", str(out)]) == 0

@@ -30,6 +30,7 @@ def _example():
         ({"HV.speed": 19.8, "V1.x": 51.8, "V1.speed": 15.6, "V2.x": -5.1, "V2.speed": 12.6, "V3.x": 99.9, "V3.speed": 14.2}, "returned_behind", -1),
     ],
 )
+@pytest.mark.slow
 def test_run_kinds(values, kind, sign):
     row = _example().run_point(case2("aggressive"), values)
     assert row["kind"] == kind

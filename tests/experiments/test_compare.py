@@ -40,6 +40,7 @@ def tiny(tmp_path_factory):
     return out, summary, rows
 
 
+@pytest.mark.slow
 def test_stackelberg_rows_equal_the_reproduction(tiny):
     _, _, rows = tiny
     for scene, row in zip(SCENES, rows[:2]):
@@ -62,6 +63,7 @@ def test_stackelberg_rows_equal_the_reproduction(tiny):
     assert rows[0]["change_time_s"] == "" and float(rows[1]["change_time_s"]) > 0
 
 
+@pytest.mark.slow
 def test_files_and_columns(tiny):
     out, summary, rows = tiny
     with open(out / "compare.csv", newline="") as fh:
@@ -80,6 +82,7 @@ def test_files_and_columns(tiny):
     assert (out / "compare.png").stat().st_size > 10_000
 
 
+@pytest.mark.slow
 def test_a_rerun_resumes_without_recomputing(tiny, monkeypatch):
     out, summary, _ = tiny
     before = (out / "compare.csv").read_bytes()

@@ -66,6 +66,7 @@ def test_contested_state_differs_and_a_model_never_differs_from_itself():
     assert decision_shares(probe.records, "stackelberg", "stackelberg")["differ"] == 0.0
 
 
+@pytest.mark.slow
 def test_contested_family_is_seeded_and_checked():
     assert contested_scenario(1) == contested_scenario.__wrapped__(1)  # the same scene when drawn again
     with pytest.raises(ValueError, match="seed must be an integer >= 0"):

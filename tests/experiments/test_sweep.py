@@ -162,6 +162,7 @@ def test_point_seed_depends_on_values_only():
 # ---- rows --------------------------------------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_results_csv_columns_and_invalid_points(tiny_dir):
     with open(tiny_dir / "results.csv", newline="") as fh:
         reader = csv.DictReader(fh)
@@ -208,6 +209,7 @@ def test_a_failing_episode_becomes_an_error_row(monkeypatch):
 # ---- durability --------------------------------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_resume_computes_only_the_missing_points(tiny_dir, tiny_copy):
     lines = _lines(tiny_copy / "results.csv")
     kept = [lines[0]] + [line for i, line in enumerate(lines[1:]) if i not in (1, 4, 6)]
@@ -220,6 +222,7 @@ def test_resume_computes_only_the_missing_points(tiny_dir, tiny_copy):
     assert len(_timed_points(tiny_copy)) == len(before) + 3
 
 
+@pytest.mark.slow
 def test_trailing_partial_line_is_cut_and_recomputed(tiny_dir, tiny_copy):
     lines = _lines(tiny_copy / "results.csv")
     (tiny_copy / "results.csv").write_text("\n".join(lines[:-1]) + "\n" + lines[-1][: len(lines[-1]) // 2])

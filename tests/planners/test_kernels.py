@@ -183,6 +183,7 @@ def test_episodes_are_identical_on_both_backends(scene):
         assert a1 == a2 and _same_bits(o1, o2) and _same_bits(r1, r2)
 
 
+@pytest.mark.slow
 def test_closed_loop_episode_is_identical_on_both_backends():
     from stackelberg_env import run_episode
 

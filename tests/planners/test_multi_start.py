@@ -95,6 +95,7 @@ def test_config_checks(field, value, match):
         MPCConfig(**{field: value})
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["dead_ahead_v15", "mid_change_v17", "boxed_drifted_v24"])
 def test_within_one_percent_of_multi_start_slsqp(name):
     prob = CLASSES[name]

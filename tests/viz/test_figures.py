@@ -130,6 +130,7 @@ def _write_all(folder, runs):
     return {p.name: p.read_bytes() for p in sorted(folder.glob("*.png"))}
 
 
+@pytest.mark.slow
 def test_saving_writes_what_bbox_tight_writes_byte_for_byte(tmp_path, case3_runs, monkeypatch):
     """_save crops to the tight box without matplotlib's extra measuring draw; the files must not change."""
     shortcut = _write_all(tmp_path / "shortcut", case3_runs)
