@@ -116,6 +116,17 @@ def check_flag(owner: str, name: str, value: object) -> bool:
     return bool(value)
 
 
+def check_names(owner: str, name: str, value: object, allowed: "tuple[str, ...]") -> tuple[str, ...]:
+    """``value`` as a tuple of distinct names from ``allowed`` (at least one), or ValueError naming ``owner.name``."""
+    if isinstance(value, str) or not hasattr(value, "__iter__"):
+        raise ValueError(f"{owner}.{name} must be a sequence of names from {list(allowed)}, got {value!r}")
+    names = tuple(value)
+    unknown = [n for n in names if n not in allowed]
+    if not names or unknown or len(set(names)) != len(names):
+        raise ValueError(f"{owner}.{name} must be a non-empty sequence of distinct names from {list(allowed)}, got {list(names)!r}")
+    return names
+
+
 def _wrap(angle: float) -> float:
     """Angle in [-pi, pi) [rad]."""
     return float((angle + np.pi) % (2.0 * np.pi) - np.pi)

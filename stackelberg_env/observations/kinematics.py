@@ -63,6 +63,7 @@ from stackelberg_env.observations.base import (
     OWN_LOW,
     Observer,
     check_flag,
+    check_names,
     commitment_block,
     commitment_blocks,
     feature_table,
@@ -99,14 +100,7 @@ class KinematicsObservation:
         n = self.vehicles_count
         if n is not None and (isinstance(n, bool) or not isinstance(n, (int, np.integer)) or not 1 <= n <= MAX_VEHICLES_COUNT):
             raise ValueError(f"{owner}.vehicles_count must be None or an integer in [1, {MAX_VEHICLES_COUNT}], got {n!r}")
-        if isinstance(self.features, str) or not hasattr(self.features, "__iter__"):
-            raise ValueError(f"{owner}.features must be a sequence of names from {list(FEATURES)}, got {self.features!r}")
-        features = tuple(self.features)
-        unknown = [f for f in features if f not in FEATURES]
-        if not features or unknown or len(set(features)) != len(features):
-            raise ValueError(
-                f"{owner}.features must be a non-empty sequence of distinct names from {list(FEATURES)}, got {list(features)!r}"
-            )
+        features = check_names(owner, "features", self.features, FEATURES)
         object.__setattr__(self, "features", features)
         if n is not None:
             object.__setattr__(self, "vehicles_count", int(n))

@@ -59,6 +59,7 @@ from stackelberg_env.observations.base import (
     Observer,
     aggressiveness,
     check_flag,
+    check_names,
     commitment_block,
     commitment_blocks,
     own_block,
@@ -117,14 +118,7 @@ class OccupancyGridObservation:
         behind = self.cells // 2 if self.cells_behind is None else integer("cells_behind", self.cells_behind, 0, self.cells)
         object.__setattr__(self, "cells_behind", behind)
         object.__setattr__(self, "lanes_around", integer("lanes_around", self.lanes_around, 0, MAX_LANES_AROUND))
-        if isinstance(self.channels, str) or not hasattr(self.channels, "__iter__"):
-            raise ValueError(f"{owner}.channels must be a sequence of names from {list(GRID_CHANNELS)}, got {self.channels!r}")
-        channels = tuple(self.channels)
-        unknown = [c for c in channels if c not in GRID_CHANNELS]
-        if not channels or unknown or len(set(channels)) != len(channels):
-            raise ValueError(
-                f"{owner}.channels must be a non-empty sequence of distinct names from {list(GRID_CHANNELS)}, got {list(channels)!r}"
-            )
+        channels = check_names(owner, "channels", self.channels, GRID_CHANNELS)
         object.__setattr__(self, "channels", channels)
         object.__setattr__(self, "absolute", check_flag(owner, "absolute", self.absolute))
         object.__setattr__(self, "normalize", check_flag(owner, "normalize", self.normalize))

@@ -2,20 +2,13 @@
 
 from __future__ import annotations
 
-import importlib.util
-from pathlib import Path
-
 from planners.mpc import MPCConfig
 from planners.params import GameConfig
-
-ROOT = Path(__file__).resolve().parents[2]
+from tests.example_modules import load_example
 
 
 def _example():
-    spec = importlib.util.spec_from_file_location("calibration_map", ROOT / "examples" / "calibration_map.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_example("calibration_map.py")
 
 
 def _value(game_kw: dict, mpc_kw: dict, name: str) -> float:

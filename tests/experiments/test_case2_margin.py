@@ -2,22 +2,15 @@
 
 from __future__ import annotations
 
-import importlib.util
-from pathlib import Path
-
 import pytest
 
 from stackelberg_env.scenarios import case2
 from stackelberg_env.strict_json import loads_strict
-
-ROOT = Path(__file__).resolve().parents[2]
+from tests.example_modules import load_example
 
 
 def _example():
-    spec = importlib.util.spec_from_file_location("case2_margin", ROOT / "examples" / "case2_margin.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_example("case2_margin.py")
 
 
 @pytest.mark.parametrize(
