@@ -83,6 +83,7 @@ from typing import Any, Iterable, Iterator, Mapping, Sequence
 
 import numpy as np
 
+from stackelberg_env.integrations.models import is_model_spec, load_follower_model, load_host_model
 from stackelberg_env.strict_json import dumps, produced_by, write_json
 
 from . import paired as paired_mod
@@ -266,15 +267,40 @@ def parse_scenes(text: str) -> list[Scene]:
     return [s for s in out if not (s.name in seen or seen.add(s.name))]
 
 
-def _names(text: "str | Sequence[str]", option: str, allowed: Sequence[str]) -> list[str]:
+def _names(text: "str | Sequence[str]", option: str, allowed: Sequence[str], load: Any = None) -> list[str]:
+    """The listed model names, each registered or (with ``load``) a ``module:factory`` /
+    ``./file.py:factory`` spec, which ``load`` imports, checks and registers."""
     items = [s.strip() for s in text.split(",")] if isinstance(text, str) else [str(s) for s in text]
     items = [s for s in items if s]
     if not items:
         raise ValueError(f"{option} must list at least one of {', '.join(allowed)}")
+    items = [_absolute_file_spec(s) if load is not None and is_model_spec(s) else s for s in items]
     for s in items:
-        if s not in allowed:
-            raise ValueError(f"{option}: {s!r} is not one of {', '.join(allowed)}")
+        if load is not None and is_model_spec(s):
+            load(s)
+        elif s not in allowed:
+            extra = " (or module:factory / ./file.py:factory)" if load is not None else ""
+            raise ValueError(f"{option}: {s!r} is not one of {', '.join(allowed)}{extra}")
     return list(dict.fromkeys(items))
+
+
+def _absolute_file_spec(spec: str) -> str:
+    """``./file.py:factory`` with the file's absolute path, so that worker processes (and a resumed
+    run from another folder) load the same file; ``module:factory`` unchanged."""
+    module, _, attr = spec.rpartition(":")
+    return f"{Path(module).resolve()}:{attr}" if module.endswith(".py") else spec
+
+
+def _ensure_loaded(run: Mapping[str, Any]) -> None:
+    """In a worker process (a fresh interpreter under forkserver), register the run's user models
+    again: the registration made in the parent process is not inherited."""
+    from stackelberg_env.agents.followers import FOLLOWER_MODELS
+    from stackelberg_env.agents.host import HOST_MODELS
+
+    if is_model_spec(run["host_model"]) and run["host_model"] not in HOST_MODELS:
+        load_host_model(run["host_model"])
+    if is_model_spec(run["follower_model"]) and run["follower_model"] not in FOLLOWER_MODELS:
+        load_follower_model(run["follower_model"])
 
 
 def compare_runs(
@@ -284,8 +310,8 @@ def compare_runs(
     from stackelberg_env.agents.followers import follower_model_names
     from stackelberg_env.agents.host import host_model_names
 
-    hosts = _names(host_models, "--host-models", host_model_names())
-    followers = _names(follower_models, "--follower-model", follower_model_names())
+    hosts = _names(host_models, "--host-models", host_model_names(), load_host_model)
+    followers = _names(follower_models, "--follower-model", follower_model_names(), load_follower_model)
     scene_list = parse_scenes(scenes) if isinstance(scenes, str) else list(scenes)
     if isinstance(k, bool) or not isinstance(k, int) or k < 1:
         raise ValueError(f"--k must be an integer >= 1, got {k!r}")
@@ -359,6 +385,7 @@ def run_compare_point(run: Mapping[str, Any]) -> dict[str, Any]:
     row.update(host_model=run["host_model"], follower_model=run["follower_model"], scene=scene.name, seed=scene.seed)
     game = GameConfig()
     try:
+        _ensure_loaded(run)
         scenario = scene.scenario()
         tr = run_episode(
             scenario, dict(scene.styles) or None, seed=scene.seed, game_config=game,

@@ -145,3 +145,37 @@ def test_cli_errors_are_one_line(tmp_path, capsys):
     (tmp_path / "f").write_text("")
     assert main(["compare", "--scenes", "random:1", "--out", str(tmp_path / "f")]) == 2
     assert "is a file" in capsys.readouterr().err
+
+
+USER_HOST = '''
+from stackelberg_env.agents.host import make_host
+
+
+def make(game, mpc, response_model=None, **options):
+    return make_host("stackelberg", game, mpc, response_model=response_model, **options)
+'''
+
+
+@pytest.mark.slow
+def test_user_models_from_files_run_in_worker_processes(tmp_path, monkeypatch):
+    """A ./file.py:factory host (the built-in leader under another name) gives the built-in's rows,
+    also in forkserver workers that must load the file again; the name is the file's absolute path."""
+    (tmp_path / "myhost.py").write_text(USER_HOST)
+    monkeypatch.chdir(tmp_path)
+    out = tmp_path / "out"
+    run_compare(["stackelberg", "./myhost.py:make"], "style", SCENES, out, workers=2, progress=False)
+    with open(out / "compare.csv", newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    spec = f"{tmp_path / 'myhost.py'}:make"
+    assert [r["host_model"] for r in rows] == ["stackelberg", "stackelberg", spec, spec]
+    assert all(r["status"] == "ok" for r in rows)
+    for own, mine in zip(rows[:2], rows[2:]):
+        assert {k: v for k, v in own.items() if k != "host_model"} == {k: v for k, v in mine.items() if k != "host_model"}
+
+
+def test_a_bad_user_model_fails_before_any_run(tmp_path):
+    (tmp_path / "broken.py").write_text("def make(game, mpc, response_model=None):\n    return 42\n")
+    with pytest.raises(ValueError, match="--host-model .*broken.py:make: factory.*returned a int"):
+        cmp.compare_runs(f"stackelberg,{tmp_path / 'broken.py'}:make", "style", "cases")
+    with pytest.raises(ValueError, match="--follower-model"):
+        cmp.compare_runs("stackelberg", f"{tmp_path / 'missing.py'}:make", "cases")
