@@ -59,7 +59,12 @@ __all__ = [
     "mobil_lane_change",
     "LaneNeighbours",
     "decide_mobil",
+    "MobilDecision",
 ]
+
+# The MOBIL host's own result type before every model returned HostDecision (sides and safe are
+# in .details; its option costs are minus MOBIL's incentives, not comparable with the games').
+MobilDecision = HostDecision
 
 # highway-env's utils.not_zero: divisors smaller than this (in magnitude) are replaced by it.
 _NOT_ZERO = 1e-2

@@ -22,6 +22,11 @@ from .beliefs import (
     update,
 )
 from .game.belief import decide_with_belief
+from .game.types import HostDecision
+
+# The inferring host's own result type before every model returned HostDecision (beliefs,
+# map_styles, hypothesis_responses and mode are in .details).
+BeliefDecision = HostDecision
 
 __all__ = [
     "DEFAULT_SIGMA",
@@ -34,4 +39,5 @@ __all__ = [
     "plausible_styles",
     "checked_beliefs",
     "decide_with_belief",
+    "BeliefDecision",
 ]

@@ -8,5 +8,9 @@ from __future__ import annotations
 
 from .game.level_k import decide_level_k, level_k_profile, level_k_response
 from .game.matrix import level_k_actions
+from .game.types import HostDecision
 
-__all__ = ["level_k_actions", "level_k_profile", "decide_level_k", "level_k_response"]
+# The level-k host's own result type before every model returned HostDecision (k is in .details).
+LevelKDecision = HostDecision
+
+__all__ = ["LevelKDecision", "level_k_actions", "level_k_profile", "decide_level_k", "level_k_response"]

@@ -451,7 +451,7 @@ def _report_run(tr, args: argparse.Namespace, styles: dict[str, str], specs: dic
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
-    from planners.stackelberg import Car, Follower, Side, Situation, decide, solve_matrix_game
+    from planners.game import Car, Follower, Side, Situation, decide, solve_matrix_game
     from styles import get_style
 
     host = [[1, 3], [2, 4]]

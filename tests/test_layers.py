@@ -178,3 +178,20 @@ def test_the_moved_names_keep_their_old_paths():
     assert old_render is render and RenderOptions is render.RenderOptions
     assert recorder.host_info is info_module.host_info
     assert sweep.process_pool is pool.process_pool and sweep.WorkerDied is pool.WorkerDied
+
+
+def test_old_decision_names_still_import_and_read_the_extras():
+    from planners.game import HostDecision
+    from planners.games import decision_fields
+    from planners.idm import MobilDecision
+    from planners.inference import BeliefDecision
+    from planners.level_k import LevelKDecision
+    from planners.nash import NashDecision
+    from planners.stackelberg import StackelbergDecision
+
+    assert NashDecision is LevelKDecision is BeliefDecision is MobilDecision is StackelbergDecision is HostDecision
+    assert callable(decision_fields)
+    d = HostDecision(0, 0.0, 0, (), 1.0, {0: 1.0}, {}, model="nash", details={"solution": "security", "n_equilibria": 0})
+    assert (d.solution, d.n_equilibria) == ("security", 0)
+    with pytest.raises(AttributeError, match="no attribute 'k'.*n_equilibria"):
+        d.k

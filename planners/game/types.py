@@ -137,6 +137,14 @@ class HostDecision:
     model: str = "stackelberg"
     details: Mapping[str, Any] = field(default_factory=dict)
 
+    def __getattr__(self, name: str) -> Any:
+        """A model's extra by its old attribute name (``d.solution``, ``d.k``, ``d.beliefs``, ...):
+        before every model returned this type, each had its own subclass with these fields."""
+        details = self.__dict__.get("details")
+        if details is not None and name in details and not name.startswith("_"):
+            return details[name]
+        raise AttributeError(f"{type(self).__name__!r} has no attribute {name!r} (the model's extras are in .details: {sorted(details or {})})")
+
 
 # The name of the result type before every model shared it (public code and docs use it).
 StackelbergDecision = HostDecision

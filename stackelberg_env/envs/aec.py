@@ -108,6 +108,16 @@ The env keeps the name ``stackelberg_highway_v0``; its contract changed so:
   (``env()``, ``parallel_env``, ``FollowerEnv``, ``StackelbergWrapper``, ``run_episode``):
   ``raw_env(host_model=...)`` is a TypeError saying where they go. Frames are drawn by
   :mod:`stackelberg_env.envs.render` (``stackelberg_env.viz.render`` still imports).
+  Moved without an old path (the old one would make a package cycle or an upward import):
+  ``stackelberg_env.sim.observation``, ``.observations``, ``.observers``, ``.kinematics`` and
+  ``.occupancy`` are :mod:`stackelberg_env.observations` (``.default``, the package itself,
+  ``.base``, ``.kinematics``, ``.occupancy``); ``planners.field_clearance`` is
+  :mod:`stackelberg_env.experiments.field_clearance`; MOBIL's ``lane_neighbours`` (a vehicle
+  alongside counts as ahead) is ``lane_neighbours_alongside_ahead``, so that it no longer shares
+  a name with the observations' rule (:func:`stackelberg_env.sim.perception.lane_neighbours`,
+  alongside counts as behind). Every host model returns
+  :class:`planners.game.HostDecision` (the old per-model names are aliases of it; a model's extras
+  are in ``details`` and still read as attributes).
 """
 
 from __future__ import annotations

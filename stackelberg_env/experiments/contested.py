@@ -13,8 +13,8 @@ family is selected by the game itself, not by hand:
 2. discard it unless it is a valid start (:class:`~stackelberg_env.scenarios.spec.Scenario`'s checks);
 3. build the world at reset and the host's inputs at its first step (its Situation and the
    followers' predicted responses, exactly as the Stackelberg host builds them) and solve both
-   games on those tables: :func:`planners.stackelberg.decide` (eq. 21-25) and
-   :func:`planners.nash.decide_nash`;
+   games on those tables: :func:`planners.game.decide` (eq. 21-25) and
+   :func:`planners.game.decide_nash`;
 4. keep the first candidate whose lane decisions (alpha) differ; otherwise draw again (at most
    :data:`MAX_DRAWS` times; about 1 candidate in 100-200 qualifies).
 

@@ -6,7 +6,7 @@ differently but ends in the same lane). Here one episode is driven by the baseli
 compared model is asked for its decision (alpha, a_x, intention) on the same inputs:
 
 * the game models (``stackelberg`` eq. (21)-(25), ``nash``, ``level-k``) get the same
-  :class:`~planners.stackelberg.Situation` and the same predicted follower responses the baseline
+  :class:`~planners.game.Situation` and the same predicted follower responses the baseline
   host built for that step (its response model, its MPC lateral-acceleration feedback of the
   previous steps), and return their decision of the first round of the Fig. 7 loop (before this
   step's MPC feedback; the MPC is not run for them);
@@ -34,43 +34,34 @@ DECISION_COLUMNS: tuple[str, ...] = (
 
 
 def _game_deciders(k: int) -> dict[str, Any]:
-    from planners.level_k import decide_level_k
-    from planners.nash import decide_nash
-    from planners.stackelberg import decide
+    from planners.game import decide, decide_level_k, decide_nash
 
     return {"stackelberg": decide, "nash": decide_nash, "level-k": partial(decide_level_k, k=k)}
 
 
 def _inputs(world, host) -> tuple[Any, dict]:
-    """The Situation and predicted responses the host builds at the start of ``act`` (same code path)."""
-    from stackelberg_env.agents.responses import StyleResponseModel
-    from stackelberg_env.sim.perception import host_context
-
-    game = host.game
-    model = getattr(host, "response_model", None) or StyleResponseModel()
-    lateral = getattr(host, "_lateral", {})
-    ctx = host_context(world, game, lambda j: model.weights_of(world, j), lateral)
-    predicted = {}
-    for side, j in ctx.followers.items():
-        a_y = -side * lateral.get(side, game.nominal_lateral_accel)
-        r = model.predict_responses(world, j, side, game.host_grid(), a_y, game)
-        if r is not None:
-            predicted[side] = r
+    """The Situation (with the host's hysteresis latch) and predicted responses the host builds at
+    the start of ``act``: the same code path, :meth:`DecisionPlanner.decision_inputs`."""
+    ctx, predicted = host.decision_inputs(world)
     return ctx.situation, predicted
 
 
 def decide_all(world, host, models: Sequence[str], k: int = 2) -> dict[str, tuple[int, float, tuple]]:
-    """{model: (alpha, a_x, intention)} of each model in ``world``, on ``host``'s inputs (module docstring)."""
+    """{model: (alpha, a_x, intention)} of each model in ``world``, on ``host``'s inputs (module
+    docstring); the game models decide on one set of prepared tables, as in the host's step."""
+    from planners.game import prepare_tables
+
     from stackelberg_env.agents.host import make_host
 
     deciders = _game_deciders(k)
     situation, predicted = _inputs(world, host)
+    tables = prepare_tables(situation, host.game, predicted)
     out = {}
     for name in models:
         if name in deciders:
-            d = deciders[name](situation, host.game, predicted)
+            d = deciders[name](situation, host.game, predicted, tables=tables)
         elif name == "mobil":
-            d = make_host("mobil", host.game, host.mpc.config)._mobil_decision(world)
+            d = make_host("mobil", host.game, host.mpc.config).mobil_decision(world)
         else:
             raise ValueError(f"decision comparison: host model {name!r} has no decision to probe; allowed: {', '.join([*deciders, 'mobil'])}")
         out[name] = (int(d.alpha), float(d.accel), tuple(sorted(d.intention)))

@@ -18,7 +18,7 @@ from functools import lru_cache
 import numpy as np
 
 from planners.params import GameConfig
-from planners.stackelberg import Car, Follower, Side, Situation
+from planners.game import Car, Follower, Side, Situation
 
 from stackelberg_env.sim.world import World
 

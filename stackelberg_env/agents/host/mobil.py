@@ -110,6 +110,11 @@ class MobilHost(DecisionPlanner):
         self._cached = (world, decision)
         return decision
 
+    def mobil_decision(self, world: World) -> HostDecision:
+        """MOBIL's decision in ``world`` (what :meth:`act` uses; it advances the model's own lane-change
+        state: the target lane and the next evaluation time)."""
+        return self._mobil_decision(world)
+
     def _mobil_decision(self, world: World) -> HostDecision:
         lane = int(world.lanes()[0])
         n_lanes = world.road.n_lanes

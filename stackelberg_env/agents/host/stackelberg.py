@@ -177,20 +177,26 @@ class DecisionPlanner:
         self.stats.clarabel_s.append(plan.solver_time_s)
         return plan
 
-    def act(self, world: World) -> HostStep:
-        start = time.perf_counter()
+    def decision_inputs(self, world: World) -> tuple[HostContext, dict]:
+        """What the host decides on in ``world`` at the start of :meth:`act`: its context (the
+        Situation with the hysteresis latch, and which vehicle follows on each side) and the
+        followers' predicted responses per side over the host's a_x grid. Reads the host's state
+        (its MPC a_y feedback and latch), changes nothing."""
         weights_of = lambda j: self.response_model.weights_of(world, j)  # noqa: E731
-        ctx = host_context(world, self.game, weights_of, self._lateral)
-        ctx = self._with_latch(ctx)
+        ctx = self._with_latch(host_context(world, self.game, weights_of, self._lateral))
         predicted = {}
-        grid = self._host_grid
-        self._prepared = None
         for side, j in ctx.followers.items():
             # counterfactual lateral acceleration of a change toward `side` (Y grows to the left)
             a_y = -side * self._lateral.get(side, self.game.nominal_lateral_accel)
-            r = self.response_model.predict_responses(world, j, side, grid, a_y, self.game)
+            r = self.response_model.predict_responses(world, j, side, self._host_grid, a_y, self.game)
             if r is not None:
                 predicted[side] = r
+        return ctx, predicted
+
+    def act(self, world: World) -> HostStep:
+        start = time.perf_counter()
+        ctx, predicted = self.decision_inputs(world)
+        self._prepared = None
         decision = self._decide(world, ctx, ctx.situation, predicted)
         plan = self._plan(world, decision, ctx.followers)
         iterations = 1
