@@ -130,3 +130,18 @@ def test_readme_package_map_is_the_tree():
                 assert init.parent.resolve() in named or any(str(init.parent.relative_to(ROOT / top)) + "/" in e for t, e in rows if t == top), f"{init.parent.relative_to(ROOT)} is missing from the README package map"
     for folder in ("styles", "planners", "stackelberg_env", "docs", "examples"):
         assert (ROOT / folder).resolve() in named, f"{folder}/ is missing from the README package map"
+
+
+def test_readme_package_map_names_every_module_and_docs_page():
+    """Each public module of planners/, planners/game/ and the top level of stackelberg_env/ and
+    stackelberg_env/agents/ is named in the package map's text, and so is every docs page."""
+    text = _text(ROOT / "README.md")
+    block = text[text.index("## Where things live"):]
+    block = block[: block.index("```", block.index("```") + 3)].lower()
+    words = set(re.findall(r"[a-z_]+", block))
+    for folder in ("planners", "planners/game", "stackelberg_env", "stackelberg_env/agents"):
+        for module in sorted((ROOT / folder).glob("*.py")):
+            if not module.stem.startswith("_"):
+                assert module.stem in words, f"{folder}/{module.name} is not in the README package map"
+    for page in sorted((ROOT / "docs").glob("*.md")):
+        assert page.stem.lower() in words, f"docs/{page.name} is not in the README package map's docs row"
