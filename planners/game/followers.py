@@ -33,6 +33,7 @@ FloatArray = NDArray[np.float64]
 
 __all__ = [
     "FollowerBatch",
+    "follower_costs_on_track",
     "follower_cost_grid",
     "follower_cost_batch",
     "follower_cost_batch_after",
@@ -99,7 +100,7 @@ def _follower_terms(
     return (total if total.shape == shape else np.broadcast_to(total, shape)), lateral
 
 
-def _follower_costs(
+def follower_costs_on_track(
     follower: Follower,
     hx: FloatArray,
     hv: FloatArray,
@@ -322,7 +323,7 @@ def follower_cost_grid(
     cap = v_limit if v_cap is None else v_cap
     traj = costs.predict_longitudinal(follower.car.x, follower.car.v, follower_accels[:, None], t[None, :], cap)
     hx, hv = np.asarray(host_x, dtype=float), np.asarray(host_v, dtype=float)
-    return _follower_costs(follower, hx, hv, traj, t, follower_accels, v_limit, config, engaged)
+    return follower_costs_on_track(follower, hx, hv, traj, t, follower_accels, v_limit, config, engaged)
 
 
 def best_responses_after(

@@ -63,7 +63,7 @@ from .types import CostTable, HostDecision, Situation
 
 FloatArray = NDArray[np.float64]
 
-__all__ = ["HostDecisionModel", "SideGame", "LaneGame", "lane_game", "LaneProfile", "profile_decision"]
+__all__ = ["HostDecisionModel", "SideGame", "LaneGame", "lane_game", "LaneProfile", "profile_decision", "profile_key"]
 
 _ALPHA_ORDER = {0: 0, -1: 1, 1: 2}
 
@@ -229,7 +229,9 @@ class LaneProfile:
     host_cost: float
 
 
-def _profile_key(game: LaneGame, p: LaneProfile) -> tuple:
+def profile_key(game: LaneGame, p: LaneProfile) -> tuple:
+    """The order among several equilibria: lowest host cost, then keep lane / left / right, then
+    the lowest host a_x row, then the followers' columns."""
     return (p.host_cost, _ALPHA_ORDER[p.alpha], p.row, tuple(p.cols[s] for s in sorted(game.sides)))
 
 

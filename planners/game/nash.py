@@ -19,9 +19,10 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..params import GameConfig
-from .lane import LaneGame, LaneProfile, _profile_key, lane_game, profile_decision
+from .lane import LaneGame, LaneProfile, profile_key, lane_game, profile_decision
 from .tables import PreparedTables
 from .types import HostDecision, Situation
+from .ties import tie_bound
 
 __all__ = ["nash_profile", "decide_nash"]
 
@@ -49,10 +50,10 @@ def nash_profile(game: LaneGame) -> tuple[LaneProfile, int, bool]:
                 cols = dict(zip(sorted(game.sides), combo))
                 _, _, best = game.host_best(cols)
                 cost = game.host_cost(alpha, row, cols)
-                if cost <= best + tol * (1.0 + abs(best)):
+                if cost <= tie_bound(best, tol):
                     found.append(LaneProfile(alpha, row, cols, cost))
     if found:
-        return min(found, key=lambda p: _profile_key(game, p)), len(found), False
+        return min(found, key=lambda p: profile_key(game, p)), len(found), False
     security: LaneProfile | None = None
     for alpha in game.alphas():
         worst = game.stay if alpha == 0 else game.sides[alpha].leader.max(axis=1)

@@ -21,7 +21,7 @@ from styles import get_style
 
 from .. import costs
 from ..params import GameConfig
-from .followers import _follower_costs
+from .followers import follower_costs_on_track
 from .predictions import Predictions, const_speed, engaged_follower, frozen, lane_leader_speed, predict, within
 from .ties import best_response_set
 from .types import CostTable, Side, Situation
@@ -81,7 +81,7 @@ def _side_parts(situation: Situation, alpha: int, config: GameConfig, pred: Pred
         if responses is None:
             follower_grid = pred.follower_grid
             fx, fv = pred.followers[alpha]
-            f_total, lateral = _follower_costs(follower, xh, vh, (fx, fv), t, follower_grid, situation.v_max, config, engaged=True)
+            f_total, lateral = follower_costs_on_track(follower, xh, vh, (fx, fv), t, follower_grid, situation.v_max, config, engaged=True)
             fx, fv = fx[None], fv[None]  # (1, n_f, n_t)
         else:
             follower_grid = np.asarray(responses, dtype=float).reshape(pred.host_grid.size)

@@ -13,7 +13,13 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["best_response_set", "smallest_best_responses", "smallest_best_response", "ranked_best_responses"]
+__all__ = ["tie_bound", "best_response_set", "smallest_best_responses", "smallest_best_response", "ranked_best_responses"]
+
+
+def tie_bound(best: "float | np.ndarray", tolerance: float) -> "float | np.ndarray":
+    """The largest cost that ties with the minimum ``best``: ``best + tolerance * (1 + |best|)``
+    (the one tie rule, for a follower's response set and for a host's best reply alike)."""
+    return best + tolerance * (1.0 + np.abs(best))
 
 
 def best_response_set(follower_costs: ArrayLike, tolerance: float = 1e-9) -> NDArray[np.bool_]:
@@ -23,7 +29,7 @@ def best_response_set(follower_costs: ArrayLike, tolerance: float = 1e-9) -> NDA
     """
     f = np.asarray(follower_costs, dtype=float)
     row_min = f.min(axis=-1, keepdims=True)
-    return f <= row_min + tolerance * (1.0 + np.abs(row_min))
+    return f <= tie_bound(row_min, tolerance)
 
 
 def smallest_best_responses(cost: np.ndarray, grid: np.ndarray, tie_tolerance: float) -> np.ndarray:

@@ -87,7 +87,7 @@ Every agent: ``t`` [s] (world time after the step), ``lane`` (1 = leftmost),
 applied [m/s^2]), ``collision``, ``action_clipped``; the host also ``a_y`` [m/s^2] and
 ``off_road``; a follower also ``engaged`` (the host announced a change into its lane and it is
 that side's follower). The Stackelberg wrapper adds ``host`` (the host's decision and plan). No
-wall-clock times (see ``StackelbergPlanner.stats``).
+wall-clock times (see ``DecisionPlanner.stats``).
 
 Version history
 ---------------

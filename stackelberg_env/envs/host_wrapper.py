@@ -15,7 +15,7 @@ from typing import Any
 
 from pettingzoo.utils.wrappers import BaseWrapper
 
-from stackelberg_env.agents.host.stackelberg import HostStep, StackelbergPlanner
+from stackelberg_env.agents.host.stackelberg import DecisionPlanner, HostStep
 from stackelberg_env.envs.aec import HOST, raw_env
 from stackelberg_env.envs.cycle import CycleLoop
 from stackelberg_env.envs.host_info import host_info
@@ -36,7 +36,7 @@ class StackelbergWrapper(BaseWrapper):
     """
 
     def __init__(
-        self, env: Any, planner: StackelbergPlanner | None = None, host_model: Any = None,
+        self, env: Any, planner: DecisionPlanner | None = None, host_model: Any = None,
         host_options: Any = None, infer_styles: bool | None = None, inference: Any = None, host: HostSpec | None = None,
     ) -> None:
         super().__init__(env)
