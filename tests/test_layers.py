@@ -1,7 +1,8 @@
 """The import layers hold: read from the source with ``ast`` (no module is imported).
 
 * no two units of ``stackelberg_env`` import each other, also not lazily inside a function (a unit
-  is a subpackage such as ``envs`` or a top-level module such as ``cli``);
+  is a subpackage such as ``envs`` or a top-level module such as ``cli``), and no longer cycle of
+  units either;
 * no cycle of module imports in ``stackelberg_env``, ``planners`` and ``styles``;
 * no module of ``stackelberg_env`` imports the lazy top-level facade ``stackelberg_env/__init__.py``
   (they import the modules that define the names);
@@ -34,7 +35,8 @@ def source_modules(root: Path = ROOT) -> dict[str, Path]:
 def imported_names(name: str, path: Path) -> list[tuple[str, int]]:
     """(imported dotted name, line) of every import statement of a module, anywhere in it
     (function bodies and ``if TYPE_CHECKING`` blocks included); ``from m import x`` also yields
-    ``m.x`` (which counts when ``m.x`` is a module)."""
+    ``m.x`` (which counts when ``m.x`` is a module), and ``importlib.import_module("m")`` /
+    ``__import__("m")`` with a literal name yields ``m``."""
     here = name.split(".") if path.name == "__init__.py" else name.split(".")[:-1]
     out = []
     for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"), str(path))):
@@ -45,7 +47,17 @@ def imported_names(name: str, path: Path) -> list[tuple[str, int]]:
             module = ".".join(base + ([node.module] if node.module else []))
             out.append((module, node.lineno))
             out += [(f"{module}.{alias.name}", node.lineno) for alias in node.names]
+        elif isinstance(node, ast.Call) and _is_dynamic_import(node.func) and node.args:
+            first = node.args[0]
+            if isinstance(first, ast.Constant) and isinstance(first.value, str):
+                out.append((first.value, node.lineno))
     return out
+
+
+def _is_dynamic_import(func: ast.expr) -> bool:
+    """``import_module`` (bare or as ``importlib.import_module``) or ``__import__``."""
+    name = func.attr if isinstance(func, ast.Attribute) else func.id if isinstance(func, ast.Name) else ""
+    return name in ("import_module", "__import__")
 
 
 def import_edges(modules: dict[str, Path]) -> dict[str, dict[str, int]]:
@@ -76,6 +88,18 @@ def mutual_units(edges: dict[str, dict[str, int]], modules: dict[str, Path]) -> 
             if a and b and a != b:
                 seen.setdefault((a, b), f"{src} -> {dst} (line {line})")
     return sorted(f"{a} <-> {b}: {seen[a, b]}; {seen[b, a]}" for a, b in seen if a < b and (b, a) in seen)
+
+
+def unit_edges(edges: dict[str, dict[str, int]], modules: dict[str, Path]) -> dict[str, dict[str, int]]:
+    """{unit: {other unit it imports: a line}} of ``stackelberg_env`` (the facade left out: it
+    names every unit lazily and no unit may import it, which :func:`upward_imports` checks)."""
+    out: dict[str, dict[str, int]] = defaultdict(dict)
+    for src, targets in edges.items():
+        for dst, line in targets.items():
+            a, b = unit(src, modules), unit(dst, modules)
+            if a and b and a != b and FACADE not in (a, b):
+                out[a].setdefault(b, line)
+    return out
 
 
 def cycles(edges: dict[str, dict[str, int]]) -> list[list[str]]:
@@ -137,6 +161,11 @@ def test_no_module_import_cycle(graph):
     assert cycles(graph[1]) == []
 
 
+def test_no_cycle_of_units(graph):
+    modules, edges = graph
+    assert cycles(unit_edges(edges, modules)) == []
+
+
 def test_no_upward_import(graph):
     assert upward_imports(graph[1]) == []
 
@@ -154,6 +183,10 @@ def test_the_scan_sees_what_it_must(tmp_path):
         "planners/a.py": "from . import b\n",
         "planners/b.py": "def f():\n    from .a import g\n    import stackelberg_env as se\n",
         "styles/__init__.py": "",
+        # a cycle of three units, one edge of it a literal importlib.import_module
+        "stackelberg_env/sim/__init__.py": "from stackelberg_env.agents import x\n",
+        "stackelberg_env/agents/__init__.py": "from stackelberg_env.rollout import y\n",
+        "stackelberg_env/rollout/__init__.py": "import importlib\n\ndef f():\n    importlib.import_module('stackelberg_env.sim')\n",
     }
     for rel, text in files.items():
         (tmp_path / rel).parent.mkdir(parents=True, exist_ok=True)
@@ -161,7 +194,12 @@ def test_the_scan_sees_what_it_must(tmp_path):
     modules = source_modules(tmp_path)
     edges = import_edges(modules)
     assert [m.split(":")[0] for m in mutual_units(edges, modules)] == ["envs <-> viz"]
-    assert cycles(edges) == [["planners.a", "planners.b"], ["stackelberg_env.envs.aec", "stackelberg_env.viz.render"]]
+    assert cycles(edges) == [
+        ["planners.a", "planners.b"],
+        ["stackelberg_env.agents", "stackelberg_env.rollout", "stackelberg_env.sim"],
+        ["stackelberg_env.envs.aec", "stackelberg_env.viz.render"],
+    ]
+    assert sorted(map(sorted, cycles(unit_edges(edges, modules)))) == [["agents", "rollout", "sim"], ["envs", "viz"]]
     assert upward_imports(edges) == [
         "planners.b imports stackelberg_env (line 3): planners and styles never import stackelberg_env"
     ]
