@@ -1,6 +1,7 @@
 """Hypothesis strategies shared by the test modules (one definition each).
 
 * :func:`bimatrix_games`: finite two-player cost games with small integer costs (many ties);
+* :func:`random_scenes`: (seed, lanes, vehicles) of ``random_scenario``;
 * :data:`cars`, :data:`maybe_cars`, :data:`followers`, :data:`sides` and :func:`situations`:
   the host's decision situations of :mod:`planners.game` (1-3 lanes, any side present or not,
   followers of every registered paper style, with or without the MPC's a_y feedback).
@@ -24,6 +25,11 @@ def bimatrix_games(max_rows: int = 6, max_cols: int = 6, max_cost: int = 4):
         return st.tuples(matrix, matrix)
 
     return st.integers(1, max_rows).flatmap(lambda m: st.integers(1, max_cols).flatmap(lambda n: of_shape(m, n)))
+
+
+def random_scenes(max_vehicles: int = 12):
+    """(reset seed, lanes in [2, 5], vehicles in [2, max_vehicles]) of :func:`stackelberg_env.scenarios.random_scenario`."""
+    return st.tuples(st.integers(0, 10**6), st.integers(2, 5), st.integers(2, max_vehicles))
 
 
 cars = st.builds(Car, st.floats(-80, 80), st.floats(0, 35))

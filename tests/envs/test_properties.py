@@ -17,8 +17,9 @@ from stackelberg_env import HOST, raw_env, run_episode
 from stackelberg_env.scenarios import random_scenario
 from stackelberg_env.agents.followers.scripted import always_accelerate, always_brake, constant, keep_speed
 from stackelberg_env.sim.world import collisions, off_road, without_vehicle, world_from_scenario
+from tests.strategies import random_scenes
 
-scenes = st.tuples(st.integers(0, 10**6), st.integers(2, 5), st.integers(2, 12))
+scenes = random_scenes(12)
 
 
 def _world_at(tr, k):

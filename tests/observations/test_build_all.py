@@ -29,6 +29,7 @@ from stackelberg_env.sim.perception import lane_neighbours, nearest_ahead, neare
 from stackelberg_env.sim.world import World, world_from_scenario, without_vehicle
 
 from tests.sim.worlds import car, make_world
+from tests.strategies import random_scenes
 
 GAME = GameConfig()
 ALL_FEATURES = ["presence", "x", "y", "vx", "vy", "heading", "lane", "length", "width", "style"]
@@ -188,7 +189,7 @@ def test_hypothesis_worlds(vehicles, intention, a_x, a_y):
     assert_all_observers(w, commitments=[(intention, a_x, a_y)])
 
 
-@given(scene=st.tuples(st.integers(0, 10**6), st.integers(2, 5), st.integers(2, 40)), intention=st.sampled_from([(0,), (-1,), (1,), (-1, 1)]))
+@given(scene=random_scenes(40), intention=st.sampled_from([(0,), (-1,), (1,), (-1, 1)]))
 def test_hypothesis_random_scenes(scene, intention):
     """The random scenes of tests/envs/test_properties.py (seed, lanes, vehicles), more vehicles."""
     seed, lanes, n = scene
