@@ -5,6 +5,11 @@
   ``numpy_ok`` says so. The message names ``owner.name``.
 * :func:`nonneg_int` : an integer >= 0 (numpy integers accepted, bools refused).
 * :func:`tolerance` : a tie tolerance, a finite number >= 0.
+* :func:`flag` : a yes/no value, True or False (numpy bools too); 0, 1 or "no" are refused rather
+  than read by their truth value.
+
+The environment's checks (:mod:`stackelberg_env.envs.config`, :mod:`stackelberg_env.observations`)
+use these too.
 """
 
 from __future__ import annotations
@@ -13,7 +18,7 @@ import math
 
 import numpy as np
 
-__all__ = ["finite", "nonneg_int", "tolerance"]
+__all__ = ["finite", "nonneg_int", "tolerance", "flag"]
 
 
 def finite(
@@ -54,3 +59,10 @@ def tolerance(value: object, name: str = "tolerance") -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0.0 <= value < math.inf:
         raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
     return float(value)
+
+
+def flag(owner: str, name: str, value: object) -> bool:
+    """``value`` as a bool: True or False (numpy bools too), else ValueError naming ``owner.name``."""
+    if not isinstance(value, (bool, np.bool_)):
+        raise ValueError(f"{_label(owner, name)} must be True or False, got {value!r}")
+    return bool(value)

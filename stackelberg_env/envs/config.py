@@ -17,6 +17,7 @@ from typing import Any, Callable, Mapping
 
 import numpy as np
 
+from planners.checks import flag
 from planners.mpc import MPCConfig
 from planners.params import GameConfig
 
@@ -41,10 +42,8 @@ def check_number(name: str, value: object, allowed: str, ok: "Callable[[float], 
 
 def check_flag(name: str, value: object) -> bool:
     """``value`` of a yes/no keyword: True or False (numpy bools too); ``clip_actions="no"`` or 0 is
-    refused rather than read by its truth value."""
-    if not isinstance(value, (bool, np.bool_)):
-        raise ValueError(f"{name} must be True or False, got {value!r}")
-    return bool(value)
+    refused rather than read by its truth value (:func:`planners.checks.flag`)."""
+    return flag("", name, value)
 
 
 def check_random_size(name: str, value: object, allowed: tuple[int, int]) -> None:

@@ -31,6 +31,7 @@ from typing import Mapping
 
 import numpy as np
 
+from planners.checks import flag
 from planners.params import GameConfig
 
 from stackelberg_env.observations.default import OBS_HIGH, OBS_LOW, Obs
@@ -110,10 +111,8 @@ def aggressiveness(world: World, j: int) -> float:
 
 
 def check_flag(owner: str, name: str, value: object) -> bool:
-    """``value`` as a bool, or ValueError naming ``owner.name``."""
-    if not isinstance(value, (bool, np.bool_)):
-        raise ValueError(f"{owner}.{name} must be True or False, got {value!r}")
-    return bool(value)
+    """``value`` as a bool, or ValueError naming ``owner.name`` (:func:`planners.checks.flag`)."""
+    return flag(owner, name, value)
 
 
 def check_names(owner: str, name: str, value: object, allowed: "tuple[str, ...]") -> tuple[str, ...]:
