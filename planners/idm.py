@@ -59,6 +59,9 @@ __all__ = [
     "mobil_lane_change",
     "LaneNeighbours",
     "decide_mobil",
+    "MobilFollowerParams",
+    "mobil_incentive",
+    "mobil_follower_choice",
 ]
 
 # highway-env's utils.not_zero: divisors smaller than this (in magnitude) are replaced by it.
@@ -449,3 +452,76 @@ def decide_mobil(
         model="mobil",
         details={"sides": sides, "safe": safe},
     )
+
+
+# ---------------------------------------------------------------------------
+# The "mobil" follower: IDM car following and MOBIL lane choice for traffic
+# ---------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class MobilFollowerParams:
+    """Parameters of the "mobil" follower (IDM plus MOBIL, the traffic of highway-env).
+
+    idm : car following (:class:`IDMParams`); mobil : the lane-change rule (:class:`MOBILParams`)
+    right_bias : a_bias [m/s^2], >= 0, the keep-right incentive of the asymmetric MOBIL (Kesting,
+        Treiber & Helbing 2007): added to the incentive of a change to the right, subtracted from
+        one to the left. highway-env's ``IDMVehicle`` has none (0, the default and its preset).
+
+    Presets: ``MobilFollowerParams()`` (textbook IDM of Treiber et al. 2000, MOBIL of Kesting et al.
+    2007, p = 0.5), :meth:`highway_env` (highway-env's IDMVehicle constants), :meth:`keep_right`
+    (the textbook values with the European keep-right bias, a_bias = 0.3 m/s^2).
+    """
+
+    idm: IDMParams = IDMParams()
+    mobil: MOBILParams = MOBILParams()
+    right_bias: float = 0.0
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.idm, IDMParams):
+            raise ValueError(f"MobilFollowerParams.idm must be an IDMParams, got {self.idm!r}")
+        if not isinstance(self.mobil, MOBILParams):
+            raise ValueError(f"MobilFollowerParams.mobil must be a MOBILParams, got {self.mobil!r}")
+        finite("MobilFollowerParams", "right_bias", self.right_bias, 0.0)
+
+    @classmethod
+    def highway_env(cls, vehicle_length: float = 5.0) -> "MobilFollowerParams":
+        """highway-env's ``IDMVehicle``: :meth:`IDMParams.highway_env` and :meth:`MOBILParams.highway_env`
+        (politeness 0, a_th 0.2, b_safe 2, a decision every second, none below 1 m/s), no bias."""
+        return cls(IDMParams.highway_env(vehicle_length), MOBILParams.highway_env(), 0.0)
+
+    @classmethod
+    def keep_right(cls) -> "MobilFollowerParams":
+        """The textbook values with a_bias = 0.3 m/s^2 (Kesting et al. 2007's asymmetric example)."""
+        return cls(right_bias=0.3)
+
+
+def mobil_incentive(side: MobilSide, alpha: int, params: MobilFollowerParams) -> float:
+    """MOBIL's incentive [m/s^2] for the change alpha (-1 left, +1 right): own gain plus politeness
+    times the followers' gains, plus ``right_bias`` for a change to the right (minus it to the left)."""
+    m = params.mobil
+    gain = (side.self_accel_after - side.self_accel) + m.politeness * (
+        side.new_follower_accel_after - side.new_follower_accel + side.old_follower_accel_after - side.old_follower_accel
+    )
+    return float(gain + (params.right_bias if alpha == 1 else -params.right_bias))
+
+
+def mobil_follower_choice(sides: "dict[int, MobilSide]", speed: float, params: MobilFollowerParams) -> int:
+    """The change alpha in {-1, 0, +1} MOBIL recommends to a follower: among the candidate sides whose
+    new follower need not brake harder than ``b_safe`` and whose incentive (:func:`mobil_incentive`)
+    reaches a_th, the one of the larger incentive (left on a tie); 0 below ``min_speed`` [m/s].
+
+    Departure from highway-env's order (the right side wins when both pass): the larger incentive
+    wins, so with a bias the preferred side is the one the bias favours."""
+    m = params.mobil
+    if abs(speed) < m.min_speed:
+        return 0
+    best, best_gain = 0, -math.inf
+    for alpha in (-1, 1):
+        side = sides.get(alpha)
+        if side is None or side.new_follower_accel_after < -m.max_braking_imposed:
+            continue
+        gain = mobil_incentive(side, alpha, params)
+        if gain >= m.min_accel_gain and gain > best_gain:
+            best, best_gain = alpha, gain
+    return best

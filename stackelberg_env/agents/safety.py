@@ -5,17 +5,26 @@ extent overlaps its own (each footprint's Y half extent ``l/2 |sin phi| + w/2 |c
 ``SafetyRule.lateral_margin``): the vehicles it can run into by going straight on. That includes
 the host while it moves into a follower's lane, and, for the host, both lanes while it straddles
 them. The bumper gap is measured along X between the footprints' X extents, speeds along X.
+
+Lane-changing followers (not in the paper): a vehicle with a lane change under way counts with the
+whole lateral band its change sweeps (:meth:`~stackelberg_env.sim.world.LaneManeuver.band`), from
+its turn signal on: the drivers behind it in the target lane keep it in their path from the
+signal, and it keeps the target lane's vehicles in its own. A built-in follower starts or keeps
+signalling a change only when :func:`change_is_safe`: the rule admits a stop behind the target
+lane's vehicles ahead for it, and its new followers (every vehicle behind in that band) can stay
+behind it braking at most ``b_safe``. A pair in the rule's safe set stays in it while both apply
+admissible accelerations, so such a change never causes a rear-end collision.
 """
 
 from __future__ import annotations
 
 import math
 
-from planners.safety import SafetyRule, max_safe_accel
+from planners.safety import SafetyRule, is_admissible, max_safe_accel
 
 from stackelberg_env.sim.world import World
 
-__all__ = ["path_leaders", "safe_accel_limit", "lateral_guard"]
+__all__ = ["path_leaders", "safe_accel_limit", "lateral_guard", "change_is_safe", "lateral_bands"]
 
 
 def _extents(world: World, i: int) -> tuple[float, float]:
@@ -36,8 +45,25 @@ def _footprints(world: World) -> tuple[list[float], list[float], list[tuple[floa
     return kept
 
 
+def lateral_bands(world: World) -> list[tuple[float, float]]:
+    """(lowest, highest) Y [m] of every vehicle's footprint, widened to the band its lane change sweeps
+    while one is under way (module docstring); kept with the snapshot."""
+    kept = world.derived.get("safety_bands")
+    if kept is None:
+        _, ys, extents, _ = _footprints(world)
+        kept = [(y - e[1], y + e[1]) for y, e in zip(ys, extents)]
+        for j, m in enumerate(world.maneuvers if world.changing else ()):
+            if m is not None:
+                lo, hi = m.band(extents[j][1])
+                kept[j] = (min(lo, kept[j][0]), max(hi, kept[j][1]))
+        world.derived["safety_bands"] = kept
+    return kept
+
+
 def path_leaders(world: World, i: int, rule: SafetyRule) -> list[tuple[int, float]]:
     """(index, bumper gap [m]) of every path leader of vehicle ``i`` (module docstring)."""
+    if world.changing:
+        return _band_leaders(world, i, lateral_bands(world)[i], rule)
     xs, ys, extents, _ = _footprints(world)
     x_i, y_i = xs[i], ys[i]
     ex_i, ey_i = extents[i]
@@ -49,6 +75,46 @@ def path_leaders(world: World, i: int, rule: SafetyRule) -> list[tuple[int, floa
         if abs(ys[j] - y_i) < ey_i + ey_j + rule.lateral_margin:
             out.append((j, xs[j] - x_i - ex_i - ex_j))
     return out
+
+
+def _band_leaders(world: World, i: int, band: tuple[float, float], rule: SafetyRule, behind: bool = False) -> list[tuple[int, float]]:
+    """(index, bumper gap [m]) of the vehicles ahead of ``i`` (or, with ``behind``, at or behind it)
+    whose lateral band overlaps ``band`` with ``rule.lateral_margin`` to spare."""
+    xs, _, extents, _ = _footprints(world)
+    bands = lateral_bands(world)
+    x_i, ex_i = xs[i], extents[i][0]
+    lo, hi = band
+    out = []
+    for j in range(world.n):
+        if j == i or (xs[j] > x_i) == behind:
+            continue
+        if bands[j][0] < hi + rule.lateral_margin and lo < bands[j][1] + rule.lateral_margin:
+            out.append((j, abs(xs[j] - x_i) - ex_i - extents[j][0]))
+    return out
+
+
+def change_is_safe(world: World, i: int, direction: int, rule: SafetyRule, b_safe: float) -> bool:
+    """True when the rule calls the gap safe for follower ``i`` changing one lane to ``direction``
+    (-1 left, +1 right) and for its new followers (module docstring): with the band from its Y to
+    the target lane's centre, every vehicle ahead in it admits a full-braking stop of ``i``
+    (:func:`planners.safety.is_admissible` at -brake) and every vehicle behind in it can stay
+    behind ``i`` braking at ``min(b_safe, brake)`` [m/s^2]. A disabled rule calls every gap safe."""
+    if not rule.enabled:
+        return True
+    target = int(world.lanes()[i]) + direction
+    if not 1 <= target <= world.road.n_lanes:
+        return False
+    _, ys, extents, speeds = _footprints(world)
+    y1 = float(world.road.lane_center(target))
+    band = (min(ys[i], y1) - extents[i][1], max(ys[i], y1) + extents[i][1])
+    for j, gap in _band_leaders(world, i, band, rule):
+        if not is_admissible(-rule.brake, gap, speeds[i], speeds[j], rule.dt, rule):
+            return False
+    brake = min(b_safe, rule.brake)
+    for j, gap in _band_leaders(world, i, band, rule, behind=True):
+        if not is_admissible(-brake, gap, speeds[j], speeds[i], rule.dt, rule):
+            return False
+    return True
 
 
 def _speed_x(world: World, i: int) -> float:

@@ -13,7 +13,7 @@ from typing import Any, Callable
 import numpy as np
 from gymnasium import spaces
 
-__all__ = ["check_action", "box_bounds", "encode_follower_action", "encode_host_action"]
+__all__ = ["check_action", "box_bounds", "encode_follower_action", "decode_follower_action", "encode_host_action"]
 
 _TOLERANCE = 1e-6
 
@@ -76,13 +76,29 @@ def box_bounds(space: spaces.Box) -> tuple[np.ndarray, np.ndarray]:
     return space.low.astype(np.float64), space.high.astype(np.float64)
 
 
-def encode_follower_action(space: spaces.Space, grid: np.ndarray, a_x: float) -> Any:
-    """The action of a follower's ``space`` that applies ``a_x`` [m/s^2]: the nearest index of ``grid``
-    for a Discrete space, else ``[a_x]`` clipped to the box."""
+def encode_follower_action(space: spaces.Space, grid: np.ndarray, a_x: float, lane: int = 0) -> Any:
+    """The action of a follower's ``space`` that applies ``a_x`` [m/s^2] and, in a layout with one
+    (:func:`~stackelberg_env.envs.spaces.follower_action_space`), the lane command ``lane`` (-1 / 0 / +1):
+    the nearest index of ``grid`` for a Discrete space, else ``[a_x]`` (``[a_x, lane]``) clipped to the box."""
     if isinstance(space, spaces.Discrete):
-        return int(np.argmin(np.abs(grid - a_x)))
+        k = int(np.argmin(np.abs(grid - a_x)))
+        return k * 3 + int(lane) + 1 if space.n == 3 * grid.size else k
     lo, hi = float(space.low[0]), float(space.high[0])
+    if space.shape == (2,):
+        return np.array([min(max(a_x, lo), hi), float(lane)], dtype=np.float32)
     return np.array([min(max(a_x, lo), hi)], dtype=np.float32)
+
+
+def decode_follower_action(value: Any, grid: np.ndarray, kind: str) -> tuple[float, int | None]:
+    """(a_x [m/s^2], lane command -1 / 0 / +1, or None in a layout without one) of a checked action."""
+    if kind == "discrete":
+        return float(grid[value]), None
+    if kind == "discrete_lane":
+        return float(grid[value // 3]), value % 3 - 1
+    if kind == "continuous_lane":
+        lane = float(value[1])
+        return float(value[0]), (-1 if lane < -0.5 else (1 if lane > 0.5 else 0))
+    return float(value[0]), None
 
 
 def encode_host_action(space: spaces.Box, command: Any) -> np.ndarray:

@@ -122,9 +122,10 @@ from pettingzoo.utils import AgentSelector, wrappers
 from planners.mpc import MPCConfig
 
 from stackelberg_env.agents.followers import resolve_follower_models
-from stackelberg_env.envs.actions import box_bounds, check_action, encode_follower_action, encode_host_action
+from stackelberg_env.envs.actions import box_bounds, check_action, decode_follower_action, encode_follower_action, encode_host_action
 from stackelberg_env.envs.config import RENDER_MODES, EnvConfig, check_flag, check_number, check_random_size  # noqa: F401 (check_* re-exported)
 from stackelberg_env.envs.host_spec import HOST_KEYWORDS, HostSpec
+from stackelberg_env.envs.lanes import cycle_lane_changes
 from stackelberg_env.envs.render import RenderMixin
 from stackelberg_env.envs.spaces import follower_action_space, host_action_box, observation_box
 from stackelberg_env.observations import OutputCheck, is_builtin, make_observer, observe_all
@@ -255,9 +256,10 @@ class AgentSpacesMixin:
         """The host's decision committed in the current cycle (or the last one)."""
         return self._command
 
-    def encode_follower_action(self, a_x: float) -> Any:
-        """The action in a follower's space that applies acceleration ``a_x`` (the nearest grid index if discrete)."""
-        return encode_follower_action(self._follower_space, self._follower_grid, a_x)
+    def encode_follower_action(self, a_x: float, lane: int = 0) -> Any:
+        """The action in a follower's space that applies acceleration ``a_x`` (the nearest grid index if
+        discrete) and, in a layout with one, the lane command ``lane`` (-1 left, 0 keep, +1 right)."""
+        return encode_follower_action(self._follower_space, self._follower_grid, a_x, lane)
 
     def encode_host_action(self, command: HostCommand) -> np.ndarray:
         """The host action [a_x, a_y, left, right] of ``command``, clipped to the space."""
@@ -377,6 +379,7 @@ class raw_env(AgentSpacesMixin, BookkeepingMixin, RenderMixin, AECEnv):
         self.truncations = {a: False for a in self.agents}
         self._command = HostCommand()
         self._pending: dict[str, float] = {}
+        self._lane_commands: dict[str, int] = {}  # this cycle's followers' lane commands (lane layouts)
         self._clipped: dict[str, bool] = {}
         self.steps = 0
         self.applied_a_x: dict[str, float] = {}
@@ -448,8 +451,10 @@ class raw_env(AgentSpacesMixin, BookkeepingMixin, RenderMixin, AECEnv):
             right = bool(value[3] > 0.5) and lane < self.world.road.n_lanes
             self._command = HostCommand(float(value[0]), float(value[1]), left, right)
         else:
-            accel = float(self._follower_grid[value]) if isinstance(value, int) else float(value[0])
+            accel, lane = decode_follower_action(value, self._follower_grid, self.follower_actions)
             self._pending[agent] = accel
+            if lane is not None:
+                self._lane_commands[agent] = lane
         if self._agent_selector.is_last():
             self._advance()
         else:
@@ -459,7 +464,7 @@ class raw_env(AgentSpacesMixin, BookkeepingMixin, RenderMixin, AECEnv):
         self._accumulate_rewards()
 
     def _advance(self) -> None:
-        w = self.world
+        w = cycle_lane_changes(self, self.world, self._lane_commands)
         a_x = np.zeros(w.n)
         for agent, i in self._index.items():
             a_x[i] = self._command.a_x if agent == HOST else self._pending.get(agent, 0.0)
@@ -481,6 +486,7 @@ class raw_env(AgentSpacesMixin, BookkeepingMixin, RenderMixin, AECEnv):
         self._any_done = len(live) < len(self.agents)
         self._agent_selector.reinit(live if live else self.agents)
         self._pending = {}
+        self._lane_commands = {}
 
 
 def env(config: "EnvConfig | str | Scenario | None" = None, **kwargs: Any) -> AECEnv:

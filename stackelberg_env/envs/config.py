@@ -81,7 +81,12 @@ class EnvConfig:
         :class:`~stackelberg_env.envs.render.RenderOptions` fields (width [px], span_m [m],
         behind_fraction, margin_m [m], hud, labels, plan, field, scale_bar, colour_by) or a
         RenderOptions; unknown keys are refused; kept as a RenderOptions
-    follower_actions : "continuous" (default, Box(1,) a_x) or "discrete" (an index into Phi^2)
+    follower_actions : "continuous" (default, Box(1,) a_x), "discrete" (an index into Phi^2), or a
+        layout with a lane command: "discrete_lane" (Phi^2 x {left, keep, right}) or
+        "continuous_lane" (Box(2,) [a_x, lane]); see :func:`~stackelberg_env.envs.spaces.follower_action_space`
+    follower_lane_changes : False (default: every follower keeps its lane, as the paper assumes);
+        True: the built-in follower models choose lanes (:mod:`stackelberg_env.agents.followers.lanes`),
+        for every follower in a layout without a lane command, for the built-in ones in a layout with it
     clip_actions : False (default): an out-of-bounds action raises; True: it is clipped
     max_steps : truncation step limit, a positive int, or None (default: the scenario's duration / dt)
     game_config, mpc_config : planner parameters; the action spaces' bounds come from them (None:
@@ -100,6 +105,7 @@ class EnvConfig:
     render_mode: str | None = None
     render_options: "Mapping[str, Any] | RenderOptions | None" = None
     follower_actions: str = "continuous"
+    follower_lane_changes: bool = False
     clip_actions: bool = False
     max_steps: int | None = None
     game_config: GameConfig = field(default_factory=GameConfig)
@@ -121,6 +127,7 @@ class EnvConfig:
         check_random_size("random_lanes", self.random_lanes, LANES_RANGE)
         check_random_size("random_vehicles", self.random_vehicles, VEHICLES_RANGE)
         self._set("clip_actions", check_flag("clip_actions", self.clip_actions))
+        self._set("follower_lane_changes", check_flag("follower_lane_changes", self.follower_lane_changes))
         self._set("styles", None if not self.styles else dict(self.styles))
         self._set("render_options", RenderOptions.from_mapping(self.render_options))
         for name, cls in (("game_config", GameConfig), ("mpc_config", MPCConfig)):

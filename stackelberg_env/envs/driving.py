@@ -14,7 +14,8 @@ from typing import Any, Callable, Mapping
 import numpy as np
 
 from stackelberg_env.envs.aec import HOST, raw_env
-from stackelberg_env.agents.followers import make_follower
+from stackelberg_env.agents.followers import lane_command_of, make_follower
+from stackelberg_env.envs.spaces import LANE_ACTION_KINDS
 from stackelberg_env.agents.protocols import FollowerPolicy
 
 __all__ = ["as_policy", "resolve_followers", "FollowerDriver", "applied_by_vehicle"]
@@ -55,6 +56,8 @@ class FollowerDriver:
         self.plugged = dict(plugged or {})
         names = set(env.follower_models.values()) | {"style"}
         self._models: dict[str, FollowerPolicy] = {name: make_follower(name, env.game) for name in sorted(names)}
+        # the built-in models' lane commands go into the action in a layout with one (envs.lanes)
+        self._lanes = env.config.follower_lane_changes and env.follower_actions in LANE_ACTION_KINDS
 
     def builtin(self, agent: str) -> FollowerPolicy:
         """The built-in model of ``agent``'s vehicle."""
@@ -66,7 +69,10 @@ class FollowerDriver:
         env = self.env
         policy = self.plugged.get(agent)
         if policy is None:
-            return env.encode_follower_action(self.builtin(agent).act(env.world, env.index_of(agent), env.committed))
+            model, i = self.builtin(agent), env.index_of(agent)
+            a_x = model.act(env.world, i, env.committed)
+            lane = lane_command_of(model, env.world, i, env.committed) if self._lanes else 0
+            return env.encode_follower_action(a_x, lane)
         action = policy(env.observe(agent))
         if action is None:
             raise ValueError(f"the policy of {env.label(agent)} returned None; it must return an action of {env.action_space(agent)}")

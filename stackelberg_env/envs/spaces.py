@@ -12,9 +12,12 @@ from planners.params import GameConfig
 
 from stackelberg_env.observations.default import OBS_HIGH, OBS_LOW
 
-__all__ = ["observation_box", "host_action_box", "follower_action_space", "FOLLOWER_ACTION_KINDS"]
+__all__ = ["observation_box", "host_action_box", "follower_action_space", "FOLLOWER_ACTION_KINDS", "LANE_ACTION_KINDS", "LANE_CHOICES"]
 
-FOLLOWER_ACTION_KINDS = ("continuous", "discrete")
+FOLLOWER_ACTION_KINDS = ("continuous", "discrete", "discrete_lane", "continuous_lane")
+# layouts with a lane command (-1 left, 0 keep, +1 right) next to the acceleration
+LANE_ACTION_KINDS = ("discrete_lane", "continuous_lane")
+LANE_CHOICES = (-1, 0, 1)  # the lane commands of "discrete_lane", in index order
 
 
 def observation_box(observer: Any = None) -> spaces.Box:
@@ -36,13 +39,27 @@ def host_action_box(game: GameConfig, mpc: MPCConfig) -> spaces.Box:
 
 
 def follower_action_space(game: GameConfig, kind: str) -> spaces.Space:
-    """Box(1,) of a_x in [follower_accel_min, follower_accel_max], or Discrete over the grid Phi^2."""
+    """A follower's action space of layout ``kind``:
+
+    ===============  =====================  ==============================================
+    kind             space                  meaning
+    ===============  =====================  ==============================================
+    continuous       Box(1,)                [a_x], a_x in [follower_accel_min, follower_accel_max]
+    discrete         Discrete(n)            index k into the follower grid Phi^2 (n points)
+    discrete_lane    Discrete(3 n)          k * 3 + c: grid point k, lane command c (0 left,
+                                            1 keep, 2 right; LANE_CHOICES)
+    continuous_lane  Box(2,)                [a_x, lane]: lane in [-1, 1], below -0.5 left,
+                                            above 0.5 right, else keep
+    ===============  =====================  ==============================================
+    """
     if kind not in FOLLOWER_ACTION_KINDS:
-        raise ValueError(f"follower_actions must be 'continuous' or 'discrete', got {kind!r}")
+        raise ValueError(f"follower_actions must be one of {list(FOLLOWER_ACTION_KINDS)}, got {kind!r}")
+    n = game.follower_grid().size
     if kind == "discrete":
-        return spaces.Discrete(game.follower_grid().size)
-    return spaces.Box(
-        low=np.array([game.follower_accel_min], dtype=np.float32),
-        high=np.array([game.follower_accel_max], dtype=np.float32),
-        dtype=np.float32,
-    )
+        return spaces.Discrete(n)
+    if kind == "discrete_lane":
+        return spaces.Discrete(n * len(LANE_CHOICES))
+    lo, hi = [game.follower_accel_min], [game.follower_accel_max]
+    if kind == "continuous_lane":
+        lo, hi = lo + [-1.0], hi + [1.0]
+    return spaces.Box(low=np.array(lo, dtype=np.float32), high=np.array(hi, dtype=np.float32), dtype=np.float32)

@@ -97,7 +97,7 @@ def build_observation(world: World, index: int, intention: tuple[int, ...], a_x:
     x, y, v = xs[index], ys[index], vs[index]
     # rows in Obs order, as Python floats; clipped and cast once at the end
     obs = [v, phis[index], y - centres[lane - 1], float(lane), float(n_lanes), 1.0 if index == 0 else 0.0]
-    for j in _slot_neighbours(xs, lanes, index, n_lanes):
+    for j in _slot_neighbours(xs, lanes, index, n_lanes, world.other_lanes() if world.changing else None):
         obs.extend(_EMPTY_SLOT if j is None else (1.0, xs[j] - x, ys[j] - y, vs[j] - v))
     obs.extend((1.0 if -1 in intention else 0.0, 1.0 if 1 in intention else 0.0, float(a_x), float(a_y)))
     obs.append(1.0 if follower_engaged(world, index, intention, game) else 0.0)
@@ -108,11 +108,14 @@ def build_observation(world: World, index: int, intention: tuple[int, ...], a_x:
 _EMPTY_SLOT = (0.0, 0.0, 0.0, 0.0)
 
 
-def _slot_neighbours(xs: list[float], lanes: list[int], index: int, n_lanes: int) -> list["int | None"]:
+def _slot_neighbours(xs: list[float], lanes: list[int], index: int, n_lanes: int, others: "list[int] | None" = None) -> list["int | None"]:
     """The vehicle in each of NEIGHBOUR_SLOTS of vehicle ``index`` (None where empty), in one pass:
     slot by slot what :func:`~stackelberg_env.sim.perception.nearest_ahead` / ``nearest_behind`` of lane ``lane + offset`` at its
     X with ``exclude=(index,)`` give (ahead: dX > 0, behind or alongside: dX <= 0, nearest first,
-    the lowest index on ties), and None for a lane off the road."""
+    the lowest index on ties), and None for a lane off the road. ``others``: each vehicle's second
+    lane while it straddles two (``World.other_lanes``), where it is a neighbour too."""
+    if others is not None:
+        return _slot_neighbours_straddling(xs, lanes, index, n_lanes, others)
     lane, x = lanes[index], xs[index]
     inf = math.inf
     best = [None] * 6  # slots in NEIGHBOUR_SLOTS order: (0, ahead), (0, behind), (-1, ...), (+1, ...)
@@ -134,6 +137,29 @@ def _slot_neighbours(xs: list[float], lanes: list[int], index: int, n_lanes: int
         if not 1 <= lane + offset <= n_lanes:
             best[k] = best[k + 1] = None
     return best
+
+
+def _slot_neighbours_straddling(xs: list[float], lanes: list[int], index: int, n_lanes: int, others: list[int]) -> list["int | None"]:
+    """:func:`_slot_neighbours` with every vehicle also in its second lane ``others[j]``."""
+    lane, x = lanes[index], xs[index]
+    best, gap = [None] * 6, [math.inf] * 6
+    for j in range(len(xs)):
+        if j == index:
+            continue
+        for k in {_SLOT_OF_OFFSET.get(lanes[j] - lane), _SLOT_OF_OFFSET.get(others[j] - lane)} - {None}:
+            dx = xs[j] - x
+            if dx > 0.0:
+                if dx < gap[k]:
+                    best[k], gap[k] = j, dx
+            elif -dx < gap[k + 1]:
+                best[k + 1], gap[k + 1] = j, -dx
+    for k, offset in ((0, 0), (2, -1), (4, 1)):
+        if not 1 <= lane + offset <= n_lanes:
+            best[k] = best[k + 1] = None
+    return best
+
+
+_SLOT_OF_OFFSET = {0: 0, -1: 2, 1: 4}
 
 
 def build_observations(world: World, intention: tuple[int, ...], a_x: float, a_y: float, game: GameConfig) -> np.ndarray:

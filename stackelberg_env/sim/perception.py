@@ -7,6 +7,16 @@ the host and whose reaction decides whether the lane change is safe (Case 1's
 V2 behind, Case 3's V4 alongside). A vehicle clearly ahead does not have to
 yield; it is the host's "vehicle ahead" in that lane (the nearest at least
 ``l_v`` in front).
+
+Lane-changing traffic (not in the paper, whose obstacle vehicles keep their lanes, assumption c).
+A vehicle counts in the lane of its centre and, while it moves sideways between two lanes (the
+lateral motion of its :class:`~stackelberg_env.sim.world.LaneManeuver`), also in the other one
+(``World.other_lanes``): it is a leader or a follower in both. What the host's game predicts a
+lane-changing vehicle does: it completes its change, at its current X and speed (eq. 23 with
+a = 0 for a vehicle ahead). So from its turn signal on, a vehicle plays the follower of the side
+of its *destination* lane (eq. 22): one that signals into the host's target lane becomes that
+side's follower when it is the nearest there, one that signals out of it stops being it. As a
+vehicle ahead it counts in every lane it is in or heads for (its origin until it has left it).
 """
 
 from __future__ import annotations
@@ -25,12 +35,35 @@ from stackelberg_env.sim.world import World
 __all__ = ["nearest_ahead", "nearest_behind", "lane_neighbours", "side_follower", "HostContext", "host_context", "HostNeighbours", "host_neighbours", "follower_engaged", "engaged_followers", "own_leaders"]
 
 
-def nearest_ahead(world: World, lane: int, x: float, exclude: tuple[int, ...] = (), min_dx: float = 0.0) -> int | None:
-    """The vehicle of ``lane`` nearest ahead of X = ``x`` (0 < dX, dX >= ``min_dx``), lowest index on ties."""
+def _others(world: World) -> "list[int] | None":
+    """The second lanes of :meth:`World.other_lanes`, None while nobody changes lanes (the fast path)."""
+    return world.other_lanes() if world.changing else None
+
+
+def _game_lanes(world: World) -> "list[int] | None":
+    """The lane each vehicle plays in for the host's game: a lane changer's destination from its
+    signal on (module docstring), else its own lane; None while nobody changes lanes."""
+    if not world.changing:
+        return None
+    kept = world.derived.get("game_lanes")
+    if kept is None:
+        lanes = world.as_lists()[2]
+        kept = world.derived["game_lanes"] = [lanes[j] if m is None else m.to_lane for j, m in enumerate(world.maneuvers)]
+    return kept
+
+
+def nearest_ahead(world: World, lane: int, x: float, exclude: tuple[int, ...] = (), min_dx: float = 0.0, heading: bool = False) -> int | None:
+    """The vehicle of ``lane`` nearest ahead of X = ``x`` (0 < dX, dX >= ``min_dx``), lowest index on ties.
+
+    A vehicle straddling two lanes is in both; with ``heading`` a lane changer also counts in the
+    lane it signals into (the host's game, module docstring)."""
     xs, _, lanes = world.as_lists()
+    others, heads = _others(world), (_game_lanes(world) if heading else None)
     best, best_dx = None, math.inf
     for j in range(len(xs)):
-        if lanes[j] != lane or j in exclude:
+        if j in exclude:
+            continue
+        if lanes[j] != lane and (others is None or others[j] != lane) and (heads is None or heads[j] != lane):
             continue
         dx = xs[j] - x
         if dx > 0.0 and dx >= min_dx and dx < best_dx:
@@ -39,11 +72,13 @@ def nearest_ahead(world: World, lane: int, x: float, exclude: tuple[int, ...] = 
 
 
 def nearest_behind(world: World, lane: int, x: float, exclude: tuple[int, ...] = ()) -> int | None:
-    """The vehicle of ``lane`` nearest behind or alongside X = ``x`` (dX <= 0), lowest index on ties."""
+    """The vehicle of ``lane`` nearest behind or alongside X = ``x`` (dX <= 0), lowest index on ties
+    (a vehicle straddling two lanes is in both)."""
     xs, _, lanes = world.as_lists()
+    others = _others(world)
     best, best_dx = None, math.inf
     for j in range(len(xs)):
-        if lanes[j] != lane or j in exclude:
+        if j in exclude or (lanes[j] != lane and (others is None or others[j] != lane)):
             continue
         dx = x - xs[j]
         if dx >= 0.0 and dx < best_dx:
@@ -59,6 +94,7 @@ def lane_neighbours(world: World, slots: "tuple[tuple[int, str], ...]") -> np.nd
     vectorized pass over the (n, n) pairs: the same distances (ahead: X_j - X_i > 0; behind:
     X_i - X_j >= 0, so a vehicle alongside is behind) and the same tie rule (the lowest index
     among equal distances). A lane off the road holds nobody: ``world.lanes()`` are on the road.
+    A vehicle straddling two lanes is a neighbour in both (``World.other_lanes``).
     """
     n = world.n
     offsets, ahead = _slot_arrays(tuple(slots))
@@ -69,7 +105,10 @@ def lane_neighbours(world: World, slots: "tuple[tuple[int, str], ...]") -> np.nd
     dx.flat[:: n + 1] = np.nan  # a vehicle is not its own neighbour: NaN fails both tests below
     # distance along the slot's side: X_j - X_i ahead, X_i - X_j behind (negation is exact)
     dist = np.where(ahead, dx, -dx)
-    ok = np.where(ahead, dx > 0.0, dx <= 0.0) & ((lanes[None, :] - lanes[:, None]) == offsets)
+    member = (lanes[None, :] - lanes[:, None]) == offsets
+    if world.changing:
+        member = member | ((np.asarray(world.other_lanes())[None, :] - lanes[:, None]) == offsets)
+    ok = np.where(ahead, dx > 0.0, dx <= 0.0) & member
     # an infinite distance never beats the scalar search's initial best (inf): "not found" both ways
     masked = np.where(ok, dist, np.inf)
     best = masked.argmin(axis=2)
@@ -90,8 +129,10 @@ def _slot_arrays(slots: "tuple[tuple[int, str], ...]") -> tuple[np.ndarray, np.n
 
 def side_follower(world: World, host: int, lane: int, config: GameConfig) -> int | None:
     """The follower of the host's game for lane ``lane``: nearest by |dX| among vehicles behind or
-    alongside the host (dX < l_v) within the interaction range."""
+    alongside the host (dX < l_v) within the interaction range. A lane changer plays in the lane it
+    signals into (module docstring)."""
     xs, _, lanes = world.as_lists()
+    lanes = _game_lanes(world) or lanes
     xh, l_v, reach = xs[host], config.cost.l_v, config.interaction_range
     best, best_d = None, math.inf
     for j in range(len(xs)):
@@ -147,10 +188,10 @@ def host_neighbours(world: World, config: GameConfig, host: int = 0) -> HostNeig
         if not 1 <= target <= world.road.n_lanes:
             continue
         f = side_follower(world, host, target, config)
-        f_ahead = None if f is None else nearest_ahead(world, target, xs[f], exclude=(host, f))
-        s_ahead = nearest_ahead(world, target, hx, exclude=(host,) + ((f,) if f is not None else ()), min_dx=config.cost.l_v)
+        f_ahead = None if f is None else nearest_ahead(world, target, xs[f], exclude=(host, f), heading=True)
+        s_ahead = nearest_ahead(world, target, hx, exclude=(host,) + ((f,) if f is not None else ()), min_dx=config.cost.l_v, heading=True)
         sides[alpha] = (f, f_ahead, s_ahead)
-    found = HostNeighbours(nearest_ahead(world, lane, hx, exclude=(host,)), sides)
+    found = HostNeighbours(nearest_ahead(world, lane, hx, exclude=(host,), heading=True), sides)
     world.derived[key] = (config, found)  # the config is kept, so its id cannot be reused
     return found
 
@@ -215,9 +256,12 @@ _SCALAR_LEADERS_UP_TO = 12
 def own_leaders(world: World, indices: np.ndarray, skip_host: np.ndarray) -> np.ndarray:
     """For each vehicle of ``indices``, the nearest vehicle strictly ahead in its own lane (index, or
     -1 for none), the host left out where ``skip_host``: :func:`nearest_ahead` with
-    ``exclude=(i, 0)`` or ``(i,)`` (ties to the lower index), in one vectorized pass in larger scenes."""
+    ``exclude=(i, 0)`` or ``(i,)`` (ties to the lower index), in one vectorized pass in larger scenes.
+    A vehicle straddling two lanes leads in both, and follows the leaders of both."""
     indices = np.asarray(indices, dtype=int)
     skip = np.asarray(skip_host, dtype=bool)
+    if world.changing:
+        return _straddle_leaders(world, indices, skip)
     if world.n <= _SCALAR_LEADERS_UP_TO:
         xs, _, lanes = world.as_lists()
         found = [nearest_ahead(world, lanes[i], xs[i], exclude=(i, 0) if s else (i,)) for i, s in zip(indices.tolist(), skip.tolist())]
@@ -229,6 +273,21 @@ def own_leaders(world: World, indices: np.ndarray, skip_host: np.ndarray) -> np.
     ok[:, 0] &= ~skip
     masked = np.where(ok, dx, np.inf)
     best = np.argmin(masked, axis=1)
+    return np.where(np.isfinite(masked[np.arange(indices.size), best]), best, -1)
+
+
+def _straddle_leaders(world: World, indices: np.ndarray, skip: np.ndarray) -> np.ndarray:
+    """:func:`own_leaders` while some vehicle straddles two lanes: j leads i when one of j's lanes
+    is one of i's, j strictly ahead (nearest, lowest index on ties)."""
+    lanes, others = world.lanes(), np.asarray(world.other_lanes())
+    li, oi = lanes[indices][:, None], others[indices][:, None]
+    share = (lanes[None, :] == li) | (lanes[None, :] == oi) | (others[None, :] == li) | (others[None, :] == oi)
+    dx = world.x[None, :] - world.x[indices][:, None]
+    ok = share & (dx > 0.0)
+    ok[np.arange(indices.size), indices] = False
+    ok[:, 0] &= ~skip
+    masked = np.where(ok, dx, np.inf)
+    best = np.argmin(masked, axis=1) if indices.size else np.zeros(0, dtype=np.int64)
     return np.where(np.isfinite(masked[np.arange(indices.size), best]), best, -1)
 
 

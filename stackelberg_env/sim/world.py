@@ -21,7 +21,10 @@ from stackelberg_env.scenarios import Scenario
 
 FloatArray = NDArray[np.float64]
 
-__all__ = ["World", "world_from_scenario", "advance", "collisions", "off_road", "without_vehicle", "MIN_TURN_RADIUS", "KAPPA_MAX"]
+__all__ = [
+    "World", "world_from_scenario", "advance", "collisions", "off_road", "without_vehicle", "MIN_TURN_RADIUS", "KAPPA_MAX",
+    "LaneManeuver", "begin_lane_changes", "SIGNAL_TIME", "LATERAL_ACCEL_COMFORT", "MIN_CHANGE_DURATION", "MIN_CHANGE_SPEED",
+]
 
 # Smallest radius of the path a vehicle can drive [m] (a passenger car's turning circle, about 5 m),
 # and the largest path curvature it gives [1/m]: the heading rate of :func:`advance` is at most
@@ -29,6 +32,71 @@ __all__ = ["World", "world_from_scenario", "advance", "collisions", "off_road", 
 # action bound) the limit only binds below sqrt(a_y_max * MIN_TURN_RADIUS) = 3.2 m/s.
 MIN_TURN_RADIUS = 5.0
 KAPPA_MAX = 1.0 / MIN_TURN_RADIUS
+
+# A follower's lane change (not in the paper, whose obstacle vehicles keep their lanes): the turn
+# signal is on for SIGNAL_TIME [s] first, then the vehicle moves sideways along the minimum-jerk
+# (quintic) profile of :class:`LaneManeuver`, whose duration keeps the peak lateral acceleration at
+# LATERAL_ACCEL_COMFORT [m/s^2] and is never shorter than MIN_CHANGE_DURATION [s]. A change starts
+# only at MIN_CHANGE_SPEED [m/s] or faster (a vehicle turns by driving along a curve).
+SIGNAL_TIME = 1.0
+LATERAL_ACCEL_COMFORT = 1.5
+MIN_CHANGE_DURATION = 3.0
+MIN_CHANGE_SPEED = 5.0
+_QUINTIC_PEAK_ACCEL = 10.0 / math.sqrt(3.0)  # max |s''| of s(u) = 10u^3 - 15u^4 + 6u^5 on [0, 1]
+_T_TOL = 1e-9  # [s] times of the step scheme are sums of dt: compared with this tolerance
+
+
+@dataclass(frozen=True)
+class LaneManeuver:
+    """A follower's lane change under way: signal from ``t_signal`` [s], lateral motion from
+    ``t_signal + SIGNAL_TIME`` for ``duration`` [s] from Y = ``y_from`` to ``y_to`` [m] (the target
+    lane's centre). Lanes 1 = leftmost; ``direction`` -1 is a change to the left (the paper's alpha).
+
+    Lateral profile (minimum jerk): Y(t) = y_from + (y_to - y_from) s(u), u = (t - t_move) / duration,
+    s(u) = 10u^3 - 15u^4 + 6u^5, so lateral speed and acceleration are 0 at both ends and the peak
+    |a_y| is (10 / sqrt 3) |dY| / duration^2 <= LATERAL_ACCEL_COMFORT.
+    """
+
+    from_lane: int
+    to_lane: int
+    t_signal: float
+    y_from: float
+    y_to: float
+    duration: float
+
+    @property
+    def direction(self) -> int:
+        return -1 if self.to_lane < self.from_lane else 1
+
+    @property
+    def t_move(self) -> float:
+        return self.t_signal + SIGNAL_TIME
+
+    def signalling(self, t: float) -> bool:
+        """Still in the signal phase at ``t`` (no lateral motion yet)."""
+        return t < self.t_move - _T_TOL
+
+    def lateral(self, t: float) -> tuple[float, float]:
+        """(Y [m], dY/dt [m/s]) at time ``t``."""
+        u = min(max((t - self.t_move) / self.duration, 0.0), 1.0)
+        dy = self.y_to - self.y_from
+        s = u * u * u * (10.0 + u * (-15.0 + 6.0 * u))
+        ds = 30.0 * u * u * (1.0 - u) * (1.0 - u)
+        return self.y_from + dy * s, dy * ds / self.duration
+
+    def finished(self, t: float) -> bool:
+        return t >= self.t_move + self.duration - _T_TOL
+
+    def band(self, half_width: float) -> tuple[float, float]:
+        """The lateral band [m] the vehicle sweeps over the whole change (its footprint's half
+        width ``half_width`` added on both sides)."""
+        return min(self.y_from, self.y_to) - half_width, max(self.y_from, self.y_to) + half_width
+
+
+def change_duration(dy: float) -> float:
+    """Duration [s] of a lateral move by ``dy`` [m]: the peak lateral acceleration of the profile is
+    LATERAL_ACCEL_COMFORT, but never shorter than MIN_CHANGE_DURATION."""
+    return max(MIN_CHANGE_DURATION, math.sqrt(_QUINTIC_PEAK_ACCEL * abs(dy) / LATERAL_ACCEL_COMFORT))
 
 
 @dataclass(frozen=True)
@@ -48,10 +116,42 @@ class World:
     cruise_speed: FloatArray
     road: RoadField
     speed_limit: float
+    maneuvers: tuple = ()  # per vehicle: its LaneManeuver under way or None; () (a world built by hand): none
 
     @property
     def n(self) -> int:
         return self.x.size
+
+    def maneuver(self, i: int) -> "LaneManeuver | None":
+        """Vehicle ``i``'s lane change under way (None: it keeps its lane)."""
+        return self.maneuvers[i] if self.maneuvers else None
+
+    @property
+    def changing(self) -> bool:
+        """Some vehicle has a lane change under way (signal or lateral motion)."""
+        kept = self.derived.get("changing")
+        if kept is None:
+            kept = self.derived["changing"] = any(m is not None for m in self.maneuvers)
+        return kept
+
+    def signals(self) -> list[int]:
+        """Turn signal of every vehicle: -1 left, +1 right, 0 off (the host's signal is its command's)."""
+        return [0 if m is None else m.direction for m in self.maneuvers] if self.maneuvers else [0] * self.n
+
+    def other_lanes(self) -> list[int]:
+        """The second lane of every vehicle: while a follower straddles two lanes (the lateral motion of
+        its change) the one its centre is not in, else its own lane. Perception counts a vehicle in
+        both (:mod:`stackelberg_env.sim.perception`)."""
+        kept = self.derived.get("other_lanes")
+        if kept is None:
+            lanes = self.as_lists()[2]
+            kept = list(lanes)
+            if self.changing:
+                for i, m in enumerate(self.maneuvers):
+                    if m is not None and not m.signalling(self.t):
+                        kept[i] = m.to_lane if lanes[i] == m.from_lane else m.from_lane
+            self.derived["other_lanes"] = kept
+        return kept
 
     def lanes(self) -> NDArray[np.int64]:
         """Lane of each vehicle's centre (1 = leftmost); computed once per snapshot."""
@@ -143,6 +243,7 @@ def world_from_scenario(scenario: Scenario) -> World:
         cruise_speed=np.array([v.cruise_speed for v in vs], dtype=float),
         road=road,
         speed_limit=scenario.speed_limit,
+        maneuvers=(None,) * len(vs),
     )
     _freeze(world)
     return world
@@ -170,13 +271,69 @@ def advance(world: World, a_x: FloatArray, host_a_y: float, dt: float, v_min: fl
     limit = abs(v0) * kappa_max
     phi[0] = world.phi[0] + dt * min(max(host_a_y / max(v0, v_min), -limit), limit)
     v_next = np.minimum(np.maximum(v + dt * np.asarray(a_x, dtype=float), 0.0), world.speed_limit)  # np.clip without its wrapper
+    maneuvers = world.maneuvers
+    if world.changing:
+        maneuvers = _lateral_step(world, x, y, phi, v_next, world.t + dt)
     for a in (x, y, v_next, phi):
         a.flags.writeable = False  # a snapshot is never changed: what it derives (World.derived) stays true
     nxt = World(
         t=world.t + dt, x=x, y=y, v=v_next, phi=phi, length=world.length, width=world.width, names=world.names,
         styles=world.styles, reactive=world.reactive, cruise_speed=world.cruise_speed, road=world.road, speed_limit=world.speed_limit,
+        maneuvers=maneuvers,
     )
     return nxt
+
+
+def _lateral_step(world: World, x: FloatArray, y: FloatArray, phi: FloatArray, v_next: FloatArray, t: float) -> tuple:
+    """Move every follower with a lane change under way to time ``t`` (in place on the new arrays).
+
+    Such a vehicle's v is its speed along X: X advances by dt v, Y is the profile of its
+    :class:`LaneManeuver`, and its heading (for the footprint the collision check sees) is
+    atan2(dY/dt, v) with v floored at MIN_CHANGE_SPEED (at most 19 degrees for a 3.75 m lane).
+    A finished change ends on the target lane's centre, heading 0. Returns the new maneuvers."""
+    dt = t - world.t
+    out = list(world.maneuvers)
+    for i, m in enumerate(world.maneuvers):
+        if m is None:
+            continue
+        x[i] = world.x[i] + dt * world.v[i]
+        if m.finished(t):
+            y[i], phi[i], out[i] = m.y_to, 0.0, None
+            continue
+        y[i], rate = m.lateral(t)
+        phi[i] = math.atan2(rate, max(float(v_next[i]), MIN_CHANGE_SPEED))
+    return tuple(out)
+
+
+def begin_lane_changes(world: World, requests: "dict[int, int]") -> World:
+    """The world with the lane commands ``requests`` (vehicle index -> -1 left, 0 keep, +1 right) applied.
+
+    A follower (never the host, index 0) without a change under way starts one toward an existing
+    adjacent lane at MIN_CHANGE_SPEED or faster: its signal goes on now. A command other than the
+    direction of a change still in its signal phase cancels it (the signal goes off); once the
+    vehicle moves sideways the change is completed whatever it is told. Other commands are ignored
+    (an announcement toward a lane that does not exist, as the host's). Returns ``world`` itself
+    when nothing changes."""
+    current = list(world.maneuvers) if world.maneuvers else [None] * world.n
+    changed = False
+    lanes, t = world.as_lists()[2], world.t
+    for i, cmd in requests.items():
+        m = current[i]
+        if i == 0 or (m is not None and not m.signalling(t)):
+            continue
+        if m is not None:
+            if cmd != m.direction:
+                current[i], changed = None, True
+            continue
+        target = lanes[i] + int(cmd)
+        if cmd in (-1, 1) and 1 <= target <= world.road.n_lanes and float(world.v[i]) >= MIN_CHANGE_SPEED:
+            y0, y1 = float(world.y[i]), float(world.road.lane_center(target))
+            current[i], changed = LaneManeuver(lanes[i], target, t, y0, y1, change_duration(y1 - y0)), True
+    if not changed:
+        return world
+    out = replace(world, maneuvers=tuple(current))
+    _freeze(out)
+    return out
 
 
 def _corners(world: World, i: int) -> FloatArray:

@@ -15,11 +15,14 @@ speed (0).
 
 from __future__ import annotations
 
+import numpy as np
+
 from planners.idm import IDMParams, LaneCar, follow_leader
 from planners.params import GameConfig
 
 from stackelberg_env.sim.commands import HostCommand
 from stackelberg_env.agents.followers.style import capped
+from stackelberg_env.sim.perception import own_leaders
 from stackelberg_env.sim.world import World
 
 __all__ = ["IDMFollowerPolicy", "leader_in_lane", "lane_car"]
@@ -35,15 +38,10 @@ def lane_car(world: World, j: int | None, desired_speed: float | None = None) ->
 
 
 def leader_in_lane(world: World, index: int) -> int | None:
-    """Index of the nearest vehicle ahead of ``index`` (larger X) whose centre is in the same lane."""
-    lanes = world.lanes()
-    best = None
-    for j in range(world.n):
-        if j == index or lanes[j] != lanes[index] or world.x[j] <= world.x[index]:
-            continue
-        if best is None or world.x[j] < world.x[best]:
-            best = j
-    return best
+    """Index of the nearest vehicle ahead of ``index`` (larger X) in the same lane, lowest index on
+    ties; a vehicle straddling two lanes is in both (:func:`~stackelberg_env.sim.perception.own_leaders`)."""
+    found = int(own_leaders(world, np.array([index]), np.array([False]))[0])
+    return None if found < 0 else found
 
 
 class IDMFollowerPolicy:

@@ -67,3 +67,7 @@ class LevelKFollowerPolicy:
         if index in responses:
             return capped(responses[index], world, index, self.game)
         return self.fallback.act(world, index, command)
+
+    def lane_command(self, world: World, index: int, command: HostCommand) -> int:
+        """The "style" lane choice (an engaged side follower keeps its lane, :mod:`.lanes`)."""
+        return self.fallback.lane_command(world, index, command)

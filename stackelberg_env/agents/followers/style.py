@@ -82,6 +82,12 @@ class StyleFollowerPolicy:
             memo = self._memo = (world, command, self.responses(world, command))
         return capped(memo[2][index], world, index, self.game)
 
+    def lane_command(self, world: World, index: int, command: HostCommand) -> int:
+        """-1 / 0 / +1: the style-weighted lane choice of :mod:`.lanes` (``follower_lane_changes=True``)."""
+        from stackelberg_env.agents.followers.lanes import style_lane_command  # lanes imports this module's neighbours
+
+        return style_lane_command(world, index, command, self.game)
+
 
 def _read_only(a: np.ndarray) -> np.ndarray:
     """``a`` made read-only: the grids are shared by every call and must not change."""
