@@ -1,6 +1,6 @@
 """Outcome measures of an episode, as the reproduction table and summary.json report them.
 
-Lane change: detected when the host's centre crosses into another lane; it
+Lane change: detected when a vehicle's centre (the host's by default) crosses into another lane; it
 *starts* at the last instant before the crossing when the host was within
 ``settle_tol`` (0.2 m) of the origin lane's centre line, and *ends* when it
 first comes within ``settle_tol`` of the target centre line after the
@@ -33,9 +33,19 @@ class LaneChange:
     settled: bool
 
 
-def lane_changes(tr: Trajectory, settle_tol: float = 0.2) -> list[LaneChange]:
-    lanes = tr.host_lane
-    y, x, t = tr.y[:, 0], tr.x[:, 0], tr.t
+def lane_changes(tr: Trajectory, settle_tol: float = 0.2, vehicle: "str | int | None" = None) -> list[LaneChange]:
+    """The lane changes of ``vehicle`` (a name such as "V2" or a column; None: the host), detected as
+    the module docstring says; a follower's from ``Trajectory.lanes``, up to the cycle it left."""
+    col = 0 if vehicle is None else tr.column(vehicle)
+    if col == 0:
+        lanes = tr.host_lane
+    else:
+        if tr.lanes is None:
+            raise ValueError("lane_changes: this Trajectory has no per-vehicle lanes (recorded before they were kept)")
+        lanes = tr.lanes[:, col]
+        gone = np.flatnonzero(lanes == 0)
+        lanes = lanes[: gone[0]] if gone.size else lanes
+    y, x, t = tr.y[: lanes.size, col], tr.x[: lanes.size, col], tr.t[: lanes.size]
     out = []
     crossings = [int(c) for c in np.flatnonzero(np.diff(lanes)) + 1]
     for k, i in enumerate(crossings):

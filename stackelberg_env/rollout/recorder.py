@@ -35,6 +35,10 @@ class Trajectory:
     alpha, turn_signal, host_lane (T,) : the host's decision and its lane (1 = leftmost) at the cycle start
     intention : per cycle, the sides the host announced (-1 left, +1 right)
     rewards (T, n) : each agent's reward of that cycle (NaN for a vehicle that had left)
+    lanes (T, n) : every vehicle's lane (1 = leftmost, of its centre) at the cycle start, 0 once it left
+    signals (T, n) : every vehicle's turn signal at the cycle start (-1 left, +1 right, 0 off): the
+        host's is its decision's ``turn_signal``, a follower's its lane change under way
+        (:class:`~stackelberg_env.sim.world.LaneManeuver`), 0 once it left
     plan_source : per cycle, where the host's plan came from (planners.mpc.SOURCES)
     predicted_responses : per cycle, {vehicle name: predicted response [m/s^2]}
     style_posterior : per cycle, the inferring host's belief after that cycle's update,
@@ -71,6 +75,18 @@ class Trajectory:
     style_posterior: list = field(default_factory=list)
     final_world: World | None = field(default=None, repr=False)
     stats: PlannerStats = field(repr=False, default_factory=PlannerStats)
+    lanes: "np.ndarray | None" = None
+    signals: "np.ndarray | None" = None
+
+    def column(self, vehicle: "str | int") -> int:
+        """The column of ``vehicle`` (a name such as "V2", or a column index) in the (T, n) arrays."""
+        if isinstance(vehicle, str):
+            if vehicle not in self.names:
+                raise ValueError(f"vehicle must be one of {list(self.names)} or a column index, got {vehicle!r}")
+            return self.names.index(vehicle)
+        if isinstance(vehicle, bool) or not isinstance(vehicle, (int, np.integer)) or not 0 <= vehicle < len(self.names):
+            raise ValueError(f"vehicle must be one of {list(self.names)} or a column index in [0, {len(self.names) - 1}], got {vehicle!r}")
+        return int(vehicle)
 
     @property
     def lane_width(self) -> float:
@@ -92,7 +108,7 @@ class Recorder:
         self.env = env
         self.agents = list(env.agents)  # this scene's agents (a random-size env may have more possible ones)
         self.names = tuple(v.name for v in env.scenario.vehicles)
-        self.rows: dict[str, list] = {k: [] for k in ("t", "x", "y", "v", "phi", "a_x", "a_y", "alpha", "signal", "lane", "intention", "rew", "src", "resp")}
+        self.rows: dict[str, list] = {k: [] for k in ("t", "x", "y", "v", "phi", "a_x", "a_y", "alpha", "signal", "lane", "intention", "rew", "src", "resp", "lanes", "signals")}
         self.events: list[dict] = []
         self.style_posterior: list[dict] = []
         self.final_world: World | None = None
@@ -118,6 +134,10 @@ class Recorder:
             r[key].append(self._by_name(w, getattr(w, key)))
         r["t"].append(float(w.t))
         r["lane"].append(int(w.lanes()[0]))
+        signals = w.signals()
+        signals[0] = step.decision.turn_signal if step else 0
+        r["lanes"].append(self._by_name(w, w.lanes()))
+        r["signals"].append(self._by_name(w, np.asarray(signals, dtype=float)))
         r["a_y"].append(step.command.a_y if step else 0.0)
         r["alpha"].append(step.decision.alpha if step else 0)
         r["signal"].append(step.decision.turn_signal if step else 0)
@@ -172,5 +192,7 @@ class Recorder:
             style_posterior=list(self.style_posterior),
             final_world=self.final_world,
             stats=stats,
+            lanes=np.nan_to_num(arr("lanes"), nan=0.0).astype(int),
+            signals=np.nan_to_num(arr("signals"), nan=0.0).astype(int),
         )
 

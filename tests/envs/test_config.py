@@ -47,7 +47,7 @@ def test_the_config_is_frozen_and_normalized():
     "kwargs, message",
     [
         (dict(render_mode="vr"), r"render_mode must be one of \[None, 'human', 'rgb_array'\]"),
-        (dict(follower_actions="fuzzy"), r"follower_actions must be one of \['continuous', 'discrete'\]"),
+        (dict(follower_actions="fuzzy"), r"follower_actions must be one of \['continuous', 'discrete', 'discrete_lane', 'continuous_lane'\]"),
         (dict(clip_actions=1), "clip_actions must be True or False"),
         (dict(max_steps=0), "max_steps must be a positive integer or None"),
         (dict(random_lanes=9), r"random_lanes must be an int in \[2, 5\]"),

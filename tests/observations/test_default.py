@@ -151,6 +151,8 @@ def test_one_pass_slots_equal_the_six_searches():
     from stackelberg_env.sim.perception import nearest_ahead, nearest_behind
 
     class Lists:
+        changing = False  # nobody changes lanes (World.changing)
+
         def __init__(self, xs, lanes):
             self.xs, self.lanes = xs, lanes
 

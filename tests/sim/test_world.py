@@ -161,7 +161,7 @@ def test_off_road_is_per_vehicle():
 
 # --- without_vehicle ---------------------------------------------------------------------------
 
-PER_VEHICLE = ("x", "y", "v", "phi", "length", "width", "names", "styles", "reactive", "cruise_speed")
+PER_VEHICLE = ("x", "y", "v", "phi", "length", "width", "names", "styles", "reactive", "cruise_speed", "maneuvers")
 SHARED = ("t", "road", "speed_limit")
 
 

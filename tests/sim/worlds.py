@@ -27,12 +27,14 @@ def centre(lane: int, n_lanes: int = N_LANES, lane_width: float = LANE_WIDTH) ->
 
 def car(x: float, lane: int | None = None, v: float = 10.0, *, y: float | None = None, phi: float = 0.0,
         length: float = 4.0, width: float = 2.0, style: str = "normal", cruise: float | None = None,
-        reactive: bool = True) -> dict:
-    """One vehicle row: give ``lane`` (placed on its centre line) or ``y`` [m]."""
+        reactive: bool = True, maneuver=None) -> dict:
+    """One vehicle row: give ``lane`` (placed on its centre line) or ``y`` [m]; ``maneuver``: its
+    lane change under way (a ``LaneManeuver``) or None."""
     if (lane is None) == (y is None):
         raise ValueError("give exactly one of lane and y")
     return {"x": x, "lane": lane, "y": y, "v": v, "phi": phi, "length": length, "width": width,
-            "style": style, "cruise": v if cruise is None else cruise, "reactive": reactive}
+            "style": style, "cruise": v if cruise is None else cruise, "reactive": reactive,
+            "maneuver": maneuver}
 
 
 def make_world(rows: list[dict], n_lanes: int = N_LANES, lane_width: float = LANE_WIDTH,
@@ -53,4 +55,5 @@ def make_world(rows: list[dict], n_lanes: int = N_LANES, lane_width: float = LAN
         cruise_speed=np.array([r["cruise"] for r in rows], dtype=float),
         road=RoadField(n_lanes, lane_width=lane_width, vehicle_width=2.0),
         speed_limit=speed_limit,
+        maneuvers=tuple(r.get("maneuver") for r in rows),
     )
