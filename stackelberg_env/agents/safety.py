@@ -10,10 +10,11 @@ Lane-changing followers (not in the paper): a vehicle with a lane change under w
 whole lateral band its change sweeps (:meth:`~stackelberg_env.sim.world.LaneManeuver.band`), from
 its turn signal on: the drivers behind it in the target lane keep it in their path from the
 signal, and it keeps the target lane's vehicles in its own. A built-in follower starts or keeps
-signalling a change only when :func:`change_is_safe`: the rule admits a stop behind the target
-lane's vehicles ahead for it, and its new followers (every vehicle behind in that band) can stay
-behind it braking at most ``b_safe``. A pair in the rule's safe set stays in it while both apply
-admissible accelerations, so such a change never causes a rear-end collision.
+signalling a change only when :func:`change_is_safe`: every pair it forms with the vehicles of the
+band it will sweep (ahead: it the rear one; behind, its new followers: they the rear one) is in
+the rule's safe set. A pair in that set stays in it while both apply admissible accelerations, so
+such a change never causes a rear-end collision. (How hard the new follower would *like* to brake,
+MOBIL's b_safe, is the "mobil" model's own comfort criterion, :func:`planners.idm.mobil_follower_choice`.)
 """
 
 from __future__ import annotations
@@ -93,26 +94,26 @@ def _band_leaders(world: World, i: int, band: tuple[float, float], rule: SafetyR
     return out
 
 
-def change_is_safe(world: World, i: int, direction: int, rule: SafetyRule, b_safe: float) -> bool:
+def change_is_safe(world: World, i: int, direction: int, rule: SafetyRule) -> bool:
     """True when the rule calls the gap safe for follower ``i`` changing one lane to ``direction``
-    (-1 left, +1 right) and for its new followers (module docstring): with the band from its Y to
-    the target lane's centre, every vehicle ahead in it admits a full-braking stop of ``i``
-    (:func:`planners.safety.is_admissible` at -brake) and every vehicle behind in it can stay
-    behind ``i`` braking at ``min(b_safe, brake)`` [m/s^2]. A disabled rule calls every gap safe."""
-    if not rule.enabled:
-        return True
+    (-1 left, +1 right) and for its new followers (module docstring): in the band from its Y to the
+    target lane's centre (its footprint's half width added), every vehicle ahead admits a
+    full-braking stop of ``i`` and every vehicle at or behind it a full-braking stop behind ``i``
+    (:func:`planners.safety.is_admissible` at -brake: the pair is in the rule's safe set). A lane
+    off the road is never safe; a disabled rule calls every gap safe."""
     target = int(world.lanes()[i]) + direction
     if not 1 <= target <= world.road.n_lanes:
         return False
+    if not rule.enabled:
+        return True
     _, ys, extents, speeds = _footprints(world)
     y1 = float(world.road.lane_center(target))
     band = (min(ys[i], y1) - extents[i][1], max(ys[i], y1) + extents[i][1])
     for j, gap in _band_leaders(world, i, band, rule):
         if not is_admissible(-rule.brake, gap, speeds[i], speeds[j], rule.dt, rule):
             return False
-    brake = min(b_safe, rule.brake)
     for j, gap in _band_leaders(world, i, band, rule, behind=True):
-        if not is_admissible(-brake, gap, speeds[j], speeds[i], rule.dt, rule):
+        if not is_admissible(-rule.brake, gap, speeds[j], speeds[i], rule.dt, rule):
             return False
     return True
 

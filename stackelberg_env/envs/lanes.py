@@ -56,7 +56,7 @@ def cycle_lane_changes(env: Any, world: World, commands: "dict[str, int]") -> Wo
     world = begin_lane_changes(world, learned) if learned else world
     for i, cmd in sorted(builtin.items()):
         m = world.maneuver(i)
-        if m is None and cmd and not change_is_safe(world, i, cmd, env.game.safety, env.game.safety.brake):
+        if m is None and cmd and not change_is_safe(world, i, cmd, env.game.safety):
             continue
         if (m is None and cmd) or (m is not None and cmd != m.direction):
             world = begin_lane_changes(world, {i: cmd})

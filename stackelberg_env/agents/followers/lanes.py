@@ -62,13 +62,13 @@ def decision_instant(world: World, index: int, interval: float, dt: float) -> bo
     return (int(round(world.t / dt)) + index) % every == 0
 
 
-def ongoing_command(world: World, index: int, game: GameConfig, b_safe: float) -> int | None:
+def ongoing_command(world: World, index: int, game: GameConfig) -> int | None:
     """The command for a change under way (None: there is none): its direction while the gap stays
     safe or the vehicle already moves sideways, else 0 (the signal goes off)."""
     m = world.maneuver(index)
     if m is None:
         return None
-    if not m.signalling(world.t) or change_is_safe(world, index, m.direction, game.safety, b_safe):
+    if not m.signalling(world.t) or change_is_safe(world, index, m.direction, game.safety):
         return m.direction
     return 0
 
@@ -116,8 +116,7 @@ def style_lane_costs(world: World, index: int, game: GameConfig, weights: Weight
 
 def style_lane_command(world: World, index: int, command: HostCommand, game: GameConfig, weights: Weights | None = None) -> int:
     """The "style" follower's lane command (module docstring), with its style's weights by default."""
-    b_safe = game.safety.brake
-    ongoing = ongoing_command(world, index, game, b_safe)
+    ongoing = ongoing_command(world, index, game)
     if ongoing is not None:
         return ongoing
     if not may_consider(world, index, command, game, DECISION_INTERVAL):
@@ -126,4 +125,4 @@ def style_lane_command(world: World, index: int, command: HostCommand, game: Gam
     best = min(found, key=lambda a: (found[a], abs(a), a))
     if best == 0 or not found[best] < found[0] or not math.isfinite(found[best]):
         return 0
-    return best if change_is_safe(world, index, best, game.safety, b_safe) else 0
+    return best if change_is_safe(world, index, best, game.safety) else 0

@@ -11,7 +11,7 @@ Lane choice (``follower_lane_changes=True``, :mod:`.lanes`): at its decision ins
 ``MOBILParams.decision_interval`` s) :func:`planners.idm.mobil_follower_choice` on the six IDM
 accelerations of each adjacent lane (:func:`planners.idm.side_accelerations`; neighbours by
 :mod:`stackelberg_env.sim.perception`: ahead dX > 0, behind dX <= 0), then only into a gap
-:func:`~stackelberg_env.agents.safety.change_is_safe` accepts with MOBIL's ``b_safe``. Parameters:
+:func:`~stackelberg_env.agents.safety.change_is_safe` accepts (MOBIL's own b_safe on the IDM too). Parameters:
 :class:`planners.idm.MobilFollowerParams` (presets ``highway_env()``, ``keep_right()``).
 A non-reactive vehicle keeps its speed and lane.
 """
@@ -63,13 +63,13 @@ class MobilFollowerPolicy:
     def lane_command(self, world: World, index: int, command: HostCommand) -> int:
         """-1 / 0 / +1: MOBIL's lane choice under the rules of :mod:`.lanes`."""
         mobil = self.params.mobil
-        ongoing = ongoing_command(world, index, self.game, mobil.max_braking_imposed)
+        ongoing = ongoing_command(world, index, self.game)
         if ongoing is not None:
             return ongoing
         if not may_consider(world, index, command, self.game, mobil.decision_interval):
             return 0
         alpha = mobil_follower_choice(self._sides(world, index), float(world.v[index]), self.params)
-        if alpha and change_is_safe(world, index, alpha, self.game.safety, mobil.max_braking_imposed):
+        if alpha and change_is_safe(world, index, alpha, self.game.safety):
             return alpha
         return 0
 
