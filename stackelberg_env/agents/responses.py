@@ -57,6 +57,8 @@ class PolicyResponseModel:
 
     policies : vehicle name ("V2") -> callable ``observation -> action`` or object with ``act``
     discrete : the policies output indices into Phi^2 instead of accelerations
+    lane_choices : lane commands per grid point of a discrete layout (3 for ``"discrete_lane"``:
+        index k * 3 + c is grid point k); a continuous layout's a_x is its first entry
     fallback : response model for the other followers (default: their styles)
     observer : builds the counterfactual observations; give the environment's (``env.observer``)
         so a policy trained on, say, occupancy grids is queried with grids. Default: the
@@ -64,13 +66,14 @@ class PolicyResponseModel:
     """
 
     def __init__(
-        self, policies: "dict[str, object]", discrete: bool = False, fallback: "ResponseModel | None" = None, observer: object = None
+        self, policies: "dict[str, object]", discrete: bool = False, fallback: "ResponseModel | None" = None, observer: object = None,
+        lane_choices: int = 1,
     ) -> None:
         self.policies = {name: (p.act if hasattr(p, "act") and callable(p.act) else p) for name, p in policies.items()}
         for name, p in self.policies.items():
             if not callable(p):
                 raise ValueError(f"policy for {name!r} must be callable or have an act(observation) method")
-        self.discrete = discrete
+        self.discrete, self.lane_choices = discrete, int(lane_choices)
         self.fallback = fallback or StyleResponseModel()
         self.observer = make_observer("kinematics" if observer is None else observer)
         self._batched: dict[str, bool] = {}
@@ -85,7 +88,7 @@ class PolicyResponseModel:
             raise ValueError(f"the policy of {name} returned {a.tolist()!r} on counterfactual observations; it must return finite actions")
         if self.discrete:
             grid = game.follower_grid()
-            return grid[np.clip(a.reshape(n).astype(int), 0, grid.size - 1)]
+            return grid[np.clip(a.reshape(n).astype(int) // self.lane_choices, 0, grid.size - 1)]
         return np.clip(a.astype(float).reshape(n, -1)[:, 0], game.follower_accel_min, game.follower_accel_max)
 
     def predict_responses(self, world: World, index: int, side: int, host_accels: np.ndarray, a_y: float, game: GameConfig) -> np.ndarray | None:

@@ -44,6 +44,7 @@ def run_episode(
     infer_styles: bool = False,
     inference: Any = None,
     observation: Any = "kinematics",
+    follower_lane_changes: bool = False,
 ) -> Trajectory:
     """Run one episode with built-in policies (or plugged-in followers) and return its :class:`Trajectory`.
 
@@ -57,7 +58,8 @@ def run_episode(
     game_config, mpc_config : planner parameters (defaults: the calibrated ones); the scenario's
         dt must equal ``mpc_config.dt``
     max_steps : step limit (default: the scenario's duration)
-    follower_actions : "continuous" or "discrete" (what plugged-in policies output)
+    follower_actions : "continuous", "discrete", "discrete_lane" or "continuous_lane" (what
+        plugged-in policies output; :func:`~stackelberg_env.envs.spaces.follower_action_space`)
     anticipate : see below
     host_model, host_options : the host's decision model and its options (see
         :mod:`stackelberg_env.agents.host`); default the paper's Stackelberg leader
@@ -66,6 +68,7 @@ def run_episode(
     infer_styles, inference : the host infers the followers' styles online instead of being told
         them (``Trajectory.style_posterior`` records its belief each cycle)
     observation : as for raw_env (plugged-in policies see, and are anticipated with, that layout)
+    follower_lane_changes : as for raw_env: the built-in followers choose lanes (default False)
 
     With ``anticipate`` (default) the host's response model queries the plugged-in
     policies on counterfactual observations (:class:`PolicyResponseModel`); without
@@ -75,6 +78,7 @@ def run_episode(
     env = raw_env(
         scenario=scenario, styles=styles, game_config=game_config, mpc_config=mpc_config, max_steps=max_steps,
         follower_actions=follower_actions, follower_model=follower_model, observation=observation,
+        follower_lane_changes=follower_lane_changes,
     )
     return play_episode(env, follower_policies, seed=seed, anticipate=anticipate, host=host)
 
@@ -85,7 +89,10 @@ def host_for(env: raw_env, plugged: Mapping[str, Any], anticipate: bool = True, 
     model = None
     if plugged and anticipate:
         vehicle_of = dict(zip(env.possible_agents, (v.name for v in env.scenario.vehicles)))
-        model = PolicyResponseModel({vehicle_of[a]: p for a, p in plugged.items()}, discrete=env.follower_actions == "discrete", observer=env.observer)
+        model = PolicyResponseModel(
+            {vehicle_of[a]: p for a, p in plugged.items()}, discrete=env.follower_actions in ("discrete", "discrete_lane"),
+            observer=env.observer, lane_choices=3 if env.follower_actions == "discrete_lane" else 1,
+        )
     return (host or HostSpec()).make(env.game, env.mpc_config, response_model=model)
 
 
