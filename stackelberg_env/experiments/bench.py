@@ -67,15 +67,17 @@ def closed_loop_benchmark(max_episodes: int | None = None) -> dict:
     }
 
 
-def _env_cycles(scenario, cycles: int) -> tuple[list[float], int]:
-    """Wall time [s] of ``cycles`` AEC cycles (host turn to next host turn) with a scripted host, and
-    the agent count. A scene whose episode ends sooner (the scripted host may run into a car) is
-    replayed from its start until that many cycles are timed."""
+def _env_cycles(scenario, cycles: int, lane_changes: bool = False) -> tuple[list[float], int, int]:
+    """Wall time [s] of ``cycles`` AEC cycles (host turn to next host turn) with a scripted host, the
+    agent count and the lane changes the followers started (``follower_lane_changes=lane_changes``).
+    A scene whose episode ends sooner (the scripted host may run into a car) is replayed from its
+    start until that many cycles are timed."""
     from stackelberg_env.agents.followers.style import StyleFollowerPolicy
     from stackelberg_env.envs.aec import HOST, raw_env
 
-    env = raw_env(scenario=scenario, max_steps=cycles + 1)
+    env = raw_env(scenario=scenario, max_steps=cycles + 1, follower_lane_changes=lane_changes)
     follower = StyleFollowerPolicy(env.game)
+    started = 0
     hold = np.zeros(4)  # scripted host: a_x = a_y = 0, no announcement
     times: list[float] = []
     while len(times) < cycles:
@@ -90,13 +92,14 @@ def _env_cycles(scenario, cycles: int) -> tuple[list[float], int]:
                 now = time.perf_counter()
                 if start is not None:
                     times.append(now - start)
+                    started += sum(1 for m in env.world.maneuvers if m is not None and abs(m.t_signal + env.scenario.dt - env.world.t) < 1e-9)
                 start = now
                 env.step(hold)
             else:
                 env.step(env.encode_follower_action(follower.act(env.world, env.index_of(agent), env.committed)))
         if len(times) == before:  # an episode of a single cycle: nothing to time
             break
-    return times[:cycles], len(env.possible_agents)
+    return times[:cycles], len(env.possible_agents), started
 
 
 def env_cycle_benchmark(cycles: int = 100) -> dict:
@@ -104,6 +107,10 @@ def env_cycle_benchmark(cycles: int = 100) -> dict:
 
     Scenes: ``case1``; ``random`` with 6, 12 and 50 vehicles (``random_scenario(0, 3, n)``); built-in
     style followers, a scripted host (holds speed and lane), so this is the environment's own cost.
+    ``random_50_lanes`` is the 50-vehicle scene with ``follower_lane_changes=True``, timed right
+    after ``random_50`` in the same run: ``env_lane_changes_cost_ratio`` is its cycle time over
+    ``random_50``'s (the issue's bound: at most 2), ``env_lane_changes_started`` how many changes
+    the followers started in its timed cycles.
     ``kernels`` names the backend of the followers' costs (:mod:`planners.kernels`, chosen with
     ``STACKELBERG_KERNELS``).
     """
@@ -114,14 +121,20 @@ def env_cycle_benchmark(cycles: int = 100) -> dict:
     scenes = {"case1": "case1"}
     for n in (6, 12, 50):
         scenes[f"random_{n}"] = random_scenario(0, 3, n)
-    cycle_ms, per_agent_us, agents, counted = {}, {}, {}, {}
+    scenes["random_50_lanes"] = scenes["random_50"]
+    cycle_ms, per_agent_us, agents, counted, started = {}, {}, {}, {}, 0
     for name, scene in scenes.items():
-        times, n_agents = _env_cycles(scene, cycles)
+        times, n_agents, begun = _env_cycles(scene, cycles, lane_changes=name.endswith("_lanes"))
+        started += begun
         cycle_ms[name] = 1e3 * float(np.median(times)) if times else float("nan")
         per_agent_us[name] = 1e3 * cycle_ms[name] / n_agents
         agents[name] = n_agents
         counted[name] = len(times)
-    return {"env_cycle_ms": cycle_ms, "env_agent_step_us": per_agent_us, "env_agents": agents, "env_cycles_timed": counted, "kernels": kernels.backend()}
+    ratio = cycle_ms["random_50_lanes"] / cycle_ms["random_50"]
+    return {
+        "env_cycle_ms": cycle_ms, "env_agent_step_us": per_agent_us, "env_agents": agents, "env_cycles_timed": counted,
+        "env_lane_changes_cost_ratio": ratio, "env_lane_changes_started": started, "kernels": kernels.backend(),
+    }
 
 
 def _print_loop(loop: dict, env: dict) -> None:
@@ -131,7 +144,8 @@ def _print_loop(loop: dict, env: dict) -> None:
     print(f"  kernels: {loop['kernels']} (warm-up before the steps were timed: {loop['kernel_startup_s']:.2f} s)")
     print(f"Environment cycle (built-in followers, scripted host; follower kernels: {env['kernels']}):")
     for name, ms in env["env_cycle_ms"].items():
-        print(f"  {name:10} {env['env_agents'][name]:3d} agents  {ms:7.3f} ms/cycle  {env['env_agent_step_us'][name]:7.1f} us/agent step  ({env['env_cycles_timed'][name]} cycles)")
+        print(f"  {name:15} {env['env_agents'][name]:3d} agents  {ms:7.3f} ms/cycle  {env['env_agent_step_us'][name]:7.1f} us/agent step  ({env['env_cycles_timed'][name]} cycles)")
+    print(f"  lane-changing traffic on the 50-vehicle scene: {env['env_lane_changes_cost_ratio']:.2f}x the cycle without ({env['env_lane_changes_started']} changes started)")
 
 
 QUICK = {"repeats": 3, "episodes": 1, "env_cycles": 20}  # --quick: planner without DE / SLSQP, one episode, 20 env cycles per scene
