@@ -28,20 +28,25 @@ from stackelberg_env.sim.world import World, begin_lane_changes
 __all__ = ["cycle_lane_changes"]
 
 
-def _builtin_commands(env: Any, world: World, skip: "set[str]") -> dict[int, int]:
-    """{row: command} of the built-in models of every live follower not in ``skip``."""
-    models = env.__dict__.setdefault("_lane_models", {})
-    names = [v.name for v in env.scenario.vehicles]
-    out = {}
-    for agent, i in env._index.items():
-        if i == 0 or agent in skip:
-            continue
-        name = env.follower_models.get(names[env.possible_agents.index(agent)], "style")
-        model = models.get(name)
-        if model is None:
-            model = models[name] = make_follower(name, env.game)
-        out[i] = lane_command_of(model, world, i, env.committed)
-    return out
+def _models_by_agent(env: Any) -> "dict[str, Any]":
+    """{agent: built-in model} of the env's current scene, made once per scene (one model per name)."""
+    kept = env.__dict__.get("_lane_models")
+    if kept is None or kept[0] is not env.scenario:
+        made: dict[str, Any] = {}
+        by_agent = {}
+        for agent, vehicle in zip(env.possible_agents[1:], env.scenario.vehicles[1:]):
+            name = env.follower_models.get(vehicle.name, "style")
+            if name not in made:
+                made[name] = make_follower(name, env.game)
+            by_agent[agent] = made[name]
+        kept = env.__dict__["_lane_models"] = (env.scenario, by_agent)
+    return kept[1]
+
+
+def _builtin_commands(env: Any, world: World) -> dict[int, int]:
+    """{row: command} of the built-in models of every live follower."""
+    models, command = _models_by_agent(env), env.committed
+    return {i: lane_command_of(models[agent], world, i, command) for agent, i in env._index.items() if i != 0}
 
 
 def cycle_lane_changes(env: Any, world: World, commands: "dict[str, int]") -> World:
@@ -50,7 +55,7 @@ def cycle_lane_changes(env: Any, world: World, commands: "dict[str, int]") -> Wo
     commands : {agent: lane command} read from this cycle's actions (empty in a layout without one)
     """
     learned = {env._index[a]: c for a, c in commands.items() if a in env._index}
-    builtin = _builtin_commands(env, world, set(commands)) if env.config.follower_lane_changes and not commands else {}
+    builtin = _builtin_commands(env, world) if env.config.follower_lane_changes and not commands else {}
     if not learned and not any(builtin.values()) and not world.changing:
         return world
     world = begin_lane_changes(world, learned) if learned else world

@@ -38,8 +38,6 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
 from planners import costs
 from planners.params import GameConfig
 from styles import Weights
@@ -83,34 +81,48 @@ def may_consider(world: World, index: int, command: HostCommand, game: GameConfi
     )
 
 
-def _mean_proximity(dv: float, gap: np.ndarray, kappa_v: float, kappa_s: float, upsilon: float) -> float:
-    return float(np.mean(costs.proximity_cost(np.full_like(gap, dv), gap, kappa_v, kappa_s, upsilon)))
+def _proximity(dv: float, gap: float, kappa_v: float, kappa_s: float, upsilon: float) -> float:
+    """:func:`planners.costs.proximity_cost` (the form of eq. 2, 5, 13) on plain floats: the gap
+    clipped at 0, the relative-speed term only while closing (dv < 0)."""
+    g = gap if gap > 0.0 else 0.0
+    return (kappa_v / (dv * dv + upsilon) if dv < 0.0 else 0.0) + kappa_s / (g * g + upsilon)
+
+
+def _lane_safety(x: float, v: float, ahead: "tuple[float, float] | None", behind: "tuple[float, float] | None", t: "tuple[float, ...]", p) -> float:
+    """S of the module docstring averaged over the instants ``t``: eq. (13) against ``ahead`` and
+    eq. (16) against ``behind`` ((X, v) each, None: nobody), all at constant speed."""
+    total = 0.0
+    for tk in t:
+        own = x + v * tk
+        if ahead is not None:
+            total += _proximity(ahead[1] - v, ahead[0] + ahead[1] * tk - own - p.l_v, p.kappa_v_log, p.kappa_s_log, p.upsilon)
+        if behind is not None:
+            xo = behind[0] + behind[1] * tk
+            dv = v - behind[1] if own >= xo else behind[1] - v  # eq. (6) with the front and rear as they are
+            total += _proximity(dv, abs(own - xo) - p.l_v, p.kappa_v_lat, p.kappa_s_lat, p.upsilon)
+    return total / len(t)
 
 
 def style_lane_costs(world: World, index: int, game: GameConfig, weights: Weights) -> dict[int, float]:
     """J(alpha') of the module docstring for every lane alpha' in {-1, 0, +1} that exists."""
     xs, vs, lanes = world.as_lists()
-    p, t = game.cost, game.sample_times()
+    p, t = game.cost, tuple(game.sample_times().tolist())
     x, v, cruise = xs[index], vs[index], float(world.cruise_speed[index])
-    own = x + v * t
     out = {}
     for alpha in (-1, 0, 1):
         lane = lanes[index] + alpha
         if not 1 <= lane <= world.road.n_lanes:
             continue
-        safety, v_bar = 0.0, cruise
-        ahead = nearest_ahead(world, lane, x, exclude=(index,))
-        if ahead is not None:
-            gap = xs[ahead] + vs[ahead] * t - own - p.l_v
-            safety += _mean_proximity(vs[ahead] - v, gap, p.kappa_v_log, p.kappa_s_log, p.upsilon)
-            if gap[0] < game.target_gap_min + LOOKAHEAD_TIME * v:
-                v_bar = min(cruise, vs[ahead])
-        behind = nearest_behind(world, lane, x, exclude=(index,)) if alpha else None
-        if behind is not None:
-            safety += float(np.mean(costs.lateral_safety(own, v, xs[behind] + vs[behind] * t, vs[behind], p)))
+        j = nearest_ahead(world, lane, x, exclude=(index,))
+        ahead = None if j is None else (xs[j], vs[j])
+        k = nearest_behind(world, lane, x, exclude=(index,)) if alpha else None
+        behind = None if k is None else (xs[k], vs[k])
+        v_bar = cruise
+        if ahead is not None and ahead[0] - x - p.l_v < game.target_gap_min + LOOKAHEAD_TIME * v:
+            v_bar = min(cruise, ahead[1])  # eq. (19) with the lane's vehicle ahead where it bounds the speed
         comfort = abs(alpha) * p.kappa_ay * LATERAL_ACCEL_COMFORT**2
         efficiency = float(costs.lane_speed_deficit(cruise, v_bar))
-        out[alpha] = weights.safety * safety + weights.comfort * comfort + weights.efficiency * efficiency
+        out[alpha] = weights.safety * _lane_safety(x, v, ahead, behind, t, p) + weights.comfort * comfort + weights.efficiency * efficiency
     return out
 
 
