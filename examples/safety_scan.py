@@ -21,6 +21,8 @@ Usage::
 
     python examples/safety_scan.py                       # 500 scenes, one process
     python examples/safety_scan.py --scenes 40 --workers 2 --json scan.json
+    python examples/safety_scan.py --scenes 300 --lane-changes          # lane-changing followers
+    python examples/safety_scan.py --scenes 300 --lane-changes --follower-model mobil
 
 Prints a table: scenes, collisions, caused by the host, caused by built-in followers,
 unavoidable, off-road events. The JSON (strict, via ``stackelberg_env.strict_json``) holds every
@@ -32,6 +34,7 @@ from __future__ import annotations
 import argparse
 import sys
 from concurrent.futures import ProcessPoolExecutor
+from functools import partial
 
 import numpy as np
 
@@ -108,11 +111,15 @@ def scan_run(tr) -> dict:
     return {"collisions": collisions, "off_road": off_road}
 
 
-def scan_scene(seed: int) -> dict:
-    """Run scene ``seed`` and attribute its events."""
+def scan_scene(seed: int, lane_changes: bool = False, follower_model: str | None = None) -> dict:
+    """Run scene ``seed`` (``follower_lane_changes=lane_changes``, the followers' built-in model) and
+    attribute its events; ``lane_changes_started`` counts the followers' lane changes."""
+    from stackelberg_env.rollout.metrics import lane_changes as changes_of
+
     lanes, n = scene_size(seed)
-    tr = run_episode(random_scenario(seed, lanes, n))
-    return {"seed": seed, "n_lanes": lanes, "n_vehicles": n, **scan_run(tr)}
+    tr = run_episode(random_scenario(seed, lanes, n), follower_lane_changes=lane_changes, follower_model=follower_model)
+    started = sum(len(changes_of(tr, vehicle=name)) for name in tr.names[1:])
+    return {"seed": seed, "n_lanes": lanes, "n_vehicles": n, "lane_changes_started": started, **scan_run(tr)}
 
 
 def summarize(scenes: list[dict]) -> dict:
@@ -124,6 +131,7 @@ def summarize(scenes: list[dict]) -> dict:
         "caused_by_followers": sum(c["at_fault_driver"] == "follower" for c in events),
         "unavoidable": sum(c["at_fault"] is None for c in events),
         "off_road": sum(len(s["off_road"]) for s in scenes),
+        "follower_lane_changes": sum(s.get("lane_changes_started", 0) for s in scenes),
     }
 
 
@@ -153,6 +161,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--first-seed", type=int, default=1000, help="seed of the first scene (default 1000)")
     parser.add_argument("--workers", type=_positive("--workers"), default=1, help="processes (default 1)")
     parser.add_argument("--json", default=None, help="write the scenes, events and summary to this file")
+    parser.add_argument("--lane-changes", action="store_true", help="the followers change lanes (follower_lane_changes=True)")
+    parser.add_argument("--follower-model", default=None, help="the followers' built-in model (default: style)")
     try:
         args = parser.parse_args(argv)
         if args.first_seed < 0:
@@ -161,13 +171,16 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {err}", file=sys.stderr)
         return 2
     seeds = list(range(args.first_seed, args.first_seed + args.scenes))
+    one = partial(scan_scene, lane_changes=args.lane_changes, follower_model=args.follower_model)
     if args.workers == 1:
-        scenes = [scan_scene(s) for s in seeds]
+        scenes = [one(s) for s in seeds]
     else:
         with ProcessPoolExecutor(args.workers) as pool:
-            scenes = list(pool.map(scan_scene, seeds, chunksize=1))
+            scenes = list(pool.map(one, seeds, chunksize=1))
     summary = summarize(scenes)
     print(_table(summary))
+    if args.lane_changes:
+        print(f"lane changes started by the followers: {summary['follower_lane_changes']}")
     for s in scenes:
         for c in s["collisions"]:
             print(f"seed {s['seed']} ({s['n_lanes']} lanes, {s['n_vehicles']} vehicles) t={c['t']:.1f} s {c['rear']} -> {c['front']} {c['kind']}, at fault: {c['at_fault'] or 'none (unavoidable)'}")

@@ -41,7 +41,7 @@ def test_a_start_no_braking_can_save_is_attributed_to_nobody(tmp_path, capsys):
         ("V1", "V6", "rear-end", True, None)
     ]
     summary = scan.summarize([{"seed": -1, **record}, {"seed": 0, "n_lanes": 3, "n_vehicles": 12, "collisions": [], "off_road": []}])
-    assert summary == {"scenes": 2, "collisions": 1, "caused_by_host": 0, "caused_by_followers": 0, "unavoidable": 1, "off_road": 0}
+    assert summary == {"scenes": 2, "collisions": 1, "caused_by_host": 0, "caused_by_followers": 0, "unavoidable": 1, "off_road": 0, "follower_lane_changes": 0}
 
 
 def test_random_starts_are_in_the_safety_rules_safe_set():
