@@ -101,7 +101,11 @@ def change_duration(dy: float) -> float:
 
 @dataclass(frozen=True)
 class World:
-    """Snapshot of every vehicle; index 0 is the host. Arrays are never mutated in place."""
+    """Snapshot of every vehicle; index 0 is the host. Arrays are never mutated in place.
+
+    maneuvers : per vehicle, its :class:`LaneManeuver` under way or None (followers only; a world
+        built by hand may leave it empty: nobody changes lanes)
+    """
 
     t: float
     x: FloatArray
@@ -253,8 +257,9 @@ def advance(world: World, a_x: FloatArray, host_a_y: float, dt: float, v_min: fl
     """One forward-Euler step of eq. (35) for everyone.
 
     The host follows eq. (32) with (a_x[0], host_a_y); obstacle vehicles keep
-    their lane (assumption c of Section II) and heading 0. Speeds stay in
-    [0, speed_limit] (eq. 23).
+    their lane (assumption c of Section II) and heading 0, except one with a lane change under way
+    (:class:`LaneManeuver`, started by :func:`begin_lane_changes`; not in the paper), which moves
+    along its lateral profile (:func:`_lateral_step`). Speeds stay in [0, speed_limit] (eq. 23).
 
     Heading rate (an addition to the paper's model): eq. (32)'s a_y / v_x, with v_x floored at
     ``v_min`` so it stays defined, and limited to |v_x| * ``kappa_max`` (:data:`KAPPA_MAX`, a
