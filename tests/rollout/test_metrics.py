@@ -166,3 +166,26 @@ def test_change_and_back_gives_two_changes_in_order():
 
 def test_no_lane_change():
     assert lane_changes(_host_only([5.25, 5.6, 5.0, 5.25], [2, 2, 2, 2])) == []
+
+
+# --- lane_changes of any vehicle ---------------------------------------------------------------
+
+
+def test_lane_changes_of_a_follower_from_the_recorded_lanes():
+    # V1 moves from lane 3 (Y 1.75) to lane 2 (Y 5.25), crossing Y = 3.5 between rows 3 and 4; it
+    # leaves the scene (lane 0) at row 8
+    sc = _scenario(VehicleSpec("V1", 3, 20.0, 10.0))
+    y1 = [1.75, 1.75, 2.5, 3.4, 3.6, 4.5, 5.25, 5.25, np.nan, np.nan]
+    T = len(y1)
+    tr = _trajectory(sc, _cols(np.arange(T), 20.0 + np.arange(T)), _cols([5.25] * T, y1), np.full((T, 2), 10.0))
+    tr.lanes = np.array([[2, 3]] * 4 + [[2, 2]] * 4 + [[2, 0]] * 2)
+    tr.signals = np.zeros((T, 2), dtype=int)
+    assert lane_changes(tr) == []  # the host's (by default) as before
+    (change,) = lane_changes(tr, vehicle="V1")
+    assert (change.from_lane, change.to_lane, change.settled) == (3, 2, True)
+    assert change.t_start == pytest.approx(0.1) and change.t_end == pytest.approx(0.6)
+    assert lane_changes(tr, vehicle=1) == [change]
+    with pytest.raises(ValueError, match=r"vehicle must be one of \['HV', 'V1'\]"):
+        lane_changes(tr, vehicle="V9")
+    with pytest.raises(ValueError, match="vehicle must be one of"):
+        lane_changes(tr, vehicle=2)
