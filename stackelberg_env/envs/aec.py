@@ -5,6 +5,7 @@ Import             ``from stackelberg_env import env, raw_env`` (``parallel_env`
 Agents             ``host_0`` (the leader, the paper's HV) and ``vehicle_1`` ... ``vehicle_m``
 Turn order         host first, then the followers in scenario order; one cycle = one ``dt``
 Action space       host Box(4,) [a_x, a_y, left, right]; follower Box(1,) [a_x] or Discrete(n)
+                   (with lane changes: Box(2,) [a_x, lane] or Discrete(3n))
 Observation space  Box(38,) float32 "kinematics" by default (``observation=`` chooses)
 Rewards            minus the agent's own cost: eq. (11) for the host, eq. (20) for a follower
 Termination        a collision (those involved); the host off the road or in a collision (everyone)
@@ -24,7 +25,8 @@ Agents are ``host_0`` (the leader, the paper's HV) and ``vehicle_1`` ...
    the host committed in this cycle (intention, a_x, a_y, and whether it is the
    obstacle vehicle of an announced lane).
 3. After the last live follower has acted, all vehicles advance one step of the
-   kinematic model (eq. 35; followers keep their lane), then rewards,
+   kinematic model (eq. 35; followers keep their lane unless ``follower_lane_changes=True``,
+   see docs/traffic.md), then rewards,
    terminations and truncations are computed for everyone at once.
 
 The env does not choose how the host is played: an agent's actions drive it. The
@@ -47,7 +49,16 @@ host_0     Box(4,): [a_x, a_y, left,     a_x in [host_accel_min, host_accel_max]
                                          [0, 1]: > 0.5 announces the wish to move to that lane
 vehicle_i  Box(1,): [a_x]                a_x in [follower_accel_min, follower_accel_max] m/s^2
 vehicle_i  Discrete(n) (option)          index into the follower grid Phi^2
+vehicle_i  Box(2,): [a_x, lane]          ``follower_actions="continuous_lane"``: lane < -0.5
+           (option)                      asks for the left lane, > 0.5 the right one
+vehicle_i  Discrete(3n) (option)         ``follower_actions="discrete_lane"``: index k * 3 + c,
+                                         k into Phi^2, c 0 left, 1 keep, 2 right
 =========  ============================  ==========================================
+
+A follower's lane change (``follower_lane_changes=True``, built-in or learned) is a real lateral
+motion: its turn signal first, then a minimum-jerk lateral profile
+(:mod:`stackelberg_env.sim.world`); with the one-dimensional layouts the follower's built-in
+model picks its lane.
 
 The bounds come from ``game_config`` / ``mpc_config``. An invalid action (wrong shape, NaN/inf,
 outside the space) raises ``ValueError`` naming the agent. With ``clip_actions=True``
@@ -118,6 +129,8 @@ The env keeps the name ``stackelberg_highway_v0``; its contract changed so:
   alongside counts as behind). Every host model returns
   :class:`planners.game.HostDecision` (the old per-model names are aliases of it; a model's extras
   are in ``details`` and still read as attributes).
+  ``follower_lane_changes`` (default False: the paper's assumption, followers keep their lanes)
+  and the lane action layouts ``continuous_lane`` / ``discrete_lane``.
 """
 
 from __future__ import annotations
