@@ -5,6 +5,7 @@
                         [--json FILE [--trajectory]] [--video out.gif]
                         [--host-model NAME | module:factory] [--follower-model NAME | ./file.py:factory]
                         [--observation TYPE] [--duration SECONDS] [--set game.X=VALUE | mpc.X=VALUE]
+                        [--follower-lane-changes]
     stackelberg-sim demo                     Table I equilibrium and a Case-1 decision per style
     stackelberg-sim bench [--json FILE] [--quick]   MPC planner, closed loop and environment benchmark
     stackelberg-sim sweep SPEC.toml --out DIR [--backend local|ray]   phase diagrams of outcomes
@@ -144,18 +145,24 @@ def _trajectory_json(tr) -> dict:
     def num(value: float) -> "float | None":
         return None if value != value else round(float(value), 6)
 
+    def vehicle(k: int, j: int) -> dict:
+        row = {"x": num(tr.x[k, j]), "y": num(tr.y[k, j]), "v": num(tr.v[k, j]), "phi": num(tr.phi[k, j]), "a_x": num(tr.a_x[k, j])}
+        if tr.lanes is not None:  # the lane of its centre and its turn signal; lane 0 once it has left
+            row.update(lane=int(tr.lanes[k, j]), signal=int(tr.signals[k, j]))
+        return row
+
     steps = []
     for k in range(len(tr.t)):
         steps.append({
             "t": round(float(tr.t[k]), 6),
-            "vehicles": {n: {"x": num(tr.x[k, j]), "y": num(tr.y[k, j]), "v": num(tr.v[k, j]), "phi": num(tr.phi[k, j]), "a_x": num(tr.a_x[k, j])} for j, n in enumerate(tr.names)},
+            "vehicles": {n: vehicle(k, j) for j, n in enumerate(tr.names)},
             "host": {
                 "alpha": int(tr.alpha[k]), "turn_signal": int(tr.turn_signal[k]), "lane": int(tr.host_lane[k]), "intention": list(tr.intention[k]),
                 "a_y": round(float(tr.host_a_y[k]), 6), "plan_source": tr.plan_source[k], "predicted_responses": dict(tr.predicted_responses[k]),
             },
         })
     return {
-        "conventions": "lane 1 = leftmost; alpha -1 = change left, 0 = keep lane, +1 = change right; intention: announced sides (-1 left, +1 right); SI units (m, m/s, rad, m/s^2); x, y, v, phi at the start of each cycle, a_x applied during it",
+        "conventions": "lane 1 = leftmost; alpha -1 = change left, 0 = keep lane, +1 = change right; intention: announced sides (-1 left, +1 right); SI units (m, m/s, rad, m/s^2); x, y, v, phi, lane and signal (-1 left, 0 none, +1 right) at the start of each cycle, a_x applied during it",
         "names": list(tr.names), "styles": list(tr.styles), "dt": tr.scenario.dt, "steps": steps,
     }
 
@@ -232,7 +239,7 @@ def _make_env(args: argparse.Namespace, styles: dict[str, str], video: bool):
     game, mpc = args.configs
     return raw_env(
         scenario=args.scenario, styles=styles, follower_model=args.follower_model, game_config=game, mpc_config=mpc,
-        observation=args.observation_spec, max_steps=_max_steps(args.duration, mpc.dt),
+        observation=args.observation_spec, max_steps=_max_steps(args.duration, mpc.dt), follower_lane_changes=args.follower_lane_changes,
         render_mode="rgb_array" if video else None, render_options=({"field": True} if args.video_field else None) if video else None,
     )
 
@@ -418,7 +425,7 @@ def _write_run(path: Path, run: dict, args: argparse.Namespace, scenario=None) -
     options = {
         "host_model": args.host_model, "k": args.k, "follower_model": args.follower_model, "infer_styles": args.infer_styles,
         "anticipate": not args.no_anticipate, "followers": dict(_follower_specs(args.follower)),
-        "observation": args.observation_spec, "duration_s": args.duration, "set": list(args.set or []),
+        "observation": args.observation_spec, "duration_s": args.duration, "set": list(args.set or []), "follower_lane_changes": args.follower_lane_changes,
     }
     game, mpc = args.configs
     prov = provenance(game=game, mpc=mpc, scenario=scenario if scenario is not None else args.scenario, seeds={"reset_seed": args.seed})
@@ -568,6 +575,7 @@ def _add_run(sub) -> None:
     p.add_argument("scenario", help="case1 | case2 | case3 | random | path to a .toml scenario")
     p.add_argument("--seed", type=int, default=0, help="reset seed; for 'random' it chooses the scene (default 0)")
     p.add_argument("--style", action="append", metavar="NAME=STYLE", help="style of a vehicle, e.g. V2=aggressive (repeatable)")
+    p.add_argument("--follower-lane-changes", action="store_true", help="the built-in followers change lanes too (docs/traffic.md; default: they keep their lanes, as the paper assumes)")
     p.add_argument("--duration", type=float, metavar="SECONDS", help=f"simulated time of the episode, rounded to whole cycles, at most {MAX_DURATION_S:g} s (default: the scenario's duration_s)")
     p.add_argument("--json", metavar="FILE", help="write the run in summary.json's run format")
     p.add_argument("--trajectory", action="store_true", help="with --json: add the per-step record (every vehicle's state, the host's decisions and plan sources)")

@@ -10,6 +10,7 @@ from PIL import Image
 
 from stackelberg_env.cli import main as cli_main
 from stackelberg_env.scenarios import load_scenario
+from stackelberg_env.strict_json import loads_strict
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples" / "scenarios"
 
@@ -360,3 +361,47 @@ def test_bench_quick_leaves_out_the_slow_baselines(tmp_path, capsys, monkeypatch
     assert "no DE / SLSQP" in printed
     result = loads_strict(out.read_text())
     assert result["quick"] is True and len(result["instances"]) == 6 and result["plan_ms_median"] > 0
+
+
+OVERTAKER = """name = "overtaker"
+n_lanes = 3
+duration_s = 12.0
+[[vehicles]]
+name = "HV"
+lane = 3
+x = 0.0
+speed = 18.0
+[[vehicles]]
+name = "V1"
+lane = 2
+x = 60.0
+speed = 12.0
+reactive = false
+[[vehicles]]
+name = "V2"
+lane = 2
+x = 30.0
+speed = 18.0
+style = "aggressive"
+"""
+
+
+def test_run_with_lane_changing_followers_records_their_lanes(tmp_path, capsys):
+    """--follower-lane-changes: the run file says so, and its trajectory holds every vehicle's lane
+    and turn signal, read from the recorded world (V2, behind a slow V1, overtakes by lane 1)."""
+    scene, out = tmp_path / "overtaker.toml", tmp_path / "run.json"
+    scene.write_text(OVERTAKER)
+    code, _, err = _run(["run", str(scene), "--follower-lane-changes", "--json", str(out), "--trajectory"], capsys)
+    assert code == 0, err
+    data = loads_strict(out.read_text())
+    assert data["provenance"]["options"]["follower_lane_changes"] is True
+    steps = data["trajectory"]["steps"]
+    assert {s["vehicles"]["V2"]["lane"] for s in steps} == {1, 2}
+    assert {s["vehicles"]["V2"]["signal"] for s in steps} == {-1, 0}  # signals left before it moves
+    for s in steps:  # the recorded lane is the one of the recorded y (lane width 3.5 m, 3 lanes, lane 1 leftmost)
+        v = s["vehicles"]["V2"]
+        assert v["lane"] == 3 - int(v["y"] // 3.5), (s["t"], v)
+    code, _, err = _run(["run", str(scene), "--json", str(out), "--trajectory"], capsys)
+    assert code == 0, err
+    steps = loads_strict(out.read_text())["trajectory"]["steps"]
+    assert {s["vehicles"]["V2"]["lane"] for s in steps} == {2}  # without the option every follower keeps its lane

@@ -2,7 +2,8 @@
 
     stackelberg-sim compare --host-models stackelberg,nash,level-k,mobil [--follower-model style|idm|level-k[,...]]
                             --scenes SPEC[,SPEC...] --out DIR [--k K] [--workers N] [--baseline MODEL]
-                            [--bootstrap N] [--level P] [--bootstrap-seed S] [--no-decisions] [--quiet]
+                            [--bootstrap N] [--level P] [--bootstrap-seed S] [--no-decisions]
+                            [--follower-lane-changes] [--quiet]
 
 Scenes (comma separated; duplicates dropped):
 
@@ -304,9 +305,11 @@ def _ensure_loaded(run: Mapping[str, Any]) -> None:
 
 
 def compare_runs(
-    host_models: "str | Sequence[str]", follower_models: "str | Sequence[str]", scenes: "str | Sequence[Scene]", k: int = 2
+    host_models: "str | Sequence[str]", follower_models: "str | Sequence[str]", scenes: "str | Sequence[Scene]", k: int = 2,
+    follower_lane_changes: bool = False,
 ) -> list[dict[str, Any]]:
-    """The run specs of a comparison, in request order (host model, then follower model, then scene)."""
+    """The run specs of a comparison, in request order (host model, then follower model, then scene);
+    ``follower_lane_changes``: the built-in followers choose lanes too (docs/traffic.md)."""
     from stackelberg_env.agents.followers import follower_model_names
     from stackelberg_env.agents.host import host_model_names
 
@@ -315,8 +318,11 @@ def compare_runs(
     scene_list = parse_scenes(scenes) if isinstance(scenes, str) else list(scenes)
     if isinstance(k, bool) or not isinstance(k, int) or k < 1:
         raise ValueError(f"--k must be an integer >= 1, got {k!r}")
+    if not isinstance(follower_lane_changes, (bool, np.bool_)):
+        raise ValueError(f"follower_lane_changes must be True or False, got {follower_lane_changes!r}")
     return [
-        {"host_model": h, "follower_model": f, "scene": s, "host_options": {"k": k} if h == "level-k" else {}}
+        {"host_model": h, "follower_model": f, "scene": s, "host_options": {"k": k} if h == "level-k" else {},
+         "follower_lane_changes": bool(follower_lane_changes)}
         for h in hosts
         for f in followers
         for s in scene_list
@@ -390,6 +396,7 @@ def run_compare_point(run: Mapping[str, Any]) -> dict[str, Any]:
         tr = run_episode(
             scenario, dict(scene.styles) or None, seed=scene.seed, game_config=game,
             host_model=run["host_model"], host_options=dict(run.get("host_options") or {}), follower_model=run["follower_model"],
+            follower_lane_changes=bool(run.get("follower_lane_changes", False)),
         )
         changes = lane_changes(tr)
         gap, ttc = min_gap_and_ttc(tr)
@@ -787,12 +794,15 @@ _META_LABELS = {"host_models": "host models", "follower_models": "follower model
 def _what(runs: Sequence[Mapping[str, Any]], k: int) -> dict[str, Any]:
     """What a comparison compares (spec.json without its fingerprint); k only matters to a level-k host."""
     hosts = list(dict.fromkeys(r["host_model"] for r in runs))
-    return {
+    what = {
         "host_models": hosts,
         "follower_models": list(dict.fromkeys(r["follower_model"] for r in runs)),
         "scenes": list(dict.fromkeys(r["scene"].name for r in runs)),
         "k": k if "level-k" in hosts else None,
     }
+    if any(r.get("follower_lane_changes") for r in runs):  # only when on: earlier folders keep their fingerprint
+        what["follower_lane_changes"] = True
+    return what
 
 
 def _listed(value: Any) -> str:
@@ -850,6 +860,7 @@ def run_compare(
     boot_seed: int = 0,
     decisions: bool = True,
     fmt: str = "png",
+    follower_lane_changes: bool = False,
 ) -> list[dict[str, Any]]:
     """Run (or resume) a comparison into ``out_dir``; return the summary rows (see the module docstring).
 
@@ -861,13 +872,14 @@ def run_compare(
     decisions : also run the decision-level comparison (:mod:`.decisions`, decisions.csv): one more
         probed baseline episode per (follower model, scene)
     fmt : file type of the figure compare.<fmt>: png (default), pdf or svg
+    follower_lane_changes : the built-in followers change lanes too (default False, the paper's assumption)
     """
     from stackelberg_env.viz.formats import figure_suffix
 
     suffix = figure_suffix(fmt, "fmt")
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
         raise ValueError(f"workers must be an integer >= 1, got {workers!r}")
-    runs = compare_runs(host_models, follower_models, scenes, k)
+    runs = compare_runs(host_models, follower_models, scenes, k, follower_lane_changes)
     baseline = _check_paired_options(runs, baseline, n_boot, level, boot_seed)
     if workers is None:
         workers = max(1, len(os.sched_getaffinity(0))) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
@@ -967,7 +979,11 @@ def _run_decisions(path: Path, runs: Sequence[Mapping[str, Any]], baseline: str,
     if len(models) < 2:
         return []
     pairs = list(dict.fromkeys((r["follower_model"], r["scene"]) for r in runs))
-    todo_all = [{"scene": sc, "baseline": baseline, "models": models, "follower_model": f, "k": k} for f, sc in pairs]
+    lane_changes = any(r.get("follower_lane_changes") for r in runs)
+    todo_all = [
+        {"scene": sc, "baseline": baseline, "models": models, "follower_model": f, "k": k, "follower_lane_changes": lane_changes}
+        for f, sc in pairs
+    ]
     wanted = [(baseline, m, f, sc.name) for f, sc in pairs for m in models if m != baseline]
     kinds = [str, str, str, str, str, int, float, float, float, float]
     log = AppendLog(path, list(DECISION_COLUMNS))
@@ -1085,6 +1101,7 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("--bootstrap", type=int, default=paired_mod.N_BOOT, metavar="N", help=f"bootstrap resamples of the paired differences (default {paired_mod.N_BOOT})")
     p.add_argument("--level", type=float, default=paired_mod.LEVEL, metavar="P", help=f"level of the bootstrap intervals, in (0, 1) (default {paired_mod.LEVEL})")
     p.add_argument("--bootstrap-seed", type=int, default=0, metavar="S", help="seed of the bootstrap's numpy generator (default 0)")
+    p.add_argument("--follower-lane-changes", action="store_true", help="the built-in followers change lanes too (docs/traffic.md; default: they keep their lanes, as the paper assumes)")
     p.add_argument("--no-decisions", action="store_true", help="skip the decision-level comparison (decisions.csv: one more probed baseline episode per scene)")
     p.add_argument("--format", choices=FIGURE_FORMATS, default="png", help="file type of the figure compare.FORMAT: png (default), pdf or svg")
     p.add_argument("--quiet", action="store_true", help="no progress bar and no table")
@@ -1095,13 +1112,13 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
 def cmd_compare(args: argparse.Namespace) -> int:
     """``stackelberg-sim compare``: a user error raises ValueError (the CLI prints it and exits with 2)."""
     out = out_folder(args.out, "--out", create=False)
-    runs = compare_runs(args.host_models, args.follower_model, args.scenes, args.k)  # bad names fail before any work
+    runs = compare_runs(args.host_models, args.follower_model, args.scenes, args.k, args.follower_lane_changes)  # bad names fail before any work
     baseline = _check_paired_options(runs, args.baseline, args.bootstrap, args.level, args.bootstrap_seed)
     try:
         summary = run_compare(
             args.host_models, args.follower_model, args.scenes, out, k=args.k, workers=args.workers, progress=not args.quiet,
             decisions=not args.no_decisions, baseline=baseline, n_boot=args.bootstrap, level=args.level, boot_seed=args.bootstrap_seed,
-            fmt=args.format,
+            fmt=args.format, follower_lane_changes=args.follower_lane_changes,
         )
     except KeyboardInterrupt:
         print(f"interrupted: finished runs are in {out / 'compare.csv'}; rerun the same command to continue", file=sys.stderr)

@@ -119,7 +119,10 @@ def run_decision_point(run: Mapping[str, Any]) -> list[dict[str, Any]]:
     try:
         host = make_host(baseline, game, MPCConfig(), **({"k": k} if baseline == "level-k" else {}))
         probe = DecisionProbe(host, [baseline, *models], k)
-        run_episode(scene.scenario(), dict(scene.styles) or None, seed=scene.seed, game_config=game, host_model=probe, follower_model=run["follower_model"])
+        run_episode(
+            scene.scenario(), dict(scene.styles) or None, seed=scene.seed, game_config=game, host_model=probe,
+            follower_model=run["follower_model"], follower_lane_changes=bool(run.get("follower_lane_changes", False)),
+        )
     except Exception as exc:  # one failing run must not end the comparison
         status = f"error: {type(exc).__name__}: {' '.join(str(exc).split())}"
         return [{**base, "model": m, "status": status, **decision_shares([], baseline, m)} for m in models]

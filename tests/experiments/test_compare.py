@@ -179,3 +179,16 @@ def test_a_bad_user_model_fails_before_any_run(tmp_path):
         cmp.compare_runs(f"stackelberg,{tmp_path / 'broken.py'}:make", "style", "cases")
     with pytest.raises(ValueError, match="--follower-model"):
         cmp.compare_runs("stackelberg", f"{tmp_path / 'missing.py'}:make", "cases")
+
+
+def test_follower_lane_changes_reach_every_episode_and_the_fingerprint(monkeypatch):
+    runs = cmp.compare_runs("stackelberg,nash", "style", SCENES, follower_lane_changes=True)
+    assert all(r["follower_lane_changes"] is True for r in runs)
+    assert cmp._what(runs, 2)["follower_lane_changes"] is True
+    assert "follower_lane_changes" not in cmp._what(cmp.compare_runs("stackelberg", "style", SCENES), 2)  # old folders resume
+    seen = []
+    monkeypatch.setattr("stackelberg_env.rollout.episode.run_episode", lambda *a, **kw: seen.append(kw["follower_lane_changes"]) or (_ for _ in ()).throw(RuntimeError("stop")))
+    row = cmp.run_compare_point(runs[0])
+    assert seen == [True] and row["status"].startswith("error: RuntimeError")
+    with pytest.raises(ValueError, match="follower_lane_changes must be True or False"):
+        cmp.compare_runs("stackelberg", "style", SCENES, follower_lane_changes="yes")
