@@ -140,7 +140,9 @@ def field_heavy_classes(cfg: MPCConfig) -> list[tuple[str, str, PlanningProblem]
     return out
 
 
-def _time_ours(cfg: MPCConfig, prob: PlanningProblem, repeats: int) -> dict:
+def time_ours(cfg: MPCConfig, prob: PlanningProblem, repeats: int) -> dict:
+    """Our planner on ``prob``: one untimed plan (it builds Clarabel's workspace), then ``repeats``
+    timed ones (perf_counter wall, Clarabel's solve wall, SCP iterations) and the last plan's result."""
     planner = MPCPlanner(cfg)
     planner.plan(prob)  # first call builds Clarabel's workspace; the next ones are what a step costs
     walls, clar, its = [], [], []  # clar: perf_counter wall of Clarabel's solve() (PlanResult.solver_time_s)
@@ -202,8 +204,8 @@ def _closed_loop(cfg: MPCConfig, steps: int = 60) -> list[float]:
 
 
 def _instance_row(cfg: MPCConfig, kind: str, name: str, prob: PlanningProblem, repeats: int, seed: int) -> dict:
-    ours = _time_ours(cfg, prob, repeats)
-    single = _time_ours(replace(cfg, extra_starts=False), prob, repeats)
+    ours = time_ours(cfg, prob, repeats)
+    single = time_ours(replace(cfg, extra_starts=False), prob, repeats)
     de_t, de_c = _de(cfg, prob, seed)
     sl_t, sl_c = _slsqp(cfg, prob)
     best = min(de_c, sl_c)

@@ -155,22 +155,15 @@ def quick_planner_benchmark(cfg: MPCConfig, repeats: int = QUICK["repeats"]) -> 
     """``--quick``'s planner part: our planner's time per plan on the lane-change instances of
     :func:`planners.benchmark.instances` (one untimed plan builds Clarabel's workspace, then
     ``repeats`` timed plans), without the DE and SLSQP baselines that take minutes (no cost ratios)."""
-    from planners.benchmark import instances
-    from planners.mpc import MPCPlanner
+    from planners.benchmark import instances, time_ours
 
     rows, walls, clarabel, iterations = [], [], [], []
     for name, prob in instances(cfg)[:6]:
-        planner = MPCPlanner(cfg)
-        planner.plan(prob)
-        wall = []
-        for _ in range(repeats):
-            t0 = time.perf_counter()
-            res = planner.plan(prob)
-            wall.append(time.perf_counter() - t0)
-            clarabel.append(res.solver_time_s)
-            iterations.append(res.iterations)
-        walls += wall
-        rows.append({"instance": name, "ours_ms": 1e3 * float(np.median(wall)), "cost_ours": float(res.cost), "source": res.source})
+        timed = time_ours(cfg, prob, repeats)
+        walls += timed["wall"]
+        clarabel += timed["clarabel"]
+        iterations += timed["iterations"]
+        rows.append({"instance": name, "ours_ms": 1e3 * float(np.median(timed["wall"])), "cost_ours": float(timed["cost"]), "source": timed["source"]})
     return {
         "config": {"n_p": cfg.n_p, "n_c": cfg.n_c, "dt": cfg.dt}, "quick": True,
         "plan_ms_median": 1e3 * float(np.median(walls)), "plan_ms_p90": 1e3 * float(np.percentile(walls, 90)),
