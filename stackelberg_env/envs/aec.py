@@ -130,7 +130,7 @@ from stackelberg_env.envs.spaces import follower_action_space, host_action_box, 
 from stackelberg_env.observations import OutputCheck, is_builtin, make_observer, observe_all
 from stackelberg_env.sim.perception import engaged_followers
 from stackelberg_env.sim.commands import HostCommand
-from stackelberg_env.sim.rewards import cycle_rewards
+from stackelberg_env.sim.rewards import collision_costs, cycle_rewards
 from stackelberg_env.scenarios import Scenario, check_seed, get_scenario, random_scenario
 from stackelberg_env.scenarios.random import LANES_RANGE, VEHICLES_RANGE
 from stackelberg_env.sim.world import World, advance, collisions, off_road, without_vehicle, world_from_scenario
@@ -184,10 +184,12 @@ def next_scene_seed(rng: np.random.Generator | None, seed: object) -> tuple[np.r
 def cycle_infos(
     world: World, rows: "Mapping[Any, int]", command: HostCommand, a_x: "Mapping[Any, float]", clipped: "Mapping[Any, bool]",
     crashed: "set[int] | frozenset[int]", host_off: bool, engaged: "set[int] | frozenset[int]",
+    collision_cost: "np.ndarray | None" = None,
 ) -> dict:
     """The ``infos`` of every agent of ``rows`` (agent -> row of ``world``) after a step, in one pass.
 
-    a_x, clipped : per agent; crashed, engaged : sets of rows; host_off : the host left the road.
+    a_x, clipped : per agent; crashed, engaged : sets of rows; host_off : the host left the road;
+    collision_cost : per row, the cost of a crash subtracted from the reward (None: all 0).
     """
     t = round(float(world.t), 9)
     lanes = world.lanes().tolist()
@@ -195,6 +197,7 @@ def cycle_infos(
     out = {}
     for agent, i in rows.items():
         info = {"t": t, "lane": lanes[i], "intention": list(intention), "collision": i in crashed, "action_clipped": bool(clipped.get(agent, False)), "a_x": float(a_x[agent])}
+        info["collision_cost"] = 0.0 if collision_cost is None else float(collision_cost[i])
         if i == 0:
             info["a_y"] = float(command.a_y)
             info["off_road"] = bool(host_off)
@@ -389,10 +392,19 @@ class raw_env(AgentSpacesMixin, BookkeepingMixin, RenderMixin, AECEnv):
         if not is_builtin(self.observer):
             self.observe(HOST)  # a broken custom observer fails here, naming itself, not in a learner
 
-    def _infos(self, crashed: "set[int]" = frozenset(), host_off: bool = False) -> dict:
+    def _infos(self, crashed: "set[int]" = frozenset(), host_off: bool = False, penalty: "np.ndarray | None" = None) -> dict:
         applied = {a: (self._command.a_x if a == HOST else self._pending.get(a, 0.0)) for a in self._index}
         engaged = engaged_followers(self.world, self._command.intention, self.game)
-        return cycle_infos(self.world, self._index, self._command, applied, self._clipped, crashed, host_off, engaged)
+        return cycle_infos(self.world, self._index, self._command, applied, self._clipped, crashed, host_off, engaged, penalty)
+
+    def _collision_costs(self, crashed: "set[int]", host_off: bool) -> np.ndarray:
+        """Per row, what this step's crash costs (``collision_cost`` of the config): the vehicles in a
+        crash, and the host if it left the road."""
+        ended = set(crashed) | ({0} if host_off else set())
+        setting = self.config.collision_cost
+        if setting == "bound":
+            return collision_costs(self.world, ended, self.max_steps - self.steps, self.game, self.mpc_config.a_y_max)
+        return np.array([float(setting) if i in ended else 0.0 for i in range(self.world.n)])
 
     def observe(self, agent: str) -> np.ndarray:
         """``agent``'s observation; a custom observer's output is checked (see :meth:`_output_check`)."""
@@ -469,13 +481,16 @@ class raw_env(AgentSpacesMixin, BookkeepingMixin, RenderMixin, AECEnv):
         crashed = {i for pair in collisions(w) for i in pair}
         host_off = off_road(w, 0)
         game_over = host_off or 0 in crashed
-        rewards = cycle_rewards(w, self._command, a_x, self.game).tolist()
+        penalty = self._collision_costs(crashed, host_off)
+        rewards = (cycle_rewards(w, self._command, a_x, self.game) - penalty).tolist()
         truncated = self.steps >= self.max_steps
         for agent, i in self._index.items():
             self.rewards[agent] = rewards[i]
-            self.terminations[agent] = bool(game_over or i in crashed)
-            self.truncations[agent] = truncated
-        self.infos.update(self._infos(crashed, host_off))
+            # Gymnasium's meaning: terminated = a terminal state (a crash, the game over); truncated =
+            # cut by the step limit only, so a crash on the last step is a termination
+            self.terminations[agent] = ended = bool(game_over or i in crashed)
+            self.truncations[agent] = truncated and not ended
+        self.infos.update(self._infos(crashed, host_off, penalty))
         self._rewards_set = True
         live = [a for a in self.agents if not (self.terminations[a] or self.truncations[a])]
         self._any_done = len(live) < len(self.agents)

@@ -93,6 +93,12 @@ class EnvConfig:
     observation : "kinematics" (default, 38 floats), "occupancy_grid", a dict such as
         ``{"type": "kinematics", "vehicles_count": 6}``, a spec object or an observer
         (:mod:`stackelberg_env.observations`)
+    collision_cost : what a crash costs the vehicles in it (the host also for leaving the road),
+        subtracted from their reward of that step: "bound" (default) = the bound of that agent's
+        per-step cost (:func:`~stackelberg_env.sim.rewards.follower_cost_bound`, eq. 20; the host's
+        :func:`~stackelberg_env.sim.rewards.host_cost_bound`, eq. 11) times the steps left to
+        ``max_steps``, so a crash never pays; a number >= 0: that fixed cost; 0: the rewards are
+        exactly minus eq. (11) / (20)
     """
 
     scenario: "str | os.PathLike | Scenario" = "case1"
@@ -108,6 +114,7 @@ class EnvConfig:
     random_vehicles: "int | tuple[int, int]" = 6
     follower_model: "str | Mapping[str, str] | None" = None
     observation: Any = "kinematics"
+    collision_cost: "str | float" = "bound"
 
     def __post_init__(self) -> None:
         if self.styles is not None and not isinstance(self.styles, Mapping):
@@ -120,6 +127,8 @@ class EnvConfig:
             raise ValueError(f"max_steps must be a positive integer or None, got {m!r}")
         check_random_size("random_lanes", self.random_lanes, LANES_RANGE)
         check_random_size("random_vehicles", self.random_vehicles, VEHICLES_RANGE)
+        if not (isinstance(self.collision_cost, str) and self.collision_cost == "bound"):
+            check_number("collision_cost", self.collision_cost, '"bound" or a finite number >= 0', lambda x: x >= 0)
         self._set("clip_actions", check_flag("clip_actions", self.clip_actions))
         self._set("styles", None if not self.styles else dict(self.styles))
         self._set("render_options", RenderOptions.from_mapping(self.render_options))

@@ -22,7 +22,7 @@ from stackelberg_env.sim.commands import HostCommand
 from stackelberg_env.sim.perception import engaged_followers, host_neighbours, own_leaders
 from stackelberg_env.sim.world import World
 
-__all__ = ["host_step_cost", "follower_step_cost", "follower_cost_table", "cruise_limit", "step_reward", "NONFINITE_REWARD", "follower_cost_tables", "follower_step_costs", "cycle_rewards", "follower_batch", "follower_cost_tables_after"]
+__all__ = ["host_step_cost", "follower_step_cost", "follower_cost_table", "cruise_limit", "step_reward", "NONFINITE_REWARD", "follower_cost_tables", "follower_step_costs", "cycle_rewards", "follower_batch", "follower_cost_tables_after", "follower_cost_bound", "host_cost_bound", "collision_costs"]
 
 # Reward given instead of -cost when a cost is not finite (it cannot be with clipped gaps and
 # upsilon > 0; the guard keeps a reward a number whatever a user's custom parameters do).
@@ -208,3 +208,48 @@ def step_reward(world: World, index: int, command: HostCommand, a_x: float, game
     else:
         cost = follower_step_cost(world, index, command.intention, a_x, game)
     return -cost if math.isfinite(cost) else NONFINITE_REWARD
+
+
+def follower_cost_bound(weights: Weights, game: GameConfig, speed_limit: float) -> float:
+    """An upper bound of one step's follower cost eq. (20) under ``weights``, whatever the state.
+
+    Term by term: the proximity cost eq. (13) / (16), kappa_v * lambda / (dv^2 + upsilon) +
+    kappa_s / (ds^2 + upsilon), is at most (kappa_v + kappa_s) / upsilon (lambda <= 1, squares >= 0),
+    and eq. (12) takes one of the two (|alpha| in {0, 1}); the comfort eq. (17) is at most
+    kappa_ax_ov * max(a_min^2, a_max^2) over the follower's action bounds; the efficiency eq. (18)
+    (v - v_bar)^2 is at most v_limit^2, both speeds lying in [0, v_limit]. So
+
+        C_f = w_s * max(kappa_v_log + kappa_s_log, kappa_v_lat + kappa_s_lat) / upsilon
+              + w_c * kappa_ax_ov * max(a_min^2, a_max^2) + w_e * v_limit^2.
+    """
+    p = game.cost
+    safety = max(p.kappa_v_log + p.kappa_s_log, p.kappa_v_lat + p.kappa_s_lat) / p.upsilon
+    comfort = p.kappa_ax_ov * max(game.follower_accel_min**2, game.follower_accel_max**2)
+    efficiency = float(speed_limit) ** 2
+    return float(weights.safety * safety + weights.comfort * comfort + weights.efficiency * efficiency)
+
+
+def host_cost_bound(game: GameConfig, a_y_max: float, speed_limit: float) -> float:
+    """An upper bound of one step's host cost eq. (11), as :func:`follower_cost_bound`: safety eq. (2)
+    / (5) at most max(kappa_v_log + kappa_s_log, kappa_v_lat + kappa_s_lat) / upsilon; comfort eq. (8)
+    at most kappa_ax * max(a_min^2, a_max^2) + kappa_ay * a_y_max^2; efficiency eq. (9) plus our
+    lane-speed term (:func:`planners.costs.lane_speed_deficit`) at most (1 + lane_speed_weight) * v_limit^2."""
+    p, w = game.cost, game.host_weights
+    safety = max(p.kappa_v_log + p.kappa_s_log, p.kappa_v_lat + p.kappa_s_lat) / p.upsilon
+    comfort = p.kappa_ax * max(game.host_accel_min**2, game.host_accel_max**2) + p.kappa_ay * float(a_y_max) ** 2
+    efficiency = (1.0 + game.lane_speed_weight) * float(speed_limit) ** 2
+    return float(w.safety * safety + w.comfort * comfort + w.efficiency * efficiency)
+
+
+def collision_costs(world: World, ended: "set[int] | frozenset[int]", remaining: int, game: GameConfig, a_y_max: float) -> np.ndarray:
+    """The collision cost of every row of ``world`` (0 outside ``ended``): for a vehicle whose own
+    crash (or, for the host, leaving the road) ended its episode with ``remaining`` steps left, the
+    bound of its per-step cost (:func:`host_cost_bound` / :func:`follower_cost_bound`) times
+    ``remaining``. It costs at least what the rest of the episode could have cost, so ending the
+    episode by a crash never pays (our addition: the paper has no learner to deter)."""
+    out = np.zeros(world.n)
+    limit = float(world.speed_limit)
+    for i in ended:
+        bound = host_cost_bound(game, a_y_max, limit) if i == 0 else follower_cost_bound(world.styles[i].weights, game, limit)
+        out[i] = bound * max(int(remaining), 0)
+    return out
