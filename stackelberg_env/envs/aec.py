@@ -123,6 +123,7 @@ from planners.mpc import MPCConfig
 
 from stackelberg_env.agents.followers import resolve_follower_models
 from stackelberg_env.envs.actions import box_bounds, check_action, encode_follower_action, encode_host_action
+from stackelberg_env.envs import copying  # noqa: F401 (registers how the host planner's QP is copied)
 from stackelberg_env.envs.config import RENDER_MODES, EnvConfig, check_flag, check_number, check_random_size  # noqa: F401 (check_* re-exported)
 from stackelberg_env.envs.host_spec import HOST_KEYWORDS, HostSpec
 from stackelberg_env.envs.render import RenderMixin

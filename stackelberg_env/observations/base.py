@@ -305,6 +305,18 @@ class Observer(ABC):
             self.space_high = self.raw_high.astype(np.float32)
         self.slices: Mapping[str, slice] = MappingProxyType(dict(self._slices))
 
+    def __getstate__(self) -> dict:
+        """Picklable and deep-copyable (an env holding this observer is): ``slices`` travels as a dict."""
+        state = dict(self.__dict__)
+        if "slices" in state:
+            state["slices"] = dict(state["slices"])
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        if "slices" in state:
+            self.slices = MappingProxyType(dict(state["slices"]))
+
     @property
     def size(self) -> int:
         """Length of the observation vector."""
