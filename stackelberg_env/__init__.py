@@ -8,7 +8,9 @@ policies), :mod:`stackelberg_env.scenarios` (Cases 1-3, random scenes, TOML).
 
 The names below are imported on first use (PEP 562), so that ``import stackelberg_env.cli`` does
 not load gymnasium, PettingZoo and the planners before a command needs them (``reproduce`` starts
-its figure workers first); ``from stackelberg_env import raw_env`` works as always.
+its figure workers first); ``from stackelberg_env import raw_env`` works as always. The Gymnasium
+ids (``gymnasium.make("stackelberg_env/Follower-v0")``) are registered on import, without loading
+Gymnasium (:mod:`stackelberg_env.registration`).
 """
 
 from __future__ import annotations
@@ -45,6 +47,11 @@ _SOURCES = {
 }
 
 __all__ = list(_SOURCES)
+
+# gymnasium.make("stackelberg_env/Follower-v0"): registered now or as soon as Gymnasium loads
+from stackelberg_env.registration import register_when_gymnasium_loads  # noqa: E402
+
+register_when_gymnasium_loads()
 
 
 def __getattr__(name: str) -> Any:

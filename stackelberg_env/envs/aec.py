@@ -6,9 +6,11 @@ Agents             ``host_0`` (the leader, the paper's HV) and ``vehicle_1`` ...
 Turn order         host first, then the followers in scenario order; one cycle = one ``dt``
 Action space       host Box(4,) [a_x, a_y, left, right]; follower Box(1,) [a_x] or Discrete(n)
 Observation space  Box(38,) float32 "kinematics" by default (``observation=`` chooses)
-Rewards            minus the agent's own cost: eq. (11) for the host, eq. (20) for a follower
+State              ``state()`` Box(7 N + 5,) float32, N = len(possible_agents) (:mod:`~stackelberg_env.envs.state`)
+Rewards            minus the agent's own cost: eq. (11) for the host, eq. (20) for a follower; a
+                   crash also costs ``collision_cost`` (default: more than the rest could cost)
 Termination        a collision (those involved); the host off the road or in a collision (everyone)
-Truncation         ``max_steps`` cycles (default: the scenario's duration / dt)
+Truncation         ``max_steps`` cycles (default: the scenario's duration / dt), unless terminated
 Options            :class:`~stackelberg_env.envs.config.EnvConfig` (``raw_env.default_config()``)
 =================  ==================================================================
 
@@ -65,11 +67,28 @@ host's commitment (``env.observer.slices["commitment"]``) and its Box is exact. 
 observer's output is checked at reset and at every ``observe`` (float32, its Box's shape, finite,
 inside the Box): a ValueError names the observer and what was wrong.
 
+Global state
+------------
+``state()`` (and ``state_space``) is the whole game in one float32 vector for centralized critics
+(MAPPO, QMIX): for every slot of ``possible_agents`` (host first) [present, x - x_host [m], y [m],
+v_x [m/s], w_safety, w_comfort, w_efficiency], zeros for an agent without a vehicle, then the host's
+committed [a_x, a_y, left, right] and ``steps / max_steps``; the table is in
+:mod:`stackelberg_env.envs.state`. The Parallel view's ``state()`` is the same vector.
+
 Rewards
 -------
 The negative of each agent's own cost, eq. (11) for the host and eq. (20) for a follower (its
 style's Table II weights), on the state after the step (``NONFINITE_REWARD`` = -1e6 of
-:mod:`stackelberg_env.sim.rewards` should a cost ever not be finite). A reward becomes visible
+:mod:`stackelberg_env.sim.rewards` should a cost ever not be finite). A crash ends a vehicle's
+costs early, so by itself it could pay; the vehicles in a crash (and the host when it leaves the
+road) therefore also pay ``collision_cost`` in that step's reward. The default "bound" is
+C * (max_steps - steps): C bounds one step's cost whatever the state
+(:func:`~stackelberg_env.sim.rewards.follower_cost_bound` for eq. (20), C_f = w_s *
+max(kappa_v_log + kappa_s_log, kappa_v_lat + kappa_s_lat) / upsilon + w_c * kappa_ax_ov *
+max(a_min^2, a_max^2) + w_e * v_limit^2; :func:`~stackelberg_env.sim.rewards.host_cost_bound` for
+eq. (11)), so a crash costs at least what the rest of the episode could have cost.
+``collision_cost=0`` gives the rewards of eq. (11) / (20) alone; ``info["collision_cost"]`` is what
+was subtracted. A reward becomes visible
 through ``last()`` when that agent is next selected, i.e. in the next cycle (PettingZoo's
 accumulated-reward convention).
 
@@ -78,7 +97,9 @@ Starting state, termination and truncation
 ``reset(seed=)`` places the scenario's vehicles (Cases 1-3 as in Section VI, or a random scene
 drawn from the seed). A collision (footprint overlap) terminates the vehicles involved; the host
 leaving the road, or the host colliding, ends the game and terminates everyone. Reaching
-``max_steps`` (default: the scenario's duration) truncates everyone.
+``max_steps`` (default: the scenario's duration) truncates everyone not terminated in that step
+(Gymnasium's meaning: terminated = a terminal state, bootstrap nothing; truncated = cut by the time
+limit only).
 
 Infos
 -----
@@ -86,7 +107,8 @@ Every agent: ``t`` [s] (world time after the step), ``lane`` (1 = leftmost),
 ``intention`` (the host's committed sides, -1 left / +1 right), ``a_x`` (the acceleration
 applied [m/s^2]), ``collision``, ``action_clipped``; the host also ``a_y`` [m/s^2] and
 ``off_road``; a follower also ``engaged`` (the host announced a change into its lane and it is
-that side's follower). The Stackelberg wrapper adds ``host`` (the host's decision and plan). No
+that side's follower); ``collision_cost`` (the crash cost subtracted from this step's reward, 0.0
+without a crash). The Stackelberg wrapper adds ``host`` (the host's decision and plan). No
 wall-clock times (see ``StackelbergPlanner.stats``).
 
 Version history
@@ -108,6 +130,9 @@ The env keeps the name ``stackelberg_highway_v0``; its contract changed so:
   (``env()``, ``parallel_env``, ``FollowerEnv``, ``StackelbergWrapper``, ``run_episode``):
   ``raw_env(host_model=...)`` is a TypeError saying where they go. Frames are drawn by
   :mod:`stackelberg_env.envs.render` (``stackelberg_env.viz.render`` still imports).
+* 2026-12-20 (issue 28): ``collision_cost`` (default "bound": a crash never pays) and
+  ``info["collision_cost"]``; a crash on the last step is terminated, not truncated; ``state()`` /
+  ``state_space``; envs pickle and deep-copy; ``gymnasium.make("stackelberg_env/Follower-v0")``.
 """
 
 from __future__ import annotations
@@ -127,6 +152,7 @@ from stackelberg_env.envs import copying  # noqa: F401 (registers how the host p
 from stackelberg_env.envs.config import RENDER_MODES, EnvConfig, check_flag, check_number, check_random_size  # noqa: F401 (check_* re-exported)
 from stackelberg_env.envs.host_spec import HOST_KEYWORDS, HostSpec
 from stackelberg_env.envs.render import RenderMixin
+from stackelberg_env.envs.state import GlobalStateMixin
 from stackelberg_env.envs.spaces import follower_action_space, host_action_box, observation_box
 from stackelberg_env.observations import OutputCheck, is_builtin, make_observer, observe_all
 from stackelberg_env.sim.perception import engaged_followers
@@ -311,7 +337,7 @@ class BookkeepingMixin:
         self._index = {a: (j if j < i else j - 1) for a, j in self._index.items()}
 
 
-class raw_env(AgentSpacesMixin, BookkeepingMixin, RenderMixin, AECEnv):
+class raw_env(AgentSpacesMixin, BookkeepingMixin, GlobalStateMixin, RenderMixin, AECEnv):
     """Stackelberg highway AEC environment (the module docstring is its card).
 
     Parameters

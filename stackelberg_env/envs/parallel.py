@@ -77,6 +77,15 @@ class ParallelFollowerEnv(ParallelEnv):
         """The wrapper that plays the host (its ``planner`` and ``last_host_step``)."""
         return self._env
 
+    @property
+    def state_space(self) -> spaces.Box:
+        """The Box of :meth:`state` (that of the AEC env, :mod:`stackelberg_env.envs.state`)."""
+        return self._raw.state_space
+
+    def state(self) -> np.ndarray:
+        """The global state for centralized critics: the AEC env's ``state()`` (host included)."""
+        return self._raw.state()
+
     def observation_space(self, agent: str) -> spaces.Space:
         return self._raw.observation_space(agent)
 
