@@ -10,8 +10,11 @@ chosen style's Table II weights (V1 has that style in every scene: one policy pe
 FollowerEnv's observation does not carry the style), plus a collision penalty (see
 ``FollowerEnv(collision_penalty=...)``). ``--scene case1`` trains V2 of Case 1 instead.
 
-Outputs: the model ``OUT.zip``; SB3's CSV log ``OUT_log/progress.csv`` and the learning curve
+Outputs: the model ``OUT.zip``; SB3's CSV log ``OUT_log/progress.csv`` (and TensorBoard events in
+``OUT_log`` when the ``tensorboard`` package is installed) and the learning curve
 ``OUT_log/learning_curve.png`` (mean episode return, as trained: scaled, with the penalty).
+Small runs work: ``--steps 200 --n-steps 200`` trains one rollout of 200 steps (the minibatch is
+derived from the rollout, :func:`stackelberg_env.integrations.sb3.ppo_batch_size`).
 
 Evaluation, learned vs the built-in follower of the same style, with the env's own reward (no
 penalty): Case 1 with the policy as V2 (one row), and ``--eval-seeds`` held-out random scenes with
@@ -35,7 +38,7 @@ from stackelberg_env.strict_json import write_json
 
 from stackelberg_env.envs.aec import random_size
 from stackelberg_env.envs.gym_follower import FollowerEnv
-from stackelberg_env.integrations.sb3 import SB3Policy
+from stackelberg_env.integrations.sb3 import SB3Policy, ppo_batch_size, sb3_log_formats
 from stackelberg_env.rollout.episode import run_episode
 from stackelberg_env.rollout.metrics import lane_changes, min_gap_and_ttc
 from stackelberg_env.scenarios import case1, random_scenario, with_styles
@@ -151,7 +154,8 @@ def report(policy, style: str, n_seeds: int, out_json: Path | None = None) -> di
 
 def plot_curve(log_dir: Path) -> Path | None:
     """learning_curve.png from SB3's progress.csv (rollout/ep_rew_mean over time/total_timesteps)."""
-    rows = list(csv.DictReader(open(log_dir / "progress.csv")))
+    with open(log_dir / "progress.csv", newline="") as f:
+        rows = list(csv.DictReader(f))
     pts = [(float(r["time/total_timesteps"]), float(r["rollout/ep_rew_mean"])) for r in rows if r.get("rollout/ep_rew_mean")]
     if not pts:
         return None
@@ -176,13 +180,21 @@ def plot_curve(log_dir: Path) -> Path | None:
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--style", default="aggressive", choices=["aggressive", "normal", "cautious"])
-    p.add_argument("--steps", type=int, default=30000, help="training budget; PPO rounds it up to whole rollouts of 1024 steps")
+    p.add_argument("--steps", type=int, default=30000, help="training budget; PPO rounds it up to whole rollouts of --n-steps")
+    p.add_argument("--n-steps", type=int, default=1024, help="env steps per PPO rollout (>= 2)")
+    p.add_argument("--batch-size", type=int, default=None, help="PPO minibatch, in [2, n-steps] (default: the largest divisor of n-steps <= 128)")
     p.add_argument("--out", default="out/follower_aggressive")
     p.add_argument("--scene", default="random", choices=["random", "case1"], help="train on mixed random scenes (V1) or on Case 1 (V2)")
     p.add_argument("--eval-seeds", type=int, default=50)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--eval-only", metavar="MODEL_ZIP", help="skip training, evaluate a saved model")
     a = p.parse_args()
+    try:
+        batch_size = ppo_batch_size(a.n_steps, a.batch_size)
+    except ValueError as exc:
+        p.error(str(exc))
+    if a.steps < 1:
+        p.error(f"--steps must be an integer >= 1, got {a.steps}")
     if a.eval_only:
         report(SB3Policy(a.eval_only), a.style, a.eval_seeds)
         return
@@ -198,14 +210,15 @@ def main() -> None:
         make = lambda: FollowerEnv("case1", "V2", reward_style=a.style, normalize_actions=True, reward_scale=REWARD_SCALE,
                                    collision_penalty=COLLISION_PENALTY)  # noqa: E731
     env = make_vec_env(make, n_envs=1, seed=a.seed)
-    model = PPO("MlpPolicy", env, n_steps=1024, batch_size=128, learning_rate=3e-4, gamma=0.98, seed=a.seed, verbose=0, device="cpu")
+    model = PPO("MlpPolicy", env, n_steps=a.n_steps, batch_size=batch_size, learning_rate=3e-4, gamma=0.98, seed=a.seed, verbose=0, device="cpu")
     log_dir = Path(f"{a.out}_log")
-    model.set_logger(configure(str(log_dir), ["csv"]))
+    model.set_logger(configure(str(log_dir), sb3_log_formats()))
     t0 = time.perf_counter()
-    total = -(-a.steps // 1024) * 1024  # PPO collects whole rollouts of n_steps
+    total = -(-a.steps // a.n_steps) * a.n_steps  # PPO collects whole rollouts of n_steps
     model.learn(total_timesteps=a.steps, callback=make_progress_callback(total))
-    print(f"trained {model.num_timesteps} env steps (asked {a.steps}; PPO takes whole rollouts of 1024) in {time.perf_counter() - t0:.0f} s", flush=True)
+    print(f"trained {model.num_timesteps} env steps (asked {a.steps}; PPO takes whole rollouts of {a.n_steps}) in {time.perf_counter() - t0:.0f} s", flush=True)
     model.save(a.out)
+    model.logger.close()  # flushes and closes progress.csv (and the TensorBoard writer)
     curve = plot_curve(log_dir)
     print(f"saved {a.out}.zip; log {log_dir / 'progress.csv'}" + (f", curve {curve}" if curve else ""), flush=True)
     report(SB3Policy(f"{a.out}.zip"), a.style, a.eval_seeds, out_json=Path(f"{a.out}_eval.json"))

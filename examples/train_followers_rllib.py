@@ -11,8 +11,12 @@ and 3-10 vehicles drawn anew every episode; each follower's input carries its ow
 weights and its reward is its own style-weighted eq. (20) cost (see
 :mod:`stackelberg_env.integrations.rllib` for why one conditioned policy and not one per style).
 The host is the built-in Stackelberg planner. Checkpoints go to ``OUT/checkpoint`` (RLlib's
-format plus ``stackelberg_policy.json``), the learning curve to ``OUT/progress.csv`` and
-``OUT/learning_curve.png``.
+format plus ``stackelberg_policy.json``), the learning curve to ``OUT/progress.csv`` (rewritten
+after every iteration) and ``OUT/learning_curve.png``, and TensorBoard events to ``OUT/tb``
+(``tensorboard --logdir OUT/tb``; written with tensorboardX, part of the ``rllib`` extra).
+Small runs work: ``--env-steps 200 --train-batch 200`` is one iteration of 200 steps; the SGD
+minibatch is derived from the batch (:func:`stackelberg_env.integrations.rllib.minibatch_size`)
+unless ``--minibatch`` says otherwise.
 
 Evaluation: ``--eval-seeds`` held-out scenes (seeds from 2**31 - 1 upwards, which the training
 scenes' generator never draws: it draws seeds below 2**31 - 1), each run twice with
@@ -95,11 +99,25 @@ def print_table(result: dict) -> None:
         print(f"{name:10} {r['episodes']:8d} {r['collision_rate']:14.2f} {r['follower_return_mean']:12.1f} {r['follower_return_median']:13.1f} {ok:>14}")
 
 
-def write_curve(rows: list[dict], out: Path) -> None:
+def write_csv(rows: list[dict], out: Path) -> None:
     with open(out / "progress.csv", "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=list(rows[0]))
         w.writeheader()
         w.writerows(rows)
+
+
+def tensorboard_writer(out: Path):
+    """A tensorboardX SummaryWriter on ``OUT/tb``, or None (with a note) without tensorboardX."""
+    try:
+        from tensorboardX import SummaryWriter
+    except ImportError:
+        print("tensorboardX is not installed: no TensorBoard events (the CSV log is written)", flush=True)
+        return None
+    return SummaryWriter(str(out / "tb"))
+
+
+def write_curve(rows: list[dict], out: Path) -> None:
+    write_csv(rows, out)
     import matplotlib
 
     matplotlib.use("Agg")
@@ -121,6 +139,7 @@ def main() -> None:
     p.add_argument("--out", default="out/followers_rllib")
     p.add_argument("--env-steps", type=int, default=24000, help="training budget in env steps (cycles; every follower acts each cycle)")
     p.add_argument("--train-batch", type=int, default=2000, help="env steps per PPO iteration")
+    p.add_argument("--minibatch", type=int, default=None, help="SGD minibatch, in [1, train-batch] (default: min(256, train-batch // 4))")
     p.add_argument("--eval-seeds", type=int, default=50)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--env-runners", type=int, default=0, help="0: sample in the driver (best on 2 CPUs); N: N Ray workers")
@@ -128,6 +147,14 @@ def main() -> None:
     p.add_argument("--cpus", type=int, default=2)
     p.add_argument("--eval-only", metavar="CHECKPOINT_DIR", help="skip training, evaluate a saved checkpoint")
     a = p.parse_args()
+    from stackelberg_env.integrations.rllib import minibatch_size
+
+    try:
+        minibatch = minibatch_size(a.train_batch, a.minibatch)
+    except ValueError as exc:
+        p.error(str(exc))
+    if a.env_steps < 1:
+        p.error(f"--env-steps must be an integer >= 1, got {a.env_steps}")
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
 
@@ -144,7 +171,8 @@ def main() -> None:
         else:
             ray.init(num_cpus=a.cpus, include_dashboard=False, logging_level=logging.ERROR)
         env_config = {"random_lanes": LANES, "random_vehicles": VEHICLES}
-        algo = ppo_config(env_config, seed=a.seed, train_batch=a.train_batch, env_runners=a.env_runners).build_algo()
+        algo = ppo_config(env_config, seed=a.seed, train_batch=a.train_batch, minibatch=minibatch, env_runners=a.env_runners).build_algo()
+        tb = tensorboard_writer(out)
         iterations = max(1, -(-a.env_steps // a.train_batch))
         print(f"training {iterations} PPO iterations of {a.train_batch} env steps", flush=True)
         curve, t0, steps = [], time.perf_counter(), 0
@@ -156,6 +184,10 @@ def main() -> None:
             ret = float(np.mean(per_agent)) if per_agent else float("nan")  # mean over agent ids of their mean episode return
             summed = float(er.get("module_episode_returns_mean", {}).get("follower", float("nan")))  # all followers of an episode
             curve.append({"iteration": i, "env_steps": steps, "follower_return_mean": ret, "episode_return_all_followers": summed, "episode_len_mean": float(er.get("episode_len_mean", float("nan")))})
+            write_csv(curve, out)
+            if tb is not None:
+                for key in ("follower_return_mean", "episode_return_all_followers", "episode_len_mean"):
+                    tb.add_scalar(f"train/{key}", curve[-1][key], steps)
             print(f"iter {i:3d}/{iterations}  env steps {steps:7d}  return per follower {ret:8.2f}  all followers {summed:8.2f}  elapsed {time.perf_counter() - t0:5.0f} s", flush=True)
         checkpoint = out / "checkpoint"
         algo.save_to_path(str(checkpoint.resolve()))
@@ -163,6 +195,8 @@ def main() -> None:
         space = probe.env.action_space(probe.possible_agents[0])
         write_policy_meta(checkpoint, probe.obs_scale, float(space.low[0]), float(space.high[0]), {"env_config": {k: list(v) for k, v in env_config.items()}, "env_steps": steps})
         write_curve(curve, out)
+        if tb is not None:
+            tb.close()
         algo.stop()
         ray.shutdown()
         print(f"trained {steps} env steps in {time.perf_counter() - t0:.0f} s; checkpoint {checkpoint}, curve {out / 'learning_curve.png'}", flush=True)

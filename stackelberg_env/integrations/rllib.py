@@ -56,6 +56,7 @@ __all__ = [
     "load_rllib_policy",
     "write_policy_meta",
     "ppo_config",
+    "minibatch_size",
 ]
 
 POLICY_ID = "follower"
@@ -329,11 +330,24 @@ def load_rllib_policy(spec: str) -> RLlibFollowerPolicy:
     return RLlibFollowerPolicy(path, resolved)
 
 
+def minibatch_size(train_batch: int, minibatch: int | None = None) -> int:
+    """PPO's SGD minibatch for a ``train_batch`` of agent steps: ``minibatch`` if given, else
+    min(256, train_batch // 4) (at least 1: four minibatches per epoch, 256 from a batch of 1024 on).
+    A train_batch < 1, or a minibatch outside [1, train_batch], is a ValueError naming it."""
+    if isinstance(train_batch, bool) or not isinstance(train_batch, int) or train_batch < 1:
+        raise ValueError(f"train_batch must be an integer >= 1 (agent steps per PPO iteration), got {train_batch!r}")
+    if minibatch is None:
+        return max(1, min(256, train_batch // 4))
+    if isinstance(minibatch, bool) or not isinstance(minibatch, int) or not 1 <= minibatch <= train_batch:
+        raise ValueError(f"minibatch must be an integer in [1, train_batch = {train_batch}], got {minibatch!r}")
+    return minibatch
+
+
 def ppo_config(
     env_config: Mapping[str, Any] | None = None,
     seed: int = 0,
     train_batch: int = 4000,
-    minibatch: int = 256,
+    minibatch: int | None = None,
     epochs: int = 6,
     lr: float = 3e-4,
     gamma: float = 0.98,
@@ -342,7 +356,9 @@ def ppo_config(
 ) -> Any:
     """RLlib's new-API-stack multi-agent PPO config: every follower maps to the one policy
     :data:`POLICY_ID` (parameter sharing). ``train_batch`` counts agent steps per iteration;
-    ``env_runners=0`` samples in the driver process (the cheapest on 2 CPUs)."""
+    ``env_runners=0`` samples in the driver process (the cheapest on 2 CPUs); ``minibatch``: see
+    :func:`minibatch_size` (default derived from ``train_batch``)."""
+    minibatch = minibatch_size(train_batch, minibatch)
     from ray.rllib.algorithms.ppo import PPOConfig
     from ray.rllib.core.rl_module.default_model_config import DefaultModelConfig
     from ray.rllib.core.rl_module.multi_rl_module import MultiRLModuleSpec

@@ -26,7 +26,7 @@ from typing import Any, Callable
 
 import numpy as np
 
-__all__ = ["load_policy", "load_attribute", "SB3Policy", "parse_follower_specs", "check_policy_callable"]
+__all__ = ["load_policy", "load_attribute", "SB3Policy", "parse_follower_specs", "check_policy_callable", "ppo_batch_size", "sb3_log_formats"]
 
 SB3_ALGORITHMS = ("PPO", "SAC", "TD3", "A2C", "DDPG", "DQN")
 
@@ -233,3 +233,25 @@ def parse_follower_specs(items: list[str] | None) -> dict[str, Any]:
             text = text[len(spec) + 2:] if text.startswith(f"{spec}: ") else text
             raise ValueError(f"--follower {name}={spec}: {text}") from None
     return out
+
+
+def ppo_batch_size(n_steps: int, batch_size: int | None = None) -> int:
+    """SB3 PPO's minibatch for rollouts of ``n_steps`` (one env): ``batch_size`` if given, else the
+    largest divisor of n_steps that is at most 128 (SB3 warns when the rollout is not a whole number
+    of minibatches). An n_steps < 2, or a batch_size outside [2, n_steps], is a ValueError naming it
+    (SB3 normalizes advantages per minibatch, which needs two samples)."""
+    if isinstance(n_steps, bool) or not isinstance(n_steps, int) or n_steps < 2:
+        raise ValueError(f"n_steps must be an integer >= 2 (env steps per PPO rollout), got {n_steps!r}")
+    if batch_size is None:
+        return max(d for d in range(2, min(128, n_steps) + 1) if n_steps % d == 0) if n_steps > 2 else 2
+    if isinstance(batch_size, bool) or not isinstance(batch_size, int) or not 2 <= batch_size <= n_steps:
+        raise ValueError(f"batch_size must be an integer in [2, n_steps = {n_steps}], got {batch_size!r}")
+    return batch_size
+
+
+def sb3_log_formats() -> list[str]:
+    """SB3 logger formats: always "csv"; "tensorboard" too when the ``tensorboard`` package is
+    installed (SB3 writes its events through torch.utils.tensorboard, which needs it)."""
+    import importlib.util
+
+    return ["csv"] + (["tensorboard"] if importlib.util.find_spec("tensorboard") is not None else [])
