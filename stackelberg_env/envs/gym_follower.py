@@ -69,9 +69,10 @@ class FollowerEnv(gym.Env):
         [-1, 1]: finite real numbers of shape (1,), no bools or complex numbers, inside [-1, 1]
         (clipped instead, with ``info["action_clipped"]``, only with ``clip_actions=True``)
     collision_penalty : added (before ``reward_scale``) to the reward of the step in which the
-        follower collides; <= 0, default 0 (the AEC reward unchanged). Every reward is a negative
-        cost, so without a penalty a crash, which ends the episode, also ends the stream of
-        negative rewards and can look attractive to a learner
+        follower collides, on top of the env's own ``collision_cost``; <= 0, default 0 (the AEC
+        reward unchanged). The env's default ``collision_cost="bound"`` (an ``env_kwargs``
+        option, :class:`~stackelberg_env.envs.config.EnvConfig`) already makes a crash cost at
+        least what the rest of the episode could have cost, so a crash never pays without it
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
