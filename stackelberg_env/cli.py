@@ -578,7 +578,8 @@ def _add_run(sub) -> None:
         "--follower", action="append", metavar="NAME=SPEC",
         help="drive a follower with your policy (repeatable): V2=mypol:policy (mypol.py in the current folder or on sys.path), "
         "V2=./mypol.py:policy (a file), V2=model.zip (a saved Stable-Baselines3 model), or "
-        "V2=rllib:CHECKPOINT_DIR[@STYLE] (examples/train_followers_rllib.py; STYLE: the vehicle's style, default normal). "
+        "V2=rllib:CHECKPOINT_DIR[@STYLE] (examples/train_followers_rllib.py; STYLE: the vehicle's style, default normal), "
+        "or V2=pretrained:STYLE (a shipped policy cloned from a built-in style: aggressive, normal, cautious). "
         "Each vehicle once. This runs your code: the module or file is executed, a .zip or checkpoint unpickled. "
         "If the policy raises during the run: exit code 1, with --json the run up to there",
     )

@@ -190,15 +190,21 @@ def load_attribute(spec: str, what: str, example: str = "mypol:policy or ./mypol
 
 def load_policy(spec: str) -> Callable[[np.ndarray], Any]:
     """``package.module:callable`` (a function, a class to instantiate without arguments, or an object),
-    ``./file.py:callable``, a path to a Stable-Baselines3 ``.zip``, or ``rllib:CHECKPOINT_DIR[@STYLE]``
+    ``./file.py:callable``, a path to a Stable-Baselines3 ``.zip``, ``rllib:CHECKPOINT_DIR[@STYLE]``
     (an RLlib follower checkpoint, see :mod:`stackelberg_env.integrations.rllib`; STYLE is the driven
-    vehicle's style, default normal). Every problem is a ValueError naming the spec or the file.
+    vehicle's style, default normal) or ``pretrained:STYLE`` (a shipped policy,
+    :mod:`stackelberg_env.integrations.pretrained`, weights read with ``torch.load(weights_only=True)``).
+    Every problem is a ValueError naming the spec or the file.
 
     Security: this runs user content. ``module:callable`` imports the module (first from
     ``sys.path``, then from the current folder, which is on ``sys.path`` only during the import),
     ``./file.py:callable`` executes the file, a ``.zip`` is unpickled by Stable-Baselines3 and
     ``rllib:DIR`` by RLlib; any of them can run arbitrary code. Load only what you trust.
     """
+    if spec.startswith("pretrained:"):
+        from stackelberg_env.integrations.pretrained import follower
+
+        return follower(spec[len("pretrained:"):])
     if spec.startswith("rllib:"):
         from stackelberg_env.integrations.rllib import load_rllib_policy
 
@@ -206,7 +212,7 @@ def load_policy(spec: str) -> Callable[[np.ndarray], Any]:
     if spec.endswith(".zip"):
         return SB3Policy(spec)
     if ":" not in spec:
-        raise ValueError(f"follower policy must be 'module:callable', a .zip model file or 'rllib:CHECKPOINT_DIR', got {spec!r}")
+        raise ValueError(f"follower policy must be 'module:callable', a .zip model file, 'rllib:CHECKPOINT_DIR' or 'pretrained:STYLE', got {spec!r}")
     obj = load_attribute(spec, "follower policy")
     if isinstance(obj, type):
         obj = _instantiate(obj, spec)
