@@ -16,8 +16,8 @@ Outputs: the model ``OUT.zip``; SB3's CSV log ``OUT_log/progress.csv`` (and Tens
 Small runs work: ``--steps 200 --n-steps 200`` trains one rollout of 200 steps (the minibatch is
 derived from the rollout, :func:`stackelberg_env.integrations.sb3.ppo_batch_size`).
 
-Evaluation, learned vs the built-in follower of the same style, with the env's own reward (no
-penalty): Case 1 with the policy as V2 (one row), and ``--eval-seeds`` held-out random scenes with
+Evaluation, learned vs the built-in follower of the same style, with the env's own reward (its
+default crash cost included, no training penalty): Case 1 with the policy as V2 (one row), and ``--eval-seeds`` held-out random scenes with
 the policy as V1 (seeds from 2**31 - 1 upwards, which the training scenes' generator never draws).
 For those: the collision rate, V1's mean return, and the host's lane-change success rate (share of
 the episodes in which the host announced a change that end with a settled change and no collision).

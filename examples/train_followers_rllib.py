@@ -24,7 +24,7 @@ scenes' generator never draws: it draws seeds below 2**31 - 1), each run twice w
 style; the host anticipates it through the policy, as it would any plugged-in follower), and
 every follower played by the built-in style model. Reported for each: the collision rate (share
 of episodes with any collision), the followers' own return (the env's reward, summed over an
-episode and averaged over followers; no training penalty), and the host's lane-change success
+episode and averaged over followers; the env's default crash cost included, no training penalty), and the host's lane-change success
 rate (share of the episodes in which the host announced a change that end with a settled change
 and no collision). ``OUT/eval.json`` holds the numbers (deterministic; no timings).
 """
