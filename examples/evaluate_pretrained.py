@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import argparse
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -51,8 +52,8 @@ def summary(rows: list[dict]) -> dict:
     }
 
 
-def evaluate_style(style: str, n_scenes: int) -> dict:
-    policy = follower(style)
+def evaluate_style(style: str, n_scenes: int, weights: "Path | None" = None) -> dict:
+    policy = follower(style, path=None if weights is None else weights / f"{style}.pt")
     rows: dict[str, list[dict]] = {"built-in": [], "pretrained": []}
     for k in range(n_scenes):
         seed = HELD_OUT_BASE + k
@@ -84,13 +85,14 @@ def main() -> None:
     p.add_argument("--scenes", type=int, default=100)
     p.add_argument("--styles", nargs="+", default=list(STYLES), choices=list(STYLES))
     p.add_argument("--out", default=None, help="write the numbers to this JSON file")
+    p.add_argument("--weights", default=None, metavar="DIR", help="evaluate DIR/<style>.pt (of examples/train_pretrained.py --out DIR) instead of the shipped weights")
     a = p.parse_args()
     if a.scenes < 1:
         p.error(f"--scenes must be an integer >= 1, got {a.scenes}")
     t0 = time.perf_counter()
     results = {}
     for style in a.styles:
-        results[style] = evaluate_style(style, a.scenes)
+        results[style] = evaluate_style(style, a.scenes, None if a.weights is None else Path(a.weights))
         print(f"{style}: done ({time.perf_counter() - t0:.0f} s)", flush=True)
     print_table(results)
     if a.out:

@@ -2,7 +2,10 @@
 ``stackelberg_env/integrations/pretrained/<style>.pt``).
 
     pip install torch==2.13.0 && pip install -e .
-    python examples/train_pretrained.py --seed 0 --scenes 120 --dagger 2
+    python examples/train_pretrained.py --seed 0 --scenes 120 --dagger 4 --dagger-scenes 40 --epochs 30 --styles aggressive
+    python examples/train_pretrained.py --seed 0 --scenes 120 --dagger 2 --dagger-scenes 40 --epochs 30 --styles normal cautious
+
+(the shipped weights: see ``training.json`` next to them and docs/training.md for why the rounds differ).
 
 Data: random scenes of 2-4 lanes and 3-10 vehicles with training seeds 0 .. scenes-1 (the held-out
 evaluation of ``examples/evaluate_pretrained.py`` uses seeds from 2**31 - 1 upwards). V1 has the
@@ -16,7 +19,7 @@ Network: observation / typical ranges (:func:`stackelberg_env.integrations.rllib
 clipped to [-1, 1], then 2 hidden layers of 64 tanh units and a tanh output mapped onto
 [follower_accel_min, follower_accel_max]; mean squared error on the acceleration, Adam, CPU.
 Written: ``<style>.pt`` (a state dict of tensors, read back with ``torch.load(weights_only=True)``)
-and ``training.json`` (command, seed, data sizes, time, hardware).
+and ``training.json`` (command, seed, data sizes, time, hardware) of this run.
 """
 
 from __future__ import annotations
@@ -114,7 +117,7 @@ def main() -> None:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--scenes", type=int, default=120, help="training scenes (seeds 0 .. scenes-1)")
-    p.add_argument("--dagger", type=int, default=2, help="DAgger rounds")
+    p.add_argument("--dagger", type=int, default=4, help="DAgger rounds")
     p.add_argument("--dagger-scenes", type=int, default=40, help="scenes per DAgger round (seeds after the training ones)")
     p.add_argument("--epochs", type=int, default=30)
     p.add_argument("--styles", nargs="+", default=list(STYLES), choices=list(STYLES))

@@ -96,8 +96,7 @@ class PretrainedFollower:
         single = x.ndim == 1
         if x.shape[-1] != self.scale.shape[0]:
             raise ValueError(f"pretrained follower {self.style!r} takes the default {self.scale.shape[0]}-float observation, got shape {x.shape}")
-        h = np.clip(x.reshape(1, -1) if single else x, -np.inf, np.inf) / self.scale
-        h = np.clip(h, -1.0, 1.0)
+        h = np.clip((x.reshape(1, -1) if single else x) / self.scale, -1.0, 1.0)
         (w1, b1), (w2, b2), (w3, b3) = self.layers
         u = np.tanh(np.tanh(np.tanh(h @ w1.T + b1) @ w2.T + b2) @ w3.T + b3)
         a = np.clip((self.low + 0.5 * (u + 1.0) * (self.high - self.low)).astype(np.float32), np.float32(self.low), np.float32(self.high))
