@@ -7,9 +7,11 @@ Turn order         host first, then the followers in scenario order; one cycle =
 Action space       host Box(4,) [a_x, a_y, left, right]; follower Box(1,) [a_x] or Discrete(n)
                    (with lane changes: Box(2,) [a_x, lane] or Discrete(3n))
 Observation space  Box(38,) float32 "kinematics" by default (``observation=`` chooses)
-Rewards            minus the agent's own cost: eq. (11) for the host, eq. (20) for a follower
+State              ``state()`` Box(7 N + 5,) float32, N = len(possible_agents) (:mod:`~stackelberg_env.envs.state`)
+Rewards            minus the agent's own cost: eq. (11) for the host, eq. (20) for a follower; a
+                   crash also costs ``collision_cost`` (default: more than the rest could cost)
 Termination        a collision (those involved); the host off the road or in a collision (everyone)
-Truncation         ``max_steps`` cycles (default: the scenario's duration / dt)
+Truncation         ``max_steps`` cycles (default: the scenario's duration / dt), unless terminated
 Options            :class:`~stackelberg_env.envs.config.EnvConfig` (``raw_env.default_config()``)
 =================  ==================================================================
 
@@ -76,11 +78,28 @@ host's commitment (``env.observer.slices["commitment"]``) and its Box is exact. 
 observer's output is checked at reset and at every ``observe`` (float32, its Box's shape, finite,
 inside the Box): a ValueError names the observer and what was wrong.
 
+Global state
+------------
+``state()`` (and ``state_space``) is the whole game in one float32 vector for centralized critics
+(MAPPO, QMIX): for every slot of ``possible_agents`` (host first) [present, x - x_host [m], y [m],
+v_x [m/s], w_safety, w_comfort, w_efficiency], zeros for an agent without a vehicle, then the host's
+committed [a_x, a_y, left, right] and ``steps / max_steps``; the table is in
+:mod:`stackelberg_env.envs.state`. The Parallel view's ``state()`` is the same vector.
+
 Rewards
 -------
 The negative of each agent's own cost, eq. (11) for the host and eq. (20) for a follower (its
 style's Table II weights), on the state after the step (``NONFINITE_REWARD`` = -1e6 of
-:mod:`stackelberg_env.sim.rewards` should a cost ever not be finite). A reward becomes visible
+:mod:`stackelberg_env.sim.rewards` should a cost ever not be finite). A crash ends a vehicle's
+costs early, so by itself it could pay; the vehicles in a crash (and the host when it leaves the
+road) therefore also pay ``collision_cost`` in that step's reward. The default "bound" is
+C * (max_steps - steps): C bounds one step's cost whatever the state
+(:func:`~stackelberg_env.sim.rewards.follower_cost_bound` for eq. (20), C_f = w_s *
+max(kappa_v_log + kappa_s_log, kappa_v_lat + kappa_s_lat) / upsilon + w_c * kappa_ax_ov *
+max(a_min^2, a_max^2) + w_e * v_limit^2; :func:`~stackelberg_env.sim.rewards.host_cost_bound` for
+eq. (11)), so a crash costs at least what the rest of the episode could have cost.
+``collision_cost=0`` gives the rewards of eq. (11) / (20) alone; ``info["collision_cost"]`` is what
+was subtracted. A reward becomes visible
 through ``last()`` when that agent is next selected, i.e. in the next cycle (PettingZoo's
 accumulated-reward convention).
 
@@ -89,7 +108,9 @@ Starting state, termination and truncation
 ``reset(seed=)`` places the scenario's vehicles (Cases 1-3 as in Section VI, or a random scene
 drawn from the seed). A collision (footprint overlap) terminates the vehicles involved; the host
 leaving the road, or the host colliding, ends the game and terminates everyone. Reaching
-``max_steps`` (default: the scenario's duration) truncates everyone.
+``max_steps`` (default: the scenario's duration) truncates everyone not terminated in that step
+(Gymnasium's meaning: terminated = a terminal state, bootstrap nothing; truncated = cut by the time
+limit only).
 
 Infos
 -----
@@ -97,7 +118,8 @@ Every agent: ``t`` [s] (world time after the step), ``lane`` (1 = leftmost),
 ``intention`` (the host's committed sides, -1 left / +1 right), ``a_x`` (the acceleration
 applied [m/s^2]), ``collision``, ``action_clipped``; the host also ``a_y`` [m/s^2] and
 ``off_road``; a follower also ``engaged`` (the host announced a change into its lane and it is
-that side's follower). The Stackelberg wrapper adds ``host`` (the host's decision and plan). No
+that side's follower); ``collision_cost`` (the crash cost subtracted from this step's reward, 0.0
+without a crash). The Stackelberg wrapper adds ``host`` (the host's decision and plan). No
 wall-clock times (see ``DecisionPlanner.stats``).
 
 Version history
@@ -131,6 +153,9 @@ The env keeps the name ``stackelberg_highway_v0``; its contract changed so:
   are in ``details`` and still read as attributes).
   ``follower_lane_changes`` (default False: the paper's assumption, followers keep their lanes)
   and the lane action layouts ``continuous_lane`` / ``discrete_lane``.
+* 2026-12-20 (issue 28): ``collision_cost`` (default "bound": a crash never pays) and
+  ``info["collision_cost"]``; a crash on the last step is terminated, not truncated; ``state()`` /
+  ``state_space``; envs pickle and deep-copy; ``gymnasium.make("stackelberg_env/Follower-v0")``.
 """
 
 from __future__ import annotations
@@ -146,15 +171,17 @@ from planners.mpc import MPCConfig
 
 from stackelberg_env.agents.followers import resolve_follower_models
 from stackelberg_env.envs.actions import box_bounds, check_action, decode_follower_action, encode_follower_action, encode_host_action
+from stackelberg_env.envs import copying  # noqa: F401 (registers how the host planner's QP is copied)
 from stackelberg_env.envs.config import RENDER_MODES, EnvConfig, check_flag, check_number, check_random_size  # noqa: F401 (check_* re-exported)
 from stackelberg_env.envs.host_spec import HOST_KEYWORDS, HostSpec
 from stackelberg_env.envs.lanes import cycle_lane_changes
 from stackelberg_env.envs.render import RenderMixin
+from stackelberg_env.envs.state import GlobalStateMixin
 from stackelberg_env.envs.spaces import follower_action_space, host_action_box, observation_box
 from stackelberg_env.observations import OutputCheck, is_builtin, make_observer, observe_all
 from stackelberg_env.sim.perception import engaged_followers
 from stackelberg_env.sim.commands import HostCommand
-from stackelberg_env.sim.rewards import cycle_rewards
+from stackelberg_env.sim.rewards import collision_costs, cycle_rewards
 from stackelberg_env.scenarios import Scenario, check_seed, get_scenario, random_scenario
 from stackelberg_env.scenarios.random import LANES_RANGE, VEHICLES_RANGE
 from stackelberg_env.sim.world import World, advance, collisions, off_road, without_vehicle, world_from_scenario
@@ -208,10 +235,12 @@ def next_scene_seed(rng: np.random.Generator | None, seed: object) -> tuple[np.r
 def cycle_infos(
     world: World, rows: "Mapping[Any, int]", command: HostCommand, a_x: "Mapping[Any, float]", clipped: "Mapping[Any, bool]",
     crashed: "set[int] | frozenset[int]", host_off: bool, engaged: "set[int] | frozenset[int]",
+    collision_cost: "np.ndarray | None" = None,
 ) -> dict:
     """The ``infos`` of every agent of ``rows`` (agent -> row of ``world``) after a step, in one pass.
 
-    a_x, clipped : per agent; crashed, engaged : sets of rows; host_off : the host left the road.
+    a_x, clipped : per agent; crashed, engaged : sets of rows; host_off : the host left the road;
+    collision_cost : per row, the cost of a crash subtracted from the reward (None: all 0).
     """
     t = round(float(world.t), 9)
     lanes = world.lanes().tolist()
@@ -219,6 +248,7 @@ def cycle_infos(
     out = {}
     for agent, i in rows.items():
         info = {"t": t, "lane": lanes[i], "intention": list(intention), "collision": i in crashed, "action_clipped": bool(clipped.get(agent, False)), "a_x": float(a_x[agent])}
+        info["collision_cost"] = 0.0 if collision_cost is None else float(collision_cost[i])
         if i == 0:
             info["a_y"] = float(command.a_y)
             info["off_road"] = bool(host_off)
@@ -332,7 +362,7 @@ class BookkeepingMixin:
         self._index = {a: (j if j < i else j - 1) for a, j in self._index.items()}
 
 
-class raw_env(AgentSpacesMixin, BookkeepingMixin, RenderMixin, AECEnv):
+class raw_env(AgentSpacesMixin, BookkeepingMixin, GlobalStateMixin, RenderMixin, AECEnv):
     """Stackelberg highway AEC environment (the module docstring is its card).
 
     Parameters
@@ -415,10 +445,19 @@ class raw_env(AgentSpacesMixin, BookkeepingMixin, RenderMixin, AECEnv):
         if not is_builtin(self.observer):
             self.observe(HOST)  # a broken custom observer fails here, naming itself, not in a learner
 
-    def _infos(self, crashed: "set[int]" = frozenset(), host_off: bool = False) -> dict:
+    def _infos(self, crashed: "set[int]" = frozenset(), host_off: bool = False, penalty: "np.ndarray | None" = None) -> dict:
         applied = {a: (self._command.a_x if a == HOST else self._pending.get(a, 0.0)) for a in self._index}
         engaged = engaged_followers(self.world, self._command.intention, self.game)
-        return cycle_infos(self.world, self._index, self._command, applied, self._clipped, crashed, host_off, engaged)
+        return cycle_infos(self.world, self._index, self._command, applied, self._clipped, crashed, host_off, engaged, penalty)
+
+    def _collision_costs(self, crashed: "set[int]", host_off: bool) -> np.ndarray:
+        """Per row, what this step's crash costs (``collision_cost`` of the config): the vehicles in a
+        crash, and the host if it left the road."""
+        ended = set(crashed) | ({0} if host_off else set())
+        setting = self.config.collision_cost
+        if setting == "bound":
+            return collision_costs(self.world, ended, self.max_steps - self.steps, self.game, self.mpc_config.a_y_max)
+        return np.array([float(setting) if i in ended else 0.0 for i in range(self.world.n)])
 
     def observe(self, agent: str) -> np.ndarray:
         """``agent``'s observation; a custom observer's output is checked (see :meth:`_output_check`)."""
@@ -497,13 +536,16 @@ class raw_env(AgentSpacesMixin, BookkeepingMixin, RenderMixin, AECEnv):
         crashed = {i for pair in collisions(w) for i in pair}
         host_off = off_road(w, 0)
         game_over = host_off or 0 in crashed
-        rewards = cycle_rewards(w, self._command, a_x, self.game).tolist()
+        penalty = self._collision_costs(crashed, host_off)
+        rewards = (cycle_rewards(w, self._command, a_x, self.game) - penalty).tolist()
         truncated = self.steps >= self.max_steps
         for agent, i in self._index.items():
             self.rewards[agent] = rewards[i]
-            self.terminations[agent] = bool(game_over or i in crashed)
-            self.truncations[agent] = truncated
-        self.infos.update(self._infos(crashed, host_off))
+            # Gymnasium's meaning: terminated = a terminal state (a crash, the game over); truncated =
+            # cut by the step limit only, so a crash on the last step is a termination
+            self.terminations[agent] = ended = bool(game_over or i in crashed)
+            self.truncations[agent] = truncated and not ended
+        self.infos.update(self._infos(crashed, host_off, penalty))
         self._rewards_set = True
         live = [a for a in self.agents if not (self.terminations[a] or self.truncations[a])]
         self._any_done = len(live) < len(self.agents)

@@ -26,7 +26,7 @@ from typing import Any, Callable
 
 import numpy as np
 
-__all__ = ["load_policy", "load_attribute", "SB3Policy", "parse_follower_specs", "check_policy_callable"]
+__all__ = ["load_policy", "load_attribute", "SB3Policy", "parse_follower_specs", "check_policy_callable", "ppo_batch_size", "sb3_log_formats"]
 
 SB3_ALGORITHMS = ("PPO", "SAC", "TD3", "A2C", "DDPG", "DQN")
 
@@ -190,15 +190,21 @@ def load_attribute(spec: str, what: str, example: str = "mypol:policy or ./mypol
 
 def load_policy(spec: str) -> Callable[[np.ndarray], Any]:
     """``package.module:callable`` (a function, a class to instantiate without arguments, or an object),
-    ``./file.py:callable``, a path to a Stable-Baselines3 ``.zip``, or ``rllib:CHECKPOINT_DIR[@STYLE]``
+    ``./file.py:callable``, a path to a Stable-Baselines3 ``.zip``, ``rllib:CHECKPOINT_DIR[@STYLE]``
     (an RLlib follower checkpoint, see :mod:`stackelberg_env.integrations.rllib`; STYLE is the driven
-    vehicle's style, default normal). Every problem is a ValueError naming the spec or the file.
+    vehicle's style, default normal) or ``pretrained:STYLE`` (a shipped policy,
+    :mod:`stackelberg_env.integrations.pretrained`, weights read with ``torch.load(weights_only=True)``).
+    Every problem is a ValueError naming the spec or the file.
 
     Security: this runs user content. ``module:callable`` imports the module (first from
     ``sys.path``, then from the current folder, which is on ``sys.path`` only during the import),
     ``./file.py:callable`` executes the file, a ``.zip`` is unpickled by Stable-Baselines3 and
     ``rllib:DIR`` by RLlib; any of them can run arbitrary code. Load only what you trust.
     """
+    if spec.startswith("pretrained:"):
+        from stackelberg_env.integrations.pretrained import follower
+
+        return follower(spec[len("pretrained:"):])
     if spec.startswith("rllib:"):
         from stackelberg_env.integrations.rllib import load_rllib_policy
 
@@ -206,7 +212,7 @@ def load_policy(spec: str) -> Callable[[np.ndarray], Any]:
     if spec.endswith(".zip"):
         return SB3Policy(spec)
     if ":" not in spec:
-        raise ValueError(f"follower policy must be 'module:callable', a .zip model file or 'rllib:CHECKPOINT_DIR', got {spec!r}")
+        raise ValueError(f"follower policy must be 'module:callable', a .zip model file, 'rllib:CHECKPOINT_DIR' or 'pretrained:STYLE', got {spec!r}")
     obj = load_attribute(spec, "follower policy")
     if isinstance(obj, type):
         obj = _instantiate(obj, spec)
@@ -233,3 +239,25 @@ def parse_follower_specs(items: list[str] | None) -> dict[str, Any]:
             text = text[len(spec) + 2:] if text.startswith(f"{spec}: ") else text
             raise ValueError(f"--follower {name}={spec}: {text}") from None
     return out
+
+
+def ppo_batch_size(n_steps: int, batch_size: int | None = None) -> int:
+    """SB3 PPO's minibatch for rollouts of ``n_steps`` (one env): ``batch_size`` if given, else the
+    largest divisor of n_steps that is at most 128 (SB3 warns when the rollout is not a whole number
+    of minibatches). An n_steps < 2, or a batch_size outside [2, n_steps], is a ValueError naming it
+    (SB3 normalizes advantages per minibatch, which needs two samples)."""
+    if isinstance(n_steps, bool) or not isinstance(n_steps, int) or n_steps < 2:
+        raise ValueError(f"n_steps must be an integer >= 2 (env steps per PPO rollout), got {n_steps!r}")
+    if batch_size is None:
+        return max(d for d in range(2, min(128, n_steps) + 1) if n_steps % d == 0) if n_steps > 2 else 2
+    if isinstance(batch_size, bool) or not isinstance(batch_size, int) or not 2 <= batch_size <= n_steps:
+        raise ValueError(f"batch_size must be an integer in [2, n_steps = {n_steps}], got {batch_size!r}")
+    return batch_size
+
+
+def sb3_log_formats() -> list[str]:
+    """SB3 logger formats: always "csv"; "tensorboard" too when the ``tensorboard`` package is
+    installed (SB3 writes its events through torch.utils.tensorboard, which needs it)."""
+    import importlib.util
+
+    return ["csv"] + (["tensorboard"] if importlib.util.find_spec("tensorboard") is not None else [])
