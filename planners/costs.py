@@ -64,6 +64,11 @@ def _minimum(a: float, b: float) -> float:
     return a if (a != a or (b == b and a < b)) else b
 
 
+# public names of the two scalar rules, for modules that must reproduce numpy's results on floats
+scalar_maximum = _maximum
+scalar_minimum = _minimum
+
+
 def _clip_below_zero(q: "float | FloatArray") -> "float | FloatArray":
     """max(q, 0) by np.maximum's rule: NaN stays NaN, and a zero of either sign gives 0.0."""
     return _maximum(q, 0.0) if isinstance(q, float) else np.maximum(q, 0.0)

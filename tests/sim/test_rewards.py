@@ -236,25 +236,25 @@ def test_cruise_limit(v, desired, engaged, expected):
 def test_follower_batch_is_kept_per_snapshot_and_per_config(monkeypatch):
     from dataclasses import replace
 
-    from stackelberg_env.sim import rewards
+    from stackelberg_env.sim import follower_setup as setup
 
     made = []
-    real = rewards._batch_of
-    monkeypatch.setattr(rewards, "_batch_of", lambda *a: made.append(a[1].tolist()) or real(*a))
+    real = setup._batch_of
+    monkeypatch.setattr(setup, "_batch_of", lambda *a: made.append(a[1].tolist()) or real(*a))
     # a follower 30 m behind the host in the left lane: engaged when the host announces left, unless
     # the interaction range is shorter than 30 m
     w = make_world([car(100.0, 2), car(70.0, 1), car(130.0, 1)])
     near = GameConfig()
     far_only = replace(near, interaction_range=20.0)
-    kept = rewards.follower_batch(w, [1, 2], (-1,), near)
+    kept = setup.follower_batch(w, [1, 2], (-1,), near)
     assert kept.engaged.tolist() == [True, False]
-    assert rewards.follower_batch(w, [2], (-1,), near).x.tolist() == [130.0]  # rows of the kept set-up
+    assert setup.follower_batch(w, [2], (-1,), near).x.tolist() == [130.0]  # rows of the kept set-up
     assert made == [[1, 2]]  # the snapshot's followers were set up once, for both calls
-    assert rewards.follower_batch(w, [1, 2], (-1,), far_only).engaged.tolist() == [False, False]  # another config
-    assert rewards.follower_batch(w, [1, 2], (), near).engaged.tolist() == [False, False]  # another intention
+    assert setup.follower_batch(w, [1, 2], (-1,), far_only).engaged.tolist() == [False, False]  # another config
+    assert setup.follower_batch(w, [1, 2], (), near).engaged.tolist() == [False, False]  # another intention
     assert len(made) == 3
     # a new snapshot (even with equal numbers) sets up afresh and gets the same values
-    fresh = rewards.follower_batch(replace(w), [1, 2], (-1,), near)
+    fresh = setup.follower_batch(replace(w), [1, 2], (-1,), near)
     assert len(made) == 4
     for name in ("x", "v", "safety", "ahead_x", "ahead_v", "engaged", "v_limit"):
         np.testing.assert_array_equal(getattr(fresh, name), getattr(kept, name))

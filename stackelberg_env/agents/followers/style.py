@@ -29,7 +29,7 @@ from styles import Weights
 
 from stackelberg_env.agents.safety import safe_accel_limit
 from stackelberg_env.sim.commands import HostCommand
-from stackelberg_env.sim.rewards import follower_batch, follower_cost_table
+from stackelberg_env.sim.follower_setup import follower_batch, follower_cost_table
 from stackelberg_env.sim.world import World
 
 # the follower's tie rule lives with the game (planners.game.ties); its names stay importable here
