@@ -174,6 +174,7 @@ from stackelberg_env.envs.actions import box_bounds, check_action, decode_follow
 from stackelberg_env.envs import copying  # noqa: F401 (registers how the host planner's QP is copied)
 from stackelberg_env.envs.config import RENDER_MODES, EnvConfig, check_flag, check_number, check_random_size  # noqa: F401 (check_* re-exported)
 from stackelberg_env.envs.host_spec import HOST_KEYWORDS, HostSpec
+from stackelberg_env.envs.hosts import HostsMixin, agent_names, is_host_agent
 from stackelberg_env.envs.lanes import cycle_lane_changes
 from stackelberg_env.envs.render import RenderMixin
 from stackelberg_env.envs.state import GlobalStateMixin
@@ -184,6 +185,7 @@ from stackelberg_env.sim.commands import HostCommand
 from stackelberg_env.sim.rewards import collision_costs, cycle_rewards
 from stackelberg_env.scenarios import Scenario, check_seed, get_scenario, random_scenario
 from stackelberg_env.scenarios.random import LANES_RANGE, VEHICLES_RANGE
+from stackelberg_env.sim.hosts import advance_hosts
 from stackelberg_env.sim.world import World, advance, collisions, off_road, without_vehicle, world_from_scenario
 
 __all__ = ["raw_env", "env", "HOST", "EnvConfig"]
@@ -282,7 +284,7 @@ class AgentSpacesMixin:
         self._host_space = host_action_box(self.game, self.mpc_config)
         self._follower_grid = self.game.follower_grid()
         self._follower_space = follower_action_space(self.game, follower_actions)
-        self._spaces = {a: (self._host_space if a == HOST else self._follower_space) for a in self.possible_agents}
+        self._spaces = {a: (self._host_space if is_host_agent(a) else self._follower_space) for a in self.possible_agents}
         self._obs_spaces = {a: self._obs_space for a in self.possible_agents}
         self._box_bounds: dict[int, tuple[np.ndarray, np.ndarray]] = {}
 
@@ -353,7 +355,7 @@ class BookkeepingMixin:
         agent = self.agent_selection
         super()._was_dead_step(action)
         # keep the world consistent with the live agents: a removed vehicle leaves the road
-        if agent in self._index and self.world is not None and agent != HOST and self.agents:
+        if agent in self._index and self.world is not None and not is_host_agent(agent) and self.agents:
             self._remove_vehicle(agent)
 
     def _remove_vehicle(self, agent: str) -> None:
@@ -362,7 +364,7 @@ class BookkeepingMixin:
         self._index = {a: (j if j < i else j - 1) for a, j in self._index.items()}
 
 
-class raw_env(AgentSpacesMixin, BookkeepingMixin, GlobalStateMixin, RenderMixin, AECEnv):
+class raw_env(HostsMixin, AgentSpacesMixin, BookkeepingMixin, GlobalStateMixin, RenderMixin, AECEnv):
     """Stackelberg highway AEC environment (the module docstring is its card).
 
     Parameters
@@ -400,13 +402,13 @@ class raw_env(AgentSpacesMixin, BookkeepingMixin, GlobalStateMixin, RenderMixin,
         self._rng: np.random.Generator | None = None
         if self._random:
             largest = [r if isinstance(r, int) else max(r) for r in self._random_shape]
-            self.scenario = get_scenario(random_scenario(0, *largest), cfg.styles)
+            self.scenario = get_scenario(random_scenario(0, *largest, n_hosts=cfg.random_hosts), cfg.styles)
         else:
             self.scenario = get_scenario(cfg.scenario, cfg.styles)
         check_dt(self.scenario, self.mpc_config)
         self.follower_models = resolve_follower_models(cfg.follower_model, [v.name for v in self.scenario.vehicles])
         self._max_steps_arg = cfg.max_steps
-        self.possible_agents = [HOST] + [f"vehicle_{i}" for i in range(1, len(self.scenario.vehicles))]
+        self.possible_agents = agent_names(self.scenario.n_hosts, len(self.scenario.vehicles))
         self._make_spaces(make_observer(cfg.observation), cfg.follower_actions)
         self.world: World | None = None
         self._renderer = None
@@ -421,7 +423,7 @@ class raw_env(AgentSpacesMixin, BookkeepingMixin, GlobalStateMixin, RenderMixin,
         any seed takes one from the OS."""
         self._rng, scene_seed = next_scene_seed(self._rng, seed)
         if self._random:
-            base = random_scenario(scene_seed, *random_size(self._random_shape, scene_seed))
+            base = random_scenario(scene_seed, *random_size(self._random_shape, scene_seed), n_hosts=self.config.random_hosts)
             self.scenario = get_scenario(base, self._styles) if self._styles else base
         self.world = world_from_scenario(self.scenario)
         self.agents = self.possible_agents[: len(self.scenario.vehicles)]
@@ -431,6 +433,7 @@ class raw_env(AgentSpacesMixin, BookkeepingMixin, GlobalStateMixin, RenderMixin,
         self.terminations = {a: False for a in self.agents}
         self.truncations = {a: False for a in self.agents}
         self._command = HostCommand()
+        self._commands = {a: self._command for a in self.agents if is_host_agent(a)}
         self._pending: dict[str, float] = {}
         self._lane_commands: dict[str, int] = {}  # this cycle's followers' lane commands (lane layouts)
         self._clipped: dict[str, bool] = {}
@@ -440,23 +443,29 @@ class raw_env(AgentSpacesMixin, BookkeepingMixin, GlobalStateMixin, RenderMixin,
         self._rewards_set = False  # rewards hold a step's values (else they are all 0)
         self._any_done = False  # some agent in self.agents is terminated or truncated
         self.infos = self._infos()
-        self._agent_selector = AgentSelector(self.agents)
+        self._agent_selector = AgentSelector(self.cycle_order(self.agents))
         self.agent_selection = self._agent_selector.next()
         if not is_builtin(self.observer):
             self.observe(HOST)  # a broken custom observer fails here, naming itself, not in a learner
 
     def _infos(self, crashed: "set[int]" = frozenset(), host_off: bool = False, penalty: "np.ndarray | None" = None) -> dict:
         applied = {a: (self._command.a_x if a == HOST else self._pending.get(a, 0.0)) for a in self._index}
+        if self.multi_host:
+            applied.update({a: self.command_of(a).a_x for a in self.host_agents()})
+            off = host_off if isinstance(host_off, dict) else {}
+            infos = cycle_infos(self.world, self._index, self._command, applied, self._clipped, crashed, bool(off.get(0)), frozenset(), penalty)
+            return self._hosts_infos(infos, self.world, off)
         engaged = engaged_followers(self.world, self._command.intention, self.game)
         return cycle_infos(self.world, self._index, self._command, applied, self._clipped, crashed, host_off, engaged, penalty)
 
     def _collision_costs(self, crashed: "set[int]", host_off: bool) -> np.ndarray:
         """Per row, what this step's crash costs (``collision_cost`` of the config): the vehicles in a
         crash, and the host if it left the road."""
-        ended = set(crashed) | ({0} if host_off else set())
+        off = host_off if isinstance(host_off, dict) else {0: host_off}
+        ended = set(crashed) | {j for j, o in off.items() if o}
         setting = self.config.collision_cost
         if setting == "bound":
-            return collision_costs(self.world, ended, self.max_steps - self.steps, self.game, self.mpc_config.a_y_max)
+            return collision_costs(self.world, ended, self.max_steps - self.steps, self.game, self.mpc_config.a_y_max, hosts=self.host_rows())
         return np.array([float(setting) if i in ended else 0.0 for i in range(self.world.n)])
 
     def observe(self, agent: str) -> np.ndarray:
@@ -467,7 +476,11 @@ class raw_env(AgentSpacesMixin, BookkeepingMixin, GlobalStateMixin, RenderMixin,
         check = None if is_builtin(self.observer) else self._output_check()
         # a custom observer without its own build_all is asked one row at a time (each one checked)
         one_by_one = check is not None and not callable(getattr(self.observer, "build_all", None))
-        if agent == HOST or w.n < _BATCH_OBSERVATIONS_FROM or one_by_one:
+        if is_host_agent(agent) and self.multi_host:
+            w, i, c = self.host_view_of(agent), 0, self.command_of(agent)
+        elif self.multi_host:
+            w, i, c, _ = self.follower_view(i)
+        if is_host_agent(agent) or w.n < _BATCH_OBSERVATIONS_FROM or one_by_one:
             out = self.observer.build(w, i, c.intention, c.a_x, c.a_y, self.game)
             return out if check is None else check(out, f"{agent} at t = {w.t:g} s")
         # the followers all observe one snapshot under one commitment: every row at once, kept until
@@ -507,11 +520,13 @@ class raw_env(AgentSpacesMixin, BookkeepingMixin, GlobalStateMixin, RenderMixin,
         value, clipped = self._check_action(agent, action)
         self._clipped[agent] = clipped
         self._cumulative_rewards[agent] = 0.0
-        if agent == HOST:
-            lane = int(self.world.lanes()[0])
+        if is_host_agent(agent):
+            lane = int(self.world.lanes()[self._index[agent]])
             left = bool(value[2] > 0.5) and lane > 1
             right = bool(value[3] > 0.5) and lane < self.world.road.n_lanes
-            self._command = HostCommand(float(value[0]), float(value[1]), left, right)
+            self._commands[agent] = command = HostCommand(float(value[0]), float(value[1]), left, right)
+            if agent == HOST:
+                self._command = command
         else:
             accel, lane = decode_follower_action(value, self._follower_grid, self.follower_actions)
             self._pending[agent] = accel
@@ -529,15 +544,22 @@ class raw_env(AgentSpacesMixin, BookkeepingMixin, GlobalStateMixin, RenderMixin,
         w = cycle_lane_changes(self, self.world, self._lane_commands)
         a_x = np.zeros(w.n)
         for agent, i in self._index.items():
-            a_x[i] = self._command.a_x if agent == HOST else self._pending.get(agent, 0.0)
-        self.world = w = advance(w, a_x, self._command.a_y, self.scenario.dt)
+            a_x[i] = self.command_of(agent).a_x if is_host_agent(agent) else self._pending.get(agent, 0.0)
+        if self.multi_host:
+            w = advance_hosts(w, a_x, {self._index[a]: self.command_of(a).a_y for a in self.host_agents()}, self.scenario.dt)
+        else:
+            w = advance(w, a_x, self._command.a_y, self.scenario.dt)
+        self.world = w
         self.steps += 1
         self.applied_a_x = dict(zip(self._index, a_x[list(self._index.values())].tolist()))
         crashed = {i for pair in collisions(w) for i in pair}
-        host_off = off_road(w, 0)
-        game_over = host_off or 0 in crashed
+        hosts = self.host_rows()
+        off = {j: off_road(w, j) for j in hosts}
+        game_over = any(off.values()) or any(j in crashed for j in hosts)
+        host_off = off if self.multi_host else off[0]
         penalty = self._collision_costs(crashed, host_off)
-        rewards = (cycle_rewards(w, self._command, a_x, self.game) - penalty).tolist()
+        step_rewards = self._hosts_rewards(w, a_x, cycle_rewards) if self.multi_host else cycle_rewards(w, self._command, a_x, self.game)
+        rewards = (step_rewards - penalty).tolist()
         truncated = self.steps >= self.max_steps
         for agent, i in self._index.items():
             self.rewards[agent] = rewards[i]
@@ -549,10 +571,9 @@ class raw_env(AgentSpacesMixin, BookkeepingMixin, GlobalStateMixin, RenderMixin,
         self._rewards_set = True
         live = [a for a in self.agents if not (self.terminations[a] or self.truncations[a])]
         self._any_done = len(live) < len(self.agents)
-        self._agent_selector.reinit(live if live else self.agents)
+        self._agent_selector.reinit(self.cycle_order(live if live else self.agents))
         self._pending = {}
         self._lane_commands = {}
-
 
 def env(config: "EnvConfig | str | Scenario | None" = None, **kwargs: Any) -> AECEnv:
     """:class:`raw_env` ``(config, **kwargs)`` in PettingZoo's order-enforcing wrapper. The host

@@ -103,6 +103,9 @@ class EnvConfig:
         :func:`~stackelberg_env.sim.rewards.host_cost_bound`, eq. 11) times the steps left to
         ``max_steps``, so a crash never pays; a number >= 0: that fixed cost; 0: the rewards are
         exactly minus eq. (11) / (20)
+    random_hosts : number of hosts of the "random" scenes, an int >= 1 (default 1), at most the
+        smallest ``random_vehicles`` (:func:`~stackelberg_env.scenarios.random.random_scenario`'s
+        ``n_hosts``; agents ``host_0`` .. ``host_{k-1}``, :mod:`stackelberg_env.sim.hosts`)
     """
 
     scenario: "str | os.PathLike | Scenario" = "case1"
@@ -120,6 +123,7 @@ class EnvConfig:
     follower_model: "str | Mapping[str, str] | None" = None
     observation: Any = "kinematics"
     collision_cost: "str | float" = "bound"
+    random_hosts: int = 1
 
     def __post_init__(self) -> None:
         if self.styles is not None and not isinstance(self.styles, Mapping):
@@ -132,6 +136,10 @@ class EnvConfig:
             raise ValueError(f"max_steps must be a positive integer or None, got {m!r}")
         check_random_size("random_lanes", self.random_lanes, LANES_RANGE)
         check_random_size("random_vehicles", self.random_vehicles, VEHICLES_RANGE)
+        fewest = self.random_vehicles if isinstance(self.random_vehicles, int) else min(self.random_vehicles)
+        h = self.random_hosts
+        if isinstance(h, bool) or not isinstance(h, int) or not 1 <= h <= fewest:
+            raise ValueError(f"random_hosts must be an integer in [1, {fewest}] (the fewest random_vehicles), got {h!r}")
         if not (isinstance(self.collision_cost, str) and self.collision_cost == "bound"):
             check_number("collision_cost", self.collision_cost, '"bound" or a finite number >= 0', lambda x: x >= 0)
         self._set("clip_actions", check_flag("clip_actions", self.clip_actions))

@@ -13,7 +13,8 @@ from typing import Any, Callable, Mapping
 
 import numpy as np
 
-from stackelberg_env.envs.aec import HOST, raw_env
+from stackelberg_env.envs.aec import raw_env
+from stackelberg_env.envs.hosts import is_host_agent
 from stackelberg_env.agents.followers import lane_command_of, make_follower
 from stackelberg_env.envs.spaces import LANE_ACTION_KINDS
 from stackelberg_env.agents.protocols import FollowerPolicy
@@ -38,8 +39,9 @@ def resolve_followers(env: raw_env, policies: Mapping[str, Any] | None, owner: s
     out: dict[str, Callable] = {}
     for key, pol in (policies or {}).items():
         agent = by_name.get(key, key)
-        if agent not in agents or agent == HOST:
-            raise ValueError(f"{owner}: no follower {key!r}; followers are {names[1:]} / {agents[1:]}")
+        if agent not in agents or is_host_agent(agent):
+            k = env.scenario.n_hosts
+            raise ValueError(f"{owner}: no follower {key!r}; followers are {names[k:]} / {agents[k:]}")
         out[agent] = as_policy(pol, f"{owner}[{key!r}]")
     return out
 
@@ -70,13 +72,28 @@ class FollowerDriver:
         policy = self.plugged.get(agent)
         if policy is None:
             model, i = self.builtin(agent), env.index_of(agent)
-            a_x = model.act(env.world, i, env.committed)
-            lane = lane_command_of(model, env.world, i, env.committed) if self._lanes else 0
+            world, row, command, _ = env.follower_view(i)
+            a_x = self._joint(model, i)
+            a_x = model.act(world, row, command) if a_x is None else a_x
+            lane = lane_command_of(model, world, row, command) if self._lanes else 0
             return env.encode_follower_action(a_x, lane)
         action = policy(env.observe(agent))
         if action is None:
             raise ValueError(f"the policy of {env.label(agent)} returned None; it must return an action of {env.action_space(agent)}")
         return action
+
+
+    def _joint(self, model: FollowerPolicy, i: int) -> "float | None":
+        """A follower engaged by two or more hosts with a model that answers joint commitments
+        (``joint_act``, the style follower): its joint best response; else None."""
+        env = self.env
+        if not env.multi_host or not callable(getattr(model, "joint_act", None)):
+            return None
+        rows = env.engaging_rows(i)
+        if len(rows) < 2:
+            return None
+        commands = {k: env.command_of(env.possible_agents[k]) for k in rows}
+        return float(model.joint_act(env.world, i, commands))
 
 
 def applied_by_vehicle(env: raw_env) -> dict[str, float]:

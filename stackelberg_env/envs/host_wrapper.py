@@ -7,6 +7,11 @@ follower to act already observes it. The host's decision, predicted follower
 responses and plan status are added to the followers' ``infos`` under
 ``"host"``; wall-clock timings stay on ``wrapper.planner.stats``. ``render()`` draws the host's
 current decision in the HUD and its planned MPC path.
+
+With several hosts (:mod:`stackelberg_env.envs.hosts`) every host is played by its own policy of
+the host model (``wrapper.planners``, {host agent: policy}; ``wrapper.planner`` is ``host_0``'s),
+each on its own view; ``infos[agent]["host"]`` is then the decision of that follower's concerning
+host and ``host_rewards`` holds every host's reward of the last cycle.
 """
 
 from __future__ import annotations
@@ -18,6 +23,7 @@ from pettingzoo.utils.wrappers import BaseWrapper
 from stackelberg_env.agents.host.stackelberg import DecisionPlanner, HostStep
 from stackelberg_env.envs.aec import HOST, raw_env
 from stackelberg_env.envs.cycle import CycleLoop
+from stackelberg_env.envs.hosts import host_team, is_host_agent
 from stackelberg_env.envs.host_info import host_info
 from stackelberg_env.envs.host_spec import HostSpec
 
@@ -51,7 +57,11 @@ class StackelbergWrapper(BaseWrapper):
         self._raw = raw
         given = dict(host_model=host_model, host_options=host_options, infer_styles=infer_styles, inference=inference)
         self.host = HostSpec.from_keywords(host or getattr(env, "host_spec", None), **{k: v for k, v in given.items() if v is not None})
-        self.planner = planner or self.host.make(raw.game, raw.mpc_config)
+        self.planners = host_team(raw, lambda: self.host.make(raw.game, raw.mpc_config)) if planner is None or raw.multi_host else planner
+        if planner is not None and raw.multi_host:
+            self.planners["host_0"] = planner
+        self.planner = self.planners["host_0"] if raw.multi_host else self.planners
+        self._host_infos: dict[str, dict] = {}
         self.last_host_step: HostStep | None = None
         self._host_info: dict = {}
         self._step_rewards: dict[str, float] = {}
@@ -61,11 +71,11 @@ class StackelbergWrapper(BaseWrapper):
 
     @property
     def possible_agents(self) -> list[str]:
-        return [a for a in self.env.possible_agents if a != HOST]
+        return [a for a in self.env.possible_agents if not is_host_agent(a)]
 
     @property
     def agents(self) -> list[str]:
-        return [a for a in self.env.agents if a != HOST]
+        return [a for a in self.env.agents if not is_host_agent(a)]
 
     @property
     def num_agents(self) -> int:
@@ -76,7 +86,7 @@ class StackelbergWrapper(BaseWrapper):
         return len(self.possible_agents)
 
     def _filtered(self, d: dict) -> dict:
-        return {a: v for a, v in d.items() if a != HOST}
+        return {a: v for a, v in d.items() if not is_host_agent(a)}
 
     @property
     def rewards(self) -> dict:
@@ -93,7 +103,16 @@ class StackelbergWrapper(BaseWrapper):
 
     @property
     def infos(self) -> dict:
-        return {a: {**v, "host": self._host_info} for a, v in self._filtered(self.env.infos).items()}
+        return {a: {**v, "host": self._info_of(a, v)} for a, v in self._filtered(self.env.infos).items()}
+
+    def _info_of(self, agent: str, info: dict) -> dict:
+        """The "host" info of a follower: its concerning host's decision (the one host's)."""
+        return self._host_infos.get(info.get("host", HOST), self._host_info) if self._raw.multi_host else self._host_info
+
+    @property
+    def host_rewards(self) -> dict:
+        """Every host's reward of the last completed cycle."""
+        return {a: float(self.cycle_rewards.get(a, 0.0)) for a in self._raw.host_agents()}
 
     @property
     def _cumulative_rewards(self) -> dict:
@@ -108,13 +127,22 @@ class StackelbergWrapper(BaseWrapper):
 
     def _add_rewards(self, cycle: int = 0) -> None:
         for a, r in self.env.rewards.items():
-            if a != HOST:
+            if not is_host_agent(a):
                 self._step_rewards[a] = self._step_rewards.get(a, 0.0) + float(r)
 
     def _show(self, step: HostStep) -> None:
+        agent = self._raw.agent_selection
+        info = host_info(step, self.planner_view_names(agent))
+        self._host_infos[agent] = info
+        if agent != HOST:
+            return
         self.last_host_step = step
         self._raw.show_host_step(step)
-        self._host_info = host_info(step, self._raw.world.names)
+        self._host_info = info
+
+    def planner_view_names(self, agent: str) -> tuple:
+        """The vehicle names of host ``agent``'s view, row by row (what its step's rows refer to)."""
+        return self._raw.host_view_of(agent).names
 
     def _end_cycle(self) -> None:
         """Physics advanced: keep every agent's reward of this cycle (the host's included)."""
@@ -122,12 +150,13 @@ class StackelbergWrapper(BaseWrapper):
 
     def _loop(self) -> CycleLoop:
         """The cycle loop on the current planner (it may be replaced between calls)."""
-        return CycleLoop(self.env, self.planner, on_decision=self._show, on_committed=lambda step, cycle: self._add_rewards(), on_cycle_end=self._end_cycle)
+        return CycleLoop(self.env, self.planners if self._raw.multi_host else self.planner, on_decision=self._show, on_committed=lambda step, cycle: self._add_rewards(), on_cycle_end=self._end_cycle)
 
     def reset(self, seed: int | None = None, options: dict | None = None) -> None:
         self.env.reset(seed=seed, options=options)
-        self.planner.reset()
+        (self.planners if self._raw.multi_host else self.planner).reset()
         self.last_host_step = None
+        self._host_infos = {}
         self._raw.show_host_step(None)
         self._host_info = {}
         self._step_rewards: dict[str, float] = {}

@@ -34,7 +34,8 @@ def _models_by_agent(env: Any) -> "dict[str, Any]":
     if kept is None or kept[0] is not env.scenario:
         made: dict[str, Any] = {}
         by_agent = {}
-        for agent, vehicle in zip(env.possible_agents[1:], env.scenario.vehicles[1:]):
+        k = env.scenario.n_hosts
+        for agent, vehicle in zip(env.possible_agents[k:], env.scenario.vehicles[k:]):
             name = env.follower_models.get(vehicle.name, "style")
             if name not in made:
                 made[name] = make_follower(name, env.game)
@@ -44,9 +45,15 @@ def _models_by_agent(env: Any) -> "dict[str, Any]":
 
 
 def _builtin_commands(env: Any, world: World) -> dict[int, int]:
-    """{row: command} of the built-in models of every live follower."""
-    models, command = _models_by_agent(env), env.committed
-    return {i: lane_command_of(models[agent], world, i, command) for agent, i in env._index.items() if i != 0}
+    """{row: command} of the built-in models of every live follower; with several hosts each one
+    chooses in the view of its concerning host (:meth:`~stackelberg_env.envs.hosts.HostsMixin.follower_view`)."""
+    models = _models_by_agent(env)
+    out = {}
+    for agent, i in env._index.items():
+        if agent in models:
+            view, row, command, _ = env.follower_view(i, world)
+            out[i] = lane_command_of(models[agent], view, row, command)
+    return out
 
 
 def cycle_lane_changes(env: Any, world: World, commands: "dict[str, int]") -> World:

@@ -22,6 +22,7 @@ from stackelberg_env.envs.aec import raw_env
 from stackelberg_env.envs.cycle import CycleLoop
 from stackelberg_env.envs.driving import FollowerDriver, resolve_followers
 from stackelberg_env.envs.host_spec import HostSpec
+from stackelberg_env.envs.hosts import host_team
 from stackelberg_env.rollout.recorder import Recorder, Trajectory
 from stackelberg_env.scenarios import Scenario
 
@@ -116,7 +117,7 @@ def play_episode(
     completed before it there, then propagates.
     """
     plugged = resolve_followers(env, follower_policies)
-    planner = host_for(env, plugged, anticipate, host)
+    planner = host_team(env, lambda: host_for(env, plugged, anticipate, host))  # one per host (envs.hosts)
     env.reset(seed=seed)
     planner.reset()
     recorder = Recorder(env)

@@ -49,6 +49,11 @@ class Trajectory:
     terminated_at : time of the first collision or road departure [s], else None
     final_world : the world right after the last step
     stats : wall-clock timings of the host planner (kept apart from the research outputs)
+    host_decisions : with several hosts (:mod:`stackelberg_env.sim.hosts`), per host name, its own
+        record of the fields above: {"alpha", "turn_signal", "lane", "a_y"} (T,) arrays and
+        "intention" (a list); the fields alpha .. intention above are then the first host's
+        (``host_0``); empty with one host
+    hosts : the hosts' names, host_0 first (the first ``len(hosts)`` columns)
     """
 
     scenario: Scenario
@@ -77,6 +82,8 @@ class Trajectory:
     stats: PlannerStats = field(repr=False, default_factory=PlannerStats)
     lanes: "np.ndarray | None" = None
     signals: "np.ndarray | None" = None
+    host_decisions: dict = field(default_factory=dict)
+    hosts: tuple = ()
 
     def column(self, vehicle: "str | int") -> int:
         """The column of ``vehicle`` (a name such as "V2", or a column index) in the (T, n) arrays."""
@@ -113,6 +120,10 @@ class Recorder:
         self.style_posterior: list[dict] = []
         self.final_world: World | None = None
         self._state_world: World | None = None
+        self.n_hosts = env.scenario.n_hosts
+        self.host_names = self.names[: self.n_hosts]
+        self.host_rows: dict[str, dict[str, list]] = {name: {k: [] for k in ("alpha", "turn_signal", "lane", "a_y", "intention")} for name in self.host_names} if self.n_hosts > 1 else {}
+        self._cycle: int | None = None
 
     def _by_agent(self, values: Mapping[str, float]) -> np.ndarray:
         out = np.full(len(self.agents), np.nan)
@@ -128,22 +139,44 @@ class Recorder:
 
     def start_cycle(self, step: HostStep | None) -> None:
         """The state the cycle starts from is the world right after the previous step (so a vehicle
-        that crashed there still shows where it crashed) and the host's decision of this cycle."""
-        w, r = self._state_world or self.env.world, self.rows
-        for key in ("x", "y", "v", "phi"):
-            r[key].append(self._by_name(w, getattr(w, key)))
-        r["t"].append(float(w.t))
+        that crashed there still shows where it crashed) and the host's decision of this cycle. With
+        several hosts it is called at each host's decision (the selected agent's): the state once
+        per cycle, each host's decision into its own record."""
+        env = self.env
+        agent = env.agent_selection if self.n_hosts > 1 else "host_0"
+        k = env.possible_agents.index(agent) if agent in env.possible_agents[: self.n_hosts] else 0
+        w, r = self._state_world or env.world, self.rows
+        if self._cycle != env.steps or self.n_hosts == 1:
+            self._cycle = env.steps
+            self._record_state(w)
+        if step is not None:
+            r["signals"][-1][k] = step.decision.turn_signal  # hosts are the first columns
+        if self.host_rows:
+            own = self.host_rows[self.host_names[k]]
+            own["alpha"].append(step.decision.alpha if step else 0)
+            own["turn_signal"].append(step.decision.turn_signal if step else 0)
+            own["lane"].append(int(w.lanes()[k]))
+            own["a_y"].append(step.command.a_y if step else 0.0)
+            own["intention"].append(step.decision.intention if step else ())
+        if k != 0:
+            return
         r["lane"].append(int(w.lanes()[0]))
-        signals = w.signals()
-        signals[0] = step.decision.turn_signal if step else 0
-        r["lanes"].append(self._by_name(w, w.lanes()))
-        r["signals"].append(self._by_name(w, np.asarray(signals, dtype=float)))
         r["a_y"].append(step.command.a_y if step else 0.0)
         r["alpha"].append(step.decision.alpha if step else 0)
         r["signal"].append(step.decision.turn_signal if step else 0)
         r["intention"].append(step.decision.intention if step else ())
         r["src"].append(step.plan.source if step else "none")
-        r["resp"].append(host_info(step, self.env.world.names)["predicted_responses"] if step else {})
+        r["resp"].append(host_info(step, env.world.names)["predicted_responses"] if step else {})
+
+    def _record_state(self, w: World) -> None:
+        r = self.rows
+        for key in ("x", "y", "v", "phi"):
+            r[key].append(self._by_name(w, getattr(w, key)))
+        r["t"].append(float(w.t))
+        signals = w.signals()
+        signals[0] = 0  # the hosts' signals are their decisions' (start_cycle)
+        r["lanes"].append(self._by_name(w, w.lanes()))
+        r["signals"].append(self._by_name(w, np.asarray(signals, dtype=float)))
 
     def end_cycle(self, beliefs: "Mapping[str, Mapping[str, float]] | None" = None) -> None:
         """After the physics step (``beliefs``: an inferring host's belief after this cycle, by vehicle name)."""
@@ -154,8 +187,9 @@ class Recorder:
         self.rows["rew"].append(self._by_agent({a: env.rewards[a] for a in env.applied_a_x}))
         for i, j in collisions(w):
             self.events.append({"t": round(float(w.t), 9), "kind": "collision", "vehicles": [w.names[i], w.names[j]]})
-        if off_road(w, 0):
-            self.events.append({"t": round(float(w.t), 9), "kind": "off_road", "vehicles": [w.names[0]]})
+        for j in range(self.n_hosts):
+            if off_road(w, j):
+                self.events.append({"t": round(float(w.t), 9), "kind": "off_road", "vehicles": [w.names[j]]})
         self.final_world = self._state_world = w
 
     def trajectory(self, stats: PlannerStats) -> Trajectory:
@@ -170,7 +204,7 @@ class Recorder:
         return Trajectory(
             scenario=sc,
             names=self.names,
-            styles=("host",) + tuple(v.driving_style.name for v in sc.vehicles[1:]),
+            styles=("host",) * sc.n_hosts + tuple(v.driving_style.name for v in sc.vehicles[sc.n_hosts :]),
             t=np.array(r["t"][:T]),
             x=arr("x"),
             y=arr("y"),
@@ -194,5 +228,13 @@ class Recorder:
             stats=stats,
             lanes=np.nan_to_num(arr("lanes"), nan=0.0).astype(int),
             signals=np.nan_to_num(arr("signals"), nan=0.0).astype(int),
+            host_decisions=self._host_decisions(T),
+            hosts=tuple(self.host_names),
         )
+
+    def _host_decisions(self, T: int) -> dict:
+        out = {}
+        for name, rows in self.host_rows.items():
+            out[name] = {key: (list(v[:T]) if key == "intention" else np.array(v[:T], dtype=float if key == "a_y" else int)) for key, v in rows.items()}
+        return out
 

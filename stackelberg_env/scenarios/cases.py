@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from styles import DrivingStyle
 
+from stackelberg_env.scenarios.platoon import platoon_merge
 from stackelberg_env.scenarios.spec import Scenario, VehicleSpec
 
 __all__ = ["case1", "case2", "case3", "CASES"]
@@ -65,5 +66,6 @@ def case3(v2: str | DrivingStyle = "normal", v4: str | DrivingStyle = "normal") 
     )
 
 
-CASES = {"case1": case1, "case2": case2, "case3": case3}
+# the paper's cases, and the built-in scenes beyond it (platoon_merge: two hosts, issue 25)
+CASES = {"case1": case1, "case2": case2, "case3": case3, "platoon_merge": platoon_merge}
 

@@ -33,7 +33,7 @@ def _avoidable(rear_x: float, rear_v: float, front_x: float, front_v: float, len
     return is_admissible(-BRAKING_BOUND, gap, rear_v, front_v, START_RULE.dt, START_RULE)
 
 
-def random_scenario(seed: int, n_lanes: int = 3, n_vehicles: int = 6, duration_s: float = 20.0) -> Scenario:
+def random_scenario(seed: int, n_lanes: int = 3, n_vehicles: int = 6, duration_s: float = 20.0, n_hosts: int = 1) -> Scenario:
     """A valid random scene: host at X = 0 plus ``n_vehicles - 1`` obstacle vehicles.
 
     Lanes, positions, speeds (8..20 m/s) and styles (the three presets) are drawn from
@@ -53,11 +53,16 @@ def random_scenario(seed: int, n_lanes: int = 3, n_vehicles: int = 6, duration_s
     n_vehicles : 2..100, host included
     duration_s : the scene's episode length [s], in [dt, MAX_DURATION_S] = [0.1, 3600] s (see
         :class:`~stackelberg_env.scenarios.spec.Scenario`)
+    n_hosts : number of hosts, 1..n_vehicles (default 1). The scene is drawn as with one host (the
+        same positions and speeds for a seed); then V1 .. V(n_hosts - 1) become the hosts "HV1" ..,
+        with the host's normal style (so the start rule holds as it did)
     """
     seed = check_seed(seed, "random_scenario: seed", allow_none=False)
     for name, value, (lo, hi) in (("n_lanes", n_lanes, LANES_RANGE), ("n_vehicles", n_vehicles, VEHICLES_RANGE)):
         if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi:
             raise ValueError(f"random_scenario: {name} must be an integer in [{lo}, {hi}], got {value!r}")
+    if isinstance(n_hosts, bool) or not isinstance(n_hosts, int) or not 1 <= n_hosts <= n_vehicles:
+        raise ValueError(f"random_scenario: n_hosts must be an integer in [1, n_vehicles = {n_vehicles}], got {n_hosts!r}")
     rng = np.random.default_rng(seed)
     styles = ("aggressive", "normal", "cautious")
     length, headway = 4.8, 2.0
@@ -87,5 +92,10 @@ def random_scenario(seed: int, n_lanes: int = 3, n_vehicles: int = 6, duration_s
             raise RuntimeError(f"random_scenario could not place {n_vehicles} vehicles on {n_lanes} lanes (seed {seed})")
         placed.append((lane, x, v))
         vehicles.append(VehicleSpec(f"V{k}", lane, x, v, style=styles[int(rng.integers(0, 3))]))
-    return Scenario(f"random_{seed}", n_lanes, tuple(vehicles), duration_s=duration_s, min_headway=headway)
+    if n_hosts > 1:
+        hosts = [VehicleSpec("HV", host_lane, 0.0, host_speed, host=True)]
+        hosts += [VehicleSpec(f"HV{k}", v.lane, v.x, v.speed, host=True) for k, v in enumerate(vehicles[1:n_hosts], start=1)]
+        vehicles = hosts + vehicles[n_hosts:]
+    name = f"random_{seed}" if n_hosts == 1 else f"random_{seed}_h{n_hosts}"
+    return Scenario(name, n_lanes, tuple(vehicles), duration_s=duration_s, min_headway=headway)
 

@@ -6,7 +6,9 @@ positions (the quantity its eq. (3), (6), (14) use). Lanes follow the paper:
 1 is the leftmost.
 
 The first vehicle of a scenario is the host (HV); the others are obstacle
-vehicles named as in the paper (V1, V2, ...). ``reactive=False`` marks the
+vehicles named as in the paper (V1, V2, ...). Several hosts (not in the paper, issue 25): mark them
+``host=True`` (``host = true`` in TOML); the scenario then lists them first, in the order given,
+and the first vehicle is a host only when marked. With none marked the first vehicle is the one host. ``reactive=False`` marks the
 vehicles the paper says keep a constant speed (Case 1's V1, Case 2's V3).
 """
 
@@ -66,6 +68,8 @@ class VehicleSpec:
     reactive : False for vehicles that keep a constant speed whatever happens
     desired_speed : the speed it cruises at when not interacting [m/s]; None = initial speed
     length, width : footprint [m]
+    host : True marks a host (a leader of its own game, :mod:`stackelberg_env.sim.hosts`); when no
+        vehicle of a scenario is marked, its first vehicle is the one host
     """
 
     name: str
@@ -77,9 +81,12 @@ class VehicleSpec:
     desired_speed: float | None = None
     length: float = 4.8
     width: float = 1.8
+    host: bool = False
 
     def __post_init__(self) -> None:
         owner = f"vehicle {self.name!r}"
+        if not isinstance(self.host, (bool, np.bool_)):
+            raise ValueError(f"{owner}: host must be True or False, got {self.host!r}")
         if not isinstance(self.name, str) or not self.name:
             raise ValueError(f"vehicle name must be a non-empty string, got {self.name!r}")
         if isinstance(self.lane, bool) or not isinstance(self.lane, int):
@@ -162,13 +169,14 @@ class Scenario:
         object.__setattr__(self, "vehicles", tuple(_vehicle_spec(owner, i, v) for i, v in enumerate(self.vehicles)))
         if len(self.vehicles) < 1:
             raise ValueError(f"{owner}: vehicles must hold at least the host")
-        host = self.vehicles[0]
-        if resolve_style(host.style).name != "normal" or not host.reactive:
-            raise ValueError(
-                f"{owner}: vehicle {host.name!r} is the host; its cost weights are GameConfig.host_weights (eq. 11), "
-                "not a driving style, and it always reacts: remove its style/reactive fields, or pass "
-                "game_config=GameConfig(host_weights=Weights(...))"
-            )
+        object.__setattr__(self, "vehicles", _hosts_first(self.vehicles))
+        for host in self.vehicles[: self.n_hosts]:
+            if resolve_style(host.style).name != "normal" or not host.reactive:
+                raise ValueError(
+                    f"{owner}: vehicle {host.name!r} is a host; its cost weights are GameConfig.host_weights (eq. 11), "
+                    "not a driving style, and it always reacts: remove its style/reactive fields, or pass "
+                    "game_config=GameConfig(host_weights=Weights(...))"
+                )
         _num(owner, "dt", self.dt, 0.0, strict=True)
         _num(owner, "duration_s", self.duration_s)
         if not self.dt <= self.duration_s <= MAX_DURATION_S:
@@ -206,7 +214,18 @@ class Scenario:
 
     @property
     def host(self) -> VehicleSpec:
+        """The first host (``host_0``)."""
         return self.vehicles[0]
+
+    @property
+    def n_hosts(self) -> int:
+        """Number of hosts: the vehicles marked ``host=True`` (1 when none is: the first vehicle).
+        They are ``vehicles[:n_hosts]``."""
+        return max(1, sum(1 for v in self.vehicles if v.host))
+
+    @property
+    def hosts(self) -> tuple[VehicleSpec, ...]:
+        return self.vehicles[: self.n_hosts]
 
     @property
     def n_steps(self) -> int:
@@ -219,13 +238,22 @@ class Scenario:
         raise ValueError(f"scenario {self.name!r} has no vehicle {name!r}; it has {[v.name for v in self.vehicles]}")
 
 
+def _hosts_first(vehicles: tuple[VehicleSpec, ...]) -> tuple[VehicleSpec, ...]:
+    """The vehicles with the marked hosts first (each group in the order given); unchanged when
+    none or only the first one is marked."""
+    if not any(v.host for v in vehicles):
+        return vehicles
+    return tuple(v for v in vehicles if v.host) + tuple(v for v in vehicles if not v.host)
+
+
 def with_styles(scenario: Scenario, styles: Mapping[str, str | DrivingStyle] | None) -> Scenario:
     """Copy of ``scenario`` with the named vehicles' styles replaced, e.g. ``{"V2": "aggressive"}``."""
     if not styles:
         return scenario
     names = {v.name for v in scenario.vehicles}
+    hosts = {v.name for v in scenario.hosts}
     for key in styles:
-        if key == scenario.host.name:
+        if key in hosts:
             raise ValueError(
                 f"styles: {key!r} is the host of scenario {scenario.name!r}; its cost weights are GameConfig.host_weights "
                 "(eq. 11), not a driving style: pass game_config=GameConfig(host_weights=Weights(...)) instead"

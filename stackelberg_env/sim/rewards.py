@@ -138,15 +138,16 @@ def host_cost_bound(game: GameConfig, a_y_max: float, speed_limit: float) -> flo
     return float(w.safety * safety + w.comfort * comfort + w.efficiency * efficiency)
 
 
-def collision_costs(world: World, ended: "set[int] | frozenset[int]", remaining: int, game: GameConfig, a_y_max: float) -> np.ndarray:
+def collision_costs(world: World, ended: "set[int] | frozenset[int]", remaining: int, game: GameConfig, a_y_max: float, hosts: "tuple[int, ...] | list[int]" = (0,)) -> np.ndarray:
     """The collision cost of every row of ``world`` (0 outside ``ended``): for a vehicle whose own
     crash (or, for the host, leaving the road) ended its episode with ``remaining`` steps left, the
     bound of its per-step cost (:func:`host_cost_bound` / :func:`follower_cost_bound`) times
     ``remaining``. It costs at least what the rest of the episode could have cost, so ending the
-    episode by a crash never pays (our addition: the paper has no learner to deter)."""
+    episode by a crash never pays (our addition: the paper has no learner to deter). ``hosts``: the
+    host rows (several in a multi-host scene, :mod:`stackelberg_env.sim.hosts`)."""
     out = np.zeros(world.n)
     limit = float(world.speed_limit)
     for i in ended:
-        bound = host_cost_bound(game, a_y_max, limit) if i == 0 else follower_cost_bound(world.styles[i].weights, game, limit)
+        bound = host_cost_bound(game, a_y_max, limit) if i in hosts else follower_cost_bound(world.styles[i].weights, game, limit)
         out[i] = bound * max(int(remaining), 0)
     return out

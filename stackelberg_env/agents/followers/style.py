@@ -23,13 +23,15 @@ import numpy as np
 
 from planners import costs
 from planners.game.followers import best_responses_after
+from planners.game.joint import joint_best_response
 from planners.game.ties import smallest_best_response, smallest_best_responses
 from planners.params import GameConfig
 from styles import Weights
 
 from stackelberg_env.agents.safety import safe_accel_limit
 from stackelberg_env.sim.commands import HostCommand
-from stackelberg_env.sim.follower_setup import follower_batch, follower_cost_table
+from stackelberg_env.sim.follower_setup import cruise_limit, follower_batch, follower_cost_table
+from stackelberg_env.sim.perception import nearest_ahead
 from stackelberg_env.sim.world import World
 
 # the follower's tie rule lives with the game (planners.game.ties); its names stay importable here
@@ -81,6 +83,25 @@ class StyleFollowerPolicy:
         if memo is None or memo[0] is not world or memo[1] != command:
             memo = self._memo = (world, command, self.responses(world, command))
         return capped(memo[2][index], world, index, self.game)
+
+    def joint_act(self, world: World, index: int, hosts: "dict[int, HostCommand]") -> float:
+        """Best response [m/s^2] of follower ``index`` engaged by several hosts at once (``hosts``:
+        host row -> its committed command, each announcing a change into its lane with it as that
+        side's follower): :func:`planners.game.joint.joint_best_response` on its style's weights,
+        its own vehicle ahead being the nearest non-host ahead in its lanes, v^max the speed limit
+        (eq. 19 while engaged); capped by the safety rule as :meth:`act`."""
+        if not world.reactive[index]:
+            return 0.0
+        xs, vs, lanes = world.as_lists()
+        limit = float(world.speed_limit)
+        exclude = (index, *hosts)
+        found = [nearest_ahead(world, lane, xs[index], exclude=exclude) for lane in {lanes[index], world.other_lanes()[index]}]
+        found = [j for j in found if j is not None]
+        ahead = min(found, key=lambda j: (xs[j], j)) if found else None
+        own = None if ahead is None else (xs[ahead], vs[ahead])
+        tracks = [(xs[k], vs[k], float(c.a_x), limit) for k, c in sorted(hosts.items())]
+        best = joint_best_response((xs[index], vs[index], limit), world.styles[index].weights, own, cruise_limit(world, index, True), tracks, self._t, self._grid, self.game)
+        return capped(best, world, index, self.game)
 
     def lane_command(self, world: World, index: int, command: HostCommand) -> int:
         """-1 / 0 / +1: the style-weighted lane choice of :mod:`.lanes` (``follower_lane_changes=True``)."""
