@@ -30,7 +30,9 @@ the host's game ending / the step limit); an agent is reported done once, with i
 observation, and is absent from ``agents`` afterwards. With random scenes of varying size,
 ``possible_agents`` are those of the largest scene and ``agents`` after ``reset`` only those
 with a vehicle in the drawn scene (see :mod:`stackelberg_env.envs.aec`). ``infos[agent]`` is
-the AEC info of the agent plus ``"host"`` (the host's decision, see the wrapper).
+the AEC info of the agent plus ``"host"`` (the host's decision, see the wrapper). A scene with
+several hosts (:mod:`stackelberg_env.envs.hosts`) has every host played by the wrapper, each by its
+own policy of the host model.
 """
 
 from __future__ import annotations
@@ -41,7 +43,8 @@ import numpy as np
 from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
-from stackelberg_env.envs.aec import HOST, EnvConfig, raw_env
+from stackelberg_env.envs.aec import EnvConfig, raw_env
+from stackelberg_env.envs.hosts import is_host_agent
 from stackelberg_env.envs.host_spec import HostSpec
 from stackelberg_env.envs.host_wrapper import StackelbergWrapper
 
@@ -136,7 +139,7 @@ class ParallelFollowerEnv(ParallelEnv):
         # the host's next commitment.
         while raw.steps == cycle and env.agents:
             agent = env.agent_selection
-            if agent == HOST or raw.terminations[agent] or raw.truncations[agent]:
+            if is_host_agent(agent) or raw.terminations[agent] or raw.truncations[agent]:
                 env.step(None)
             else:
                 env.step(actions[agent])
@@ -163,7 +166,7 @@ class ParallelFollowerEnv(ParallelEnv):
         env, raw = self._env, self._raw
         while env.agents:
             agent = env.agent_selection
-            if agent == HOST or not (raw.terminations[agent] or raw.truncations[agent]):
+            if is_host_agent(agent) or not (raw.terminations[agent] or raw.truncations[agent]):
                 break
             env.step(None)
 
