@@ -23,6 +23,11 @@ Usage::
     python examples/safety_scan.py --scenes 40 --workers 2 --json scan.json
     python examples/safety_scan.py --scenes 300 --lane-changes          # lane-changing followers
     python examples/safety_scan.py --scenes 300 --lane-changes --follower-model mobil
+    python examples/safety_scan.py --scenes 300 --lane-changes --hosts mixed    # one or two hosts
+
+``--hosts`` (1, 2 or "mixed": one host for even seeds, two for odd ones) makes the scene with
+``random_scenario(..., n_hosts=k)``: the same vehicles, with V1 .. V(k-1) as further hosts
+(:mod:`stackelberg_env.sim.hosts`); a collision caused by any host counts as "by host".
 
 Prints a table: scenes, collisions, caused by the host, caused by built-in followers,
 unavoidable, off-road events. The JSON (strict, via ``stackelberg_env.strict_json``) holds every
@@ -99,7 +104,7 @@ def attribute(tr, event: dict) -> dict:
         "t": event["t"], "vehicles": list(event["vehicles"]), "front": tr.names[front], "rear": tr.names[rear], "kind": kind,
         "shared_path_since_s": float(tr.t[onset]), "rear_braked_at_bound": braked,
         "at_fault": None if fault is None else tr.names[fault],
-        "at_fault_driver": None if fault is None else ("host" if fault == 0 else "follower"),
+        "at_fault_driver": None if fault is None else ("host" if fault < tr.scenario.n_hosts else "follower"),
         "at_fault_builtin": None if fault is None else True,
     }
 
@@ -111,15 +116,23 @@ def scan_run(tr) -> dict:
     return {"collisions": collisions, "off_road": off_road}
 
 
-def scan_scene(seed: int, lane_changes: bool = False, follower_model: str | None = None) -> dict:
-    """Run scene ``seed`` (``follower_lane_changes=lane_changes``, the followers' built-in model) and
-    attribute its events; ``lane_changes_started`` counts the followers' lane changes."""
+def hosts_of(seed: int, hosts: "int | str") -> int:
+    """The number of hosts of scene ``seed``: ``hosts``, or for "mixed" 1 (even seed) or 2 (odd)."""
+    return 1 + seed % 2 if hosts == "mixed" else int(hosts)
+
+
+def scan_scene(seed: int, lane_changes: bool = False, follower_model: str | None = None, hosts: "int | str" = 1) -> dict:
+    """Run scene ``seed`` (``follower_lane_changes=lane_changes``, the followers' built-in model,
+    ``hosts`` as :func:`hosts_of`) and attribute its events; ``lane_changes_started`` counts the
+    followers' lane changes."""
     from stackelberg_env.rollout.metrics import lane_changes as changes_of
 
     lanes, n = scene_size(seed)
-    tr = run_episode(random_scenario(seed, lanes, n), follower_lane_changes=lane_changes, follower_model=follower_model)
-    started = sum(len(changes_of(tr, vehicle=name)) for name in tr.names[1:])
-    return {"seed": seed, "n_lanes": lanes, "n_vehicles": n, "lane_changes_started": started, **scan_run(tr)}
+    k = hosts_of(seed, hosts)
+    tr = run_episode(random_scenario(seed, lanes, n, n_hosts=k), follower_lane_changes=lane_changes, follower_model=follower_model)
+    started = sum(len(changes_of(tr, vehicle=name)) for name in tr.names[k:])
+    host_changes = sum(len(changes_of(tr, vehicle=name)) for name in tr.names[:k])
+    return {"seed": seed, "n_lanes": lanes, "n_vehicles": n, "n_hosts": k, "lane_changes_started": started, "host_lane_changes": host_changes, **scan_run(tr)}
 
 
 def summarize(scenes: list[dict]) -> dict:
@@ -132,6 +145,8 @@ def summarize(scenes: list[dict]) -> dict:
         "unavoidable": sum(c["at_fault"] is None for c in events),
         "off_road": sum(len(s["off_road"]) for s in scenes),
         "follower_lane_changes": sum(s.get("lane_changes_started", 0) for s in scenes),
+        "two_host_scenes": sum(s.get("n_hosts", 1) == 2 for s in scenes),
+        "host_lane_changes": sum(s.get("host_lane_changes", 0) for s in scenes),
     }
 
 
@@ -163,6 +178,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--json", default=None, help="write the scenes, events and summary to this file")
     parser.add_argument("--lane-changes", action="store_true", help="the followers change lanes (follower_lane_changes=True)")
     parser.add_argument("--follower-model", default=None, help="the followers' built-in model (default: style)")
+    parser.add_argument("--hosts", default="1", choices=("1", "2", "mixed"), help="hosts per scene: 1 (default), 2, or mixed (1 for even seeds, 2 for odd)")
     try:
         args = parser.parse_args(argv)
         if args.first_seed < 0:
@@ -171,7 +187,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {err}", file=sys.stderr)
         return 2
     seeds = list(range(args.first_seed, args.first_seed + args.scenes))
-    one = partial(scan_scene, lane_changes=args.lane_changes, follower_model=args.follower_model)
+    hosts = args.hosts if args.hosts == "mixed" else int(args.hosts)
+    one = partial(scan_scene, lane_changes=args.lane_changes, follower_model=args.follower_model, hosts=hosts)
     if args.workers == 1:
         scenes = [one(s) for s in seeds]
     else:
@@ -181,6 +198,8 @@ def main(argv: list[str] | None = None) -> int:
     print(_table(summary))
     if args.lane_changes:
         print(f"lane changes started by the followers: {summary['follower_lane_changes']}")
+    if hosts != 1:
+        print(f"scenes with two hosts: {summary['two_host_scenes']}; lane changes of the hosts: {summary['host_lane_changes']}")
     for s in scenes:
         for c in s["collisions"]:
             print(f"seed {s['seed']} ({s['n_lanes']} lanes, {s['n_vehicles']} vehicles) t={c['t']:.1f} s {c['rear']} -> {c['front']} {c['kind']}, at fault: {c['at_fault'] or 'none (unavoidable)'}")
