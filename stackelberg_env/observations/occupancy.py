@@ -20,8 +20,10 @@ grid        C x R x K values, channel-major then lane then cell     per channel 
 Grid geometry: lane row r is the lane ``own lane + r - lanes_around`` (row 0 the leftmost, the
 agent's lane in the middle); cell k covers dX in [(k - cells_behind) L, (k - cells_behind + 1) L)
 with L = ``cell_length`` [m] and dX the other vehicle's X minus the agent's (so the agent's own
-position is the left edge of cell ``cells_behind``). A vehicle occupies the one cell holding its
-centre, in the lane of its centre; the agent itself is not drawn. When several vehicles share a
+position is the left edge of cell ``cells_behind``). A vehicle occupies the cell holding its
+centre, in the lane of its centre, and while it straddles two lanes (the lateral motion of a lane
+change, ``World.other_lanes``) the same cell in the other lane too (its "lateral" value there is
+measured from that lane's centre line); the agent itself is not drawn. When several vehicles share a
 cell, the value channels describe the one nearest in |dX| (ties: scenario order).
 
 =========  ======  ==========================  ==================================================
@@ -162,28 +164,41 @@ class OccupancyGridObserver(Observer):
             return row, cell
         return None
 
+    def cells_of(self, world: World, index: int, j: int) -> list[tuple[int, int, int]]:
+        """(lane row, cell, lane) of every cell vehicle ``j`` occupies in the grid of ``index``: the
+        :meth:`cell_of` of its centre, and while it straddles two lanes that cell's twin in the
+        other lane (module docstring)."""
+        where = self.cell_of(world, index, j)
+        if where is None:
+            return []
+        lanes = world.lanes()
+        out = [(where[0], where[1], int(lanes[j]))]
+        other = world.other_lanes()[j] if world.changing else int(lanes[j])
+        row = other - int(lanes[index]) + self.spec.lanes_around
+        if other != int(lanes[j]) and 0 <= row < self.grid_shape[1]:
+            out.append((row, where[1], int(other)))
+        return out
+
     def _raw(self, world: World, index: int, intention: tuple[int, ...], a_x: float, a_y: float, game: GameConfig) -> np.ndarray:
         s = self.spec
         grid = np.zeros(self.grid_shape)
         ch = {c: k for k, c in enumerate(s.channels)}
-        winner: dict[tuple[int, int], tuple[float, int]] = {}
+        winner: dict[tuple[int, int], tuple[float, int, int]] = {}
         for j in range(world.n):
             if j == index:
                 continue
-            where = self.cell_of(world, index, j)
-            if where is None:
-                continue
-            if j == 0 and "host" in ch:
-                grid[(ch["host"],) + where] = 1.0
-            key = (abs(float(world.x[j] - world.x[index])), j)
-            if where not in winner or key < winner[where]:
-                winner[where] = key
-        for (row, cell), (_, j) in winner.items():
+            for row, cell, lane in self.cells_of(world, index, j):
+                if j == 0 and "host" in ch:
+                    grid[ch["host"], row, cell] = 1.0
+                key = (abs(float(world.x[j] - world.x[index])), j, lane)
+                if (row, cell) not in winner or key < winner[(row, cell)]:
+                    winner[(row, cell)] = key
+        for (row, cell), (_, j, lane) in winner.items():
             values = {
                 "presence": 1.0,
                 "speed": float(world.v[j]) if s.absolute else float(world.v[j] - world.v[index]),
                 "style": aggressiveness(world, j),
-                "lateral": float(world.y[j] - world.road.lane_center(int(world.lanes()[j]))),
+                "lateral": float(world.y[j] - world.road.lane_center(lane)),
             }
             for name, value in values.items():
                 if name in ch:
@@ -213,12 +228,11 @@ class OccupancyGridObserver(Observer):
         grid = np.zeros((n,) + self.grid_shape)
         dx = world.x[None, :] - world.x[:, None]  # [i, j]: X_j - X_i
         cell = np.floor(dx / s.cell_length) + s.cells_behind
-        row = lanes[None, :] - lanes[:, None] + s.lanes_around
-        inside = (row >= 0) & (row < rows) & (cell >= 0) & (cell < cells)
-        inside.flat[:: n + 1] = False  # the agent itself is not drawn
-        agent, other = np.nonzero(inside)  # pairs in (agent, other) order
-        pair_row = row[agent, other]
-        pair_cell = cell[agent, other].astype(np.int64)
+        agent, other, pair_row, pair_cell, pair_lane = _pairs(lanes, lanes, cell, rows, cells, s.lanes_around, n)
+        if world.changing:  # a vehicle straddling two lanes also occupies its cell in the other one
+            others = np.asarray(world.other_lanes(), dtype=np.int64)
+            extra = _pairs(lanes, others, cell, rows, cells, s.lanes_around, n, only=others != lanes)
+            agent, other, pair_row, pair_cell, pair_lane = (np.concatenate(ab) for ab in zip((agent, other, pair_row, pair_cell, pair_lane), extra))
         if "host" in ch:
             hosts = other == 0
             grid[agent[hosts], ch["host"], pair_row[hosts], pair_cell[hosts]] = 1.0
@@ -227,7 +241,7 @@ class OccupancyGridObserver(Observer):
         first = np.ones(order.size, dtype=bool)
         first[1:] = key[order[1:]] != key[order[:-1]]
         win = order[first]
-        i, j, r, c = agent[win], other[win], pair_row[win], pair_cell[win]
+        i, j, r, c, lane_won = agent[win], other[win], pair_row[win], pair_cell[win], pair_lane[win]
         if "presence" in ch:
             grid[i, ch["presence"], r, c] = 1.0
         if "speed" in ch:
@@ -236,7 +250,7 @@ class OccupancyGridObserver(Observer):
             style = np.array([aggressiveness(world, k) for k in range(n)], dtype=np.float64)
             grid[i, ch["style"], r, c] = style[j]
         if "lateral" in ch:
-            grid[i, ch["lateral"], r, c] = (world.y - world.road.lane_center(lanes))[j]
+            grid[i, ch["lateral"], r, c] = world.y[j] - world.road.lane_center(lane_won)
         if "road" in ch:
             shown = lanes[:, None] + np.arange(rows)[None, :] - s.lanes_around  # (agent, row): its lane
             grid[:, ch["road"]] = ((shown >= 1) & (shown <= world.road.n_lanes))[:, :, None]
@@ -244,3 +258,15 @@ class OccupancyGridObserver(Observer):
         host[1:] = np.array((world.x[0] - world.x[1:], world.y[0] - world.y[1:], world.v[0] - world.v[1:])).T
         raw = np.concatenate([own_blocks(world), commitment_blocks(world, intention, a_x, a_y, game), host, grid.reshape(n, -1)], axis=1)
         return self.finish_raw(raw)
+
+
+def _pairs(lanes: np.ndarray, of: np.ndarray, cell: np.ndarray, rows: int, cells: int, around: int, n: int, only: "np.ndarray | None" = None) -> tuple:
+    """(agent, other, row, cell, lane) of every pair whose other vehicle, counted in its lane ``of``,
+    falls inside the agent's grid (``only``: the other vehicles that count), in (agent, other) order."""
+    row = of[None, :] - lanes[:, None] + around
+    inside = (row >= 0) & (row < rows) & (cell >= 0) & (cell < cells)
+    inside.flat[:: n + 1] = False  # the agent itself is not drawn
+    if only is not None:
+        inside &= only[None, :]
+    agent, other = np.nonzero(inside)
+    return agent, other, row[agent, other], cell[agent, other].astype(np.int64), of[other]

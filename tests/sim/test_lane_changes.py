@@ -115,3 +115,20 @@ def test_the_host_game_follower_changes_with_a_signal_into_or_out_of_its_target_
     ahead = begin_lane_changes(make_world([car(0.0, 2, v=15.0), car(30.0, 1, v=15.0)]), {1: 1})
     assert host_neighbours(ahead, game).ahead == 1
     assert host_neighbours(make_world([car(0.0, 2, v=15.0), car(30.0, 1, v=15.0)]), game).ahead is None
+
+
+def test_the_occupancy_grid_shows_a_straddling_vehicle_in_both_lanes():
+    from stackelberg_env.observations import make_observer
+
+    w = _straddling(x=12.0)
+    obs = make_observer({"type": "occupancy_grid", "channels": ("presence", "lateral")})
+    game = GameConfig()
+    for i in (0, 2):  # the host (lane 2) and V2 (lane 1) both see V1 in their own lane row
+        grid = obs.grid_view(obs.build(w, i, (), 0.0, 0.0, game))
+        row_of = {lane: lane - int(w.lanes()[i]) + obs.spec.lanes_around for lane in (1, 2)}
+        cell = obs.cell_of(w, i, 1)[1]
+        assert grid[0, row_of[1], cell] == 1.0 and grid[0, row_of[2], cell] == 1.0
+        for lane in (1, 2):  # its lateral offset, from each lane's centre line
+            assert grid[1, row_of[lane], cell] == pytest.approx(float(w.y[1]) - centre(lane))
+    np.testing.assert_array_equal(obs.build_all(w, (), 0.0, 0.0, game)[2], obs.build(w, 2, (), 0.0, 0.0, game))
+    np.testing.assert_array_equal(obs.build_all(w, (), 0.0, 0.0, game)[0], obs.build(w, 0, (), 0.0, 0.0, game))
