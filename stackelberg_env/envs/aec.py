@@ -114,7 +114,9 @@ limit only).
 
 Infos
 -----
-Every agent: ``t`` [s] (world time after the step), ``lane`` (1 = leftmost),
+Every agent: ``t`` [s] (world time after the step), ``lane`` (1 = leftmost, of its centre),
+``lanes`` (the lanes it is in: two while a follower straddles them in a lane change), ``signal``
+(its turn signal: -1 left, +1 right, 0 off; the host's is its command's),
 ``intention`` (the host's committed sides, -1 left / +1 right), ``a_x`` (the acceleration
 applied [m/s^2]), ``collision``, ``action_clipped``; the host also ``a_y`` [m/s^2] and
 ``off_road``; a follower also ``engaged`` (the host announced a change into its lane and it is
@@ -246,10 +248,14 @@ def cycle_infos(
     """
     t = round(float(world.t), 9)
     lanes = world.lanes().tolist()
+    others = world.other_lanes() if world.changing else lanes
+    signals = world.signals()
     intention = list(command.intention)
     out = {}
     for agent, i in rows.items():
         info = {"t": t, "lane": lanes[i], "intention": list(intention), "collision": i in crashed, "action_clipped": bool(clipped.get(agent, False)), "a_x": float(a_x[agent])}
+        info["signal"] = int(command.signal if i == 0 else signals[i])
+        info["lanes"] = sorted({lanes[i], others[i]})
         info["collision_cost"] = 0.0 if collision_cost is None else float(collision_cost[i])
         if i == 0:
             info["a_y"] = float(command.a_y)

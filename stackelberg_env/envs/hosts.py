@@ -131,7 +131,7 @@ class HostsMixin:
             if i in rows:
                 c = self.command_of(agent)
                 info.pop("engaged", None)
-                info.update(intention=list(c.intention), a_y=float(c.a_y), off_road=bool(off.get(i, False)))
+                info.update(intention=list(c.intention), a_y=float(c.a_y), off_road=bool(off.get(i, False)), signal=int(c.signal))
             else:
                 _, _, c, k = self.follower_view(i, world)
                 info.pop("a_y", None), info.pop("off_road", None)

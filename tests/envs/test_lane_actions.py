@@ -119,3 +119,24 @@ def test_determinism_with_lane_changing_followers():
         assert ra[0] == rb[0] and ra[2:] == rb[2:]
         np.testing.assert_array_equal(ra[1], rb[1])
     assert any(any(r[5]) for r in a)  # some follower did signal (the comparison covers changes)
+
+
+def test_infos_report_each_followers_signal_and_both_lanes_while_it_straddles():
+    env = raw_env(scenario="random", random_lanes=4, random_vehicles=16, follower_lane_changes=True, follower_model="mobil", max_steps=200)
+    env.reset(seed=11)
+    seen_signal = seen_straddle = False
+    for agent in env.agent_iter(max_iter=3000):
+        _, _, term, trunc, _ = env.last()
+        cycle = env.steps
+        env.step(None if term or trunc else np.zeros(env.action_space(agent).shape, dtype=np.float32))
+        if env.steps == cycle or not env.agents:
+            continue  # the infos are made when physics advances
+        lanes, others, signals = env.world.lanes(), env.world.other_lanes(), env.world.signals()
+        for a, i in env._index.items():
+            info = env.infos[a]
+            assert info["lanes"] == sorted({int(lanes[i]), int(others[i])})
+            if i:
+                assert info["signal"] == signals[i]
+            seen_signal |= info["signal"] != 0
+            seen_straddle |= len(info["lanes"]) == 2
+    assert seen_signal and seen_straddle

@@ -132,3 +132,13 @@ def test_the_occupancy_grid_shows_a_straddling_vehicle_in_both_lanes():
             assert grid[1, row_of[lane], cell] == pytest.approx(float(w.y[1]) - centre(lane))
     np.testing.assert_array_equal(obs.build_all(w, (), 0.0, 0.0, game)[2], obs.build(w, 2, (), 0.0, 0.0, game))
     np.testing.assert_array_equal(obs.build_all(w, (), 0.0, 0.0, game)[0], obs.build(w, 0, (), 0.0, 0.0, game))
+
+
+def test_the_mobil_host_sees_a_straddling_vehicle_in_both_lanes():
+    from stackelberg_env.agents.host.mobil import lane_neighbours_alongside_ahead
+
+    w = _straddling(x=12.0)
+    # the host (lane 2) and V2 (lane 1) both have it ahead in their own lanes, wherever its centre is
+    assert lane_neighbours_alongside_ahead(w, 2, host=0)[0] == 1
+    assert lane_neighbours_alongside_ahead(w, 1, host=2)[0] == 1
+    assert lane_neighbours_alongside_ahead(w, 2, host=3)[0] == 0  # V3 behind the host in lane 2

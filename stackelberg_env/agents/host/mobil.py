@@ -9,7 +9,8 @@ plan still overrides a_x.
 How the world is read (conventions of :mod:`stackelberg_env.sim.world`: lane 1 is the leftmost,
 alpha = -1 is a change to the left, X grows forward):
 
-* each vehicle's lane is the lane of its centre; in a lane, "ahead" is the nearest vehicle with
+* each vehicle's lane is the lane of its centre, and a follower straddling two lanes during its
+  lane change (``World.other_lanes``) is in both; in a lane, "ahead" is the nearest vehicle with
   X >= the host's, "behind" the nearest with X < the host's (highway-env's rule, as
   :class:`planners.idm.LaneNeighbours` documents); every vehicle on the road counts, however far;
 * desired speeds [m/s]: the host's is the speed limit (the v^max of eq. 10), an obstacle
@@ -45,13 +46,15 @@ def lane_neighbours_alongside_ahead(world: World, lane: int, host: int = 0) -> t
 
     A vehicle exactly alongside (same X) counts as the one *ahead*: MOBIL's leader in that lane,
     which the IDM must follow. The observations' neighbour table
-    (:func:`stackelberg_env.sim.perception.lane_neighbours`) counts it as *behind* instead.
+    (:func:`stackelberg_env.sim.perception.lane_neighbours`) counts it as *behind* instead. A
+    vehicle straddling two lanes (``World.other_lanes``) is in both.
     """
     lanes = world.lanes()
+    others = world.other_lanes() if world.changing else None
     x0 = world.x[host]
     ahead = behind = None
     for j in range(world.n):
-        if j == host or lanes[j] != lane:
+        if j == host or (lanes[j] != lane and (others is None or others[j] != lane)):
             continue
         dx = world.x[j] - x0
         if dx >= 0.0 and (ahead is None or dx < world.x[ahead] - x0):
