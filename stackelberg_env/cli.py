@@ -137,7 +137,7 @@ def _run_styles(tr, scenario: str, styles: dict[str, str]) -> dict[str, str]:
     every follower's style, read from the scenario the episode ran."""
     if scenario in ("case1", "case2", "case3"):
         return dict(styles)
-    return {v.name: v.driving_style.name for v in tr.scenario.vehicles[1:]}
+    return {v.name: v.driving_style.name for v in tr.scenario.vehicles[tr.scenario.n_hosts :]}
 
 
 def _trajectory_json(tr) -> dict:

@@ -18,7 +18,7 @@ import numpy as np
 
 from stackelberg_env.rollout.recorder import Trajectory
 
-__all__ = ["LaneChange", "lane_changes", "min_gap_and_ttc", "summarize"]
+__all__ = ["LaneChange", "lane_changes", "min_gap_and_ttc", "summarize", "host_summaries"]
 
 TTC_NEVER = 999.0
 
@@ -85,23 +85,49 @@ def min_gap_and_ttc(tr: Trajectory) -> tuple[float, float]:
     return gap, float(best_ttc) if np.isfinite(best_ttc) else TTC_NEVER
 
 
+def _changes_json(changes: list[LaneChange]) -> list[dict]:
+    return [
+        {"t_start": round(c.t_start, 3), "t_end": round(c.t_end, 3), "x_end": round(c.x_end, 2), "from_lane": c.from_lane, "to_lane": c.to_lane, "settled": c.settled}
+        for c in changes
+    ]
+
+
+def host_summaries(tr: Trajectory) -> dict:
+    """Per host of a scene with several hosts, {name: its lane changes, final lane, applied
+    acceleration range and decisions' alpha counts}, read from the recorded world state (the
+    columns of ``tr.lanes``, ``tr.y``, ``tr.a_x``); empty with one host."""
+    out = {}
+    if len(tr.hosts) < 2:
+        return out
+    for k, name in enumerate(tr.hosts):
+        col = tr.a_x[:, k]
+        col = col[np.isfinite(col)]
+        alpha = tr.host_decisions[name]["alpha"]
+        out[name] = {
+            "lane_changes": _changes_json(lane_changes(tr, vehicle=name)),
+            "final_lane": int(tr.lanes[-1, k]),
+            "accel_range": [float(col.min()), float(col.max())] if col.size else [0.0, 0.0],
+            "alpha_counts": {str(a): int((alpha == a).sum()) for a in (-1, 0, 1)},
+        }
+    return out
+
+
 def summarize(tr: Trajectory, case: str, styles: dict[str, str]) -> dict:
-    """One run of summary.json (schema of the reproduction issue, plus extra keys)."""
+    """One run of summary.json (schema of the reproduction issue, plus extra keys). The host
+    fields are the first host's; a scene with several hosts adds ``hosts`` (:func:`host_summaries`)."""
     changes = lane_changes(tr)
     gap, ttc = min_gap_and_ttc(tr)
     accel = {}
-    for j, name in enumerate(tr.names[1:], start=1):
+    first = max(len(tr.hosts), 1)
+    for j, name in enumerate(tr.names[first:], start=first):
         col = tr.a_x[:, j]
         col = col[np.isfinite(col)]
         accel[name] = [float(col.min()), float(col.max())] if col.size else [0.0, 0.0]
     host_ax = tr.a_x[:, 0]
-    return {
+    out = {
         "case": case,
         "styles": dict(styles),
-        "lane_changes": [
-            {"t_start": round(c.t_start, 3), "t_end": round(c.t_end, 3), "x_end": round(c.x_end, 2), "from_lane": c.from_lane, "to_lane": c.to_lane, "settled": c.settled}
-            for c in changes
-        ],
+        "lane_changes": _changes_json(changes),
         "final_lane": int(tr.host_lane[-1]),
         "collision": bool(tr.collision),
         "off_road": bool(tr.off_road),
@@ -114,3 +140,7 @@ def summarize(tr: Trajectory, case: str, styles: dict[str, str]) -> dict:
         "follower_accel_range": accel,
         "plan_sources": {s: int(sum(1 for p in tr.plan_source if p == s)) for s in sorted(set(tr.plan_source))},
     }
+    hosts = host_summaries(tr)
+    if hosts:
+        out["hosts"] = hosts
+    return out

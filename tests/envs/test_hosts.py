@@ -209,3 +209,20 @@ def test_two_host_runs_are_deterministic_and_report_each_host():
         assert rec["alpha"].shape == tr.t.shape
         np.testing.assert_array_equal(rec["turn_signal"], tr.signals[:, k])
     np.testing.assert_array_equal(tr.host_decisions["HV"]["alpha"], tr.alpha)
+
+
+def test_run_summary_reports_each_host_from_the_world_state(tmp_path):
+    import json
+
+    from stackelberg_env.cli import main
+
+    out = tmp_path / "pm.json"
+    assert main(["run", "platoon_merge", "--json", str(out)]) == 0
+    run = json.loads(out.read_text())
+    assert set(run["hosts"]) == {"HV", "HV2"} and "HV2" not in run["styles"] and "HV2" not in run["follower_accel_range"]
+    tr = run_episode("platoon_merge")
+    for k, name in enumerate(tr.hosts):
+        final = tr.final_world.lanes()[k]
+        assert run["hosts"][name]["final_lane"] == int(tr.lanes[-1, k]) and abs(int(final) - int(tr.lanes[-1, k])) <= 1
+        assert [c["t_start"] for c in run["hosts"][name]["lane_changes"]] == [round(c.t_start, 3) for c in lane_changes(tr, vehicle=name)]
+    assert run["hosts"]["HV2"]["lane_changes"][0]["t_start"] > run["hosts"]["HV"]["lane_changes"][0]["t_start"]
