@@ -446,6 +446,7 @@ class raw_env(HostsMixin, AgentSpacesMixin, BookkeepingMixin, GlobalStateMixin, 
         self.steps = 0
         self.applied_a_x: dict[str, float] = {}
         self._obs_rows: tuple | None = None  # (world, command, observer, game, build_all rows) of the followers' turn
+        self._obs_views: list = []  # with several hosts: the rows of the last views observed
         self._rewards_set = False  # rewards hold a step's values (else they are all 0)
         self._any_done = False  # some agent in self.agents is terminated or truncated
         self.infos = self._infos()
@@ -493,10 +494,14 @@ class raw_env(HostsMixin, AgentSpacesMixin, BookkeepingMixin, GlobalStateMixin, 
         # either changes (both are replaced, never mutated)
         kept = self._obs_rows
         if kept is None or kept[0] is not w or kept[1] is not c or kept[2] is not self.observer or kept[3] is not self.game:
+            kept = next((k for k in self._obs_views if k[0] is w and k[1] is c and k[2] is self.observer and k[3] is self.game), None)
+        if kept is None:
             rows = observe_all(self.observer, w, c.intention, c.a_x, c.a_y, self.game)
             if check is not None:
                 check(rows, f"build_all at t = {w.t:g} s ({w.n} rows, one per vehicle, host first)", rows=w.n)
-            kept = self._obs_rows = (w, c, self.observer, self.game, rows)
+            kept = (w, c, self.observer, self.game, rows)
+            self._obs_views = self._obs_views[-3:] + [kept] if self.multi_host else []  # one per host view
+        self._obs_rows = kept
         return kept[4][i].copy()
 
     def _output_check(self) -> OutputCheck:

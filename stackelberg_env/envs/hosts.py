@@ -43,6 +43,9 @@ def agent_names(n_hosts: int, n_vehicles: int) -> list[str]:
     return [f"host_{k}" for k in range(n_hosts)] + [f"vehicle_{i}" for i in range(n_hosts, n_vehicles)]
 
 
+_HOLD = HostCommand()
+
+
 class HostsMixin:
     """The hosts' bookkeeping of :class:`~stackelberg_env.envs.aec.raw_env` (module docstring):
     ``self._commands`` (host agent -> its last committed HostCommand), ``self._index``,
@@ -53,18 +56,25 @@ class HostsMixin:
         return self.scenario.n_hosts > 1
 
     def host_agents(self) -> list[str]:
-        """This scene's host agents, ``host_0`` first."""
-        return [a for a in self.possible_agents[: self.scenario.n_hosts] if a in self._index]
+        """This scene's host agents, ``host_0`` first (a host is never removed: its end ends the game)."""
+        kept = self.__dict__.get("_hosts_kept")
+        if kept is None or kept[0] is not self.scenario:
+            k = self.scenario.n_hosts
+            kept = self.__dict__["_hosts_kept"] = (self.scenario, list(self.possible_agents[:k]), list(range(k)))
+        return kept[1]
 
     def host_rows(self) -> list[int]:
-        return [self._index[a] for a in self.host_agents()]
+        """The hosts' rows of the world: 0 .. k-1 (the scenario lists them first)."""
+        self.host_agents()
+        return self.__dict__["_hosts_kept"][2]
 
     def command_of(self, agent: str) -> HostCommand:
         """The last command host ``agent`` committed (this cycle's once it acted)."""
         return self._commands.get(agent, HostCommand())
 
     def _row_commands(self) -> dict[int, HostCommand]:
-        return {self._index[a]: self.command_of(a) for a in self.host_agents()}
+        commands = self._commands
+        return {j: commands.get(a, _HOLD) for j, a in zip(self.host_rows(), self.host_agents())}
 
     def _signals(self) -> dict[int, int]:
         return {j: c.signal for j, c in self._row_commands().items()}
@@ -82,14 +92,25 @@ class HostsMixin:
         if not self.multi_host:
             return w, i, self._command, 0
         rows, cmds = self.host_rows(), self._row_commands()
-        order = turn_order(w, rows)
-        k = concerning_host(w, i, order, {j: c.intention for j, c in cmds.items()}, self.game, self._signals())
-        return host_view(w, k, rows, self._signals()), view_row(i, k), cmds[k], k
+        signals = {j: c.signal for j, c in cmds.items()}
+        # every follower's concerning host, kept with the snapshot per set of commitments
+        key = ("concerning", tuple(rows), tuple(cmds[j] for j in rows), id(self.game))
+        kept = w.derived.get(key)
+        if kept is None or kept[0] is not self.game:
+            kept = w.derived[key] = (self.game, {})
+        found = kept[1]
+        k = found.get(i)
+        if k is None:
+            order = turn_order(w, rows)
+            k = found[i] = concerning_host(w, i, order, {j: c.intention for j, c in cmds.items()}, self.game, signals)
+        return host_view(w, k, rows, signals), view_row(i, k), cmds[k], k
 
     def engaging_rows(self, i: int, world: World | None = None) -> list[int]:
         """The host rows that engage follower row ``i`` (eq. 12), in turn order."""
         w = self.world if world is None else world
         rows, cmds = self.host_rows(), self._row_commands()
+        if not any(c.intention for c in cmds.values()):
+            return []
         return engaging_hosts(w, i, turn_order(w, rows), {j: c.intention for j, c in cmds.items()}, self.game, self._signals())
 
     def cycle_order(self, agents: list[str]) -> list[str]:

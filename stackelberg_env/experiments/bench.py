@@ -73,7 +73,8 @@ def _env_cycles(scenario, cycles: int, lane_changes: bool = False) -> tuple[list
     A scene whose episode ends sooner (the scripted host may run into a car) is replayed from its
     start until that many cycles are timed."""
     from stackelberg_env.agents.followers.style import StyleFollowerPolicy
-    from stackelberg_env.envs.aec import HOST, raw_env
+    from stackelberg_env.envs.aec import raw_env
+    from stackelberg_env.envs.hosts import is_host_agent
 
     env = raw_env(scenario=scenario, max_steps=cycles + 1, follower_lane_changes=lane_changes)
     follower = StyleFollowerPolicy(env.game)
@@ -88,15 +89,17 @@ def _env_cycles(scenario, cycles: int, lane_changes: bool = False) -> tuple[list
             if terminated or truncated:
                 env.step(None)
                 continue
-            if agent == HOST:
-                now = time.perf_counter()
-                if start is not None:
-                    times.append(now - start)
-                    started += sum(1 for m in env.world.maneuvers if m is not None and abs(m.t_signal + env.scenario.dt - env.world.t) < 1e-9)
-                start = now
+            if is_host_agent(agent):
+                if agent == env.cycle_order(list(env.agents))[0]:  # the cycle's first turn
+                    now = time.perf_counter()
+                    if start is not None:
+                        times.append(now - start)
+                        started += sum(1 for m in env.world.maneuvers if m is not None and abs(m.t_signal + env.scenario.dt - env.world.t) < 1e-9)
+                    start = now
                 env.step(hold)
             else:
-                env.step(env.encode_follower_action(follower.act(env.world, env.index_of(agent), env.committed)))
+                view, row, command, _ = env.follower_view(env.index_of(agent))  # the world itself with one host
+                env.step(env.encode_follower_action(follower.act(view, row, command)))
         if len(times) == before:  # an episode of a single cycle: nothing to time
             break
     return times[:cycles], len(env.possible_agents), started
@@ -110,7 +113,10 @@ def env_cycle_benchmark(cycles: int = 100) -> dict:
     ``random_50_lanes`` is the 50-vehicle scene with ``follower_lane_changes=True``, timed right
     after ``random_50`` in the same run: ``env_lane_changes_cost_ratio`` is its cycle time over
     ``random_50``'s (the issue's bound: at most 2), ``env_lane_changes_started`` how many changes
-    the followers started in its timed cycles.
+    the followers started in its timed cycles. ``random_50_two_hosts`` is the same scene with two
+    hosts (``random_scenario(0, 3, 50, n_hosts=2)``) and lane-changing traffic, timed after them:
+    ``env_two_hosts_cost_ratio`` is its cycle time over ``random_50_lanes``'s (the price of the
+    second host's view, :mod:`stackelberg_env.sim.hosts`).
     ``kernels`` names the backend of the followers' costs (:mod:`planners.kernels`, chosen with
     ``STACKELBERG_KERNELS``).
     """
@@ -122,10 +128,11 @@ def env_cycle_benchmark(cycles: int = 100) -> dict:
     for n in (6, 12, 50):
         scenes[f"random_{n}"] = random_scenario(0, 3, n)
     scenes["random_50_lanes"] = scenes["random_50"]
+    scenes["random_50_two_hosts"] = random_scenario(0, 3, 50, n_hosts=2)
     cycle_ms, per_agent_us, agents, counted, started = {}, {}, {}, {}, 0
     for name, scene in scenes.items():
-        times, n_agents, begun = _env_cycles(scene, cycles, lane_changes=name.endswith("_lanes"))
-        started += begun
+        times, n_agents, begun = _env_cycles(scene, cycles, lane_changes=name.endswith(("_lanes", "_hosts")))
+        started += begun if name.endswith("_lanes") else 0
         cycle_ms[name] = 1e3 * float(np.median(times)) if times else float("nan")
         per_agent_us[name] = 1e3 * cycle_ms[name] / n_agents
         agents[name] = n_agents
@@ -134,6 +141,7 @@ def env_cycle_benchmark(cycles: int = 100) -> dict:
     return {
         "env_cycle_ms": cycle_ms, "env_agent_step_us": per_agent_us, "env_agents": agents, "env_cycles_timed": counted,
         "env_lane_changes_cost_ratio": ratio, "env_lane_changes_started": started, "kernels": kernels.backend(),
+        "env_two_hosts_cost_ratio": cycle_ms["random_50_two_hosts"] / cycle_ms["random_50_lanes"],
     }
 
 
@@ -146,6 +154,7 @@ def _print_loop(loop: dict, env: dict) -> None:
     for name, ms in env["env_cycle_ms"].items():
         print(f"  {name:15} {env['env_agents'][name]:3d} agents  {ms:7.3f} ms/cycle  {env['env_agent_step_us'][name]:7.1f} us/agent step  ({env['env_cycles_timed'][name]} cycles)")
     print(f"  lane-changing traffic on the 50-vehicle scene: {env['env_lane_changes_cost_ratio']:.2f}x the cycle without ({env['env_lane_changes_started']} changes started)")
+    print(f"  two hosts on that scene (lane-changing traffic): {env['env_two_hosts_cost_ratio']:.2f}x the cycle with one")
 
 
 QUICK = {"repeats": 3, "episodes": 1, "env_cycles": 20}  # --quick: planner without DE / SLSQP, one episode, 20 env cycles per scene

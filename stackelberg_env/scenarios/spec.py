@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
+from functools import cached_property
 from typing import Mapping
 
 import numpy as np
@@ -217,7 +218,7 @@ class Scenario:
         """The first host (``host_0``)."""
         return self.vehicles[0]
 
-    @property
+    @cached_property
     def n_hosts(self) -> int:
         """Number of hosts: the vehicles marked ``host=True`` (1 when none is: the first vehicle).
         They are ``vehicles[:n_hosts]``."""

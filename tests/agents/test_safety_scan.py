@@ -43,7 +43,7 @@ def test_a_start_no_braking_can_save_is_attributed_to_nobody(tmp_path, capsys):
         ("V1", "V6", "rear-end", True, None)
     ]
     summary = scan.summarize([{"seed": -1, **record}, {"seed": 0, "n_lanes": 3, "n_vehicles": 12, "collisions": [], "off_road": []}])
-    assert summary == {"scenes": 2, "collisions": 1, "caused_by_host": 0, "caused_by_followers": 0, "unavoidable": 1, "off_road": 0, "follower_lane_changes": 0}
+    assert summary == {"scenes": 2, "collisions": 1, "caused_by_host": 0, "caused_by_followers": 0, "unavoidable": 1, "off_road": 0, "follower_lane_changes": 0, "two_host_scenes": 0, "host_lane_changes": 0}
 
 
 def test_random_starts_are_in_the_safety_rules_safe_set():
@@ -75,3 +75,10 @@ def test_main_writes_strict_json_without_timings(tmp_path, capsys):
     assert "elapsed" not in out.read_text() and "time" not in " ".join(data["summary"])
     assert "collisions" in capsys.readouterr().out
     assert scan.main(["--first-seed", "-1"]) == 2
+
+
+def test_a_scene_with_two_hosts_is_scanned_and_counted():
+    record = scan.scan_scene(1001, lane_changes=True, hosts="mixed")
+    assert record["n_hosts"] == 2 and scan.hosts_of(1000, "mixed") == 1 and scan.hosts_of(7, 2) == 2
+    summary = scan.summarize([record])
+    assert summary["two_host_scenes"] == 1 and summary["host_lane_changes"] == record["host_lane_changes"]

@@ -50,7 +50,9 @@ class StyleFollowerPolicy:
         self.game = game or GameConfig()
         self._grid = _read_only(self.game.follower_grid())
         self._t = _read_only(self.game.sample_times())
-        self._memo: tuple | None = None  # (world, command, {index: a_x}) of the current cycle
+        # (world, command, {index: a_x}) of the current cycle, one per view of the world with several
+        # hosts (stackelberg_env.sim.hosts: the followers of one cycle alternate between the views)
+        self._memo: list = []
 
     def cost_grid(self, world: World, index: int, command: HostCommand, weights: Weights | None = None) -> tuple[np.ndarray, bool]:
         """Horizon-averaged cost of every candidate acceleration, and whether the follower is engaged."""
@@ -79,9 +81,10 @@ class StyleFollowerPolicy:
         """Best response [m/s^2] (ties go to the smallest |a|), capped by the safety rule."""
         if not world.reactive[index]:
             return 0.0
-        memo = self._memo
-        if memo is None or memo[0] is not world or memo[1] != command:
-            memo = self._memo = (world, command, self.responses(world, command))
+        memo = next((m for m in self._memo if m[0] is world and m[1] == command), None)
+        if memo is None:
+            memo = (world, command, self.responses(world, command))
+            self._memo = self._memo[-(_MEMO_VIEWS - 1) :] + [memo]
         return capped(memo[2][index], world, index, self.game)
 
     def joint_act(self, world: World, index: int, hosts: "dict[int, HostCommand]") -> float:
@@ -108,6 +111,9 @@ class StyleFollowerPolicy:
         from stackelberg_env.agents.followers.lanes import style_lane_command  # lanes imports this module's neighbours
 
         return style_lane_command(world, index, command, self.game)
+
+
+_MEMO_VIEWS = 4  # cycles' responses kept: one per host view (a scene has rarely more hosts)
 
 
 def _read_only(a: np.ndarray) -> np.ndarray:
