@@ -370,7 +370,31 @@ class BookkeepingMixin:
         self._index = {a: (j if j < i else j - 1) for a, j in self._index.items()}
 
 
-class raw_env(HostsMixin, AgentSpacesMixin, BookkeepingMixin, GlobalStateMixin, RenderMixin, AECEnv):
+class StepInfoMixin:
+    """The infos and crash costs of a step of :class:`raw_env`."""
+
+    def _infos(self, crashed: "set[int]" = frozenset(), host_off: bool = False, penalty: "np.ndarray | None" = None) -> dict:
+        applied = {a: (self._command.a_x if a == HOST else self._pending.get(a, 0.0)) for a in self._index}
+        if self.multi_host:
+            applied.update({a: self.command_of(a).a_x for a in self.host_agents()})
+            off = host_off if isinstance(host_off, dict) else {}
+            infos = cycle_infos(self.world, self._index, self._command, applied, self._clipped, crashed, bool(off.get(0)), frozenset(), penalty)
+            return self._hosts_infos(infos, self.world, off)
+        engaged = engaged_followers(self.world, self._command.intention, self.game)
+        return cycle_infos(self.world, self._index, self._command, applied, self._clipped, crashed, host_off, engaged, penalty)
+
+    def _collision_costs(self, crashed: "set[int]", host_off: bool) -> np.ndarray:
+        """Per row, what this step's crash costs (``collision_cost`` of the config): the vehicles in a
+        crash, and the host if it left the road."""
+        off = host_off if isinstance(host_off, dict) else {0: host_off}
+        ended = set(crashed) | {j for j, o in off.items() if o}
+        setting = self.config.collision_cost
+        if setting == "bound":
+            return collision_costs(self.world, ended, self.max_steps - self.steps, self.game, self.mpc_config.a_y_max, hosts=self.host_rows())
+        return np.array([float(setting) if i in ended else 0.0 for i in range(self.world.n)])
+
+
+class raw_env(StepInfoMixin, HostsMixin, AgentSpacesMixin, BookkeepingMixin, GlobalStateMixin, RenderMixin, AECEnv):
     """Stackelberg highway AEC environment (the module docstring is its card).
 
     Parameters
@@ -454,26 +478,6 @@ class raw_env(HostsMixin, AgentSpacesMixin, BookkeepingMixin, GlobalStateMixin, 
         self.agent_selection = self._agent_selector.next()
         if not is_builtin(self.observer):
             self.observe(HOST)  # a broken custom observer fails here, naming itself, not in a learner
-
-    def _infos(self, crashed: "set[int]" = frozenset(), host_off: bool = False, penalty: "np.ndarray | None" = None) -> dict:
-        applied = {a: (self._command.a_x if a == HOST else self._pending.get(a, 0.0)) for a in self._index}
-        if self.multi_host:
-            applied.update({a: self.command_of(a).a_x for a in self.host_agents()})
-            off = host_off if isinstance(host_off, dict) else {}
-            infos = cycle_infos(self.world, self._index, self._command, applied, self._clipped, crashed, bool(off.get(0)), frozenset(), penalty)
-            return self._hosts_infos(infos, self.world, off)
-        engaged = engaged_followers(self.world, self._command.intention, self.game)
-        return cycle_infos(self.world, self._index, self._command, applied, self._clipped, crashed, host_off, engaged, penalty)
-
-    def _collision_costs(self, crashed: "set[int]", host_off: bool) -> np.ndarray:
-        """Per row, what this step's crash costs (``collision_cost`` of the config): the vehicles in a
-        crash, and the host if it left the road."""
-        off = host_off if isinstance(host_off, dict) else {0: host_off}
-        ended = set(crashed) | {j for j, o in off.items() if o}
-        setting = self.config.collision_cost
-        if setting == "bound":
-            return collision_costs(self.world, ended, self.max_steps - self.steps, self.game, self.mpc_config.a_y_max, hosts=self.host_rows())
-        return np.array([float(setting) if i in ended else 0.0 for i in range(self.world.n)])
 
     def observe(self, agent: str) -> np.ndarray:
         """``agent``'s observation; a custom observer's output is checked (see :meth:`_output_check`)."""

@@ -6,7 +6,7 @@ V2 (X = -40 m, 15 m/s, normal style) and V3 (X = 30 m, 16 m/s, constant speed). 
 want to overtake V1 through that gap. The hosts commit front to back
 (:func:`~stackelberg_env.sim.hosts.turn_order`), so HV commits first and claims the gap; HV2 sees
 HV's committed change as given and waits until HV is in lane 1 before it follows. Alone (without
-HV) HV2 takes the gap at once (``tests/scenarios/test_platoon.py`` checks both, and
+HV) HV2 takes the gap at once (``tests/envs/test_hosts.py`` checks both, and
 ``examples/platoon_figure.py`` draws the run).
 """
 

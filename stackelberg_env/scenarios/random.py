@@ -33,6 +33,15 @@ def _avoidable(rear_x: float, rear_v: float, front_x: float, front_v: float, len
     return is_admissible(-BRAKING_BOUND, gap, rear_v, front_v, START_RULE.dt, START_RULE)
 
 
+def _with_hosts(vehicles: list[VehicleSpec], n_hosts: int) -> list[VehicleSpec]:
+    """The first ``n_hosts`` vehicles marked as hosts ("HV", "HV1", ...; the host's normal style),
+    at their drawn lanes, positions and speeds; unchanged for one host."""
+    if n_hosts == 1:
+        return vehicles
+    hosts = [VehicleSpec("HV" if k == 0 else f"HV{k}", v.lane, v.x, v.speed, host=True) for k, v in enumerate(vehicles[:n_hosts])]
+    return hosts + vehicles[n_hosts:]
+
+
 def random_scenario(seed: int, n_lanes: int = 3, n_vehicles: int = 6, duration_s: float = 20.0, n_hosts: int = 1) -> Scenario:
     """A valid random scene: host at X = 0 plus ``n_vehicles - 1`` obstacle vehicles.
 
@@ -53,9 +62,8 @@ def random_scenario(seed: int, n_lanes: int = 3, n_vehicles: int = 6, duration_s
     n_vehicles : 2..100, host included
     duration_s : the scene's episode length [s], in [dt, MAX_DURATION_S] = [0.1, 3600] s (see
         :class:`~stackelberg_env.scenarios.spec.Scenario`)
-    n_hosts : number of hosts, 1..n_vehicles (default 1). The scene is drawn as with one host (the
-        same positions and speeds for a seed); then V1 .. V(n_hosts - 1) become the hosts "HV1" ..,
-        with the host's normal style (so the start rule holds as it did)
+    n_hosts : hosts, 1..n_vehicles (default 1): the scene of one host (the same draws), with
+        V1 .. V(n_hosts - 1) made the hosts "HV1" .. (:func:`_with_hosts`; the start rule holds)
     """
     seed = check_seed(seed, "random_scenario: seed", allow_none=False)
     for name, value, (lo, hi) in (("n_lanes", n_lanes, LANES_RANGE), ("n_vehicles", n_vehicles, VEHICLES_RANGE)):
@@ -92,10 +100,6 @@ def random_scenario(seed: int, n_lanes: int = 3, n_vehicles: int = 6, duration_s
             raise RuntimeError(f"random_scenario could not place {n_vehicles} vehicles on {n_lanes} lanes (seed {seed})")
         placed.append((lane, x, v))
         vehicles.append(VehicleSpec(f"V{k}", lane, x, v, style=styles[int(rng.integers(0, 3))]))
-    if n_hosts > 1:
-        hosts = [VehicleSpec("HV", host_lane, 0.0, host_speed, host=True)]
-        hosts += [VehicleSpec(f"HV{k}", v.lane, v.x, v.speed, host=True) for k, v in enumerate(vehicles[1:n_hosts], start=1)]
-        vehicles = hosts + vehicles[n_hosts:]
-    name = f"random_{seed}" if n_hosts == 1 else f"random_{seed}_h{n_hosts}"
-    return Scenario(name, n_lanes, tuple(vehicles), duration_s=duration_s, min_headway=headway)
+    vehicles = _with_hosts(vehicles, n_hosts)
+    return Scenario(f"random_{seed}" + ("" if n_hosts == 1 else f"_h{n_hosts}"), n_lanes, tuple(vehicles), duration_s=duration_s, min_headway=headway)
 
