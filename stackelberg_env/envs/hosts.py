@@ -13,7 +13,9 @@ agent's number is its vehicle's row in the scenario, as with one host). Each cyc
 3. physics advances every vehicle (:func:`~stackelberg_env.sim.hosts.advance_hosts`).
 
 Rewards: host ``k``'s is minus eq. (11) in its view; a follower's minus eq. (20) in the view of
-its concerning host. Termination: a host in a collision or off the road ends the game for
+its concerning host, or, engaged by several hosts, minus its joint cost
+(:func:`planners.game.joint.joint_follower_costs`) at the state after the step and the applied a_x
+(the cost its built-in response minimizes over the horizon, here at t = 0). Termination: a host in a collision or off the road ends the game for
 everyone (as the one host does). Infos: a host's ``intention``, ``a_y``, ``off_road`` are its
 own; a follower's ``intention`` is its concerning host's, its ``engaged`` is True when any host
 engages it, and ``host`` names the agent of its concerning host. With one host nothing of this
@@ -26,6 +28,9 @@ from typing import Any
 
 import numpy as np
 
+from planners.game.joint import joint_follower_costs
+
+from stackelberg_env.agents.followers.style import joint_setup
 from stackelberg_env.sim.commands import HostCommand
 from stackelberg_env.sim.hosts import concerning_host, engaging_hosts, host_view, turn_order, view_row
 from stackelberg_env.sim.world import World
@@ -139,6 +144,11 @@ class HostsMixin:
             values = cycle_rewards(view, cmds[k], a_x[order], self.game)
             for i in members:
                 out[i] = values[view_row(i, k)]
+        for i in range(len(rows), w.n):  # a follower engaged by several hosts: its joint eq. (20)
+            engaging = self.engaging_rows(i, w)
+            if len(engaging) > 1:
+                setup = joint_setup(w, i, {j: cmds[j] for j in engaging})
+                out[i] = -float(joint_follower_costs(*setup, np.zeros(1), np.array([a_x[i]]), self.game)[0])
         return out
 
     def _hosts_infos(self, infos: dict, world: World, off: "dict[int, bool]") -> dict:

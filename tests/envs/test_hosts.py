@@ -226,3 +226,20 @@ def test_run_summary_reports_each_host_from_the_world_state(tmp_path):
         assert run["hosts"][name]["final_lane"] == int(tr.lanes[-1, k]) and abs(int(final) - int(tr.lanes[-1, k])) <= 1
         assert [c["t_start"] for c in run["hosts"][name]["lane_changes"]] == [round(c.t_start, 3) for c in lane_changes(tr, vehicle=name)]
     assert run["hosts"]["HV2"]["lane_changes"][0]["t_start"] > run["hosts"]["HV"]["lane_changes"][0]["t_start"]
+
+
+def test_a_follower_engaged_by_two_hosts_is_rewarded_with_its_joint_cost():
+    from stackelberg_env.agents.followers.style import joint_setup
+
+    env = raw_env(scenario=_sandwich(), collision_cost=0)
+    env.reset(seed=0)
+    env.step(env.encode_host_action(HostCommand(2.0, 0.0, False, True)))
+    env.step(env.encode_host_action(HostCommand(-2.0, 0.0, True, False)))
+    env.step(env.encode_follower_action(-1.0))
+    w = env.world  # after the step; both hosts still engage F
+    assert env.engaging_rows(2) == [0, 1]
+    setup = joint_setup(w, 2, {0: env.command_of("host_0"), 1: env.command_of("host_1")})
+    expected = -joint_follower_costs(*setup, np.zeros(1), np.array([-1.0]), env.game)[0]
+    assert env.rewards["vehicle_2"] == pytest.approx(expected)
+    single = -follower_cost_table(w, 2, (1,), np.array([w.x[0]]), np.array([w.v[0]]), np.zeros(1), np.array([-1.0]), env.game)[0][0, 0]
+    assert env.rewards["vehicle_2"] < single  # two hosts beside it cost more than one

@@ -35,7 +35,7 @@ from stackelberg_env.sim.perception import nearest_ahead
 from stackelberg_env.sim.world import World
 
 # the follower's tie rule lives with the game (planners.game.ties); its names stay importable here
-__all__ = ["StyleFollowerPolicy", "smallest_best_response", "smallest_best_responses"]
+__all__ = ["StyleFollowerPolicy", "smallest_best_response", "smallest_best_responses", "joint_setup"]
 
 
 class StyleFollowerPolicy:
@@ -95,15 +95,7 @@ class StyleFollowerPolicy:
         (eq. 19 while engaged); capped by the safety rule as :meth:`act`."""
         if not world.reactive[index]:
             return 0.0
-        xs, vs, lanes = world.as_lists()
-        limit = float(world.speed_limit)
-        exclude = (index, *hosts)
-        found = [nearest_ahead(world, lane, xs[index], exclude=exclude) for lane in {lanes[index], world.other_lanes()[index]}]
-        found = [j for j in found if j is not None]
-        ahead = min(found, key=lambda j: (xs[j], j)) if found else None
-        own = None if ahead is None else (xs[ahead], vs[ahead])
-        tracks = [(xs[k], vs[k], float(c.a_x), limit) for k, c in sorted(hosts.items())]
-        best = joint_best_response((xs[index], vs[index], limit), world.styles[index].weights, own, cruise_limit(world, index, True), tracks, self._t, self._grid, self.game)
+        best = joint_best_response(*joint_setup(world, index, hosts), self._t, self._grid, self.game)
         return capped(best, world, index, self.game)
 
     def lane_command(self, world: World, index: int, command: HostCommand) -> int:
@@ -114,6 +106,23 @@ class StyleFollowerPolicy:
 
 
 _MEMO_VIEWS = 4  # cycles' responses kept: one per host view (a scene has rarely more hosts)
+
+
+def joint_setup(world: World, index: int, hosts: "dict[int, HostCommand]") -> tuple:
+    """The arguments (follower, weights, own vehicle ahead, v^max, host tracks) of
+    :func:`planners.game.joint.joint_follower_costs` for follower ``index`` engaged by ``hosts``
+    (row -> committed command): its state and speed bound, its style's weights, the nearest
+    vehicle ahead in its lanes that is not a host, the speed limit (eq. 19 while engaged), and each
+    host's (X, v_x, a_x, speed bound)."""
+    xs, vs, lanes = world.as_lists()
+    limit = float(world.speed_limit)
+    exclude = (index, *hosts)
+    found = [nearest_ahead(world, lane, xs[index], exclude=exclude) for lane in {lanes[index], world.other_lanes()[index]}]
+    found = [j for j in found if j is not None]
+    ahead = min(found, key=lambda j: (xs[j], j)) if found else None
+    own = None if ahead is None else (xs[ahead], vs[ahead])
+    tracks = [(xs[k], vs[k], float(c.a_x), limit) for k, c in sorted(hosts.items())]
+    return (xs[index], vs[index], limit), world.styles[index].weights, own, cruise_limit(world, index, True), tracks
 
 
 def _read_only(a: np.ndarray) -> np.ndarray:
