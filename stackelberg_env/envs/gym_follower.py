@@ -103,9 +103,10 @@ class FollowerEnv(gym.Env):
         self._kwargs = dict(scenario=scenario, styles=styles or None, max_steps=max_steps, render_mode=render_mode, game_config=game_config, mpc_config=mpc_config, **env_kwargs)
         self._raw = raw_env(**self._kwargs)
         names = [v.name for v in self._raw.scenario.vehicles]
-        if follower not in names[1:]:
-            raise ValueError(f"follower must be one of the scenario's followers {names[1:]}, got {follower!r}")
-        always = names[1 : smallest_scene(self._raw)]
+        k = self._raw.scenario.n_hosts  # the hosts come first (several with VehicleSpec(host=True))
+        if follower not in names[k:]:
+            raise ValueError(f"follower must be one of the scenario's followers {names[k:]}, got {follower!r}")
+        always = names[k : smallest_scene(self._raw)]
         if follower not in always:  # random_vehicles itself is checked by raw_env (see random_size)
             raise ValueError(
                 f"follower must exist in every scene: with random_vehicles={self._raw._random_shape[1]!r} it is one of {always}, got {follower!r}"
@@ -128,7 +129,7 @@ class FollowerEnv(gym.Env):
         if self.agent in plugged:
             raise ValueError(
                 f"other_policies: {follower!r} ({self.agent}) is the trained vehicle; its actions come from step(), "
-                f"so it cannot also have a policy (other_policies are for the other followers {[n for n in names[1:] if n != follower]})"
+                f"so it cannot also have a policy (other_policies are for the other followers {[n for n in names[k:] if n != follower]})"
             )
         self._driver = FollowerDriver(self._raw, plugged)
         self._env = StackelbergWrapper(self._raw, host=host)

@@ -107,7 +107,7 @@ class StackelbergWrapper(BaseWrapper):
 
     def _info_of(self, agent: str, info: dict) -> dict:
         """The "host" info of a follower: its concerning host's decision (the one host's)."""
-        return self._host_infos.get(info.get("host", HOST), self._host_info) if self._raw.multi_host else self._host_info
+        return self._host_infos.get(info.get("concerning_host", HOST), self._host_info) if self._raw.multi_host else self._host_info
 
     @property
     def host_rewards(self) -> dict:
@@ -176,7 +176,7 @@ class StackelbergWrapper(BaseWrapper):
         if self._raw.world is None:
             raise RuntimeError("call reset() before last()")
         obs, rew, term, trunc, info = self.env.last(observe)
-        return obs, rew, term, trunc, {**info, "host": self._host_info}
+        return obs, rew, term, trunc, {**info, "host": self._info_of(self.env.agent_selection, info)}
 
     def render(self, plan_states: Any = None) -> Any:
         """The env's frame with the host's last decision and plan (``plan_states`` overrides the plan)."""

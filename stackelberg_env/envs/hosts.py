@@ -18,7 +18,7 @@ its concerning host, or, engaged by several hosts, minus its joint cost
 (the cost its built-in response minimizes over the horizon, here at t = 0). Termination: a host in a collision or off the road ends the game for
 everyone (as the one host does). Infos: a host's ``intention``, ``a_y``, ``off_road`` are its
 own; a follower's ``intention`` is its concerning host's, its ``engaged`` is True when any host
-engages it, and ``host`` names the agent of its concerning host. With one host nothing of this
+engages it, and ``concerning_host`` names the agent of its concerning host. With one host nothing of this
 applies: the env is the single-host env.
 """
 
@@ -166,7 +166,7 @@ class HostsMixin:
             else:
                 _, _, c, k = self.follower_view(i, world)
                 info.pop("a_y", None), info.pop("off_road", None)
-                info.update(intention=list(c.intention), engaged=bool(self.engaging_rows(i, world)), host=self.possible_agents[k])
+                info.update(intention=list(c.intention), engaged=bool(self.engaging_rows(i, world)), concerning_host=self.possible_agents[k])
         return infos
 
 

@@ -109,7 +109,7 @@ def test_hosts_act_first_front_to_back_and_followers_see_their_commitments():
     assert order == ["host_0", "host_1", "vehicle_2", "vehicle_3", "vehicle_4"]
     assert env.infos["host_0"]["intention"] == [-1] and env.infos["host_1"]["intention"] == []
     assert env.applied_a_x["host_1"] == -1.0
-    assert env.infos["vehicle_3"]["engaged"] and env.infos["vehicle_3"]["host"] == "host_0"  # V2 behind the gap
+    assert env.infos["vehicle_3"]["engaged"] and env.infos["vehicle_3"]["concerning_host"] == "host_0"  # V2 behind the gap
     # each host's reward is its eq. (11) in its own view, read from the world after the step
     w = env.world
     for agent, row, cmd in (("host_0", 0, env.command_of("host_0")), ("host_1", 1, env.command_of("host_1"))):
@@ -243,3 +243,23 @@ def test_a_follower_engaged_by_two_hosts_is_rewarded_with_its_joint_cost():
     assert env.rewards["vehicle_2"] == pytest.approx(expected)
     single = -follower_cost_table(w, 2, (1,), np.array([w.x[0]]), np.array([w.v[0]]), np.zeros(1), np.array([-1.0]), env.game)[0][0, 0]
     assert env.rewards["vehicle_2"] < single  # two hosts beside it cost more than one
+
+
+def test_the_one_follower_gym_env_runs_a_two_host_scene():
+    from stackelberg_env.envs.gym_follower import FollowerEnv
+
+    with pytest.raises(ValueError, match=r"followers \['V1', 'V2', 'V3'\], got 'HV2'"):
+        FollowerEnv("platoon_merge", follower="HV2")
+    env = FollowerEnv("platoon_merge", follower="V2", max_steps=20)
+    obs, _ = env.reset(seed=0)
+    assert env.observation_space.contains(obs)
+    steps = 0
+    while True:
+        obs, reward, term, trunc, info = env.step(np.zeros(1, dtype=np.float32))
+        steps += 1
+        assert np.isfinite(reward) and info["concerning_host"] in ("host_0", "host_1")
+        if not (term or trunc):  # the wrapper's "host" is the decision of the follower's concerning host
+            assert info["host"] == env._env._host_infos[info["concerning_host"]]
+        if term or trunc:
+            break
+    assert steps == 20 and env._raw.world.names[:2] == ("HV", "HV2")
