@@ -31,6 +31,11 @@ Agents are ``host_0`` (the leader, the paper's HV) and ``vehicle_1`` ...
    see docs/traffic.md), then rewards,
    terminations and truncations are computed for everyone at once.
 
+Several hosts (``VehicleSpec(host=True)``, ``random_hosts=``; not in the paper): the agents are
+``host_0`` .. ``host_{k-1}`` and ``vehicle_k`` ..; the hosts act first each cycle, front to back,
+each on its own view of the world, then the followers (:mod:`stackelberg_env.envs.hosts`,
+docs/traffic.md).
+
 The env does not choose how the host is played: an agent's actions drive it. The
 :class:`~stackelberg_env.envs.host_wrapper.StackelbergWrapper` (``host_model=``, see
 :class:`~stackelberg_env.envs.host_spec.HostSpec`) plays it with a host model through the cycle
@@ -158,6 +163,10 @@ The env keeps the name ``stackelberg_highway_v0``; its contract changed so:
 * 2026-12-20 (issue 28): ``collision_cost`` (default "bound": a crash never pays) and
   ``info["collision_cost"]``; a crash on the last step is terminated, not truncated; ``state()`` /
   ``state_space``; envs pickle and deep-copy; ``gymnasium.make("stackelberg_env/Follower-v0")``.
+* 2026-12-24 (issue 25 part 2): several hosts (``VehicleSpec(host=True)``, agents ``host_0`` ..
+  ``host_{k-1}``, ``random_hosts``, ``platoon_merge``); every agent's info has ``signal`` and
+  ``lanes`` (two while a follower straddles them); the occupancy grid shows a straddling vehicle
+  in both lanes. Single-host scenes are unchanged.
 """
 
 from __future__ import annotations
