@@ -15,7 +15,8 @@ k*7   present            1.0 while the agent has a vehicle on the road, else 0.0
 +6    w_efficiency
 ====  =================  ============================================================
 
-then the host's committed decision of the current cycle, [a_x [m/s^2], a_y [m/s^2], left, right]
+(with several hosts, every host's slot has ``host_weights`` and x is relative to ``host_0``'s),
+then the host's committed decision of the current cycle (``host_0``'s), [a_x [m/s^2], a_y [m/s^2], left, right]
 (left/right 1.0 when announced, else 0.0), and the elapsed fraction of the episode,
 ``steps / max_steps`` in [0, 1]. Positions and speeds are not normalized; their bounds in
 ``state_space`` are infinite (positions) and [0, inf) (speeds), so every state lies in the space.
@@ -61,7 +62,7 @@ class GlobalStateMixin:
         hx = float(w.x[0])
         for agent, i in self._index.items():
             k = self.possible_agents.index(agent) * len(SLOT_FEATURES)
-            q = self.game.host_weights if i == 0 else w.styles[i].weights
+            q = self.game.host_weights if i < self.scenario.n_hosts else w.styles[i].weights  # the hosts are rows 0..k-1
             out[k : k + 7] = (1.0, w.x[i] - hx, w.y[i], w.v[i], q.safety, q.comfort, q.efficiency)
         c = self._command
         out[7 * n : 7 * n + 5] = (c.a_x, c.a_y, float(c.left), float(c.right), min(self.steps / self.max_steps, 1.0))

@@ -263,3 +263,14 @@ def test_the_one_follower_gym_env_runs_a_two_host_scene():
         if term or trunc:
             break
     assert steps == 20 and env._raw.world.names[:2] == ("HV", "HV2")
+
+
+def test_the_global_state_gives_every_host_the_host_weights():
+    env = raw_env(scenario="platoon_merge")
+    env.reset(seed=0)
+    s, q = env.state(), env.game.host_weights
+    for slot in (0, 1):
+        assert tuple(s[7 * slot + 4 : 7 * slot + 7]) == pytest.approx((q.safety, q.comfort, q.efficiency))
+    assert s[7 * 1 + 1] == pytest.approx(env.world.x[1] - env.world.x[0])
+    f = env.world.styles[3].weights  # a follower keeps its style's weights
+    assert tuple(s[7 * 3 + 4 : 7 * 3 + 7]) == pytest.approx((f.safety, f.comfort, f.efficiency))
