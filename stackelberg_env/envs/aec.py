@@ -445,7 +445,8 @@ class raw_env(StepInfoMixin, HostsMixin, AgentSpacesMixin, BookkeepingMixin, Glo
         else:
             self.scenario = get_scenario(cfg.scenario, cfg.styles)
         check_dt(self.scenario, self.mpc_config)
-        self.follower_models = resolve_follower_models(cfg.follower_model, [v.name for v in self.scenario.vehicles])
+        # the names from the last host on: resolve_follower_models takes every name after the first as a follower
+        self.follower_models = resolve_follower_models(cfg.follower_model, [v.name for v in self.scenario.vehicles[self.scenario.n_hosts - 1 :]])
         self._max_steps_arg = cfg.max_steps
         self.possible_agents = agent_names(self.scenario.n_hosts, len(self.scenario.vehicles))
         self._make_spaces(make_observer(cfg.observation), cfg.follower_actions)

@@ -274,3 +274,9 @@ def test_the_global_state_gives_every_host_the_host_weights():
     assert s[7 * 1 + 1] == pytest.approx(env.world.x[1] - env.world.x[0])
     f = env.world.styles[3].weights  # a follower keeps its style's weights
     assert tuple(s[7 * 3 + 4 : 7 * 3 + 7]) == pytest.approx((f.safety, f.comfort, f.efficiency))
+
+
+def test_a_host_takes_no_follower_model():
+    assert set(raw_env(scenario="platoon_merge", follower_model="idm").follower_models) == {"V1", "V2", "V3"}
+    with pytest.raises(ValueError, match=r"no follower 'HV2'; followers are \['V1', 'V2', 'V3'\]"):
+        raw_env(scenario="platoon_merge", follower_model={"HV2": "idm"})
