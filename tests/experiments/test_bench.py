@@ -18,9 +18,10 @@ def test_closed_loop_benchmark_reports_every_host_step():
 
 def test_env_cycle_benchmark_covers_the_scenes():
     r = env_cycle_benchmark(cycles=3)
-    assert set(r["env_cycle_ms"]) == {"case1", "random_6", "random_12", "random_50", "random_50_lanes"}
+    assert set(r["env_cycle_ms"]) == {"case1", "random_6", "random_12", "random_50", "random_50_lanes", "random_50_two_hosts"}
     assert math.isclose(r["env_lane_changes_cost_ratio"], r["env_cycle_ms"]["random_50_lanes"] / r["env_cycle_ms"]["random_50"])
-    assert r["env_agents"]["random_50_lanes"] == 50
+    assert math.isclose(r["env_two_hosts_cost_ratio"], r["env_cycle_ms"]["random_50_two_hosts"] / r["env_cycle_ms"]["random_50_lanes"])
+    assert r["env_agents"]["random_50_lanes"] == 50 and r["env_agents"]["random_50_two_hosts"] == 50
     assert r["env_agents"]["random_50"] == 50 and r["env_agents"]["random_12"] == 12
     for name, ms in r["env_cycle_ms"].items():
         assert r["env_cycles_timed"][name] >= 1 and ms > 0
