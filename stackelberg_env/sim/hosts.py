@@ -15,7 +15,8 @@ the lower row). In the view of host ``k`` every other host ``j`` that has commit
 shown as a lane changer under way (a :class:`~stackelberg_env.sim.world.LaneManeuver` in its
 lateral phase), so by the rule every lane changer keeps in :mod:`stackelberg_env.sim.perception`
 it counts in both its lane and the lane it heads for, plays the side follower of the lane it heads
-for, and is predicted at its current X and speed, as any vehicle ahead (eq. 23 with a = 0). A host
+for (predicted by the host's response model as any follower, with the normal style's weights, a
+host's style), and as a vehicle ahead it is predicted at its current X and speed (eq. 23, a = 0). A host
 that has not committed yet in this cycle is shown with its last command. So the first host to
 commit claims a gap; a host behind it sees the gap taken.
 
