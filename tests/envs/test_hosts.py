@@ -280,3 +280,13 @@ def test_a_host_takes_no_follower_model():
     assert set(raw_env(scenario="platoon_merge", follower_model="idm").follower_models) == {"V1", "V2", "V3"}
     with pytest.raises(ValueError, match=r"no follower 'HV2'; followers are \['V1', 'V2', 'V3'\]"):
         raw_env(scenario="platoon_merge", follower_model={"HV2": "idm"})
+
+
+def test_a_sweep_point_of_a_two_host_scene_keeps_its_hosts():
+    from stackelberg_env.experiments.sweep_spec import build_point
+
+    built, _, _, _ = build_point(platoon_merge(), {"HV2.x": -30.0, "V2.style": "aggressive"})
+    assert [v.name for v in built.hosts] == ["HV", "HV2"] and built.vehicle("HV2").x == -30.0
+    assert built.vehicle("V2").style == "aggressive"
+    with pytest.raises(ValueError, match="'HV2' is a host"):
+        build_point(platoon_merge(), {"HV2.style": "aggressive"})
