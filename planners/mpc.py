@@ -77,6 +77,9 @@ from .mpc_model import (
     _horizon_indices,
     _stage_terms,
     _variation,
+    curved_states,
+    plane_pose,
+    road_accel,
     rollout,
     true_cost,
 )
@@ -112,6 +115,7 @@ class _SpeedProfile:
     minus_dt_v: FloatArray
     dphi_u: FloatArray
     field_level: float
+    pose: FloatArray | None = None  # on a curved road: the host's [heading, X, Y] in the plane (mpc_model.plane_pose)
 
 
 def _brake_plan(problem: PlanningProblem, config: MPCConfig, start: float, status: str, iterations: int, solver_time: float) -> PlanResult:
@@ -125,9 +129,11 @@ def _brake_plan(problem: PlanningProblem, config: MPCConfig, start: float, statu
     controls = np.full(c.n_c, float(np.clip(u0, -c.a_y_max, c.a_y_max)))
     controls[1:] *= 0.5
     a_x = -c.brake_decel
-    states = rollout(problem.state, a_x, controls, c, problem.v_max)
+    if problem.road.curved:  # plus the a_y that follows the road (mpc_model.road_accel)
+        controls = np.clip(controls + road_accel(problem.road, np.tile(problem.state, (c.n_c, 1)), c.n_c), -c.a_y_max, c.a_y_max)
+    states = rollout(problem.state, a_x, controls, c, problem.v_max, problem.road)
     cost = _stage_terms(problem, states, controls, c)
-    return PlanResult(controls, states, a_x, "brake", status, iterations, cost, solver_time, time.perf_counter() - start)
+    return PlanResult(controls, states, a_x, "brake", status, iterations, cost, solver_time, time.perf_counter() - start, road_accel=road_accel(problem.road, states, c.n_c))
 
 
 class MPCPlanner:
@@ -170,18 +176,22 @@ class MPCPlanner:
         floor = np.maximum(v[:-1], c.v_min)
         # phi_j = phi_0 + sum_{l<j} dt u_l / v_l  ->  d phi / d u_free  (n_p+1, n_c)
         dphi_u = (self._strict_lower[:, :-1] * (c.dt / floor)[None, :]) @ self._hold
-        return _SpeedProfile(hold_index, v, floor, c.dt * v[:-1], c.dt * v, -c.dt * v, dphi_u, _field_level(problem, c))
+        pose = plane_pose(problem.road, s) if problem.road.curved else None
+        return _SpeedProfile(hold_index, v, floor, c.dt * v[:-1], c.dt * v, -c.dt * v, dphi_u, _field_level(problem, c), pose)
 
     def _rollout(self, problem: PlanningProblem, controls: FloatArray, speed: _SpeedProfile) -> FloatArray:
         """:func:`rollout` with the plan's speed profile precomputed (the same operations, the same numbers)."""
         c, s = self.config, problem.state
+        start = s[1:] if speed.pose is None else speed.pose
         out = np.empty((c.n_p + 1, 4))
         out[:, 0] = speed.v
-        out[0, 1:] = s[1:]
-        out[1:, 1] = s[1] + (c.dt * controls[speed.hold_index] / speed.floor).cumsum()
+        out[0, 1:] = start
+        out[1:, 1] = start[0] + (c.dt * controls[speed.hold_index] / speed.floor).cumsum()
         phi = out[:-1, 1]
-        out[1:, 2] = s[2] + (speed.step * np.cos(phi)).cumsum()
-        out[1:, 3] = s[3] + (speed.step * np.sin(phi)).cumsum()
+        out[1:, 2] = start[1] + (speed.step * np.cos(phi)).cumsum()
+        out[1:, 3] = start[2] + (speed.step * np.sin(phi)).cumsum()
+        if speed.pose is not None:
+            out = curved_states(problem.road, out, s, speed.dt_v)
         return out
 
     def _evaluate(self, problem: PlanningProblem, controls: FloatArray, speed: _SpeedProfile | None = None) -> tuple[float, tuple]:
@@ -198,9 +208,14 @@ class MPCPlanner:
         speed = speed or self._speed_profile(problem)
         states, values, gx, gy = cached if cached is not None else self._evaluate(problem, controls, speed)[1]
         phi = states[:, 1]
+        if speed.pose is not None:  # the plane heading of the rollout (phi is relative to the road)
+            phi = phi + problem.road.geometry.heading(states[:, 2])
         # Y_i = Y_0 + sum_{j<i} dt v_j sin phi_j  ->  dY_i/dphi_j = dt v_j cos phi_j (i = 1..n_p)
         jac_y = (self._strict_lower[1:, :] * (speed.dt_v * np.cos(phi))[None, :]) @ speed.dphi_u
         jac_x = (self._strict_lower[1:, :] * (speed.minus_dt_v * np.sin(phi))[None, :]) @ speed.dphi_u
+        if speed.pose is not None:  # to road coordinates: (ds, dd) = J(s, d) (dX, dY) (planners.road)
+            sx, sy, dx, dy = problem.road.geometry.frenet_jacobian(states[1:, 2], states[1:, 3])
+            jac_x, jac_y = sx[:, None] * jac_x + sy[:, None] * jac_y, dx[:, None] * jac_x + dy[:, None] * jac_y
         jac_field = gx[:, None] * jac_x + gy[:, None] * jac_y
         return _Linearization(states, values, jac_field, jac_y)
 
@@ -300,14 +315,20 @@ class MPCPlanner:
         if out.failed and not out.accepted_any:
             if previous is not None and previous.source != "brake" and self._valid(self.shifted(previous)):
                 u = self.shifted(previous)
-                states = rollout(problem.state, problem.a_x, u, c, problem.v_max)
+                states = rollout(problem.state, problem.a_x, u, c, problem.v_max, problem.road)
                 cost = _stage_terms(problem, states, u, c)
                 if np.isfinite(cost):
-                    return PlanResult(u, states, problem.a_x, "shifted", out.status, out.iterations, cost, out.solver_time, time.perf_counter() - start)
+                    return PlanResult(
+                        u, states, problem.a_x, "shifted", out.status, out.iterations, cost, out.solver_time, time.perf_counter() - start,
+                        road_accel=road_accel(problem.road, states, c.n_c),
+                    )
             return _brake_plan(problem, c, start, out.status, out.iterations, out.solver_time)
         states = out.cache[0]
         if not (self._valid(out.controls) and np.isfinite(states).all() and np.isfinite(out.cost)):
             return _brake_plan(problem, c, start, out.status, out.iterations, out.solver_time)
         source = "inaccurate" if out.inaccurate else "optimal"
         status = f"{out.status} (after {out.iterations - 1} accepted iterations)" if out.failed else out.status
-        return PlanResult(out.controls, states, problem.a_x, source, status, out.iterations, out.cost, out.solver_time, time.perf_counter() - start, starts)
+        return PlanResult(
+            out.controls, states, problem.a_x, source, status, out.iterations, out.cost, out.solver_time, time.perf_counter() - start, starts,
+            road_accel(problem.road, states, c.n_c),
+        )

@@ -20,7 +20,7 @@ from .potential_field import RoadField, VehicleFieldSource, combined_potential, 
 
 FloatArray = NDArray[np.float64]
 
-__all__ = ["MPCConfig", "PlanningProblem", "PlanResult", "rollout", "true_cost", "SOURCES"]
+__all__ = ["MPCConfig", "PlanningProblem", "PlanResult", "rollout", "true_cost", "SOURCES", "plane_pose", "curved_states", "road_accel"]
 
 SOURCES = ("optimal", "inaccurate", "shifted", "brake")
 
@@ -149,6 +149,10 @@ class PlanResult:
         ``solve()``), summed over iterations [s]
     wall_time_s : time of the whole plan [s]
     starts : SCP starts that ran (1, or more when :func:`needs_more_starts` asked for them)
+    road_accel : on a curved road, the a_y [m/s^2] that would hold each planned step's offset d
+        (:func:`road_accel`); the lateral acceleration fed back to the game's comfort term eq. (8)
+        is the plan's a_y minus it (the part that moves the host across the road; the paper's
+        straight road has none). None on a straight road
     """
 
     controls: FloatArray
@@ -161,6 +165,7 @@ class PlanResult:
     solver_time_s: float = 0.0
     wall_time_s: float = 0.0
     starts: int = 1
+    road_accel: FloatArray | None = None
 
     @property
     def a_y(self) -> float:
@@ -169,8 +174,10 @@ class PlanResult:
 
     @property
     def rms_lateral_accel(self) -> float:
-        """RMS of the planned a_y, fed back to the decision game (Fig. 7)."""
-        return float(np.sqrt(np.mean(self.controls**2)))
+        """RMS of the planned a_y, fed back to the decision game (Fig. 7); on a curved road of the a_y
+        beyond what the road's curvature asks for (``road_accel``)."""
+        u = self.controls if self.road_accel is None else self.controls - self.road_accel
+        return float(np.sqrt(np.mean(u**2)))
 
 
 def _hold_matrix(n_p: int, n_c: int) -> FloatArray:
@@ -189,13 +196,19 @@ def _horizon_indices(n_p: int, n_c: int) -> tuple[NDArray[np.int64], NDArray[np.
     return hold, steps
 
 
-def rollout(state: ArrayLike, a_x: float, controls: ArrayLike, config: MPCConfig, v_max: float = 40.0) -> FloatArray:
+def rollout(state: ArrayLike, a_x: float, controls: ArrayLike, config: MPCConfig, v_max: float = 40.0, road: RoadField | None = None) -> FloatArray:
     """Exact discretized model, eq. (35), over n_p steps with u held after n_c (eq. 37).
 
     Forward Euler of eq. (32): v_{k+1} = v_k + dT a_x (kept in [0, v_max]),
     phi_{k+1} = phi_k + dT a_y,k / max(v_k, v_min), X_{k+1} = X_k + dT v_k cos phi_k,
     Y_{k+1} = Y_k + dT v_k sin phi_k. Written with cumulative sums (same numbers
     as the step-by-step recursion, since a_x is constant over the horizon).
+
+    On a curved ``road`` (:mod:`planners.road`) the state is [v_x, phi, s, d] in the road's frame
+    (phi relative to its tangent). The model is then rolled out in the plane from the host's pose,
+    the same recursion with the absolute heading, and the points are mapped back to (s, d): this
+    is eq. (32) with the curvature terms s' = v cos(phi) / (1 - kappa d), phi' = a_y / v - kappa s'
+    (:func:`curved_states`). A straight road (or None) is the paper's model exactly.
     """
     s = np.asarray(state, dtype=float)
     u = np.asarray(controls, dtype=float)
@@ -203,15 +216,52 @@ def rollout(state: ArrayLike, a_x: float, controls: ArrayLike, config: MPCConfig
     hold_index, steps = _horizon_indices(n_p, config.n_c)
     full = u[hold_index]
     v = np.minimum(np.maximum(s[0] + dt * a_x * steps, 0.0), max(v_max, s[0]))  # np.clip's numbers
+    curved = road is not None and road.curved
+    start = plane_pose(road, s) if curved else s[1:]
     out = np.empty((n_p + 1, 4))
     out[:, 0] = v
-    out[0, 1:] = s[1:]
-    out[1:, 1] = s[1] + (dt * full / np.maximum(v[:-1], config.v_min)).cumsum()
+    out[0, 1:] = start
+    out[1:, 1] = start[0] + (dt * full / np.maximum(v[:-1], config.v_min)).cumsum()
     phi = out[:-1, 1]
     step = dt * v[:-1]
-    out[1:, 2] = s[2] + (step * np.cos(phi)).cumsum()
-    out[1:, 3] = s[3] + (step * np.sin(phi)).cumsum()
+    out[1:, 2] = start[1] + (step * np.cos(phi)).cumsum()
+    out[1:, 3] = start[2] + (step * np.sin(phi)).cumsum()
+    if curved:
+        out = curved_states(road, out, s, dt * v)
     return out
+
+
+def plane_pose(road: RoadField, state: FloatArray) -> FloatArray:
+    """[heading, X, Y] in the plane of the road state [v_x, phi, s, d] (phi relative to the road)."""
+    g = road.geometry
+    x, y = g.to_xy(state[2], state[3])
+    return np.array([float(state[1] + g.heading(state[2])), float(x), float(y)])
+
+
+def curved_states(road: RoadField, plane: FloatArray, state: FloatArray, dt_v: FloatArray) -> FloatArray:
+    """The plane rollout ``plane`` ([v, heading, X, Y] rows) as road states [v, phi, s, d]: each point
+    projected on the road near s_0 + the distance driven to it (``dt_v``: dt v_k per step), row 0
+    the given ``state`` itself (so the plan starts where the host is, to the bit)."""
+    g = road.geometry
+    hint = state[2] + np.concatenate([[0.0], dt_v[:-1].cumsum()])
+    s, d = g.to_frenet(plane[1:, 2], plane[1:, 3], hint[1:])
+    out = np.empty_like(plane)
+    out[:, 0] = plane[:, 0]
+    out[0, 1:] = state[1:]
+    out[1:, 1] = plane[1:, 1] - g.heading(s)
+    out[1:, 2] = s
+    out[1:, 3] = d
+    return out
+
+
+def road_accel(road: RoadField | None, states: FloatArray, n_c: int) -> FloatArray | None:
+    """The lateral acceleration [m/s^2] that holds the offset d on a curved road at the first n_c
+    predicted states, v^2 kappa / (1 - kappa d) (None on a straight road: 0)."""
+    if road is None or not road.curved:
+        return None
+    v, s, d = states[:n_c, 0], states[:n_c, 2], states[:n_c, 3]
+    kappa = road.geometry.curvature(s)
+    return v * v * kappa / (1.0 - kappa * d)
 
 
 def _variation(controls: FloatArray, u_prev: float) -> FloatArray:
@@ -250,5 +300,5 @@ def _field_level(problem: PlanningProblem, config: MPCConfig) -> float:
 def true_cost(problem: PlanningProblem, controls: ArrayLike, config: MPCConfig) -> float:
     """Numpy twin of eq. (40) with the exact dynamics and field (what the QP approximates)."""
     u = np.asarray(controls, dtype=float)
-    states = rollout(problem.state, problem.a_x, u, config, problem.v_max)
+    states = rollout(problem.state, problem.a_x, u, config, problem.v_max, problem.road)
     return _stage_terms(problem, states, u, config)

@@ -39,16 +39,31 @@ def steering_seed(problem: PlanningProblem, config: MPCConfig, target_y: float |
     """A start for the SCP that steers toward ``target_y`` (default: the target lane's centre line):
     the control horizon of the lateral PD law a_y = 0.8 (Y_ref - Y) - 1.6 v_x sin(phi) (the brake
     fallback's gains: toward the centre line, damped by the heading), clipped to a_y_max, on the
-    model of eq. (35) [m/s^2]. Zero when the host is on ``target_y``, heading straight."""
-    v, phi, _, y = (float(q) for q in problem.state)
+    model of eq. (35) [m/s^2]. Zero when the host is on ``target_y``, heading straight. On a
+    curved road the law adds the a_y that follows the road at the host's offset now,
+    v^2 kappa / (1 - kappa d) (:func:`_road_feedforward`)."""
+    v, phi, s, y = (float(q) for q in problem.state)
     goal = problem.target_y if target_y is None else float(target_y)
     seed = np.zeros(config.n_c)
+    ff = _road_feedforward(problem)
     for k in range(config.n_c):
-        seed[k] = min(max(0.8 * (goal - y) - 1.6 * v * math.sin(phi), -config.a_y_max), config.a_y_max)
+        law = 0.8 * (goal - y) - 1.6 * v * math.sin(phi)
+        seed[k] = min(max(law if ff is None else law + ff, -config.a_y_max), config.a_y_max)
         y += config.dt * v * math.sin(phi)
         phi += config.dt * seed[k] / max(v, config.v_min)
         v = min(max(v + config.dt * problem.a_x, 0.0), max(problem.v_max, float(problem.state[0])))
     return seed
+
+
+def _road_feedforward(problem: PlanningProblem) -> float | None:
+    """v^2 kappa / (1 - kappa d) at the host's state on a curved road (the a_y of following it); None
+    on a straight road."""
+    road = problem.road
+    if not road.curved:
+        return None
+    v, _, s, d = (float(q) for q in problem.state)
+    kappa = float(road.geometry.curvature(s))
+    return v * v * kappa / (1.0 - kappa * d)
 
 
 def needs_more_starts(problem: PlanningProblem, config: MPCConfig, first: SCPOutcome, fresh: bool) -> bool:
@@ -101,12 +116,14 @@ def obstacle_ahead_in_path(problem: PlanningProblem, config: MPCConfig, states: 
 
 
 def extra_seeds(problem: PlanningProblem, config: MPCConfig, first_states: FloatArray) -> list[FloatArray]:
-    """The further starts, in a fixed order: lane keeping (u = 0), the steering seed toward the
+    """The further starts, in a fixed order: lane keeping (u = 0; on a curve the road's a_y), the steering seed toward the
     target lane's centre (:func:`steering_seed`), and, when an obstacle is ahead in the path
     (:func:`obstacle_ahead_in_path`), a swerve to each side (the steering seed toward half a lane
     left, then right, of the target centre, where that stays on the road). The swerves break a
     symmetric problem's saddle at u = 0 deterministically."""
-    seeds = [np.zeros(config.n_c), steering_seed(problem, config)]
+    ff = _road_feedforward(problem)
+    keep = np.zeros(config.n_c) if ff is None else np.full(config.n_c, min(max(ff, -config.a_y_max), config.a_y_max))
+    seeds = [keep, steering_seed(problem, config)]
     if obstacle_ahead_in_path(problem, config, first_states):
         half = 0.5 * problem.road.lane_width
         for goal in (problem.target_y + half, problem.target_y - half):  # Y grows to the left

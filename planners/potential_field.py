@@ -21,6 +21,7 @@ from numpy.typing import ArrayLike, NDArray
 from styles import FieldShape
 
 from . import kernels
+from .road import RoadGeometry
 
 FloatArray = NDArray[np.float64]
 
@@ -104,6 +105,13 @@ class RoadField:
     mark_amplitude : a^r for the dashed lane marks between lanes [-]
     edge_amplitude : a^r for the two road edges (stronger than the marks) [-]
     safety_threshold : d^r of eq. (30) [m]
+    geometry : the road's shape and where its lanes exist (:class:`planners.road.RoadGeometry`;
+        None: the straight road of ``n_lanes`` lanes everywhere). X and Y here are then the road
+        coordinates (s, d) of :mod:`planners.road`: the field follows the lanes. Departure: the
+        lane marks and edges of eq. (30) stay those of the full cross-section where a lane has
+        ended; the end itself enters the host's field as a standing obstacle
+        (:mod:`stackelberg_env.agents.host.stackelberg`) and the edge beyond it is the road's
+        (:func:`stackelberg_env.sim.world.off_road`)
     """
 
     n_lanes: int
@@ -112,6 +120,7 @@ class RoadField:
     mark_amplitude: float = 0.05
     edge_amplitude: float = 1.0
     safety_threshold: float = -1.0
+    geometry: "RoadGeometry | None" = None
 
     def __post_init__(self) -> None:
         if isinstance(self.n_lanes, bool) or not isinstance(self.n_lanes, int) or self.n_lanes < 1:
@@ -124,6 +133,14 @@ class RoadField:
             raise ValueError(f"RoadField.safety_threshold must be finite, got {self.safety_threshold!r}")
         if self.edge_amplitude <= self.mark_amplitude:
             raise ValueError("RoadField.edge_amplitude must exceed mark_amplitude (edges are stronger than dashed marks)")
+        g = self.geometry
+        if g is not None and (not isinstance(g, RoadGeometry) or g.n_lanes != self.n_lanes or g.lane_width != self.lane_width):
+            raise ValueError(f"RoadField.geometry must be a RoadGeometry of {self.n_lanes} lanes of {self.lane_width} m (or None), got {g!r}")
+
+    @property
+    def curved(self) -> bool:
+        """The road bends somewhere (its geometry carries curvature)."""
+        return self.geometry is not None and self.geometry.curved
 
     @property
     def width(self) -> float:

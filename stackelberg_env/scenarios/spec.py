@@ -18,6 +18,7 @@ from typing import Mapping
 
 import numpy as np
 
+from planners.road import RoadGeometry, road_from_spec
 from styles import DrivingStyle, resolve_style
 
 __all__ = ["VehicleSpec", "Scenario", "with_styles", "check_seed", "BRAKING_BOUND", "MAX_DURATION_S"]
@@ -142,6 +143,10 @@ class Scenario:
     min_headway : smallest bumper-to-bumper gap between two vehicles in one lane at t = 0 [m], > 0:
         footprints that touch already count as a collision (see ``sim.world.collisions``), so two
         vehicles of one lane must start strictly apart
+    road : the road's shape and where its lanes exist (:func:`planners.road.road_from_spec`: a
+        mapping such as ``{"curvature": 1/500}`` or ``{"lanes": [{"lane": 3, "end": 200}]}``, or a
+        :class:`~planners.road.RoadGeometry`; kept as a RoadGeometry); None (default): the straight
+        road of ``n_lanes`` lanes, as the paper's. Every vehicle starts in a lane that exists at its x
     """
 
     name: str
@@ -152,6 +157,7 @@ class Scenario:
     lane_width: float = 3.5
     speed_limit: float = 20.0
     min_headway: float = 2.0
+    road: "RoadGeometry | None" = None
 
     def __post_init__(self) -> None:
         owner = f"scenario {self.name!r}"
@@ -183,6 +189,10 @@ class Scenario:
                 f"{owner}: min_headway must be a finite number > 0 [m] (vehicles sharing a lane must not touch at t = 0: "
                 f"touching footprints count as a collision), got {self.min_headway!r}"
             )
+        try:
+            object.__setattr__(self, "road", road_from_spec(self.road, self.n_lanes, float(self.lane_width)))
+        except ValueError as exc:
+            raise ValueError(f"{owner}: {exc}") from None
         names = [v.name for v in self.vehicles]
         if len(set(names)) != len(names):
             raise ValueError(f"{owner}: vehicle names must be unique, got {names}")
@@ -191,6 +201,9 @@ class Scenario:
                 raise ValueError(f"{owner}: vehicle {v.name!r} lane must lie in [1, {self.n_lanes}] (else it is off the road), got {v.lane}")
             if v.width >= self.lane_width:
                 raise ValueError(f"{owner}: vehicle {v.name!r} width must be < lane_width {self.lane_width}, got {v.width}")
+            if self.road is not None and not self.road.lane_exists(v.lane, v.x):
+                span = self.road.span(v.lane)
+                raise ValueError(f"{owner}: vehicle {v.name!r} starts in lane {v.lane} at x = {v.x}, where that lane does not exist (it exists for {span.begin} <= s <= {span.end})")
             if v.speed > self.speed_limit:
                 raise ValueError(f"{owner}: vehicle {v.name!r} speed must be <= speed_limit {self.speed_limit}, got {v.speed}")
         for i, a in enumerate(self.vehicles):

@@ -231,7 +231,7 @@ def _freeze(world: World) -> None:
 
 
 def world_from_scenario(scenario: Scenario) -> World:
-    road = RoadField(scenario.n_lanes, lane_width=scenario.lane_width, vehicle_width=scenario.host.width)
+    road = RoadField(scenario.n_lanes, lane_width=scenario.lane_width, vehicle_width=scenario.host.width, geometry=scenario.road)
     vs = scenario.vehicles
     world = World(
         t=0.0,
@@ -267,18 +267,29 @@ def advance(world: World, a_x: FloatArray, host_a_y: float, dt: float, v_min: fl
     cannot turn, where the paper's rate would pivot it on the spot (and off the road). At the host's
     |a_y| <= 2 m/s^2 the limit binds only below 3.2 m/s, so the paper's cases are unchanged. The
     planner's prediction model (:mod:`planners.mpc`) keeps the paper's rate.
+
+    On a curved road (:mod:`planners.road`) X, Y and phi are the road coordinates s, d and the heading
+    relative to the road's tangent, and eq. (32) takes the curvature kappa(s) of the road:
+    s' = v cos(phi) / (1 - kappa d), d' = v sin(phi), phi' = a_y / v - kappa s' (the host; the
+    followers keep heading 0 relative to the road: they follow their lane). A straight road runs the
+    paper's equations unchanged (the same operations, the same numbers).
     """
     v = world.v
-    x = world.x + dt * v * np.cos(world.phi)
-    y = world.y + dt * v * np.sin(world.phi)
-    phi = world.phi + 0.0  # a new array; followers keep their heading (+ 0, as a zero heading rate gives)
+    if world.road.curved:
+        x, y, phi, rate = _curved_kinematics(world, dt)
+    else:
+        x = world.x + dt * v * np.cos(world.phi)
+        y = world.y + dt * v * np.sin(world.phi)
+        phi, rate = world.phi + 0.0, None  # a new array; followers keep their heading (+ 0, as a zero heading rate gives)
     v0 = float(v[0])
     limit = abs(v0) * kappa_max
     phi[0] = world.phi[0] + dt * min(max(host_a_y / max(v0, v_min), -limit), limit)
+    if rate is not None:
+        phi[0] -= dt * rate[0]  # the road turns under the host: phi is relative to its tangent
     v_next = np.minimum(np.maximum(v + dt * np.asarray(a_x, dtype=float), 0.0), world.speed_limit)  # np.clip without its wrapper
     maneuvers = world.maneuvers
     if world.changing:
-        maneuvers = _lateral_step(world, x, y, phi, v_next, world.t + dt)
+        maneuvers = _lateral_step(world, x, y, phi, v_next, world.t + dt, rate)
     for a in (x, y, v_next, phi):
         a.flags.writeable = False  # a snapshot is never changed: what it derives (World.derived) stays true
     nxt = World(
@@ -289,19 +300,31 @@ def advance(world: World, a_x: FloatArray, host_a_y: float, dt: float, v_min: fl
     return nxt
 
 
-def _lateral_step(world: World, x: FloatArray, y: FloatArray, phi: FloatArray, v_next: FloatArray, t: float) -> tuple:
+def _curved_kinematics(world: World, dt: float) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """(s, d, phi) after one Euler step on a curved road and each vehicle's kappa s' [rad/s] (the
+    rate at which the road's tangent turns under it): eq. (32) in the road's frame (:func:`advance`)."""
+    geometry = world.road.geometry
+    v, phi = world.v, world.phi
+    kappa = geometry.curvature(world.x)
+    s_rate = v * np.cos(phi) / (1.0 - kappa * world.y)
+    return world.x + dt * s_rate, world.y + dt * v * np.sin(phi), phi + 0.0, kappa * s_rate
+
+
+def _lateral_step(world: World, x: FloatArray, y: FloatArray, phi: FloatArray, v_next: FloatArray, t: float, turn: "FloatArray | None" = None) -> tuple:
     """Move every follower with a lane change under way to time ``t`` (in place on the new arrays).
 
     Such a vehicle's v is its speed along X: X advances by dt v, Y is the profile of its
     :class:`LaneManeuver`, and its heading (for the footprint the collision check sees) is
-    atan2(dY/dt, v) with v floored at MIN_CHANGE_SPEED (at most 19 degrees for a 3.75 m lane).
+    atan2(dY/dt, v) with v floored at MIN_CHANGE_SPEED (on a curved road X is s, advancing by
+    dt v / (1 - kappa d), ``turn`` given) (at most 19 degrees for a 3.75 m lane).
     A finished change ends on the target lane's centre, heading 0. Returns the new maneuvers."""
     dt = t - world.t
     out = list(world.maneuvers)
+    scale = None if turn is None else world.road.geometry.s_rate_factor(world.x, world.y)
     for i, m in enumerate(world.maneuvers):
         if m is None:
             continue
-        x[i] = world.x[i] + dt * world.v[i]
+        x[i] = world.x[i] + dt * world.v[i] * (1.0 if scale is None else float(scale[i]))
         if m.finished(t):
             y[i], phi[i], out[i] = m.y_to, 0.0, None
             continue
