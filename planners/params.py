@@ -90,6 +90,11 @@ class GameConfig:
         ``planners.game.bounding_lanes``); 0 turns it off
     lane_speed_weight : weight of the host's lane-speed deficit (v^max - v_bar)^2 added to
         eq. (9); 0 gives eq. (9) exactly (see ``planners.costs.lane_speed_deficit``)
+    lane_end_weight, lane_end_time : the deadline of a lane that ends (issue 26, not in the paper:
+        its roads go on): at a prediction instant where the host is in such a lane, eq. (1)'s safety
+        term gains ``lane_end_weight * max(0, 1 - tau / lane_end_time)^2``, tau the time to the end at
+        the speed limit [-, s] (:func:`planners.game.tables.lane_end_cost`); also, while keeping
+        a lane that ends, the host intends every side that goes on further (its turn signal is on)
     host_weights : varpi^hv of eq. (11)
     cost : coefficients of eq. (1)-(20)
     safety : the longitudinal safety rule the built-in host and followers apply on top of the game
@@ -116,6 +121,8 @@ class GameConfig:
     target_gap_hysteresis: float = 0.3
     keep_longitudinal_safety: bool = True
     lane_exit_time: float = 1.5
+    lane_end_weight: float = 50.0
+    lane_end_time: float = 20.0
     host_weights: Weights = DEFAULT_HOST_WEIGHTS
     cost: CostParams = field(default_factory=CostParams)
     safety: SafetyRule = field(default_factory=SafetyRule)
@@ -139,6 +146,8 @@ class GameConfig:
         finite("GameConfig", "desire_margin", self.desire_margin, 0.0)
         finite("GameConfig", "lane_speed_weight", self.lane_speed_weight, 0.0)
         finite("GameConfig", "lane_exit_time", self.lane_exit_time, 0.0)
+        finite("GameConfig", "lane_end_weight", self.lane_end_weight, 0.0)
+        finite("GameConfig", "lane_end_time", self.lane_end_time, 0.0, strict=True)
         finite("GameConfig", "target_gap_min", self.target_gap_min, 0.0)
         finite("GameConfig", "target_gap_hysteresis", self.target_gap_hysteresis, 0.0)
         if isinstance(self.target_gap_time, bool) or not isinstance(self.target_gap_time, (int, float)) or math.isnan(self.target_gap_time) or self.target_gap_time < 0:

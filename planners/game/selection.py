@@ -9,6 +9,7 @@ announcement every host model shares.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any, Mapping
 
@@ -38,12 +39,16 @@ def announce(situation: Situation, config: GameConfig, alpha: int, option_costs:
 
     A chosen change is signalled and intended alone; while keeping the lane, the host intends every
     available side whose eq. (10) speed beats the current lane's by ``desire_margin`` and signals
-    the cheapest of those (ties to the left).
+    the cheapest of those (ties to the left). In a lane that ends (``Situation.lane_ends``) every
+    side that goes on further is wanted too.
     """
     if alpha != 0:
         return alpha, (alpha,)
     current = lane_target_speed(situation, 0, config)
     wanted = [a for a in (-1, 1) if a in option_costs and lane_target_speed(situation, a, config) > current + config.desire_margin]
+    end = situation.lane_end(0) if situation.lane_ends else None
+    if end is not None:  # a lane that ends: every side that goes on further is wanted (issue 26)
+        wanted = [a for a in (-1, 1) if a in option_costs and (a in wanted or (situation.lane_end(a) or math.inf) > end)]
     if not wanted:
         return 0, ()
     return min(wanted, key=lambda a: (option_costs[a], a)), tuple(wanted)

@@ -28,7 +28,7 @@ from .types import CostTable, Side, Situation
 
 FloatArray = NDArray[np.float64]
 
-__all__ = ["stay_costs", "side_cost_tables", "PreparedTables", "prepare_tables"]
+__all__ = ["stay_costs", "side_cost_tables", "PreparedTables", "prepare_tables", "lane_end_cost"]
 
 
 @dataclass(frozen=True)
@@ -97,6 +97,12 @@ def _side_parts(situation: Situation, alpha: int, config: GameConfig, pred: Pred
         f_mean = f_total.mean(axis=-1)
     efficiency = costs.efficiency_cost(vh[:, None, :], v_bar) + config.lane_speed_weight * costs.lane_speed_deficit(situation.v_max, v_bar)
     safety = lateral + longitudinal  # eq. (1) at |alpha| = 1 (host_safety(alpha, 0.0, lateral) is lateral exactly)
+    if situation.lane_ends:  # the deadline of a lane that ends: the current one before the exit, the target one after
+        before_exit = t < config.lane_exit_time
+        for a, mask in ((0, before_exit), (alpha, ~before_exit)):
+            end = situation.lane_end(a)
+            if end is not None:
+                safety = safety + np.where(mask, lane_end_cost(xh, end, situation.v_max, config), 0.0)[:, None, :]
     return _SideParts(alpha, follower_grid, safety, efficiency, f_mean, best_response_set(f_mean, config.tie_tolerance))
 
 
@@ -143,9 +149,22 @@ def _stay_from(situation: Situation, config: GameConfig, pred: Predictions) -> F
         longitudinal = costs.host_longitudinal_safety(xh, vh, ahead[0], ahead[1], p)
         v_bar = np.broadcast_to(costs.target_speed(situation.v_max, lane_leader_speed(ahead, situation.host, config, pred.t, 0 in situation.latched)), vh.shape)
     safety = costs.host_safety(0, longitudinal, 0.0)
+    end = situation.lane_end(0) if situation.lane_ends else None
+    if end is not None:
+        safety = safety + lane_end_cost(xh, end, situation.v_max, config)
     comfort = costs.host_comfort(0, pred.host_grid[:, None], 0.0, p)
     efficiency = costs.efficiency_cost(vh, v_bar) + config.lane_speed_weight * costs.lane_speed_deficit(situation.v_max, v_bar)
     return costs.host_cost(safety, comfort, efficiency, config.host_weights).mean(axis=-1)
+
+
+def lane_end_cost(xh: FloatArray, end: float, v_max: float, config: GameConfig) -> FloatArray:
+    """The deadline of a lane that ends at s = ``end`` (issue 26; not in the paper, whose lanes go on),
+    at predicted host positions ``xh``: lane_end_weight * max(0, 1 - tau / T)^2 with
+    tau = (end - X) / v_max the time to the end at the speed limit and T = ``lane_end_time``; it
+    grows to lane_end_weight as the end comes near. Added to eq. (1)'s safety term where the host
+    is in that lane."""
+    short = np.maximum(1.0 - (end - xh) / (v_max * config.lane_end_time), 0.0)
+    return config.lane_end_weight * short * short
 
 
 def stay_costs(situation: Situation, config: GameConfig) -> FloatArray:

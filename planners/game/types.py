@@ -66,6 +66,9 @@ class Situation:
     latched : lanes (0 current, -1 left, +1 right) whose vehicle ahead bounded the host's gap-aware
         eq. (10) at the previous decision; it keeps bounding until its gap exceeds the desired gap by
         ``GameConfig.target_gap_hysteresis`` (see :func:`bounding_lanes`)
+    lane_ends : ((lane offset, s of its end [m]), ...) for the host's lane (0) and the adjacent ones
+        (-1, +1) that end ahead of it (issue 26, not in the paper): staying in such a lane has a
+        deadline (:func:`planners.game.tables.lane_end_cost`); () on a road whose lanes go on
     """
 
     host: Car
@@ -76,6 +79,7 @@ class Situation:
     left: Side | None = None
     right: Side | None = None
     latched: frozenset = frozenset()
+    lane_ends: tuple = ()
 
     def __post_init__(self) -> None:
         if not isinstance(self.latched, frozenset) or not self.latched <= {-1, 0, 1}:
@@ -92,6 +96,13 @@ class Situation:
 
     def side(self, alpha: int) -> Side | None:
         return self.left if alpha == -1 else self.right if alpha == 1 else None
+
+    def lane_end(self, alpha: int) -> float | None:
+        """s [m] where lane ``lane + alpha`` ends ahead of the host (None: it goes on)."""
+        for a, end in self.lane_ends:
+            if a == alpha:
+                return float(end)
+        return None
 
 
 @dataclass(frozen=True)

@@ -23,7 +23,7 @@ import math
 
 from planners.safety import SafetyRule, is_admissible, max_safe_accel
 
-from stackelberg_env.sim.world import World
+from stackelberg_env.sim.world import World, lane_end_ahead
 
 __all__ = ["path_leaders", "safe_accel_limit", "lateral_guard", "change_is_safe", "lateral_bands"]
 
@@ -125,7 +125,9 @@ def _speed_x(world: World, i: int) -> float:
 def safe_accel_limit(world: World, i: int, rule: SafetyRule, dt: float | None = None) -> float:
     """The largest acceleration [m/s^2] vehicle ``i`` may apply for one step: the minimum of
     :func:`planners.safety.max_safe_accel` over its path leaders (``inf`` without any, or with the
-    rule disabled). dt : the step [s] (default ``rule.dt``)."""
+    rule disabled). dt : the step [s] (default ``rule.dt``). The end of its lane (the lane of its
+    centre, :func:`~stackelberg_env.sim.world.lane_end_ahead`) is a path leader standing at the
+    end: a built-in driver in a lane that ends stops before the end."""
     if not rule.enabled:
         return math.inf
     step = rule.dt if dt is None else dt
@@ -134,6 +136,10 @@ def safe_accel_limit(world: World, i: int, rule: SafetyRule, dt: float | None = 
     limit = math.inf
     for j, gap in path_leaders(world, i, rule):
         limit = min(limit, max_safe_accel(gap, v_i, speeds[j], step, rule))
+    end = lane_end_ahead(world, i)
+    if end is not None:  # the end of its lane: a standing obstacle at the end (issue 26)
+        gap = end - float(world.x[i]) - _footprints(world)[2][i][0]
+        limit = min(limit, max_safe_accel(gap, v_i, 0.0, step, rule))
     return limit
 
 

@@ -107,7 +107,9 @@ Starting state, termination and truncation
 ------------------------------------------
 ``reset(seed=)`` places the scenario's vehicles (Cases 1-3 as in Section VI, or a random scene
 drawn from the seed). A collision (footprint overlap) terminates the vehicles involved; the host
-leaving the road, or the host colliding, ends the game and terminates everyone. Reaching
+leaving the road, or the host colliding, ends the game and terminates everyone. On a road whose
+lanes end (``Scenario.road``, :mod:`planners.road`) reaching the end of one's lane counts as a
+collision (:func:`~stackelberg_env.sim.world.lane_end_hits`). Reaching
 ``max_steps`` (default: the scenario's duration) truncates everyone not terminated in that step
 (Gymnasium's meaning: terminated = a terminal state, bootstrap nothing; truncated = cut by the time
 limit only).
@@ -119,7 +121,8 @@ Every agent: ``t`` [s] (world time after the step), ``lane`` (1 = leftmost),
 applied [m/s^2]), ``collision``, ``action_clipped``; the host also ``a_y`` [m/s^2] and
 ``off_road``; a follower also ``engaged`` (the host announced a change into its lane and it is
 that side's follower); ``collision_cost`` (the crash cost subtracted from this step's reward, 0.0
-without a crash). The Stackelberg wrapper adds ``host`` (the host's decision and plan). No
+without a crash); on a road whose lanes end, every agent also ``lane_end`` (it reached the end of
+its lane this step). The Stackelberg wrapper adds ``host`` (the host's decision and plan). No
 wall-clock times (see ``DecisionPlanner.stats``).
 
 Version history
@@ -184,7 +187,7 @@ from stackelberg_env.sim.commands import HostCommand
 from stackelberg_env.sim.rewards import collision_costs, cycle_rewards
 from stackelberg_env.scenarios import Scenario, check_seed, get_scenario, random_scenario
 from stackelberg_env.scenarios.random import LANES_RANGE, VEHICLES_RANGE
-from stackelberg_env.sim.world import World, advance, collisions, off_road, without_vehicle, world_from_scenario
+from stackelberg_env.sim.world import World, advance, collisions, lane_end_hits, off_road, without_vehicle, world_from_scenario
 
 __all__ = ["raw_env", "env", "HOST", "EnvConfig"]
 
@@ -533,7 +536,8 @@ class raw_env(AgentSpacesMixin, BookkeepingMixin, GlobalStateMixin, RenderMixin,
         self.world = w = advance(w, a_x, self._command.a_y, self.scenario.dt)
         self.steps += 1
         self.applied_a_x = dict(zip(self._index, a_x[list(self._index.values())].tolist()))
-        crashed = {i for pair in collisions(w) for i in pair}
+        ended_lane = set(lane_end_hits(w))  # reaching a lane's end counts as a crash (issue 26)
+        crashed = {i for pair in collisions(w) for i in pair} | ended_lane
         host_off = off_road(w, 0)
         game_over = host_off or 0 in crashed
         penalty = self._collision_costs(crashed, host_off)
@@ -546,6 +550,9 @@ class raw_env(AgentSpacesMixin, BookkeepingMixin, GlobalStateMixin, RenderMixin,
             self.terminations[agent] = ended = bool(game_over or i in crashed)
             self.truncations[agent] = truncated and not ended
         self.infos.update(self._infos(crashed, host_off, penalty))
+        if w.road.geometry is not None and w.road.geometry.spans:  # a road with lanes that end
+            for agent, i in self._index.items():
+                self.infos[agent]["lane_end"] = i in ended_lane
         self._rewards_set = True
         live = [a for a in self.agents if not (self.terminations[a] or self.truncations[a])]
         self._any_done = len(live) < len(self.agents)

@@ -105,6 +105,7 @@ def summarize(tr: Trajectory, case: str, styles: dict[str, str]) -> dict:
         "final_lane": int(tr.host_lane[-1]),
         "collision": bool(tr.collision),
         "off_road": bool(tr.off_road),
+        "lane_end": bool(tr.lane_end),
         "min_gap_m": round(gap, 3),
         "min_ttc_s": round(ttc, 3),
         "duration_s": round(float(tr.t[-1] + tr.scenario.dt), 3),

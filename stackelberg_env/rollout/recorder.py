@@ -17,7 +17,7 @@ from stackelberg_env.agents.host.stackelberg import HostStep, PlannerStats
 from stackelberg_env.envs.aec import raw_env
 from stackelberg_env.envs.host_info import host_info
 from stackelberg_env.scenarios import Scenario
-from stackelberg_env.sim.world import World, collisions, off_road
+from stackelberg_env.sim.world import World, collisions, lane_end_hits, off_road
 
 __all__ = ["Trajectory", "Recorder", "host_info"]
 
@@ -44,8 +44,10 @@ class Trajectory:
     style_posterior : per cycle, the inferring host's belief after that cycle's update,
         {vehicle name: {style: probability}} (empty when the host is told the styles)
     events : collisions and road departures read from the world after each step:
-        dicts {"t", "kind" ("collision" | "off_road"), "vehicles" (names)}
-    collision : any collision happened; off_road : the host left the road
+        dicts {"t", "kind" ("collision" | "off_road" | "lane_end"), "vehicles" (names)}; "lane_end":
+        the vehicle reached the end of its lane (:func:`~stackelberg_env.sim.world.lane_end_hits`)
+    collision : any collision happened; off_road : the host left the road; lane_end : some vehicle
+        reached the end of its lane
     terminated_at : time of the first collision or road departure [s], else None
     final_world : the world right after the last step
     stats : wall-clock timings of the host planner (kept apart from the research outputs)
@@ -77,6 +79,7 @@ class Trajectory:
     stats: PlannerStats = field(repr=False, default_factory=PlannerStats)
     lanes: "np.ndarray | None" = None
     signals: "np.ndarray | None" = None
+    lane_end: bool = False
 
     def column(self, vehicle: "str | int") -> int:
         """The column of ``vehicle`` (a name such as "V2", or a column index) in the (T, n) arrays."""
@@ -156,6 +159,8 @@ class Recorder:
             self.events.append({"t": round(float(w.t), 9), "kind": "collision", "vehicles": [w.names[i], w.names[j]]})
         if off_road(w, 0):
             self.events.append({"t": round(float(w.t), 9), "kind": "off_road", "vehicles": [w.names[0]]})
+        for i in lane_end_hits(w):
+            self.events.append({"t": round(float(w.t), 9), "kind": "lane_end", "vehicles": [w.names[i]]})
         self.final_world = self._state_world = w
 
     def trajectory(self, stats: PlannerStats) -> Trajectory:
@@ -194,5 +199,6 @@ class Recorder:
             stats=stats,
             lanes=np.nan_to_num(arr("lanes"), nan=0.0).astype(int),
             signals=np.nan_to_num(arr("signals"), nan=0.0).astype(int),
+            lane_end=any(e["kind"] == "lane_end" for e in self.events),
         )
 

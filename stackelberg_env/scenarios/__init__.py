@@ -6,7 +6,8 @@
 from stackelberg_env.scenarios.cases import CASES, case1, case2, case3
 from stackelberg_env.scenarios.loading import get_scenario, load_scenario
 from stackelberg_env.scenarios.random import random_scenario
-from stackelberg_env.scenarios.spec import BRAKING_BOUND, Scenario, VehicleSpec, check_seed, with_styles
+from stackelberg_env.scenarios.roads import ROAD_SCENES, lane_drop, merge
+from stackelberg_env.scenarios.spec import BRAKING_BOUND, Scenario, VehicleSpec, check_seed, with_road, with_styles
 
 __all__ = [
     "VehicleSpec",
@@ -19,6 +20,10 @@ __all__ = [
     "load_scenario",
     "get_scenario",
     "with_styles",
+    "with_road",
+    "merge",
+    "lane_drop",
+    "ROAD_SCENES",
     "check_seed",
     "BRAKING_BOUND",
 ]

@@ -10,7 +10,8 @@ from styles import DrivingStyle
 
 from stackelberg_env.scenarios.cases import CASES
 from stackelberg_env.scenarios.random import random_scenario
-from stackelberg_env.scenarios.spec import Scenario, with_styles
+from stackelberg_env.scenarios.roads import ROAD_SCENES
+from stackelberg_env.scenarios.spec import Scenario, with_road, with_styles
 
 __all__ = ["load_scenario", "get_scenario", "read_toml"]
 
@@ -62,18 +63,21 @@ def load_scenario(path: str | Path) -> Scenario:
         raise ValueError(f"{p}: {exc}") from None
 
 
-def get_scenario(scenario: "str | Scenario | Path", styles: Mapping[str, str | DrivingStyle] | None = None) -> Scenario:
-    """A Scenario from a case name ("case1".."case3", "random" = ``random_scenario(0)``), a TOML path or a
-    Scenario, with styles applied."""
+def get_scenario(scenario: "str | Scenario | Path", styles: Mapping[str, str | DrivingStyle] | None = None, road: object = None) -> Scenario:
+    """A Scenario from a case name ("case1".."case3", "merge", "lane_drop", "random" =
+    ``random_scenario(0)``), a TOML path or a Scenario, with styles applied and, when ``road`` is
+    given, its road replaced (:func:`~stackelberg_env.scenarios.spec.with_road`)."""
     if isinstance(scenario, Scenario):
         base = scenario
     elif isinstance(scenario, Path) or (isinstance(scenario, str) and scenario.endswith(".toml")):
         base = load_scenario(scenario)
     elif isinstance(scenario, str) and scenario in CASES:
         base = CASES[scenario]()
+    elif isinstance(scenario, str) and scenario in ROAD_SCENES:
+        base = ROAD_SCENES[scenario]()
     elif isinstance(scenario, str) and scenario == "random":
         base = random_scenario(0)
     else:
-        raise ValueError(f"scenario must be one of {sorted(CASES) + ['random']}, a .toml path or a Scenario, got {scenario!r}")
-    return with_styles(base, styles)
+        raise ValueError(f"scenario must be one of {sorted(CASES) + sorted(ROAD_SCENES) + ['random']}, a .toml path or a Scenario, got {scenario!r}")
+    return with_road(with_styles(base, styles), road)
 

@@ -21,7 +21,7 @@ import numpy as np
 from planners.road import RoadGeometry, road_from_spec
 from styles import DrivingStyle, resolve_style
 
-__all__ = ["VehicleSpec", "Scenario", "with_styles", "check_seed", "BRAKING_BOUND", "MAX_DURATION_S"]
+__all__ = ["VehicleSpec", "Scenario", "with_styles", "with_road", "check_seed", "BRAKING_BOUND", "MAX_DURATION_S"]
 
 
 # Deceleration every vehicle can apply [m/s^2]: the magnitude of the lower bound of the host's and
@@ -248,3 +248,15 @@ def with_styles(scenario: Scenario, styles: Mapping[str, str | DrivingStyle] | N
     vehicles = tuple(replace(v, style=styles[v.name]) if v.name in styles else v for v in scenario.vehicles)
     return replace(scenario, vehicles=vehicles)
 
+
+
+def with_road(scenario: Scenario, road: object) -> Scenario:
+    """Copy of ``scenario`` on the road ``road`` (a mapping of :func:`planners.road.road_from_spec`,
+    e.g. ``{"curvature": 1/500}``, or a RoadGeometry); None: ``scenario`` itself. Replaces the
+    scenario's shape; a mapping without ``"lanes"`` keeps the scenario's lanes that begin or end
+    (``with_road(merge(), {"curvature": 1/500})`` is the merge on a bend)."""
+    if road is None:
+        return scenario
+    if isinstance(road, Mapping) and "lanes" not in road and scenario.road is not None and scenario.road.spans:
+        road = {**road, "lanes": list(scenario.road.spans)}
+    return replace(scenario, road=road)

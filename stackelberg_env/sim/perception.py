@@ -32,7 +32,7 @@ from planners.game import Car, Follower, Side, Situation
 
 from stackelberg_env.sim.world import World
 
-__all__ = ["nearest_ahead", "nearest_behind", "lane_neighbours", "side_follower", "HostContext", "host_context", "HostNeighbours", "host_neighbours", "follower_engaged", "engaged_followers", "own_leaders"]
+__all__ = ["lanes_here", "nearest_ahead", "nearest_behind", "lane_neighbours", "side_follower", "HostContext", "host_context", "HostNeighbours", "host_neighbours", "follower_engaged", "engaged_followers", "own_leaders"]
 
 
 def _others(world: World) -> "list[int] | None":
@@ -153,6 +153,47 @@ def _car(world: World, j: int | None) -> Car | None:
     return Car(xs[j], vs[j])
 
 
+def lanes_here(world: World, host: int = 0) -> int:
+    """How many lanes the host's game sees at its position: those that exist at its s (lanes that
+    begin or end, :mod:`planners.road`; only the rightmost ones do, so they are 1 .. this number),
+    at least its own lane; ``n_lanes`` on a road whose lanes exist everywhere."""
+    g = world.road.geometry
+    if g is None or not g.spans:
+        return world.road.n_lanes
+    return max(int(g.lanes_at(world.as_lists()[0][host])), world.as_lists()[2][host])
+
+
+def _lane_ends(world: World, lane: int, host: int) -> tuple:
+    """((lane offset, s of its end), ...) of the host's lane and its neighbours that end ahead of it
+    (``Situation.lane_ends``); () on a road whose lanes go on."""
+    g = world.road.geometry
+    if g is None or not g.spans:
+        return ()
+    x = world.as_lists()[0][host]
+    out = []
+    for alpha in (0, -1, 1):
+        span = g.span(lane + alpha)
+        if span is not None and x < span.end and math.isfinite(span.end):
+            out.append((alpha, float(span.end)))
+    return tuple(out)
+
+
+def _with_lane_end(world: World, lane: int, host: int, car: Car | None) -> Car | None:
+    """``car`` (a vehicle ahead of the host in ``lane``), or the end of ``lane`` ahead of the host if
+    that is nearer: a car standing with its rear at the end (issue 26's lane end in the host's game,
+    a departure from the paper, whose lanes go on: the costs of staying in a lane that ends, eq. (2)
+    and the gap-aware eq. (10), then rise as its end approaches, a deadline)."""
+    g = world.road.geometry
+    if g is None or not g.spans:
+        return car
+    span = g.span(lane)
+    x = world.as_lists()[0][host]
+    if span is None or not x < span.end:
+        return car
+    end = Car(span.end + 0.5 * float(world.length[host]), 0.0)
+    return end if car is None or end.x < car.x else car
+
+
 @dataclass(frozen=True)
 class HostContext:
     """The host's Situation plus which vehicle index plays the follower on each side."""
@@ -183,9 +224,10 @@ def host_neighbours(world: World, config: GameConfig, host: int = 0) -> HostNeig
     xs, _, lanes = world.as_lists()
     lane, hx = lanes[host], xs[host]
     sides = {}
+    n_lanes = lanes_here(world, host)
     for alpha in (-1, 1):
         target = lane + alpha
-        if not 1 <= target <= world.road.n_lanes:
+        if not 1 <= target <= n_lanes:
             continue
         f = side_follower(world, host, target, config)
         f_ahead = None if f is None else nearest_ahead(world, target, xs[f], exclude=(host, f), heading=True)
@@ -218,13 +260,15 @@ def host_context(
             followers[alpha] = f
             follower = Follower(_car(world, f), weights_of(f), ahead=_car(world, f_ahead), name=world.names[f])
         a_y = None if lateral_accel is None else lateral_accel.get(alpha)
-        sides[alpha] = Side(follower=follower, ahead=_car(world, s_ahead), lateral_accel=a_y)
+        ahead = _with_lane_end(world, lane + alpha, host, _car(world, s_ahead))
+        sides[alpha] = Side(follower=follower, ahead=ahead, lateral_accel=a_y)
     situation = Situation(
         host=_car(world, host),
         lane=lane,
-        n_lanes=world.road.n_lanes,
+        n_lanes=lanes_here(world, host),
         v_max=float(world.speed_limit),
-        ahead=_car(world, nb.ahead),
+        ahead=_with_lane_end(world, lane, host, _car(world, nb.ahead)),
+        lane_ends=_lane_ends(world, lane, host),
         left=sides[-1],
         right=sides[1],
     )
@@ -239,7 +283,7 @@ def _announced_follower(world: World, side: int, config: GameConfig, host: int) 
         entry = host_neighbours(world, config, host).sides.get(side)
         return None if entry is None else entry[0]
     target = world.as_lists()[2][host] + side
-    return side_follower(world, host, target, config) if side != 0 and 1 <= target <= world.road.n_lanes else None
+    return side_follower(world, host, target, config) if side != 0 and 1 <= target <= lanes_here(world, host) else None
 
 
 def engaged_followers(world: World, intention: "tuple[int, ...]", config: GameConfig, host: int = 0) -> frozenset[int]:

@@ -22,7 +22,7 @@ from stackelberg_env.scenarios import Scenario
 FloatArray = NDArray[np.float64]
 
 __all__ = [
-    "World", "world_from_scenario", "advance", "collisions", "off_road", "without_vehicle", "MIN_TURN_RADIUS", "KAPPA_MAX",
+    "World", "world_from_scenario", "advance", "collisions", "off_road", "lane_end_hits", "lane_end_ahead", "without_vehicle", "MIN_TURN_RADIUS", "KAPPA_MAX",
     "LaneManeuver", "begin_lane_changes", "SIGNAL_TIME", "LATERAL_ACCEL_COMFORT", "MIN_CHANGE_DURATION", "MIN_CHANGE_SPEED",
 ]
 
@@ -443,3 +443,29 @@ def off_road(world: World, i: int) -> bool:
             return False
     ys = _corners(world, i)[:, 1]
     return bool(ys.min() < 0.0 or ys.max() > world.road.width)
+
+
+def lane_end_hits(world: World) -> list[int]:
+    """The vehicles still in a lane at its end (or in a lane before it begins): the lane of the
+    centre (:meth:`World.lanes`) does not exist at the front bumper's s. This counts as an event like
+    a collision (issue 26): a lane end is a hard boundary, and a vehicle in that lane must stop
+    before it. Empty on a road whose lanes all exist everywhere."""
+    g = world.road.geometry
+    if g is None or not g.spans:
+        return []
+    lanes = world.lanes()
+    front = world.x + 0.5 * world.length
+    count = g.lanes_at(front)
+    return [i for i in range(world.n) if int(lanes[i]) > int(count[i])]
+
+
+def lane_end_ahead(world: World, i: int) -> "float | None":
+    """s [m] of the end of vehicle ``i``'s lane (the lane of its centre) ahead of its centre (None:
+    its lane goes on). A vehicle in that lane must stop before it."""
+    g = world.road.geometry
+    if g is None or not g.spans:
+        return None
+    span = g.span(int(world.lanes()[i]))
+    if span is None or not math.isfinite(span.end) or span.end <= float(world.x[i]):
+        return None
+    return float(span.end)

@@ -32,12 +32,13 @@ from planners.game import HostDecision, PreparedTables, Side, Situation, boundin
 from planners.mpc import MPCConfig, MPCPlanner, PlanningProblem, PlanResult
 from planners.params import GameConfig
 from planners.potential_field import VehicleFieldSource
+from styles import get_style
 
 from stackelberg_env.agents.responses import ResponseModel, StyleResponseModel
 from stackelberg_env.agents.safety import lateral_guard, safe_accel_limit
 from stackelberg_env.sim.commands import HostCommand
 from stackelberg_env.sim.perception import HostContext, host_context
-from stackelberg_env.sim.world import World
+from stackelberg_env.sim.world import World, lane_end_ahead
 
 __all__ = ["DecisionPlanner", "StackelbergPlanner", "HostStep", "PlannerStats"]
 
@@ -145,6 +146,20 @@ class DecisionPlanner:
         return HostContext(replace(ctx.situation, latched=latched), ctx.followers)
 
     def _obstacles(self, world: World, decision: HostDecision, followers: dict[int, int]) -> VehicleFieldSource | None:
+        found = self._vehicle_sources(world, decision, followers)
+        end = lane_end_ahead(world, 0)
+        if end is None or end - float(world.x[0]) > self.field_range:
+            return found
+        # the end of the host's lane: a standing vehicle's field (normal style) with its rear at the end
+        n_p, lane_y = self.mpc.config.n_p, float(world.road.lane_center(int(world.lanes()[0])))
+        xs = np.full((1, n_p), end + 0.5 * float(world.length[0]))
+        ys, vs = np.full((1, n_p), lane_y), np.zeros((1, n_p))
+        shape = (get_style("normal").field,)
+        if found is None:
+            return VehicleFieldSource(xs, ys, vs, shape)
+        return VehicleFieldSource(np.vstack([found.x, xs]), np.vstack([found.y, ys]), np.vstack([found.v, vs]), found.shapes + shape)
+
+    def _vehicle_sources(self, world: World, decision: HostDecision, followers: dict[int, int]) -> VehicleFieldSource | None:
         cfg = self.mpc.config
         idx = (np.flatnonzero(np.abs(world.x[1:] - world.x[0]) <= self.field_range) + 1).tolist()
         if not idx:
@@ -209,7 +224,7 @@ class DecisionPlanner:
                 s.host, s.lane, s.n_lanes, s.v_max, s.ahead,
                 s.left and Side(s.left.follower, s.left.ahead, self._lateral.get(-1)),
                 s.right and Side(s.right.follower, s.right.ahead, self._lateral.get(1)),
-                s.latched,
+                s.latched, s.lane_ends,
             )
             ctx = HostContext(situation, ctx.followers)
             new = self._decide(world, ctx, situation, predicted)
