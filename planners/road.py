@@ -33,6 +33,8 @@ from typing import Mapping
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .checks import finite
+
 FloatArray = NDArray[np.float64]
 
 __all__ = ["Segment", "LaneSpan", "RoadGeometry", "road_from_spec", "ROAD_KEYS", "MAX_CURVATURE"]
@@ -42,12 +44,8 @@ __all__ = ["Segment", "LaneSpan", "RoadGeometry", "road_from_spec", "ROAD_KEYS",
 MAX_CURVATURE = 1.0 / 50.0
 
 
-def _finite(owner: str, name: str, value: object, low: float | None = None, strict: bool = False) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating)) or not math.isfinite(value):
-        raise ValueError(f"{owner}: {name} must be a finite number, got {value!r}")
-    if low is not None and (value <= low if strict else value < low):
-        raise ValueError(f"{owner}: {name} must be {'>' if strict else '>='} {low}, got {value!r}")
-    return float(value)
+def _real(owner: str, name: str, value: object, low: float | None = None, strict: bool = False) -> float:
+    return finite(owner, name, value, low, strict, numpy_ok=True)
 
 
 @dataclass(frozen=True)
@@ -59,8 +57,8 @@ class Segment:
     curvature: float = 0.0
 
     def __post_init__(self) -> None:
-        _finite("Segment", "length", self.length, 0.0, strict=True)
-        _finite("Segment", "curvature", self.curvature)
+        _real("Segment", "length", self.length, 0.0, strict=True)
+        _real("Segment", "curvature", self.curvature)
         if abs(self.curvature) > MAX_CURVATURE:
             raise ValueError(f"Segment: curvature must lie in [-{MAX_CURVATURE:g}, {MAX_CURVATURE:g}] 1/m (radius >= 50 m), got {self.curvature!r}")
 
@@ -105,8 +103,8 @@ class RoadGeometry:
     def __post_init__(self) -> None:
         if isinstance(self.n_lanes, bool) or not isinstance(self.n_lanes, int) or not 1 <= self.n_lanes <= 5:
             raise ValueError(f"road: n_lanes must be an integer in [1, 5], got {self.n_lanes!r}")
-        _finite("road", "lane_width", self.lane_width, 0.0, strict=True)
-        _finite("road", "start", self.start)
+        _real("road", "lane_width", self.lane_width, 0.0, strict=True)
+        _real("road", "start", self.start)
         object.__setattr__(self, "segments", tuple(self.segments))
         object.__setattr__(self, "spans", tuple(sorted(self.spans, key=lambda p: p.lane)))
         for seg in self.segments:
@@ -323,11 +321,11 @@ def road_from_spec(spec: "Mapping | RoadGeometry | None", n_lanes: int, lane_wid
         raise ValueError(f"road: unknown keys {unknown}; allowed: {list(ROAD_KEYS)}")
     if "curvature" in spec and "segments" in spec:
         raise ValueError("road: give either 'curvature' (one arc) or 'segments', not both")
-    start = _finite("road", "start", spec.get("start", -200.0 if "curvature" in spec else 0.0))
+    start = _real("road", "start", spec.get("start", -200.0 if "curvature" in spec else 0.0))
     segments: list[Segment] = []
     if "curvature" in spec:
-        kappa = _finite("road", "curvature", spec["curvature"])
-        length = _finite("road", "length", spec.get("length", 3000.0), 0.0, strict=True)
+        kappa = _real("road", "curvature", spec["curvature"])
+        length = _real("road", "length", spec.get("length", 3000.0), 0.0, strict=True)
         if kappa != 0.0:
             segments = [Segment(length, kappa)]
     elif "segments" in spec:

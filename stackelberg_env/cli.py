@@ -240,8 +240,41 @@ def _make_env(args: argparse.Namespace, styles: dict[str, str], video: bool):
     return raw_env(
         scenario=args.scenario, styles=styles, follower_model=args.follower_model, game_config=game, mpc_config=mpc,
         observation=args.observation_spec, max_steps=_max_steps(args.duration, mpc.dt), follower_lane_changes=args.follower_lane_changes,
+        road=parse_road(args.road),
         render_mode="rgb_array" if video else None, render_options=({"field": True} if args.video_field else None) if video else None,
     )
+
+
+def parse_road(text: "str | None") -> "dict | None":
+    """``--road``: a JSON object of :func:`planners.road.road_from_spec` ('{"curvature": 0.002}') or
+    ``KEY=NUMBER`` pairs separated by commas (``curvature=0.002,length=2000``); None: the scenario's
+    road. A bad value is a ValueError naming --road."""
+    import json
+
+    if text is None:
+        return None
+    text = text.strip()
+    try:
+        if text.startswith("{"):
+            spec = json.loads(text)
+            if not isinstance(spec, dict):
+                raise ValueError("not an object")
+        else:
+            spec = {}
+            for item in text.split(","):
+                key, sep, value = item.partition("=")
+                if not sep:
+                    raise ValueError(f"{item!r} is not KEY=NUMBER")
+                spec[key.strip()] = float(value)
+    except ValueError as exc:
+        raise ValueError(f"--road must be a JSON object such as '{{\"curvature\": 0.002}}' or KEY=NUMBER pairs such as curvature=0.002, got {text!r} ({exc})") from None
+    from planners.road import road_from_spec
+
+    try:
+        road_from_spec(spec, 1, 3.5)  # the keys and numbers, before any work (lanes are checked with the scenario)
+    except ValueError as exc:
+        raise ValueError(f"--road: {exc}") from None
+    return spec
 
 
 def _host_spec(args: argparse.Namespace):
@@ -367,7 +400,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         video_path = writable_file(args.video, "--video")
     styles = _parse_styles(args.style)
     if args.scenario != "random":
-        _check_dt(get_scenario(args.scenario, styles), args.configs[1])  # a bad name, file or style fails here, before any work
+        _check_dt(get_scenario(args.scenario, styles, parse_road(args.road)), args.configs[1])  # a bad name, file, style or road fails here, before any work
     env = _make_env(args, styles, video_path is not None)
     from stackelberg_env.rollout.episode import host_for
 
@@ -572,10 +605,12 @@ def _add_run(sub) -> None:
     from stackelberg_env.agents.host import host_model_names
 
     p = sub.add_parser("run", help="run one closed-loop episode and print the host's decisions")
-    p.add_argument("scenario", help="case1 | case2 | case3 | random | path to a .toml scenario")
+    p.add_argument("scenario", help="case1 | case2 | case3 | merge | lane_drop | random | path to a .toml scenario")
     p.add_argument("--seed", type=int, default=0, help="reset seed; for 'random' it chooses the scene (default 0)")
     p.add_argument("--style", action="append", metavar="NAME=STYLE", help="style of a vehicle, e.g. V2=aggressive (repeatable)")
     p.add_argument("--follower-lane-changes", action="store_true", help="the built-in followers change lanes too (docs/traffic.md; default: they keep their lanes, as the paper assumes)")
+    p.add_argument("--road", metavar="SPEC", help="replace the scenario's road: curvature=0.002 (the whole road one arc of radius 500 m) or a JSON object "
+                   "('{\"segments\": [{\"length\": 100}, {\"length\": 300, \"curvature\": 0.004}]}'; docs/roads.md)")
     p.add_argument("--duration", type=float, metavar="SECONDS", help=f"simulated time of the episode, rounded to whole cycles, at most {MAX_DURATION_S:g} s (default: the scenario's duration_s)")
     p.add_argument("--json", metavar="FILE", help="write the run in summary.json's run format")
     p.add_argument("--trajectory", action="store_true", help="with --json: add the per-step record (every vehicle's state, the host's decisions and plan sources)")

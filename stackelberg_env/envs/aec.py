@@ -403,9 +403,9 @@ class raw_env(AgentSpacesMixin, BookkeepingMixin, GlobalStateMixin, RenderMixin,
         self._rng: np.random.Generator | None = None
         if self._random:
             largest = [r if isinstance(r, int) else max(r) for r in self._random_shape]
-            self.scenario = get_scenario(random_scenario(0, *largest), cfg.styles)
+            self.scenario = get_scenario(random_scenario(0, *largest, road=cfg.random_road), cfg.styles, cfg.road)
         else:
-            self.scenario = get_scenario(cfg.scenario, cfg.styles)
+            self.scenario = get_scenario(cfg.scenario, cfg.styles, cfg.road)
         check_dt(self.scenario, self.mpc_config)
         self.follower_models = resolve_follower_models(cfg.follower_model, [v.name for v in self.scenario.vehicles])
         self._max_steps_arg = cfg.max_steps
@@ -424,8 +424,8 @@ class raw_env(AgentSpacesMixin, BookkeepingMixin, GlobalStateMixin, RenderMixin,
         any seed takes one from the OS."""
         self._rng, scene_seed = next_scene_seed(self._rng, seed)
         if self._random:
-            base = random_scenario(scene_seed, *random_size(self._random_shape, scene_seed))
-            self.scenario = get_scenario(base, self._styles) if self._styles else base
+            base = random_scenario(scene_seed, *random_size(self._random_shape, scene_seed), road=self.config.random_road)
+            self.scenario = get_scenario(base, self._styles, self.config.road) if self._styles or self.config.road is not None else base
         self.world = world_from_scenario(self.scenario)
         self.agents = self.possible_agents[: len(self.scenario.vehicles)]
         self._index = {a: i for i, a in enumerate(self.agents)}

@@ -20,11 +20,12 @@ import numpy as np
 from planners.checks import flag
 from planners.mpc import MPCConfig
 from planners.params import GameConfig
+from planners.road import RoadGeometry
 
 from stackelberg_env.envs.render import RenderOptions
 from stackelberg_env.envs.spaces import FOLLOWER_ACTION_KINDS
 from stackelberg_env.scenarios import Scenario
-from stackelberg_env.scenarios.random import LANES_RANGE, VEHICLES_RANGE
+from stackelberg_env.scenarios.random import LANES_RANGE, RANDOM_ROADS, VEHICLES_RANGE
 
 __all__ = ["EnvConfig", "check_number", "check_flag", "check_random_size", "RENDER_MODES"]
 
@@ -97,6 +98,12 @@ class EnvConfig:
     observation : "kinematics" (default, 38 floats), "occupancy_grid", a dict such as
         ``{"type": "kinematics", "vehicles_count": 6}``, a spec object or an observer
         (:mod:`stackelberg_env.observations`)
+    road : the road, replacing the scenario's (a mapping of :func:`planners.road.road_from_spec`,
+        e.g. ``{"curvature": 1/500}`` bends the whole road into an arc of radius 500 m, keeping the
+        scenario's lanes that begin or end; None: the scenario's own); checked when the env is built
+    random_road : the road of the "random" scenes: "straight" (default; every seed draws the scene
+        it always drew), "curve", "lane_drop" or "any" (one of those three, drawn from the seed;
+        :func:`~stackelberg_env.scenarios.random.random_road`)
     collision_cost : what a crash costs the vehicles in it (the host also for leaving the road),
         subtracted from their reward of that step: "bound" (default) = the bound of that agent's
         per-step cost (:func:`~stackelberg_env.sim.rewards.follower_cost_bound`, eq. 20; the host's
@@ -120,6 +127,8 @@ class EnvConfig:
     follower_model: "str | Mapping[str, str] | None" = None
     observation: Any = "kinematics"
     collision_cost: "str | float" = "bound"
+    road: "Mapping[str, Any] | None" = None
+    random_road: str = "straight"
 
     def __post_init__(self) -> None:
         if self.styles is not None and not isinstance(self.styles, Mapping):
@@ -127,6 +136,9 @@ class EnvConfig:
         if self.render_mode is not None:
             _check_choice("render_mode", self.render_mode, (None,) + RENDER_MODES)
         _check_choice("follower_actions", self.follower_actions, FOLLOWER_ACTION_KINDS)
+        _check_choice("random_road", self.random_road, RANDOM_ROADS)
+        if self.road is not None and not isinstance(self.road, (Mapping, RoadGeometry)):
+            raise ValueError(f"road must be a mapping such as {{'curvature': 0.002}}, a RoadGeometry or None, got {self.road!r}")
         m = self.max_steps
         if m is not None and (isinstance(m, bool) or not isinstance(m, int) or m < 1):
             raise ValueError(f"max_steps must be a positive integer or None, got {m!r}")

@@ -39,6 +39,7 @@ from typing import Any, Mapping
 import numpy as np
 from PIL import Image, ImageDraw, ImageFont
 
+from stackelberg_env.envs.render_road import RoadView, draw_road, draw_road_marks, view_margins
 from stackelberg_env.sim.world import World
 
 __all__ = [
@@ -198,9 +199,17 @@ class _Canvas:
     x_left: float  # X [m] at the left edge
     road_top_m: float  # Y [m] at the top row of the scene
     small: Any
+    view: Any = None  # a render_road.RoadView on a road with a geometry (curves, lane ends), else None
 
     def to_px(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
-        return np.stack([(np.asarray(x) - self.x_left) * self.scale, self.hud_h + (self.road_top_m - np.asarray(y)) * self.scale], axis=-1)
+        """Pixels of road points (X, Y) = (s, d); through the road's view when it has a geometry."""
+        if self.view is not None:
+            x, y = self.view.local(x, y)
+        return self.to_local_px(x, y)
+
+    def to_local_px(self, u: np.ndarray, w: np.ndarray) -> np.ndarray:
+        """Pixels of frame points (u, w) [m] (the road's own coordinates on a straight road)."""
+        return np.stack([(np.asarray(u) - self.x_left) * self.scale, self.hud_h + (self.road_top_m - np.asarray(w)) * self.scale], axis=-1)
 
 
 def _draw_lanes(cv: _Canvas, world: World) -> None:
@@ -345,6 +354,9 @@ def render_frame(
         plan came from, written in the HUD when given
     """
     opt = RenderOptions.from_mapping(options)
+    geometry = world.road.geometry
+    if geometry is not None:
+        return _render_on_geometry(world, plan_states, intention, opt, decision, host_a_x, plan_source, plan_dt)
     scale = opt.width / opt.span_m  # px per m
     road_w = world.road.width
     hud_h = HUD_HEIGHT if opt.hud else 0
@@ -363,11 +375,64 @@ def render_frame(
     img = Image.fromarray(base)
     cv = _Canvas(ImageDraw.Draw(img), opt, width, height, hud_h, scale, x_left, road_top_m, _font(13))
     _draw_lanes(cv, world)
+    return _finish_frame(cv, img, world, plan_states, intention, decision, host_a_x, plan_source, plan_dt)
+
+
+def _render_on_geometry(world: World, plan_states, intention, opt: "RenderOptions", decision, host_a_x, plan_source, plan_dt: float) -> np.ndarray:
+    """:func:`render_frame` on a road with a geometry (:mod:`stackelberg_env.envs.render_road`): the
+    plane turned to the host's road tangent, curves, lane ends and ramps drawn as they are."""
+    geometry = world.road.geometry
+    scale = opt.width / opt.span_m
+    above, below = view_margins(geometry, opt.span_m, opt.behind_fraction)
+    hud_h = HUD_HEIGHT if opt.hud else 0
+    scene_h = int(np.ceil((world.road.width + 2 * opt.margin_m + above + below) * scale))
+    height, width = hud_h + scene_h, opt.width
+    x_left = float(world.x[0]) - opt.span_m * opt.behind_fraction
+    road_top_m = world.road.width + opt.margin_m + above
+    base = np.empty((height, width, 3), dtype=np.uint8)
+    base[:] = _GRASS
+    img = Image.fromarray(base)
+    view = RoadView(geometry, float(world.x[0]))
+    cv = _Canvas(ImageDraw.Draw(img), opt, width, height, hud_h, scale, x_left, road_top_m, _font(13), view)
+    reach = opt.span_m + 2.0 * (above + below) + 20.0
+    draw_road(cv, geometry, view, x_left - 20.0, x_left + reach)
+    if opt.field:
+        a = _field_tint_on_view(world, cv, scene_h)[:, :, None]
+        arr = np.asarray(img, dtype=float)
+        road = (np.abs(arr - np.array(_ROAD, dtype=float)).sum(axis=-1) < 1.0)[:, :, None]  # tint the road surface only
+        img = Image.fromarray(np.where(road, np.round(arr * (1.0 - a) + _FIELD_TINT * a), arr).astype(np.uint8))
+        cv = _Canvas(ImageDraw.Draw(img), opt, width, height, hud_h, scale, x_left, road_top_m, _font(13), view)
+        draw_road_marks(cv, geometry, view, x_left - 20.0, x_left + reach)
+    return _finish_frame(cv, img, world, plan_states, intention, decision, host_a_x, plan_source, plan_dt)
+
+
+def _field_tint_on_view(world: World, cv: "_Canvas", scene_h: int) -> np.ndarray:
+    """(height, width) opacity of the eq. (31) field over the whole frame, the pixels mapped back to
+    road coordinates through the view (the HUD rows 0)."""
+    from planners.potential_field import VehicleFieldSource, combined_potential
+
+    step = 4
+    u = (np.arange(0, cv.width, step) + 0.5 * step) / cv.scale + cv.x_left
+    w = cv.road_top_m - (np.arange(0, scene_h, step) + 0.5 * step) / cv.scale
+    U, W = np.meshgrid(u, w)
+    s, d = cv.view.road(U, W)
+    src = None
+    if world.n > 1:
+        src = VehicleFieldSource(world.x[1:], world.y[1:], world.v[1:], tuple(st.field for st in world.styles[1:]))
+    alpha = 0.65 * np.clip(combined_potential(s, d, src, world.road) / 1.2, 0.0, 1.0)
+    out = np.zeros((cv.height, cv.width))
+    out[cv.hud_h :] = np.repeat(np.repeat(alpha, step, axis=0), step, axis=1)[:scene_h, : cv.width]
+    return out
+
+
+def _finish_frame(cv: "_Canvas", img, world: World, plan_states, intention, decision, host_a_x, plan_source, plan_dt: float) -> np.ndarray:
+    """Plan, vehicles, scale bar and HUD on a frame whose road is drawn."""
+    opt = cv.opt
     if opt.plan and plan_states is not None and len(plan_states):
         _draw_ghosts(cv, world, plan_states, plan_dt)
         _draw_plan(cv, plan_states, plan_dt)
     _draw_vehicles(cv, world, intention)
-    if opt.scale_bar and opt.margin_m * scale >= 8:
+    if opt.scale_bar and opt.margin_m * cv.scale >= 8:
         _draw_scale_bar(cv)
     if opt.hud:
         _draw_hud(cv, world, intention, decision, host_a_x, plan_source)

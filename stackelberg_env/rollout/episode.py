@@ -45,6 +45,7 @@ def run_episode(
     inference: Any = None,
     observation: Any = "kinematics",
     follower_lane_changes: bool = False,
+    road: "Mapping[str, Any] | None" = None,
 ) -> Trajectory:
     """Run one episode with built-in policies (or plugged-in followers) and return its :class:`Trajectory`.
 
@@ -69,6 +70,7 @@ def run_episode(
         them (``Trajectory.style_posterior`` records its belief each cycle)
     observation : as for raw_env (plugged-in policies see, and are anticipated with, that layout)
     follower_lane_changes : as for raw_env: the built-in followers choose lanes (default False)
+    road : as for raw_env: replaces the scenario's road, e.g. ``{"curvature": 1/500}``
 
     With ``anticipate`` (default) the host's response model queries the plugged-in
     policies on counterfactual observations (:class:`PolicyResponseModel`); without
@@ -78,7 +80,7 @@ def run_episode(
     env = raw_env(
         scenario=scenario, styles=styles, game_config=game_config, mpc_config=mpc_config, max_steps=max_steps,
         follower_actions=follower_actions, follower_model=follower_model, observation=observation,
-        follower_lane_changes=follower_lane_changes,
+        follower_lane_changes=follower_lane_changes, road=road,
     )
     return play_episode(env, follower_policies, seed=seed, anticipate=anticipate, host=host)
 

@@ -11,7 +11,10 @@ from stackelberg_env.scenarios.spec import BRAKING_BOUND, Scenario, VehicleSpec,
 # the safety rule whose safe set every random start lies in (both vehicles braking at the bound)
 START_RULE = SafetyRule(brake=BRAKING_BOUND, dt=0.1)
 
-__all__ = ["random_scenario", "LANES_RANGE", "VEHICLES_RANGE"]
+__all__ = ["random_scenario", "random_road", "LANES_RANGE", "VEHICLES_RANGE", "RANDOM_ROADS"]
+
+# The road kinds a random scene may draw (random_road); "straight" draws nothing more
+RANDOM_ROADS = ("straight", "curve", "lane_drop", "any")
 
 # Inclusive ranges of a random scene's size: lanes, and vehicles with the host
 LANES_RANGE = (2, 5)
@@ -33,7 +36,7 @@ def _avoidable(rear_x: float, rear_v: float, front_x: float, front_v: float, len
     return is_admissible(-BRAKING_BOUND, gap, rear_v, front_v, START_RULE.dt, START_RULE)
 
 
-def random_scenario(seed: int, n_lanes: int = 3, n_vehicles: int = 6, duration_s: float = 20.0) -> Scenario:
+def random_scenario(seed: int, n_lanes: int = 3, n_vehicles: int = 6, duration_s: float = 20.0, road: str = "straight") -> Scenario:
     """A valid random scene: host at X = 0 plus ``n_vehicles - 1`` obstacle vehicles.
 
     Lanes, positions, speeds (8..20 m/s) and styles (the three presets) are drawn from
@@ -53,6 +56,8 @@ def random_scenario(seed: int, n_lanes: int = 3, n_vehicles: int = 6, duration_s
     n_vehicles : 2..100, host included
     duration_s : the scene's episode length [s], in [dt, MAX_DURATION_S] = [0.1, 3600] s (see
         :class:`~stackelberg_env.scenarios.spec.Scenario`)
+    road : one of RANDOM_ROADS, the road drawn for the scene (:func:`random_road`); "straight"
+        (default) draws nothing more, so a seed gives the scene it always gave
     """
     seed = check_seed(seed, "random_scenario: seed", allow_none=False)
     for name, value, (lo, hi) in (("n_lanes", n_lanes, LANES_RANGE), ("n_vehicles", n_vehicles, VEHICLES_RANGE)):
@@ -87,5 +92,25 @@ def random_scenario(seed: int, n_lanes: int = 3, n_vehicles: int = 6, duration_s
             raise RuntimeError(f"random_scenario could not place {n_vehicles} vehicles on {n_lanes} lanes (seed {seed})")
         placed.append((lane, x, v))
         vehicles.append(VehicleSpec(f"V{k}", lane, x, v, style=styles[int(rng.integers(0, 3))]))
-    return Scenario(f"random_{seed}", n_lanes, tuple(vehicles), duration_s=duration_s, min_headway=headway)
+    if road not in RANDOM_ROADS:
+        raise ValueError(f"random_scenario: road must be one of {list(RANDOM_ROADS)}, got {road!r}")
+    spec = None if road == "straight" else random_road(np.random.default_rng([seed, 26]), road, n_lanes, [(v.lane, v.x) for v in vehicles])
+    return Scenario(f"random_{seed}", n_lanes, tuple(vehicles), duration_s=duration_s, min_headway=headway, road=spec)
+
+
+def random_road(rng: np.random.Generator, kind: str, n_lanes: int, starts: "list[tuple[int, float]]") -> "dict | None":
+    """A road of kind ``kind`` (RANDOM_ROADS) drawn from ``rng`` (its own stream, so the vehicles of
+    a seed stay those of the straight road): "curve" one arc of curvature +-[1/1000, 1/300] 1/m;
+    "lane_drop" the rightmost lane ending 60-200 m beyond the vehicle farthest ahead in it (a road
+    of one lane keeps it); "any" one of these or straight. ``starts`` : (lane, x) of every vehicle."""
+    if kind == "any":
+        kind = ("straight", "curve", "lane_drop")[int(rng.integers(0, 3))]
+    if kind == "straight":
+        return None
+    if kind == "curve":
+        return {"curvature": float(rng.choice([-1.0, 1.0]) * rng.uniform(1.0 / 1000.0, 1.0 / 300.0))}
+    if n_lanes < 2:
+        return None
+    front = max([x for lane, x in starts if lane == n_lanes], default=0.0)
+    return {"lanes": [{"lane": n_lanes, "end": float(max(front, 0.0) + rng.uniform(60.0, 200.0))}]}
 
