@@ -12,7 +12,8 @@ sequence and by ``scipy.optimize.minimize(method="SLSQP")`` on the exact
 problem from twelve starts (best kept); the share of the field term in our plan's
 cost; the same plan with a single SCP start (``MPCConfig.extra_starts=False``),
 which prices the planner's extra starts; and the warm-started per-plan time along
-a simulated Case 1 lane change. :func:`field_heavy_instances` are instances where
+a simulated Case 1 lane change. :func:`curved_instances` (class ``curved``) are lane changes on
+curved roads (issue 26), where the MPC rolls its model out in the plane and maps it to the road. :func:`field_heavy_instances` are instances where
 the obstacle vehicles' field is a large part of the cost, and
 :func:`field_heavy_classes` the classes where a single start can stop in the
 wrong basin (the worst ratio over them is reported on its own).
@@ -37,8 +38,9 @@ from styles import get_style
 
 from .mpc import MPCConfig, MPCPlanner, PlanningProblem, rollout, steering_seed, true_cost
 from .potential_field import RoadField, VehicleFieldSource
+from .road import RoadGeometry, Segment
 
-__all__ = ["instances", "field_heavy_instances", "field_heavy_classes", "field_share", "lane_change_seed", "run_benchmark", "print_planner_table"]
+__all__ = ["instances", "field_heavy_instances", "field_heavy_classes", "curved_instances", "field_share", "lane_change_seed", "run_benchmark", "print_planner_table"]
 
 
 def _vehicles(cfg: MPCConfig, specs: list[tuple[float, float, float, str]]) -> VehicleFieldSource | None:
@@ -92,6 +94,35 @@ def field_heavy_instances(cfg: MPCConfig) -> list[tuple[str, PlanningProblem]]:
         ("four_lane_boxed_change", PlanningProblem(np.array([20.0, 0.0, 0.0, c4[1]]), 0.0, c4[2], r4, _vehicles(cfg, boxed))),
         ("drifting_neighbour", PlanningProblem(np.array([20.0, 0.0, 0.0, c3[1]]), 0.0, c3[1], r3, drifting)),
         ("change_ahead_of_fast_rear", PlanningProblem(np.array([20.0, 0.0, 0.0, c2[1]]), 0.0, c2[0], r2, _vehicles(cfg, [(-6.0, c2[0], 22.0, "aggressive")]))),
+    ]
+
+
+def _curved(n_lanes: int, curvature: "float | None" = None, segments: "list[tuple[float, float]] | None" = None, start: float = -100.0) -> RoadField:
+    """A road of ``n_lanes`` bent into one arc of ``curvature`` from ``start`` or made of ``segments``
+    ((length, curvature) pieces) (:mod:`planners.road`)."""
+    pieces = (Segment(2000.0, curvature),) if segments is None else tuple(Segment(length, k) for length, k in segments)
+    return RoadField(n_lanes, geometry=RoadGeometry(n_lanes, 3.5, pieces, start))
+
+
+def curved_instances(cfg: MPCConfig) -> list[tuple[str, PlanningProblem]]:
+    """Lane-change instances on curved roads (issue 26; the state is [v, phi, s, d] in the road's
+    frame): Case 1 on arcs of radius 500 m to the left and to the right, a free change on a 200 m
+    bend, lane keeping on a 150 m bend with a slower car ahead, a change mid-way through an S-bend
+    (left arc into a right one), and three lanes on a 300 m bend with a follower alongside."""
+    left, right = _curved(2, 1.0 / 500.0), _curved(2, -1.0 / 500.0)
+    c1, c2 = float(left.lane_center(1)), float(left.lane_center(2))
+    case1 = [(-2.0, c1, 12.0, "normal"), (50.0, c2, 15.0, "normal")]
+    tight, keep = _curved(2, 1.0 / 200.0), _curved(2, 1.0 / 150.0)
+    s_bend = _curved(2, segments=[(40.0, 1.0 / 250.0), (200.0, -1.0 / 250.0)], start=-20.0)
+    r3 = _curved(3, 1.0 / 300.0)
+    d3 = [float(r3.lane_center(k)) for k in (1, 2, 3)]
+    return [
+        ("curve_case1_left_r500", PlanningProblem(np.array([20.0, 0.0, 12.0, c2]), 0.0, c1, left, _vehicles(cfg, case1))),
+        ("curve_case1_right_r500", PlanningProblem(np.array([20.0, 0.0, 12.0, c2]), 0.0, c1, right, _vehicles(cfg, case1))),
+        ("curve_free_change_r200", PlanningProblem(np.array([18.0, 0.0, 0.0, c2]), 0.0, c1, tight)),
+        ("curve_keep_behind_r150", PlanningProblem(np.array([16.0, 0.0, 0.0, c2]), -1.0, c2, keep, _vehicles(cfg, [(20.0, c2, 12.0, "normal")]))),
+        ("s_bend_mid_change", PlanningProblem(np.array([19.0, 0.03, 10.0, 3.0]), 0.0, c1, s_bend, _vehicles(cfg, [(25.0, c1, 17.0, "normal")]))),
+        ("curve_three_lane_r300", PlanningProblem(np.array([20.0, 0.0, 0.0, d3[1]]), 0.0, d3[2], r3, _vehicles(cfg, [(-3.0, d3[2], 19.0, "aggressive"), (30.0, d3[1], 15.0, "normal")]))),
     ]
 
 
@@ -227,11 +258,12 @@ def run_benchmark(cfg: MPCConfig | None = None, repeats: int = 15, seed: int = 0
     plan with a single SCP start (``extra_starts=False``), which prices the extra starts."""
     cfg = cfg or MPCConfig(n_p=30, n_c=10, dt=0.1)
     cases = [("lane_change" if k < 6 else "field_heavy", name, prob) for k, (name, prob) in enumerate(instances(cfg))]
+    cases += [("curved", name, prob) for name, prob in curved_instances(cfg)]
     rows = [_instance_row(cfg, kind, name, prob, repeats, seed) for kind, name, prob in cases + field_heavy_classes(cfg)]
     all_wall = [w for r in rows for w in r.pop("_wall")]
     all_clar = [w for r in rows for w in r.pop("_clarabel")]
     all_its = [w for r in rows for w in r.pop("_iterations")]
-    heavy = [r for r in rows if r["class"] not in ("lane_change", "field_heavy")]
+    heavy = [r for r in rows if r["class"] not in ("lane_change", "field_heavy", "curved")]
     loop = _closed_loop(cfg)
     return {
         "config": {"n_p": cfg.n_p, "n_c": cfg.n_c, "dt": cfg.dt},
@@ -245,6 +277,7 @@ def run_benchmark(cfg: MPCConfig | None = None, repeats: int = 15, seed: int = 0
         "slsqp_ms_median": float(np.median([r["slsqp_ms"] for r in rows])),
         "cost_ratio_worst": float(max(r["ratio"] for r in rows)),
         "cost_ratio_worst_field_heavy_classes": float(max(r["ratio"] for r in heavy)),
+        "cost_ratio_worst_curved": float(max(r["ratio"] for r in rows if r["class"] == "curved")),
         "cost_ratio_single_start_worst": float(max(r["ratio_single_start"] for r in rows)),
         "field_share_median": float(np.median([r["field_share"] for r in rows])),
         "time_over_single_start_median": float(np.median([r["time_over_single_start"] for r in rows])),
@@ -264,7 +297,7 @@ def print_planner_table(result: dict) -> None:
             f"{r['de_ms']:8.1f} {r['cost_de']:10.3f} {r['slsqp_ms']:9.1f} {r['cost_slsqp']:10.3f} {r['ratio']:6.4f} {r['single_start_ms']:7.2f} {r['ratio_single_start']:7.4f}"
         )
     keys = ["plan_ms_median", "plan_ms_p90", "plan_ms_max", "closed_loop_plan_ms_median", "clarabel_ms_median", "scp_iterations_median", "de_ms_median", "slsqp_ms_median",
-            "cost_ratio_worst", "cost_ratio_worst_field_heavy_classes", "cost_ratio_single_start_worst", "field_share_median", "time_over_single_start_median",
+            "cost_ratio_worst", "cost_ratio_worst_field_heavy_classes", "cost_ratio_worst_curved", "cost_ratio_single_start_worst", "field_share_median", "time_over_single_start_median",
             "time_over_single_start_field_heavy_classes_median"]
     print("  " + "  ".join(f"{k}={result[k]:.3f}" for k in keys))
     print(f"  speed-up vs DE (median plan): {result['de_ms_median'] / result['plan_ms_median']:.0f}x; total/Clarabel: {result['plan_ms_median'] / max(result['clarabel_ms_median'], 1e-9):.2f}x")
