@@ -77,6 +77,7 @@ from .mpc_model import (
     _horizon_indices,
     _stage_terms,
     _variation,
+    control_reference,
     curved_states,
     plane_pose,
     road_accel,
@@ -116,6 +117,7 @@ class _SpeedProfile:
     dphi_u: FloatArray
     field_level: float
     pose: FloatArray | None = None  # on a curved road: the host's [heading, X, Y] in the plane (mpc_model.plane_pose)
+    u_ref: FloatArray | None = None  # on a curved road: mpc_model.control_reference
 
 
 def _brake_plan(problem: PlanningProblem, config: MPCConfig, start: float, status: str, iterations: int, solver_time: float) -> PlanResult:
@@ -177,7 +179,8 @@ class MPCPlanner:
         # phi_j = phi_0 + sum_{l<j} dt u_l / v_l  ->  d phi / d u_free  (n_p+1, n_c)
         dphi_u = (self._strict_lower[:, :-1] * (c.dt / floor)[None, :]) @ self._hold
         pose = plane_pose(problem.road, s) if problem.road.curved else None
-        return _SpeedProfile(hold_index, v, floor, c.dt * v[:-1], c.dt * v, -c.dt * v, dphi_u, _field_level(problem, c), pose)
+        u_ref = control_reference(problem, c) if pose is not None else None
+        return _SpeedProfile(hold_index, v, floor, c.dt * v[:-1], c.dt * v, -c.dt * v, dphi_u, _field_level(problem, c), pose, u_ref)
 
     def _rollout(self, problem: PlanningProblem, controls: FloatArray, speed: _SpeedProfile) -> FloatArray:
         """:func:`rollout` with the plan's speed profile precomputed (the same operations, the same numbers)."""
@@ -187,7 +190,7 @@ class MPCPlanner:
         out[:, 0] = speed.v
         out[0, 1:] = start
         out[1:, 1] = start[0] + (c.dt * controls[speed.hold_index] / speed.floor).cumsum()
-        phi = out[:-1, 1]
+        phi = out[:-1, 1] if speed.pose is None else 0.5 * (out[:-1, 1] + out[1:, 1])  # a bend: mid-step (mpc_model.rollout)
         out[1:, 2] = start[1] + (speed.step * np.cos(phi)).cumsum()
         out[1:, 3] = start[2] + (speed.step * np.sin(phi)).cumsum()
         if speed.pose is not None:
@@ -202,25 +205,28 @@ class MPCPlanner:
         px, py = states[1:, 2], states[1:, 3]
         values, gx, gy = combined_potential_and_gradient(px, py, problem.obstacles, problem.road)
         values = values - speed.field_level
-        return _stage_terms(problem, states, controls, c, values), (states, values, gx, gy)
+        return _stage_terms(problem, states, controls, c, values, speed.u_ref), (states, values, gx, gy)
 
     def _linearize(self, problem: PlanningProblem, controls: FloatArray, cached: tuple | None = None, speed: _SpeedProfile | None = None) -> _Linearization:
         speed = speed or self._speed_profile(problem)
         states, values, gx, gy = cached if cached is not None else self._evaluate(problem, controls, speed)[1]
-        phi = states[:, 1]
-        if speed.pose is not None:  # the plane heading of the rollout (phi is relative to the road)
-            phi = phi + problem.road.geometry.heading(states[:, 2])
+        phi, dphi_u = states[:, 1], speed.dphi_u
+        if speed.pose is not None:  # the plane heading mid-step of the rollout (phi is relative to the road)
+            plane = phi + problem.road.geometry.heading(states[:, 2])
+            phi = np.append(0.5 * (plane[:-1] + plane[1:]), 0.0)  # the last entry is never used (strictly lower)
+            dphi_u = np.vstack([0.5 * (dphi_u[:-1] + dphi_u[1:]), np.zeros((1, dphi_u.shape[1]))])
         # Y_i = Y_0 + sum_{j<i} dt v_j sin phi_j  ->  dY_i/dphi_j = dt v_j cos phi_j (i = 1..n_p)
-        jac_y = (self._strict_lower[1:, :] * (speed.dt_v * np.cos(phi))[None, :]) @ speed.dphi_u
-        jac_x = (self._strict_lower[1:, :] * (speed.minus_dt_v * np.sin(phi))[None, :]) @ speed.dphi_u
+        jac_y = (self._strict_lower[1:, :] * (speed.dt_v * np.cos(phi))[None, :]) @ dphi_u
+        jac_x = (self._strict_lower[1:, :] * (speed.minus_dt_v * np.sin(phi))[None, :]) @ dphi_u
         if speed.pose is not None:  # to road coordinates: (ds, dd) = J(s, d) (dX, dY) (planners.road)
             sx, sy, dx, dy = problem.road.geometry.frenet_jacobian(states[1:, 2], states[1:, 3])
             jac_x, jac_y = sx[:, None] * jac_x + sy[:, None] * jac_y, dx[:, None] * jac_x + dy[:, None] * jac_y
         jac_field = gx[:, None] * jac_x + gy[:, None] * jac_y
         return _Linearization(states, values, jac_field, jac_y)
 
-    def _set_qp(self, problem: PlanningProblem, lin: _Linearization, controls: FloatArray, radius: float) -> None:
-        """Normal equations of the linearized eq. (40) in the increment; the control and variation blocks are constant."""
+    def _set_qp(self, problem: PlanningProblem, lin: _Linearization, controls: FloatArray, radius: float, u_ref: FloatArray | None = None) -> None:
+        """Normal equations of the linearized eq. (40) in the increment; the control and variation blocks
+        are constant (``u_ref``: the control term's reference on a bend, :func:`planners.mpc_model.control_reference`)."""
         c = self.config
         resid_y = lin.states[1:, 3] - problem.target_y
         rate_resid = _variation(controls, problem.u_prev)
@@ -228,7 +234,7 @@ class MPCPlanner:
         grad = -(
             c.q_field * (lin.jac_field.T @ lin.field)
             + c.q_lateral * (lin.jac_y.T @ resid_y)
-            + c.r_control * controls
+            + c.r_control * (controls if u_ref is None else controls - u_ref)
             + c.r_rate * (self._diff.T @ rate_resid)
         )
         lower = np.maximum(-c.a_y_max - controls, -radius)
@@ -265,7 +271,7 @@ class MPCPlanner:
         radius = c.trust_radius
         out.capped = True
         while out.iterations < cap:
-            self._set_qp(problem, self._linearize(problem, out.controls, out.cache, speed), out.controls, radius)
+            self._set_qp(problem, self._linearize(problem, out.controls, out.cache, speed), out.controls, radius, speed.u_ref)
             out.iterations += 1
             try:
                 delta, out.status, t_solve = self._solve_qp()

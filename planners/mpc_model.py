@@ -20,7 +20,7 @@ from .potential_field import RoadField, VehicleFieldSource, combined_potential, 
 
 FloatArray = NDArray[np.float64]
 
-__all__ = ["MPCConfig", "PlanningProblem", "PlanResult", "rollout", "true_cost", "SOURCES", "plane_pose", "curved_states", "road_accel"]
+__all__ = ["MPCConfig", "PlanningProblem", "PlanResult", "rollout", "true_cost", "SOURCES", "plane_pose", "curved_states", "road_accel", "control_reference"]
 
 SOURCES = ("optimal", "inaccurate", "shifted", "brake")
 
@@ -206,8 +206,11 @@ def rollout(state: ArrayLike, a_x: float, controls: ArrayLike, config: MPCConfig
 
     On a curved ``road`` (:mod:`planners.road`) the state is [v_x, phi, s, d] in the road's frame
     (phi relative to its tangent). The model is then rolled out in the plane from the host's pose,
-    the same recursion with the absolute heading, and the points are mapped back to (s, d): this
-    is eq. (32) with the curvature terms s' = v cos(phi) / (1 - kappa d), phi' = a_y / v - kappa s'
+    the same recursion with the absolute heading except that X and Y advance along the heading
+    mid-step, (phi_k + phi_{k+1}) / 2 (forward Euler's chord would drift a vehicle following a bend
+    outward by (v dT)^2 / (2 R) a step, 15 cm over the horizon at 20 m/s on R = 400 m, which the
+    world's road-frame step does not), and the points are mapped back to (s, d): this is eq. (32)
+    with the curvature terms s' = v cos(phi) / (1 - kappa d), phi' = a_y / v - kappa s'
     (:func:`curved_states`). A straight road (or None) is the paper's model exactly.
     """
     s = np.asarray(state, dtype=float)
@@ -222,7 +225,7 @@ def rollout(state: ArrayLike, a_x: float, controls: ArrayLike, config: MPCConfig
     out[:, 0] = v
     out[0, 1:] = start
     out[1:, 1] = start[0] + (dt * full / np.maximum(v[:-1], config.v_min)).cumsum()
-    phi = out[:-1, 1]
+    phi = out[:-1, 1] if not curved else 0.5 * (out[:-1, 1] + out[1:, 1])  # a bend: the heading mid-step
     step = dt * v[:-1]
     out[1:, 2] = start[1] + (step * np.cos(phi)).cumsum()
     out[1:, 3] = start[2] + (step * np.sin(phi)).cumsum()
@@ -272,20 +275,48 @@ def _variation(controls: FloatArray, u_prev: float) -> FloatArray:
     return out
 
 
+def control_reference(problem: PlanningProblem, config: MPCConfig) -> FloatArray | None:
+    """On a curved road, the a_y [m/s^2] that follows the target lane's centre at each control step,
+    v_j^2 kappa(s_j) / (1 - kappa(s_j) Y_ref), on the plan's speed profile and s_j = s_0 + the
+    distance driven (it does not depend on the controls); None on a straight road.
+
+    Eq. (40)'s control term weighs u - this reference on a bend (a departure: the paper's road is
+    straight, where it is 0): weighing u itself would price the turning a bend asks for and make
+    the plan cut outward."""
+    road = problem.road
+    if not road.curved:
+        return None
+    n_c, dt = config.n_c, config.dt
+    s0 = problem.state
+    steps = np.arange(n_c)
+    v = np.minimum(np.maximum(s0[0] + dt * problem.a_x * steps, 0.0), max(problem.v_max, s0[0]))
+    s = s0[2] + dt * np.concatenate([[0.0], v[:-1].cumsum()])
+    kappa = road.geometry.curvature(s)
+    return v * v * kappa / (1.0 - kappa * problem.target_y)
+
+
 def _stage_terms(
-    problem: PlanningProblem, states: FloatArray, controls: FloatArray, config: MPCConfig, field_values: FloatArray | None = None
+    problem: PlanningProblem, states: FloatArray, controls: FloatArray, config: MPCConfig, field_values: FloatArray | None = None,
+    u_ref: FloatArray | None = None,
 ) -> float:
-    """Eq. (40) on a rolled-out trajectory (``field_values`` at steps 1..n_p if already known)."""
+    """Eq. (40) on a rolled-out trajectory (``field_values`` at steps 1..n_p if already known;
+    ``u_ref``: :func:`control_reference` if already known)."""
     pos_x, pos_y = states[1:, 2], states[1:, 3]
     if field_values is None:
         field_values = combined_potential(pos_x, pos_y, problem.obstacles, problem.road) - _field_level(problem, config)
     lateral = pos_y - problem.target_y
     rate = _variation(controls, problem.u_prev)
+    if problem.road.curved:
+        ref = control_reference(problem, config) if u_ref is None else u_ref
+        turn = controls - ref
+        control_term = (turn * turn).sum()
+    else:
+        control_term = (controls * controls).sum()
     # (x * x).sum() is np.sum(x**2) without the wrappers (same numbers)
     return float(
         config.q_field * (field_values * field_values).sum()
         + config.q_lateral * (lateral * lateral).sum()
-        + config.r_control * (controls * controls).sum()
+        + config.r_control * control_term
         + config.r_rate * float((rate * rate).sum())
     )
 

@@ -89,8 +89,8 @@ class RoadGeometry:
     n_lanes : lanes of the widest cross-section (1..5); lane_width [m]
     segments : the reference line from s = ``start``; before ``start`` and after the last segment it
         goes on straight along its tangent (no segments: a straight road)
-    start : s [m] where the first segment begins (the line passes the origin heading +X there...
-        at s = 0: the pose at s = 0 is (0, 0), heading 0, whatever ``start`` is)
+    start : s [m] where the first segment begins; the line is placed so that its point at s = 0 is
+        the origin with heading +X (on a straight road (s, d) = (X, Y))
     spans : the lanes that exist on an interval only (:class:`LaneSpan`), rightmost lanes only
     """
 
@@ -240,36 +240,15 @@ class RoadGeometry:
         if not self.segments:
             return x.copy(), y.copy()
         k = self._piece(hint)
-        s, d = self._project(x, y, hint, k)
+        s, d = _project(self._table, x, y, hint, k)
         for _ in range(2):  # crossing into the next (or previous) piece
             k2 = self._piece(s)
             moved = k2 != k
             if not moved.any():
                 break
-            s2, d2 = self._project(x, y, s, k2)
+            s2, d2 = _project(self._table, x, y, s, k2)
             s, d, k = np.where(moved, s2, s), np.where(moved, d2, d), k2
         return s, d
-
-    def _project(self, x: FloatArray, y: FloatArray, hint: FloatArray, k: NDArray[np.int64]) -> tuple[FloatArray, FloatArray]:
-        _, kap, base, px, py, ph = self._table
-        start = base[k]
-        kk, h0 = kap[k], ph[k]
-        rx, ry = x - px[k], y - py[k]
-        c0, n0 = (np.cos(h0), np.sin(h0)), (-np.sin(h0), np.cos(h0))
-        straight = kk == 0.0
-        # straight piece: s = r . t0, d = r . n0
-        s_str = start + rx * c0[0] + ry * c0[1]
-        d_str = rx * n0[0] + ry * n0[1]
-        # arc: centre c = p0 + rho n0, point = c - (rho - d) n(theta)
-        rho = 1.0 / np.where(straight, 1.0, kk)
-        qx, qy = rx - rho * n0[0], ry - rho * n0[1]  # point - centre
-        sig = np.sign(rho)
-        theta = np.arctan2(sig * qx, -sig * qy)
-        theta_hint = h0 + kk * (hint - start)
-        dtheta = np.mod(theta - theta_hint + np.pi, 2.0 * np.pi) - np.pi
-        s_arc = hint + dtheta * rho
-        d_arc = rho - sig * np.hypot(qx, qy)
-        return np.where(straight, s_str, s_arc), np.where(straight, d_str, d_arc)
 
     def frenet_jacobian(self, s: ArrayLike, d: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
         """(ds/dX, ds/dY, dd/dX, dd/dY) at road coordinates (s, d): ds = t . dP / (1 - kappa d),
@@ -284,6 +263,30 @@ class RoadGeometry:
     def s_rate_factor(self, s: ArrayLike, d: ArrayLike) -> FloatArray:
         """1 / (1 - kappa(s) d): ds/dt per unit speed along the road at offset d."""
         return 1.0 / (1.0 - self.curvature(s) * np.asarray(d, dtype=float))
+
+
+def _project(table: tuple, x: FloatArray, y: FloatArray, hint: FloatArray, k: NDArray[np.int64]) -> tuple[FloatArray, FloatArray]:
+    """(s, d) of plane points on piece ``k`` of a road's table (RoadGeometry._table), an arc's angle
+    unwrapped around the hint's."""
+    _, kap, base, px, py, ph = table
+    start = base[k]
+    kk, h0 = kap[k], ph[k]
+    rx, ry = x - px[k], y - py[k]
+    c0, n0 = (np.cos(h0), np.sin(h0)), (-np.sin(h0), np.cos(h0))
+    straight = kk == 0.0
+    # straight piece: s = r . t0, d = r . n0
+    s_str = start + rx * c0[0] + ry * c0[1]
+    d_str = rx * n0[0] + ry * n0[1]
+    # arc: centre c = p0 + rho n0, point = c - (rho - d) n(theta)
+    rho = 1.0 / np.where(straight, 1.0, kk)
+    qx, qy = rx - rho * n0[0], ry - rho * n0[1]  # point - centre
+    sig = np.sign(rho)
+    theta = np.arctan2(sig * qx, -sig * qy)
+    theta_hint = h0 + kk * (hint - start)
+    dtheta = np.mod(theta - theta_hint + np.pi, 2.0 * np.pi) - np.pi
+    s_arc = hint + dtheta * rho
+    d_arc = rho - sig * np.hypot(qx, qy)
+    return np.where(straight, s_str, s_arc), np.where(straight, d_str, d_arc)
 
 
 def _advance_pose(pose: tuple[float, float, float], ds: float, kappa: float) -> tuple[float, float, float]:
