@@ -330,7 +330,10 @@ def road_from_spec(spec: "Mapping | RoadGeometry | None", n_lanes: int, lane_wid
         kappa = _real("road", "curvature", spec["curvature"])
         length = _real("road", "length", spec.get("length", 3000.0), 0.0, strict=True)
         if kappa != 0.0:
-            segments = [Segment(length, kappa)]
+            try:
+                segments = [Segment(length, kappa)]
+            except ValueError as exc:
+                raise ValueError(f"road: {exc}") from None
     elif "segments" in spec:
         raw = spec["segments"]
         if not isinstance(raw, (list, tuple)):
@@ -348,6 +351,8 @@ def road_from_spec(spec: "Mapping | RoadGeometry | None", n_lanes: int, lane_wid
     elif "length" in spec:
         raise ValueError("road: 'length' goes with 'curvature'")
     spans = []
+    if not isinstance(spec.get("lanes", ()), (list, tuple)):
+        raise ValueError(f"road: lanes must be a list of {{lane, begin, end}} tables, got {spec['lanes']!r}")
     for i, item in enumerate(spec.get("lanes", ())):
         if isinstance(item, LaneSpan):
             spans.append(item)

@@ -271,9 +271,9 @@ def parse_road(text: "str | None") -> "dict | None":
     from planners.road import road_from_spec
 
     try:
-        road_from_spec(spec, 1, 3.5)  # the keys and numbers, before any work (lanes are checked with the scenario)
+        road_from_spec({k: v for k, v in spec.items() if k != "lanes"}, 5, 3.5)  # the keys and numbers now; the lanes with the scenario
     except ValueError as exc:
-        raise ValueError(f"--road: {exc}") from None
+        raise ValueError(f"--road: {str(exc).removeprefix('road: ')}") from None
     return spec
 
 

@@ -219,6 +219,11 @@ BAD_INPUTS = [
     (["reproduce", "--out", "afile/sub"], ["--out afile/sub", "afile is a file"]),
     (["bench", "--json", ""], ["--json", "empty"]),
     (["bench", "--json", "afile/b.json"], ["--json afile/b.json", "afile is a file"]),
+    # roads (issue 26)
+    (["run", "case1", "--road", "curvature=x"], ["--road", "curvature=0.002"]),
+    (["run", "case1", "--road", "curvature=0.5"], ["--road", "curvature must lie in"]),
+    (["run", "case1", "--road", "{\"bend\": 1}"], ["--road", "unknown keys ['bend']"]),
+    (["run", "case1", "--road", "{\"lanes\": [{\"lane\": 2, \"end\": -5}]}"], ["lane 2", "does not exist"]),
     # the command line itself
     (["run"], ["scenario"]),
     (["nosuchcommand"], ["nosuchcommand"]),

@@ -100,6 +100,7 @@ def test_only_the_rightmost_lanes_may_end():
         ({"lanes": [{"lane": 9, "end": 5}]}, "span of lane 9 on a road of 2 lanes"),
         ({"lanes": [{"lane": 2, "begin": 5, "end": 1}]}, "begin must be < end"),
         ("curvy", "road must be a mapping"),
+        ({"lanes": 3}, "lanes must be a list"),
     ],
 )
 def test_bad_road_specs_name_the_field_and_the_range(spec, message):
