@@ -62,6 +62,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -79,6 +80,8 @@ from .mpc_model import (
     _variation,
     control_reference,
     curved_states,
+    horizon_piece,
+    projection_hint,
     plane_pose,
     road_accel,
     rollout,
@@ -87,6 +90,7 @@ from .mpc_model import (
 from .mpc_starts import SCPOutcome, best_of_starts, extra_seeds, needs_more_starts, obstacle_ahead_in_path, steering_seed, swerve_lowers_cost
 from .potential_field import combined_potential_and_gradient
 from .qp import ClarabelQP, CvxpyQP, QPSolution
+from .road import Piece
 
 __all__ = [
     "MPCConfig", "PlanningProblem", "PlanResult", "rollout", "true_cost", "MPCPlanner", "SOURCES",
@@ -116,8 +120,22 @@ class _SpeedProfile:
     minus_dt_v: FloatArray
     dphi_u: FloatArray
     field_level: float
-    pose: FloatArray | None = None  # on a curved road: the host's [heading, X, Y] in the plane (mpc_model.plane_pose)
-    u_ref: FloatArray | None = None  # on a curved road: mpc_model.control_reference
+    bend: "_Bend | None" = None  # on a curved road: what its rollouts and linearizations add
+
+
+@dataclass(frozen=True)
+class _Bend:
+    """Per-plan constants on a curved road: the host's [heading, X, Y] in the plane
+    (:func:`~planners.mpc_model.plane_pose`), eq. (40)'s control reference
+    (:func:`~planners.mpc_model.control_reference`), the road's piece the whole horizon lies on
+    (:func:`~planners.mpc_model.horizon_piece`, or None) and d (mid-step heading) / d u (n_p+1, n_c),
+    its last row 0 (never used)."""
+
+    pose: FloatArray
+    u_ref: FloatArray
+    piece: Any
+    dphi_mid: FloatArray
+    hint: tuple  # mpc_model.projection_hint
 
 
 def _brake_plan(problem: PlanningProblem, config: MPCConfig, start: float, status: str, iterations: int, solver_time: float) -> PlanResult:
@@ -135,7 +153,58 @@ def _brake_plan(problem: PlanningProblem, config: MPCConfig, start: float, statu
         controls = np.clip(controls + road_accel(problem.road, np.tile(problem.state, (c.n_c, 1)), c.n_c), -c.a_y_max, c.a_y_max)
     states = rollout(problem.state, a_x, controls, c, problem.v_max, problem.road)
     cost = _stage_terms(problem, states, controls, c)
-    return PlanResult(controls, states, a_x, "brake", status, iterations, cost, solver_time, time.perf_counter() - start, road_accel=road_accel(problem.road, states, c.n_c))
+    return PlanResult(controls, states, a_x, "brake", status, iterations, cost, solver_time, time.perf_counter() - start, road=_bent(problem.road))
+
+
+def _profile_rollout(c: MPCConfig, problem: PlanningProblem, controls: FloatArray, speed: _SpeedProfile) -> FloatArray:
+    """:meth:`MPCPlanner._rollout`: :func:`rollout` on the speed profile ``speed``."""
+    s, bend = problem.state, speed.bend
+    start = s[1:] if bend is None else bend.pose
+    out = np.empty((c.n_p + 1, 4))
+    out[:, 0] = speed.v
+    out[0, 1:] = start
+    out[1:, 1] = start[0] + (c.dt * controls[speed.hold_index] / speed.floor).cumsum()
+    phi = out[:-1, 1] if bend is None else 0.5 * (out[:-1, 1] + out[1:, 1])  # a bend: mid-step (mpc_model.rollout)
+    out[1:, 2] = start[1] + (speed.step * np.cos(phi)).cumsum()
+    out[1:, 3] = start[2] + (speed.step * np.sin(phi)).cumsum()
+    if bend is not None:
+        out = curved_states(problem.road, out, s, speed.dt_v, bend.piece, bend.hint)
+    return out
+
+
+def _bend_of(problem: PlanningProblem, config: MPCConfig, v: FloatArray, dphi_u: FloatArray) -> _Bend:
+    """:class:`_Bend` of a plan on a curved road (``v``, ``dphi_u``: its speed profile's)."""
+    s = problem.state
+    dphi_mid = np.vstack([0.5 * (dphi_u[:-1] + dphi_u[1:]), np.zeros((1, dphi_u.shape[1]))])
+    piece = horizon_piece(problem.road, s, config.dt * v)
+    return _Bend(plane_pose(problem.road, s), control_reference(problem, config), piece, dphi_mid, projection_hint(s, config.dt * v, piece))
+
+
+def _to_road(
+    geometry: Any, states: FloatArray, theta: FloatArray, jac_x: FloatArray, jac_y: FloatArray, gx: FloatArray, gy: FloatArray
+) -> tuple[FloatArray, FloatArray]:
+    """(field Jacobian, d Jacobian) from the plane's (X, Y) Jacobians: (ds, dd) = J(s, d) (dX, dY) with
+    ds = t . dP / (1 - kappa d), dd = n . dP (:meth:`planners.road.RoadGeometry.frenet_jacobian`;
+    ``theta``: the road's heading at each state), and the field's gradient (gx, gy) in (s, d)
+    folded in: dP^c = (gx t / (1 - kappa d) + gy n) . dP."""
+    c, sn = np.cos(theta[1:]), np.sin(theta[1:])
+    kappa = geometry.kappa if isinstance(geometry, Piece) else geometry.curvature(states[1:, 2])
+    along = gx / (1.0 - kappa * states[1:, 3])
+    return (along * c - gy * sn)[:, None] * jac_x + (along * sn + gy * c)[:, None] * jac_y, c[:, None] * jac_y - sn[:, None] * jac_x
+
+
+def _bent(road: Any) -> Any:
+    """``road`` when it bends (a plan's :attr:`PlanResult.road`), else None."""
+    return road if road.curved else None
+
+
+def _bend_guess(shifted: FloatArray, last_reference: FloatArray, reference: FloatArray, a_y_max: float) -> FloatArray:
+    """The warm start on a bend: the previous plan shifted as its deviation from the bend's a_y, then
+    put back on this plan's (the a_y a bend asks for changes with the speed profile)."""
+    guess = shifted + reference
+    guess[:-1] -= last_reference[1:]
+    guess[-1] -= last_reference[-1]
+    return np.clip(guess, -a_y_max, a_y_max, out=guess)
 
 
 class MPCPlanner:
@@ -163,6 +232,7 @@ class MPCPlanner:
         self._qp: ClarabelQP | CvxpyQP = (ClarabelQP if backend == "fast" else CvxpyQP)(c.n_c, max_iter=c.qp_max_iterations)
         self._qp_data: tuple[FloatArray, FloatArray, FloatArray, FloatArray] | None = None
         self._last_target_y: float | None = None  # the previous plan's target (a new one makes a plan fresh)
+        self._last_reference, self._bend_kept = None, None  # on a bend: the last plan's control_reference and (problem, its _SpeedProfile)
 
     def _solve_qp(self) -> tuple[FloatArray | None, str, float]:
         """Solve the QP last set by ``_set_qp``: (increment or None, status, solver wall seconds)."""
@@ -171,31 +241,25 @@ class MPCPlanner:
         return sol.increment, sol.status, sol.solve_s
 
     def _speed_profile(self, problem: PlanningProblem) -> _SpeedProfile:
-        """What the rollout and the linearization share within one plan (v_x does not depend on u)."""
+        """What the rollout and the linearization share within one plan (v_x does not depend on u);
+        on a bend made once per problem (every SCP start of the plan shares it)."""
+        if self._bend_kept is not None and self._bend_kept[0] is problem:
+            return self._bend_kept[1]
         c, s = self.config, problem.state
         hold_index, steps = _horizon_indices(c.n_p, c.n_c)
         v = np.minimum(np.maximum(s[0] + c.dt * problem.a_x * steps, 0.0), max(problem.v_max, s[0]))
         floor = np.maximum(v[:-1], c.v_min)
         # phi_j = phi_0 + sum_{l<j} dt u_l / v_l  ->  d phi / d u_free  (n_p+1, n_c)
         dphi_u = (self._strict_lower[:, :-1] * (c.dt / floor)[None, :]) @ self._hold
-        pose = plane_pose(problem.road, s) if problem.road.curved else None
-        u_ref = control_reference(problem, c) if pose is not None else None
-        return _SpeedProfile(hold_index, v, floor, c.dt * v[:-1], c.dt * v, -c.dt * v, dphi_u, _field_level(problem, c), pose, u_ref)
+        bend = _bend_of(problem, c, v, dphi_u) if problem.road.curved else None
+        profile = _SpeedProfile(hold_index, v, floor, c.dt * v[:-1], c.dt * v, -c.dt * v, dphi_u, _field_level(problem, c), bend)
+        if bend is not None:
+            self._bend_kept = (problem, profile)
+        return profile
 
     def _rollout(self, problem: PlanningProblem, controls: FloatArray, speed: _SpeedProfile) -> FloatArray:
         """:func:`rollout` with the plan's speed profile precomputed (the same operations, the same numbers)."""
-        c, s = self.config, problem.state
-        start = s[1:] if speed.pose is None else speed.pose
-        out = np.empty((c.n_p + 1, 4))
-        out[:, 0] = speed.v
-        out[0, 1:] = start
-        out[1:, 1] = start[0] + (c.dt * controls[speed.hold_index] / speed.floor).cumsum()
-        phi = out[:-1, 1] if speed.pose is None else 0.5 * (out[:-1, 1] + out[1:, 1])  # a bend: mid-step (mpc_model.rollout)
-        out[1:, 2] = start[1] + (speed.step * np.cos(phi)).cumsum()
-        out[1:, 3] = start[2] + (speed.step * np.sin(phi)).cumsum()
-        if speed.pose is not None:
-            out = curved_states(problem.road, out, s, speed.dt_v)
-        return out
+        return _profile_rollout(self.config, problem, controls, speed)
 
     def _evaluate(self, problem: PlanningProblem, controls: FloatArray, speed: _SpeedProfile | None = None) -> tuple[float, tuple]:
         """Exact cost (same numbers as :func:`true_cost`) plus what the next linearization needs."""
@@ -205,24 +269,24 @@ class MPCPlanner:
         px, py = states[1:, 2], states[1:, 3]
         values, gx, gy = combined_potential_and_gradient(px, py, problem.obstacles, problem.road)
         values = values - speed.field_level
-        return _stage_terms(problem, states, controls, c, values, speed.u_ref), (states, values, gx, gy)
+        return _stage_terms(problem, states, controls, c, values, None if speed.bend is None else speed.bend.u_ref), (states, values, gx, gy)
 
     def _linearize(self, problem: PlanningProblem, controls: FloatArray, cached: tuple | None = None, speed: _SpeedProfile | None = None) -> _Linearization:
         speed = speed or self._speed_profile(problem)
         states, values, gx, gy = cached if cached is not None else self._evaluate(problem, controls, speed)[1]
-        phi, dphi_u = states[:, 1], speed.dphi_u
-        if speed.pose is not None:  # the plane heading mid-step of the rollout (phi is relative to the road)
-            plane = phi + problem.road.geometry.heading(states[:, 2])
+        phi, dphi_u, bend = states[:, 1], speed.dphi_u, speed.bend
+        if bend is not None:  # the plane heading mid-step of the rollout (phi is relative to the road)
+            geometry = problem.road.geometry if bend.piece is None else bend.piece
+            theta = geometry.heading(states[:, 2])
+            plane = phi + theta
             phi = np.append(0.5 * (plane[:-1] + plane[1:]), 0.0)  # the last entry is never used (strictly lower)
-            dphi_u = np.vstack([0.5 * (dphi_u[:-1] + dphi_u[1:]), np.zeros((1, dphi_u.shape[1]))])
+            dphi_u = bend.dphi_mid
         # Y_i = Y_0 + sum_{j<i} dt v_j sin phi_j  ->  dY_i/dphi_j = dt v_j cos phi_j (i = 1..n_p)
         jac_y = (self._strict_lower[1:, :] * (speed.dt_v * np.cos(phi))[None, :]) @ dphi_u
         jac_x = (self._strict_lower[1:, :] * (speed.minus_dt_v * np.sin(phi))[None, :]) @ dphi_u
-        if speed.pose is not None:  # to road coordinates: (ds, dd) = J(s, d) (dX, dY) (planners.road)
-            sx, sy, dx, dy = problem.road.geometry.frenet_jacobian(states[1:, 2], states[1:, 3])
-            jac_x, jac_y = sx[:, None] * jac_x + sy[:, None] * jac_y, dx[:, None] * jac_x + dy[:, None] * jac_y
-        jac_field = gx[:, None] * jac_x + gy[:, None] * jac_y
-        return _Linearization(states, values, jac_field, jac_y)
+        if bend is not None:
+            return _Linearization(states, values, *_to_road(geometry, states, theta, jac_x, jac_y, gx, gy))
+        return _Linearization(states, values, gx[:, None] * jac_x + gy[:, None] * jac_y, jac_y)
 
     def _set_qp(self, problem: PlanningProblem, lin: _Linearization, controls: FloatArray, radius: float, u_ref: FloatArray | None = None) -> None:
         """Normal equations of the linearized eq. (40) in the increment; the control and variation blocks
@@ -271,7 +335,7 @@ class MPCPlanner:
         radius = c.trust_radius
         out.capped = True
         while out.iterations < cap:
-            self._set_qp(problem, self._linearize(problem, out.controls, out.cache, speed), out.controls, radius, speed.u_ref)
+            self._set_qp(problem, self._linearize(problem, out.controls, out.cache, speed), out.controls, radius, None if speed.bend is None else speed.bend.u_ref)
             out.iterations += 1
             try:
                 delta, out.status, t_solve = self._solve_qp()
@@ -315,6 +379,10 @@ class MPCPlanner:
         fresh = fresh or self._last_target_y != problem.target_y
         self._last_target_y = problem.target_y
         guess = self._initial_guess(warm_start)
+        reference = self._speed_profile(problem).bend.u_ref if problem.road.curved else None
+        if reference is not None and not fresh and self._last_reference is not None:
+            guess = _bend_guess(self.shifted(warm_start), self._last_reference, reference, c.a_y_max)
+        self._last_reference = reference
         out, starts = self._scp(problem, guess), 1
         if not out.failed or out.accepted_any:
             out, starts = best_of_starts(self._scp, problem, c, guess, out, fresh)
@@ -326,7 +394,7 @@ class MPCPlanner:
                 if np.isfinite(cost):
                     return PlanResult(
                         u, states, problem.a_x, "shifted", out.status, out.iterations, cost, out.solver_time, time.perf_counter() - start,
-                        road_accel=road_accel(problem.road, states, c.n_c),
+                        road=_bent(problem.road),
                     )
             return _brake_plan(problem, c, start, out.status, out.iterations, out.solver_time)
         states = out.cache[0]
@@ -336,5 +404,5 @@ class MPCPlanner:
         status = f"{out.status} (after {out.iterations - 1} accepted iterations)" if out.failed else out.status
         return PlanResult(
             out.controls, states, problem.a_x, source, status, out.iterations, out.cost, out.solver_time, time.perf_counter() - start, starts,
-            road_accel(problem.road, states, c.n_c),
+            _bent(problem.road),
         )

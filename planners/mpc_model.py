@@ -17,10 +17,11 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .potential_field import RoadField, VehicleFieldSource, combined_potential, road_potential
+from .road import Piece, piece_between
 
 FloatArray = NDArray[np.float64]
 
-__all__ = ["MPCConfig", "PlanningProblem", "PlanResult", "rollout", "true_cost", "SOURCES", "plane_pose", "curved_states", "road_accel", "control_reference"]
+__all__ = ["MPCConfig", "PlanningProblem", "PlanResult", "rollout", "true_cost", "SOURCES", "plane_pose", "curved_states", "road_accel", "control_reference", "horizon_piece"]
 
 SOURCES = ("optimal", "inaccurate", "shifted", "brake")
 
@@ -149,10 +150,7 @@ class PlanResult:
         ``solve()``), summed over iterations [s]
     wall_time_s : time of the whole plan [s]
     starts : SCP starts that ran (1, or more when :func:`needs_more_starts` asked for them)
-    road_accel : on a curved road, the a_y [m/s^2] that would hold each planned step's offset d
-        (:func:`road_accel`); the lateral acceleration fed back to the game's comfort term eq. (8)
-        is the plan's a_y minus it (the part that moves the host across the road; the paper's
-        straight road has none). None on a straight road
+    road : the road of the plan when it bends (else None); :attr:`road_accel` reads it
     """
 
     controls: FloatArray
@@ -165,7 +163,15 @@ class PlanResult:
     solver_time_s: float = 0.0
     wall_time_s: float = 0.0
     starts: int = 1
-    road_accel: FloatArray | None = None
+    road: RoadField | None = None
+
+    @property
+    def road_accel(self) -> FloatArray | None:
+        """On a curved road, the a_y [m/s^2] that would hold each planned step's offset d
+        (:func:`road_accel`); the lateral acceleration fed back to the game's comfort term eq. (8)
+        is the plan's a_y minus it (the part that moves the host across the road; the paper's
+        straight road has none). None on a straight road."""
+        return None if self.road is None else road_accel(self.road, self.states, self.controls.size)
 
     @property
     def a_y(self) -> float:
@@ -230,31 +236,57 @@ def rollout(state: ArrayLike, a_x: float, controls: ArrayLike, config: MPCConfig
     out[1:, 2] = start[1] + (step * np.cos(phi)).cumsum()
     out[1:, 3] = start[2] + (step * np.sin(phi)).cumsum()
     if curved:
-        out = curved_states(road, out, s, dt * v)
+        out = curved_states(road, out, s, dt * v, horizon_piece(road, s, dt * v))
     return out
+
+
+def horizon_piece(road: RoadField, state: FloatArray, dt_v: FloatArray) -> "Piece | None":
+    """The piece of the road a plan from ``state`` stays on (:func:`planners.road.piece_between`
+    over s_0 .. s_0 + the distance driven), or None when its horizon crosses from one to the next."""
+    s0 = float(state[2])
+    return piece_between(road.geometry, s0, s0 + float(dt_v.sum()))
 
 
 def plane_pose(road: RoadField, state: FloatArray) -> FloatArray:
     """[heading, X, Y] in the plane of the road state [v_x, phi, s, d] (phi relative to the road)."""
+    piece = piece_between(road.geometry, float(state[2]), float(state[2]))
+    if piece is not None:
+        x, y, theta = piece.pose(float(state[2]), float(state[3]))
+        return np.array([float(state[1]) + theta, x, y])
     g = road.geometry
     x, y = g.to_xy(state[2], state[3])
     return np.array([float(state[1] + g.heading(state[2])), float(x), float(y)])
 
 
-def curved_states(road: RoadField, plane: FloatArray, state: FloatArray, dt_v: FloatArray) -> FloatArray:
-    """The plane rollout ``plane`` ([v, heading, X, Y] rows) as road states [v, phi, s, d]: each point
+def curved_states(
+    road: RoadField, plane: FloatArray, state: FloatArray, dt_v: FloatArray, piece: "Piece | None" = None, hint: "tuple | None" = None
+) -> FloatArray:
+    """The plane rollout ``plane`` ([v, heading, X, Y] rows, overwritten) as road states [v, phi, s, d]: each point
     projected on the road near s_0 + the distance driven to it (``dt_v``: dt v_k per step), row 0
-    the given ``state`` itself (so the plan starts where the host is, to the bit)."""
-    g = road.geometry
-    hint = state[2] + np.concatenate([[0.0], dt_v[:-1].cumsum()])
-    s, d = g.to_frenet(plane[1:, 2], plane[1:, 3], hint[1:])
-    out = np.empty_like(plane)
-    out[:, 0] = plane[:, 0]
+    the given ``state`` itself (so the plan starts where the host is, to the bit); on ``piece``
+    when the horizon stays on one (:func:`horizon_piece`, the same map, fewer lookups). ``hint``:
+    :func:`projection_hint` when already known."""
+    hint = projection_hint(state, dt_v, piece) if hint is None else hint
+    if piece is None:
+        g = road.geometry
+        s, d = g.to_frenet(plane[1:, 2], plane[1:, 3], hint[0])
+    else:
+        g = piece
+        s, d = piece.to_frenet(plane[1:, 2], plane[1:, 3], hint[0], hint[1])
+    out = plane  # rewritten in place: the rollout's own array
     out[0, 1:] = state[1:]
-    out[1:, 1] = plane[1:, 1] - g.heading(s)
+    out[1:, 1] -= g.heading(s)
     out[1:, 2] = s
     out[1:, 3] = d
     return out
+
+
+def projection_hint(state: FloatArray, dt_v: FloatArray, piece: "Piece | None" = None) -> tuple:
+    """(s_0 + the distance driven to steps 1..n_p, and on a ``piece`` the line's direction there,
+    :meth:`planners.road.Piece.hint_direction`): where :func:`curved_states` projects each point.
+    It depends on the speed profile only: a plan computes it once."""
+    hint = state[2] + dt_v[:-1].cumsum()
+    return hint, (None if piece is None else piece.hint_direction(hint))
 
 
 def road_accel(road: RoadField | None, states: FloatArray, n_c: int) -> FloatArray | None:
@@ -291,7 +323,8 @@ def control_reference(problem: PlanningProblem, config: MPCConfig) -> FloatArray
     steps = np.arange(n_c)
     v = np.minimum(np.maximum(s0[0] + dt * problem.a_x * steps, 0.0), max(problem.v_max, s0[0]))
     s = s0[2] + dt * np.concatenate([[0.0], v[:-1].cumsum()])
-    kappa = road.geometry.curvature(s)
+    piece = piece_between(road.geometry, float(s[0]), float(s[-1]))
+    kappa = road.geometry.curvature(s) if piece is None else piece.kappa
     return v * v * kappa / (1.0 - kappa * problem.target_y)
 
 

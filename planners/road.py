@@ -37,7 +37,7 @@ from .checks import finite
 
 FloatArray = NDArray[np.float64]
 
-__all__ = ["Segment", "LaneSpan", "RoadGeometry", "road_from_spec", "ROAD_KEYS", "MAX_CURVATURE"]
+__all__ = ["Segment", "LaneSpan", "RoadGeometry", "Piece", "piece_between", "road_from_spec", "ROAD_KEYS", "MAX_CURVATURE"]
 
 # Largest |curvature| a road segment may have [1/m]: a radius of 50 m (a tight motorway ramp);
 # the kinematics above need 1 - kappa d > 0 across the road (d <= 5 lanes of 5 m).
@@ -128,6 +128,12 @@ class RoadGeometry:
                         f"road: lane {q} must exist only where lane {p.lane} does (only the rightmost lanes begin or end), "
                         f"got lane {p.lane} on [{p.begin}, {p.end}]" + ("" if right is None else f" and lane {q} on [{right.begin}, {right.end}]")
                     )
+
+    def __hash__(self) -> int:  # kept: a road is a key of the field's caches, hashed every plan
+        kept = self.__dict__.get("_hash")
+        if kept is None:
+            kept = self.__dict__["_hash"] = hash((self.n_lanes, self.lane_width, self.segments, self.start, self.spans))
+        return kept
 
     # -- lanes -----------------------------------------------------------------------------------
     @property
@@ -265,6 +271,82 @@ class RoadGeometry:
         return 1.0 / (1.0 - self.curvature(s) * np.asarray(d, dtype=float))
 
 
+@dataclass(frozen=True)
+class Piece:
+    """One piece of a road's reference line (a segment, or the straight lead-in / run-out) as plain
+    numbers: from s = ``base`` it has curvature ``kappa`` and starts at the pose (``x0``, ``y0``,
+    ``h0``). What the MPC's rollouts use while its whole horizon lies on one piece
+    (:func:`piece_between`): the same maps as :class:`RoadGeometry`'s, with scalars instead of
+    per-point lookups."""
+
+    base: float
+    kappa: float
+    x0: float
+    y0: float
+    h0: float
+
+    def curvature(self, s: ArrayLike) -> FloatArray:
+        return np.full(np.shape(s), self.kappa)
+
+    def heading(self, s: ArrayLike) -> FloatArray:
+        return self.h0 + self.kappa * (np.asarray(s, dtype=float) - self.base)
+
+    def pose(self, s: float, d: float) -> tuple[float, float, float]:
+        """(X, Y, heading of the line) of the road point (s, d) on this piece, in scalars."""
+        ds = s - self.base
+        a = self.kappa * ds
+        if abs(a) < 1e-9:
+            fs, fc = ds, 0.5 * self.kappa * ds * ds
+        else:
+            fs, fc = math.sin(a) / self.kappa, (1.0 - math.cos(a)) / self.kappa
+        c, sn = math.cos(self.h0), math.sin(self.h0)
+        theta = self.h0 + a
+        return self.x0 + fs * c - fc * sn - d * math.sin(theta), self.y0 + fs * sn + fc * c + d * math.cos(theta), theta
+
+    def to_frenet(self, x: FloatArray, y: FloatArray, hint: FloatArray, hint_direction: "tuple[FloatArray, FloatArray] | None" = None) -> tuple[FloatArray, FloatArray]:
+        """:meth:`RoadGeometry.to_frenet` on this piece (``hint_direction``: :meth:`hint_direction` of
+        ``hint``, when already known)."""
+        c, sn = math.cos(self.h0), math.sin(self.h0)
+        if self.kappa == 0.0:
+            rx, ry = x - self.x0, y - self.y0
+            return self.base + rx * c + ry * sn, -rx * sn + ry * c
+        rho = 1.0 / self.kappa
+        sig = 1.0 if rho > 0 else -1.0
+        qx, qy = x - (self.x0 - rho * sn), y - (self.y0 + rho * c)  # the point minus the arc's centre
+        # the polar angle about the centre, measured from the hint's (so that no angle wraps)
+        hc, hs = self.hint_direction(hint) if hint_direction is None else hint_direction
+        dtheta = np.arctan2(sig * (qx * hc + qy * hs), sig * (qx * hs - qy * hc))
+        return hint + dtheta * rho, rho - sig * np.hypot(qx, qy)
+
+    def hint_direction(self, hint: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """(cos, sin) of the line's heading at the s of ``hint`` (what :meth:`to_frenet` measures from)."""
+        theta = self.h0 + self.kappa * (hint - self.base)
+        return np.cos(theta), np.sin(theta)
+
+    def frenet_jacobian(self, s: FloatArray, d: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+        """:meth:`RoadGeometry.frenet_jacobian` on this piece."""
+        theta = self.heading(s)
+        c, sn = np.cos(theta), np.sin(theta)
+        scale = 1.0 / (1.0 - self.kappa * d)
+        return c * scale, sn * scale, -sn, c
+
+
+def piece_between(geometry: RoadGeometry, s_lo: float, s_hi: float) -> Piece | None:
+    """The :class:`Piece` holding every s in [``s_lo``, ``s_hi``], with a margin of 20 m each side
+    (what the points of a horizon may reach), or None when they span two pieces."""
+    kept = geometry.__dict__.get("_last_piece")  # (from, to, piece) of the last answer: most calls ask for it again
+    if kept is not None and kept[0] <= s_lo - 20.0 and s_hi + 20.0 < kept[1]:
+        return kept[2]
+    s_from, kap, base, px, py, ph = geometry._table
+    k = max(int(np.searchsorted(s_from, s_lo - 20.0, side="right")) - 1, 0)
+    upper = float(s_from[k + 1]) if k + 1 < s_from.size else math.inf
+    if s_hi + 20.0 >= upper:
+        return None
+    piece = Piece(float(base[k]), float(kap[k]), float(px[k]), float(py[k]), float(ph[k]))
+    geometry.__dict__["_last_piece"] = (float(s_from[k]), upper, piece)
+    return piece
+
+
 def _project(table: tuple, x: FloatArray, y: FloatArray, hint: FloatArray, k: NDArray[np.int64]) -> tuple[FloatArray, FloatArray]:
     """(s, d) of plane points on piece ``k`` of a road's table (RoadGeometry._table), an arc's angle
     unwrapped around the hint's."""
@@ -350,10 +432,16 @@ def road_from_spec(spec: "Mapping | RoadGeometry | None", n_lanes: int, lane_wid
                 raise ValueError(f"road: segments[{i}]: {exc}") from None
     elif "length" in spec:
         raise ValueError("road: 'length' goes with 'curvature'")
+    spans = _spans(spec.get("lanes", ()))
+    return RoadGeometry(n_lanes, lane_width, tuple(segments), start, tuple(spans))
+
+
+def _spans(raw: object) -> list[LaneSpan]:
+    """The ``lanes`` list of a road spec as LaneSpans (:func:`road_from_spec`)."""
     spans = []
-    if not isinstance(spec.get("lanes", ()), (list, tuple)):
-        raise ValueError(f"road: lanes must be a list of {{lane, begin, end}} tables, got {spec['lanes']!r}")
-    for i, item in enumerate(spec.get("lanes", ())):
+    if not isinstance(raw, (list, tuple)):
+        raise ValueError(f"road: lanes must be a list of {{lane, begin, end}} tables, got {raw!r}")
+    for i, item in enumerate(raw):
         if isinstance(item, LaneSpan):
             spans.append(item)
             continue
@@ -363,4 +451,4 @@ def road_from_spec(spec: "Mapping | RoadGeometry | None", n_lanes: int, lane_wid
             spans.append(LaneSpan(item["lane"], float(item.get("begin", -math.inf)), float(item.get("end", math.inf))))
         except (TypeError, ValueError) as exc:
             raise ValueError(f"road: lanes[{i}]: {exc}") from None
-    return RoadGeometry(n_lanes, lane_width, tuple(segments), start, tuple(spans))
+    return spans

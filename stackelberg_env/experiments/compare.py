@@ -14,6 +14,11 @@ Scenes (comma separated; duplicates dropped):
   ``A-B``, drawn per scene by ``default_rng([s, 1])`` (:func:`random_scenes`); ``random:N`` is 3
   lanes and 6 vehicles, named ``random[seed=s]`` as before, other sizes
   ``random[seed=s,lanes=L,vehicles=V]``. Example: ``random:50:3-5:12-20``;
+- ``roads``: the scenes of roads beyond a straight segment (issue 26, docs/roads.md): ``merge`` for
+  each style of V1 and ``lane_drop`` for each style of V2 (reset seed 0, named like
+  ``merge[V1=aggressive]``);
+- ``bend:R``: the nine Section VI runs on an arc of radius R metres (50-100000; ``road={"curvature":
+  1/R}``), named like ``case1[V2=normal]@R500``;
 - ``contested:N``: members 0..N-1 of the family where the Stackelberg and the Nash host choose
   different lanes at t = 0 (:mod:`.contested`), named ``contested[seed=s]``;
 - a ``.toml`` scenario file, or a folder: its ``*.toml`` files by name (reset seed 0, named
@@ -160,6 +165,7 @@ class Scene:
     n_lanes: int = 3
     n_vehicles: int = 6
     family: str | None = None
+    road: tuple = ()  # the road= of run_episode as (key, value) pairs (() : the scene's own road)
 
     def scenario(self):
         """What :func:`~stackelberg_env.rollout.episode.run_episode` drives: a case name or a Scenario."""
@@ -177,7 +183,7 @@ class Scene:
 
 
 MAX_SCENES = 100000
-SCENES_SYNTAX = "'cases', 'random:N[:LANES[:VEHICLES]]', 'contested:N', a .toml file or a folder of .toml files"
+SCENES_SYNTAX = "'cases', 'roads', 'bend:R', 'random:N[:LANES[:VEHICLES]]', 'contested:N', a .toml file or a folder of .toml files"
 
 
 def _range(text: str, what: str, bounds: tuple[int, int], item: str) -> tuple[int, int]:
@@ -257,6 +263,16 @@ def parse_scenes(text: str) -> list[Scene]:
             for case, styles in REPRODUCTION_RUNS:
                 label = "+".join(f"{k}={v}" for k, v in styles.items())
                 out.append(Scene(f"{case}[{label}]", case, tuple(styles.items()), 0))
+        elif item == "roads":
+            for case, key in (("merge", "V1"), ("lane_drop", "V2")):
+                out.extend(Scene(f"{case}[{key}={style}]", case, ((key, style),), 0) for style in ("aggressive", "normal", "cautious"))
+        elif item.startswith("bend:"):
+            radius = item.split(":", 1)[1]
+            if not radius.isdigit() or not 50 <= int(radius) <= 100000:
+                raise ValueError(f"--scenes: R in {item!r} must be an integer radius in [50, 100000] m, got {radius!r}")
+            for case, styles in REPRODUCTION_RUNS:
+                label = "+".join(f"{k}={v}" for k, v in styles.items())
+                out.append(Scene(f"{case}[{label}]@R{radius}", case, tuple(styles.items()), 0, road=(("curvature", 1.0 / int(radius)),)))
         elif item.startswith("random:"):
             out.extend(random_scenes(item))
         elif item.startswith("contested:"):
@@ -396,7 +412,7 @@ def run_compare_point(run: Mapping[str, Any]) -> dict[str, Any]:
         tr = run_episode(
             scenario, dict(scene.styles) or None, seed=scene.seed, game_config=game,
             host_model=run["host_model"], host_options=dict(run.get("host_options") or {}), follower_model=run["follower_model"],
-            follower_lane_changes=bool(run.get("follower_lane_changes", False)),
+            follower_lane_changes=bool(run.get("follower_lane_changes", False)), road=dict(scene.road) or None,
         )
         changes = lane_changes(tr)
         gap, ttc = min_gap_and_ttc(tr)
@@ -404,7 +420,7 @@ def run_compare_point(run: Mapping[str, Any]) -> dict[str, Any]:
         row["status"] = f"error: {type(exc).__name__}: {' '.join(str(exc).split())}"
         return row
     host = tr.names[0]
-    host_collision = any(e["kind"] == "collision" and host in e["vehicles"] for e in tr.events)
+    host_collision = any(e["kind"] in ("collision", "lane_end") and host in e["vehicles"] for e in tr.events)  # a lane end counts
     settled = [c for c in changes if c.settled]
     rewards = np.asarray(tr.rewards, dtype=float)
     host_cost = -float(np.nansum(rewards[:, 0])) if rewards.size else 0.0
@@ -1013,7 +1029,7 @@ def _provenance(runs: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
 
     scenes = list({r["scene"].name: r["scene"] for r in runs}.values())
     listed = len(scenes) <= LISTED_SCENES  # beyond that the seeds and sizes rebuild every scene
-    described = [{"name": s.name, "case": s.case, "styles": dict(s.styles), "seed": s.seed, **_scene_extra(s, listed)} for s in scenes]
+    described = [{"name": s.name, "case": s.case, "styles": dict(s.styles), "seed": s.seed, **({"road": dict(s.road)} if s.road else {}), **_scene_extra(s, listed)} for s in scenes]
     options = {r["host_model"]: r["host_options"] for r in runs}
     return provenance(scenario={"scenes": described, "host_options": options}, seeds={s.name: s.seed for s in scenes})
 

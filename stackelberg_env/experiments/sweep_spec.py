@@ -3,7 +3,7 @@
 A spec (TOML, or the same structure as a dict) names a base scenario and the
 axes to vary::
 
-    base = "case1"              # a case name or a scenario TOML path (relative to the spec file)
+    base = "case1"              # a scenario name (case1..case3, merge, lane_drop) or a TOML path (relative to the spec file)
     duration_s = 15.0           # optional override of the base's duration [s]
     plot = ["V1.x,V2.x,V2.style:n_lane_changes"]   # optional default phase plots
     [grid]                      # full factorial; every value list is an axis
@@ -262,7 +262,7 @@ def _parse_base(raw: Mapping[str, Any], root: Path | None) -> tuple[str, Any]:
 
     label = raw.get("base")
     if not isinstance(label, str) or not label:
-        raise ValueError("spec: base must be a case name (case1, case2, case3) or a scenario .toml path")
+        raise ValueError("spec: base must be a scenario name (case1, case2, case3, merge, lane_drop) or a scenario .toml path")
     where: Any = label
     if label.endswith(".toml"):
         where = Path(label) if root is None or Path(label).is_absolute() else root / label

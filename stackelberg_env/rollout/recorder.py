@@ -46,8 +46,8 @@ class Trajectory:
     events : collisions and road departures read from the world after each step:
         dicts {"t", "kind" ("collision" | "off_road" | "lane_end"), "vehicles" (names)}; "lane_end":
         the vehicle reached the end of its lane (:func:`~stackelberg_env.sim.world.lane_end_hits`)
-    collision : any collision happened; off_road : the host left the road; lane_end : some vehicle
-        reached the end of its lane
+    collision : any collision happened (reaching the end of one's lane counts, as in the env's
+        infos); off_road : the host left the road; lane_end : some vehicle reached the end of its lane
     terminated_at : time of the first collision or road departure [s], else None
     final_world : the world right after the last step
     stats : wall-clock timings of the host planner (kept apart from the research outputs)
@@ -190,7 +190,7 @@ class Recorder:
             rewards=arr("rew"),
             plan_source=r["src"][:T],
             predicted_responses=r["resp"][:T],
-            collision=any(e["kind"] == "collision" for e in self.events),
+            collision=any(e["kind"] in ("collision", "lane_end") for e in self.events),
             off_road=any(e["kind"] == "off_road" for e in self.events),
             terminated_at=self.events[0]["t"] if self.events else None,
             events=list(self.events),

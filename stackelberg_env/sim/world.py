@@ -14,7 +14,9 @@ from functools import cached_property, lru_cache
 import numpy as np
 from numpy.typing import NDArray
 
+from planners.mpc_model import plane_pose
 from planners.potential_field import RoadField
+from planners.road import piece_between
 from styles import DrivingStyle
 
 from stackelberg_env.scenarios import Scenario
@@ -270,9 +272,13 @@ def advance(world: World, a_x: FloatArray, host_a_y: float, dt: float, v_min: fl
 
     On a curved road (:mod:`planners.road`) X, Y and phi are the road coordinates s, d and the heading
     relative to the road's tangent, and eq. (32) takes the curvature kappa(s) of the road:
-    s' = v cos(phi) / (1 - kappa d), d' = v sin(phi), phi' = a_y / v - kappa s' (the host; the
-    followers keep heading 0 relative to the road: they follow their lane). A straight road runs the
-    paper's equations unchanged (the same operations, the same numbers).
+    s' = v cos(phi) / (1 - kappa d), d' = v sin(phi), phi' = a_y / v - kappa s'. The followers
+    take this step in the road's frame with heading 0 (they follow their lane); the host's step is
+    the MPC's own (:func:`planners.mpc_model.rollout`: its absolute heading turns by dT a_y / v_x,
+    it moves dT v_x along the mid-step heading in the plane, and its new position is mapped back to
+    (s, d)), which is the same kinematics to second order in dT and keeps the plan and the world
+    in step as they are on a straight road. A straight road runs the paper's equations unchanged
+    (the same operations, the same numbers).
     """
     v = world.v
     if world.road.curved:
@@ -283,9 +289,11 @@ def advance(world: World, a_x: FloatArray, host_a_y: float, dt: float, v_min: fl
         phi, rate = world.phi + 0.0, None  # a new array; followers keep their heading (+ 0, as a zero heading rate gives)
     v0 = float(v[0])
     limit = abs(v0) * kappa_max
-    phi[0] = world.phi[0] + dt * min(max(host_a_y / max(v0, v_min), -limit), limit)
-    if rate is not None:
-        phi[0] -= dt * rate[0]  # the road turns under the host: phi is relative to its tangent
+    turn = dt * min(max(host_a_y / max(v0, v_min), -limit), limit)
+    if rate is None:
+        phi[0] = world.phi[0] + turn
+    else:
+        x[0], y[0], phi[0] = _host_on_bend(world, turn, dt)
     v_next = np.minimum(np.maximum(v + dt * np.asarray(a_x, dtype=float), 0.0), world.speed_limit)  # np.clip without its wrapper
     maneuvers = world.maneuvers
     if world.changing:
@@ -308,6 +316,21 @@ def _curved_kinematics(world: World, dt: float) -> tuple[FloatArray, FloatArray,
     kappa = geometry.curvature(world.x)
     s_rate = v * np.cos(phi) / (1.0 - kappa * world.y)
     return world.x + dt * s_rate, world.y + dt * v * np.sin(phi), phi + 0.0, kappa * s_rate
+
+
+def _host_on_bend(world: World, turn: float, dt: float) -> tuple[float, float, float]:
+    """The host's (s, d, phi) after a step on a curved road that turns its absolute heading by
+    ``turn`` [rad] (:func:`advance`): the MPC's step in the plane, mapped back to the road."""
+    geometry = world.road.geometry
+    s0, d0, v0 = float(world.x[0]), float(world.y[0]), float(world.v[0])
+    pose = plane_pose(world.road, np.array([v0, float(world.phi[0]), s0, d0]))
+    heading = float(pose[0]) + turn
+    mid = float(pose[0]) + 0.5 * turn
+    px, py = np.array([pose[1] + dt * v0 * math.cos(mid)]), np.array([pose[2] + dt * v0 * math.sin(mid)])
+    hint = np.array([s0 + dt * v0])
+    piece = piece_between(geometry, s0, s0 + dt * v0)
+    s, d = (geometry if piece is None else piece).to_frenet(px, py, hint)
+    return float(s[0]), float(d[0]), heading - float((geometry if piece is None else piece).heading(s)[0])
 
 
 def _lateral_step(world: World, x: FloatArray, y: FloatArray, phi: FloatArray, v_next: FloatArray, t: float, turn: "FloatArray | None" = None) -> tuple:

@@ -93,3 +93,23 @@ def test_a_plan_on_a_bend_costs_what_true_cost_says_and_feeds_back_the_change_on
     keep = MPCPlanner(cfg).plan(PlanningProblem(np.array([20.0, 0.0, 0.0, 1.75]), 0.0, 1.75, CURVED, u_prev=steady))
     assert keep.rms_lateral_accel < 0.1 < float(np.sqrt(np.mean(keep.controls**2)))  # keeping the lane on a bend is no manoeuvre
     assert np.max(np.abs(keep.states[:, 3] - 1.75)) < 0.1
+
+
+def test_a_horizon_on_one_piece_maps_as_the_whole_road_does():
+    from planners.road import piece_between
+
+    g = RoadGeometry(2, 3.5, (Segment(100.0), Segment(300.0, 1.0 / 250.0), Segment(200.0, -1.0 / 300.0)), -50.0)
+    for s0 in (-80.0, 20.0, 120.0, 300.0, 500.0):
+        piece = piece_between(g, s0, s0 + 60.0)
+        s = s0 + np.linspace(0.0, 60.0, 31)
+        d = np.linspace(1.0, 5.0, 31)
+        if piece is None:
+            continue
+        x, y = g.to_xy(s, d)
+        for a, b in zip(piece.to_frenet(x, y, s + 0.3), g.to_frenet(x, y, s + 0.3)):
+            np.testing.assert_allclose(a, b, rtol=0, atol=1e-9)
+        assert piece.heading(s).tobytes() == g.heading(s).tobytes()
+        assert [a.tobytes() for a in piece.frenet_jacobian(s, d)] == [a.tobytes() for a in g.frenet_jacobian(s, d)]
+        px, py, h = piece.pose(float(s[3]), float(d[3]))
+        assert (px, py, h) == pytest.approx((float(x[3]), float(y[3]), float(g.heading(s[3]))), abs=1e-9)
+    assert piece_between(g, 40.0, 100.0) is None  # s = 50 joins the straight lead-in and the first arc

@@ -185,7 +185,7 @@ class DecisionPlanner:
             road=world.road,
             obstacles=self._obstacles(world, decision, followers),
             v_max=float(world.speed_limit),
-            u_prev=float(self._last_plan.a_y) if self._last_plan is not None else 0.0,
+            u_prev=float(self._last_plan.a_y) if self._last_plan is not None else _steady_a_y(world),
         )
         plan = self.mpc.plan(problem, warm_start=self._last_plan)
         self.stats.mpc_s.append(plan.wall_time_s)
@@ -243,6 +243,16 @@ class DecisionPlanner:
         command = HostCommand(a_x=float(a_x), a_y=float(a_y), left=-1 in decision.intention, right=1 in decision.intention)
         self.stats.step_s.append(time.perf_counter() - start)
         return HostStep(command, decision, plan, iterations, dict(ctx.followers), limit)
+
+
+def _steady_a_y(world: World) -> float:
+    """The a_y before the first plan: 0 on a straight road; on a bend the a_y that holds the host's
+    offset, v^2 kappa / (1 - kappa d) (an episode starts mid-bend, already following it)."""
+    if not world.road.curved:
+        return 0.0
+    v, s, d = float(world.v[0]), float(world.x[0]), float(world.y[0])
+    kappa = float(world.road.geometry.curvature(s))
+    return v * v * kappa / (1.0 - kappa * d)
 
 
 # The name of the Fig. 7 loop when the Stackelberg decision was the only model.
