@@ -5,6 +5,17 @@ fixed by the decision game; forward-Euler discretization with sampling time
 ``dt``. Heading rate a_y / v_x uses ``max(v_x, v_min)`` so it stays defined at
 standstill (a departure the paper does not need at its highway speeds).
 
+On a curved road (issue 26, :mod:`planners.road`; the state is [v_x, phi, s, d] in the road's
+frame, phi relative to its tangent) the model is rolled out in the plane from the host's pose with
+the absolute heading, X and Y advancing along the mid-step heading, and mapped back to (s, d)
+(:func:`planners.mpc_model.rollout`): eq. (32) with s' = v cos(phi) / (1 - kappa d),
+phi' = a_y / v - kappa s'. The linearization chains the plane's Jacobians with the road map's
+(ds = t . dP / (1 - kappa d), dd = n . dP); eq. (40)'s control term weighs a_y minus the a_y the
+bend asks for along the target lane (:func:`planners.mpc_model.control_reference`); a warm start is
+shifted as its deviation from that a_y. While the whole horizon lies on one piece of the road the
+maps use that piece's numbers (:class:`planners.road.Piece`). A straight road runs the paper's
+model, the same operations and numbers as before.
+
 Horizons (eq. 37-39): N_p prediction steps, N_c < N_p free controls, the last
 one held to the end of the prediction horizon.
 
