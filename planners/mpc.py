@@ -243,7 +243,7 @@ class MPCPlanner:
         self._qp: ClarabelQP | CvxpyQP = (ClarabelQP if backend == "fast" else CvxpyQP)(c.n_c, max_iter=c.qp_max_iterations)
         self._qp_data: tuple[FloatArray, FloatArray, FloatArray, FloatArray] | None = None
         self._last_target_y: float | None = None  # the previous plan's target (a new one makes a plan fresh)
-        self._last_reference, self._bend_kept = None, None  # on a bend: the last plan's control_reference and (problem, its _SpeedProfile)
+        self._bend_kept = None  # on a bend: (the last problem, its _SpeedProfile)
 
     def _solve_qp(self) -> tuple[FloatArray | None, str, float]:
         """Solve the QP last set by ``_set_qp``: (increment or None, status, solver wall seconds)."""
@@ -391,9 +391,8 @@ class MPCPlanner:
         self._last_target_y = problem.target_y
         guess = self._initial_guess(warm_start)
         reference = self._speed_profile(problem).bend.u_ref if problem.road.curved else None
-        if reference is not None and not fresh and self._last_reference is not None:
-            guess = _bend_guess(self.shifted(warm_start), self._last_reference, reference, c.a_y_max)
-        self._last_reference = reference
+        if reference is not None and not fresh and warm_start.u_ref is not None:
+            guess = _bend_guess(self.shifted(warm_start), warm_start.u_ref, reference, c.a_y_max)
         out, starts = self._scp(problem, guess), 1
         if not out.failed or out.accepted_any:
             out, starts = best_of_starts(self._scp, problem, c, guess, out, fresh)
@@ -405,7 +404,7 @@ class MPCPlanner:
                 if np.isfinite(cost):
                     return PlanResult(
                         u, states, problem.a_x, "shifted", out.status, out.iterations, cost, out.solver_time, time.perf_counter() - start,
-                        road=_bent(problem.road),
+                        road=_bent(problem.road), u_ref=reference,
                     )
             return _brake_plan(problem, c, start, out.status, out.iterations, out.solver_time)
         states = out.cache[0]
@@ -415,5 +414,5 @@ class MPCPlanner:
         status = f"{out.status} (after {out.iterations - 1} accepted iterations)" if out.failed else out.status
         return PlanResult(
             out.controls, states, problem.a_x, source, status, out.iterations, out.cost, out.solver_time, time.perf_counter() - start, starts,
-            _bent(problem.road),
+            _bent(problem.road), reference,
         )

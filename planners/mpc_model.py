@@ -151,6 +151,8 @@ class PlanResult:
     wall_time_s : time of the whole plan [s]
     starts : SCP starts that ran (1, or more when :func:`needs_more_starts` asked for them)
     road : the road of the plan when it bends (else None); :attr:`road_accel` reads it
+    u_ref : on a bend, eq. (40)'s control reference of the plan (:func:`control_reference`; the
+        next plan's warm start shifts the plan as its deviation from it), else None
     """
 
     controls: FloatArray
@@ -164,6 +166,7 @@ class PlanResult:
     wall_time_s: float = 0.0
     starts: int = 1
     road: RoadField | None = None
+    u_ref: FloatArray | None = None
 
     @property
     def road_accel(self) -> FloatArray | None:
