@@ -457,15 +457,21 @@ def off_road(world: World, i: int) -> bool:
     """True when any corner of vehicle i lies outside [0, road width] laterally.
 
     A vehicle whose bounding box (the Y half extent of :func:`collisions`) lies inside the road is
-    on it without computing its corners.
+    on it without computing its corners. On a road whose lanes end or begin the right edge is where
+    the lanes at each corner's s end (:meth:`planners.road.RoadGeometry.right_edge`): a corner over
+    a lane beyond its end is off the road.
     """
     phi, y = float(world.phi[i]), float(world.y[i])
-    if math.isfinite(phi):
+    g = world.road.geometry
+    spans = g is not None and bool(g.spans)
+    if math.isfinite(phi) and not spans:
         extent = 0.5 * float(world.length[i]) * abs(math.sin(phi)) + 0.5 * float(world.width[i]) * abs(math.cos(phi)) + _BROAD_MARGIN
         if y - extent > 0.0 and y + extent < world.road.width:
             return False
-    ys = _corners(world, i)[:, 1]
-    return bool(ys.min() < 0.0 or ys.max() > world.road.width)
+    corners = _corners(world, i)
+    ys = corners[:, 1]
+    low = 0.0 if not spans else g.right_edge(corners[:, 0])
+    return bool((ys < low).any() or ys.max() > world.road.width)
 
 
 def lane_end_hits(world: World) -> list[int]:

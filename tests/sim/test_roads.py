@@ -164,3 +164,12 @@ def test_cli_runs_on_a_bend(tmp_path, capsys):
     assert main(["run", "case1", "--road", "curvature=0.002", "--duration", "1", "--json", str(out)]) == 0
     run = loads_strict(out.read_text())
     assert run["provenance"]["scenario"]["road"]["segments"][0]["curvature"] == 0.002
+
+
+def test_a_corner_over_a_lane_beyond_its_end_is_off_the_road():
+    from stackelberg_env.sim.world import off_road
+
+    inside = _on(make_world([car(120.0, v=10.0, y=centre(2) - 1.5)]), DROP)  # lane 2, its right corners at 3.5 m < 4 m
+    assert off_road(inside, 0)
+    before = _on(make_world([car(50.0, v=10.0, y=centre(2) - 1.5)]), DROP)  # the same, where lane 3 still exists
+    assert not off_road(before, 0) and not off_road(_on(make_world([car(120.0, 2, 10.0)]), DROP), 0)
