@@ -21,6 +21,7 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 PAGES = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
 IDS = [str(p.relative_to(ROOT)) for p in PAGES]
+LAYOUT = ROOT / "docs" / "layout.md"  # the package map; the README's "Where things live" links it
 
 
 def _text(page: Path) -> str:
@@ -96,10 +97,11 @@ def test_cli_subcommands_exist(page, capsys):
 
 
 def _package_map() -> list[tuple[str, str]]:
-    """(top folder, entry) rows of the README's "Where things live" block: ``planners/``,
-    ``  game/`` -> ("planners", "game/"), ``  cli.py`` -> ("stackelberg_env", "cli.py")."""
-    text = _text(ROOT / "README.md")
-    block = text[text.index("## Where things live"):]
+    """(top folder, entry) rows of the package map (docs/layout.md, linked from the README's
+    "Where things live"): ``planners/``, ``  game/`` -> ("planners", "game/"), ``  cli.py`` ->
+    ("stackelberg_env", "cli.py")."""
+    text = _text(LAYOUT)
+    block = text[text.index("# Where things live"):]
     block = block[block.index("```") + 3:]
     block = block[:block.index("```")]
     rows, top = [], None
@@ -122,26 +124,26 @@ def test_readme_package_map_is_the_tree():
     named = set()
     for top, entry in rows:
         path = ROOT / top / entry.rstrip("/")
-        assert path.exists(), f"README package map names {top}/{entry}, which does not exist"
+        assert path.exists(), f"package map names {top}/{entry}, which does not exist"
         named.add((ROOT / top / entry.rstrip("/")).resolve())
     for top in ("planners", "stackelberg_env"):
         for init in sorted((ROOT / top).glob("*/__init__.py")):
             if init.parent.name != "__pycache__":
-                assert init.parent.resolve() in named or any(str(init.parent.relative_to(ROOT / top)) + "/" in e for t, e in rows if t == top), f"{init.parent.relative_to(ROOT)} is missing from the README package map"
+                assert init.parent.resolve() in named or any(str(init.parent.relative_to(ROOT / top)) + "/" in e for t, e in rows if t == top), f"{init.parent.relative_to(ROOT)} is missing from the package map"
     for folder in ("styles", "planners", "stackelberg_env", "docs", "examples"):
-        assert (ROOT / folder).resolve() in named, f"{folder}/ is missing from the README package map"
+        assert (ROOT / folder).resolve() in named, f"{folder}/ is missing from the package map"
 
 
 def test_readme_package_map_names_every_module_and_docs_page():
     """Each public module of planners/, planners/game/ and the top level of stackelberg_env/ and
     stackelberg_env/agents/ is named in the package map's text, and so is every docs page."""
-    text = _text(ROOT / "README.md")
-    block = text[text.index("## Where things live"):]
+    text = _text(LAYOUT)
+    block = text[text.index("# Where things live"):]
     block = block[: block.index("```", block.index("```") + 3)].lower()
     words = set(re.findall(r"[a-z_]+", block))
     for folder in ("planners", "planners/game", "stackelberg_env", "stackelberg_env/agents"):
         for module in sorted((ROOT / folder).glob("*.py")):
             if not module.stem.startswith("_"):
-                assert module.stem in words, f"{folder}/{module.name} is not in the README package map"
+                assert module.stem in words, f"{folder}/{module.name} is not in the package map"
     for page in sorted((ROOT / "docs").glob("*.md")):
-        assert page.stem.lower() in words, f"docs/{page.name} is not in the README package map's docs row"
+        assert page.stem.lower() in words, f"docs/{page.name} is not in the package map's docs row"

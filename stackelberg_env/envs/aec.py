@@ -112,7 +112,9 @@ Starting state, termination and truncation
 ------------------------------------------
 ``reset(seed=)`` places the scenario's vehicles (Cases 1-3 as in Section VI, or a random scene
 drawn from the seed). A collision (footprint overlap) terminates the vehicles involved; the host
-leaving the road, or the host colliding, ends the game and terminates everyone. Reaching
+leaving the road, or the host colliding, ends the game and terminates everyone. On a road whose
+lanes end (``Scenario.road``, :mod:`planners.road`) reaching the end of one's lane counts as a
+collision (:func:`~stackelberg_env.sim.world.lane_end_hits`). Reaching
 ``max_steps`` (default: the scenario's duration) truncates everyone not terminated in that step
 (Gymnasium's meaning: terminated = a terminal state, bootstrap nothing; truncated = cut by the time
 limit only).
@@ -126,7 +128,8 @@ Every agent: ``t`` [s] (world time after the step), ``lane`` (1 = leftmost, of i
 applied [m/s^2]), ``collision``, ``action_clipped``; the host also ``a_y`` [m/s^2] and
 ``off_road``; a follower also ``engaged`` (the host announced a change into its lane and it is
 that side's follower); ``collision_cost`` (the crash cost subtracted from this step's reward, 0.0
-without a crash). The Stackelberg wrapper adds ``host`` (the host's decision and plan). No
+without a crash); on a road whose lanes end, every agent also ``lane_end`` (it reached the end of
+its lane this step). The Stackelberg wrapper adds ``host`` (the host's decision and plan). No
 wall-clock times (see ``DecisionPlanner.stats``).
 
 Version history
@@ -197,7 +200,7 @@ from stackelberg_env.sim.rewards import collision_costs, cycle_rewards
 from stackelberg_env.scenarios import Scenario, check_seed, get_scenario, random_scenario
 from stackelberg_env.scenarios.random import LANES_RANGE, VEHICLES_RANGE
 from stackelberg_env.sim.hosts import advance_hosts
-from stackelberg_env.sim.world import World, advance, collisions, off_road, without_vehicle, world_from_scenario
+from stackelberg_env.sim.world import World, advance, collisions, lane_end_hits, off_road, without_vehicle, world_from_scenario
 
 __all__ = ["raw_env", "env", "HOST", "EnvConfig"]
 
@@ -441,9 +444,9 @@ class raw_env(StepInfoMixin, HostsMixin, AgentSpacesMixin, BookkeepingMixin, Glo
         self._rng: np.random.Generator | None = None
         if self._random:
             largest = [r if isinstance(r, int) else max(r) for r in self._random_shape]
-            self.scenario = get_scenario(random_scenario(0, *largest, n_hosts=cfg.random_hosts), cfg.styles)
+            self.scenario = get_scenario(random_scenario(0, *largest, n_hosts=cfg.random_hosts, road=cfg.random_road), cfg.styles, cfg.road)
         else:
-            self.scenario = get_scenario(cfg.scenario, cfg.styles)
+            self.scenario = get_scenario(cfg.scenario, cfg.styles, cfg.road)
         check_dt(self.scenario, self.mpc_config)
         # the names from the last host on: resolve_follower_models takes every name after the first as a follower
         self.follower_models = resolve_follower_models(cfg.follower_model, [v.name for v in self.scenario.vehicles[self.scenario.n_hosts - 1 :]])
@@ -463,8 +466,8 @@ class raw_env(StepInfoMixin, HostsMixin, AgentSpacesMixin, BookkeepingMixin, Glo
         any seed takes one from the OS."""
         self._rng, scene_seed = next_scene_seed(self._rng, seed)
         if self._random:
-            base = random_scenario(scene_seed, *random_size(self._random_shape, scene_seed), n_hosts=self.config.random_hosts)
-            self.scenario = get_scenario(base, self._styles) if self._styles else base
+            base = random_scenario(scene_seed, *random_size(self._random_shape, scene_seed), n_hosts=self.config.random_hosts, road=self.config.random_road)
+            self.scenario = get_scenario(base, self._styles, self.config.road) if self._styles or self.config.road is not None else base
         self.world = world_from_scenario(self.scenario)
         self.agents = self.possible_agents[: len(self.scenario.vehicles)]
         self._index = {a: i for i, a in enumerate(self.agents)}
@@ -577,7 +580,8 @@ class raw_env(StepInfoMixin, HostsMixin, AgentSpacesMixin, BookkeepingMixin, Glo
         self.world = w
         self.steps += 1
         self.applied_a_x = dict(zip(self._index, a_x[list(self._index.values())].tolist()))
-        crashed = {i for pair in collisions(w) for i in pair}
+        ended_lane = set(lane_end_hits(w))  # reaching a lane's end counts as a crash (issue 26)
+        crashed = {i for pair in collisions(w) for i in pair} | ended_lane
         hosts = self.host_rows()
         off = {j: off_road(w, j) for j in hosts}
         game_over = any(off.values()) or any(j in crashed for j in hosts)
@@ -593,6 +597,9 @@ class raw_env(StepInfoMixin, HostsMixin, AgentSpacesMixin, BookkeepingMixin, Glo
             self.terminations[agent] = ended = bool(game_over or i in crashed)
             self.truncations[agent] = truncated and not ended
         self.infos.update(self._infos(crashed, host_off, penalty))
+        if w.road.geometry is not None and w.road.geometry.spans:  # a road with lanes that end
+            for agent, i in self._index.items():
+                self.infos[agent]["lane_end"] = i in ended_lane
         self._rewards_set = True
         live = [a for a in self.agents if not (self.terminations[a] or self.truncations[a])]
         self._any_done = len(live) < len(self.agents)

@@ -17,7 +17,7 @@ from stackelberg_env.agents.host.stackelberg import HostStep, PlannerStats
 from stackelberg_env.envs.aec import raw_env
 from stackelberg_env.envs.host_info import host_info
 from stackelberg_env.scenarios import Scenario
-from stackelberg_env.sim.world import World, collisions, off_road
+from stackelberg_env.sim.world import World, collisions, lane_end_hits, off_road
 
 __all__ = ["Trajectory", "Recorder", "host_info"]
 
@@ -44,8 +44,10 @@ class Trajectory:
     style_posterior : per cycle, the inferring host's belief after that cycle's update,
         {vehicle name: {style: probability}} (empty when the host is told the styles)
     events : collisions and road departures read from the world after each step:
-        dicts {"t", "kind" ("collision" | "off_road"), "vehicles" (names)}
-    collision : any collision happened; off_road : the host left the road
+        dicts {"t", "kind" ("collision" | "off_road" | "lane_end"), "vehicles" (names)}; "lane_end":
+        the vehicle reached the end of its lane (:func:`~stackelberg_env.sim.world.lane_end_hits`)
+    collision : any collision happened (reaching the end of one's lane counts, as in the env's
+        infos); off_road : the host left the road; lane_end : some vehicle reached the end of its lane
     terminated_at : time of the first collision or road departure [s], else None
     final_world : the world right after the last step
     stats : wall-clock timings of the host planner (kept apart from the research outputs)
@@ -84,6 +86,7 @@ class Trajectory:
     signals: "np.ndarray | None" = None
     host_decisions: dict = field(default_factory=dict)
     hosts: tuple = ()
+    lane_end: bool = False
 
     def column(self, vehicle: "str | int") -> int:
         """The column of ``vehicle`` (a name such as "V2", or a column index) in the (T, n) arrays."""
@@ -190,6 +193,8 @@ class Recorder:
         for j in range(self.n_hosts):
             if off_road(w, j):
                 self.events.append({"t": round(float(w.t), 9), "kind": "off_road", "vehicles": [w.names[j]]})
+        for i in lane_end_hits(w):
+            self.events.append({"t": round(float(w.t), 9), "kind": "lane_end", "vehicles": [w.names[i]]})
         self.final_world = self._state_world = w
 
     def trajectory(self, stats: PlannerStats) -> Trajectory:
@@ -219,7 +224,7 @@ class Recorder:
             rewards=arr("rew"),
             plan_source=r["src"][:T],
             predicted_responses=r["resp"][:T],
-            collision=any(e["kind"] == "collision" for e in self.events),
+            collision=any(e["kind"] in ("collision", "lane_end") for e in self.events),
             off_road=any(e["kind"] == "off_road" for e in self.events),
             terminated_at=self.events[0]["t"] if self.events else None,
             events=list(self.events),
@@ -230,6 +235,7 @@ class Recorder:
             signals=np.nan_to_num(arr("signals"), nan=0.0).astype(int),
             host_decisions=self._host_decisions(T),
             hosts=tuple(self.host_names),
+            lane_end=any(e["kind"] == "lane_end" for e in self.events),
         )
 
     def _host_decisions(self, T: int) -> dict:

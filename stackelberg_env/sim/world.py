@@ -14,7 +14,9 @@ from functools import cached_property, lru_cache
 import numpy as np
 from numpy.typing import NDArray
 
+from planners.mpc_model import plane_pose
 from planners.potential_field import RoadField
+from planners.road import piece_between
 from styles import DrivingStyle
 
 from stackelberg_env.scenarios import Scenario
@@ -22,7 +24,7 @@ from stackelberg_env.scenarios import Scenario
 FloatArray = NDArray[np.float64]
 
 __all__ = [
-    "World", "world_from_scenario", "advance", "collisions", "off_road", "without_vehicle", "MIN_TURN_RADIUS", "KAPPA_MAX",
+    "World", "world_from_scenario", "advance", "collisions", "off_road", "lane_end_hits", "lane_end_ahead", "without_vehicle", "MIN_TURN_RADIUS", "KAPPA_MAX",
     "LaneManeuver", "begin_lane_changes", "SIGNAL_TIME", "LATERAL_ACCEL_COMFORT", "MIN_CHANGE_DURATION", "MIN_CHANGE_SPEED",
 ]
 
@@ -231,7 +233,7 @@ def _freeze(world: World) -> None:
 
 
 def world_from_scenario(scenario: Scenario) -> World:
-    road = RoadField(scenario.n_lanes, lane_width=scenario.lane_width, vehicle_width=scenario.host.width)
+    road = RoadField(scenario.n_lanes, lane_width=scenario.lane_width, vehicle_width=scenario.host.width, geometry=scenario.road)
     vs = scenario.vehicles
     world = World(
         t=0.0,
@@ -267,18 +269,35 @@ def advance(world: World, a_x: FloatArray, host_a_y: float, dt: float, v_min: fl
     cannot turn, where the paper's rate would pivot it on the spot (and off the road). At the host's
     |a_y| <= 2 m/s^2 the limit binds only below 3.2 m/s, so the paper's cases are unchanged. The
     planner's prediction model (:mod:`planners.mpc`) keeps the paper's rate.
+
+    On a curved road (:mod:`planners.road`) X, Y and phi are the road coordinates s, d and the heading
+    relative to the road's tangent, and eq. (32) takes the curvature kappa(s) of the road:
+    s' = v cos(phi) / (1 - kappa d), d' = v sin(phi), phi' = a_y / v - kappa s'. The followers
+    take this step in the road's frame with heading 0 (they follow their lane); the host's step is
+    the MPC's own (:func:`planners.mpc_model.rollout`: its absolute heading turns by dT a_y / v_x,
+    it moves dT v_x along the mid-step heading in the plane, and its new position is mapped back to
+    (s, d)), which is the same kinematics to second order in dT and keeps the plan and the world
+    in step as they are on a straight road. A straight road runs the paper's equations unchanged
+    (the same operations, the same numbers).
     """
     v = world.v
-    x = world.x + dt * v * np.cos(world.phi)
-    y = world.y + dt * v * np.sin(world.phi)
-    phi = world.phi + 0.0  # a new array; followers keep their heading (+ 0, as a zero heading rate gives)
+    if world.road.curved:
+        x, y, phi, rate = _curved_kinematics(world, dt)
+    else:
+        x = world.x + dt * v * np.cos(world.phi)
+        y = world.y + dt * v * np.sin(world.phi)
+        phi, rate = world.phi + 0.0, None  # a new array; followers keep their heading (+ 0, as a zero heading rate gives)
     v0 = float(v[0])
     limit = abs(v0) * kappa_max
-    phi[0] = world.phi[0] + dt * min(max(host_a_y / max(v0, v_min), -limit), limit)
+    turn = dt * min(max(host_a_y / max(v0, v_min), -limit), limit)
+    if rate is None:
+        phi[0] = world.phi[0] + turn
+    else:
+        x[0], y[0], phi[0] = _host_on_bend(world, turn, dt)
     v_next = np.minimum(np.maximum(v + dt * np.asarray(a_x, dtype=float), 0.0), world.speed_limit)  # np.clip without its wrapper
     maneuvers = world.maneuvers
     if world.changing:
-        maneuvers = _lateral_step(world, x, y, phi, v_next, world.t + dt)
+        maneuvers = _lateral_step(world, x, y, phi, v_next, world.t + dt, rate)
     for a in (x, y, v_next, phi):
         a.flags.writeable = False  # a snapshot is never changed: what it derives (World.derived) stays true
     nxt = World(
@@ -289,19 +308,46 @@ def advance(world: World, a_x: FloatArray, host_a_y: float, dt: float, v_min: fl
     return nxt
 
 
-def _lateral_step(world: World, x: FloatArray, y: FloatArray, phi: FloatArray, v_next: FloatArray, t: float) -> tuple:
+def _curved_kinematics(world: World, dt: float) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """(s, d, phi) after one Euler step on a curved road and each vehicle's kappa s' [rad/s] (the
+    rate at which the road's tangent turns under it): eq. (32) in the road's frame (:func:`advance`)."""
+    geometry = world.road.geometry
+    v, phi = world.v, world.phi
+    kappa = geometry.curvature(world.x)
+    s_rate = v * np.cos(phi) / (1.0 - kappa * world.y)
+    return world.x + dt * s_rate, world.y + dt * v * np.sin(phi), phi + 0.0, kappa * s_rate
+
+
+def _host_on_bend(world: World, turn: float, dt: float) -> tuple[float, float, float]:
+    """The host's (s, d, phi) after a step on a curved road that turns its absolute heading by
+    ``turn`` [rad] (:func:`advance`): the MPC's step in the plane, mapped back to the road."""
+    geometry = world.road.geometry
+    s0, d0, v0 = float(world.x[0]), float(world.y[0]), float(world.v[0])
+    pose = plane_pose(world.road, np.array([v0, float(world.phi[0]), s0, d0]))
+    heading = float(pose[0]) + turn
+    mid = float(pose[0]) + 0.5 * turn
+    px, py = np.array([pose[1] + dt * v0 * math.cos(mid)]), np.array([pose[2] + dt * v0 * math.sin(mid)])
+    hint = np.array([s0 + dt * v0])
+    piece = piece_between(geometry, s0, s0 + dt * v0)
+    s, d = (geometry if piece is None else piece).to_frenet(px, py, hint)
+    return float(s[0]), float(d[0]), heading - float((geometry if piece is None else piece).heading(s)[0])
+
+
+def _lateral_step(world: World, x: FloatArray, y: FloatArray, phi: FloatArray, v_next: FloatArray, t: float, turn: "FloatArray | None" = None) -> tuple:
     """Move every follower with a lane change under way to time ``t`` (in place on the new arrays).
 
     Such a vehicle's v is its speed along X: X advances by dt v, Y is the profile of its
     :class:`LaneManeuver`, and its heading (for the footprint the collision check sees) is
-    atan2(dY/dt, v) with v floored at MIN_CHANGE_SPEED (at most 19 degrees for a 3.75 m lane).
+    atan2(dY/dt, v) with v floored at MIN_CHANGE_SPEED (on a curved road X is s, advancing by
+    dt v / (1 - kappa d), ``turn`` given) (at most 19 degrees for a 3.75 m lane).
     A finished change ends on the target lane's centre, heading 0. Returns the new maneuvers."""
     dt = t - world.t
     out = list(world.maneuvers)
+    scale = None if turn is None else world.road.geometry.s_rate_factor(world.x, world.y)
     for i, m in enumerate(world.maneuvers):
         if m is None:
             continue
-        x[i] = world.x[i] + dt * world.v[i]
+        x[i] = world.x[i] + dt * world.v[i] * (1.0 if scale is None else float(scale[i]))
         if m.finished(t):
             y[i], phi[i], out[i] = m.y_to, 0.0, None
             continue
@@ -411,12 +457,44 @@ def off_road(world: World, i: int) -> bool:
     """True when any corner of vehicle i lies outside [0, road width] laterally.
 
     A vehicle whose bounding box (the Y half extent of :func:`collisions`) lies inside the road is
-    on it without computing its corners.
+    on it without computing its corners. On a road whose lanes end or begin the right edge is where
+    the lanes at each corner's s end (:meth:`planners.road.RoadGeometry.right_edge`): a corner over
+    a lane beyond its end is off the road.
     """
     phi, y = float(world.phi[i]), float(world.y[i])
-    if math.isfinite(phi):
+    g = world.road.geometry
+    spans = g is not None and bool(g.spans)
+    if math.isfinite(phi) and not spans:
         extent = 0.5 * float(world.length[i]) * abs(math.sin(phi)) + 0.5 * float(world.width[i]) * abs(math.cos(phi)) + _BROAD_MARGIN
         if y - extent > 0.0 and y + extent < world.road.width:
             return False
-    ys = _corners(world, i)[:, 1]
-    return bool(ys.min() < 0.0 or ys.max() > world.road.width)
+    corners = _corners(world, i)
+    ys = corners[:, 1]
+    low = 0.0 if not spans else g.right_edge(corners[:, 0])
+    return bool((ys < low).any() or ys.max() > world.road.width)
+
+
+def lane_end_hits(world: World) -> list[int]:
+    """The vehicles still in a lane at its end (or in a lane before it begins): the lane of the
+    centre (:meth:`World.lanes`) does not exist at the front bumper's s. This counts as an event like
+    a collision (issue 26): a lane end is a hard boundary, and a vehicle in that lane must stop
+    before it. Empty on a road whose lanes all exist everywhere."""
+    g = world.road.geometry
+    if g is None or not g.spans:
+        return []
+    lanes = world.lanes()
+    front = world.x + 0.5 * world.length
+    count = g.lanes_at(front)
+    return [i for i in range(world.n) if int(lanes[i]) > int(count[i])]
+
+
+def lane_end_ahead(world: World, i: int) -> "float | None":
+    """s [m] of the end of vehicle ``i``'s lane (the lane of its centre) ahead of its centre (None:
+    its lane goes on). A vehicle in that lane must stop before it."""
+    g = world.road.geometry
+    if g is None or not g.spans:
+        return None
+    span = g.span(int(world.lanes()[i]))
+    if span is None or not math.isfinite(span.end) or span.end <= float(world.x[i]):
+        return None
+    return float(span.end)

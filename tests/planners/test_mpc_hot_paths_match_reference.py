@@ -37,11 +37,18 @@ def test_vehicle_source_field_equals_per_vehicle_reference(m, seed, on_centre, p
     per_p = np.stack([vehicle_potential(px, py, xs[i], ys[i], vs[i], shapes[i]) for i in range(m)])
     per_g = [vehicle_potential_gradient(px, py, xs[i], ys[i], vs[i], shapes[i]) for i in range(m)]
     # exact for b = 1; with b = 1.5 the per-vehicle reference raises to a Python-float exponent, which
-    # numpy may evaluate by a fast path (s**0.5 -> sqrt) one ulp away from the array pow
-    check = np.testing.assert_array_equal if not peaked else lambda a, b: np.testing.assert_allclose(a, b, rtol=1e-13, atol=1e-300)
-    check(value, road_potential(py, road) + per_p.sum(axis=0))
-    check(g_x, np.zeros(n_t) + np.stack([g[0] for g in per_g]).sum(axis=0))
-    check(g_y, road_potential_gradient(py, road) + np.stack([g[1] for g in per_g]).sum(axis=0))
+    # numpy may evaluate by a fast path (s**0.5 -> sqrt) one ulp away from the array pow. That ulp is
+    # one of a term's, so the sum is compared within 1e-13 of the terms' own magnitude (a sum of terms of
+    # both signs can be far smaller than its terms: seed 7706 with m = 3 differs by 1.1e-13 relative)
+    def check(got, terms, base):
+        want = base + terms.sum(axis=0)
+        if not peaked:
+            np.testing.assert_array_equal(got, want)
+        else:
+            np.testing.assert_allclose(got, want, rtol=0, atol=1e-13 * (np.abs(terms).sum(axis=0) + np.abs(base)).max())
+    check(value, per_p, road_potential(py, road))
+    check(g_x, np.stack([g[0] for g in per_g]), np.zeros(n_t))
+    check(g_y, np.stack([g[1] for g in per_g]), road_potential_gradient(py, road))
 
 
 @settings(max_examples=60, deadline=None)

@@ -32,12 +32,13 @@ from planners.game import HostDecision, PreparedTables, Side, Situation, boundin
 from planners.mpc import MPCConfig, MPCPlanner, PlanningProblem, PlanResult
 from planners.params import GameConfig
 from planners.potential_field import VehicleFieldSource
+from styles import get_style
 
 from stackelberg_env.agents.responses import ResponseModel, StyleResponseModel
 from stackelberg_env.agents.safety import lateral_guard, safe_accel_limit
 from stackelberg_env.sim.commands import HostCommand
 from stackelberg_env.sim.perception import HostContext, host_context
-from stackelberg_env.sim.world import World
+from stackelberg_env.sim.world import World, lane_end_ahead
 
 __all__ = ["DecisionPlanner", "StackelbergPlanner", "HostStep", "PlannerStats"]
 
@@ -145,6 +146,20 @@ class DecisionPlanner:
         return HostContext(replace(ctx.situation, latched=latched), ctx.followers)
 
     def _obstacles(self, world: World, decision: HostDecision, followers: dict[int, int]) -> VehicleFieldSource | None:
+        found = self._vehicle_sources(world, decision, followers)
+        end = lane_end_ahead(world, 0)
+        if end is None or end - float(world.x[0]) > self.field_range:
+            return found
+        # the end of the host's lane: a standing vehicle's field (normal style) with its rear at the end
+        n_p, lane_y = self.mpc.config.n_p, float(world.road.lane_center(int(world.lanes()[0])))
+        xs = np.full((1, n_p), end + 0.5 * float(world.length[0]))
+        ys, vs = np.full((1, n_p), lane_y), np.zeros((1, n_p))
+        shape = (get_style("normal").field,)
+        if found is None:
+            return VehicleFieldSource(xs, ys, vs, shape)
+        return VehicleFieldSource(np.vstack([found.x, xs]), np.vstack([found.y, ys]), np.vstack([found.v, vs]), found.shapes + shape)
+
+    def _vehicle_sources(self, world: World, decision: HostDecision, followers: dict[int, int]) -> VehicleFieldSource | None:
         cfg = self.mpc.config
         idx = (np.flatnonzero(np.abs(world.x[1:] - world.x[0]) <= self.field_range) + 1).tolist()
         if not idx:
@@ -170,7 +185,7 @@ class DecisionPlanner:
             road=world.road,
             obstacles=self._obstacles(world, decision, followers),
             v_max=float(world.speed_limit),
-            u_prev=float(self._last_plan.a_y) if self._last_plan is not None else 0.0,
+            u_prev=float(self._last_plan.a_y) if self._last_plan is not None else _steady_a_y(world),
         )
         plan = self.mpc.plan(problem, warm_start=self._last_plan)
         self.stats.mpc_s.append(plan.wall_time_s)
@@ -209,7 +224,7 @@ class DecisionPlanner:
                 s.host, s.lane, s.n_lanes, s.v_max, s.ahead,
                 s.left and Side(s.left.follower, s.left.ahead, self._lateral.get(-1)),
                 s.right and Side(s.right.follower, s.right.ahead, self._lateral.get(1)),
-                s.latched,
+                s.latched, s.lane_ends,
             )
             ctx = HostContext(situation, ctx.followers)
             new = self._decide(world, ctx, situation, predicted)
@@ -228,6 +243,16 @@ class DecisionPlanner:
         command = HostCommand(a_x=float(a_x), a_y=float(a_y), left=-1 in decision.intention, right=1 in decision.intention)
         self.stats.step_s.append(time.perf_counter() - start)
         return HostStep(command, decision, plan, iterations, dict(ctx.followers), limit)
+
+
+def _steady_a_y(world: World) -> float:
+    """The a_y before the first plan: 0 on a straight road; on a bend the a_y that holds the host's
+    offset, v^2 kappa / (1 - kappa d) (an episode starts mid-bend, already following it)."""
+    if not world.road.curved:
+        return 0.0
+    v, s, d = float(world.v[0]), float(world.x[0]), float(world.y[0])
+    kappa = float(world.road.geometry.curvature(s))
+    return v * v * kappa / (1.0 - kappa * d)
 
 
 # The name of the Fig. 7 loop when the Stackelberg decision was the only model.
