@@ -280,3 +280,49 @@ def field_sums(x, y, road_exp, road_amp, marks, vx, vy, veh_exp, amp, ax, ay, cv
         g_x[k] = 0.0 + gx_sum
         g_y[k] = road_gy + gy_sum
     return value, g_x, g_y
+
+
+# --- many scenes in one call (the vector environment, stackelberg_env.vector) ------------------
+
+
+@njit(**_JIT)
+def best_responses_after_scenes(rows, engaged, scene, hosts, grid, t, p, tie_tolerance):
+    """:func:`best_responses_after` of followers from several scenes at once: row j belongs to
+    scene ``scene[j]``, whose host now is ``hosts[scene[j]]`` = (X, v_x, a_x, speed bound). Each
+    element is computed as the one-scene kernel computes it (the host's track per scene, then the
+    same per-element arithmetic), so the result is that kernel's, scene by scene."""
+    k_n, m, n_a, n_t = hosts.shape[0], rows.shape[0], grid.size, t.size
+    hx = np.empty((k_n, n_t))
+    hv = np.empty((k_n, n_t))
+    for s in range(k_n):
+        for i in range(n_t):
+            hx[s, i], hv[s, i] = _predict(hosts[s, 0], hosts[s, 1], hosts[s, 2], t[i], hosts[s, 3])
+    out = np.empty((m, n_a))
+    buf = np.empty(n_t)
+    for j in range(m):
+        s = scene[j]
+        x0, v0, w_s, w_c, w_e = rows[j, 0], rows[j, 1], rows[j, 2], rows[j, 3], rows[j, 4]
+        leader_x, v_limit, v_cap, leader_v0, leader_v = rows[j, 5], rows[j, 7], rows[j, 8], rows[j, 9], rows[j, 10]
+        has_leader = math.isfinite(leader_x)
+        e = engaged[j]
+        for k in range(n_a):
+            a = grid[k]
+            for i in range(n_t):
+                fx, fv = _predict(x0, v0, a, t[i], v_cap)
+                own_x = leader_x + leader_v0 * t[i] if has_leader else math.inf
+                buf[i] = _follower_cost(hx[s, i], hv[s, i], fx, fv, a, own_x, leader_v, e, v_limit, w_s, w_c, w_e, p)
+            out[j, k] = _pairwise_sum(buf, n_t) / n_t
+    return best_responses(out, grid, tie_tolerance)
+
+
+@njit(**_JIT)
+def costs_now_rows(rows, engaged, host_x, host_v, accels, p):
+    """:func:`costs_now` with each row's own host state (host_x[j], host_v[j]): followers of several
+    scenes in one call."""
+    m = rows.shape[0]
+    out = np.empty(m)
+    for j in range(m):
+        leader_x = rows[j, 5]
+        own_x = leader_x if math.isfinite(leader_x) else math.inf
+        out[j] = _follower_cost(host_x[j], host_v[j], rows[j, 0], rows[j, 1], accels[j], own_x, rows[j, 10], engaged[j], rows[j, 7], rows[j, 2], rows[j, 3], rows[j, 4], p)
+    return out

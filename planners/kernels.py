@@ -222,6 +222,35 @@ def costs_now(batch, host_x: float, host_v: float, accels: np.ndarray, config, m
     return mod.costs_now(arrays[0], arrays[1], float(host_x), float(host_v), read_only(accels), cost_vector(config.cost))
 
 
+def best_responses_after_scenes(batch, hosts: np.ndarray, scene: np.ndarray, t: np.ndarray, grid: np.ndarray, config) -> "np.ndarray | None":
+    """:func:`best_responses_after` for followers of several scenes in one compiled call: row j of
+    ``batch`` belongs to scene ``scene[j]`` (int64), whose host is ``hosts[scene[j]]`` = (X, v_x,
+    a_x, speed bound) (float64 (K, 4)). None where :func:`best_responses_after` would be None (the
+    caller, :func:`planners.game.followers.best_responses_after_scenes`, then runs the reference)."""
+    mod = compiled()
+    if mod is None or not _float_vector(grid) or not _float_vector(t) or t.size > mod.MAX_SAMPLES:
+        return None
+    arrays = pack(batch)
+    if arrays is None:
+        return None
+    rows, flags = arrays
+    return mod.best_responses_after_scenes(
+        rows, flags, read_only(np.asarray(scene, dtype=np.int64)), read_only(np.asarray(hosts, dtype=float)),
+        read_only(grid), read_only(t), cost_vector(config.cost), float(config.tie_tolerance),
+    )
+
+
+def costs_now_rows(batch, host_x: np.ndarray, host_v: np.ndarray, accels: np.ndarray, config) -> "np.ndarray | None":
+    """:func:`costs_now` with one host state per row (followers of several scenes); None as there."""
+    mod = compiled()
+    if mod is None or not (_float_vector(accels) and _float_vector(host_x) and _float_vector(host_v)):
+        return None
+    arrays = pack(batch)
+    if arrays is None or not (accels.shape == host_x.shape == host_v.shape == arrays[1].shape):
+        return None
+    return mod.costs_now_rows(arrays[0], arrays[1], read_only(host_x), read_only(host_v), read_only(accels), cost_vector(config.cost))
+
+
 def _float_vector(a: object) -> bool:
     return isinstance(a, np.ndarray) and a.ndim == 1 and a.dtype == np.float64
 
@@ -261,6 +290,8 @@ def warm_up() -> float:
     rows = read_only(np.zeros((1, 11)))
     flags = read_only(np.zeros(1, dtype=bool))
     one, p = read_only(np.zeros(1)), read_only(np.ones(7))
+    mod.best_responses_after_scenes(rows, flags, read_only(np.zeros(1, dtype=np.int64)), read_only(np.ones((1, 4))), one, read_only(np.ones(1)), p, 0.0)
+    mod.costs_now_rows(rows, flags, one, one, one, p)
     mod.costs_now(rows, flags, 0.0, 0.0, one, p)
     mod.best_responses_after(rows, flags, 0.0, 0.0, 0.0, 1.0, one, read_only(np.ones(1)), p, 0.0)
     mod.predict_rows(one, one, one, one, 1.0)

@@ -39,6 +39,8 @@ __all__ = [
     "follower_cost_batch_after",
     "follower_cost_now",
     "best_responses_after",
+    "best_responses_after_scenes",
+    "follower_cost_now_rows",
 ]
 
 
@@ -346,3 +348,45 @@ def best_responses_after(
     chosen = total if rows is None else total[rows]
     # the horizon average of eq. (22): numpy's mean is this sum over n_t, without its wrapper
     return smallest_best_responses(chosen.sum(axis=-1) / chosen.shape[-1], grid, config.tie_tolerance)
+
+
+def best_responses_after_scenes(batch: FollowerBatch, hosts: FloatArray, scene: NDArray[np.int64], t: FloatArray, grid: FloatArray, config: GameConfig) -> FloatArray:
+    """:func:`best_responses_after` of followers from K scenes in one call (the vector environment).
+
+    Row j of ``batch`` belongs to scene ``scene[j]``, whose host now is ``hosts[scene[j]]`` = (X [m],
+    v_x [m/s], a_x [m/s^2], speed bound [m/s]) (``hosts`` (K, 4)). Eq. (22) works per follower
+    element: each host's track is predicted by the same eq. (23) evaluation as in
+    :func:`follower_cost_batch_after`, each follower's cost elements by the same operations, so
+    every response equals :func:`best_responses_after` of that scene's followers alone, bit for
+    bit (either backend).
+    """
+    hosts = np.asarray(hosts, dtype=float).reshape(-1, 4)
+    scene = np.asarray(scene, dtype=np.int64)
+    fast = kernels.best_responses_after_scenes(batch, hosts, scene, t, grid, config)
+    if fast is not None and not np.isnan(fast).any():
+        return fast
+    q = batch.parts
+    m = batch.x.size
+    tt = np.asarray(t, dtype=float)[None, None, :]
+    a = np.empty((m, np.asarray(grid).shape[-1], 1))
+    a[:, :, 0] = grid
+    fx, fv = costs.predict_longitudinal(_column(batch.x), _column(batch.v), a, tt, _column(batch.v_cap))
+    column = hosts[:, :, None, None]  # (K, 4, 1, 1)
+    hx, hv = costs.predict_longitudinal(column[:, 0], column[:, 1], column[:, 2], tt, column[:, 3])  # (K, 1, n_t)
+    total = _batch_terms(q, fx, fv, hx[scene], hv[scene], tt, a, config)
+    return smallest_best_responses(total.sum(axis=-1) / total.shape[-1], grid, config.tie_tolerance)
+
+
+def follower_cost_now_rows(batch: FollowerBatch, host_x: FloatArray, host_v: FloatArray, accels: ArrayLike, config: GameConfig) -> FloatArray:
+    """:func:`follower_cost_now` with each row's own host state (``host_x[j]``, ``host_v[j]``):
+    followers of several scenes in one call, every element equal to :func:`follower_cost_now` of
+    that row's scene alone."""
+    a = np.asarray(accels, dtype=float)
+    hx, hv = np.asarray(host_x, dtype=float), np.asarray(host_v, dtype=float)
+    fast = kernels.costs_now_rows(batch, hx, hv, a, config)
+    if fast is not None:
+        return fast
+    q = batch.parts
+    own = (np.where(q.has_leader, q.leader_x, np.inf), q.leader_v)
+    total, _ = _follower_terms(hx, hv, np.asarray(batch.x, dtype=float), np.asarray(batch.v, dtype=float), own, q.engaged_now, a, np.asarray(batch.v_limit, dtype=float), q.weights, config.cost, lateral_wanted=False)
+    return total if total.shape == a.shape else np.array(np.broadcast_to(total, a.shape))

@@ -1,0 +1,215 @@
+"""The single-scene env's per-vehicle arithmetic, written once over (K, N) arrays of a :class:`Fleet`.
+
+Each function is the batched twin of a single-scene function and computes every element with the
+same IEEE operations in the same order (scalar ``max`` / ``min`` as Python's rules, numpy's
+``maximum`` / ``minimum`` where the original uses them, the same tie rules: the lowest index
+among equal distances), so scene k's result equals the original's on ``fleet.world(k)`` bit for
+bit (the tests compare them). They cover the scenes without a lane change under way; the vector
+env runs the single-scene functions on the others.
+
+=====================  ====================================================================
+here                   single-scene original
+=====================  ====================================================================
+lanes                  ``World.lanes`` (``RoadField.lane_of``)
+own_leaders            :func:`stackelberg_env.sim.perception.own_leaders`
+follower_rows          :func:`stackelberg_env.sim.follower_setup.follower_batch` (its rows)
+safety_limits          :func:`stackelberg_env.agents.safety.safe_accel_limit` (+ ``planners.safety``)
+capped                 :func:`stackelberg_env.agents.followers.style.capped`
+advance                :func:`stackelberg_env.sim.world.advance` (no lane change under way)
+collision_candidates   the broad phase of :func:`stackelberg_env.sim.world.collisions`
+host_inside_road       the fast test of :func:`stackelberg_env.sim.world.off_road`
+observations           :func:`stackelberg_env.observations.default.build_observations`
+=====================  ====================================================================
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from planners.game.followers import FollowerBatch
+from planners.safety import SafetyRule
+
+from stackelberg_env.observations.default import NEIGHBOUR_SLOTS, OBS_HIGH, OBS_LOW, OBS_SIZE, Obs
+from stackelberg_env.sim.world import KAPPA_MAX
+from stackelberg_env.vector.fleet import Fleet
+
+__all__ = ["lanes", "own_leaders", "follower_rows", "safety_limits", "capped", "advance", "collision_candidates", "host_inside_road", "observations"]
+
+_BROAD_MARGIN = 1e-9  # stackelberg_env.sim.world._BROAD_MARGIN
+
+
+def py_max(a, b):
+    """Python's ``max(a, b)`` element by element: ``b`` only where ``b > a``."""
+    return np.where(b > a, b, a)
+
+
+def py_min(a, b):
+    """Python's ``min(a, b)`` element by element: ``b`` only where ``b < a``."""
+    return np.where(b < a, b, a)
+
+
+def lanes(f: Fleet) -> np.ndarray:
+    """(K, N) lane of every column (1 = leftmost), as ``RoadField.lane_of``."""
+    idx = f.n_lanes[:, None] - np.floor(f.y / f.lane_width[:, None]).astype(int)
+    return np.minimum(np.maximum(idx, 1), f.n_lanes[:, None])
+
+
+def own_leaders(f: Fleet, lane: np.ndarray, skip_host: np.ndarray) -> np.ndarray:
+    """(K, N) column of each vehicle's nearest vehicle strictly ahead in its own lane (-1: none),
+    the host left out where ``skip_host`` (K, N): ``own_leaders`` / ``nearest_ahead`` (ties: lowest index)."""
+    dx = f.x[:, None, :] - f.x[:, :, None]  # [k, i, j] = X_j - X_i
+    ok = (lane[:, None, :] == lane[:, :, None]) & (dx > 0.0) & f.present[:, None, :]
+    n = f.n
+    ok[:, np.arange(n), np.arange(n)] = False
+    ok[:, :, 0] &= ~skip_host
+    masked = np.where(ok, dx, np.inf)
+    best = masked.argmin(axis=2)
+    return np.where(np.take_along_axis(masked, best[:, :, None], axis=2)[:, :, 0] < np.inf, best, -1)
+
+
+def follower_rows(f: Fleet, scenes: np.ndarray, cols: np.ndarray, engaged: np.ndarray, leader: np.ndarray) -> FollowerBatch:
+    """The :class:`~planners.game.FollowerBatch` rows of the followers at (``scenes[r]``, ``cols[r]``)
+    as ``follower_batch`` sets them up: state, own leader (inf for none), Table II weights, v^max of
+    eq. (19) (the limit while engaged, else max(v, cruise) capped by it, at least 1e-6) and the
+    speed bound. engaged, leader : (K, N) arrays read at those places."""
+    x, v = f.x[scenes, cols], f.v[scenes, cols]
+    limit = f.speed_limit[scenes]
+    e = engaged[scenes, cols]
+    j = leader[scenes, cols]
+    has = j >= 0
+    jj = np.where(has, j, 0)
+    ahead_x = np.where(has, f.x[scenes, jj], np.inf)
+    ahead_v = np.where(has, f.v[scenes, jj], np.inf)
+    cruise = np.maximum(np.minimum(np.maximum(v, f.cruise_speed[scenes, cols]), limit), 1e-6)
+    w = f.weights[scenes, cols]
+    return FollowerBatch(
+        x=x, v=v, safety=np.ascontiguousarray(w[:, 0]), comfort=np.ascontiguousarray(w[:, 1]), efficiency=np.ascontiguousarray(w[:, 2]),
+        ahead_x=ahead_x, ahead_v=ahead_v, engaged=e, v_limit=np.where(e, limit, cruise), v_cap=limit.astype(float),
+    )
+
+
+def _extents(f: Fleet) -> tuple[np.ndarray, np.ndarray]:
+    """(X, Y) half extents of every footprint (``agents.safety._extents``)."""
+    c, s = np.abs(np.cos(f.phi)), np.abs(np.sin(f.phi))
+    hl, hw = 0.5 * f.length, 0.5 * f.width
+    return hl * c + hw * s, hl * s + hw * c
+
+
+def _stopping(v: np.ndarray, brake: float, dt: float) -> np.ndarray:
+    v = py_max(v, 0.0)
+    return v * v / (2.0 * brake) + 0.5 * v * dt
+
+
+def max_safe_accel(gap: np.ndarray, v_rear: np.ndarray, v_front: np.ndarray, dt: float, rule: SafetyRule) -> np.ndarray:
+    """:func:`planners.safety.max_safe_accel` element by element (the rule enabled)."""
+    gap1 = gap + dt * (v_front - v_rear)
+    vf1 = py_max(v_front - rule.brake * dt, 0.0)
+    budget = gap1 + _stopping(vf1, rule.brake, dt) - rule.margin - rule.brake * dt * dt / 8.0
+    blocked = (gap1 < rule.margin) | (budget < 0.0)
+    b, h = rule.brake, 0.5 * dt
+    with np.errstate(invalid="ignore"):
+        v_ok = b * (-h + np.sqrt(h * h + 2.0 * np.where(blocked, 0.0, budget) / b))
+    v_ok = py_max(v_ok, vf1)
+    return np.where(blocked, -rule.brake, py_max((v_ok - v_rear) / dt, -rule.brake))
+
+
+def safety_limits(f: Fleet, rule: SafetyRule) -> np.ndarray:
+    """(K, N) ``safe_accel_limit`` of every column (no lane change under way): the minimum of
+    :func:`max_safe_accel` over its path leaders, inf without any or with the rule off."""
+    if not rule.enabled:
+        return np.full((f.k, f.n), np.inf)
+    ex, ey = _extents(f)
+    speed = f.v * np.cos(f.phi)
+    dx = f.x[:, None, :] - f.x[:, :, None]  # X_j - X_i
+    lead = (f.x[:, None, :] > f.x[:, :, None]) & f.present[:, None, :]
+    lead &= np.abs(f.y[:, None, :] - f.y[:, :, None]) < ey[:, :, None] + ey[:, None, :] + rule.lateral_margin
+    gap = dx - ex[:, :, None] - ex[:, None, :]
+    vr = np.broadcast_to(speed[:, :, None], gap.shape)
+    vf = np.broadcast_to(speed[:, None, :], gap.shape)
+    limit = np.full(gap.shape, np.inf)
+    if lead.any():
+        limit[lead] = max_safe_accel(gap[lead], vr[lead], vf[lead], rule.dt, rule)
+    return limit.min(axis=2)
+
+
+def capped(a_x: np.ndarray, limit: np.ndarray, a_min: float) -> np.ndarray:
+    """``style.capped``: ``a_x`` where it is within ``limit``, else max(limit, a_min)."""
+    return np.where(a_x <= limit, a_x, py_max(limit, a_min))
+
+
+def advance(f: Fleet, a_x: np.ndarray, host_a_y: np.ndarray, scenes: np.ndarray, v_min: float = 1.0, kappa_max: float = KAPPA_MAX) -> None:
+    """:func:`~stackelberg_env.sim.world.advance` of the scenes ``scenes`` (none with a lane change
+    under way), in place: eq. (35) for everyone, the host's heading rate limited."""
+    x, y, v, phi = f.x[scenes], f.y[scenes], f.v[scenes], f.phi[scenes]
+    dt = f.dt[scenes]
+    step = dt[:, None] * v
+    x_new = x + step * np.cos(phi)
+    y_new = y + step * np.sin(phi)
+    v0 = v[:, 0]
+    limit = np.abs(v0) * kappa_max
+    rate = py_min(py_max(host_a_y[scenes] / py_max(v0, v_min), -limit), limit)
+    phi_new = phi + 0.0
+    phi_new[:, 0] = phi[:, 0] + dt * rate
+    v_new = np.minimum(np.maximum(v + dt[:, None] * a_x[scenes], 0.0), f.speed_limit[scenes][:, None])
+    f.x[scenes], f.y[scenes], f.v[scenes], f.phi[scenes] = x_new, y_new, v_new, phi_new
+    f.t[scenes] = f.t[scenes] + dt
+
+
+def collision_candidates(f: Fleet) -> np.ndarray:
+    """(K,) bool: scene k has a pair of present vehicles whose bounding boxes (with the broad
+    phase's margin) meet; only those scenes can have a collision (the exact test decides)."""
+    c, s = np.abs(np.cos(f.phi)), np.abs(np.sin(f.phi))
+    hl, hw = 0.5 * f.length, 0.5 * f.width
+    ex = hl * c + hw * s + _BROAD_MARGIN
+    ey = hl * s + hw * c + _BROAD_MARGIN
+    near = np.abs(f.y[:, :, None] - f.y[:, None, :]) <= ey[:, :, None] + ey[:, None, :]
+    near &= np.abs(f.x[:, :, None] - f.x[:, None, :]) <= ex[:, :, None] + ex[:, None, :]
+    near &= f.present[:, :, None] & f.present[:, None, :]
+    n = f.n
+    near[:, np.arange(n), np.arange(n)] = False
+    return near.any(axis=(1, 2)) | ~np.isfinite(f.phi).all(axis=1)
+
+
+def host_inside_road(f: Fleet) -> np.ndarray:
+    """(K,) bool: the host's bounding box lies inside the road (then ``off_road`` is False without
+    its corners; elsewhere the caller asks ``off_road`` itself)."""
+    phi, y = f.phi[:, 0], f.y[:, 0]
+    extent = 0.5 * f.length[:, 0] * np.abs(np.sin(phi)) + 0.5 * f.width[:, 0] * np.abs(np.cos(phi)) + _BROAD_MARGIN
+    return np.isfinite(phi) & (y - extent > 0.0) & (y + extent < f.n_lanes * f.lane_width)
+
+
+def observations(f: Fleet, lane: np.ndarray, commands: np.ndarray, engaged: np.ndarray) -> np.ndarray:
+    """(K, N, 38) float32 :func:`~stackelberg_env.observations.default.build_observations` of every
+    scene (no lane change under way); rows of absent columns are zeros.
+
+    commands : (K, 4) the committed [left, right, a_x, a_y]; engaged : (K, N) bool."""
+    k, n = f.k, f.n
+    own = np.zeros((k, n, Obs.NEIGHBOURS))
+    centre = (f.n_lanes[:, None] - lane.astype(float) + 0.5) * f.lane_width[:, None]
+    own[:, :, 0], own[:, :, 1], own[:, :, 2] = f.v, f.phi, f.y - centre
+    own[:, :, Obs.LANE] = lane
+    own[:, :, Obs.N_LANES] = f.n_lanes[:, None]
+    own[:, 0, Obs.IS_HOST] = 1.0
+    state = np.stack((f.x, f.y, f.v), axis=2)  # (K, N, 3)
+    dx = f.x[:, None, :] - f.x[:, :, None]  # [k, i, j] = X_j - X_i
+    present_j = f.present[:, None, :]
+    diag = np.eye(n, dtype=bool)[None]
+    dlane = lane[:, None, :] - lane[:, :, None]
+    slots = []
+    for offset, where in NEIGHBOUR_SLOTS:
+        ahead = where == "ahead"
+        ok = (dx > 0.0 if ahead else dx <= 0.0) & (dlane == offset) & present_j & ~diag
+        masked = np.where(ok, dx if ahead else -dx, np.inf)
+        best = masked.argmin(axis=2)
+        found = np.take_along_axis(masked, best[:, :, None], axis=2)[:, :, 0] < np.inf
+        other = np.take_along_axis(state, best[:, :, None], axis=1)  # (K, N, 3) the neighbour's X, Y, v
+        rel = np.where(found[:, :, None], other - state, 0.0)
+        slots.append(np.concatenate((found[:, :, None].astype(float), rel), axis=2))
+    tail = np.zeros((k, n, OBS_SIZE - Obs.HOST_LEFT))
+    tail[:, :, : Obs.ENGAGED - Obs.HOST_LEFT] = commands[:, None, :]
+    tail[:, :, Obs.ENGAGED - Obs.HOST_LEFT] = np.where(engaged, 1.0, 0.0)
+    tail[:, 1:, Obs.HOST_DX - Obs.HOST_LEFT :] = state[:, :1, :] - state[:, 1:, :]
+    obs = np.concatenate([own] + slots + [tail], axis=2)
+    out = obs.clip(OBS_LOW, OBS_HIGH).astype(np.float32)
+    out[~f.present] = 0.0
+    return out

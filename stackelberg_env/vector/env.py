@@ -1,0 +1,247 @@
+"""The vector environment: K scenes of the Stackelberg highway stepped in lockstep (module card in
+:mod:`stackelberg_env.vector`)."""
+
+from __future__ import annotations
+
+from typing import Any, Sequence
+
+import numpy as np
+
+from stackelberg_env.envs.aec import HOST, next_scene_seed, raw_env, random_size
+from stackelberg_env.envs.host_spec import HostSpec
+from stackelberg_env.envs.spaces import LANE_ACTION_KINDS
+from stackelberg_env.observations import observe_all
+from stackelberg_env.scenarios import Scenario, check_seed, get_scenario, random_scenario
+from stackelberg_env.vector import batched, cycle
+from stackelberg_env.vector.actions import decode_actions, learned_columns, round_builtin
+from stackelberg_env.vector.fleet import Fleet, check_supported
+from stackelberg_env.vector.hosts import HostPlayers, commit
+
+__all__ = ["VectorStackelbergEnv", "vector_env", "AUTORESET_MODE"]
+
+AUTORESET_MODE = "same_step"  # gymnasium.vector.AutoresetMode.SAME_STEP
+
+
+def _template(scenario: Any, kwargs: dict) -> raw_env:
+    """A single-scene env of the keywords (their checks, spaces, observer, follower models)."""
+    return raw_env(scenario=scenario, **kwargs)
+
+
+class VectorStackelbergEnv:
+    """K scenes in lockstep (see :mod:`stackelberg_env.vector`). Build it with :func:`vector_env`."""
+
+    def __init__(self, num_envs: int, scenario: Any = "case1", host: HostSpec | None = None, learned: Any = None, **kwargs: Any) -> None:
+        if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or not 1 <= num_envs <= 100_000:
+            raise ValueError(f"num_envs must be an integer in [1, 100000], got {num_envs!r}")
+        self.num_envs = k = int(num_envs)
+        scenes = list(scenario) if isinstance(scenario, (list, tuple)) else None
+        if scenes is not None and len(scenes) != k:
+            raise ValueError(f"scenario: a list of scenes must hold num_envs = {k} scenes, got {len(scenes)}")
+        largest = max(scenes, key=lambda s: len(get_scenario(s).vehicles)) if scenes else scenario
+        self.template = t = _template(largest, kwargs)
+        cfg = t.config
+        if cfg.follower_actions in LANE_ACTION_KINDS:
+            raise ValueError(f"vector_env: follower_actions={cfg.follower_actions!r} is not supported yet; use 'continuous' or 'discrete'")
+        if set(t.follower_models.values()) != {"style"} and t.follower_models:
+            raise ValueError(f"vector_env: follower_model {sorted(set(t.follower_models.values()))} is not supported yet; the built-in followers are 'style'")
+        self._fixed = [get_scenario(s, cfg.styles) for s in scenes] if scenes else None
+        for s in self._fixed or [t.scenario]:
+            check_supported(s)
+        self.config, self.game, self.mpc_config, self.observer = cfg, t.game, t.mpc_config, t.observer
+        self.possible_agents = list(t.possible_agents)
+        self.n_agents = len(self.possible_agents)
+        self.observation_space, self.action_space = t.observation_space(HOST), t.action_space("vehicle_1") if self.n_agents > 1 else None
+        self.host = HostPlayers(k, host or HostSpec(), self.game, self.mpc_config)
+        self.learned = learned_columns(learned, t)
+        self.fleet = Fleet(k, self.n_agents)
+        self._rngs: list = [None] * k
+        self.steps = np.zeros(k, dtype=np.int64)
+        self.max_steps = np.zeros(k, dtype=np.int64)
+        self.commands: list = [None] * k
+        self._grid, self._t = self.game.follower_grid(), self.game.sample_times()
+        self._views: list = [None] * k
+        self.mask = np.zeros((k, self.n_agents), dtype=bool)
+
+    # -- scenes --------------------------------------------------------------------------------
+
+    def _scene(self, k: int, seed: int) -> Scenario:
+        if self._fixed is not None:
+            return self._fixed[k]
+        t = self.template
+        if not t._random:
+            return t.scenario
+        base = random_scenario(seed, *random_size(t._random_shape, seed))
+        return get_scenario(base, t._styles) if t._styles else base
+
+    def _start(self, k: int, seed: "int | None") -> None:
+        """Scene k's new episode (Gymnasium's seeding, as ``raw_env.reset``), its host's first decision."""
+        self._rngs[k], scene_seed = next_scene_seed(self._rngs[k], seed)
+        s = self._scene(k, scene_seed)
+        check_supported(s)
+        self.fleet.load(k, s)
+        self.steps[k] = 0
+        self.max_steps[k] = self.config.max_steps if self.config.max_steps is not None else s.n_steps
+        if self.config.follower_lane_changes:
+            models = {v.name: "style" for v in s.vehicles[1:]}
+            self._views[k] = cycle.scene_view(self.config, s, self.possible_agents, models, self.game)
+        self.host.reset(k)
+        self._decide(k, self.fleet.world(k))
+
+    def _decide(self, k: int, world: Any) -> None:
+        lane = int(world.lanes()[0])
+        self.commands[k] = commit(self.host.decide(k, world), self.template._host_space, lane, world.road.n_lanes)
+
+    # -- API -------------------------------------------------------------------------------------
+
+    def reset(self, seed: "int | None" = None, options: "dict | None" = None) -> tuple[np.ndarray, dict]:
+        """Start every scene: scene k with seed ``seed + k`` (None: each continues its generator).
+        Returns (observations (K, N, D) float32, infos with ``agent_mask`` (K, N))."""
+        seed = check_seed(seed)
+        for k in range(self.num_envs):
+            self._start(k, None if seed is None else seed + k)
+        self.mask = self.fleet.present.copy()
+        return self._observations(), {"agent_mask": self.mask.copy()}
+
+    def step(self, actions: Any = None) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict]:
+        """One cycle of every scene (module docstring of :mod:`stackelberg_env.vector`)."""
+        f = self.fleet
+        if self.commands[0] is None:
+            raise RuntimeError("call reset() before step()")
+        acted = f.present.copy()
+        a_x, clipped = self._accelerations(actions)
+        commands = list(self.commands)
+        worlds: dict = {}
+        if self.config.follower_lane_changes:
+            cycle.lane_changes(f, worlds, self._views, commands)
+        cycle.physics(f, worlds, a_x, np.array([c.a_y for c in commands]))
+        self.steps += 1
+        return self._finish(acted, a_x, clipped, commands)
+
+    def _accelerations(self, actions: Any) -> tuple[np.ndarray, np.ndarray]:
+        f, worlds = self.fleet, {}
+        commands = self.commands
+        intentions = [c.intention for c in commands]
+        lane = batched.lanes(f)
+        changing = f.changing()
+        engaged = cycle.engaged_columns(f, worlds, intentions, self.game)
+        host_a_x = np.array([c.a_x for c in commands])
+        batch, scenes, cols = cycle.follower_setup(f, worlds, lane, engaged, changing, intentions, self.game)
+        a = cycle.builtin_accelerations(f, worlds, batch, scenes, cols, host_a_x, changing, self.game, self._t, self._grid)
+        a = round_builtin(a, self.template._follower_space, self._grid)
+        a_x, clipped = decode_actions(actions, a, self.learned, f.present, self.template, self.config)
+        a_x[:, 0] = host_a_x
+        a_x[~f.present] = 0.0
+        return a_x, clipped
+
+    def _finish(self, acted: np.ndarray, a_x: np.ndarray, clipped: np.ndarray, commands: list) -> tuple:
+        f, k_n, worlds = self.fleet, self.num_envs, {}
+        crashed, host_off = cycle.outcomes(f)
+        engaged = cycle.engaged_columns(f, worlds, [c.intention for c in commands], self.game)
+        reward = cycle.rewards(f, worlds, commands, a_x, engaged, self.game)
+        terminated = np.zeros((k_n, self.n_agents), dtype=bool)
+        truncated = np.zeros_like(terminated)
+        over = np.zeros(k_n, dtype=bool)
+        penalty = np.zeros_like(reward)
+        for k in range(k_n):
+            game_over = bool(host_off[k]) or 0 in crashed[k]
+            ended = set(crashed[k]) | ({0} if host_off[k] else set())
+            if ended:
+                penalty[k] = cycle.crash_costs(f, worlds, k, ended, int(self.max_steps[k] - self.steps[k]), self.config.collision_cost, self.game, self.mpc_config.a_y_max)
+            if game_over:
+                terminated[k] = acted[k]
+            else:
+                terminated[k, sorted(crashed[k])] = True
+            truncated[k] = acted[k] & ~terminated[k] & (self.steps[k] >= self.max_steps[k])
+            over[k] = game_over or self.steps[k] >= self.max_steps[k]
+        reward = reward - penalty
+        infos = self._infos(acted, a_x, clipped, crashed, host_off, engaged, penalty, over, commands)
+        self._next_cycle(worlds, commands, a_x, over, terminated, infos)
+        return self._observations_after(over, infos), reward, terminated, truncated, infos
+
+    def _infos(self, acted, a_x, clipped, crashed, host_off, engaged, penalty, over, commands) -> dict:
+        f = self.fleet
+        collision = np.zeros_like(acted)
+        for k, cols in enumerate(crashed):
+            collision[k, sorted(cols)] = True
+        return {
+            "t": np.round(f.t, 9), "lane": np.where(acted, batched.lanes(f), 0), "a_x": a_x.copy(), "action_clipped": clipped,
+            "collision": collision, "off_road": host_off, "engaged": engaged & acted, "collision_cost": penalty,
+            "intention": [c.intention for c in commands], "a_y": np.array([c.a_y for c in commands]),
+            "acted": acted, "episode_over": over, "steps": self.steps.copy(),
+        }
+
+    def _next_cycle(self, worlds: dict, commands: list, a_x: np.ndarray, over: np.ndarray, terminated: np.ndarray, infos: dict) -> None:
+        """The host sees the cycle; crashed followers leave; the hosts of the scenes that go on
+        decide the next cycle (the ended ones restart in :meth:`_observations_after`)."""
+        f = self.fleet
+        scripted = self.host.scripted
+        lanes = batched.lanes(f)[:, 0] if scripted else None
+        for k in range(self.num_envs):
+            if not scripted:
+                w = cycle.world_of(f, worlds, k)
+                self.host.after_cycle(k, w, commands[k], dict(zip(w.names, a_x[k, f.rows(k)].tolist())))
+            if over[k]:
+                continue
+            gone = terminated[k] & f.present[k]
+            if gone.any():
+                f.present[k] &= ~gone
+            if scripted:
+                self.commands[k] = commit(self.host.command, self.template._host_space, int(lanes[k]), int(f.n_lanes[k]))
+            else:
+                self._decide(k, f.world(k) if gone.any() else cycle.world_of(f, worlds, k))
+
+    def _observations_after(self, over: np.ndarray, infos: dict) -> np.ndarray:
+        """Every scene's observation; an ended scene's goes to ``infos["final_observation"]`` and
+        the scene restarts (SAME_STEP autoreset), its row replaced by the new episode's first."""
+        obs = self._observations()
+        ended = np.flatnonzero(over)
+        if ended.size:
+            infos["final_observation"] = obs[ended].copy()
+            infos["final_agent_mask"] = self.fleet.present[ended].copy()
+            infos["final_scenes"] = ended
+            for k in ended.tolist():
+                self._start(k, None)
+            self._observe_scenes(obs, ended.tolist(), {})
+        self.mask = self.fleet.present.copy()
+        infos["agent_mask"] = self.mask.copy()
+        return obs
+
+    def _legacy(self) -> bool:
+        return bool(getattr(self.observer, "_legacy", False)) and type(self.observer).__name__ == "KinematicsObserver"
+
+    def _observations(self) -> np.ndarray:
+        f, worlds = self.fleet, {}
+        commands = self.commands
+        if not self._legacy():
+            out = np.zeros((self.num_envs, self.n_agents, self.observation_space.shape[0]), dtype=np.float32)
+            self._observe_scenes(out, range(self.num_envs), worlds)
+            return out
+        cmd = np.array([[1.0 if -1 in c.intention else 0.0, 1.0 if 1 in c.intention else 0.0, c.a_x, c.a_y] for c in commands])
+        engaged = cycle.engaged_columns(f, worlds, [c.intention for c in commands], self.game)
+        out = batched.observations(f, batched.lanes(f), cmd, engaged)
+        self._observe_scenes(out, np.flatnonzero(f.changing()).tolist(), worlds)
+        return out
+
+    def _observe_scenes(self, out: np.ndarray, scenes: Any, worlds: dict) -> None:
+        """Rows of ``scenes`` from the observer on each scene's World (``observe_all``)."""
+        f = self.fleet
+        for k in scenes:
+            c = self.commands[k]
+            out[k] = 0.0
+            out[k, f.rows(k)] = observe_all(self.observer, cycle.world_of(f, worlds, k), c.intention, c.a_x, c.a_y, self.game)
+
+    def world(self, k: int):
+        """Scene k's current World (what the single-scene env would hold)."""
+        return self.fleet.world(k)
+
+    def memory_per_scene(self) -> int:
+        """Bytes of the struct-of-arrays state per scene."""
+        return self.fleet.nbytes() // self.num_envs
+
+
+def vector_env(num_envs: int, scenario: "str | Scenario | Sequence[Any]" = "case1", *, learned: Any = None, **kwargs: Any) -> VectorStackelbergEnv:
+    """K = ``num_envs`` scenes in lockstep (:mod:`stackelberg_env.vector`): the keywords of
+    :func:`stackelberg_env.env` (the host's ``host_model`` etc. included; ``host_model="scripted"``
+    too), and ``learned`` (which followers take their accelerations from ``step``'s actions)."""
+    host, rest = HostSpec.split(kwargs)
+    return VectorStackelbergEnv(num_envs, scenario, host=host, learned=learned, **rest)
