@@ -199,6 +199,7 @@ class VectorStackelbergEnv:
             infos["final_observation"] = obs[ended].copy()
             infos["final_agent_mask"] = self.fleet.present[ended].copy()
             infos["final_scenes"] = ended
+            infos["final_world"] = [self.fleet.world(k) for k in ended.tolist()]
             for k in ended.tolist():
                 self._start(k, None)
             self._observe_scenes(obs, ended.tolist(), {})
