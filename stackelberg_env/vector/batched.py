@@ -33,7 +33,7 @@ from stackelberg_env.observations.default import NEIGHBOUR_SLOTS, OBS_HIGH, OBS_
 from stackelberg_env.sim.world import KAPPA_MAX
 from stackelberg_env.vector.fleet import Fleet
 
-__all__ = ["lanes", "own_leaders", "follower_rows", "safety_limits", "capped", "advance", "collision_candidates", "host_inside_road", "observations"]
+__all__ = ["blockwise", "lanes", "own_leaders", "follower_rows", "safety_limits", "capped", "advance", "collision_candidates", "host_inside_road", "observations"]
 
 _BROAD_MARGIN = 1e-9  # stackelberg_env.sim.world._BROAD_MARGIN
 
@@ -46,6 +46,14 @@ def py_max(a, b):
 def py_min(a, b):
     """Python's ``min(a, b)`` element by element: ``b`` only where ``b < a``."""
     return np.where(b < a, b, a)
+
+
+def blockwise(fn, f: Fleet, *args: np.ndarray) -> np.ndarray:
+    """``fn(block, *args of its scenes)`` for each :meth:`Fleet.blocks` block, joined along the
+    scene axis: the same numbers as one call on all K scenes (every element is computed alone),
+    with cache-sized temporaries."""
+    parts = [fn(b, *(a[sl] for a in args)) for sl, b in f.blocks()]
+    return parts[0] if len(parts) == 1 else np.concatenate(parts, axis=0)
 
 
 def lanes(f: Fleet) -> np.ndarray:
@@ -63,8 +71,7 @@ def own_leaders(f: Fleet, lane: np.ndarray, skip_host: np.ndarray) -> np.ndarray
     ok[:, np.arange(n), np.arange(n)] = False
     ok[:, :, 0] &= ~skip_host
     masked = np.where(ok, dx, np.inf)
-    best = masked.argmin(axis=2)
-    return np.where(np.take_along_axis(masked, best[:, :, None], axis=2)[:, :, 0] < np.inf, best, -1)
+    return np.where(masked.min(axis=2) < np.inf, masked.argmin(axis=2), -1)
 
 
 def follower_rows(f: Fleet, scenes: np.ndarray, cols: np.ndarray, engaged: np.ndarray, leader: np.ndarray) -> FollowerBatch:
@@ -178,38 +185,67 @@ def host_inside_road(f: Fleet) -> np.ndarray:
     return np.isfinite(phi) & (y - extent > 0.0) & (y + extent < f.n_lanes * f.lane_width)
 
 
+_LOW64, _HIGH64 = OBS_LOW.astype(np.float64), OBS_HIGH.astype(np.float64)  # the float32 bounds exactly
+
+
 def observations(f: Fleet, lane: np.ndarray, commands: np.ndarray, engaged: np.ndarray) -> np.ndarray:
     """(K, N, 38) float32 :func:`~stackelberg_env.observations.default.build_observations` of every
     scene (no lane change under way); rows of absent columns are zeros.
 
     commands : (K, 4) the committed [left, right, a_x, a_y]; engaged : (K, N) bool."""
     k, n = f.k, f.n
-    own = np.zeros((k, n, Obs.NEIGHBOURS))
+    obs = np.zeros((OBS_SIZE, k, n))  # feature-major while it is filled (each feature one contiguous block)
     centre = (f.n_lanes[:, None] - lane.astype(float) + 0.5) * f.lane_width[:, None]
-    own[:, :, 0], own[:, :, 1], own[:, :, 2] = f.v, f.phi, f.y - centre
-    own[:, :, Obs.LANE] = lane
-    own[:, :, Obs.N_LANES] = f.n_lanes[:, None]
-    own[:, 0, Obs.IS_HOST] = 1.0
-    state = np.stack((f.x, f.y, f.v), axis=2)  # (K, N, 3)
+    obs[0], obs[1], obs[2] = f.v, f.phi, f.y - centre
+    obs[Obs.LANE] = lane
+    obs[Obs.N_LANES] = f.n_lanes[:, None]
+    obs[Obs.IS_HOST, :, 0] = 1.0
+    state = (f.x, f.y, f.v)
     dx = f.x[:, None, :] - f.x[:, :, None]  # [k, i, j] = X_j - X_i
-    present_j = f.present[:, None, :]
-    diag = np.eye(n, dtype=bool)[None]
+    others = f.present[:, None, :] & ~np.eye(n, dtype=bool)[None]
     dlane = lane[:, None, :] - lane[:, :, None]
-    slots = []
-    for offset, where in NEIGHBOUR_SLOTS:
+    ahead_side, behind_side = dx > 0.0, dx <= 0.0
+    scene = np.arange(k)[:, None]
+    for s, (offset, where) in enumerate(NEIGHBOUR_SLOTS):
         ahead = where == "ahead"
-        ok = (dx > 0.0 if ahead else dx <= 0.0) & (dlane == offset) & present_j & ~diag
+        ok = (ahead_side if ahead else behind_side) & (dlane == offset) & others
         masked = np.where(ok, dx if ahead else -dx, np.inf)
         best = masked.argmin(axis=2)
-        found = np.take_along_axis(masked, best[:, :, None], axis=2)[:, :, 0] < np.inf
-        other = np.take_along_axis(state, best[:, :, None], axis=1)  # (K, N, 3) the neighbour's X, Y, v
-        rel = np.where(found[:, :, None], other - state, 0.0)
-        slots.append(np.concatenate((found[:, :, None].astype(float), rel), axis=2))
-    tail = np.zeros((k, n, OBS_SIZE - Obs.HOST_LEFT))
-    tail[:, :, : Obs.ENGAGED - Obs.HOST_LEFT] = commands[:, None, :]
-    tail[:, :, Obs.ENGAGED - Obs.HOST_LEFT] = np.where(engaged, 1.0, 0.0)
-    tail[:, 1:, Obs.HOST_DX - Obs.HOST_LEFT :] = state[:, :1, :] - state[:, 1:, :]
-    obs = np.concatenate([own] + slots + [tail], axis=2)
-    out = obs.clip(OBS_LOW, OBS_HIGH).astype(np.float32)
+        found = masked.min(axis=2) < np.inf
+        start = Obs.NEIGHBOURS + 4 * s
+        obs[start] = found
+        for c, q in enumerate(state):
+            obs[start + 1 + c] = np.where(found, q[scene, best] - q, 0.0)
+    obs[Obs.HOST_LEFT : Obs.ENGAGED] = commands.T[:, :, None]
+    obs[Obs.ENGAGED] = engaged
+    for c, q in enumerate(state):
+        obs[Obs.HOST_DX + c, :, 1:] = q[:, :1] - q[:, 1:]
+    obs = np.minimum(np.maximum(obs, _LOW64[:, None, None]), _HIGH64[:, None, None])  # build_observations' clip
+    out = np.ascontiguousarray(obs.transpose(1, 2, 0), dtype=np.float32)
     out[~f.present] = 0.0
     return out
+
+
+def host_costs(f: Fleet, leader: np.ndarray, a_x: np.ndarray, a_y: np.ndarray, game) -> np.ndarray:
+    """(K,) :func:`~stackelberg_env.sim.rewards.host_step_cost` of every scene whose host announces
+    no single side (signal 0) and where no lane change is under way: eq. (1)-(11) with alpha = 0,
+    the vehicle ahead (``leader[:, 0]``, :func:`own_leaders` of the host) within ``ahead_range``,
+    v_bar of eq. (10) bounded by it as the decision game bounds it. The cost functions are
+    :mod:`planners.costs`' own, called on arrays (the same operations as on the floats there)."""
+    from planners import costs
+
+    p = game.cost
+    hx, hv = f.x[:, 0], f.v[:, 0]
+    j = leader[:, 0]
+    has = j >= 0
+    jj = np.where(has, j, 0)
+    lx, lv = f.x[np.arange(f.k), jj], f.v[np.arange(f.k), jj]
+    has &= lx - hx <= game.ahead_range
+    lx, lv = np.where(has, lx, hx + 1e3), np.where(has, lv, hv)  # placeholders where there is no lead
+    safety = np.where(has, costs.host_longitudinal_safety(hx, hv, lx, lv, p), 0.0)
+    v_max = f.speed_limit
+    bound = costs.gap_bounded_leader_speed(lx - hx - p.l_v, lv, hv, game.target_gap_min, game.target_gap_time)
+    v_bar = np.where(has, costs.target_speed(v_max, bound), v_max)
+    comfort = costs.host_comfort(np.zeros(f.k), a_x, a_y, p)
+    efficiency = costs.efficiency_cost(hv, v_bar) + game.lane_speed_weight * costs.lane_speed_deficit(v_max, v_bar)
+    return costs.host_cost(safety, comfort, efficiency, game.host_weights)

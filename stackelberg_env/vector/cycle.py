@@ -35,15 +35,14 @@ def _batch_concat(parts: "list[FollowerBatch]") -> FollowerBatch:
     return FollowerBatch(**{n: np.concatenate([np.asarray(getattr(b, n), dtype=bool if n == "engaged" else float) for b in parts]) for n in names})
 
 
-def engaged_columns(f: Fleet, worlds: dict, intentions: list, game: Any) -> np.ndarray:
+def engaged_columns(f: Fleet, worlds: dict, commands: list, cmd: np.ndarray, game: Any) -> np.ndarray:
     """(K, N) bool: the followers the host's announcement engages (eq. 12), per scene with one
-    (``engaged_followers`` on its World); False elsewhere."""
+    (``engaged_followers`` on its World); False elsewhere. cmd : (K, 4) [left, right, a_x, a_y]."""
     out = np.zeros((f.k, f.n), dtype=bool)
-    for k, intention in enumerate(intentions):
-        if intention:
-            cols = f.rows(k)
-            for i in engaged_followers(world_of(f, worlds, k), intention, game):
-                out[k, cols[i]] = True
+    for k in np.flatnonzero(cmd[:, 0] + cmd[:, 1]).tolist():
+        cols = f.rows(k)
+        for i in engaged_followers(world_of(f, worlds, k), commands[k].intention, game):
+            out[k, cols[i]] = True
     return out
 
 
@@ -55,20 +54,20 @@ def world_of(f: Fleet, worlds: dict, k: int):
     return w
 
 
-def follower_setup(f: Fleet, worlds: dict, lane: np.ndarray, engaged: np.ndarray, changing: np.ndarray, intentions: list, game: Any) -> tuple[FollowerBatch, np.ndarray, np.ndarray]:
+def follower_setup(f: Fleet, worlds: dict, lane: np.ndarray, engaged: np.ndarray, changing: np.ndarray, commands: list, game: Any) -> tuple[FollowerBatch, np.ndarray, np.ndarray]:
     """The FollowerBatch of every present follower of every scene (``follower_batch``), with its
     (scene, column) per row: batched for the scenes without a lane change under way, from the
     single-scene set-up on the World for the others."""
     follower = f.present.copy()
     follower[:, 0] = False
     follower[changing] = False
-    leader = batched.own_leaders(f, lane, engaged)
+    leader = batched.blockwise(batched.own_leaders, f, lane, engaged)
     scenes, cols = np.nonzero(follower)
     parts, s_all, c_all = [batched.follower_rows(f, scenes, cols, engaged, leader)], [scenes], [cols]
     for k in np.flatnonzero(changing).tolist():
         w = world_of(f, worlds, k)
         if w.n > 1:
-            parts.append(follower_batch(w, np.arange(1, w.n), intentions[k], game))
+            parts.append(follower_batch(w, np.arange(1, w.n), commands[k].intention, game))
             s_all.append(np.full(w.n - 1, k))
             c_all.append(f.rows(k)[1:])
     order_s, order_c = np.concatenate(s_all), np.concatenate(c_all)
@@ -83,7 +82,7 @@ def builtin_accelerations(f: Fleet, worlds: dict, batch: FollowerBatch, scenes: 
     if scenes.size == 0:
         return out
     best = best_responses_after_scenes(batch, hosts, scenes, t, grid, game)
-    limit = batched.safety_limits(f, game.safety)[scenes, cols]
+    limit = batched.blockwise(lambda b: batched.safety_limits(b, game.safety), f)[scenes, cols]
     for r in np.flatnonzero(changing[scenes]).tolist():
         k = int(scenes[r])
         limit[r] = safe_accel_limit(world_of(f, worlds, k), int(np.searchsorted(f.rows(k), cols[r])), game.safety)
@@ -121,34 +120,40 @@ def physics(f: Fleet, worlds: dict, a_x: np.ndarray, host_a_y: np.ndarray) -> No
         f.store(k, advance_world(w, a_x[k, f.rows(k)], float(host_a_y[k]), float(f.dt[k])))
 
 
-def outcomes(f: Fleet) -> tuple[list, np.ndarray]:
-    """(crashed columns per scene (sets), host off the road (K,)) after the step: the exact
-    ``collisions`` / ``off_road`` on the World of the scenes the broad phases cannot clear."""
-    crashed: list = [set() for _ in range(f.k)]
+def outcomes(f: Fleet) -> tuple[np.ndarray, np.ndarray]:
+    """(crashed (K, N) bool, host off the road (K,)) after the step: the exact ``collisions`` /
+    ``off_road`` on the World of the scenes the broad phases cannot clear."""
+    crashed = np.zeros((f.k, f.n), dtype=bool)
     host_off = np.zeros(f.k, dtype=bool)
-    check = batched.collision_candidates(f)
+    check = batched.blockwise(batched.collision_candidates, f)
     outside = ~batched.host_inside_road(f)
     for k in np.flatnonzero(check | outside).tolist():
         w, cols = f.world(k), f.rows(k)
         if check[k]:
-            crashed[k] = {int(cols[i]) for pair in collisions(w) for i in pair}
+            for pair in collisions(w):
+                crashed[k, cols[list(pair)]] = True
         if outside[k]:
             host_off[k] = off_road(w, 0)
     return crashed, host_off
 
 
-def rewards(f: Fleet, worlds: dict, commands: list, a_x: np.ndarray, engaged: np.ndarray, game: Any) -> np.ndarray:
-    """(K, N) every vehicle's reward of the step (``cycle_rewards``): -eq. (11) for the host (on the
-    World), -eq. (20) for every follower of every scene in one call; NONFINITE_REWARD for a cost
-    that is not finite; 0 in absent columns."""
+def rewards(f: Fleet, worlds: dict, commands: list, cmd: np.ndarray, a_x: np.ndarray, engaged: np.ndarray, game: Any) -> np.ndarray:
+    """(K, N) every vehicle's reward of the step (``cycle_rewards``): -eq. (11) for the host
+    (batched where it announces no single side and no lane change is under way, else
+    ``host_step_cost`` on the World), -eq. (20) for every follower of every scene in one call;
+    NONFINITE_REWARD for a cost that is not finite; 0 in absent columns. cmd : (K, 4) the
+    committed [left, right, a_x, a_y]."""
     changing = f.changing()
     lane = batched.lanes(f)
-    intentions = [c.intention for c in commands]
-    batch, scenes, cols = follower_setup(f, worlds, lane, engaged, changing, intentions, game)
+    batch, scenes, cols = follower_setup(f, worlds, lane, engaged, changing, commands, game)
     cost = np.zeros((f.k, f.n))
     if scenes.size:
         cost[scenes, cols] = follower_cost_now_rows(batch, f.x[scenes, 0], f.v[scenes, 0], a_x[scenes, cols], game)
-    for k, c in enumerate(commands):
+    signal = cmd[:, 0] != cmd[:, 1]
+    leader = batched.blockwise(batched.own_leaders, f, lane, np.zeros((f.k, f.n), dtype=bool))
+    cost[:, 0] = batched.host_costs(f, leader, cmd[:, 2], cmd[:, 3], game)
+    for k in np.flatnonzero(signal | changing).tolist():
+        c = commands[k]
         cost[k, 0] = host_step_cost(world_of(f, worlds, k), c.signal, c.a_x, c.a_y, game)
     out = np.where(np.isfinite(cost), -cost, NONFINITE_REWARD)
     out[~f.present] = 0.0

@@ -57,9 +57,14 @@ class VectorStackelbergEnv:
         self._rngs: list = [None] * k
         self.steps = np.zeros(k, dtype=np.int64)
         self.max_steps = np.zeros(k, dtype=np.int64)
-        self.commands: list = [None] * k
+        self.commands: list = [None] * k  # the committed HostCommand of every scene
+        self.cmd = np.zeros((k, 4))  # the same as [left, right, a_x, a_y] rows
         self._grid, self._t = self.game.follower_grid(), self.game.sample_times()
         self._views: list = [None] * k
+        if self.host.scripted:  # the commit of each lane situation (left lane exists, right lane exists)
+            c = self.host.command
+            made = [commit(c, t._host_space, 2 if left else 1, 3 if right else 1) for left in (False, True) for right in (False, True)]
+            self._variants = [(m, (1.0 if m.left else 0.0, 1.0 if m.right else 0.0, m.a_x, m.a_y)) for m in made]
         self.mask = np.zeros((k, self.n_agents), dtype=bool)
 
     # -- scenes --------------------------------------------------------------------------------
@@ -89,7 +94,20 @@ class VectorStackelbergEnv:
 
     def _decide(self, k: int, world: Any) -> None:
         lane = int(world.lanes()[0])
-        self.commands[k] = commit(self.host.decide(k, world), self.template._host_space, lane, world.road.n_lanes)
+        self._set(k, commit(self.host.decide(k, world), self.template._host_space, lane, world.road.n_lanes))
+
+    def _set(self, k: int, c: Any) -> None:
+        self.commands[k] = c
+        self.cmd[k] = (1.0 if c.left else 0.0, 1.0 if c.right else 0.0, c.a_x, c.a_y)
+
+    def _scripted_commits(self, scenes: np.ndarray) -> None:
+        """The scripted host's commit in ``scenes``: its command with the announcements its lane allows."""
+        lane = batched.lanes(self.fleet)[scenes, 0]
+        code = (lane > 1).astype(int) * 2 + (lane < self.fleet.n_lanes[scenes]).astype(int)
+        variants = self._variants
+        for k, c in zip(scenes.tolist(), code.tolist()):
+            self.commands[k] = variants[c][0]
+        self.cmd[scenes] = np.array([variants[c][1] for c in range(4)])[code]
 
     # -- API -------------------------------------------------------------------------------------
 
@@ -103,92 +121,76 @@ class VectorStackelbergEnv:
         return self._observations(), {"agent_mask": self.mask.copy()}
 
     def step(self, actions: Any = None) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict]:
-        """One cycle of every scene (module docstring of :mod:`stackelberg_env.vector`)."""
+        """One cycle of every scene (module docstring of :mod:`stackelberg_env.vector`). Returns
+        (observations (K, N, D), rewards (K, N), terminated (K, N), truncated (K, N), infos)."""
         f = self.fleet
         if self.commands[0] is None:
             raise RuntimeError("call reset() before step()")
         acted = f.present.copy()
-        a_x, clipped = self._accelerations(actions)
-        commands = list(self.commands)
+        commands, cmd = list(self.commands), self.cmd.copy()
+        a_x, clipped = self._accelerations(actions, commands, cmd)
         worlds: dict = {}
         if self.config.follower_lane_changes:
             cycle.lane_changes(f, worlds, self._views, commands)
-        cycle.physics(f, worlds, a_x, np.array([c.a_y for c in commands]))
+        cycle.physics(f, worlds, a_x, cmd[:, 3])
         self.steps += 1
-        return self._finish(acted, a_x, clipped, commands)
+        return self._finish(acted, a_x, clipped, commands, cmd)
 
-    def _accelerations(self, actions: Any) -> tuple[np.ndarray, np.ndarray]:
+    def _accelerations(self, actions: Any, commands: list, cmd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         f, worlds = self.fleet, {}
-        commands = self.commands
-        intentions = [c.intention for c in commands]
         lane = batched.lanes(f)
         changing = f.changing()
-        engaged = cycle.engaged_columns(f, worlds, intentions, self.game)
-        host_a_x = np.array([c.a_x for c in commands])
-        batch, scenes, cols = cycle.follower_setup(f, worlds, lane, engaged, changing, intentions, self.game)
-        a = cycle.builtin_accelerations(f, worlds, batch, scenes, cols, host_a_x, changing, self.game, self._t, self._grid)
+        engaged = cycle.engaged_columns(f, worlds, commands, cmd, self.game)
+        batch, scenes, cols = cycle.follower_setup(f, worlds, lane, engaged, changing, commands, self.game)
+        a = cycle.builtin_accelerations(f, worlds, batch, scenes, cols, cmd[:, 2], changing, self.game, self._t, self._grid)
         a = round_builtin(a, self.template._follower_space, self._grid)
         a_x, clipped = decode_actions(actions, a, self.learned, f.present, self.template, self.config)
-        a_x[:, 0] = host_a_x
+        a_x[:, 0] = cmd[:, 2]
         a_x[~f.present] = 0.0
         return a_x, clipped
 
-    def _finish(self, acted: np.ndarray, a_x: np.ndarray, clipped: np.ndarray, commands: list) -> tuple:
-        f, k_n, worlds = self.fleet, self.num_envs, {}
+    def _finish(self, acted: np.ndarray, a_x: np.ndarray, clipped: np.ndarray, commands: list, cmd: np.ndarray) -> tuple:
+        f, worlds = self.fleet, {}
         crashed, host_off = cycle.outcomes(f)
-        engaged = cycle.engaged_columns(f, worlds, [c.intention for c in commands], self.game)
-        reward = cycle.rewards(f, worlds, commands, a_x, engaged, self.game)
-        terminated = np.zeros((k_n, self.n_agents), dtype=bool)
-        truncated = np.zeros_like(terminated)
-        over = np.zeros(k_n, dtype=bool)
+        engaged = cycle.engaged_columns(f, worlds, commands, cmd, self.game)
+        reward = cycle.rewards(f, worlds, commands, cmd, a_x, engaged, self.game)
+        game_over = host_off | crashed[:, 0]
+        limit = self.steps >= self.max_steps
+        terminated = np.where(game_over[:, None], acted, crashed)
+        truncated = acted & ~terminated & limit[:, None]
+        over = game_over | limit
+        ended = crashed.copy()
+        ended[:, 0] |= host_off
         penalty = np.zeros_like(reward)
-        for k in range(k_n):
-            game_over = bool(host_off[k]) or 0 in crashed[k]
-            ended = set(crashed[k]) | ({0} if host_off[k] else set())
-            if ended:
-                penalty[k] = cycle.crash_costs(f, worlds, k, ended, int(self.max_steps[k] - self.steps[k]), self.config.collision_cost, self.game, self.mpc_config.a_y_max)
-            if game_over:
-                terminated[k] = acted[k]
-            else:
-                terminated[k, sorted(crashed[k])] = True
-            truncated[k] = acted[k] & ~terminated[k] & (self.steps[k] >= self.max_steps[k])
-            over[k] = game_over or self.steps[k] >= self.max_steps[k]
+        for k in np.flatnonzero(ended.any(axis=1)).tolist():
+            remaining = int(self.max_steps[k] - self.steps[k])
+            penalty[k] = cycle.crash_costs(f, worlds, k, set(np.flatnonzero(ended[k]).tolist()), remaining, self.config.collision_cost, self.game, self.mpc_config.a_y_max)
         reward = reward - penalty
-        infos = self._infos(acted, a_x, clipped, crashed, host_off, engaged, penalty, over, commands)
-        self._next_cycle(worlds, commands, a_x, over, terminated, infos)
+        infos = {
+            "t": np.round(f.t, 9), "lane": np.where(acted, batched.lanes(f), 0), "a_x": a_x, "action_clipped": clipped,
+            "collision": crashed, "off_road": host_off, "engaged": engaged & acted, "collision_cost": penalty,
+            "command": cmd, "acted": acted, "episode_over": over, "steps": self.steps.copy(),
+        }
+        self._next_cycle(worlds, commands, a_x, over, terminated)
         return self._observations_after(over, infos), reward, terminated, truncated, infos
 
-    def _infos(self, acted, a_x, clipped, crashed, host_off, engaged, penalty, over, commands) -> dict:
-        f = self.fleet
-        collision = np.zeros_like(acted)
-        for k, cols in enumerate(crashed):
-            collision[k, sorted(cols)] = True
-        return {
-            "t": np.round(f.t, 9), "lane": np.where(acted, batched.lanes(f), 0), "a_x": a_x.copy(), "action_clipped": clipped,
-            "collision": collision, "off_road": host_off, "engaged": engaged & acted, "collision_cost": penalty,
-            "intention": [c.intention for c in commands], "a_y": np.array([c.a_y for c in commands]),
-            "acted": acted, "episode_over": over, "steps": self.steps.copy(),
-        }
-
-    def _next_cycle(self, worlds: dict, commands: list, a_x: np.ndarray, over: np.ndarray, terminated: np.ndarray, infos: dict) -> None:
+    def _next_cycle(self, worlds: dict, commands: list, a_x: np.ndarray, over: np.ndarray, terminated: np.ndarray) -> None:
         """The host sees the cycle; crashed followers leave; the hosts of the scenes that go on
         decide the next cycle (the ended ones restart in :meth:`_observations_after`)."""
         f = self.fleet
-        scripted = self.host.scripted
-        lanes = batched.lanes(f)[:, 0] if scripted else None
-        for k in range(self.num_envs):
-            if not scripted:
+        gone = terminated & f.present & ~over[:, None]
+        if not self.host.scripted:
+            for k in range(self.num_envs):
                 w = cycle.world_of(f, worlds, k)
                 self.host.after_cycle(k, w, commands[k], dict(zip(w.names, a_x[k, f.rows(k)].tolist())))
-            if over[k]:
-                continue
-            gone = terminated[k] & f.present[k]
-            if gone.any():
-                f.present[k] &= ~gone
-            if scripted:
-                self.commands[k] = commit(self.host.command, self.template._host_space, int(lanes[k]), int(f.n_lanes[k]))
-            else:
-                self._decide(k, f.world(k) if gone.any() else cycle.world_of(f, worlds, k))
+        for k in np.flatnonzero(gone.any(axis=1)).tolist():
+            f.remove(k, gone[k])
+        going = np.flatnonzero(~over)
+        if self.host.scripted:
+            self._scripted_commits(going)
+            return
+        for k in going.tolist():
+            self._decide(k, f.world(k) if gone[k].any() else cycle.world_of(f, worlds, k))
 
     def _observations_after(self, over: np.ndarray, infos: dict) -> np.ndarray:
         """Every scene's observation; an ended scene's goes to ``infos["final_observation"]`` and
@@ -217,9 +219,8 @@ class VectorStackelbergEnv:
             out = np.zeros((self.num_envs, self.n_agents, self.observation_space.shape[0]), dtype=np.float32)
             self._observe_scenes(out, range(self.num_envs), worlds)
             return out
-        cmd = np.array([[1.0 if -1 in c.intention else 0.0, 1.0 if 1 in c.intention else 0.0, c.a_x, c.a_y] for c in commands])
-        engaged = cycle.engaged_columns(f, worlds, [c.intention for c in commands], self.game)
-        out = batched.observations(f, batched.lanes(f), cmd, engaged)
+        engaged = cycle.engaged_columns(f, worlds, commands, self.cmd, self.game)
+        out = batched.blockwise(batched.observations, f, batched.lanes(f), self.cmd, engaged)
         self._observe_scenes(out, np.flatnonzero(f.changing()).tolist(), worlds)
         return out
 
@@ -230,6 +231,16 @@ class VectorStackelbergEnv:
             c = self.commands[k]
             out[k] = 0.0
             out[k, f.rows(k)] = observe_all(self.observer, cycle.world_of(f, worlds, k), c.intention, c.a_x, c.a_y, self.game)
+
+    def restart(self, scenes: Any, obs: np.ndarray) -> None:
+        """Start a new episode now in each of ``scenes`` (each continuing its generator, as an
+        autoreset does) and put its first observation in ``obs`` (K, N, D) in place; the agent
+        mask follows. For views that end an agent's episode before its scene's (a crashed follower)."""
+        scenes = [int(k) for k in scenes]
+        for k in scenes:
+            self._start(k, None)
+        self._observe_scenes(obs, scenes, {})
+        self.mask = self.fleet.present.copy()
 
     def world(self, k: int):
         """Scene k's current World (what the single-scene env would hold)."""

@@ -26,7 +26,7 @@ import numpy as np
 from stackelberg_env.scenarios import Scenario
 from stackelberg_env.sim.world import World, world_from_scenario
 
-__all__ = ["Fleet", "check_supported", "SCENARIO_FIELDS", "VEHICLE_FIELDS"]
+__all__ = ["Fleet", "FleetBlock", "BLOCK", "check_supported", "SCENARIO_FIELDS", "VEHICLE_FIELDS"]
 
 # the fields of today's straight road with one host (what the vector env simulates)
 SCENARIO_FIELDS = frozenset({"name", "n_lanes", "vehicles", "duration_s", "dt", "lane_width", "speed_limit", "min_headway"})
@@ -75,6 +75,20 @@ def check_supported(scenario: Scenario) -> None:
 _FLOATS = ("x", "y", "v", "phi", "length", "width", "cruise_speed")
 
 
+class FleetBlock:
+    """Scenes ``lo:hi`` of a :class:`Fleet` as views (no copies) under the same names, for the
+    batched functions (:mod:`stackelberg_env.vector.batched`), which run block by block so that
+    their (scenes, N, N) temporaries stay small (cache-sized) whatever K is."""
+
+    def __init__(self, fleet: "Fleet", lo: int, hi: int) -> None:
+        self.k, self.n = hi - lo, fleet.n
+        for name in _FLOATS + ("reactive", "present", "weights", "t", "dt", "speed_limit", "lane_width", "n_lanes"):
+            setattr(self, name, getattr(fleet, name)[lo:hi])
+
+
+BLOCK = 64  # scenes per block of the batched functions (measured: 32-128 run alike, 1000 at once 2-3x slower per scene)
+
+
 class Fleet:
     """K scenes of at most N vehicles as (K, N) arrays (module docstring).
 
@@ -101,6 +115,7 @@ class Fleet:
         self.names: list = [None] * k
         self.styles: list = [None] * k
         self.maneuvers: list = [(None,) * n for _ in range(k)]
+        self.moving = np.zeros(k, dtype=bool)  # scene k has a lane change under way
 
     def load(self, k: int, scenario: Scenario) -> None:
         """Put ``scenario``'s starting state (:func:`~stackelberg_env.sim.world.world_from_scenario`) in row k."""
@@ -125,6 +140,11 @@ class Fleet:
         self.names[k] = w.names + (None,) * (n - m)
         self.styles[k] = w.styles + (None,) * (n - m)
         self.maneuvers[k] = (None,) * n
+        self.moving[k] = False
+
+    def blocks(self, size: int = BLOCK) -> "list[tuple[slice, FleetBlock]]":
+        """(scene slice, :class:`FleetBlock`) of consecutive blocks of ``size`` scenes."""
+        return [(slice(lo, min(lo + size, self.k)), FleetBlock(self, lo, min(lo + size, self.k))) for lo in range(0, self.k, size)]
 
     def rows(self, k: int) -> np.ndarray:
         """The present columns of scene k, in order (the rows of its World)."""
@@ -157,10 +177,17 @@ class Fleet:
         for i, m in zip(cols.tolist(), world.maneuvers or (None,) * world.n):
             man[i] = m
         self.maneuvers[k] = tuple(man)
+        self.moving[k] = any(m is not None for m in man)
+
+    def remove(self, k: int, columns: np.ndarray) -> None:
+        """The vehicles of ``columns`` (bool (N,)) leave scene k (the AEC env drops a crashed follower)."""
+        self.present[k] &= ~columns
+        self.maneuvers[k] = tuple(None if gone else m for gone, m in zip(columns.tolist(), self.maneuvers[k]))
+        self.moving[k] = any(m is not None for m in self.maneuvers[k])
 
     def changing(self) -> np.ndarray:
         """(K,) bool: scene k has a lane change under way."""
-        return np.array([any(m is not None for m in ms) for ms in self.maneuvers], dtype=bool)
+        return self.moving.copy()
 
     def nbytes(self) -> int:
         """Bytes of the (K, N) arrays (the per-scene Python objects left out)."""
