@@ -1,7 +1,8 @@
 """The benchmark command (``stackelberg-sim bench``): the planner benchmark of
 :mod:`planners.benchmark`, then the closed loop and the environment.
 
-Closed loop and environment (:func:`closed_loop_benchmark`, :func:`env_cycle_benchmark`): the
+Closed loop and environment (:func:`closed_loop_benchmark`, :func:`env_cycle_benchmark`,
+:func:`~stackelberg_env.experiments.vector_bench.vector_benchmark` for the vector env): the
 host's step time over the 9 Section VI episodes (median, p90, mean), the time inside Clarabel and
 the MPC per step, and the wall time of one environment cycle (host, every follower, physics) with
 built-in followers and a scripted host, per scene, and per agent step.
@@ -228,6 +229,11 @@ def cmd_bench(a: argparse.Namespace) -> int:
         result.update(loop)
         result.update(env)
         _print_loop(loop, env)
+        from stackelberg_env.experiments.vector_bench import print_vector, vector_benchmark
+
+        vec = vector_benchmark(quick=a.quick)
+        result.update(vec)
+        print_vector(vec)
     if a.json:
         _write_bench(a, cfg, result)
     return 0
@@ -241,6 +247,7 @@ def _write_bench(a: argparse.Namespace, cfg: MPCConfig, result: dict) -> None:
         "planner": "the benchmark's MPC problems, with config.mpc" + (" (quick: the 6 lane-change instances, no baselines)" if a.quick else ""),
         "closed_loop": None if a.planner_only else "Section VI runs with the default MPCConfig",
         "env_cycle": None if a.planner_only else "case1 and random_scenario(0, 3, n), n = 6, 12, 50",
+        "vector": None if a.planner_only else "vector env: random_scenario(s, 3, 12), K scenes of reset(seed=0); AEC: s = 0 .. aec_scenes - 1",
     }
     prov = provenance(mpc=cfg, scenario=scenes, seeds={"reset_seed": 0, "random_scenario_seed": 0})
     write_json(a.json, result, producer="stackelberg-sim bench", provenance=prov)

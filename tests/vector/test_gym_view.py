@@ -67,6 +67,7 @@ def test_sb3_adapter_reports_terminal_observations():
     assert dones.all() and all(i["TimeLimit.truncated"] and i["terminal_observation"].shape == (38,) for i in infos)
 
 
+@pytest.mark.slow
 def test_ppo_example_trains_with_a_tiny_budget(tmp_path):
     example = load_example("vector_ppo.py")
     summary = example.main(["--envs", "4", "--timesteps", "128", "--n-steps", "16", "--vehicles", "5", "--eval-steps", "3", "--out", str(tmp_path)])
