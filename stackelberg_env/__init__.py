@@ -4,7 +4,8 @@ Entry points: :func:`env` / :class:`raw_env` (AEC environment; its options in on
 :class:`EnvConfig`), :class:`StackelbergWrapper` (host played by the built-in planner; the host
 model in a :class:`HostSpec`),
 :func:`run_episode` (a whole closed-loop episode with built-in or plugged-in
-policies), :mod:`stackelberg_env.scenarios` (Cases 1-3, random scenes, TOML).
+policies), :mod:`stackelberg_env.scenarios` (Cases 1-3, random scenes, TOML), :func:`vector_env`
+(K scenes per call, :mod:`stackelberg_env.vector`).
 
 The names below are imported on first use (PEP 562), so that ``import stackelberg_env.cli`` does
 not load gymnasium, PettingZoo and the planners before a command needs them (``reproduce`` starts
@@ -45,6 +46,8 @@ _SOURCES = {
     "lane_changes": "stackelberg_env.rollout.metrics",
     "min_gap_and_ttc": "stackelberg_env.rollout.metrics",
     "summarize": "stackelberg_env.rollout.metrics",
+    "vector_env": "stackelberg_env.vector",
+    "FollowerVectorEnv": "stackelberg_env.vector.gym",
 }
 
 __all__ = list(_SOURCES)
@@ -92,3 +95,5 @@ if TYPE_CHECKING:  # what type checkers and IDEs see
     from stackelberg_env.rollout.recorder import Trajectory
     from stackelberg_env.scenarios import Scenario, VehicleSpec, get_scenario, random_scenario
     from stackelberg_env.sim.commands import HostCommand
+    from stackelberg_env.vector import vector_env
+    from stackelberg_env.vector.gym import FollowerVectorEnv

@@ -231,7 +231,7 @@ def cmd_bench(a: argparse.Namespace) -> int:
         _print_loop(loop, env)
         from stackelberg_env.experiments.vector_bench import print_vector, vector_benchmark
 
-        vec = vector_benchmark(quick=a.quick)
+        vec = vector_benchmark(_env_cycles, quick=a.quick)
         result.update(vec)
         print_vector(vec)
     if a.json:

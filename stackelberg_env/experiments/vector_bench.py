@@ -29,14 +29,14 @@ QUICK = {"ks": (10, 100), "cycles": 4, "aec_scenes": 3, "aec_cycles": 10, "host_
 FULL = {"ks": (10, 100, 1000), "cycles": 10, "aec_scenes": 10, "aec_cycles": 30, "host_k": 8, "host_cycles": 5}
 
 
-def _aec_follower_rate(scenes: int, cycles: int) -> float:
-    """Follower agent-steps per second of the AEC env with a scripted host over ``scenes`` scenes."""
-    from stackelberg_env.experiments.bench import _env_cycles
+def _aec_follower_rate(env_cycles, scenes: int, cycles: int) -> float:
+    """Follower agent-steps per second of the AEC env with a scripted host over ``scenes`` scenes
+    (``env_cycles``: the bench's AEC loop, :func:`stackelberg_env.experiments.bench._env_cycles`)."""
     from stackelberg_env.scenarios import random_scenario
 
     times, followers = [], []
     for s in range(scenes):
-        t, n_agents, _ = _env_cycles(random_scenario(s, 3, 12), cycles)
+        t, n_agents, _ = env_cycles(random_scenario(s, 3, 12), cycles)
         times += t
         followers += [n_agents - 1] * len(t)
     return float(np.median(followers) / np.median(times))
@@ -101,13 +101,14 @@ def _single_host_rate(host_model: str, scenes: int, cycles: int) -> float:
     return 1.0 / float(np.median(times))
 
 
-def vector_benchmark(quick: bool = False) -> dict:
-    """The numbers of the module docstring (``quick``: fewer scenes and cycles, K up to 100)."""
+def vector_benchmark(env_cycles, quick: bool = False) -> dict:
+    """The numbers of the module docstring (``quick``: fewer scenes and cycles, K up to 100);
+    ``env_cycles`` times the AEC env (:func:`stackelberg_env.experiments.bench._env_cycles`)."""
     from planners import kernels
 
     kernels.warm_up()
     p = QUICK if quick else FULL
-    aec = _aec_follower_rate(p["aec_scenes"], p["aec_cycles"])
+    aec = _aec_follower_rate(env_cycles, p["aec_scenes"], p["aec_cycles"])
     by_k = {str(k): _vector_rate(k, p["cycles"]) for k in p["ks"]}
     top = by_k[str(max(p["ks"]))]
     hosts = {}

@@ -24,7 +24,7 @@ from stackelberg_env.sim.perception import engaged_followers
 from stackelberg_env.sim.rewards import NONFINITE_REWARD, collision_costs, host_step_cost
 from stackelberg_env.sim.follower_setup import follower_batch
 from stackelberg_env.sim.world import advance as advance_world, collisions, off_road
-from stackelberg_env.vector import batched
+import stackelberg_env.vector.batched as batched
 from stackelberg_env.vector.fleet import Fleet
 
 __all__ = ["engaged_columns", "follower_setup", "builtin_accelerations", "lane_changes", "physics", "outcomes"]

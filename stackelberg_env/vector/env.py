@@ -12,7 +12,8 @@ from stackelberg_env.envs.host_spec import HostSpec
 from stackelberg_env.envs.spaces import LANE_ACTION_KINDS
 from stackelberg_env.observations import observe_all
 from stackelberg_env.scenarios import Scenario, check_seed, get_scenario, random_scenario
-from stackelberg_env.vector import batched, cycle
+import stackelberg_env.vector.batched as batched
+import stackelberg_env.vector.cycle as cycle
 from stackelberg_env.vector.actions import decode_actions, learned_columns, round_builtin
 from stackelberg_env.vector.fleet import Fleet, check_supported
 from stackelberg_env.vector.hosts import HostPlayers, commit
@@ -27,7 +28,52 @@ def _template(scenario: Any, kwargs: dict) -> raw_env:
     return raw_env(scenario=scenario, **kwargs)
 
 
-class VectorStackelbergEnv:
+class _Observations:
+    """How :class:`VectorStackelbergEnv` observes: batched for the default 38 floats where no lane
+    change is under way, the observer on each scene's World elsewhere (and for any other observer)."""
+
+    def _observations_after(self, over: np.ndarray, infos: dict) -> np.ndarray:
+        """Every scene's observation; an ended scene's goes to ``infos["final_observation"]`` and
+        the scene restarts (SAME_STEP autoreset), its row replaced by the new episode's first."""
+        obs = self._observations()
+        ended = np.flatnonzero(over)
+        if ended.size:
+            infos["final_observation"] = obs[ended].copy()
+            infos["final_agent_mask"] = self.fleet.present[ended].copy()
+            infos["final_scenes"] = ended
+            infos["final_world"] = [self.fleet.world(k) for k in ended.tolist()]
+            for k in ended.tolist():
+                self._start(k, None)
+            self._observe_scenes(obs, ended.tolist(), {})
+        self.mask = self.fleet.present.copy()
+        infos["agent_mask"] = self.mask.copy()
+        return obs
+
+    def _legacy(self) -> bool:
+        return bool(getattr(self.observer, "_legacy", False)) and type(self.observer).__name__ == "KinematicsObserver"
+
+    def _observations(self) -> np.ndarray:
+        f, worlds = self.fleet, {}
+        commands = self.commands
+        if not self._legacy():
+            out = np.zeros((self.num_envs, self.n_agents, self.observation_space.shape[0]), dtype=np.float32)
+            self._observe_scenes(out, range(self.num_envs), worlds)
+            return out
+        engaged = cycle.engaged_columns(f, worlds, commands, self.cmd, self.game)
+        out = batched.blockwise(batched.observations, f, batched.lanes(f), self.cmd, engaged)
+        self._observe_scenes(out, np.flatnonzero(f.changing()).tolist(), worlds)
+        return out
+
+    def _observe_scenes(self, out: np.ndarray, scenes: Any, worlds: dict) -> None:
+        """Rows of ``scenes`` from the observer on each scene's World (``observe_all``)."""
+        f = self.fleet
+        for k in scenes:
+            c = self.commands[k]
+            out[k] = 0.0
+            out[k, f.rows(k)] = observe_all(self.observer, cycle.world_of(f, worlds, k), c.intention, c.a_x, c.a_y, self.game)
+
+
+class VectorStackelbergEnv(_Observations):
     """K scenes in lockstep (see :mod:`stackelberg_env.vector`). Build it with :func:`vector_env`."""
 
     def __init__(self, num_envs: int, scenario: Any = "case1", host: HostSpec | None = None, learned: Any = None, **kwargs: Any) -> None:
@@ -191,46 +237,6 @@ class VectorStackelbergEnv:
             return
         for k in going.tolist():
             self._decide(k, f.world(k) if gone[k].any() else cycle.world_of(f, worlds, k))
-
-    def _observations_after(self, over: np.ndarray, infos: dict) -> np.ndarray:
-        """Every scene's observation; an ended scene's goes to ``infos["final_observation"]`` and
-        the scene restarts (SAME_STEP autoreset), its row replaced by the new episode's first."""
-        obs = self._observations()
-        ended = np.flatnonzero(over)
-        if ended.size:
-            infos["final_observation"] = obs[ended].copy()
-            infos["final_agent_mask"] = self.fleet.present[ended].copy()
-            infos["final_scenes"] = ended
-            infos["final_world"] = [self.fleet.world(k) for k in ended.tolist()]
-            for k in ended.tolist():
-                self._start(k, None)
-            self._observe_scenes(obs, ended.tolist(), {})
-        self.mask = self.fleet.present.copy()
-        infos["agent_mask"] = self.mask.copy()
-        return obs
-
-    def _legacy(self) -> bool:
-        return bool(getattr(self.observer, "_legacy", False)) and type(self.observer).__name__ == "KinematicsObserver"
-
-    def _observations(self) -> np.ndarray:
-        f, worlds = self.fleet, {}
-        commands = self.commands
-        if not self._legacy():
-            out = np.zeros((self.num_envs, self.n_agents, self.observation_space.shape[0]), dtype=np.float32)
-            self._observe_scenes(out, range(self.num_envs), worlds)
-            return out
-        engaged = cycle.engaged_columns(f, worlds, commands, self.cmd, self.game)
-        out = batched.blockwise(batched.observations, f, batched.lanes(f), self.cmd, engaged)
-        self._observe_scenes(out, np.flatnonzero(f.changing()).tolist(), worlds)
-        return out
-
-    def _observe_scenes(self, out: np.ndarray, scenes: Any, worlds: dict) -> None:
-        """Rows of ``scenes`` from the observer on each scene's World (``observe_all``)."""
-        f = self.fleet
-        for k in scenes:
-            c = self.commands[k]
-            out[k] = 0.0
-            out[k, f.rows(k)] = observe_all(self.observer, cycle.world_of(f, worlds, k), c.intention, c.a_x, c.a_y, self.game)
 
     def restart(self, scenes: Any, obs: np.ndarray) -> None:
         """Start a new episode now in each of ``scenes`` (each continuing its generator, as an

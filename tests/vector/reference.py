@@ -25,10 +25,11 @@ def _snapshot(env):
     return {"t": w.t, "x": w.x.copy(), "y": w.y.copy(), "v": w.v.copy(), "phi": w.phi.copy(), "agents": list(rows)}
 
 
-def play(scenario, seed, cycles, host_model="scripted", host_options=None, episodes=1, **kwargs):
+def play(scenario, seed, cycles, host_model="scripted", host_options=None, episodes=1, actions=None, **kwargs):
     """[(observations after the host's decision {agent: obs}, then per cycle {world, rewards,
     terminations, truncations, observations})] for ``episodes`` episodes (the first with ``seed``,
-    the next continuing the generator, as the vector env's autoreset does)."""
+    the next continuing the generator, as the vector env's autoreset does). actions(cycle, agent):
+    the followers' actions (None: the built-in drivers)."""
     env = raw_env(scenario=scenario, **kwargs)
     host = host_policy(env, host_model, host_options)
     driver = FollowerDriver(env)
@@ -53,7 +54,7 @@ def play(scenario, seed, cycles, host_model="scripted", host_options=None, episo
                 if before:
                     cycles_rec[-1]["observations"] = {a: env.observe(a) for a in env.agents}
             else:
-                loop.step(driver.action(agent))
+                loop.step(driver.action(agent) if actions is None else actions(len(cycles_rec), agent))
         out.append((first, cycles_rec))
     return out
 
