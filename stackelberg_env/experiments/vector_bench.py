@@ -101,13 +101,14 @@ def _single_host_rate(host_model: str, scenes: int, cycles: int) -> float:
     return 1.0 / float(np.median(times))
 
 
-def vector_benchmark(env_cycles, quick: bool = False) -> dict:
+def vector_benchmark(env_cycles, quick: bool = False, settings: "dict | None" = None) -> dict:
     """The numbers of the module docstring (``quick``: fewer scenes and cycles, K up to 100);
-    ``env_cycles`` times the AEC env (:func:`stackelberg_env.experiments.bench._env_cycles`)."""
+    ``env_cycles`` times the AEC env (:func:`stackelberg_env.experiments.bench._env_cycles`);
+    ``settings`` replaces :data:`QUICK` / :data:`FULL` (the same keys)."""
     from planners import kernels
 
     kernels.warm_up()
-    p = QUICK if quick else FULL
+    p = settings or (QUICK if quick else FULL)
     aec = _aec_follower_rate(env_cycles, p["aec_scenes"], p["aec_cycles"])
     by_k = {str(k): _vector_rate(k, p["cycles"]) for k in p["ks"]}
     top = by_k[str(max(p["ks"]))]

@@ -2,6 +2,8 @@
 
 import math
 
+import pytest
+
 from stackelberg_env.experiments.bench import closed_loop_benchmark, env_cycle_benchmark
 
 
@@ -25,3 +27,19 @@ def test_env_cycle_benchmark_covers_the_scenes():
     for name, ms in r["env_cycle_ms"].items():
         assert r["env_cycles_timed"][name] >= 1 and ms > 0
         assert math.isclose(r["env_agent_step_us"][name], 1e3 * ms / r["env_agents"][name])
+
+
+@pytest.mark.slow  # about 8 s: the hosts' MPCs and tracemalloc
+def test_vector_benchmark_reports_its_numbers():
+    from stackelberg_env.experiments.bench import _env_cycles
+    from stackelberg_env.experiments.vector_bench import vector_benchmark
+
+    tiny = {"ks": (2, 3), "cycles": 1, "aec_scenes": 1, "aec_cycles": 2, "host_k": 1, "host_cycles": 1}
+    r = vector_benchmark(_env_cycles, settings=tiny)
+    assert set(r["vector_by_k"]) == {"2", "3"} and r["vector_k_max"] == 3
+    top = r["vector_by_k"]["3"]
+    assert math.isclose(r["vector_over_aec"], top["follower_steps_per_s"] / r["vector_aec_follower_steps_per_s"])
+    assert math.isclose(top["us_per_agent_step"], 1e6 / top["follower_steps_per_s"])
+    assert top["memory_bytes_per_scene"] == 12 * (7 * 8 + 2 + 3 * 8) + 5 * 8 and r["vector_heap_bytes_per_scene"] > 0
+    for h in r["vector_hosts"].values():
+        assert math.isclose(h["ratio"], h["vector_host_steps_per_s"] / h["single_host_steps_per_s"])

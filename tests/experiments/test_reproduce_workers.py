@@ -76,7 +76,7 @@ def test_every_public_name_of_the_package_is_the_defining_modules_object():
 
     import stackelberg_env
 
-    assert len(stackelberg_env.__all__) == 25  # 22 + EnvConfig, HostSpec, DecisionPlanner
+    assert len(stackelberg_env.__all__) == 27  # 22 + EnvConfig, HostSpec, DecisionPlanner, vector_env, FollowerVectorEnv
     for name in stackelberg_env.__all__:
         assert getattr(stackelberg_env, name) is getattr(importlib.import_module(stackelberg_env._SOURCES[name]), name), name
     assert stackelberg_env.rollout.metrics.summarize is stackelberg_env.summarize  # subpackages as attributes, as before
