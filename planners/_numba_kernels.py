@@ -286,6 +286,61 @@ def field_sums(x, y, road_exp, road_amp, marks, vx, vy, veh_exp, amp, ax, ay, cv
 
 
 @njit(**_JIT)
+def _scene_costs_short(rows, engaged, scene, hx, hv, grid, t, p):
+    """:func:`best_responses_after_scenes`' horizon means for a horizon of fewer than 8 instants
+    (numpy sums those one after the other from 0.0): the same operations per element, with what
+    does not change along the grid or the horizon computed once (the grid innermost)."""
+    m, n_a, n_t = rows.shape[0], grid.size, t.size
+    out = np.empty((m, n_a))
+    half_a = np.empty(n_a)
+    comfort = np.empty(n_a)
+    for k in range(n_a):
+        half_a[k] = 0.5 * grid[k]
+        comfort[k] = p[4] * (grid[k] * grid[k])
+    ts0 = np.empty(n_a)
+    acc = np.empty(n_a)
+    for j in range(m):
+        s = scene[j]
+        x0, v0, w_s, w_c, w_e = rows[j, 0], rows[j, 1], rows[j, 2], rows[j, 3], rows[j, 4]
+        leader_x, v_limit, v_cap, leader_v0, own_v = rows[j, 5], rows[j, 7], rows[j, 8], rows[j, 9], rows[j, 10]
+        has_leader = math.isfinite(leader_x)
+        e = engaged[j]
+        v_max = _maximum(v_cap, v0)
+        for k in range(n_a):
+            a = grid[k]
+            bound = v_max if a >= 0.0 else 0.0
+            t_sat = (bound - v0) / a if a != 0.0 else math.inf
+            ts0[k] = _maximum(t_sat, 0.0)
+            acc[k] = 0.0
+        target_own = _minimum(v_limit, own_v)
+        for i in range(n_t):
+            ti = t[i]
+            own_x = leader_x + leader_v0 * ti if has_leader else math.inf
+            h_x, h_v = hx[s, i], hv[s, i]
+            for k in range(n_a):
+                a = grid[k]
+                t_move = _minimum(ti, ts0[k])
+                fv = _minimum(_maximum(v0 + a * t_move, 0.0), v_max)
+                fx = x0 + v0 * t_move + half_a[k] * (t_move * t_move) + fv * _maximum(ti - t_move, 0.0)
+                if e:
+                    dv = h_v - fv if h_x >= fx else fv - h_v
+                    ds = _maximum(abs(h_x - fx) - p[6], 0.0)
+                    closing = 1.0 if dv < 0.0 else 0.0
+                    safety = p[2] * closing / (dv * dv + p[5]) + p[3] / (ds * ds + p[5])
+                    d = fv - _minimum(v_limit, h_v if h_x > fx else own_v)
+                else:
+                    dv = own_v - fv
+                    ds = _maximum(own_x - fx - p[6], 0.0)
+                    closing = 1.0 if dv < 0.0 else 0.0
+                    safety = p[0] * closing / (dv * dv + p[5]) + p[1] / (ds * ds + p[5])
+                    d = fv - target_own
+                acc[k] += w_s * safety + w_c * comfort[k] + w_e * (d * d)
+        for k in range(n_a):
+            out[j, k] = acc[k] / n_t
+    return out
+
+
+@njit(**_JIT)
 def best_responses_after_scenes(rows, engaged, scene, hosts, grid, t, p, tie_tolerance):
     """:func:`best_responses_after` of followers from several scenes at once: row j belongs to
     scene ``scene[j]``, whose host now is ``hosts[scene[j]]`` = (X, v_x, a_x, speed bound). Each
@@ -297,6 +352,8 @@ def best_responses_after_scenes(rows, engaged, scene, hosts, grid, t, p, tie_tol
     for s in range(k_n):
         for i in range(n_t):
             hx[s, i], hv[s, i] = _predict(hosts[s, 0], hosts[s, 1], hosts[s, 2], t[i], hosts[s, 3])
+    if n_t < 8:
+        return best_responses(_scene_costs_short(rows, engaged, scene, hx, hv, grid, t, p), grid, tie_tolerance)
     out = np.empty((m, n_a))
     buf = np.empty(n_t)
     for j in range(m):

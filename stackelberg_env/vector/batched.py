@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from planners import kernels
 from planners.game.followers import FollowerBatch
 from planners.safety import SafetyRule
 
@@ -36,6 +37,15 @@ from stackelberg_env.vector.fleet import Fleet
 __all__ = ["blockwise", "lanes", "own_leaders", "follower_rows", "safety_limits", "capped", "advance", "collision_candidates", "host_inside_road", "observations"]
 
 _BROAD_MARGIN = 1e-9  # stackelberg_env.sim.world._BROAD_MARGIN
+
+
+def _compiled():
+    """:mod:`stackelberg_env.vector._compiled` while numba is the backend of :mod:`planners.kernels`, else None."""
+    if kernels.compiled() is None:
+        return None
+    import stackelberg_env.vector._compiled as compiled
+
+    return compiled
 
 
 def py_max(a, b):
@@ -65,6 +75,9 @@ def lanes(f: Fleet) -> np.ndarray:
 def own_leaders(f: Fleet, lane: np.ndarray, skip_host: np.ndarray) -> np.ndarray:
     """(K, N) column of each vehicle's nearest vehicle strictly ahead in its own lane (-1: none),
     the host left out where ``skip_host`` (K, N): ``own_leaders`` / ``nearest_ahead`` (ties: lowest index)."""
+    mod = _compiled()
+    if mod is not None:
+        return mod.own_leaders(f.x, lane, f.present, skip_host)
     dx = f.x[:, None, :] - f.x[:, :, None]  # [k, i, j] = X_j - X_i
     ok = (lane[:, None, :] == lane[:, :, None]) & (dx > 0.0) & f.present[:, None, :]
     n = f.n
@@ -127,6 +140,9 @@ def safety_limits(f: Fleet, rule: SafetyRule) -> np.ndarray:
         return np.full((f.k, f.n), np.inf)
     ex, ey = _extents(f)
     speed = f.v * np.cos(f.phi)
+    mod = _compiled()
+    if mod is not None:
+        return mod.safety_limits(f.x, f.y, speed, ex, ey, f.present, float(rule.dt), float(rule.brake), float(rule.margin), float(rule.lateral_margin))
     dx = f.x[:, None, :] - f.x[:, :, None]  # X_j - X_i
     lead = (f.x[:, None, :] > f.x[:, :, None]) & f.present[:, None, :]
     lead &= np.abs(f.y[:, None, :] - f.y[:, :, None]) < ey[:, :, None] + ey[:, None, :] + rule.lateral_margin
@@ -193,6 +209,9 @@ def observations(f: Fleet, lane: np.ndarray, commands: np.ndarray, engaged: np.n
     scene (no lane change under way); rows of absent columns are zeros.
 
     commands : (K, 4) the committed [left, right, a_x, a_y]; engaged : (K, N) bool."""
+    mod = _compiled()
+    if mod is not None:
+        return mod.observations(f.x, f.y, f.v, f.phi, lane, f.present, f.n_lanes, f.lane_width, np.ascontiguousarray(commands, dtype=float), engaged, _LOW64, _HIGH64)
     k, n = f.k, f.n
     obs = np.zeros((OBS_SIZE, k, n))  # feature-major while it is filled (each feature one contiguous block)
     centre = (f.n_lanes[:, None] - lane.astype(float) + 0.5) * f.lane_width[:, None]

@@ -1,0 +1,152 @@
+"""numba twins of the hottest functions of :mod:`stackelberg_env.vector.batched` (imported only
+there, when :mod:`planners.kernels` has numba in use).
+
+Each loops over (scene, vehicle, other vehicle) and performs, per element, the IEEE operations of
+the numpy function it replaces in the same order (Python's ``max`` / ``min`` rules where the
+single-scene code uses them, numpy's ``maximum`` / ``minimum`` where it does, the lowest index on
+ties); no fast-math. The trigonometry stays numpy's (computed before the call). The tests compare
+them with the numpy versions bit for bit (tests/vector/test_compiled.py).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+_JIT = dict(cache=True, error_model="numpy", nogil=True)
+
+
+@njit(inline="always", **_JIT)
+def _np_max(a, b):
+    return a if (a != a or (b == b and a > b)) else b
+
+
+@njit(inline="always", **_JIT)
+def _np_min(a, b):
+    return a if (a != a or (b == b and a < b)) else b
+
+
+@njit(inline="always", **_JIT)
+def _py_max(a, b):
+    return b if b > a else a
+
+
+@njit(**_JIT)
+def own_leaders(x, lane, present, skip_host):
+    """``batched.own_leaders``: (K, N) column of the nearest vehicle strictly ahead in the own lane."""
+    k_n, n = x.shape
+    out = np.full((k_n, n), -1, dtype=np.int64)
+    for s in range(k_n):
+        for i in range(n):
+            best, best_dx = -1, math.inf
+            for j in range(n):
+                if j == i or not present[s, j] or lane[s, j] != lane[s, i] or (j == 0 and skip_host[s, i]):
+                    continue
+                dx = x[s, j] - x[s, i]
+                if dx > 0.0 and dx < best_dx:
+                    best, best_dx = j, dx
+            out[s, i] = best
+    return out
+
+
+@njit(inline="always", **_JIT)
+def _stopping(v, brake, dt):
+    v = _py_max(v, 0.0)
+    return v * v / (2.0 * brake) + 0.5 * v * dt
+
+
+@njit(inline="always", **_JIT)
+def _max_safe_accel(gap, v_rear, v_front, dt, brake, margin):
+    gap1 = gap + dt * (v_front - v_rear)
+    vf1 = _py_max(v_front - brake * dt, 0.0)
+    budget = gap1 + _stopping(vf1, brake, dt) - margin - brake * dt * dt / 8.0
+    if gap1 < margin or budget < 0.0:
+        return -brake
+    h = 0.5 * dt
+    v_ok = brake * (-h + math.sqrt(h * h + 2.0 * budget / brake))
+    v_ok = _py_max(v_ok, vf1)
+    return _py_max((v_ok - v_rear) / dt, -brake)
+
+
+@njit(**_JIT)
+def safety_limits(x, y, speed, ex, ey, present, dt, brake, margin, lateral_margin):
+    """``batched.safety_limits`` with the rule on: (K, N) the minimum of max_safe_accel over each
+    vehicle's path leaders (inf without any)."""
+    k_n, n = x.shape
+    out = np.full((k_n, n), math.inf)
+    for s in range(k_n):
+        for i in range(n):
+            lim = math.inf
+            for j in range(n):
+                if j == i or not present[s, j] or not x[s, j] > x[s, i]:
+                    continue
+                if not abs(y[s, j] - y[s, i]) < ey[s, i] + ey[s, j] + lateral_margin:
+                    continue
+                gap = x[s, j] - x[s, i] - ex[s, i] - ex[s, j]
+                a = _max_safe_accel(gap, speed[s, i], speed[s, j], dt, brake, margin)
+                lim = _np_min(lim, a)
+            out[s, i] = lim
+    return out
+
+
+@njit(inline="always", **_JIT)
+def _put(out, s, i, c, value, low, high):
+    out[s, i, c] = np.float32(_np_min(_np_max(value, low[c]), high[c]))
+
+
+@njit(**_JIT)
+def observations(x, y, v, phi, lane, present, n_lanes, lane_width, commands, engaged, low, high):
+    """``batched.observations``: (K, N, 38) float32, absent rows zero."""
+    k_n, n = x.shape
+    out = np.zeros((k_n, n, low.size), dtype=np.float32)
+    best = np.empty(6, dtype=np.int64)  # per row: the vehicle in each slot and its distance
+    gap = np.empty(6)
+    for s in range(k_n):
+        for i in range(n):
+            if not present[s, i]:
+                continue
+            li = lane[s, i]
+            centre = (n_lanes[s] - float(li) + 0.5) * lane_width[s]
+            _put(out, s, i, 0, v[s, i], low, high)
+            _put(out, s, i, 1, phi[s, i], low, high)
+            _put(out, s, i, 2, y[s, i] - centre, low, high)
+            _put(out, s, i, 3, float(li), low, high)
+            _put(out, s, i, 4, float(n_lanes[s]), low, high)
+            _put(out, s, i, 5, 1.0 if i == 0 else 0.0, low, high)
+            for q in range(6):
+                best[q], gap[q] = -1, math.inf
+            for j in range(n):  # the six slots in one pass (per slot: nearest first, lowest index on ties)
+                offset = lane[s, j] - li
+                if j == i or not present[s, j] or offset < -1 or offset > 1:
+                    continue
+                base = 0 if offset == 0 else (2 if offset == -1 else 4)
+                dx = x[s, j] - x[s, i]
+                if dx > 0.0:
+                    if dx < gap[base]:
+                        best[base], gap[base] = j, dx
+                elif dx <= 0.0 and -dx < gap[base + 1]:
+                    best[base + 1], gap[base + 1] = j, -dx
+            for slot in range(6):
+                c = 6 + 4 * slot
+                b = best[slot]
+                if b >= 0:
+                    _put(out, s, i, c, 1.0, low, high)
+                    _put(out, s, i, c + 1, x[s, b] - x[s, i], low, high)
+                    _put(out, s, i, c + 2, y[s, b] - y[s, i], low, high)
+                    _put(out, s, i, c + 3, v[s, b] - v[s, i], low, high)
+                else:
+                    for q in range(4):
+                        _put(out, s, i, c + q, 0.0, low, high)
+            for q in range(4):
+                _put(out, s, i, 30 + q, commands[s, q], low, high)
+            _put(out, s, i, 34, 1.0 if engaged[s, i] else 0.0, low, high)
+            if i == 0:
+                for q in range(3):
+                    _put(out, s, i, 35 + q, 0.0, low, high)
+            else:
+                _put(out, s, i, 35, x[s, 0] - x[s, i], low, high)
+                _put(out, s, i, 36, y[s, 0] - y[s, i], low, high)
+                _put(out, s, i, 37, v[s, 0] - v[s, i], low, high)
+    return out

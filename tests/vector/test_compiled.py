@@ -1,0 +1,36 @@
+"""The numba twins of the batched functions (stackelberg_env.vector._compiled) give the numpy
+versions' bits: fleets of varying size, a host that steers (heading != 0), random engagement."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from planners import kernels
+import stackelberg_env.vector.batched as batched
+from stackelberg_env.vector import vector_env
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_compiled_batched_functions_equal_numpy(seed):
+    env = vector_env(70, "random", host_model="scripted", host_options={"a_y": 1.5, "a_x": -0.5}, random_vehicles=(3, 14), random_lanes=(2, 4))
+    env.reset(seed=seed)
+    for _ in range(8):
+        env.step()
+    f = env.fleet
+    rng = np.random.default_rng(seed)
+    lane = batched.lanes(f)
+    skip = rng.random((f.k, f.n)) < 0.3
+    cmd = np.column_stack([rng.random(f.k) < 0.5, rng.random(f.k) < 0.5, rng.uniform(-4, 2, f.k), rng.uniform(-2, 2, f.k)]).astype(float)
+    engaged = (rng.random((f.k, f.n)) < 0.2) & f.present
+    assert (f.phi[:, 0] != 0.0).any() and not f.present.all()
+    out = {}
+    for backend in ("numpy", "numba"):
+        with kernels.using(backend):
+            out[backend] = (
+                batched.blockwise(batched.own_leaders, f, lane, skip),
+                batched.blockwise(lambda b: batched.safety_limits(b, env.game.safety), f),
+                batched.blockwise(batched.observations, f, lane, cmd, engaged),
+            )
+    for name, a, b in zip(("own_leaders", "safety_limits", "observations"), *out.values()):
+        assert a.dtype == b.dtype and a.tobytes() == b.tobytes(), name
