@@ -26,7 +26,7 @@ import numpy as np
 __all__ = ["vector_benchmark", "print_vector"]
 
 QUICK = {"ks": (10, 100), "cycles": 4, "aec_scenes": 3, "aec_cycles": 10, "host_k": 2, "host_cycles": 2}
-FULL = {"ks": (10, 100, 1000), "cycles": 10, "aec_scenes": 10, "aec_cycles": 30, "host_k": 8, "host_cycles": 5}
+FULL = {"ks": (10, 100, 1000), "cycles": 20, "aec_scenes": 10, "aec_cycles": 30, "host_k": 8, "host_cycles": 10}
 
 
 def _aec_follower_rate(env_cycles, scenes: int, cycles: int) -> float:

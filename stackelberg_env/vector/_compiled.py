@@ -150,3 +150,20 @@ def observations(x, y, v, phi, lane, present, n_lanes, lane_width, commands, eng
                 _put(out, s, i, 36, y[s, 0] - y[s, i], low, high)
                 _put(out, s, i, 37, v[s, 0] - v[s, i], low, high)
     return out
+
+
+@njit(**_JIT)
+def collision_candidates(x, y, ex, ey, present):
+    """``batched.collision_candidates``' pair test (the boxes with their margin, ``ex`` / ``ey``):
+    (K,) scene k has two present vehicles whose boxes meet."""
+    k_n, n = x.shape
+    out = np.zeros(k_n, dtype=np.bool_)
+    for s in range(k_n):
+        for i in range(n):
+            if not present[s, i] or out[s]:
+                continue
+            for j in range(i + 1, n):
+                if present[s, j] and abs(y[s, i] - y[s, j]) <= ey[s, i] + ey[s, j] and abs(x[s, i] - x[s, j]) <= ex[s, i] + ex[s, j]:
+                    out[s] = True
+                    break
+    return out

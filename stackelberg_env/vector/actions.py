@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 from gymnasium import spaces
 
-__all__ = ["learned_columns", "round_builtin", "decode_actions"]
+__all__ = ["learned_columns", "policy_columns", "policy_actions", "round_builtin", "decode_actions"]
 
 _TOLERANCE = 1e-6  # stackelberg_env.envs.actions: out of bounds by more than this is an error (or clipped)
 
@@ -33,6 +33,39 @@ def learned_columns(learned: Any, env: Any) -> np.ndarray:
             out[names.index(key)] = True
         else:
             raise ValueError(f"learned: no follower {key!r}; followers are {names[1:]} / {env.possible_agents[1:]} (or 'all')")
+    return out
+
+
+def policy_columns(policies: Any, env: Any) -> dict:
+    """{column: callable} of ``follower_policies`` ({follower name or agent name: policy}; a policy
+    is a callable or has ``act``)."""
+    out = {}
+    for key, policy in dict(policies or {}).items():
+        col = int(np.flatnonzero(learned_columns([key], env))[0])
+        act = policy.act if callable(getattr(policy, "act", None)) else policy
+        if not callable(act):
+            raise ValueError(f"follower_policies[{key!r}] must be callable or have an act(observations) method, got {type(policy).__name__}")
+        out[col] = act
+    return out
+
+
+def policy_actions(policies: dict, obs: Any, actions: Any, mask: np.ndarray, space: Any, n: int) -> np.ndarray:
+    """``actions`` with each policy's column filled by one batched call on that column's
+    observations of every scene (K, D) (a scene without that vehicle gets its row too; its action
+    is not read)."""
+    if obs is None:
+        raise RuntimeError("call reset() before step()")
+    k_n = obs.shape[0]
+    discrete = isinstance(space, spaces.Discrete)
+    if actions is None:
+        actions = np.zeros((k_n, n), dtype=np.int64) if discrete else np.zeros((k_n, n, 1))
+    out = np.array(actions, copy=True)
+    for col, act in policies.items():
+        a = np.asarray(act(obs[:, col]))
+        want = (k_n,) if discrete else (k_n, 1)
+        if a.size != k_n:
+            raise ValueError(f"the policy of column {col} returned shape {a.shape} for {k_n} observations; it must return {want}")
+        out[:, col] = a.reshape(want if discrete else (k_n, 1))
     return out
 
 

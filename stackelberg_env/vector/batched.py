@@ -62,6 +62,8 @@ def blockwise(fn, f: Fleet, *args: np.ndarray) -> np.ndarray:
     """``fn(block, *args of its scenes)`` for each :meth:`Fleet.blocks` block, joined along the
     scene axis: the same numbers as one call on all K scenes (every element is computed alone),
     with cache-sized temporaries."""
+    if _compiled() is not None:  # the compiled twins hold no (scenes, N, N) temporaries: one call
+        return fn(f, *args)
     parts = [fn(b, *(a[sl] for a in args)) for sl, b in f.blocks()]
     return parts[0] if len(parts) == 1 else np.concatenate(parts, axis=0)
 
@@ -185,6 +187,9 @@ def collision_candidates(f: Fleet) -> np.ndarray:
     hl, hw = 0.5 * f.length, 0.5 * f.width
     ex = hl * c + hw * s + _BROAD_MARGIN
     ey = hl * s + hw * c + _BROAD_MARGIN
+    mod = _compiled()
+    if mod is not None:
+        return mod.collision_candidates(f.x, f.y, ex, ey, f.present) | ~np.isfinite(f.phi).all(axis=1)
     near = np.abs(f.y[:, :, None] - f.y[:, None, :]) <= ey[:, :, None] + ey[:, None, :]
     near &= np.abs(f.x[:, :, None] - f.x[:, None, :]) <= ex[:, :, None] + ex[:, None, :]
     near &= f.present[:, :, None] & f.present[:, None, :]

@@ -14,7 +14,7 @@ from stackelberg_env.observations import observe_all
 from stackelberg_env.scenarios import Scenario, check_seed, get_scenario, random_scenario
 import stackelberg_env.vector.batched as batched
 import stackelberg_env.vector.cycle as cycle
-from stackelberg_env.vector.actions import decode_actions, learned_columns, round_builtin
+from stackelberg_env.vector.actions import decode_actions, learned_columns, policy_actions, policy_columns, round_builtin
 from stackelberg_env.vector.fleet import Fleet, check_supported
 from stackelberg_env.vector.hosts import HostPlayers, commit
 
@@ -76,7 +76,7 @@ class _Observations:
 class VectorStackelbergEnv(_Observations):
     """K scenes in lockstep (see :mod:`stackelberg_env.vector`). Build it with :func:`vector_env`."""
 
-    def __init__(self, num_envs: int, scenario: Any = "case1", host: HostSpec | None = None, learned: Any = None, **kwargs: Any) -> None:
+    def __init__(self, num_envs: int, scenario: Any = "case1", host: HostSpec | None = None, learned: Any = None, follower_policies: Any = None, **kwargs: Any) -> None:
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or not 1 <= num_envs <= 100_000:
             raise ValueError(f"num_envs must be an integer in [1, 100000], got {num_envs!r}")
         self.num_envs = k = int(num_envs)
@@ -99,6 +99,13 @@ class VectorStackelbergEnv(_Observations):
         self.observation_space, self.action_space = t.observation_space(HOST), t.action_space("vehicle_1") if self.n_agents > 1 else None
         self.host = HostPlayers(k, host or HostSpec(), self.game, self.mpc_config)
         self.learned = learned_columns(learned, t)
+        self.policies = policy_columns(follower_policies, t)
+        clash = [t.possible_agents[c] for c in self.policies if self.learned[c]]
+        if clash:
+            raise ValueError(f"follower_policies: {clash} take their actions from step(); a follower is learned or has a policy, not both")
+        for c in self.policies:
+            self.learned[c] = True
+        self._obs: "np.ndarray | None" = None
         self.fleet = Fleet(k, self.n_agents)
         self._rngs: list = [None] * k
         self.steps = np.zeros(k, dtype=np.int64)
@@ -164,7 +171,8 @@ class VectorStackelbergEnv(_Observations):
         for k in range(self.num_envs):
             self._start(k, None if seed is None else seed + k)
         self.mask = self.fleet.present.copy()
-        return self._observations(), {"agent_mask": self.mask.copy()}
+        self._obs = self._observations()
+        return self._obs, {"agent_mask": self.mask.copy()}
 
     def step(self, actions: Any = None) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict]:
         """One cycle of every scene (module docstring of :mod:`stackelberg_env.vector`). Returns
@@ -174,6 +182,8 @@ class VectorStackelbergEnv(_Observations):
             raise RuntimeError("call reset() before step()")
         acted = f.present.copy()
         commands, cmd = list(self.commands), self.cmd.copy()
+        if self.policies:
+            actions = policy_actions(self.policies, self._obs, actions, self.mask, self.action_space, self.n_agents)
         a_x, clipped = self._accelerations(actions, commands, cmd)
         worlds: dict = {}
         if self.config.follower_lane_changes:
@@ -218,7 +228,8 @@ class VectorStackelbergEnv(_Observations):
             "command": cmd, "acted": acted, "episode_over": over, "steps": self.steps.copy(),
         }
         self._next_cycle(worlds, commands, a_x, over, terminated)
-        return self._observations_after(over, infos), reward, terminated, truncated, infos
+        self._obs = self._observations_after(over, infos)
+        return self._obs, reward, terminated, truncated, infos
 
     def _next_cycle(self, worlds: dict, commands: list, a_x: np.ndarray, over: np.ndarray, terminated: np.ndarray) -> None:
         """The host sees the cycle; crashed followers leave; the hosts of the scenes that go on
@@ -257,9 +268,13 @@ class VectorStackelbergEnv(_Observations):
         return self.fleet.nbytes() // self.num_envs
 
 
-def vector_env(num_envs: int, scenario: "str | Scenario | Sequence[Any]" = "case1", *, learned: Any = None, **kwargs: Any) -> VectorStackelbergEnv:
+def vector_env(
+    num_envs: int, scenario: "str | Scenario | Sequence[Any]" = "case1", *, learned: Any = None, follower_policies: Any = None, **kwargs: Any
+) -> VectorStackelbergEnv:
     """K = ``num_envs`` scenes in lockstep (:mod:`stackelberg_env.vector`): the keywords of
     :func:`stackelberg_env.env` (the host's ``host_model`` etc. included; ``host_model="scripted"``
-    too), and ``learned`` (which followers take their accelerations from ``step``'s actions)."""
+    too), ``learned`` (which followers take their accelerations from ``step``'s actions) and
+    ``follower_policies`` ({follower: policy}: a batched policy, called once per step with that
+    follower's observations of every scene (K, D), returning (K, 1) actions, or (K,) ints)."""
     host, rest = HostSpec.split(kwargs)
-    return VectorStackelbergEnv(num_envs, scenario, host=host, learned=learned, **rest)
+    return VectorStackelbergEnv(num_envs, scenario, host=host, learned=learned, follower_policies=follower_policies, **rest)

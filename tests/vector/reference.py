@@ -25,14 +25,14 @@ def _snapshot(env):
     return {"t": w.t, "x": w.x.copy(), "y": w.y.copy(), "v": w.v.copy(), "phi": w.phi.copy(), "agents": list(rows)}
 
 
-def play(scenario, seed, cycles, host_model="scripted", host_options=None, episodes=1, actions=None, **kwargs):
+def play(scenario, seed, cycles, host_model="scripted", host_options=None, episodes=1, actions=None, plugged=None, **kwargs):
     """[(observations after the host's decision {agent: obs}, then per cycle {world, rewards,
     terminations, truncations, observations})] for ``episodes`` episodes (the first with ``seed``,
     the next continuing the generator, as the vector env's autoreset does). actions(cycle, agent):
     the followers' actions (None: the built-in drivers)."""
     env = raw_env(scenario=scenario, **kwargs)
     host = host_policy(env, host_model, host_options)
-    driver = FollowerDriver(env)
+    driver = FollowerDriver(env, plugged)
     out = []
     for e in range(episodes):
         env.reset(seed=seed if e == 0 else None)

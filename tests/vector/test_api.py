@@ -154,3 +154,26 @@ def test_scene_list_equals_single_env_per_scene():
     got = record_vector(env, 0, 20)
     for k, name in enumerate(scenes):
         compare(got[k], play(name, k, 20, styles={"V2": "aggressive"}), name)
+
+
+def _brake_policy(obs):
+    """A policy of the observation, row by row: brake harder the faster the vehicle (obs[..., 0])."""
+    obs = np.asarray(obs, dtype=np.float32)
+    return np.clip(1.0 - 0.2 * obs[..., :1], -4.0, 3.0).astype(np.float32)
+
+
+def test_follower_policies_are_called_once_per_step_with_every_scene():
+    calls = []
+
+    def policy(obs):
+        calls.append(obs.shape)
+        return _brake_policy(obs)
+
+    k_n = 3
+    env = vector_env(k_n, "random", host_model="scripted", random_vehicles=6, follower_policies={"V2": policy})
+    got = record_vector(env, 8, 25)
+    assert calls and all(c == (k_n, 38) for c in calls) and len(calls) == 25
+    for k in range(k_n):
+        compare(got[k][:1], play("random", 8 + k, 25, random_vehicles=6, plugged={"vehicle_2": _brake_policy}), f"scene {k}")
+    with pytest.raises(ValueError, match="learned or has a policy"):
+        vector_env(2, "random", learned=["V2"], follower_policies={"V2": policy})

@@ -19,6 +19,8 @@ def test_compiled_batched_functions_equal_numpy(seed):
         env.step()
     f = env.fleet
     rng = np.random.default_rng(seed)
+    for k in range(0, f.k, 9):  # put vehicle 2 of every 9th scene just behind vehicle 1 (their boxes meet)
+        f.x[k, 2], f.y[k, 2] = f.x[k, 1] - 4.0, f.y[k, 1] + 0.3
     lane = batched.lanes(f)
     skip = rng.random((f.k, f.n)) < 0.3
     cmd = np.column_stack([rng.random(f.k) < 0.5, rng.random(f.k) < 0.5, rng.uniform(-4, 2, f.k), rng.uniform(-2, 2, f.k)]).astype(float)
@@ -31,6 +33,8 @@ def test_compiled_batched_functions_equal_numpy(seed):
                 batched.blockwise(batched.own_leaders, f, lane, skip),
                 batched.blockwise(lambda b: batched.safety_limits(b, env.game.safety), f),
                 batched.blockwise(batched.observations, f, lane, cmd, engaged),
+                batched.blockwise(batched.collision_candidates, f),
             )
-    for name, a, b in zip(("own_leaders", "safety_limits", "observations"), *out.values()):
+    assert out["numpy"][3].any() and not out["numpy"][3].all()  # some scenes have boxes that meet
+    for name, a, b in zip(("own_leaders", "safety_limits", "observations", "collision_candidates"), *out.values()):
         assert a.dtype == b.dtype and a.tobytes() == b.tobytes(), name
