@@ -9,7 +9,8 @@ Agents             N = the largest scene's vehicles: column 0 the host (played b
                    ``vehicle_1`` ...; ``agent_mask`` (K, N) marks the columns holding a vehicle
 Observations       (K, N, D) float32, row (k, i) the single env's ``observe(agent i)`` of scene k
 Actions            ``step(actions)``: (K, N, 1) float (continuous) or (K, N) int (discrete) for the
-                   ``learned`` followers; None when every follower is built-in
+                   ``learned`` followers; None when every follower is built-in;
+                   ``follower_policies={name: policy}``: one batched call per step, (K, D) -> (K, 1)
 Rewards            (K, N): the AEC env's rewards of the cycle (eq. 11 host, eq. 20 followers, crash cost)
 Done               terminated, truncated (K, N) as the AEC env's; a scene whose episode ended is
                    reset in the same step (autoreset mode SAME_STEP, as gymnasium 1.x's
