@@ -100,3 +100,14 @@ def test_mobil_host(backend):
     with kernels.using(backend):
         _, n = _check(3, "random", 21, 40, host_model="mobil", random_vehicles=8)
     assert n > 0
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_other_observations_and_a_fixed_crash_cost(backend):
+    """An observation other than the default 38 floats (the observer runs on each scene's World)
+    and ``collision_cost`` as a number, on dense scenes where vehicles crash."""
+    with kernels.using(backend):
+        got, n = _check(3, "random", 0, 45, random_vehicles=12, observation="occupancy_grid", collision_cost=5.0)
+    assert n > 0
+    crashes = [r for eps in got for _, cycles in eps for r in cycles if any(r["terminations"].values())]
+    assert crashes and any(v <= -5.0 for r in crashes for v in r["rewards"].values())
