@@ -7,7 +7,8 @@ with the single-scene AEC env, in one run, on the same scenes.
   env at each K; their ratio; the cost per follower agent-step [us] at each K (flat is the aim),
   from wall time (``time.perf_counter``) and, as a diagnostic of a shared machine, from the
   process's CPU time (``time.process_time``); the bytes of the struct-of-arrays state per scene,
-  and the Python heap per scene (``tracemalloc`` around building and resetting the K = max env).
+  and the Python heap per scene (``tracemalloc`` around building and resetting an env of
+  ``heap_k`` scenes: 1000, 10 with ``--quick``, as tracemalloc slows what it traces).
 * The Stackelberg host (and the IDM/MOBIL host, "mobil"): host steps per second of the single env
   (StackelbergWrapper cycles, one scene after the other) and of the vector env (K scenes per step,
   each host's decision game and MPC one after the other) on the same scenes.
@@ -25,8 +26,8 @@ import numpy as np
 
 __all__ = ["vector_benchmark", "print_vector"]
 
-QUICK = {"ks": (10, 100), "cycles": 4, "aec_scenes": 3, "aec_cycles": 10, "host_k": 2, "host_cycles": 2}
-FULL = {"ks": (10, 100, 1000), "cycles": 20, "aec_scenes": 10, "aec_cycles": 30, "host_k": 8, "host_cycles": 10}
+QUICK = {"ks": (10, 100), "cycles": 4, "aec_scenes": 2, "aec_cycles": 10, "host_k": 1, "host_cycles": 2, "hosts": ("stackelberg",), "heap_k": 10}
+FULL = {"ks": (10, 100, 1000), "cycles": 20, "aec_scenes": 10, "aec_cycles": 30, "host_k": 8, "host_cycles": 10, "hosts": ("stackelberg", "mobil"), "heap_k": 1000}
 
 
 def _aec_follower_rate(env_cycles, scenes: int, cycles: int) -> float:
@@ -113,14 +114,14 @@ def vector_benchmark(env_cycles, quick: bool = False, settings: "dict | None" = 
     by_k = {str(k): _vector_rate(k, p["cycles"]) for k in p["ks"]}
     top = by_k[str(max(p["ks"]))]
     hosts = {}
-    for model in ("stackelberg", "mobil"):
+    for model in p.get("hosts", ("stackelberg", "mobil")):
         single = _single_host_rate(model, p["host_k"], p["host_cycles"])
         vec = _vector_rate(p["host_k"], p["host_cycles"], host_model=model)["host_steps_per_s"]
         hosts[model] = {"single_host_steps_per_s": single, "vector_host_steps_per_s": vec, "ratio": vec / single, "k": p["host_k"]}
     return {
         "vector_kernels": kernels.backend(), "vector_aec_follower_steps_per_s": aec, "vector_by_k": by_k,
         "vector_follower_steps_per_s": top["follower_steps_per_s"], "vector_over_aec": top["follower_steps_per_s"] / aec,
-        "vector_k_max": max(p["ks"]), "vector_heap_bytes_per_scene": _heap_per_scene(max(p["ks"])), "vector_hosts": hosts,
+        "vector_k_max": max(p["ks"]), "vector_heap_k": p.get("heap_k", min(p["ks"])), "vector_heap_bytes_per_scene": _heap_per_scene(p.get("heap_k", min(p["ks"]))), "vector_hosts": hosts,
     }
 
 
@@ -132,6 +133,6 @@ def print_vector(r: dict) -> None:
             f"  vector K={int(k):5d}: {row['follower_steps_per_s']:10.0f} follower agent-steps/s  {row['us_per_agent_step']:6.2f} us/agent-step "
             f"(CPU {row['cpu_us_per_agent_step']:5.2f})  {row['step_ms']:8.2f} ms/step  state {row['memory_bytes_per_scene']} B/scene"
         )
-    print(f"  K={r['vector_k_max']}: {r['vector_over_aec']:.1f}x the AEC env; Python heap {r['vector_heap_bytes_per_scene'] / 1024:.1f} KiB/scene")
+    print(f"  K={r['vector_k_max']}: {r['vector_over_aec']:.1f}x the AEC env; Python heap {r['vector_heap_bytes_per_scene'] / 1024:.1f} KiB/scene (K={r['vector_heap_k']})")
     for model, h in r["vector_hosts"].items():
         print(f"  host {model:11}: single env {h['single_host_steps_per_s']:7.1f} host steps/s, vector (K={h['k']}) {h['vector_host_steps_per_s']:7.1f} ({h['ratio']:.2f}x)")

@@ -34,7 +34,7 @@ def test_vector_benchmark_reports_its_numbers():
     from stackelberg_env.experiments.bench import _env_cycles
     from stackelberg_env.experiments.vector_bench import vector_benchmark
 
-    tiny = {"ks": (2, 3), "cycles": 1, "aec_scenes": 1, "aec_cycles": 2, "host_k": 1, "host_cycles": 1}
+    tiny = {"ks": (2, 3), "cycles": 1, "aec_scenes": 1, "aec_cycles": 2, "host_k": 1, "host_cycles": 1, "heap_k": 2}
     r = vector_benchmark(_env_cycles, settings=tiny)
     assert set(r["vector_by_k"]) == {"2", "3"} and r["vector_k_max"] == 3
     top = r["vector_by_k"]["3"]
