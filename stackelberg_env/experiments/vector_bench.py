@@ -11,10 +11,12 @@ with the single-scene AEC env, in one run, on the same scenes.
   ``heap_k`` scenes: 1000, 10 with ``--quick``, as tracemalloc slows what it traces).
 * The Stackelberg host (and the IDM/MOBIL host, "mobil"): host steps per second of the single env
   (StackelbergWrapper cycles, one scene after the other) and of the vector env (K scenes per step,
-  each host's decision game and MPC one after the other) on the same scenes.
+  each host's decision game and MPC one after the other) on the same scenes and cycles, both as
+  host steps over their total time: a host's plan times are heavy-tailed (the MPC's extra
+  starts), so a median per single-env cycle would not compare with a median per K-scene step.
 
-Timings only (medians over the timed steps, ratios of medians): no timed assertions anywhere, and
-nothing here feeds research outputs.
+Timings only (medians over the timed steps for the scripted host, totals for the planning hosts;
+ratios of those): no timed assertions anywhere, and nothing here feeds research outputs.
 """
 
 from __future__ import annotations
@@ -59,7 +61,7 @@ def _vector_rate(k: int, cycles: int, host_model: str = "scripted", vehicles: in
         cpu.append(time.process_time() - c0)
         agents.append(followers)
     w, c, a = float(np.median(wall)), float(np.median(cpu)), float(np.median(agents))
-    return {"step_ms": 1e3 * w, "cpu_ms": 1e3 * c, "follower_steps_per_s": a / w, "host_steps_per_s": k / w,
+    return {"step_ms": 1e3 * w, "cpu_ms": 1e3 * c, "follower_steps_per_s": a / w, "host_steps_per_s": k * len(wall) / float(np.sum(wall)),
             "us_per_agent_step": 1e6 * w / a, "cpu_us_per_agent_step": 1e6 * c / a, "memory_bytes_per_scene": env.memory_per_scene()}
 
 
@@ -90,16 +92,17 @@ def _single_host_rate(host_model: str, scenes: int, cycles: int) -> float:
         wrapped.reset(seed=0)
         driver = FollowerDriver(wrapped.unwrapped)
         raw = wrapped.unwrapped
-        start, cycle = time.perf_counter(), raw.steps
-        while wrapped.agents and raw.steps < cycle + cycles:
+        start, cycle, first = time.perf_counter(), raw.steps, raw.steps
+        while wrapped.agents and raw.steps <= first + cycles:
             agent = wrapped.agent_selection
             done = wrapped.terminations[agent] or wrapped.truncations[agent]
             wrapped.step(None if done else driver.action(agent))
             if raw.steps > cycle:
                 now = time.perf_counter()
-                times.append(now - start)
+                if cycle > first:  # the first cycle is left out, as the vector env's first step
+                    times.append(now - start)
                 start, cycle = now, raw.steps
-    return 1.0 / float(np.median(times))
+    return len(times) / float(np.sum(times))
 
 
 def vector_benchmark(env_cycles, quick: bool = False, settings: "dict | None" = None) -> dict:
