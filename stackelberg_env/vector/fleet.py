@@ -12,9 +12,10 @@ env would hold (its present columns, in order): the code paths the vector env do
 are the same by construction.
 
 What the vector env supports (:func:`check_supported`): scenarios and vehicles whose fields are
-the ones of today's straight one-host road. A scenario field (or a vehicle field) that is not one
-of those and differs from its default, say a future road curvature or a second host, is refused
-with a ValueError naming it, rather than simulated wrongly.
+the ones of today's straight one-host road. A scenario field, a vehicle field or a field of the
+scene's starting World that is not one of those and differs from its default, say a future road
+curvature or a second host, is refused with a ValueError naming it, rather than simulated wrongly
+(a new field left at its default is accepted: the scene is today's).
 """
 
 from __future__ import annotations
@@ -67,9 +68,12 @@ def check_supported(scenario: Scenario) -> None:
                 f"vector_env does not support scenario {scenario.name!r}: vehicle {v.name!r} sets VehicleSpec field(s) {bad} "
                 f"(supported: {sorted(VEHICLE_FIELDS)}); run it with the single-scene env()"
             )
-    extra = sorted({f.name for f in dataclasses.fields(World)} - WORLD_FIELDS)
+    extra = _non_default(world_from_scenario(scenario), WORLD_FIELDS)
     if extra:
-        raise ValueError(f"vector_env does not support World field(s) {extra} yet; run the scene with the single-scene env()")
+        raise ValueError(
+            f"vector_env does not support scenario {scenario.name!r}: its World sets field(s) {extra} that the vector env "
+            f"does not simulate yet (it holds {sorted(WORLD_FIELDS)}); run it with the single-scene env()"
+        )
 
 
 _FLOATS = ("x", "y", "v", "phi", "length", "width", "cruise_speed")

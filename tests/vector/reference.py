@@ -13,10 +13,10 @@ from stackelberg_env.envs.host_spec import HostSpec
 from stackelberg_env.vector.hosts import ScriptedHost, scripted_command
 
 
-def host_policy(env, host_model="scripted", host_options=None):
+def host_policy(env, host_model="scripted", host_options=None, infer_styles=False):
     if host_model == "scripted":
         return ScriptedHost(scripted_command(host_options))
-    return HostSpec(model=host_model, options=host_options or {}).make(env.game, env.mpc_config)
+    return HostSpec(model=host_model, options=host_options or {}, infer_styles=infer_styles).make(env.game, env.mpc_config)
 
 
 def _snapshot(env):
@@ -25,13 +25,13 @@ def _snapshot(env):
     return {"t": w.t, "x": w.x.copy(), "y": w.y.copy(), "v": w.v.copy(), "phi": w.phi.copy(), "agents": list(rows)}
 
 
-def play(scenario, seed, cycles, host_model="scripted", host_options=None, episodes=1, actions=None, plugged=None, **kwargs):
+def play(scenario, seed, cycles, host_model="scripted", host_options=None, episodes=1, actions=None, plugged=None, infer_styles=False, **kwargs):
     """[(observations after the host's decision {agent: obs}, then per cycle {world, rewards,
     terminations, truncations, observations})] for ``episodes`` episodes (the first with ``seed``,
     the next continuing the generator, as the vector env's autoreset does). actions(cycle, agent):
     the followers' actions (None: the built-in drivers)."""
     env = raw_env(scenario=scenario, **kwargs)
-    host = host_policy(env, host_model, host_options)
+    host = host_policy(env, host_model, host_options, infer_styles)
     driver = FollowerDriver(env, plugged)
     out = []
     for e in range(episodes):

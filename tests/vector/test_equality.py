@@ -111,3 +111,12 @@ def test_other_observations_and_a_fixed_crash_cost(backend):
     assert n > 0
     crashes = [r for eps in got for _, cycles in eps for r in cycles if any(r["terminations"].values())]
     assert crashes and any(v <= -5.0 for r in crashes for v in r["rewards"].values())
+
+
+@pytest.mark.slow
+def test_host_inferring_styles_sees_every_cycle():
+    """A host that infers the followers' styles from what they did (after_cycle, per scene)."""
+    venv = vector_env(2, "case1", host_model="stackelberg", infer_styles=True, styles={"V2": "aggressive"})
+    got = record_vector(venv, 0, 40)
+    for k in range(2):
+        compare(got[k], play("case1", k, 40, host_model="stackelberg", infer_styles=True, styles={"V2": "aggressive"}), f"scene {k}")
