@@ -51,6 +51,29 @@ def own_leaders(x, lane, present, skip_host):
     return out
 
 
+@njit(**_JIT)
+def follower_rows(x, v, speed_limit, cruise_speed, weights, engaged, leader, scenes, cols):
+    """``batched.follower_rows``' fields of the rows (``scenes[r]``, ``cols[r]``) in one pass:
+    (9, m) float64 rows x, v, safety, comfort, efficiency, ahead_x, ahead_v, v_limit, v_cap, and
+    the engaged flags (m,) bool."""
+    m = scenes.size
+    out = np.empty((9, m))
+    flags = np.empty(m, dtype=np.bool_)
+    for r in range(m):
+        s, c = scenes[r], cols[r]
+        xs, vs, limit = x[s, c], v[s, c], speed_limit[s]
+        j = leader[s, c]
+        out[0, r], out[1, r] = xs, vs
+        out[2, r], out[3, r], out[4, r] = weights[s, c, 0], weights[s, c, 1], weights[s, c, 2]
+        out[5, r] = x[s, j] if j >= 0 else math.inf
+        out[6, r] = v[s, j] if j >= 0 else math.inf
+        e = engaged[s, c]
+        flags[r] = e
+        out[7, r] = limit if e else _np_max(_np_min(_np_max(vs, cruise_speed[s, c]), limit), 1e-6)
+        out[8, r] = limit
+    return out, flags
+
+
 @njit(inline="always", **_JIT)
 def _stopping(v, brake, dt):
     v = _py_max(v, 0.0)

@@ -94,6 +94,11 @@ def follower_rows(f: Fleet, scenes: np.ndarray, cols: np.ndarray, engaged: np.nd
     as ``follower_batch`` sets them up: state, own leader (inf for none), Table II weights, v^max of
     eq. (19) (the limit while engaged, else max(v, cruise) capped by it, at least 1e-6) and the
     speed bound. engaged, leader : (K, N) arrays read at those places."""
+    mod = _compiled()
+    if mod is not None:
+        rows, e = mod.follower_rows(f.x, f.v, f.speed_limit, f.cruise_speed, f.weights, engaged, leader, scenes.astype(np.int64), cols.astype(np.int64))
+        names = ("x", "v", "safety", "comfort", "efficiency", "ahead_x", "ahead_v", "v_limit", "v_cap")
+        return FollowerBatch(engaged=e, **dict(zip(names, rows)))
     x, v = f.x[scenes, cols], f.v[scenes, cols]
     limit = f.speed_limit[scenes]
     e = engaged[scenes, cols]

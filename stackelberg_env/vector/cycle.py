@@ -54,10 +54,12 @@ def world_of(f: Fleet, worlds: dict, k: int):
     return w
 
 
-def follower_setup(f: Fleet, worlds: dict, lane: np.ndarray, engaged: np.ndarray, changing: np.ndarray, commands: list, game: Any) -> tuple[FollowerBatch, np.ndarray, np.ndarray]:
+def follower_setup(f: Fleet, worlds: dict, lane: np.ndarray, engaged: np.ndarray, changing: np.ndarray, commands: list, game: Any) -> tuple[FollowerBatch, np.ndarray, np.ndarray, np.ndarray]:
     """The FollowerBatch of every present follower of every scene (``follower_batch``), with its
     (scene, column) per row: batched for the scenes without a lane change under way, from the
-    single-scene set-up on the World for the others."""
+    single-scene set-up on the World for the others. Also returns the (K, N) own leaders it used
+    (:func:`batched.own_leaders` with the host skipped where ``engaged``); their column 0, the
+    host's own leader, does not depend on ``engaged`` (a vehicle never skips itself)."""
     follower = f.present.copy()
     follower[:, 0] = False
     follower[changing] = False
@@ -71,7 +73,7 @@ def follower_setup(f: Fleet, worlds: dict, lane: np.ndarray, engaged: np.ndarray
             s_all.append(np.full(w.n - 1, k))
             c_all.append(f.rows(k)[1:])
     order_s, order_c = np.concatenate(s_all), np.concatenate(c_all)
-    return (_batch_concat(parts) if len(parts) > 1 else parts[0]), order_s, order_c
+    return (_batch_concat(parts) if len(parts) > 1 else parts[0]), order_s, order_c, leader
 
 
 def builtin_accelerations(f: Fleet, worlds: dict, batch: FollowerBatch, scenes: np.ndarray, cols: np.ndarray, host_a_x: np.ndarray, changing: np.ndarray, game: Any, t: np.ndarray, grid: np.ndarray) -> np.ndarray:
@@ -145,12 +147,11 @@ def rewards(f: Fleet, worlds: dict, commands: list, cmd: np.ndarray, a_x: np.nda
     committed [left, right, a_x, a_y]."""
     changing = f.changing()
     lane = batched.lanes(f)
-    batch, scenes, cols = follower_setup(f, worlds, lane, engaged, changing, commands, game)
+    batch, scenes, cols, leader = follower_setup(f, worlds, lane, engaged, changing, commands, game)
     cost = np.zeros((f.k, f.n))
     if scenes.size:
         cost[scenes, cols] = follower_cost_now_rows(batch, f.x[scenes, 0], f.v[scenes, 0], a_x[scenes, cols], game)
     signal = cmd[:, 0] != cmd[:, 1]
-    leader = batched.blockwise(batched.own_leaders, f, lane, np.zeros((f.k, f.n), dtype=bool))
     cost[:, 0] = batched.host_costs(f, leader, cmd[:, 2], cmd[:, 3], game)
     for k in np.flatnonzero(signal | changing).tolist():
         c = commands[k]

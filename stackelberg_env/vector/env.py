@@ -197,7 +197,7 @@ class VectorStackelbergEnv(_Observations):
         lane = batched.lanes(f)
         changing = f.changing()
         engaged = cycle.engaged_columns(f, worlds, commands, cmd, self.game)
-        batch, scenes, cols = cycle.follower_setup(f, worlds, lane, engaged, changing, commands, self.game)
+        batch, scenes, cols, _ = cycle.follower_setup(f, worlds, lane, engaged, changing, commands, self.game)
         a = cycle.builtin_accelerations(f, worlds, batch, scenes, cols, cmd[:, 2], changing, self.game, self._t, self._grid)
         a = round_builtin(a, self.template._follower_space, self._grid)
         a_x, clipped = decode_actions(actions, a, self.learned, f.present, self.template, self.config)

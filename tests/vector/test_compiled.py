@@ -26,15 +26,20 @@ def test_compiled_batched_functions_equal_numpy(seed):
     cmd = np.column_stack([rng.random(f.k) < 0.5, rng.random(f.k) < 0.5, rng.uniform(-4, 2, f.k), rng.uniform(-2, 2, f.k)]).astype(float)
     engaged = (rng.random((f.k, f.n)) < 0.2) & f.present
     assert (f.phi[:, 0] != 0.0).any() and not f.present.all()
+    scenes, cols = np.nonzero(f.present & (np.arange(f.n) > 0))
     out = {}
     for backend in ("numpy", "numba"):
         with kernels.using(backend):
+            leader = batched.blockwise(batched.own_leaders, f, lane, skip)
+            rows = batched.follower_rows(f, scenes, cols, engaged, leader)
+            fields = ("x", "v", "safety", "comfort", "efficiency", "ahead_x", "ahead_v", "v_limit", "v_cap")
             out[backend] = (
-                batched.blockwise(batched.own_leaders, f, lane, skip),
+                leader, np.stack([getattr(rows, n) for n in fields]), rows.engaged,
                 batched.blockwise(lambda b: batched.safety_limits(b, env.game.safety), f),
                 batched.blockwise(batched.observations, f, lane, cmd, engaged),
                 batched.blockwise(batched.collision_candidates, f),
             )
-    assert out["numpy"][3].any() and not out["numpy"][3].all()  # some scenes have boxes that meet
-    for name, a, b in zip(("own_leaders", "safety_limits", "observations", "collision_candidates"), *out.values()):
+    assert out["numpy"][5].any() and not out["numpy"][5].all()  # some scenes have boxes that meet
+    assert (out["numpy"][0] >= 0).any() and (out["numpy"][0] < 0).any() and out["numpy"][2].any()  # leaders and none; engaged rows
+    for name, a, b in zip(("own_leaders", "follower_rows", "follower_rows.engaged", "safety_limits", "observations", "collision_candidates"), *out.values()):
         assert a.dtype == b.dtype and a.tobytes() == b.tobytes(), name
