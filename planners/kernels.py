@@ -222,15 +222,16 @@ def costs_now(batch, host_x: float, host_v: float, accels: np.ndarray, config, m
     return mod.costs_now(arrays[0], arrays[1], float(host_x), float(host_v), read_only(accels), cost_vector(config.cost))
 
 
-def best_responses_after_scenes(batch, hosts: np.ndarray, scene: np.ndarray, t: np.ndarray, grid: np.ndarray, config) -> "np.ndarray | None":
+def best_responses_after_scenes(batch, hosts: np.ndarray, scene: np.ndarray, t: np.ndarray, grid: np.ndarray, config, memo: "dict | None" = None) -> "np.ndarray | None":
     """:func:`best_responses_after` for followers of several scenes in one compiled call: row j of
     ``batch`` belongs to scene ``scene[j]`` (int64), whose host is ``hosts[scene[j]]`` = (X, v_x,
     a_x, speed bound) (float64 (K, 4)). None where :func:`best_responses_after` would be None (the
-    caller, :func:`planners.game.followers.best_responses_after_scenes`, then runs the reference)."""
+    caller, :func:`planners.game.followers.best_responses_after_scenes`, then runs the reference).
+    memo : see :func:`pack`."""
     mod = compiled()
     if mod is None or not _float_vector(grid) or not _float_vector(t) or t.size > mod.MAX_SAMPLES:
         return None
-    arrays = pack(batch)
+    arrays = pack(batch, memo)
     if arrays is None:
         return None
     rows, flags = arrays
@@ -240,12 +241,13 @@ def best_responses_after_scenes(batch, hosts: np.ndarray, scene: np.ndarray, t: 
     )
 
 
-def costs_now_rows(batch, host_x: np.ndarray, host_v: np.ndarray, accels: np.ndarray, config) -> "np.ndarray | None":
-    """:func:`costs_now` with one host state per row (followers of several scenes); None as there."""
+def costs_now_rows(batch, host_x: np.ndarray, host_v: np.ndarray, accels: np.ndarray, config, memo: "dict | None" = None) -> "np.ndarray | None":
+    """:func:`costs_now` with one host state per row (followers of several scenes); None as there.
+    memo : see :func:`pack`."""
     mod = compiled()
     if mod is None or not (_float_vector(accels) and _float_vector(host_x) and _float_vector(host_v)):
         return None
-    arrays = pack(batch)
+    arrays = pack(batch, memo)
     if arrays is None or not (accels.shape == host_x.shape == host_v.shape == arrays[1].shape):
         return None
     return mod.costs_now_rows(arrays[0], arrays[1], read_only(host_x), read_only(host_v), read_only(accels), cost_vector(config.cost))

@@ -41,6 +41,7 @@ __all__ = [
     "best_responses_after",
     "best_responses_after_scenes",
     "follower_cost_now_rows",
+    "keep_packed",
 ]
 
 
@@ -182,6 +183,17 @@ class FollowerBatch:
 # what the from_rows batches derive, by batch (gone with the batch; a pickled or copied batch is a
 # new object with writable arrays, so it starts without)
 _KEPT: "weakref.WeakKeyDictionary[FollowerBatch, dict]" = weakref.WeakKeyDictionary()
+
+
+def keep_packed(batch: FollowerBatch, rows: np.ndarray, flags: np.ndarray) -> FollowerBatch:
+    """Let ``batch`` keep the compiled kernels' packing of it (:func:`planners.kernels.pack`: rows
+    (m, 11), engaged (m,)), made by its owner in one pass; both, and every array of the batch,
+    must be read-only (then nothing can change them, as for a :meth:`FollowerBatch.from_rows` batch)."""
+    arrays = (rows, flags, batch.x, batch.v, batch.safety, batch.comfort, batch.efficiency, batch.ahead_x, batch.ahead_v, batch.engaged, batch.v_limit, batch.v_cap)
+    if any(not isinstance(a, np.ndarray) or a.flags.writeable for a in arrays):
+        raise ValueError("keep_packed: the batch's arrays and its packing must be read-only numpy arrays")
+    _KEPT[batch] = {"kernel_rows": (rows, flags)}
+    return batch
 
 
 def _memo(batch: FollowerBatch) -> "dict | None":
@@ -362,7 +374,7 @@ def best_responses_after_scenes(batch: FollowerBatch, hosts: FloatArray, scene: 
     """
     hosts = np.asarray(hosts, dtype=float).reshape(-1, 4)
     scene = np.asarray(scene, dtype=np.int64)
-    fast = kernels.best_responses_after_scenes(batch, hosts, scene, t, grid, config)
+    fast = kernels.best_responses_after_scenes(batch, hosts, scene, t, grid, config, _memo(batch))
     if fast is not None and not np.isnan(fast).any():
         return fast
     q = batch.parts
@@ -383,7 +395,7 @@ def follower_cost_now_rows(batch: FollowerBatch, host_x: FloatArray, host_v: Flo
     that row's scene alone."""
     a = np.asarray(accels, dtype=float)
     hx, hv = np.asarray(host_x, dtype=float), np.asarray(host_v, dtype=float)
-    fast = kernels.costs_now_rows(batch, hx, hv, a, config)
+    fast = kernels.costs_now_rows(batch, hx, hv, a, config, _memo(batch))
     if fast is not None:
         return fast
     q = batch.parts

@@ -53,24 +53,29 @@ def own_leaders(x, lane, present, skip_host):
 
 @njit(**_JIT)
 def follower_rows(x, v, speed_limit, cruise_speed, weights, engaged, leader, scenes, cols):
-    """``batched.follower_rows``' fields of the rows (``scenes[r]``, ``cols[r]``) in one pass:
-    (9, m) float64 rows x, v, safety, comfort, efficiency, ahead_x, ahead_v, v_limit, v_cap, and
-    the engaged flags (m,) bool."""
+    """``batched.follower_rows`` of the rows (``scenes[r]``, ``cols[r]``) in one pass, packed as
+    :func:`planners.kernels.pack` packs a FollowerBatch: (m, 11) float64 rows x, v, safety,
+    comfort, efficiency, ahead_x, ahead_v, v_limit, v_cap, then the own leader's speed with 0 and
+    with inf for none; and the engaged flags (m,) bool."""
     m = scenes.size
-    out = np.empty((9, m))
+    out = np.empty((m, 11))
     flags = np.empty(m, dtype=np.bool_)
     for r in range(m):
         s, c = scenes[r], cols[r]
-        xs, vs, limit = x[s, c], v[s, c], speed_limit[s]
+        vs, limit = v[s, c], speed_limit[s]
         j = leader[s, c]
-        out[0, r], out[1, r] = xs, vs
-        out[2, r], out[3, r], out[4, r] = weights[s, c, 0], weights[s, c, 1], weights[s, c, 2]
-        out[5, r] = x[s, j] if j >= 0 else math.inf
-        out[6, r] = v[s, j] if j >= 0 else math.inf
+        out[r, 0], out[r, 1] = x[s, c], vs
+        out[r, 2], out[r, 3], out[r, 4] = weights[s, c, 0], weights[s, c, 1], weights[s, c, 2]
+        if j >= 0:
+            out[r, 5], out[r, 6] = x[s, j], v[s, j]
+            out[r, 9], out[r, 10] = v[s, j], v[s, j]
+        else:
+            out[r, 5], out[r, 6] = math.inf, math.inf
+            out[r, 9], out[r, 10] = 0.0, math.inf
         e = engaged[s, c]
         flags[r] = e
-        out[7, r] = limit if e else _np_max(_np_min(_np_max(vs, cruise_speed[s, c]), limit), 1e-6)
-        out[8, r] = limit
+        out[r, 7] = limit if e else _np_max(_np_min(_np_max(vs, cruise_speed[s, c]), limit), 1e-6)
+        out[r, 8] = limit
     return out, flags
 
 
@@ -114,16 +119,14 @@ def safety_limits(x, y, speed, ex, ey, present, dt, brake, margin, lateral_margi
     return out
 
 
-@njit(inline="always", **_JIT)
-def _put(out, s, i, c, value, low, high):
-    out[s, i, c] = np.float32(_np_min(_np_max(value, low[c]), high[c]))
-
-
 @njit(**_JIT)
 def observations(x, y, v, phi, lane, present, n_lanes, lane_width, commands, engaged, low, high):
-    """``batched.observations``: (K, N, 38) float32, absent rows zero."""
+    """``batched.observations``: (K, N, 38) float32, absent rows zero. Each row is filled in float64
+    first, then clipped to [low, high] and rounded to float32 in one pass (as ``build_observations``)."""
     k_n, n = x.shape
-    out = np.zeros((k_n, n, low.size), dtype=np.float32)
+    d = low.size
+    out = np.zeros((k_n, n, d), dtype=np.float32)
+    row = np.empty(d)
     best = np.empty(6, dtype=np.int64)  # per row: the vehicle in each slot and its distance
     gap = np.empty(6)
     for s in range(k_n):
@@ -131,13 +134,10 @@ def observations(x, y, v, phi, lane, present, n_lanes, lane_width, commands, eng
             if not present[s, i]:
                 continue
             li = lane[s, i]
-            centre = (n_lanes[s] - float(li) + 0.5) * lane_width[s]
-            _put(out, s, i, 0, v[s, i], low, high)
-            _put(out, s, i, 1, phi[s, i], low, high)
-            _put(out, s, i, 2, y[s, i] - centre, low, high)
-            _put(out, s, i, 3, float(li), low, high)
-            _put(out, s, i, 4, float(n_lanes[s]), low, high)
-            _put(out, s, i, 5, 1.0 if i == 0 else 0.0, low, high)
+            xi, yi, vi = x[s, i], y[s, i], v[s, i]
+            row[0], row[1] = vi, phi[s, i]
+            row[2] = yi - (n_lanes[s] - float(li) + 0.5) * lane_width[s]
+            row[3], row[4], row[5] = float(li), float(n_lanes[s]), 1.0 if i == 0 else 0.0
             for q in range(6):
                 best[q], gap[q] = -1, math.inf
             for j in range(n):  # the six slots in one pass (per slot: nearest first, lowest index on ties)
@@ -145,7 +145,7 @@ def observations(x, y, v, phi, lane, present, n_lanes, lane_width, commands, eng
                 if j == i or not present[s, j] or offset < -1 or offset > 1:
                     continue
                 base = 0 if offset == 0 else (2 if offset == -1 else 4)
-                dx = x[s, j] - x[s, i]
+                dx = x[s, j] - xi
                 if dx > 0.0:
                     if dx < gap[base]:
                         best[base], gap[base] = j, dx
@@ -155,23 +155,18 @@ def observations(x, y, v, phi, lane, present, n_lanes, lane_width, commands, eng
                 c = 6 + 4 * slot
                 b = best[slot]
                 if b >= 0:
-                    _put(out, s, i, c, 1.0, low, high)
-                    _put(out, s, i, c + 1, x[s, b] - x[s, i], low, high)
-                    _put(out, s, i, c + 2, y[s, b] - y[s, i], low, high)
-                    _put(out, s, i, c + 3, v[s, b] - v[s, i], low, high)
+                    row[c], row[c + 1], row[c + 2], row[c + 3] = 1.0, x[s, b] - xi, y[s, b] - yi, v[s, b] - vi
                 else:
-                    for q in range(4):
-                        _put(out, s, i, c + q, 0.0, low, high)
+                    row[c], row[c + 1], row[c + 2], row[c + 3] = 0.0, 0.0, 0.0, 0.0
             for q in range(4):
-                _put(out, s, i, 30 + q, commands[s, q], low, high)
-            _put(out, s, i, 34, 1.0 if engaged[s, i] else 0.0, low, high)
+                row[30 + q] = commands[s, q]
+            row[34] = 1.0 if engaged[s, i] else 0.0
             if i == 0:
-                for q in range(3):
-                    _put(out, s, i, 35 + q, 0.0, low, high)
+                row[35], row[36], row[37] = 0.0, 0.0, 0.0
             else:
-                _put(out, s, i, 35, x[s, 0] - x[s, i], low, high)
-                _put(out, s, i, 36, y[s, 0] - y[s, i], low, high)
-                _put(out, s, i, 37, v[s, 0] - v[s, i], low, high)
+                row[35], row[36], row[37] = x[s, 0] - xi, y[s, 0] - yi, v[s, 0] - vi
+            for c in range(d):
+                out[s, i, c] = np.float32(_np_min(_np_max(row[c], low[c]), high[c]))
     return out
 
 

@@ -27,7 +27,7 @@ from __future__ import annotations
 import numpy as np
 
 from planners import kernels
-from planners.game.followers import FollowerBatch
+from planners.game.followers import FollowerBatch, keep_packed
 from planners.safety import SafetyRule
 
 from stackelberg_env.observations.default import NEIGHBOUR_SLOTS, OBS_HIGH, OBS_LOW, OBS_SIZE, Obs
@@ -97,8 +97,9 @@ def follower_rows(f: Fleet, scenes: np.ndarray, cols: np.ndarray, engaged: np.nd
     mod = _compiled()
     if mod is not None:
         rows, e = mod.follower_rows(f.x, f.v, f.speed_limit, f.cruise_speed, f.weights, engaged, leader, scenes.astype(np.int64), cols.astype(np.int64))
+        rows.flags.writeable = e.flags.writeable = False
         names = ("x", "v", "safety", "comfort", "efficiency", "ahead_x", "ahead_v", "v_limit", "v_cap")
-        return FollowerBatch(engaged=e, **dict(zip(names, rows)))
+        return keep_packed(FollowerBatch(engaged=e, **{n: rows[:, i] for i, n in enumerate(names)}), rows, e)
     x, v = f.x[scenes, cols], f.v[scenes, cols]
     limit = f.speed_limit[scenes]
     e = engaged[scenes, cols]

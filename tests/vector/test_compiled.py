@@ -34,12 +34,21 @@ def test_compiled_batched_functions_equal_numpy(seed):
             rows = batched.follower_rows(f, scenes, cols, engaged, leader)
             fields = ("x", "v", "safety", "comfort", "efficiency", "ahead_x", "ahead_v", "v_limit", "v_cap")
             out[backend] = (
-                leader, np.stack([getattr(rows, n) for n in fields]), rows.engaged,
+                leader, np.stack([getattr(rows, n) for n in fields]), rows.engaged, *kernels.pack(rows),
                 batched.blockwise(lambda b: batched.safety_limits(b, env.game.safety), f),
                 batched.blockwise(batched.observations, f, lane, cmd, engaged),
                 batched.blockwise(batched.collision_candidates, f),
             )
-    assert out["numpy"][5].any() and not out["numpy"][5].all()  # some scenes have boxes that meet
+    assert out["numpy"][7].any() and not out["numpy"][7].all()  # some scenes have boxes that meet
     assert (out["numpy"][0] >= 0).any() and (out["numpy"][0] < 0).any() and out["numpy"][2].any()  # leaders and none; engaged rows
-    for name, a, b in zip(("own_leaders", "follower_rows", "follower_rows.engaged", "safety_limits", "observations", "collision_candidates"), *out.values()):
+    for name, a, b in zip(("own_leaders", "follower_rows", "follower_rows.engaged", "packed rows", "packed flags", "safety_limits", "observations", "collision_candidates"), *out.values()):
         assert a.dtype == b.dtype and a.tobytes() == b.tobytes(), name
+
+
+def test_keep_packed_refuses_writable_arrays():
+    from planners.game.followers import FollowerBatch, keep_packed
+
+    a = np.zeros(3)
+    batch = FollowerBatch(x=a, v=a, safety=a, comfort=a, efficiency=a, ahead_x=a, ahead_v=a, engaged=np.zeros(3, dtype=bool), v_limit=a, v_cap=a)
+    with pytest.raises(ValueError, match="read-only"):
+        keep_packed(batch, np.zeros((3, 11)), np.zeros(3, dtype=bool))
