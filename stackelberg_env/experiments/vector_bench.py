@@ -79,20 +79,25 @@ def _heap_per_scene(k: int) -> float:
     return (after - before) / k
 
 
-def _single_host_rate(host_model: str, scenes: int, cycles: int) -> float:
-    """Host steps per second of the single env (StackelbergWrapper, built-in followers) over ``scenes`` scenes."""
+def _single_host_rate(host_model: str, scenes: int, cycles: int) -> tuple[float, float, float]:
+    """Host steps per second of the single env (StackelbergWrapper, built-in followers) over
+    ``scenes`` scenes; and the shares of all its cycles' time (the first included) spent in the
+    host's ``act`` (decision game, MPC, safety cap) and in the MPC alone (``planner.stats``)."""
     from stackelberg_env.envs.aec import env as make_env
     from stackelberg_env.envs.driving import FollowerDriver
     from stackelberg_env.envs.host_wrapper import StackelbergWrapper
     from stackelberg_env.scenarios import random_scenario
 
-    times = []
+    times, total, act, mpc = [], 0.0, 0.0, 0.0
     for s in range(scenes):
         wrapped = StackelbergWrapper(make_env(scenario=random_scenario(s, 3, 12), host_model=host_model))
         wrapped.reset(seed=0)
         driver = FollowerDriver(wrapped.unwrapped)
         raw = wrapped.unwrapped
+        stats = wrapped.planner.stats
+        acts, mpcs = len(stats.step_s), len(stats.mpc_s)  # the reset's first decision left out
         start, cycle, first = time.perf_counter(), raw.steps, raw.steps
+        began = start
         while wrapped.agents and raw.steps <= first + cycles:
             agent = wrapped.agent_selection
             done = wrapped.terminations[agent] or wrapped.truncations[agent]
@@ -102,7 +107,10 @@ def _single_host_rate(host_model: str, scenes: int, cycles: int) -> float:
                 if cycle > first:  # the first cycle is left out, as the vector env's first step
                     times.append(now - start)
                 start, cycle = now, raw.steps
-    return len(times) / float(np.sum(times))
+        total += time.perf_counter() - began
+        act += float(np.sum(stats.step_s[acts:]))
+        mpc += float(np.sum(stats.mpc_s[mpcs:]))
+    return len(times) / float(np.sum(times)), act / total, mpc / total
 
 
 def vector_benchmark(env_cycles, quick: bool = False, settings: "dict | None" = None) -> dict:
@@ -118,9 +126,12 @@ def vector_benchmark(env_cycles, quick: bool = False, settings: "dict | None" = 
     top = by_k[str(max(p["ks"]))]
     hosts = {}
     for model in p.get("hosts", ("stackelberg", "mobil")):
-        single = _single_host_rate(model, p["host_k"], p["host_cycles"])
+        single, act_share, mpc_share = _single_host_rate(model, p["host_k"], p["host_cycles"])
         vec = _vector_rate(p["host_k"], p["host_cycles"], host_model=model)["host_steps_per_s"]
-        hosts[model] = {"single_host_steps_per_s": single, "vector_host_steps_per_s": vec, "ratio": vec / single, "k": p["host_k"]}
+        hosts[model] = {
+            "single_host_steps_per_s": single, "vector_host_steps_per_s": vec, "ratio": vec / single, "k": p["host_k"],
+            "single_act_share": act_share, "single_mpc_share": mpc_share, "ratio_bound_mpc_per_scene": 1.0 / mpc_share if mpc_share > 0 else None,
+        }
     return {
         "vector_kernels": kernels.backend(), "vector_aec_follower_steps_per_s": aec, "vector_by_k": by_k,
         "vector_follower_steps_per_s": top["follower_steps_per_s"], "vector_over_aec": top["follower_steps_per_s"] / aec,
@@ -139,3 +150,8 @@ def print_vector(r: dict) -> None:
     print(f"  K={r['vector_k_max']}: {r['vector_over_aec']:.1f}x the AEC env; Python heap {r['vector_heap_bytes_per_scene'] / 1024:.1f} KiB/scene (K={r['vector_heap_k']})")
     for model, h in r["vector_hosts"].items():
         print(f"  host {model:11}: single env {h['single_host_steps_per_s']:7.1f} host steps/s, vector (K={h['k']}) {h['vector_host_steps_per_s']:7.1f} ({h['ratio']:.2f}x)")
+        bound = h["ratio_bound_mpc_per_scene"]
+        print(
+            f"  {'':16} single env's time: host act {100 * h['single_act_share']:4.1f}%, its MPC {100 * h['single_mpc_share']:4.1f}% "
+            f"(an MPC per scene bounds the ratio at {bound:.1f}x)" if bound else f"  {'':16} single env's time: no MPC solves timed"
+        )

@@ -43,3 +43,6 @@ def test_vector_benchmark_reports_its_numbers():
     assert top["memory_bytes_per_scene"] == 12 * (7 * 8 + 2 + 3 * 8) + 5 * 8 and r["vector_heap_bytes_per_scene"] > 0
     for h in r["vector_hosts"].values():
         assert math.isclose(h["ratio"], h["vector_host_steps_per_s"] / h["single_host_steps_per_s"])
+        # the MPC is a part of the host's act, which is a part of the cycle; the bound follows from the MPC's share
+        assert 0.0 < h["single_mpc_share"] < h["single_act_share"] < 1.0
+        assert math.isclose(h["ratio_bound_mpc_per_scene"], 1.0 / h["single_mpc_share"])
