@@ -170,7 +170,8 @@ def capped(a_x: np.ndarray, limit: np.ndarray, a_min: float) -> np.ndarray:
 
 def advance(f: Fleet, a_x: np.ndarray, host_a_y: np.ndarray, scenes: np.ndarray, v_min: float = 1.0, kappa_max: float = KAPPA_MAX) -> None:
     """:func:`~stackelberg_env.sim.world.advance` of the scenes ``scenes`` (none with a lane change
-    under way), in place: eq. (35) for everyone, the host's heading rate limited."""
+    under way), in place: eq. (35) for everyone, the host's heading rate limited. ``scenes`` may
+    be a slice (all scenes: views instead of copies, the same arithmetic)."""
     x, y, v, phi = f.x[scenes], f.y[scenes], f.v[scenes], f.phi[scenes]
     dt = f.dt[scenes]
     step = dt[:, None] * v

@@ -115,7 +115,9 @@ def physics(f: Fleet, worlds: dict, a_x: np.ndarray, host_a_y: np.ndarray) -> No
     """Eq. (35) for every scene: batched where no lane change is under way, ``advance`` on the World elsewhere."""
     changing = f.changing()
     plain = np.flatnonzero(~changing)
-    if plain.size:
+    if plain.size == f.k:
+        batched.advance(f, a_x, host_a_y, slice(None))
+    elif plain.size:
         batched.advance(f, a_x, host_a_y, plain)
     for k in np.flatnonzero(changing).tolist():
         w = world_of(f, worlds, k)
