@@ -116,9 +116,15 @@ def follower_rows(f: Fleet, scenes: np.ndarray, cols: np.ndarray, engaged: np.nd
     )
 
 
+def _trig(f: Fleet) -> tuple[np.ndarray, np.ndarray]:
+    """(cos, sin) of ``f.phi``: a whole Fleet's kept ones (:meth:`Fleet.trig`), a block's computed."""
+    return f.trig() if isinstance(f, Fleet) else (np.cos(f.phi), np.sin(f.phi))
+
+
 def _extents(f: Fleet) -> tuple[np.ndarray, np.ndarray]:
     """(X, Y) half extents of every footprint (``agents.safety._extents``)."""
-    c, s = np.abs(np.cos(f.phi)), np.abs(np.sin(f.phi))
+    cos, sin = _trig(f)
+    c, s = np.abs(cos), np.abs(sin)
     hl, hw = 0.5 * f.length, 0.5 * f.width
     return hl * c + hw * s, hl * s + hw * c
 
@@ -147,7 +153,7 @@ def safety_limits(f: Fleet, rule: SafetyRule) -> np.ndarray:
     if not rule.enabled:
         return np.full((f.k, f.n), np.inf)
     ex, ey = _extents(f)
-    speed = f.v * np.cos(f.phi)
+    speed = f.v * _trig(f)[0]
     mod = _compiled()
     if mod is not None:
         return mod.safety_limits(f.x, f.y, speed, ex, ey, f.present, float(rule.dt), float(rule.brake), float(rule.margin), float(rule.lateral_margin))
@@ -175,8 +181,9 @@ def advance(f: Fleet, a_x: np.ndarray, host_a_y: np.ndarray, scenes: np.ndarray,
     x, y, v, phi = f.x[scenes], f.y[scenes], f.v[scenes], f.phi[scenes]
     dt = f.dt[scenes]
     step = dt[:, None] * v
-    x_new = x + step * np.cos(phi)
-    y_new = y + step * np.sin(phi)
+    cos, sin = f.trig() if isinstance(scenes, slice) and scenes == slice(None) else (np.cos(phi), np.sin(phi))
+    x_new = x + step * cos
+    y_new = y + step * sin
     v0 = v[:, 0]
     limit = np.abs(v0) * kappa_max
     rate = py_min(py_max(host_a_y[scenes] / py_max(v0, v_min), -limit), limit)
@@ -190,7 +197,8 @@ def advance(f: Fleet, a_x: np.ndarray, host_a_y: np.ndarray, scenes: np.ndarray,
 def collision_candidates(f: Fleet) -> np.ndarray:
     """(K,) bool: scene k has a pair of present vehicles whose bounding boxes (with the broad
     phase's margin) meet; only those scenes can have a collision (the exact test decides)."""
-    c, s = np.abs(np.cos(f.phi)), np.abs(np.sin(f.phi))
+    cos, sin = _trig(f)
+    c, s = np.abs(cos), np.abs(sin)
     hl, hw = 0.5 * f.length, 0.5 * f.width
     ex = hl * c + hw * s + _BROAD_MARGIN
     ey = hl * s + hw * c + _BROAD_MARGIN

@@ -120,6 +120,7 @@ class Fleet:
         self.styles: list = [None] * k
         self.maneuvers: list = [(None,) * n for _ in range(k)]
         self.moving = np.zeros(k, dtype=bool)  # scene k has a lane change under way
+        self._trig: "tuple | None" = None  # (phi's bits, cos, sin): see trig()
 
     def load(self, k: int, scenario: Scenario) -> None:
         """Put ``scenario``'s starting state (:func:`~stackelberg_env.sim.world.world_from_scenario`) in row k."""
@@ -145,6 +146,17 @@ class Fleet:
         self.styles[k] = w.styles + (None,) * (n - m)
         self.maneuvers[k] = (None,) * n
         self.moving[k] = False
+
+    def trig(self) -> tuple[np.ndarray, np.ndarray]:
+        """(cos, sin) of ``phi`` (numpy's, read-only), kept while ``phi`` holds the same bits: the
+        safety cap, eq. (35) and the collision broad phase of one state share one evaluation."""
+        kept = self._trig
+        bits = self.phi.view(np.int64)
+        if kept is None or not np.array_equal(kept[0], bits):
+            cos, sin = np.cos(self.phi), np.sin(self.phi)
+            cos.flags.writeable = sin.flags.writeable = False
+            kept = self._trig = (bits.copy(), cos, sin)
+        return kept[1], kept[2]
 
     def blocks(self, size: int = BLOCK) -> "list[tuple[slice, FleetBlock]]":
         """(scene slice, :class:`FleetBlock`) of consecutive blocks of ``size`` scenes."""

@@ -52,3 +52,17 @@ def test_keep_packed_refuses_writable_arrays():
     batch = FollowerBatch(x=a, v=a, safety=a, comfort=a, efficiency=a, ahead_x=a, ahead_v=a, engaged=np.zeros(3, dtype=bool), v_limit=a, v_cap=a)
     with pytest.raises(ValueError, match="read-only"):
         keep_packed(batch, np.zeros((3, 11)), np.zeros(3, dtype=bool))
+
+
+def test_fleet_trig_follows_every_change_of_phi():
+    env = vector_env(5, "random", host_model="scripted", host_options={"a_y": 1.0}, random_vehicles=6)
+    env.reset(seed=3)
+    f = env.fleet
+    for _ in range(3):
+        env.step()  # the host steers: phi changes every step
+        cos, sin = f.trig()
+        assert cos.tobytes() == np.cos(f.phi).tobytes() and sin.tobytes() == np.sin(f.phi).tobytes()
+    f.phi[1, 0] = -0.0  # the same value as 0.0, other bits: sin(-0.0) is -0.0
+    assert np.signbit(f.trig()[1][1, 0])
+    f.phi[2, 1] = 0.25
+    assert f.trig()[0][2, 1] == np.cos(0.25)
