@@ -185,3 +185,33 @@ def collision_candidates(x, y, ex, ey, present):
                     out[s] = True
                     break
     return out
+
+
+@njit(**_JIT)
+def host_costs(x, v, speed_limit, leader, a_x, a_y, p, w, ahead_range, gap_min, gap_time, lane_speed_weight):
+    """``batched.host_costs``: (K,) eq. (1)-(11) of every scene's host with alpha = 0, the
+    operations of :mod:`planners.costs` per element. p : (l_v, kappa_v_log, kappa_s_log, upsilon,
+    kappa_ax, kappa_ay); w : the host's (safety, comfort, efficiency) weights."""
+    k_n = x.shape[0]
+    out = np.empty(k_n)
+    l_v, kv, ks, ups, kax, kay = p[0], p[1], p[2], p[3], p[4], p[5]
+    for s in range(k_n):
+        hx, hv, v_max = x[s, 0], v[s, 0], speed_limit[s]
+        j = leader[s, 0]
+        has = j >= 0
+        lx, lv = (x[s, j], v[s, j]) if has else (x[s, 0], v[s, 0])
+        has = has and lx - hx <= ahead_range
+        safety, v_bar = 0.0, v_max
+        if has:
+            dv = lv - hv
+            ds = _np_max(lx - hx - l_v, 0.0)
+            closing = 1.0 if dv < 0.0 else 0.0
+            safety = kv * closing / (dv * dv + ups) + ks / (ds * ds + ups)
+            bound = lv if math.isinf(gap_time) else (lv if lx - hx - l_v < gap_min + gap_time * hv else math.inf)
+            v_bar = _np_min(v_max, bound)
+        ax, ay = a_x[s], a_y[s]
+        comfort = kax * (ax * ax) + 0.0 * kay * (ay * ay)
+        d, e = hv - v_bar, v_max - v_bar
+        efficiency = d * d + lane_speed_weight * (e * e)
+        out[s] = w[0] * safety + w[1] * comfort + w[2] * efficiency
+    return out

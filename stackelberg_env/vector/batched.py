@@ -274,6 +274,14 @@ def host_costs(f: Fleet, leader: np.ndarray, a_x: np.ndarray, a_y: np.ndarray, g
     from planners import costs
 
     p = game.cost
+    mod = _compiled()
+    if mod is not None:
+        w = game.host_weights
+        params = np.array([p.l_v, p.kappa_v_log, p.kappa_s_log, p.upsilon, p.kappa_ax, p.kappa_ay])
+        return mod.host_costs(
+            f.x, f.v, f.speed_limit, leader, np.ascontiguousarray(a_x, dtype=float), np.ascontiguousarray(a_y, dtype=float), params,
+            np.array([w.safety, w.comfort, w.efficiency], dtype=float), float(game.ahead_range), float(game.target_gap_min), float(game.target_gap_time), float(game.lane_speed_weight),
+        )
     hx, hv = f.x[:, 0], f.v[:, 0]
     j = leader[:, 0]
     has = j >= 0

@@ -38,10 +38,13 @@ def test_compiled_batched_functions_equal_numpy(seed):
                 batched.blockwise(lambda b: batched.safety_limits(b, env.game.safety), f),
                 batched.blockwise(batched.observations, f, lane, cmd, engaged),
                 batched.blockwise(batched.collision_candidates, f),
+                batched.host_costs(f, leader, cmd[:, 2], cmd[:, 3], env.game),
             )
     assert out["numpy"][7].any() and not out["numpy"][7].all()  # some scenes have boxes that meet
+    ahead = out["numpy"][0][:, 0]
+    assert (ahead >= 0).any() and (ahead < 0).any()  # hosts with a leader and without
     assert (out["numpy"][0] >= 0).any() and (out["numpy"][0] < 0).any() and out["numpy"][2].any()  # leaders and none; engaged rows
-    for name, a, b in zip(("own_leaders", "follower_rows", "follower_rows.engaged", "packed rows", "packed flags", "safety_limits", "observations", "collision_candidates"), *out.values()):
+    for name, a, b in zip(("own_leaders", "follower_rows", "follower_rows.engaged", "packed rows", "packed flags", "safety_limits", "observations", "collision_candidates", "host_costs"), *out.values()):
         assert a.dtype == b.dtype and a.tobytes() == b.tobytes(), name
 
 
