@@ -33,6 +33,11 @@ def _py_max(a, b):
     return b if b > a else a
 
 
+@njit(inline="always", **_JIT)
+def _py_min(a, b):
+    return b if b < a else a
+
+
 @njit(**_JIT)
 def own_leaders(x, lane, present, skip_host):
     """``batched.own_leaders``: (K, N) column of the nearest vehicle strictly ahead in the own lane."""
@@ -215,3 +220,25 @@ def host_costs(x, v, speed_limit, leader, a_x, a_y, p, w, ahead_range, gap_min, 
         efficiency = d * d + lane_speed_weight * (e * e)
         out[s] = w[0] * safety + w[1] * comfort + w[2] * efficiency
     return out
+
+
+@njit(**_JIT)
+def advance(x, y, v, phi, t, dt, speed_limit, cos, sin, a_x, host_a_y, v_min, kappa_max):
+    """``batched.advance`` of every scene in place (none with a lane change under way): eq. (35),
+    the host's heading rate limited; cos, sin : numpy's of ``phi`` (before the step)."""
+    k_n, n = x.shape
+    for s in range(k_n):
+        h = dt[s]
+        v0 = v[s, 0]
+        limit = abs(v0) * kappa_max
+        rate = _py_min(_py_max(host_a_y[s] / _py_max(v0, v_min), -limit), limit)
+        bound = speed_limit[s]
+        for i in range(n):
+            step = h * v[s, i]
+            x[s, i] = x[s, i] + step * cos[s, i]
+            y[s, i] = y[s, i] + step * sin[s, i]
+            v[s, i] = _np_min(_np_max(v[s, i] + h * a_x[s, i], 0.0), bound)
+            if i > 0:
+                phi[s, i] = phi[s, i] + 0.0  # as numpy's ``phi + 0.0`` (a -0.0 heading becomes 0.0)
+        phi[s, 0] = phi[s, 0] + h * rate
+        t[s] = t[s] + h

@@ -178,6 +178,12 @@ def advance(f: Fleet, a_x: np.ndarray, host_a_y: np.ndarray, scenes: np.ndarray,
     """:func:`~stackelberg_env.sim.world.advance` of the scenes ``scenes`` (none with a lane change
     under way), in place: eq. (35) for everyone, the host's heading rate limited. ``scenes`` may
     be a slice (all scenes: views instead of copies, the same arithmetic)."""
+    mod = _compiled()
+    if mod is not None and isinstance(f, Fleet) and isinstance(scenes, slice) and scenes == slice(None):
+        cos, sin = f.trig()
+        a = np.ascontiguousarray(a_x, dtype=float)
+        mod.advance(f.x, f.y, f.v, f.phi, f.t, f.dt, f.speed_limit, cos, sin, a, np.ascontiguousarray(host_a_y, dtype=float), float(v_min), float(kappa_max))
+        return
     x, y, v, phi = f.x[scenes], f.y[scenes], f.v[scenes], f.phi[scenes]
     dt = f.dt[scenes]
     step = dt[:, None] * v

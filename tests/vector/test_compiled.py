@@ -69,3 +69,25 @@ def test_fleet_trig_follows_every_change_of_phi():
     assert np.signbit(f.trig()[1][1, 0])
     f.phi[2, 1] = 0.25
     assert f.trig()[0][2, 1] == np.cos(0.25)
+
+
+def test_compiled_advance_equals_numpy():
+    import copy
+
+    env = vector_env(40, "random", host_model="scripted", host_options={"a_y": 2.0}, random_vehicles=(3, 12))
+    env.reset(seed=5)
+    env.step()
+    f = env.fleet
+    rng = np.random.default_rng(5)
+    f.phi[::3, 1] = -0.0  # numpy's phi + 0.0 turns it into 0.0
+    f.v[::4, 0] = 0.3  # below v_min: the heading rate's floor
+    a_x = rng.uniform(-6.0, 3.0, (f.k, f.n))
+    a_y = rng.uniform(-3.0, 3.0, f.k)
+    out = {}
+    for backend in ("numpy", "numba"):
+        g = copy.deepcopy(f)
+        with kernels.using(backend):
+            batched.advance(g, a_x, a_y, slice(None))
+        out[backend] = [getattr(g, n).tobytes() for n in ("x", "y", "v", "phi", "t")]
+    assert out["numpy"] == out["numba"]
+    assert not np.signbit(g.phi[::3, 1]).any() and (g.v == 0.0).any()
