@@ -103,22 +103,39 @@ def _max_safe_accel(gap, v_rear, v_front, dt, brake, margin):
     return _py_max((v_ok - v_rear) / dt, -brake)
 
 
+@njit(inline="always", **_JIT)
+def _extents_of(s, length, width, cos, sin, margin, ex, ey):
+    """Scene s's half extents (``batched._extents``, + ``margin`` where it is not None) into ex, ey."""
+    for i in range(length.shape[1]):
+        c, si = abs(cos[s, i]), abs(sin[s, i])
+        hl, hw = 0.5 * length[s, i], 0.5 * width[s, i]
+        if margin is None:
+            ex[i], ey[i] = hl * c + hw * si, hl * si + hw * c
+        else:
+            ex[i], ey[i] = hl * c + hw * si + margin, hl * si + hw * c + margin
+
+
 @njit(**_JIT)
-def safety_limits(x, y, speed, ex, ey, present, dt, brake, margin, lateral_margin):
+def safety_limits(x, y, v, length, width, cos, sin, present, dt, brake, margin, lateral_margin):
     """``batched.safety_limits`` with the rule on: (K, N) the minimum of max_safe_accel over each
-    vehicle's path leaders (inf without any)."""
+    vehicle's path leaders (inf without any); the extents and the speeds v cos(phi) made here,
+    with numpy's cos / sin of the headings."""
     k_n, n = x.shape
     out = np.full((k_n, n), math.inf)
+    ex, ey, speed = np.empty(n), np.empty(n), np.empty(n)
     for s in range(k_n):
+        _extents_of(s, length, width, cos, sin, None, ex, ey)
+        for i in range(n):
+            speed[i] = v[s, i] * cos[s, i]
         for i in range(n):
             lim = math.inf
             for j in range(n):
                 if j == i or not present[s, j] or not x[s, j] > x[s, i]:
                     continue
-                if not abs(y[s, j] - y[s, i]) < ey[s, i] + ey[s, j] + lateral_margin:
+                if not abs(y[s, j] - y[s, i]) < ey[i] + ey[j] + lateral_margin:
                     continue
-                gap = x[s, j] - x[s, i] - ex[s, i] - ex[s, j]
-                a = _max_safe_accel(gap, speed[s, i], speed[s, j], dt, brake, margin)
+                gap = x[s, j] - x[s, i] - ex[i] - ex[j]
+                a = _max_safe_accel(gap, speed[i], speed[j], dt, brake, margin)
                 lim = _np_min(lim, a)
             out[s, i] = lim
     return out
@@ -176,17 +193,25 @@ def observations(x, y, v, phi, lane, present, n_lanes, lane_width, commands, eng
 
 
 @njit(**_JIT)
-def collision_candidates(x, y, ex, ey, present):
-    """``batched.collision_candidates``' pair test (the boxes with their margin, ``ex`` / ``ey``):
-    (K,) scene k has two present vehicles whose boxes meet."""
+def collision_candidates(x, y, phi, length, width, cos, sin, present, margin):
+    """``batched.collision_candidates``: (K,) scene k has two present vehicles whose boxes (half
+    extents + ``margin``, made here from numpy's cos / sin of the headings) meet, or a heading
+    that is not finite."""
     k_n, n = x.shape
     out = np.zeros(k_n, dtype=np.bool_)
+    ex, ey = np.empty(n), np.empty(n)
     for s in range(k_n):
+        for i in range(n):
+            if not math.isfinite(phi[s, i]):
+                out[s] = True
+        if out[s]:
+            continue
+        _extents_of(s, length, width, cos, sin, margin, ex, ey)
         for i in range(n):
             if not present[s, i] or out[s]:
                 continue
             for j in range(i + 1, n):
-                if present[s, j] and abs(y[s, i] - y[s, j]) <= ey[s, i] + ey[s, j] and abs(x[s, i] - x[s, j]) <= ex[s, i] + ex[s, j]:
+                if present[s, j] and abs(y[s, i] - y[s, j]) <= ey[i] + ey[j] and abs(x[s, i] - x[s, j]) <= ex[i] + ex[j]:
                     out[s] = True
                     break
     return out

@@ -152,11 +152,12 @@ def safety_limits(f: Fleet, rule: SafetyRule) -> np.ndarray:
     :func:`max_safe_accel` over its path leaders, inf without any or with the rule off."""
     if not rule.enabled:
         return np.full((f.k, f.n), np.inf)
-    ex, ey = _extents(f)
-    speed = f.v * _trig(f)[0]
     mod = _compiled()
     if mod is not None:
-        return mod.safety_limits(f.x, f.y, speed, ex, ey, f.present, float(rule.dt), float(rule.brake), float(rule.margin), float(rule.lateral_margin))
+        cos, sin = _trig(f)
+        return mod.safety_limits(f.x, f.y, f.v, f.length, f.width, cos, sin, f.present, float(rule.dt), float(rule.brake), float(rule.margin), float(rule.lateral_margin))
+    ex, ey = _extents(f)
+    speed = f.v * _trig(f)[0]
     dx = f.x[:, None, :] - f.x[:, :, None]  # X_j - X_i
     lead = (f.x[:, None, :] > f.x[:, :, None]) & f.present[:, None, :]
     lead &= np.abs(f.y[:, None, :] - f.y[:, :, None]) < ey[:, :, None] + ey[:, None, :] + rule.lateral_margin
@@ -204,13 +205,13 @@ def collision_candidates(f: Fleet) -> np.ndarray:
     """(K,) bool: scene k has a pair of present vehicles whose bounding boxes (with the broad
     phase's margin) meet; only those scenes can have a collision (the exact test decides)."""
     cos, sin = _trig(f)
+    mod = _compiled()
+    if mod is not None:
+        return mod.collision_candidates(f.x, f.y, f.phi, f.length, f.width, cos, sin, f.present, _BROAD_MARGIN)
     c, s = np.abs(cos), np.abs(sin)
     hl, hw = 0.5 * f.length, 0.5 * f.width
     ex = hl * c + hw * s + _BROAD_MARGIN
     ey = hl * s + hw * c + _BROAD_MARGIN
-    mod = _compiled()
-    if mod is not None:
-        return mod.collision_candidates(f.x, f.y, ex, ey, f.present) | ~np.isfinite(f.phi).all(axis=1)
     near = np.abs(f.y[:, :, None] - f.y[:, None, :]) <= ey[:, :, None] + ey[:, None, :]
     near &= np.abs(f.x[:, :, None] - f.x[:, None, :]) <= ex[:, :, None] + ex[:, None, :]
     near &= f.present[:, :, None] & f.present[:, None, :]

@@ -91,3 +91,17 @@ def test_compiled_advance_equals_numpy():
         out[backend] = [getattr(g, n).tobytes() for n in ("x", "y", "v", "phi", "t")]
     assert out["numpy"] == out["numba"]
     assert not np.signbit(g.phi[::3, 1]).any() and (g.v == 0.0).any()
+
+
+def test_compiled_broad_phase_flags_a_heading_that_is_not_finite():
+    env = vector_env(6, "random", host_model="scripted", random_vehicles=5)
+    env.reset(seed=1)
+    f = env.fleet
+    f.phi[2, 3] = np.nan
+    f.phi[4, 0] = np.inf
+    out = {}
+    for backend in ("numpy", "numba"):
+        with kernels.using(backend):
+            out[backend] = batched.blockwise(batched.collision_candidates, f)
+    assert out["numpy"].tolist() == out["numba"].tolist()
+    assert out["numba"][2] and out["numba"][4]
