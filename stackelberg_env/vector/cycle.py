@@ -39,7 +39,7 @@ def engaged_columns(f: Fleet, worlds: dict, commands: list, cmd: np.ndarray, gam
     """(K, N) bool: the followers the host's announcement engages (eq. 12), per scene with one
     (``engaged_followers`` on its World); False elsewhere. cmd : (K, 4) [left, right, a_x, a_y]."""
     out = np.zeros((f.k, f.n), dtype=bool)
-    for k in np.flatnonzero(cmd[:, 0] + cmd[:, 1]).tolist():
+    for k in (cmd[:, 0] + cmd[:, 1]).nonzero()[0].tolist():
         cols = f.rows(k)
         for i in engaged_followers(world_of(f, worlds, k), commands[k].intention, game):
             out[k, cols[i]] = True
@@ -66,7 +66,7 @@ def follower_setup(f: Fleet, worlds: dict, lane: np.ndarray, engaged: np.ndarray
     leader = batched.blockwise(batched.own_leaders, f, lane, engaged)
     scenes, cols = np.nonzero(follower)
     parts, s_all, c_all = [batched.follower_rows(f, scenes, cols, engaged, leader)], [scenes], [cols]
-    for k in np.flatnonzero(changing).tolist():
+    for k in changing.nonzero()[0].tolist():
         w = world_of(f, worlds, k)
         if w.n > 1:
             parts.append(follower_batch(w, np.arange(1, w.n), commands[k].intention, game))
@@ -85,7 +85,7 @@ def builtin_accelerations(f: Fleet, worlds: dict, batch: FollowerBatch, scenes: 
         return out
     best = best_responses_after_scenes(batch, hosts, scenes, t, grid, game)
     limit = batched.blockwise(lambda b: batched.safety_limits(b, game.safety), f)[scenes, cols]
-    for r in np.flatnonzero(changing[scenes]).tolist():
+    for r in changing[scenes].nonzero()[0].tolist():
         k = int(scenes[r])
         limit[r] = safe_accel_limit(world_of(f, worlds, k), int(np.searchsorted(f.rows(k), cols[r])), game.safety)
     a = batched.capped(best, limit, game.follower_accel_min)
@@ -114,12 +114,12 @@ def scene_view(env_config: Any, scenario: Any, possible_agents: list, follower_m
 def physics(f: Fleet, worlds: dict, a_x: np.ndarray, host_a_y: np.ndarray) -> None:
     """Eq. (35) for every scene: batched where no lane change is under way, ``advance`` on the World elsewhere."""
     changing = f.changing()
-    plain = np.flatnonzero(~changing)
+    plain = (~changing).nonzero()[0]
     if plain.size == f.k:
         batched.advance(f, a_x, host_a_y, slice(None))
     elif plain.size:
         batched.advance(f, a_x, host_a_y, plain)
-    for k in np.flatnonzero(changing).tolist():
+    for k in changing.nonzero()[0].tolist():
         w = world_of(f, worlds, k)
         f.store(k, advance_world(w, a_x[k, f.rows(k)], float(host_a_y[k]), float(f.dt[k])))
 
@@ -131,7 +131,7 @@ def outcomes(f: Fleet) -> tuple[np.ndarray, np.ndarray]:
     host_off = np.zeros(f.k, dtype=bool)
     check = batched.blockwise(batched.collision_candidates, f)
     outside = ~batched.host_inside_road(f)
-    for k in np.flatnonzero(check | outside).tolist():
+    for k in (check | outside).nonzero()[0].tolist():
         w, cols = f.world(k), f.rows(k)
         if check[k]:
             for pair in collisions(w):
@@ -155,7 +155,7 @@ def rewards(f: Fleet, worlds: dict, commands: list, cmd: np.ndarray, a_x: np.nda
         cost[scenes, cols] = follower_cost_now_rows(batch, f.x[scenes, 0], f.v[scenes, 0], a_x[scenes, cols], game)
     signal = cmd[:, 0] != cmd[:, 1]
     cost[:, 0] = batched.host_costs(f, leader, cmd[:, 2], cmd[:, 3], game)
-    for k in np.flatnonzero(signal | changing).tolist():
+    for k in (signal | changing).nonzero()[0].tolist():
         c = commands[k]
         cost[k, 0] = host_step_cost(world_of(f, worlds, k), c.signal, c.a_x, c.a_y, game)
     out = np.where(np.isfinite(cost), -cost, NONFINITE_REWARD)

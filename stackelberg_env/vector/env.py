@@ -36,7 +36,7 @@ class _Observations:
         """Every scene's observation; an ended scene's goes to ``infos["final_observation"]`` and
         the scene restarts (SAME_STEP autoreset), its row replaced by the new episode's first."""
         obs = self._observations()
-        ended = np.flatnonzero(over)
+        ended = over.nonzero()[0]
         if ended.size:
             infos["final_observation"] = obs[ended].copy()
             infos["final_agent_mask"] = self.fleet.present[ended].copy()
@@ -61,7 +61,7 @@ class _Observations:
             return out
         engaged = cycle.engaged_columns(f, worlds, commands, self.cmd, self.game)
         out = batched.blockwise(batched.observations, f, batched.lanes(f), self.cmd, engaged)
-        self._observe_scenes(out, np.flatnonzero(f.changing()).tolist(), worlds)
+        self._observe_scenes(out, f.changing().nonzero()[0].tolist(), worlds)
         return out
 
     def _observe_scenes(self, out: np.ndarray, scenes: Any, worlds: dict) -> None:
@@ -218,9 +218,9 @@ class VectorStackelbergEnv(_Observations):
         ended = crashed.copy()
         ended[:, 0] |= host_off
         penalty = np.zeros_like(reward)
-        for k in np.flatnonzero(ended.any(axis=1)).tolist():
+        for k in ended.any(axis=1).nonzero()[0].tolist():
             remaining = int(self.max_steps[k] - self.steps[k])
-            penalty[k] = cycle.crash_costs(f, worlds, k, set(np.flatnonzero(ended[k]).tolist()), remaining, self.config.collision_cost, self.game, self.mpc_config.a_y_max)
+            penalty[k] = cycle.crash_costs(f, worlds, k, set(ended[k].nonzero()[0].tolist()), remaining, self.config.collision_cost, self.game, self.mpc_config.a_y_max)
         reward = reward - penalty
         infos = {
             "t": np.round(f.t, 9), "lane": np.where(acted, batched.lanes(f), 0), "a_x": a_x, "action_clipped": clipped,
@@ -240,9 +240,9 @@ class VectorStackelbergEnv(_Observations):
             for k in range(self.num_envs):
                 w = cycle.world_of(f, worlds, k)
                 self.host.after_cycle(k, w, commands[k], dict(zip(w.names, a_x[k, f.rows(k)].tolist())))
-        for k in np.flatnonzero(gone.any(axis=1)).tolist():
+        for k in gone.any(axis=1).nonzero()[0].tolist():
             f.remove(k, gone[k])
-        going = np.flatnonzero(~over)
+        going = (~over).nonzero()[0]
         if self.host.scripted:
             self._scripted_commits(going)
             return

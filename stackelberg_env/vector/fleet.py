@@ -164,7 +164,7 @@ class Fleet:
 
     def rows(self, k: int) -> np.ndarray:
         """The present columns of scene k, in order (the rows of its World)."""
-        return np.flatnonzero(self.present[k])
+        return self.present[k].nonzero()[0]
 
     def world(self, k: int) -> World:
         """Scene k as the single-scene env's :class:`~stackelberg_env.sim.world.World` (read-only arrays)."""
