@@ -141,14 +141,14 @@ def outcomes(f: Fleet) -> tuple[np.ndarray, np.ndarray]:
     return crashed, host_off
 
 
-def rewards(f: Fleet, worlds: dict, commands: list, cmd: np.ndarray, a_x: np.ndarray, engaged: np.ndarray, game: Any) -> np.ndarray:
+def rewards(f: Fleet, worlds: dict, commands: list, cmd: np.ndarray, a_x: np.ndarray, engaged: np.ndarray, game: Any, lane: "np.ndarray | None" = None) -> np.ndarray:
     """(K, N) every vehicle's reward of the step (``cycle_rewards``): -eq. (11) for the host
     (batched where it announces no single side and no lane change is under way, else
     ``host_step_cost`` on the World), -eq. (20) for every follower of every scene in one call;
     NONFINITE_REWARD for a cost that is not finite; 0 in absent columns. cmd : (K, 4) the
-    committed [left, right, a_x, a_y]."""
+    committed [left, right, a_x, a_y]; lane : :func:`batched.lanes` of ``f`` if the caller has it."""
     changing = f.changing()
-    lane = batched.lanes(f)
+    lane = batched.lanes(f) if lane is None else lane
     batch, scenes, cols, leader = follower_setup(f, worlds, lane, engaged, changing, commands, game)
     cost = np.zeros((f.k, f.n))
     if scenes.size:

@@ -153,9 +153,10 @@ class VectorStackelbergEnv(_Observations):
         self.commands[k] = c
         self.cmd[k] = (1.0 if c.left else 0.0, 1.0 if c.right else 0.0, c.a_x, c.a_y)
 
-    def _scripted_commits(self, scenes: np.ndarray) -> None:
-        """The scripted host's commit in ``scenes``: its command with the announcements its lane allows."""
-        lane = batched.lanes(self.fleet)[scenes, 0]
+    def _scripted_commits(self, scenes: np.ndarray, lanes: np.ndarray) -> None:
+        """The scripted host's commit in ``scenes``: its command with the announcements its lane
+        allows (lanes : :func:`batched.lanes` of the fleet now)."""
+        lane = lanes[scenes, 0]
         code = (lane > 1).astype(int) * 2 + (lane < self.fleet.n_lanes[scenes]).astype(int)
         variants = self._variants
         for k, c in zip(scenes.tolist(), code.tolist()):
@@ -209,7 +210,8 @@ class VectorStackelbergEnv(_Observations):
         f, worlds = self.fleet, {}
         crashed, host_off = cycle.outcomes(f)
         engaged = cycle.engaged_columns(f, worlds, commands, cmd, self.game)
-        reward = cycle.rewards(f, worlds, commands, cmd, a_x, engaged, self.game)
+        lane = batched.lanes(f)
+        reward = cycle.rewards(f, worlds, commands, cmd, a_x, engaged, self.game, lane)
         game_over = host_off | crashed[:, 0]
         limit = self.steps >= self.max_steps
         terminated = np.where(game_over[:, None], acted, crashed)
@@ -223,15 +225,15 @@ class VectorStackelbergEnv(_Observations):
             penalty[k] = cycle.crash_costs(f, worlds, k, set(ended[k].nonzero()[0].tolist()), remaining, self.config.collision_cost, self.game, self.mpc_config.a_y_max)
         reward = reward - penalty
         infos = {
-            "t": np.round(f.t, 9), "lane": np.where(acted, batched.lanes(f), 0), "a_x": a_x, "action_clipped": clipped,
+            "t": np.round(f.t, 9), "lane": np.where(acted, lane, 0), "a_x": a_x, "action_clipped": clipped,
             "collision": crashed, "off_road": host_off, "engaged": engaged & acted, "collision_cost": penalty,
             "command": cmd, "acted": acted, "episode_over": over, "steps": self.steps.copy(),
         }
-        self._next_cycle(worlds, commands, a_x, over, terminated)
+        self._next_cycle(worlds, commands, a_x, over, terminated, lane)
         self._obs = self._observations_after(over, infos)
         return self._obs, reward, terminated, truncated, infos
 
-    def _next_cycle(self, worlds: dict, commands: list, a_x: np.ndarray, over: np.ndarray, terminated: np.ndarray) -> None:
+    def _next_cycle(self, worlds: dict, commands: list, a_x: np.ndarray, over: np.ndarray, terminated: np.ndarray, lanes: np.ndarray) -> None:
         """The host sees the cycle; crashed followers leave; the hosts of the scenes that go on
         decide the next cycle (the ended ones restart in :meth:`_observations_after`)."""
         f = self.fleet
@@ -244,7 +246,7 @@ class VectorStackelbergEnv(_Observations):
             f.remove(k, gone[k])
         going = (~over).nonzero()[0]
         if self.host.scripted:
-            self._scripted_commits(going)
+            self._scripted_commits(going, lanes)
             return
         for k in going.tolist():
             self._decide(k, f.world(k) if gone[k].any() else cycle.world_of(f, worlds, k))
