@@ -34,7 +34,7 @@ from stackelberg_env.observations.default import NEIGHBOUR_SLOTS, OBS_HIGH, OBS_
 from stackelberg_env.sim.world import KAPPA_MAX
 from stackelberg_env.vector.fleet import Fleet
 
-__all__ = ["blockwise", "lanes", "own_leaders", "follower_rows", "safety_limits", "capped", "advance", "collision_candidates", "host_inside_road", "observations"]
+__all__ = ["blockwise", "SubFleet", "lanes", "own_leaders", "follower_rows", "safety_limits", "capped", "advance", "collision_candidates", "host_inside_road", "observations"]
 
 _BROAD_MARGIN = 1e-9  # stackelberg_env.sim.world._BROAD_MARGIN
 
@@ -66,6 +66,16 @@ def blockwise(fn, f: Fleet, *args: np.ndarray) -> np.ndarray:
         return fn(f, *args)
     parts = [fn(b, *(a[sl] for a in args)) for sl, b in f.blocks()]
     return parts[0] if len(parts) == 1 else np.concatenate(parts, axis=0)
+
+
+class SubFleet:
+    """Scenes ``scenes`` (an index array) of a :class:`Fleet`, copied, under the names the batched
+    functions read (for the few scenes that restarted within a step)."""
+
+    def __init__(self, fleet: Fleet, scenes: np.ndarray) -> None:
+        self.k, self.n = int(scenes.size), fleet.n
+        for name in ("x", "y", "v", "phi", "length", "width", "cruise_speed", "reactive", "present", "weights", "t", "dt", "speed_limit", "lane_width", "n_lanes"):
+            setattr(self, name, getattr(fleet, name)[scenes])
 
 
 def lanes(f: Fleet) -> np.ndarray:

@@ -44,7 +44,7 @@ class _Observations:
             infos["final_world"] = [self.fleet.world(k) for k in ended.tolist()]
             for k in ended.tolist():
                 self._start(k, None)
-            self._observe_scenes(obs, ended.tolist(), {})
+            self._observe_restarted(obs, ended)
         self.mask = self.fleet.present.copy()
         infos["agent_mask"] = self.mask.copy()
         return obs
@@ -63,6 +63,20 @@ class _Observations:
         out = batched.blockwise(batched.observations, f, batched.lanes(f), self.cmd, engaged)
         self._observe_scenes(out, f.changing().nonzero()[0].tolist(), worlds)
         return out
+
+    def _observe_restarted(self, out: np.ndarray, scenes: np.ndarray) -> None:
+        """Rows of the just restarted ``scenes``: batched (the default 38 floats, as
+        :meth:`_observations` makes them) for those without a lane change under way, else the observer."""
+        f = self.fleet
+        if not self._legacy():
+            self._observe_scenes(out, scenes.tolist(), {})
+            return
+        plain = scenes[~f.moving[scenes]]
+        if plain.size:
+            engaged = cycle.engaged_columns(f, {}, self.commands, self.cmd, self.game)[plain]
+            sub = batched.SubFleet(f, plain)
+            out[plain] = batched.observations(sub, batched.lanes(sub), self.cmd[plain], engaged)
+        self._observe_scenes(out, scenes[f.moving[scenes]].tolist(), {})
 
     def _observe_scenes(self, out: np.ndarray, scenes: Any, worlds: dict) -> None:
         """Rows of ``scenes`` from the observer on each scene's World (``observe_all``)."""
@@ -135,8 +149,7 @@ class VectorStackelbergEnv(_Observations):
         """Scene k's new episode (Gymnasium's seeding, as ``raw_env.reset``), its host's first decision."""
         self._rngs[k], scene_seed = next_scene_seed(self._rngs[k], seed)
         s = self._scene(k, scene_seed)
-        check_supported(s)
-        self.fleet.load(k, s)
+        self.fleet.load(k, s)  # refuses a scene the vector env cannot simulate (check_supported)
         self.steps[k] = 0
         self.max_steps[k] = self.config.max_steps if self.config.max_steps is not None else s.n_steps
         if self.config.follower_lane_changes:
