@@ -73,7 +73,9 @@ class _Observations:
             return
         plain = scenes[~f.moving[scenes]]
         if plain.size:
-            engaged = cycle.engaged_columns(f, {}, self.commands, self.cmd, self.game)[plain]
+            only = np.zeros_like(self.cmd)  # engagement looked up in these scenes only
+            only[plain] = self.cmd[plain]
+            engaged = cycle.engaged_columns(f, {}, self.commands, only, self.game)[plain]
             sub = batched.SubFleet(f, plain)
             out[plain] = batched.observations(sub, batched.lanes(sub), self.cmd[plain], engaged)
         self._observe_scenes(out, scenes[f.moving[scenes]].tolist(), {})
