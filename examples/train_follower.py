@@ -7,12 +7,15 @@
 Training (default): follower V1 of random scenes of 2-4 lanes and 3-10 vehicles, a new scene every
 episode (V1 exists in every scene), rewarded with the negative of its eq. (20) cost under the
 chosen style's Table II weights (V1 has that style in every scene: one policy per style, since
-FollowerEnv's observation does not carry the style), plus a collision penalty (see
-``FollowerEnv(collision_penalty=...)``). ``--scene case1`` trains V2 of Case 1 instead.
+FollowerEnv's observation does not carry the style), with the env's default crash cost
+(``collision_cost="bound"``: a crash costs at least what the rest of the episode could have cost,
+docs/training.md) and no penalty of its own: ``--collision-penalty X`` (<= 0) adds X on a crash on
+top of that cost (``FollowerEnv(collision_penalty=...)``; until issue 28 this example added -2000).
+``--scene case1`` trains V2 of Case 1 instead.
 
 Outputs: the model ``OUT.zip``; SB3's CSV log ``OUT_log/progress.csv`` (and TensorBoard events in
 ``OUT_log`` when the ``tensorboard`` package is installed) and the learning curve
-``OUT_log/learning_curve.png`` (mean episode return, as trained: scaled, with the penalty).
+``OUT_log/learning_curve.png`` (mean episode return, as trained: scaled).
 Small runs work: ``--steps 200 --n-steps 200`` trains one rollout of 200 steps (the minibatch is
 derived from the rollout, :func:`stackelberg_env.integrations.sb3.ppo_batch_size`).
 
@@ -29,6 +32,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import sys
 import time
 from pathlib import Path
 
@@ -36,16 +40,15 @@ import numpy as np
 
 from stackelberg_env.strict_json import write_json
 
-from stackelberg_env.envs.aec import random_size
 from stackelberg_env.envs.gym_follower import FollowerEnv
 from stackelberg_env.integrations.sb3 import SB3Policy, ppo_batch_size, sb3_log_formats
 from stackelberg_env.rollout.episode import run_episode
 from stackelberg_env.rollout.metrics import lane_changes, min_gap_and_ttc
-from stackelberg_env.scenarios import case1, random_scenario, with_styles
+from stackelberg_env.scenarios import case1, with_styles
 
-HELD_OUT_BASE = 2**31 - 1  # the env's generator draws scene seeds in [0, 2**31 - 2]
-LANES, VEHICLES = (2, 4), (3, 10)
-COLLISION_PENALTY = -2000.0
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from heldout_common import LANES, VEHICLES, change_success, episode_row, held_out_scene, plot_learning_curve, summarize  # noqa: E402
+
 REWARD_SCALE = 0.01
 
 
@@ -98,29 +101,13 @@ def case1_rows(policy, style: str) -> list[dict]:
 
 
 def held_out(policy, style: str, n_seeds: int) -> dict:
-    """Learned vs built-in V1 (of ``style``) on held-out random scenes."""
+    """Learned vs built-in V1 (of ``style``) on held-out random scenes (:mod:`heldout_common`)."""
     rows = {"built-in": [], "learned": []}
     for k in range(n_seeds):
-        seed = HELD_OUT_BASE + k
-        sc = with_styles(random_scenario(seed, *random_size((LANES, VEHICLES), seed)), {"V1": style})
+        sc, seed = held_out_scene(k, {"V1": style})
         for label, followers in (("built-in", None), ("learned", {"V1": policy})):
-            tr = run_episode(sc, follower_policies=followers, seed=seed)
-            announced = bool(any(tr.intention))
-            rows[label].append(
-                {
-                    "collision": bool(tr.collision), "return": float(np.nansum(tr.rewards[:, 1])), "announced": announced,
-                    "changed": bool(any(c.settled for c in lane_changes(tr))) and not tr.collision,
-                }
-            )
-    out = {}
-    for label, rs in rows.items():
-        ann = [r for r in rs if r["announced"]]
-        out[label] = {
-            "episodes": len(rs), "collision_rate": float(np.mean([r["collision"] for r in rs])),
-            "V1_return_mean": float(np.mean([r["return"] for r in rs])), "V1_return_median": float(np.median([r["return"] for r in rs])),
-            "episodes_with_announcement": len(ann), "lane_change_success_rate": float(np.mean([r["changed"] for r in ann])) if ann else float("nan"),
-        }
-    return out
+            rows[label].append(episode_row(run_episode(sc, follower_policies=followers, seed=seed), columns=[1]))
+    return {label: summarize(rs) for label, rs in rows.items()}
 
 
 def report(policy, style: str, n_seeds: int, out_json: Path | None = None) -> dict:
@@ -141,10 +128,9 @@ def report(policy, style: str, n_seeds: int, out_json: Path | None = None) -> di
         print("-" * len(head))
         for label in ("built-in", "learned"):
             s = summary[label]
-            ok = "-" if not np.isfinite(s["lane_change_success_rate"]) else f"{s['lane_change_success_rate']:.2f} of {s['episodes_with_announcement']}"
-            print(f"{'V1 ' + label:24} {s['episodes']:8d} {s['collision_rate']:14.2f} {s['V1_return_mean']:14.1f} {s['V1_return_median']:8.1f} {ok:>14}")
+            print(f"{'V1 ' + label:24} {s['episodes']:8d} {s['collision_rate']:14.2f} {s['return_mean']:14.1f} {s['return_median']:8.1f} {change_success(s):>14}")
         learned, builtin = summary["learned"], summary["built-in"]
-        reached = learned["collision_rate"] <= builtin["collision_rate"] and learned["V1_return_mean"] >= builtin["V1_return_mean"]
+        reached = learned["collision_rate"] <= builtin["collision_rate"] and learned["return_mean"] >= builtin["return_mean"]
         print(f"generalization target (no more collisions, at least the built-in follower's return): {'reached' if reached else 'not reached'}")
     result = {"case1": rows, "held_out": summary}
     if out_json is not None:
@@ -159,22 +145,7 @@ def plot_curve(log_dir: Path) -> Path | None:
     pts = [(float(r["time/total_timesteps"]), float(r["rollout/ep_rew_mean"])) for r in rows if r.get("rollout/ep_rew_mean")]
     if not pts:
         return None
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(6, 3.5))
-    ax.plot(*zip(*pts), marker="o")
-    ax.set_xlabel("env steps")
-    ax.set_ylabel("mean episode return\n(scaled reward, with crash penalty)")
-    ax.set_title("PPO follower (Stable-Baselines3)")
-    ax.grid(alpha=0.3)
-    fig.tight_layout()
-    path = log_dir / "learning_curve.png"
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return plot_learning_curve(*zip(*pts), "env steps", "mean episode return\n(scaled reward)", "PPO follower (Stable-Baselines3)", log_dir / "learning_curve.png")
 
 
 def main() -> None:
@@ -188,6 +159,7 @@ def main() -> None:
     p.add_argument("--eval-seeds", type=int, default=50)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--eval-only", metavar="MODEL_ZIP", help="skip training, evaluate a saved model")
+    p.add_argument("--collision-penalty", type=float, default=0.0, help="extra reward (<= 0) on a crash, ON TOP of the env's default crash cost (default 0: none)")
     a = p.parse_args()
     try:
         batch_size = ppo_batch_size(a.n_steps, a.batch_size)
@@ -195,6 +167,8 @@ def main() -> None:
         p.error(str(exc))
     if a.steps < 1:
         p.error(f"--steps must be an integer >= 1, got {a.steps}")
+    if not (np.isfinite(a.collision_penalty) and a.collision_penalty <= 0):
+        p.error(f"--collision-penalty must be a finite number <= 0, got {a.collision_penalty}")
     if a.eval_only:
         report(SB3Policy(a.eval_only), a.style, a.eval_seeds)
         return
@@ -205,10 +179,10 @@ def main() -> None:
 
     if a.scene == "random":
         make = lambda: FollowerEnv("random", "V1", reward_style=a.style, normalize_actions=True, reward_scale=REWARD_SCALE,
-                                   collision_penalty=COLLISION_PENALTY, random_lanes=LANES, random_vehicles=VEHICLES)  # noqa: E731
+                                   collision_penalty=a.collision_penalty, random_lanes=LANES, random_vehicles=VEHICLES)  # noqa: E731
     else:
         make = lambda: FollowerEnv("case1", "V2", reward_style=a.style, normalize_actions=True, reward_scale=REWARD_SCALE,
-                                   collision_penalty=COLLISION_PENALTY)  # noqa: E731
+                                   collision_penalty=a.collision_penalty)  # noqa: E731
     env = make_vec_env(make, n_envs=1, seed=a.seed)
     model = PPO("MlpPolicy", env, n_steps=a.n_steps, batch_size=batch_size, learning_rate=3e-4, gamma=0.98, seed=a.seed, verbose=0, device="cpu")
     log_dir = Path(f"{a.out}_log")

@@ -10,7 +10,11 @@ Training: one policy shared by every follower (parameter sharing), on random sce
 and 3-10 vehicles drawn anew every episode; each follower's input carries its own style's Table II
 weights and its reward is its own style-weighted eq. (20) cost (see
 :mod:`stackelberg_env.integrations.rllib` for why one conditioned policy and not one per style).
-The host is the built-in Stackelberg planner. Checkpoints go to ``OUT/checkpoint`` (RLlib's
+The host is the built-in Stackelberg planner. The reward is the env's, with its default crash cost
+(``collision_cost="bound"``: a crash costs at least what the rest of the episode could have cost,
+docs/training.md), scaled; the example adds no penalty of its own (``make_rllib_env``'s
+``collision_penalty``, -2000 by default, which this example added until issue 28, is set to
+``--collision-penalty``, default 0). Checkpoints go to ``OUT/checkpoint`` (RLlib's
 format plus ``stackelberg_policy.json``), the learning curve to ``OUT/progress.csv`` (rewritten
 after every iteration) and ``OUT/learning_curve.png``, and TensorBoard events to ``OUT/tb``
 (``tensorboard --logdir OUT/tb``; written with tensorboardX, part of the ``rllib`` extra).
@@ -34,6 +38,7 @@ from __future__ import annotations
 import argparse
 import csv
 import logging
+import sys
 import time
 from pathlib import Path
 
@@ -41,52 +46,23 @@ import numpy as np
 
 from stackelberg_env.strict_json import write_json
 
-from stackelberg_env.envs.aec import random_size
 from stackelberg_env.rollout.episode import run_episode
-from stackelberg_env.rollout.metrics import lane_changes
-from stackelberg_env.scenarios import random_scenario
 
-HELD_OUT_BASE = 2**31 - 1  # the env's generator draws scene seeds in [0, 2**31 - 2]
-LANES, VEHICLES = (2, 4), (3, 10)
-
-
-def episode_row(tr) -> dict:
-    followers = tr.rewards[:, 1:]
-    changes = lane_changes(tr)
-    announced = bool(any(tr.intention))
-    return {
-        "n_vehicles": len(tr.names),
-        "collision": bool(tr.collision),
-        "follower_return": float(np.nanmean(np.nansum(followers, axis=0))) if followers.shape[1] else 0.0,
-        "announced": announced,
-        "changed": bool(any(c.settled for c in changes)) and not tr.collision,
-    }
-
-
-def summarize_rows(rows: list[dict]) -> dict:
-    announced = [r for r in rows if r["announced"]]
-    return {
-        "episodes": len(rows),
-        "collision_rate": float(np.mean([r["collision"] for r in rows])),
-        "follower_return_mean": float(np.mean([r["follower_return"] for r in rows])),
-        "follower_return_median": float(np.median([r["follower_return"] for r in rows])),
-        "episodes_with_announcement": len(announced),
-        "lane_change_success_rate": float(np.mean([r["changed"] for r in announced])) if announced else float("nan"),
-    }
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from heldout_common import HELD_OUT_BASE, LANES, VEHICLES, change_success, episode_row, held_out_scene, plot_learning_curve, summarize  # noqa: E402
 
 
 def evaluate(policy, n_seeds: int, progress: bool = True) -> dict:
-    """Learned vs built-in followers on ``n_seeds`` held-out random scenes."""
+    """Learned vs built-in followers on ``n_seeds`` held-out random scenes (:mod:`heldout_common`)."""
     rows = {"learned": [], "built-in": []}
     for k in range(n_seeds):
-        seed = HELD_OUT_BASE + k
-        scene = random_scenario(seed, *random_size((LANES, VEHICLES), seed))
+        scene, seed = held_out_scene(k)
         plugged = {v.name: policy.with_style(v.style) for v in scene.vehicles[1:]}
         rows["learned"].append(episode_row(run_episode(scene, follower_policies=plugged, seed=seed)))
         rows["built-in"].append(episode_row(run_episode(scene, seed=seed)))
         if progress and (k + 1) % 10 == 0:
             print(f"  evaluated {k + 1}/{n_seeds} scenes", flush=True)
-    return {name: summarize_rows(r) for name, r in rows.items()} | {"per_episode": rows}
+    return {name: summarize(r) for name, r in rows.items()} | {"per_episode": rows}
 
 
 def print_table(result: dict) -> None:
@@ -95,8 +71,7 @@ def print_table(result: dict) -> None:
     print("-" * len(head))
     for name in ("learned", "built-in"):
         r = result[name]
-        ok = "n/a" if np.isnan(r["lane_change_success_rate"]) else f"{r['lane_change_success_rate']:.2f} of {r['episodes_with_announcement']}"
-        print(f"{name:10} {r['episodes']:8d} {r['collision_rate']:14.2f} {r['follower_return_mean']:12.1f} {r['follower_return_median']:13.1f} {ok:>14}")
+        print(f"{name:10} {r['episodes']:8d} {r['collision_rate']:14.2f} {r['return_mean']:12.1f} {r['return_median']:13.1f} {change_success(r):>14}")
 
 
 def write_csv(rows: list[dict], out: Path) -> None:
@@ -118,20 +93,8 @@ def tensorboard_writer(out: Path):
 
 def write_curve(rows: list[dict], out: Path) -> None:
     write_csv(rows, out)
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(6, 3.5))
-    ax.plot([r["env_steps"] for r in rows], [r["follower_return_mean"] for r in rows], marker="o")
-    ax.set_xlabel("env steps (cycles)")
-    ax.set_ylabel("episode return per follower\n(scaled reward, with crash penalty)")
-    ax.set_title("multi-agent PPO, shared follower policy")
-    ax.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(out / "learning_curve.png", dpi=120)
-    plt.close(fig)
+    plot_learning_curve([r["env_steps"] for r in rows], [r["follower_return_mean"] for r in rows], "env steps (cycles)",
+                        "mean follower return (scaled)", "multi-agent PPO, shared follower policy", out / "learning_curve.png")
 
 
 def main() -> None:
@@ -146,6 +109,7 @@ def main() -> None:
     p.add_argument("--address", default=None, help="Ray cluster address (default: start a local Ray with --cpus)")
     p.add_argument("--cpus", type=int, default=2)
     p.add_argument("--eval-only", metavar="CHECKPOINT_DIR", help="skip training, evaluate a saved checkpoint")
+    p.add_argument("--collision-penalty", type=float, default=0.0, help="extra reward (<= 0) on a crash, ON TOP of the env's default crash cost (default 0: none)")
     a = p.parse_args()
     from stackelberg_env.integrations.rllib import minibatch_size
 
@@ -155,6 +119,8 @@ def main() -> None:
         p.error(str(exc))
     if a.env_steps < 1:
         p.error(f"--env-steps must be an integer >= 1, got {a.env_steps}")
+    if not (np.isfinite(a.collision_penalty) and a.collision_penalty <= 0):
+        p.error(f"--collision-penalty must be a finite number <= 0, got {a.collision_penalty}")
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
 
@@ -170,7 +136,8 @@ def main() -> None:
             ray.init(address=a.address, logging_level=logging.ERROR)
         else:
             ray.init(num_cpus=a.cpus, include_dashboard=False, logging_level=logging.ERROR)
-        env_config = {"random_lanes": LANES, "random_vehicles": VEHICLES}
+        # the env's default crash cost only: make_rllib_env's collision_penalty (default -2000, on top of it) is off
+        env_config = {"random_lanes": LANES, "random_vehicles": VEHICLES, "collision_penalty": a.collision_penalty}
         algo = ppo_config(env_config, seed=a.seed, train_batch=a.train_batch, minibatch=minibatch, env_runners=a.env_runners).build_algo()
         tb = tensorboard_writer(out)
         iterations = max(1, -(-a.env_steps // a.train_batch))
@@ -193,7 +160,7 @@ def main() -> None:
         algo.save_to_path(str(checkpoint.resolve()))
         probe = make_rllib_env(env_config).par_env
         space = probe.env.action_space(probe.possible_agents[0])
-        write_policy_meta(checkpoint, probe.obs_scale, float(space.low[0]), float(space.high[0]), {"env_config": {k: list(v) for k, v in env_config.items()}, "env_steps": steps})
+        write_policy_meta(checkpoint, probe.obs_scale, float(space.low[0]), float(space.high[0]), {"env_config": {k: list(v) if isinstance(v, tuple) else v for k, v in env_config.items()}, "env_steps": steps})
         write_curve(curve, out)
         if tb is not None:
             tb.close()
@@ -207,7 +174,7 @@ def main() -> None:
     write_json(out / "eval.json", result, producer="examples/train_followers_rllib.py")
     print_table(result)
     learned, builtin = result["learned"], result["built-in"]
-    target = learned["collision_rate"] <= builtin["collision_rate"] and learned["follower_return_mean"] >= builtin["follower_return_mean"]
+    target = learned["collision_rate"] <= builtin["collision_rate"] and learned["return_mean"] >= builtin["return_mean"]
     print(f"generalization target (no more collisions, at least the return of the built-in followers): {'reached' if target else 'not reached'}")
 
 

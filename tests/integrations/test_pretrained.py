@@ -1,5 +1,6 @@
-"""The shipped pretrained followers: they load (weights only), act inside the action space, drive
-without crashing, plug in from the CLI spec; a tiny training writes weights that load."""
+"""The shipped pretrained followers: they load (weights only), act inside the action space (grid
+values, capped by the safety rule read from the observation), drive without crashing, plug in from
+the CLI spec; a tiny training writes weights that load."""
 
 import subprocess
 import sys
@@ -9,7 +10,11 @@ import numpy as np
 import pytest
 
 from stackelberg_env.envs.aec import raw_env
-from stackelberg_env.integrations.pretrained import STYLES, PretrainedFollower, follower
+from planners.params import GameConfig
+from planners.safety import max_safe_accel
+
+from stackelberg_env.agents.safety import safe_accel_limit
+from stackelberg_env.integrations.pretrained import STYLES, PretrainedFollower, follower, network_state, observed_safety_cap
 from stackelberg_env.integrations.sb3 import parse_follower_specs
 from stackelberg_env.rollout.episode import run_episode
 
@@ -57,15 +62,73 @@ def test_a_file_holding_more_than_tensors_is_refused(tmp_path):
         follower("normal", path=bad)
 
 
-def test_a_tiny_training_writes_weights_that_load(tmp_path):
+@pytest.mark.parametrize("style", STYLES)
+def test_the_shipped_policies_choose_grid_accelerations_or_the_safety_cap(style):
+    policy = follower(style)
+    assert policy.grid is not None and policy.shield
+    grid = GameConfig().follower_grid()
+    env = raw_env("random", random_vehicles=8)
+    env.reset(seed=3)
+    obs = np.stack([env.observe(a) for a in env.agents[1:]])
+    raw = policy.raw_action(obs.astype(np.float64))
+    assert np.all(np.min(np.abs(raw[:, None] - grid[None, :]), axis=1) == 0.0)
+    np.testing.assert_allclose(policy(obs)[:, 0], np.maximum(np.minimum(raw, observed_safety_cap(obs)), grid[0]), atol=1e-6)
+
+
+def test_the_observed_safety_cap_is_the_world_rule_on_a_scene():
+    """Where the world's rule limits a follower, the cap read from its observation gives the same limit."""
+    env = raw_env("random", random_vehicles=10, random_lanes=2)
+    env.reset(seed=7)
+    rule = env.game.safety
+    checked = 0
+    for agent in env.agents[1:]:
+        i = env.index_of(agent)
+        world_cap = safe_accel_limit(env.world, i, rule)
+        obs_cap = observed_safety_cap(env.observe(agent), rule)[0]
+        if np.isfinite(world_cap):
+            checked += 1
+            assert obs_cap == pytest.approx(world_cap, abs=1e-3)
+    assert checked >= 3
+
+
+def test_the_cap_brakes_when_the_leader_is_close_and_ignores_a_leader_elsewhere():
+    obs = np.zeros(38)
+    obs[0] = 15.0
+    assert observed_safety_cap(obs)[0] == np.inf  # nobody ahead
+    obs[6:10] = (1.0, 8.0, 0.0, -5.0)  # own lane ahead, 3.2 m bumper gap, closing at 5 m/s
+    rule = GameConfig().safety
+    assert observed_safety_cap(obs)[0] == pytest.approx(max_safe_accel(8.0 - 4.8, 15.0, 10.0, rule.dt, rule)) and observed_safety_cap(obs)[0] < 0
+    side = np.zeros(38)
+    side[0], side[35:38] = 15.0, (6.0, 3.5, -5.0)  # the host a lane away: not in the path
+    assert observed_safety_cap(side)[0] == np.inf
+    side[36] = 1.0  # the host moving in
+    assert observed_safety_cap(side)[0] < 0
+
+
+def test_a_state_of_the_wrong_form_is_named():
+    with pytest.raises(ValueError, match="weight and bias of each Linear layer"):
+        network_state({"0.weight": np.zeros((4, 38))})
+    with pytest.raises(ValueError, match="one per 'grid' value"):
+        network_state({"0.weight": np.zeros((4, 38)), "0.bias": np.zeros(4), "2.weight": np.zeros((3, 4)), "2.bias": np.zeros(3), "grid": np.zeros(15)})
+
+
+@pytest.mark.parametrize("head", ["grid", "regression"])
+def test_a_tiny_training_writes_weights_that_load(tmp_path, head):
     out = subprocess.run(
-        [sys.executable, str(ROOT / "examples" / "train_pretrained.py"), "--scenes", "1", "--dagger", "0", "--epochs", "1", "--styles", "cautious", "--out", str(tmp_path)],
+        [sys.executable, str(ROOT / "examples" / "train_pretrained.py"), "--scenes", "1", "--dagger", "1", "--dagger-scenes", "1", "--epochs", "1",
+         "--hidden", "16", "--head", head, "--styles", "cautious", "--out", str(tmp_path)],
         capture_output=True, text=True, timeout=300, cwd=ROOT,
     )
     assert out.returncode == 0, out.stderr[-2000:]
     policy = follower("cautious", path=tmp_path / "cautious.pt")
+    assert (policy.grid is not None) == (head == "grid") and policy.shield
     assert policy(np.zeros(38, dtype=np.float32)).shape == (1,)
     from stackelberg_env.strict_json import loads_strict
 
     meta = loads_strict((tmp_path / "training.json").read_text())
-    assert meta["seed"] == 0 and meta["runs"]["cautious"]["samples"] > 0
+    assert meta["seed"] == 0 and meta["runs"]["cautious"]["samples"] > 0 and meta["network"]["head"] == head
+
+
+def test_bad_training_options_are_one_error_line():
+    out = subprocess.run([sys.executable, str(ROOT / "examples" / "train_pretrained.py"), "--hidden", "0"], capture_output=True, text=True, timeout=60, cwd=ROOT)
+    assert out.returncode == 2 and "every --hidden size >= 1" in out.stderr
