@@ -41,7 +41,7 @@ from stackelberg_env.sim.follower_setup import follower_batch
 from stackelberg_env.strict_json import write_json
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from heldout_common import HELD_OUT_BASE, change_success, episode_row, held_out_scene, summarize  # noqa: E402
+from heldout_common import HELD_OUT_BASE, LANES, VEHICLES, change_success, episode_row, held_out_scene, summarize  # noqa: E402
 
 COST_RATIO = 1.05
 TERMS = ("safety", "comfort", "efficiency")
@@ -149,7 +149,11 @@ def main(argv: "list[str] | None" = None) -> None:
         print(f"{style}: done ({time.perf_counter() - t0:.0f} s)", flush=True)
     print_table(results)
     if a.out:
-        write_json(a.out, {"seeds": [a.first_seed, a.first_seed + a.scenes - 1], "held_out": a.first_seed == HELD_OUT_BASE, "results": results}, producer="examples/evaluate_pretrained.py")
+        from stackelberg_env.provenance import provenance
+
+        seeds = [a.first_seed, a.first_seed + a.scenes - 1]
+        prov = provenance(scenario={"random_lanes": list(LANES), "random_vehicles": list(VEHICLES)}, seeds={"scene_seeds": seeds})
+        write_json(a.out, {"seeds": seeds, "held_out": a.first_seed == HELD_OUT_BASE, "results": results}, producer="examples/evaluate_pretrained.py", provenance=prov)
 
 
 if __name__ == "__main__":

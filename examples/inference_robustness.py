@@ -43,7 +43,7 @@ from stackelberg_env.agents.followers.style import StyleFollowerPolicy, capped
 from stackelberg_env.strict_json import write_json
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from heldout_common import held_out_scene  # noqa: E402
+from heldout_common import HELD_OUT_BASE, LANES, VEHICLES, held_out_scene  # noqa: E402
 
 KINDS = ("pretrained", "idm", "noisy")
 HOSTS = ("oracle", "inferring")
@@ -134,6 +134,7 @@ def kind_summary(rows: list[dict]) -> dict:
         "never_nominal": sum(f["cycles_to_first_nominal"] is None for f in followers),
         "cycles_to_first_nominal_median": float(np.median(first)) if first else float("nan"),
         "settled_after_median": float(np.median([f["settled_after"] for f in followers])) if followers else float("nan"),
+        "final_map_counts": {st: sum(f["final_map"] == st for f in followers) for st in STYLES},
         "oracle_cost_mean": float(oracle.mean()) if rows else float("nan"),
         "excess_mean": float(excess.mean()) if rows else float("nan"), "excess_median": float(np.median(excess)) if rows else float("nan"),
         "episodes_worse": int(np.sum(excess > 1e-6 * np.maximum(1.0, np.abs(oracle)))),
@@ -152,7 +153,8 @@ def print_tables(summaries: dict) -> None:
         print(f"{kind:10} {n:6d} {share:>11} {s['map_p_median']:8.2f} {s['never_nominal']:5d} {s['cycles_to_first_nominal_median']:10.0f} {s['settled_after_median']:7.0f}")
     print("\nConfusion (rows nominal style, columns MAP after 20 engaged cycles: aggressive normal cautious)")
     for kind, s in summaries.items():
-        print(f"  {kind:10} " + "  ".join(f"{st[:4]}: {row}" for st, row in zip(STYLES, s["confusion_rows_nominal_columns_map"])))
+        final = ", ".join(f"{st} {n}" for st, n in s["final_map_counts"].items())
+        print(f"  {kind:10} " + "  ".join(f"{st[:4]}: {row}" for st, row in zip(STYLES, s["confusion_rows_nominal_columns_map"])) + f"   MAP at the end of engagement: {final}")
     head = f"{'followers':10} {'scenes':>6} {'oracle cost':>11} {'excess mean':>11} {'median':>8} {'worse':>7} {'collisions oracle/inferring':>28}"
     print("\nPrice of not knowing: host cost (-sum of host rewards) of the inferring host minus the oracle's")
     print(head)
@@ -178,7 +180,10 @@ def main(argv: "list[str] | None" = None) -> dict:
     print_tables(summaries)
     result = {"settings": {"scenes": a.scenes, "noise": a.noise, "engaged_cycles": ENGAGED_CYCLES}, "summary": summaries, "per_scene": rows}
     if a.out:
-        write_json(a.out, result, producer="examples/inference_robustness.py")
+        from stackelberg_env.provenance import provenance
+
+        prov = provenance(scenario={"random_lanes": list(LANES), "random_vehicles": list(VEHICLES)}, seeds={"scene_seeds": [HELD_OUT_BASE, HELD_OUT_BASE + a.scenes - 1]})
+        write_json(a.out, result, producer="examples/inference_robustness.py", provenance=prov)
     return result
 
 

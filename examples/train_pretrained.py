@@ -65,13 +65,14 @@ class ResponseLabels:
         return float(self._values[env.index_of(agent)])
 
 
-def collect(style: str, seeds: "range | list[int]", learned: "PretrainedFollower | None" = None) -> dict[str, np.ndarray]:
+def collect(style: str, seeds: "range | list[int]", learned: "PretrainedFollower | None" = None, max_steps: "int | None" = None) -> dict[str, np.ndarray]:
     """{"obs" (n, 38), "response" (n,), "applied" (n,)} of every follower of ``style`` on the scenes
     of ``seeds``: observation, built-in best response, built-in applied acceleration; with
-    ``learned``, V1 is driven by it (DAgger) and still labelled."""
+    ``learned``, V1 is driven by it (DAgger) and still labelled; ``max_steps``: cycles per scene
+    (None: the scene's duration)."""
     xs, rs, ys = [], [], []
     for seed in seeds:
-        raw = raw_env("random", random_lanes=LANES, random_vehicles=VEHICLES, styles={"V1": style})
+        raw = raw_env("random", random_lanes=LANES, random_vehicles=VEHICLES, styles={"V1": style}, max_steps=max_steps)
         env = StackelbergWrapper(raw)
         env.reset(seed=int(seed))
         driver = FollowerDriver(raw)
@@ -116,18 +117,22 @@ def fit(data: dict, a: argparse.Namespace, seed: int, init: "dict | None" = None
     else:
         target = torch.from_numpy(grid_index(data["response"], grid))
         loss_of = torch.nn.functional.cross_entropy
+    # samples in which the host engages the follower (observation entry 34) weigh engaged_weight times more
+    weight = torch.from_numpy(np.where(data["obs"][:, 34] > 0.5, a.engaged_weight, 1.0).astype(np.float32))
     opt = torch.optim.Adam(net.parameters(), lr=a.lr)
-    sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, T_max=a.epochs)
+    sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, T_max=a.epochs) if a.lr_schedule == "cosine" else None
     gen = torch.Generator().manual_seed(seed)
     for _ in range(a.epochs):
         order = torch.randperm(len(feats), generator=gen)
         for k in range(0, len(order), 256):
             idx = order[k : k + 256]
-            loss = loss_of(net(feats[idx]), target[idx])
+            out = net(feats[idx])
+            loss = loss_of(out, target[idx]) if a.engaged_weight == 1.0 else _weighted(loss_of, out, target[idx], weight[idx])
             opt.zero_grad()
             loss.backward()
             opt.step()
-        sched.step()
+        if sched is not None:
+            sched.step()
     with torch.no_grad():
         out = net(feats)
         score = float(loss_of(out, target)) if grid is None else float((out.argmax(dim=1) == target).float().mean())
@@ -139,19 +144,31 @@ def fit(data: dict, a: argparse.Namespace, seed: int, init: "dict | None" = None
     return state
 
 
+def _weighted(loss_of, out, target, weight):
+    """The weighted mean of the per-sample losses: cross-entropy over the grid, or the squared error
+    of the tanh output (regression)."""
+    import torch
+
+    if loss_of is torch.nn.functional.cross_entropy:
+        per = loss_of(out, target, reduction="none")
+    else:
+        per = ((torch.tanh(out) - target) ** 2).reshape(-1)
+    return torch.sum(per * weight) / torch.sum(weight)
+
+
 def merged(a: dict, b: dict) -> dict:
     return {k: np.concatenate([a[k], b[k]]) for k in a}
 
 
 def train_style(style: str, a: argparse.Namespace) -> dict:
     t0 = time.perf_counter()
-    data = collect(style, range(a.scenes))
+    data = collect(style, range(a.scenes), max_steps=a.max_steps)
     print(f"{style}: {len(data['obs'])} samples from {a.scenes} scenes ({time.perf_counter() - t0:.0f} s)", flush=True)
     state = fit(data, a, a.seed)
     for r in range(a.dagger):
         policy = PretrainedFollower.from_state(style, network_state(state))
         seeds = range(a.scenes + r * a.dagger_scenes, a.scenes + (r + 1) * a.dagger_scenes)
-        more = collect(style, seeds, learned=policy)
+        more = collect(style, seeds, learned=policy, max_steps=a.max_steps)
         data = merged(data, more)
         print(f"{style}: DAgger round {r + 1}: +{len(more['obs'])} samples ({time.perf_counter() - t0:.0f} s)", flush=True)
         state = fit(data, a, a.seed + r + 1, init=state)
@@ -168,18 +185,25 @@ def parse(argv: "list[str] | None" = None) -> argparse.Namespace:
     p.add_argument("--dagger", type=int, default=2, help="DAgger rounds")
     p.add_argument("--dagger-scenes", type=int, default=40, help="scenes per DAgger round (seeds after the training ones)")
     p.add_argument("--epochs", type=int, default=30)
-    p.add_argument("--lr", type=float, default=2e-3, help="Adam's learning rate (cosine decay over the epochs)")
+    p.add_argument("--lr", type=float, default=2e-3, help="Adam's learning rate")
+    p.add_argument("--lr-schedule", choices=["cosine", "constant"], default="cosine", help="cosine decay of the learning rate over the epochs, or constant")
     p.add_argument("--hidden", type=int, nargs="+", default=[128, 128], help="hidden layer sizes")
     p.add_argument("--head", choices=["grid", "regression"], default="grid")
+    p.add_argument("--engaged-weight", type=float, default=1.0, help="loss weight of the samples in which the host engages the follower (default 1)")
     p.add_argument("--shield", action=argparse.BooleanOptionalAction, default=True, help="apply the safety rule on the observation (default on)")
     p.add_argument("--styles", nargs="+", default=list(STYLES), choices=list(STYLES))
+    p.add_argument("--max-steps", type=int, default=None, help="cycles per scene (default: the scene's duration; small values for quick tests)")
     p.add_argument("--out", default=str(OUT_DIR))
     a = p.parse_args(argv)
+    if a.max_steps is not None and a.max_steps < 1:
+        p.error(f"--max-steps must be an integer >= 1, got {a.max_steps}")
     for name in ("scenes", "epochs"):
         if getattr(a, name) < 1:
             p.error(f"--{name} must be an integer >= 1, got {getattr(a, name)}")
     if a.dagger < 0 or a.dagger_scenes < 1:
         p.error(f"--dagger must be >= 0 and --dagger-scenes >= 1, got {a.dagger} and {a.dagger_scenes}")
+    if not a.engaged_weight > 0:
+        p.error(f"--engaged-weight must be > 0, got {a.engaged_weight}")
     if not a.lr > 0 or any(h < 1 for h in a.hidden):
         p.error(f"--lr must be > 0 and every --hidden size >= 1, got {a.lr} and {a.hidden}")
     return a
@@ -196,11 +220,14 @@ def main(argv: "list[str] | None" = None) -> None:
         "command": "python examples/train_pretrained.py " + " ".join(sys.argv[1:] if argv is None else argv),
         "seed": a.seed, "training_scene_seeds": [0, a.scenes + a.dagger * a.dagger_scenes - 1],
         "scenes": {"random_lanes": list(LANES), "random_vehicles": list(VEHICLES)},
-        "network": {"hidden": list(a.hidden), "activation": "tanh", "head": a.head, "shield": a.shield, "epochs": a.epochs, "lr": a.lr},
+        "network": {"hidden": list(a.hidden), "activation": "tanh", "head": a.head, "shield": a.shield, "engaged_weight": a.engaged_weight, "epochs": a.epochs, "lr": a.lr, "lr_schedule": a.lr_schedule},
         "runs": runs, "hardware": {"machine": platform.machine(), "processor": platform.processor() or platform.machine(), "cpus": os.cpu_count(), "torch_threads": 1},
         "torch": torch.__version__,
     }
-    write_json(Path(a.out) / "training.json", meta, producer="examples/train_pretrained.py")
+    from stackelberg_env.provenance import provenance
+
+    prov = provenance(scenario=meta["scenes"], seeds={"torch_seed": a.seed, "training_scene_seeds": meta["training_scene_seeds"]})
+    write_json(Path(a.out) / "training.json", meta, producer="examples/train_pretrained.py", provenance=prov)
     print(f"wrote {', '.join(f'{s}.pt' for s in a.styles)} and training.json to {a.out}")
 
 

@@ -40,7 +40,8 @@ def test_the_noisy_follower_is_the_style_follower_plus_seeded_noise_under_the_ca
 def test_a_one_scene_run_reports_what_its_rows_say(robust, tmp_path, capsys):
     out = tmp_path / "robust.json"
     result = robust.main(["--scenes", "1", "--kinds", "noisy", "--out", str(out)])
-    assert loads_strict(out.read_text())["summary"] == result["summary"]
+    written = loads_strict(out.read_text())
+    assert written["summary"] == result["summary"] and written["provenance"]["seeds"] == {"scene_seeds": [2**31 - 1, 2**31 - 1]}
     row, s = result["per_scene"]["noisy"][0], result["summary"]["noisy"]
     assert row["seed"] == 2**31 - 1
     judged = row["recognition"]

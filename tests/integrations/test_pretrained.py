@@ -63,16 +63,32 @@ def test_a_file_holding_more_than_tensors_is_refused(tmp_path):
 
 
 @pytest.mark.parametrize("style", STYLES)
-def test_the_shipped_policies_choose_grid_accelerations_or_the_safety_cap(style):
+def test_the_shipped_policies_act_by_their_head_and_cap(style):
+    """A grid head chooses grid values; a regression head any value in the bounds; with the shield
+    on, the action is the network's capped by the rule read from the observation."""
     policy = follower(style)
-    assert policy.grid is not None and policy.shield
     grid = GameConfig().follower_grid()
     env = raw_env("random", random_vehicles=8)
     env.reset(seed=3)
-    obs = np.stack([env.observe(a) for a in env.agents[1:]])
-    raw = policy.raw_action(obs.astype(np.float64))
-    assert np.all(np.min(np.abs(raw[:, None] - grid[None, :]), axis=1) == 0.0)
-    np.testing.assert_allclose(policy(obs)[:, 0], np.maximum(np.minimum(raw, observed_safety_cap(obs)), grid[0]), atol=1e-6)
+    obs = np.stack([env.observe(a) for a in env.agents[1:]]).astype(np.float64)
+    raw = policy.raw_action(obs)
+    if policy.grid is not None and not policy.expected:
+        assert np.all(np.min(np.abs(raw[:, None] - grid[None, :]), axis=1) == 0.0)
+    assert np.all((raw >= grid[0] - 1e-9) & (raw <= grid[-1] + 1e-9))
+    capped = np.maximum(np.minimum(raw, observed_safety_cap(obs)), grid[0]) if policy.shield else raw
+    np.testing.assert_allclose(policy(obs)[:, 0], capped, atol=1e-6)
+
+
+def test_a_grid_policy_decodes_the_largest_logit_or_the_softmax_mean():
+    grid = GameConfig().follower_grid()
+    w1, b1 = np.zeros((2, 38)), np.zeros(2)
+    w2, b2 = np.zeros((grid.size, 2)), np.zeros(grid.size)
+    b2[8], b2[9] = 5.0, 5.0 + np.log(3.0)  # logits favour 0.5 m/s^2 three to one over 0.0
+    state = {"layers": [(w1, b1), (w2, b2)], "grid": grid, "shield": False, "expected": False}
+    assert PretrainedFollower("normal", state)(np.zeros(38))[0] == pytest.approx(0.5)
+    mean = PretrainedFollower("normal", {**state, "expected": True})(np.zeros(38))[0]
+    z = np.exp(b2 - b2.max())
+    assert mean == pytest.approx(float(z @ grid / z.sum()), abs=1e-6) and 0.3 < mean < 0.5
 
 
 def test_the_observed_safety_cap_is_the_world_rule_on_a_scene():
@@ -112,10 +128,10 @@ def test_a_state_of_the_wrong_form_is_named():
         network_state({"0.weight": np.zeros((4, 38)), "0.bias": np.zeros(4), "2.weight": np.zeros((3, 4)), "2.bias": np.zeros(3), "grid": np.zeros(15)})
 
 
-@pytest.mark.parametrize("head", ["grid", "regression"])
+@pytest.mark.parametrize("head", ["grid", pytest.param("regression", marks=pytest.mark.slow)])
 def test_a_tiny_training_writes_weights_that_load(tmp_path, head):
     out = subprocess.run(
-        [sys.executable, str(ROOT / "examples" / "train_pretrained.py"), "--scenes", "1", "--dagger", "1", "--dagger-scenes", "1", "--epochs", "1",
+        [sys.executable, str(ROOT / "examples" / "train_pretrained.py"), "--scenes", "1", "--dagger", "1", "--dagger-scenes", "1", "--epochs", "1", "--max-steps", "20",
          "--hidden", "16", "--head", head, "--styles", "cautious", "--out", str(tmp_path)],
         capture_output=True, text=True, timeout=300, cwd=ROOT,
     )
@@ -127,6 +143,7 @@ def test_a_tiny_training_writes_weights_that_load(tmp_path, head):
 
     meta = loads_strict((tmp_path / "training.json").read_text())
     assert meta["seed"] == 0 and meta["runs"]["cautious"]["samples"] > 0 and meta["network"]["head"] == head
+    assert meta["provenance"]["seeds"] == {"torch_seed": 0, "training_scene_seeds": [0, 1]}
 
 
 def test_bad_training_options_are_one_error_line():
