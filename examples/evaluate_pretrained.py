@@ -14,9 +14,9 @@ the policy, as any plugged-in follower); the other followers and the host are th
 
 Per style: episodes with a collision; V1's mean own-style cost, -sum of its rewards (eq. (20) with
 its style's weights; in an episode with a crash also the env's crash cost), split into its terms:
-comfort eq. (17) and efficiency eq. (18)-(19), each weighted and summed over the episode (evaluated
-on the world after each step with the applied acceleration, as the reward is), and safety, eq.
-(12)-(16), the rest; the host's lane-change success (share of the episodes in which it announced
+comfort eq. (17) of the applied accelerations and efficiency eq. (18)-(19) on the world after each
+step (as the reward is; not for the step in which V1 leaves the road), each weighted and summed
+over the episode, and safety, eq. (12)-(16), the rest; the host's lane-change success (share of the episodes in which it announced
 a change that end with a settled change and no collision); the scenes that make most of the
 difference. Targets (issue 28): no more collisions than the built-in and a mean cost at most 1.05
 times the built-in's. ``--out FILE`` writes the numbers as strict JSON (deterministic, no timings).
@@ -31,6 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
+from planners import costs
 from planners.game import follower_cost_now
 from styles import Weights
 
@@ -45,7 +46,7 @@ from heldout_common import HELD_OUT_BASE, LANES, VEHICLES, change_success, episo
 
 COST_RATIO = 1.05
 TERMS = ("safety", "comfort", "efficiency")
-_UNIT = {"comfort": Weights(0.0, 1.0, 0.0), "efficiency": Weights(0.0, 0.0, 1.0)}
+_EFFICIENCY = Weights(0.0, 0.0, 1.0)  # eq. (20) with the efficiency term alone
 
 
 class TermRecorder:
@@ -54,7 +55,7 @@ class TermRecorder:
 
     def __init__(self) -> None:
         self.command = None
-        self.sums = {k: 0.0 for k in _UNIT}
+        self.sums = {"comfort": 0.0, "efficiency": 0.0}
 
     def __call__(self, env, step, cycle) -> None:
         self.add(env)
@@ -65,10 +66,14 @@ class TermRecorder:
         if self.command is None or agent not in env.applied_a_x:
             return
         w, a = env.world, np.array([env.applied_a_x[agent]])
-        weights = w.styles[1].weights
-        for k, unit in _UNIT.items():
-            batch = follower_batch(w, [1], self.command.intention, env.game, [unit])
-            self.sums[k] += getattr(weights, k) * float(follower_cost_now(batch, float(w.x[0]), float(w.v[0]), a, env.game)[0])
+        weights = env.scenario.vehicles[1].driving_style.weights
+        self.sums["comfort"] += weights.comfort * float(costs.obstacle_comfort(a, env.game.cost)[0])  # eq. (17)
+        name = env.scenario.vehicles[1].name
+        if name not in w.names:  # V1 left the road in this step: its efficiency stays in the rest
+            return
+        i = w.names.index(name)  # V1's row (the rows of vehicles that left are dropped)
+        batch = follower_batch(w, [i], self.command.intention, env.game, [_EFFICIENCY])
+        self.sums["efficiency"] += weights.efficiency * float(follower_cost_now(batch, float(w.x[0]), float(w.v[0]), a, env.game)[0])
 
 
 def run(scene, seed: int, policy=None) -> dict:
