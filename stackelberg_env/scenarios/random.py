@@ -45,6 +45,17 @@ def _with_hosts(vehicles: list[VehicleSpec], n_hosts: int) -> list[VehicleSpec]:
     return hosts + vehicles[n_hosts:]
 
 
+def _check_sizes(n_lanes: int, n_vehicles: int, n_hosts: int, road: str) -> None:
+    """The size and road arguments of :func:`random_scenario`, each named with its range."""
+    for name, value, (lo, hi) in (("n_lanes", n_lanes, LANES_RANGE), ("n_vehicles", n_vehicles, VEHICLES_RANGE)):
+        if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi:
+            raise ValueError(f"random_scenario: {name} must be an integer in [{lo}, {hi}], got {value!r}")
+    if isinstance(n_hosts, bool) or not isinstance(n_hosts, int) or not 1 <= n_hosts <= n_vehicles:
+        raise ValueError(f"random_scenario: n_hosts must be an integer in [1, n_vehicles = {n_vehicles}], got {n_hosts!r}")
+    if road not in RANDOM_ROADS:
+        raise ValueError(f"random_scenario: road must be one of {list(RANDOM_ROADS)}, got {road!r}")
+
+
 def random_scenario(seed: int, n_lanes: int = 3, n_vehicles: int = 6, duration_s: float = 20.0, n_hosts: int = 1, road: str = "straight") -> Scenario:
     """A valid random scene: host at X = 0 plus ``n_vehicles - 1`` obstacle vehicles.
 
@@ -71,11 +82,7 @@ def random_scenario(seed: int, n_lanes: int = 3, n_vehicles: int = 6, duration_s
         (default) draws nothing more, so a seed gives the scene it always gave
     """
     seed = check_seed(seed, "random_scenario: seed", allow_none=False)
-    for name, value, (lo, hi) in (("n_lanes", n_lanes, LANES_RANGE), ("n_vehicles", n_vehicles, VEHICLES_RANGE)):
-        if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi:
-            raise ValueError(f"random_scenario: {name} must be an integer in [{lo}, {hi}], got {value!r}")
-    if isinstance(n_hosts, bool) or not isinstance(n_hosts, int) or not 1 <= n_hosts <= n_vehicles:
-        raise ValueError(f"random_scenario: n_hosts must be an integer in [1, n_vehicles = {n_vehicles}], got {n_hosts!r}")
+    _check_sizes(n_lanes, n_vehicles, n_hosts, road)
     rng = np.random.default_rng(seed)
     styles = ("aggressive", "normal", "cautious")
     length, headway = 4.8, 2.0
@@ -106,8 +113,6 @@ def random_scenario(seed: int, n_lanes: int = 3, n_vehicles: int = 6, duration_s
         placed.append((lane, x, v))
         vehicles.append(VehicleSpec(f"V{k}", lane, x, v, style=styles[int(rng.integers(0, 3))]))
     vehicles = _with_hosts(vehicles, n_hosts)
-    if road not in RANDOM_ROADS:
-        raise ValueError(f"random_scenario: road must be one of {list(RANDOM_ROADS)}, got {road!r}")
     spec = None if road == "straight" else random_road(np.random.default_rng([seed, 26]), road, n_lanes, [(v.lane, v.x) for v in vehicles])
     return Scenario(f"random_{seed}" + ("" if n_hosts == 1 else f"_h{n_hosts}"), n_lanes, tuple(vehicles), duration_s=duration_s, min_headway=headway, road=spec)
 
