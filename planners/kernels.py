@@ -188,6 +188,19 @@ def pack(batch, memo: "dict | None" = None) -> "tuple[np.ndarray, np.ndarray] | 
     return packed
 
 
+def _packed_for_grid(batch, memo: "dict | None", grid: np.ndarray, t: np.ndarray) -> "tuple | None":
+    """(compiled module, rows, flags) for a best-response kernel over ``grid`` and instants ``t``;
+    None when numpy is in use, ``grid`` / ``t`` are not what the kernels take, or the batch is not
+    (:func:`pack`)."""
+    mod = compiled()
+    if mod is None or not _float_vector(grid) or not _float_vector(t) or t.size > mod.MAX_SAMPLES:
+        return None
+    arrays = pack(batch, memo)
+    if arrays is None:
+        return None
+    return (mod,) + tuple(arrays)
+
+
 def best_responses_after(batch, host: "tuple[float, float, float, float]", t: np.ndarray, grid: np.ndarray, config, memo: "dict | None" = None) -> "np.ndarray | None":
     """Every follower's best response eq. (22) [m/s^2] of ``batch`` after the host commits, from the
     compiled kernel: the tie rule of :func:`planners.game.ties.smallest_best_responses` applied to the
@@ -196,13 +209,10 @@ def best_responses_after(batch, host: "tuple[float, float, float, float]", t: np
     the batch or ``grid`` / ``t`` are not what the kernels take (module docstring). Called by
     :func:`planners.game.followers.best_responses_after`, which runs the reference otherwise.
     host : (X, v_x, a_x, speed bound) of the host now; memo : see :func:`pack`."""
-    mod = compiled()
-    if mod is None or not _float_vector(grid) or not _float_vector(t) or t.size > mod.MAX_SAMPLES:
+    ready = _packed_for_grid(batch, memo, grid, t)
+    if ready is None:
         return None
-    arrays = pack(batch, memo)
-    if arrays is None:
-        return None
-    rows, flags = arrays
+    mod, rows, flags = ready
     return mod.best_responses_after(
         rows, flags, float(host[0]), float(host[1]), float(host[2]), float(host[3]),
         read_only(grid), read_only(t), cost_vector(config.cost), float(config.tie_tolerance),
@@ -228,13 +238,10 @@ def best_responses_after_scenes(batch, hosts: np.ndarray, scene: np.ndarray, t: 
     a_x, speed bound) (float64 (K, 4)). None where :func:`best_responses_after` would be None (the
     caller, :func:`planners.game.followers.best_responses_after_scenes`, then runs the reference).
     memo : see :func:`pack`."""
-    mod = compiled()
-    if mod is None or not _float_vector(grid) or not _float_vector(t) or t.size > mod.MAX_SAMPLES:
+    ready = _packed_for_grid(batch, memo, grid, t)
+    if ready is None:
         return None
-    arrays = pack(batch, memo)
-    if arrays is None:
-        return None
-    rows, flags = arrays
+    mod, rows, flags = ready
     return mod.best_responses_after_scenes(
         rows, flags, read_only(np.asarray(scene, dtype=np.int64)), read_only(np.asarray(hosts, dtype=float)),
         read_only(grid), read_only(t), cost_vector(config.cost), float(config.tie_tolerance),

@@ -8,7 +8,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from stackelberg_env.scenarios import Scenario, VehicleSpec, get_scenario
+from stackelberg_env.scenarios import Scenario, get_scenario
 from stackelberg_env.vector import vector_env
 
 from tests.vector.reference import compare, play, record_vector
