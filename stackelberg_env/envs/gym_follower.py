@@ -29,7 +29,7 @@ from planners.mpc import MPCConfig
 from planners.params import GameConfig
 
 from stackelberg_env.envs.actions import box_bounds, check_action
-from stackelberg_env.envs.aec import HOST, raw_env
+from stackelberg_env.envs.aec import raw_env
 from stackelberg_env.envs.config import check_flag, check_number
 from stackelberg_env.envs.driving import FollowerDriver, resolve_followers
 from stackelberg_env.envs.host_spec import HostSpec

@@ -10,7 +10,6 @@ from stackelberg_env import HOST, raw_env
 from stackelberg_env.envs.parallel import parallel_env
 from stackelberg_env.rollout.episode import run_episode
 from stackelberg_env.rollout.metrics import lane_changes
-from stackelberg_env.scenarios import random_scenario
 
 # the host's Box(4,) and the followers' spaces differ by design (a Discrete one in "discrete_lane");
 # api_test warns about exactly that, and only those warnings are filtered, only where it runs

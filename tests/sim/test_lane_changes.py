@@ -1,7 +1,5 @@
 """Followers that change lanes: the lateral profile, perception while straddling, the footprint."""
 
-import math
-
 import numpy as np
 import pytest
 
