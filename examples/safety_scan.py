@@ -29,8 +29,11 @@ Usage::
 ``random_scenario(..., n_hosts=k)``: the same vehicles, with V1 .. V(k-1) as further hosts
 (:mod:`stackelberg_env.sim.hosts`); a collision caused by any host counts as "by host".
 
+``--road`` (straight, curve, lane_drop, any) draws the road of ``random_scenario(..., road=...)``;
+reaching the end of one's lane is counted apart ("lane ends"; the env counts it as a collision).
+
 Prints a table: scenes, collisions, caused by the host, caused by built-in followers,
-unavoidable, off-road events. The JSON (strict, via ``stackelberg_env.strict_json``) holds every
+unavoidable, off-road events, lane ends. The JSON (strict, via ``stackelberg_env.strict_json``) holds every
 scene and event with its attribution and no timings, so it is the same on every run.
 """
 
@@ -46,6 +49,7 @@ import numpy as np
 from stackelberg_env import run_episode
 from stackelberg_env.envs.aec import random_size
 from stackelberg_env.scenarios import BRAKING_BOUND, random_scenario
+from stackelberg_env.scenarios.random import RANDOM_ROADS
 from stackelberg_env.strict_json import write_json
 
 LANES, VEHICLES = (3, 5), (12, 30)
@@ -113,7 +117,8 @@ def scan_run(tr) -> dict:
     """The attributed collisions and the road departures of one recorded episode."""
     collisions = [attribute(tr, e) for e in tr.events if e["kind"] == "collision"]
     off_road = [dict(e) for e in tr.events if e["kind"] == "off_road"]
-    return {"collisions": collisions, "off_road": off_road}
+    lane_end = [dict(e) for e in tr.events if e["kind"] == "lane_end"]
+    return {"collisions": collisions, "off_road": off_road, "lane_end": lane_end}
 
 
 def hosts_of(seed: int, hosts: "int | str") -> int:
@@ -121,18 +126,18 @@ def hosts_of(seed: int, hosts: "int | str") -> int:
     return 1 + seed % 2 if hosts == "mixed" else int(hosts)
 
 
-def scan_scene(seed: int, lane_changes: bool = False, follower_model: str | None = None, hosts: "int | str" = 1) -> dict:
+def scan_scene(seed: int, lane_changes: bool = False, follower_model: str | None = None, hosts: "int | str" = 1, road: str = "straight") -> dict:
     """Run scene ``seed`` (``follower_lane_changes=lane_changes``, the followers' built-in model,
-    ``hosts`` as :func:`hosts_of`) and attribute its events; ``lane_changes_started`` counts the
-    followers' lane changes."""
+    ``hosts`` as :func:`hosts_of`, the road kind ``road`` of ``random_scenario``) and attribute its
+    events; ``lane_changes_started`` counts the followers' lane changes."""
     from stackelberg_env.rollout.metrics import lane_changes as changes_of
 
     lanes, n = scene_size(seed)
     k = hosts_of(seed, hosts)
-    tr = run_episode(random_scenario(seed, lanes, n, n_hosts=k), follower_lane_changes=lane_changes, follower_model=follower_model)
+    tr = run_episode(random_scenario(seed, lanes, n, n_hosts=k, road=road), follower_lane_changes=lane_changes, follower_model=follower_model)
     started = sum(len(changes_of(tr, vehicle=name)) for name in tr.names[k:])
     host_changes = sum(len(changes_of(tr, vehicle=name)) for name in tr.names[:k])
-    return {"seed": seed, "n_lanes": lanes, "n_vehicles": n, "n_hosts": k, "lane_changes_started": started, "host_lane_changes": host_changes, **scan_run(tr)}
+    return {"seed": seed, "n_lanes": lanes, "n_vehicles": n, "n_hosts": k, "road": road, "lane_changes_started": started, "host_lane_changes": host_changes, **scan_run(tr)}
 
 
 def summarize(scenes: list[dict]) -> dict:
@@ -144,6 +149,7 @@ def summarize(scenes: list[dict]) -> dict:
         "caused_by_followers": sum(c["at_fault_driver"] == "follower" for c in events),
         "unavoidable": sum(c["at_fault"] is None for c in events),
         "off_road": sum(len(s["off_road"]) for s in scenes),
+        "lane_end": sum(len(s.get("lane_end", ())) for s in scenes),
         "follower_lane_changes": sum(s.get("lane_changes_started", 0) for s in scenes),
         "two_host_scenes": sum(s.get("n_hosts", 1) == 2 for s in scenes),
         "host_lane_changes": sum(s.get("host_lane_changes", 0) for s in scenes),
@@ -151,8 +157,8 @@ def summarize(scenes: list[dict]) -> dict:
 
 
 def _table(summary: dict) -> str:
-    keys = ("scenes", "collisions", "caused_by_host", "caused_by_followers", "unavoidable", "off_road")
-    heads = ("scenes", "collisions", "by host", "by followers", "unavoidable", "off-road")
+    keys = ("scenes", "collisions", "caused_by_host", "caused_by_followers", "unavoidable", "off_road", "lane_end")
+    heads = ("scenes", "collisions", "by host", "by followers", "unavoidable", "off-road", "lane ends")
     widths = [max(len(h), 6) for h in heads]
     line = "  ".join(h.rjust(w) for h, w in zip(heads, widths))
     return line + "\n" + "  ".join(str(summary[k]).rjust(w) for k, w in zip(keys, widths))
@@ -179,6 +185,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--lane-changes", action="store_true", help="the followers change lanes (follower_lane_changes=True)")
     parser.add_argument("--follower-model", default=None, help="the followers' built-in model (default: style)")
     parser.add_argument("--hosts", default="1", choices=("1", "2", "mixed"), help="hosts per scene: 1 (default), 2, or mixed (1 for even seeds, 2 for odd)")
+    parser.add_argument("--road", default="straight", choices=RANDOM_ROADS, help="the road random_scenario draws (default straight)")
     try:
         args = parser.parse_args(argv)
         if args.first_seed < 0:
@@ -188,7 +195,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     seeds = list(range(args.first_seed, args.first_seed + args.scenes))
     hosts = args.hosts if args.hosts == "mixed" else int(args.hosts)
-    one = partial(scan_scene, lane_changes=args.lane_changes, follower_model=args.follower_model, hosts=hosts)
+    one = partial(scan_scene, lane_changes=args.lane_changes, follower_model=args.follower_model, hosts=hosts, road=args.road)
     if args.workers == 1:
         scenes = [one(s) for s in seeds]
     else:

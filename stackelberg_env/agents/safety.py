@@ -23,7 +23,7 @@ import math
 
 from planners.safety import SafetyRule, is_admissible, max_safe_accel
 
-from stackelberg_env.sim.world import World, lane_end_ahead
+from stackelberg_env.sim.world import World, lane_end_ahead, lane_open_for_change
 
 __all__ = ["path_leaders", "safe_accel_limit", "lateral_guard", "change_is_safe", "lateral_bands"]
 
@@ -100,9 +100,11 @@ def change_is_safe(world: World, i: int, direction: int, rule: SafetyRule) -> bo
     target lane's centre (its footprint's half width added), every vehicle ahead admits a
     full-braking stop of ``i`` and every vehicle at or behind it a full-braking stop behind ``i``
     (:func:`planners.safety.is_admissible` at -brake: the pair is in the rule's safe set). A lane
-    off the road is never safe; a disabled rule calls every gap safe."""
+    off the road is never safe, nor a lane that is not there for the whole change (one that begins
+    ahead or ends before the change is complete, :func:`~stackelberg_env.sim.world.lane_open_for_change`,
+    issue 26), whether the rule is on or not; a disabled rule calls every other gap safe."""
     target = int(world.lanes()[i]) + direction
-    if not 1 <= target <= world.road.n_lanes:
+    if not lane_open_for_change(world, i, target):
         return False
     if not rule.enabled:
         return True

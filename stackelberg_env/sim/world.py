@@ -24,7 +24,7 @@ from stackelberg_env.scenarios import Scenario
 FloatArray = NDArray[np.float64]
 
 __all__ = [
-    "World", "world_from_scenario", "advance", "collisions", "off_road", "lane_end_hits", "lane_end_ahead", "without_vehicle", "MIN_TURN_RADIUS", "KAPPA_MAX",
+    "World", "world_from_scenario", "advance", "collisions", "off_road", "lane_end_hits", "lane_end_ahead", "lane_exists_at", "lane_open_for_change", "without_vehicle", "MIN_TURN_RADIUS", "KAPPA_MAX",
     "LaneManeuver", "begin_lane_changes", "SIGNAL_TIME", "LATERAL_ACCEL_COMFORT", "MIN_CHANGE_DURATION", "MIN_CHANGE_SPEED",
 ]
 
@@ -363,8 +363,9 @@ def begin_lane_changes(world: World, requests: "dict[int, int]") -> World:
     adjacent lane at MIN_CHANGE_SPEED or faster: its signal goes on now. A command other than the
     direction of a change still in its signal phase cancels it (the signal goes off); once the
     vehicle moves sideways the change is completed whatever it is told. Other commands are ignored
-    (an announcement toward a lane that does not exist, as the host's). Returns ``world`` itself
-    when nothing changes."""
+    (an announcement toward a lane that does not exist, as the host's; on a road with lanes that
+    begin or end, also toward a lane that does not exist where the vehicle is, :func:`lane_exists_at`).
+    Returns ``world`` itself when nothing changes."""
     current = list(world.maneuvers) if world.maneuvers else [None] * world.n
     changed = False
     lanes, t = world.as_lists()[2], world.t
@@ -377,7 +378,7 @@ def begin_lane_changes(world: World, requests: "dict[int, int]") -> World:
                 current[i], changed = None, True
             continue
         target = lanes[i] + int(cmd)
-        if cmd in (-1, 1) and 1 <= target <= world.road.n_lanes and float(world.v[i]) >= MIN_CHANGE_SPEED:
+        if cmd in (-1, 1) and lane_exists_at(world, i, target) and float(world.v[i]) >= MIN_CHANGE_SPEED:
             y0, y1 = float(world.y[i]), float(world.road.lane_center(target))
             current[i], changed = LaneManeuver(lanes[i], target, t, y0, y1, change_duration(y1 - y0)), True
     if not changed:
@@ -488,13 +489,40 @@ def lane_end_hits(world: World) -> list[int]:
     return [i for i in range(world.n) if int(lanes[i]) > int(count[i])]
 
 
-def lane_end_ahead(world: World, i: int) -> "float | None":
-    """s [m] of the end of vehicle ``i``'s lane (the lane of its centre) ahead of its centre (None:
-    its lane goes on). A vehicle in that lane must stop before it."""
+def lane_exists_at(world: World, i: int, lane: int) -> bool:
+    """Lane ``lane`` exists where vehicle ``i`` is (at the s of its centre; issue 26: an on-ramp's
+    lane before it begins, a dropped lane after its end do not)."""
+    if not 1 <= lane <= world.road.n_lanes:
+        return False
+    g = world.road.geometry
+    return g is None or not g.spans or g.lane_exists(lane, float(world.x[i]))
+
+
+def lane_open_for_change(world: World, i: int, lane: int) -> bool:
+    """Lane ``lane`` is there for the whole of a change of vehicle ``i`` into it (issue 26): it
+    exists from the vehicle's rear now and, if it ends, its end lies beyond where the vehicle's
+    front will be when the change is complete at its current speed (signal phase and lateral
+    motion, :data:`SIGNAL_TIME` + :func:`change_duration` of one lane width). On a road whose lanes
+    go on this is "the lane exists"."""
+    if not lane_exists_at(world, i, lane):
+        return False
+    g = world.road.geometry
+    span = None if g is None else g.span(lane)
+    if span is None:
+        return True
+    half = 0.5 * float(world.length[i])
+    s = float(world.x[i])
+    reach = s + half + max(float(world.v[i]), 0.0) * (SIGNAL_TIME + change_duration(world.road.lane_width))
+    return span.begin <= s - half and reach < span.end
+
+
+def lane_end_ahead(world: World, i: int, lane: "int | None" = None) -> "float | None":
+    """s [m] of the end of vehicle ``i``'s lane (the lane of its centre; or of ``lane``) ahead of
+    its centre (None: that lane goes on). A vehicle in that lane must stop before it."""
     g = world.road.geometry
     if g is None or not g.spans:
         return None
-    span = g.span(int(world.lanes()[i]))
+    span = g.span(int(world.lanes()[i]) if lane is None else int(lane))
     if span is None or not math.isfinite(span.end) or span.end <= float(world.x[i]):
         return None
     return float(span.end)

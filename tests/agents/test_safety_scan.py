@@ -43,7 +43,7 @@ def test_a_start_no_braking_can_save_is_attributed_to_nobody(tmp_path, capsys):
         ("V1", "V6", "rear-end", True, None)
     ]
     summary = scan.summarize([{"seed": -1, **record}, {"seed": 0, "n_lanes": 3, "n_vehicles": 12, "collisions": [], "off_road": []}])
-    assert summary == {"scenes": 2, "collisions": 1, "caused_by_host": 0, "caused_by_followers": 0, "unavoidable": 1, "off_road": 0, "follower_lane_changes": 0, "two_host_scenes": 0, "host_lane_changes": 0}
+    assert summary == {"scenes": 2, "collisions": 1, "caused_by_host": 0, "caused_by_followers": 0, "unavoidable": 1, "off_road": 0, "lane_end": 0, "follower_lane_changes": 0, "two_host_scenes": 0, "host_lane_changes": 0}
 
 
 def test_random_starts_are_in_the_safety_rules_safe_set():
@@ -82,3 +82,11 @@ def test_a_scene_with_two_hosts_is_scanned_and_counted():
     assert record["n_hosts"] == 2 and scan.hosts_of(1000, "mixed") == 1 and scan.hosts_of(7, 2) == 2
     summary = scan.summarize([record])
     assert summary["two_host_scenes"] == 1 and summary["host_lane_changes"] == record["host_lane_changes"]
+
+
+def test_lane_ends_are_counted_and_a_lane_drop_road_is_scanned():
+    s = scan.summarize([{"collisions": [], "off_road": [], "lane_end": [{"t": 1.0, "kind": "lane_end", "vehicles": ["V3"]}]}])
+    assert s["lane_end"] == 1 and s["collisions"] == 0
+    assert "lane ends" in scan._table(s)
+    row = scan.scan_scene(1, lane_changes=True, road="lane_drop")
+    assert row["road"] == "lane_drop" and row["lane_end"] == [] and row["collisions"] == []

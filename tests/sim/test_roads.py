@@ -173,3 +173,65 @@ def test_a_corner_over_a_lane_beyond_its_end_is_off_the_road():
     assert off_road(inside, 0)
     before = _on(make_world([car(50.0, v=10.0, y=centre(2) - 1.5)]), DROP)  # the same, where lane 3 still exists
     assert not off_road(before, 0) and not off_road(_on(make_world([car(120.0, 2, 10.0)]), DROP), 0)
+
+
+RAMP = RoadGeometry(3, 4.0, spans=(LaneSpan(3, begin=50.0, end=300.0),))
+
+
+def test_a_lane_is_open_for_a_change_only_where_it_is_there_for_the_whole_change():
+    from stackelberg_env.sim.world import lane_exists_at, lane_open_for_change
+
+    # V1..V4 in lane 2 at 10 m/s: before the ramp lane begins, on it, near its end, after its end
+    w = _on(make_world([car(-300.0, 1, 10.0), car(20.0, 2), car(100.0, 2), car(270.0, 2), car(320.0, 2)]), RAMP)
+    assert [lane_exists_at(w, i, 3) for i in range(1, 5)] == [False, True, True, False]
+    # a change at 10 m/s takes SIGNAL_TIME + change_duration(4 m), so it needs about 40 m of lane
+    assert [lane_open_for_change(w, i, 3) for i in range(1, 5)] == [False, True, False, False]
+    assert all(lane_open_for_change(w, i, 1) for i in range(1, 5))  # lanes that go on
+    assert not lane_open_for_change(w, 1, 0) and not lane_open_for_change(w, 1, 4)  # off the cross-section
+
+
+def test_no_change_starts_toward_a_lane_that_is_not_there_and_built_ins_call_it_unsafe():
+    from stackelberg_env.agents.safety import change_is_safe
+    from stackelberg_env.sim.world import begin_lane_changes
+
+    w = _on(make_world([car(-300.0, 1, 10.0), car(20.0, 2), car(100.0, 2), car(270.0, 2)]), RAMP)
+    rule = GameConfig().safety
+    assert [change_is_safe(w, i, 1, rule) for i in (1, 2, 3)] == [False, True, False]
+    assert not change_is_safe(w, 1, 1, replace(rule, enabled=False))  # a missing lane is never safe
+    out = begin_lane_changes(w, {1: 1, 2: 1, 3: 1})  # a learned policy's commands: ignored where the lane is missing
+    assert out.maneuver(1) is None and out.maneuver(2) is not None and out.maneuver(2).to_lane == 3
+    assert out.maneuver(3) is not None  # the lane exists there; whether it is wise is the policy's business
+
+
+def test_the_built_in_lane_choices_see_the_end_of_a_lane():
+    from styles import resolve_style
+
+    from stackelberg_env.agents.followers.lanes import style_lane_costs
+    from stackelberg_env.agents.followers.mobil import MobilFollowerPolicy
+    from stackelberg_env.sim.commands import HostCommand
+
+    game, weights = GameConfig(), resolve_style("normal").weights
+    far = _on(make_world([car(-300.0, 1, 15.0), car(-100.0, 3, 15.0)]), DROP)
+    near = _on(make_world([car(-300.0, 1, 15.0), car(60.0, 3, 15.0)]), DROP)
+    cost_far, cost_near = style_lane_costs(far, 1, game, weights), style_lane_costs(near, 1, game, weights)
+    assert cost_near[0] > cost_far[0] and cost_near[0] > cost_near[-1]  # staying costs more as the end nears
+    assert set(cost_near) == {-1, 0}  # no lane to the right
+    mobil = MobilFollowerPolicy(game)
+    assert mobil.act(near, 1, HostCommand()) < -1.0 < mobil.act(far, 1, HostCommand())  # IDM brakes for the end
+
+
+@pytest.mark.parametrize("model, seeds", [("style", (1, 3, 13)), ("mobil", (10, 11, 15))])
+def test_lane_changing_traffic_never_drives_into_a_lane_that_is_not_there(model, seeds):
+    """Random lane-drop roads where built-in followers once changed into the dropped lane past its
+    end (and hit it): read from the trajectory, no vehicle's centre is ever in a lane that does not
+    exist at its s, and no lane-end event happens."""
+    for seed in seeds:
+        sc = random_scenario(seed, 3, 12, road="lane_drop")
+        tr = run_episode(sc, follower_lane_changes=True, follower_model=model)
+        g = tr.scenario.road
+        assert g is not None and g.spans
+        assert [e for e in tr.events if e["kind"] == "lane_end"] == []
+        for ti in range(len(tr.t)):
+            for j in range(1, len(tr.names)):
+                lane = int(tr.lanes[ti, j])
+                assert lane == 0 or g.lane_exists(lane, float(tr.x[ti, j])), (seed, tr.names[j], float(tr.t[ti]))

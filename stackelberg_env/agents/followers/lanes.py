@@ -29,6 +29,12 @@ follower's side for each lane it could be in, alpha' in {-1, 0, +1}:
   :func:`planners.costs.lane_speed_deficit`) with v_bar of eq. (19): min(cruise speed, speed of
   the lane's vehicle ahead) where that vehicle is within ``target_gap_min + LOOKAHEAD_TIME v``.
 
+On a road with lanes that end (issue 26), the end of a lane ahead of the follower counts in S and
+E as a vehicle standing with its rear at the end (:func:`lane_end_car`), so staying in a lane that
+ends costs more the nearer its end; and a lane that is not there for the whole change (it begins
+ahead, or ends before the change would be complete:
+:func:`~stackelberg_env.sim.world.lane_open_for_change`) is not a candidate.
+
 It changes to the lane of the lowest J when that J is below J(0). The weights make the styles
 differ: aggressive (w_e = 0.8) changes for small speed gains and into gaps a cautious driver
 (w_s = 0.7) refuses.
@@ -45,9 +51,9 @@ from styles import Weights
 from stackelberg_env.agents.safety import change_is_safe
 from stackelberg_env.sim.commands import HostCommand
 from stackelberg_env.sim.perception import follower_engaged, nearest_ahead, nearest_behind
-from stackelberg_env.sim.world import LATERAL_ACCEL_COMFORT, MIN_CHANGE_SPEED, World
+from stackelberg_env.sim.world import LATERAL_ACCEL_COMFORT, MIN_CHANGE_SPEED, World, lane_end_ahead, lane_open_for_change
 
-__all__ = ["DECISION_INTERVAL", "LOOKAHEAD_TIME", "decision_instant", "ongoing_command", "may_consider", "style_lane_costs", "style_lane_command"]
+__all__ = ["DECISION_INTERVAL", "LOOKAHEAD_TIME", "decision_instant", "ongoing_command", "may_consider", "lane_end_car", "style_lane_costs", "style_lane_command"]
 
 DECISION_INTERVAL = 1.0  # [s]
 LOOKAHEAD_TIME = 4.0  # [s] a lane's vehicle ahead bounds v_bar within target_gap_min + LOOKAHEAD_TIME v
@@ -103,18 +109,33 @@ def _lane_safety(x: float, v: float, ahead: "tuple[float, float] | None", behind
     return total / len(t)
 
 
+def lane_end_car(world: World, index: int, lane: int) -> "tuple[float, float] | None":
+    """(X [m], v [m/s]) of the end of ``lane`` ahead of vehicle ``index`` seen as a standing vehicle
+    of its own length with its rear at the end (as the host's game sees a lane end,
+    :mod:`stackelberg_env.sim.perception`); None where the lane goes on."""
+    end = lane_end_ahead(world, index, lane)
+    return None if end is None else (end + 0.5 * float(world.length[index]), 0.0)
+
+
+def _nearer(ahead: "tuple[float, float] | None", other: "tuple[float, float] | None") -> "tuple[float, float] | None":
+    """The nearer (smaller X) of two (X, v) ahead, either may be None."""
+    if other is None or (ahead is not None and ahead[0] <= other[0]):
+        return ahead
+    return other
+
+
 def style_lane_costs(world: World, index: int, game: GameConfig, weights: Weights) -> dict[int, float]:
-    """J(alpha') of the module docstring for every lane alpha' in {-1, 0, +1} that exists."""
+    """J(alpha') of the module docstring for the own lane and every adjacent lane open for a change."""
     xs, vs, lanes = world.as_lists()
     p, t = game.cost, tuple(game.sample_times().tolist())
     x, v, cruise = xs[index], vs[index], float(world.cruise_speed[index])
     out = {}
     for alpha in (-1, 0, 1):
         lane = lanes[index] + alpha
-        if not 1 <= lane <= world.road.n_lanes:
+        if not 1 <= lane <= world.road.n_lanes or (alpha and not lane_open_for_change(world, index, lane)):
             continue
         j = nearest_ahead(world, lane, x, exclude=(index,))
-        ahead = None if j is None else (xs[j], vs[j])
+        ahead = _nearer(None if j is None else (xs[j], vs[j]), lane_end_car(world, index, lane))
         k = nearest_behind(world, lane, x, exclude=(index,)) if alpha else None
         behind = None if k is None else (xs[k], vs[k])
         v_bar = cruise

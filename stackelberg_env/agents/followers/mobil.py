@@ -14,22 +14,28 @@ accelerations of each adjacent lane (:func:`planners.idm.side_accelerations`; ne
 :func:`~stackelberg_env.agents.safety.change_is_safe` accepts (MOBIL's own b_safe on the IDM too). Parameters:
 :class:`planners.idm.MobilFollowerParams` (presets ``highway_env()``, ``keep_right()``).
 A non-reactive vehicle keeps its speed and lane.
+
+Lanes that end (issue 26; highway-env gives its merging lanes' ends the same role): the end of a
+lane ahead is a standing car at the end in the IDM of that lane (car following brakes for the end
+of its own lane, and MOBIL's accelerations of the old and the new lane see the ends), and only a
+lane that is there for the whole change is a candidate
+(:func:`~stackelberg_env.sim.world.lane_open_for_change`).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from planners.idm import MobilFollowerParams, clip_command, follow_leader, mobil_follower_choice, side_accelerations
+from planners.idm import LaneCar, MobilFollowerParams, clip_command, follow_leader, mobil_follower_choice, side_accelerations
 from planners.params import GameConfig
 
 from stackelberg_env.agents.followers.idm import lane_car
-from stackelberg_env.agents.followers.lanes import may_consider, ongoing_command
+from stackelberg_env.agents.followers.lanes import lane_end_car, may_consider, ongoing_command
 from stackelberg_env.agents.followers.style import capped
 from stackelberg_env.agents.safety import change_is_safe
 from stackelberg_env.sim.commands import HostCommand
 from stackelberg_env.sim.perception import nearest_ahead, nearest_behind, own_leaders
-from stackelberg_env.sim.world import World
+from stackelberg_env.sim.world import World, lane_open_for_change
 
 __all__ = ["MobilFollowerPolicy"]
 
@@ -53,10 +59,12 @@ class MobilFollowerPolicy:
             return 0.0
         idm, me = self.params.idm, lane_car(world, index)
         leader = int(own_leaders(world, np.array([index]), np.array([False]))[0])
-        a = follow_leader(me, lane_car(world, None if leader < 0 else leader), idm)
+        lane = int(world.lanes()[index])
+        a = follow_leader(me, _with_end(world, index, lane, lane_car(world, None if leader < 0 else leader)), idm)
         m = world.maneuver(index)
         if m is not None and m.signalling(world.t):
-            a = min(a, follow_leader(me, lane_car(world, nearest_ahead(world, m.to_lane, float(world.x[index]), exclude=(index,))), idm))
+            ahead = lane_car(world, nearest_ahead(world, m.to_lane, float(world.x[index]), exclude=(index,)))
+            a = min(a, follow_leader(me, _with_end(world, index, m.to_lane, ahead), idm))
         a = float(clip_command(a, idm))
         return capped(min(max(a, self.game.follower_accel_min), self.game.follower_accel_max), world, index, self.game)
 
@@ -79,12 +87,23 @@ class MobilFollowerPolicy:
         lane = lanes[index]
 
         def car(lane_: int, ahead: bool):
-            find = nearest_ahead if ahead else nearest_behind
-            return lane_car(world, find(world, lane_, x, exclude=(index,)))
+            if ahead:
+                return _with_end(world, index, lane_, lane_car(world, nearest_ahead(world, lane_, x, exclude=(index,))))
+            return lane_car(world, nearest_behind(world, lane_, x, exclude=(index,)))
 
         me, old_ahead, old_behind = lane_car(world, index), car(lane, True), car(lane, False)
         sides = {}
         for alpha in (-1, 1):
-            if 1 <= lane + alpha <= world.road.n_lanes:
+            if lane_open_for_change(world, index, lane + alpha):
                 sides[alpha] = side_accelerations(me, old_ahead, old_behind, car(lane + alpha, True), car(lane + alpha, False), self.params.idm)
         return sides
+
+
+def _with_end(world: World, index: int, lane: int, ahead: "LaneCar | None") -> "LaneCar | None":
+    """``ahead`` or, if nearer, the end of ``lane`` ahead of ``index`` as a standing car of zero
+    length at the end (the IDM gap is then the distance from ``index``'s front to the end)."""
+    end = lane_end_car(world, index, lane)
+    if end is None:
+        return ahead
+    stop = LaneCar(end[0] - 0.5 * float(world.length[index]), 0.0, 0.1, 0.0)
+    return stop if ahead is None or stop.x < ahead.x - 0.5 * ahead.length else ahead
