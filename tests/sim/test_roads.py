@@ -235,3 +235,23 @@ def test_lane_changing_traffic_never_drives_into_a_lane_that_is_not_there(model,
             for j in range(1, len(tr.names)):
                 lane = int(tr.lanes[ti, j])
                 assert lane == 0 or g.lane_exists(lane, float(tr.x[ti, j])), (seed, tr.names[j], float(tr.t[ti]))
+
+
+def test_the_hosts_field_holds_the_end_of_a_lane_its_side_is_still_over():
+    from stackelberg_env.agents.host.stackelberg import _lanes_under
+
+    half_over = _on(make_world([car(0.0, v=12.0, y=4.5), car(-300.0, 1)]), DROP)  # 4 m lanes: centre in lane 2, right side over lane 3
+    assert _lanes_under(half_over, 0) == [2, 3]
+    assert _lanes_under(_on(make_world([car(0.0, 2, 12.0), car(-300.0, 1)]), DROP), 0) == [2]
+
+
+def test_a_host_that_leaves_an_ending_lane_late_gets_all_of_it_out_in_time():
+    """Random lane-drop scene 1079 of the safety scan (two hosts): HV1 decides to leave lane 3 about
+    60 m before its end; once its centre crossed the mark its right side was still over lane 3 at
+    the end, off the road. The field now holds that lane's end too: no event, read from the world."""
+    sc = random_scenario(1079, 3, 13, n_hosts=2, road="any")
+    assert sc.road is not None and sc.road.spans and sc.vehicles[1].name == "HV1" and sc.vehicles[1].lane == 3
+    tr = run_episode(sc)
+    assert tr.events == [] and not tr.off_road and not tr.collision
+    j = tr.names.index("HV1")
+    assert tr.lanes[-1, j] in (1, 2)

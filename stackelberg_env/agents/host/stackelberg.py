@@ -147,14 +147,19 @@ class DecisionPlanner:
 
     def _obstacles(self, world: World, decision: HostDecision, followers: dict[int, int]) -> VehicleFieldSource | None:
         found = self._vehicle_sources(world, decision, followers)
-        end = lane_end_ahead(world, 0)
-        if end is None or end - float(world.x[0]) > self.field_range:
+        ends = []
+        for lane in _lanes_under(world, 0):
+            end = lane_end_ahead(world, 0, lane)
+            if end is not None and end - float(world.x[0]) <= self.field_range:
+                ends.append((lane, end))
+        if not ends:
             return found
-        # the end of the host's lane: a standing vehicle's field (normal style) with its rear at the end
-        n_p, lane_y = self.mpc.config.n_p, float(world.road.lane_center(int(world.lanes()[0])))
-        xs = np.full((1, n_p), end + 0.5 * float(world.length[0]))
-        ys, vs = np.full((1, n_p), lane_y), np.zeros((1, n_p))
-        shape = (get_style("normal").field,)
+        # the end of each lane under the host (its centre's lane, and a lane its side is still over
+        # while it leaves one that ends): a standing vehicle's field (normal style), rear at the end
+        n_p = self.mpc.config.n_p
+        xs = np.array([[end + 0.5 * float(world.length[0])] * n_p for _, end in ends])
+        ys = np.array([[float(world.road.lane_center(lane))] * n_p for lane, _ in ends])
+        vs, shape = np.zeros_like(xs), (get_style("normal").field,) * len(ends)
         if found is None:
             return VehicleFieldSource(xs, ys, vs, shape)
         return VehicleFieldSource(np.vstack([found.x, xs]), np.vstack([found.y, ys]), np.vstack([found.v, vs]), found.shapes + shape)
@@ -257,3 +262,12 @@ def _steady_a_y(world: World) -> float:
 
 # The name of the Fig. 7 loop when the Stackelberg decision was the only model.
 StackelbergPlanner = DecisionPlanner
+
+
+def _lanes_under(world: World, i: int) -> list[int]:
+    """The lanes under vehicle ``i``: the lane of its centre first, then the lane of either side of
+    its footprint (its centre's Y +- half its width) where that is another lane."""
+    centre = int(world.lanes()[i])
+    half = 0.5 * float(world.width[i])
+    sides = world.road.lane_of(np.array([float(world.y[i]) - half, float(world.y[i]) + half])).tolist()
+    return [centre] + sorted({int(s) for s in sides} - {centre})
