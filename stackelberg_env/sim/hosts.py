@@ -42,7 +42,7 @@ import numpy as np
 from planners.params import GameConfig
 
 from stackelberg_env.sim.perception import follower_engaged
-from stackelberg_env.sim.world import SIGNAL_TIME, KAPPA_MAX, LaneManeuver, World, _freeze, advance, change_duration
+from stackelberg_env.sim.world import SIGNAL_TIME, KAPPA_MAX, LaneManeuver, World, _freeze, advance, change_duration, host_on_bend
 
 __all__ = ["host_view", "view_row", "turn_order", "engaging_hosts", "concerning_host", "advance_hosts", "given_maneuver"]
 
@@ -140,18 +140,24 @@ def concerning_host(world: World, i: int, order: Sequence[int], intentions: Mapp
 def advance_hosts(world: World, a_x: np.ndarray, a_y: "Mapping[int, float]", dt: float, v_min: float = 1.0, kappa_max: float = KAPPA_MAX) -> World:
     """:func:`~stackelberg_env.sim.world.advance` with several hosts: every host row of ``a_y``
     (row -> its lateral acceleration [m/s^2]) turns by the heading rate of eq. (32) with the limits
-    of ``advance``; the other rows as ``advance`` moves them. With row 0 the only host it is
-    ``advance`` itself."""
+    of ``advance``; the other rows as ``advance`` moves them. On a curved road every host takes the
+    host's step of ``advance`` (:func:`~stackelberg_env.sim.world.host_on_bend`: its heading turns
+    in the plane and the road's tangent turns under it), so host row j moves as it would in row 0.
+    With row 0 the only host it is ``advance`` itself."""
     rows = sorted(a_y)
     if rows == [0]:
         return advance(world, a_x, float(a_y[0]), dt, v_min, kappa_max)
     nxt = advance(world, a_x, float(a_y.get(0, 0.0)), dt, v_min, kappa_max)
-    phi = np.array(nxt.phi, dtype=float)
+    x, y, phi = (np.array(getattr(nxt, name), dtype=float) for name in ("x", "y", "phi"))
     v = world.v.tolist()
     for j in rows:
         limit = abs(v[j]) * kappa_max
-        phi[j] = float(world.phi[j]) + dt * min(max(float(a_y[j]) / max(v[j], v_min), -limit), limit)
-    out = replace(nxt, phi=phi)
+        turn = dt * min(max(float(a_y[j]) / max(v[j], v_min), -limit), limit)
+        if not world.road.curved:
+            phi[j] = float(world.phi[j]) + turn
+        elif j != 0:  # row 0 took this step in advance; the others moved there as followers do
+            x[j], y[j], phi[j] = host_on_bend(world, turn, dt, j)
+    out = replace(nxt, x=x, y=y, phi=phi)
     _freeze(out)
     return out
 

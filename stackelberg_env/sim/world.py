@@ -24,7 +24,7 @@ from stackelberg_env.scenarios import Scenario
 FloatArray = NDArray[np.float64]
 
 __all__ = [
-    "World", "world_from_scenario", "advance", "collisions", "off_road", "lane_end_hits", "lane_end_ahead", "lane_exists_at", "lane_open_for_change", "without_vehicle", "MIN_TURN_RADIUS", "KAPPA_MAX",
+    "World", "world_from_scenario", "advance", "collisions", "off_road", "lane_end_hits", "lane_end_ahead", "lane_exists_at", "lane_open_for_change", "host_on_bend", "without_vehicle", "MIN_TURN_RADIUS", "KAPPA_MAX",
     "LaneManeuver", "begin_lane_changes", "SIGNAL_TIME", "LATERAL_ACCEL_COMFORT", "MIN_CHANGE_DURATION", "MIN_CHANGE_SPEED",
 ]
 
@@ -293,7 +293,7 @@ def advance(world: World, a_x: FloatArray, host_a_y: float, dt: float, v_min: fl
     if rate is None:
         phi[0] = world.phi[0] + turn
     else:
-        x[0], y[0], phi[0] = _host_on_bend(world, turn, dt)
+        x[0], y[0], phi[0] = host_on_bend(world, turn, dt)
     v_next = np.minimum(np.maximum(v + dt * np.asarray(a_x, dtype=float), 0.0), world.speed_limit)  # np.clip without its wrapper
     maneuvers = world.maneuvers
     if world.changing:
@@ -318,12 +318,12 @@ def _curved_kinematics(world: World, dt: float) -> tuple[FloatArray, FloatArray,
     return world.x + dt * s_rate, world.y + dt * v * np.sin(phi), phi + 0.0, kappa * s_rate
 
 
-def _host_on_bend(world: World, turn: float, dt: float) -> tuple[float, float, float]:
-    """The host's (s, d, phi) after a step on a curved road that turns its absolute heading by
+def host_on_bend(world: World, turn: float, dt: float, i: int = 0) -> tuple[float, float, float]:
+    """Host row ``i``'s (s, d, phi) after a step on a curved road that turns its absolute heading by
     ``turn`` [rad] (:func:`advance`): the MPC's step in the plane, mapped back to the road."""
     geometry = world.road.geometry
-    s0, d0, v0 = float(world.x[0]), float(world.y[0]), float(world.v[0])
-    pose = plane_pose(world.road, np.array([v0, float(world.phi[0]), s0, d0]))
+    s0, d0, v0 = float(world.x[i]), float(world.y[i]), float(world.v[i])
+    pose = plane_pose(world.road, np.array([v0, float(world.phi[i]), s0, d0]))
     heading = float(pose[0]) + turn
     mid = float(pose[0]) + 0.5 * turn
     px, py = np.array([pose[1] + dt * v0 * math.cos(mid)]), np.array([pose[2] + dt * v0 * math.sin(mid)])

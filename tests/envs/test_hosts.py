@@ -93,6 +93,29 @@ def test_advance_hosts_turns_every_host_and_equals_advance_with_one():
     np.testing.assert_array_equal(two.x, ref.x)
 
 
+def test_on_a_bend_every_host_moves_as_it_would_in_row_0():
+    """advance_hosts on a curved road: host row 1 takes the host's bend step (its heading turns in
+    the plane, the road's tangent under it), the same numbers as advancing its view, where it is
+    row 0; before, every host's heading was stepped as on a straight road and two-host scenes on
+    bends of 300 m left the road within 3 s."""
+    import dataclasses
+
+    base = platoon_merge()
+    w = world_from_scenario(dataclasses.replace(base, road={"curvature": 1 / 300}))
+    assert w.road.curved
+    a_x = np.array([0.5, -0.5, 0.0, 0.2, 0.0])
+    two = advance_hosts(w, a_x, {0: 1.0, 1: -1.5}, 0.1)
+    lone = advance(w, a_x, 1.0, 0.1)
+    assert (two.x[0], two.y[0], two.phi[0]) == (lone.x[0], lone.y[0], lone.phi[0])
+    view = host_view(w, 1, [0, 1])
+    stepped = advance(view, a_x[[1, 0, 2, 3, 4]], -1.5, 0.1)
+    assert (two.x[1], two.y[1], two.phi[1]) == (stepped.x[0], stepped.y[0], stepped.phi[0])
+    sc = random_scenario(1139, 3, 12, n_hosts=2, road="any")
+    assert sc.road.curved
+    tr = run_episode(sc, max_steps=60)
+    assert tr.events == [] and not tr.off_road
+
+
 def test_hosts_act_first_front_to_back_and_followers_see_their_commitments():
     env = raw_env(scenario="platoon_merge")
     env.reset(seed=0)
