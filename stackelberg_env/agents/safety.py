@@ -23,7 +23,7 @@ import math
 
 from planners.safety import SafetyRule, is_admissible, max_safe_accel
 
-from stackelberg_env.sim.world import World, lane_end_ahead, lane_open_for_change
+from stackelberg_env.sim.world import World, lane_end_ahead, lane_exists_at, lane_open_for_change
 
 __all__ = ["path_leaders", "safe_accel_limit", "lateral_guard", "change_is_safe", "lateral_bands"]
 
@@ -173,18 +173,28 @@ def lateral_guard(world: World, alpha: int, a_y: float, a_y_max: float) -> float
     lane centre by more than ``DEADBAND`` or moves sideways toward such a side, ``a_y`` is replaced
     by the steer-back law toward the lane centre wherever that law steers away harder; within
     ``[-a_y_max, a_y_max]``. Elsewhere ``a_y`` is returned unchanged.
+
+    The road's edge is such a side too (issue 26's scan: a follower that changed into the host's
+    lane close behind it pushed the host off the right edge of a lane that ends): where there is
+    no lane on a side at the host's s, the same law applies once the host is off its lane centre
+    toward that edge by more than ``DEADBAND`` (its sideways motion alone does not trigger it, so a
+    change that arrives in an edge lane is not touched).
     """
     y, v, phi = float(world.y[0]), float(world.v[0]), float(world.phi[0])
-    centre = float(world.road.lane_center(int(world.lanes()[0])))
+    lane = int(world.lanes()[0])
+    centre = float(world.road.lane_center(lane))
     offset, rate = y - centre, v * math.sin(phi)
     out = a_y
     for side in (-1, 1):
         if side == alpha:
             continue
         direction = -float(side)  # alpha = -1 (left) is +Y
-        if offset * direction <= DEADBAND and rate * direction <= 0.0:
+        if not lane_exists_at(world, 0, lane + side):  # the road's edge on that side
+            if offset * direction <= DEADBAND:
+                continue
+        elif offset * direction <= DEADBAND and rate * direction <= 0.0:
             continue
-        if not any(_alongside(world, j, direction) for j in range(1, world.n)):
+        elif not any(_alongside(world, j, direction) for j in range(1, world.n)):
             continue
         back = min(max(-KP * offset - KD * rate, -a_y_max), a_y_max)
         if back * direction < out * direction:

@@ -98,6 +98,19 @@ def test_lateral_guard_steers_back_from_a_car_alongside_only():
     assert lateral_guard(make_world([car(0.0, 2, 15.0), car(1.0, 3, 15.0)]), 0, -0.5, 2.0) == -0.5
 
 
+def test_lateral_guard_keeps_the_host_off_the_roads_edge():
+    from stackelberg_env.agents.safety import lateral_guard
+
+    # 4 m lanes: the host in lane 3 (the rightmost, centre Y = 2.0) 0.5 m toward the edge, drifting
+    # there, nobody near: the edge counts as a side it may not drift to
+    drifting = make_world([car(0.0, y=1.5, v=15.0, phi=-0.02), car(-200.0, 1, 15.0)])
+    assert lateral_guard(drifting, 0, -1.0, 2.0) == pytest.approx(-2.0 * -0.5 - 2.5 * 15.0 * math.sin(-0.02))
+    # within the deadband its sideways motion alone does not trigger it (a change arriving in lane 3)
+    assert lateral_guard(make_world([car(0.0, y=1.8, v=15.0, phi=-0.02), car(-200.0, 1, 15.0)]), 0, -1.0, 2.0) == -1.0
+    # in the middle lane with nobody alongside: unchanged, as before
+    assert lateral_guard(make_world([car(0.0, y=5.5, v=15.0, phi=-0.02), car(-200.0, 1, 15.0)]), 0, -1.0, 2.0) == -1.0
+
+
 @pytest.mark.parametrize("seed, lanes, n", [(1032, 3, 25), (1285, 4, 29)])
 def test_dense_scenes_where_the_field_pushed_the_host_into_a_car_alongside(seed, lanes, n):
     """Before the keep-clear rule the host, keeping its lane, drifted 1.5 m sideways (the potential

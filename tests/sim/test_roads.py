@@ -255,3 +255,14 @@ def test_a_host_that_leaves_an_ending_lane_late_gets_all_of_it_out_in_time():
     assert tr.events == [] and not tr.off_road and not tr.collision
     j = tr.names.index("HV1")
     assert tr.lanes[-1, j] in (1, 2)
+
+
+def test_a_host_pushed_toward_the_edge_of_a_lane_that_ends_stays_on_the_road():
+    """Road safety scan, seed 1208 (one host in the lane that ends, lane-changing style traffic):
+    a follower changes in a few metres behind the host and its field pushed the host past the
+    right edge; the keep-clear rule now counts the road's edge as a side. Read from the world."""
+    sc = random_scenario(1208, 3, 19, road="any")
+    assert sc.road is not None and sc.road.spans and sc.vehicles[0].lane == 3
+    tr = run_episode(sc, follower_lane_changes=True)
+    assert tr.events == [] and not tr.off_road
+    assert float(np.min(tr.y[:, 0])) > 0.5 * float(tr.scenario.vehicles[0].width)  # its right side stayed on the road
