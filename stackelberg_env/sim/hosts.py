@@ -148,16 +148,18 @@ def advance_hosts(world: World, a_x: np.ndarray, a_y: "Mapping[int, float]", dt:
     if rows == [0]:
         return advance(world, a_x, float(a_y[0]), dt, v_min, kappa_max)
     nxt = advance(world, a_x, float(a_y.get(0, 0.0)), dt, v_min, kappa_max)
-    x, y, phi = (np.array(getattr(nxt, name), dtype=float) for name in ("x", "y", "phi"))
+    curved = world.road.curved
+    phi = np.array(nxt.phi, dtype=float)
+    moved = {"x": np.array(nxt.x, dtype=float), "y": np.array(nxt.y, dtype=float)} if curved else {}
     v = world.v.tolist()
     for j in rows:
         limit = abs(v[j]) * kappa_max
         turn = dt * min(max(float(a_y[j]) / max(v[j], v_min), -limit), limit)
-        if not world.road.curved:
+        if not curved:
             phi[j] = float(world.phi[j]) + turn
         elif j != 0:  # row 0 took this step in advance; the others moved there as followers do
-            x[j], y[j], phi[j] = host_on_bend(world, turn, dt, j)
-    out = replace(nxt, x=x, y=y, phi=phi)
+            moved["x"][j], moved["y"][j], phi[j] = host_on_bend(world, turn, dt, j)
+    out = replace(nxt, phi=phi, **moved)
     _freeze(out)
     return out
 
